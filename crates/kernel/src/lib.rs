@@ -1,0 +1,55 @@
+//! The numerics of the fractional-order-damped rub-impact Jeffcott rotor (the project's
+//! MODEL.md; the paper's eqs. 5-12).
+//!
+//! A point is a [`PointParams`]: the non-dimensional [`Model`] of eq. 12 (alpha, s, beta, zeta,
+//! kappa, G, f and the damping scale), the [`Numerics`] (operator, N steps a period, discard,
+//! keep, divergence radius), and whether to compute the largest Lyapunov exponent.
+//! [`compute_point`] runs it and returns a [`PointResult`]: the Poincare samples, the
+//! [`Regime`], the LLE, and the rub indicators. [`compute_batch`] does the same for many points;
+//! it is the entry point that fast paths sit behind.
+//!
+//! ```
+//! use rotorsweep_kernel::{compute_point, PointParams, RegimeKind};
+//!
+//! let mut p = PointParams::paper(0.5, 0.5);
+//! p.numerics.discard = 20;
+//! p.numerics.keep = 10;
+//! let r = compute_point(&p);
+//! assert_eq!(r.regime.kind, RegimeKind::Periodic(1));
+//! assert_eq!(r.poincare.len(), 10);
+//! ```
+//!
+//! # Conventions
+//!
+//! Everything is non-dimensional as in MODEL.md section 2: X = x / delta, Y = y / delta,
+//! T = omega t, so one forcing period is 2 pi in T and the contact circle is R = 1. Derivatives
+//! (X', Y') and the Lyapunov exponent are per unit of T. Frequencies in spectra are multiples of
+//! the rotation frequency.
+//!
+//! # Layout
+//!
+//! - `params`: the physical set, the non-dimensional model, the numerics.
+//! - `operator`: the CFE-Euler convergent (closed form) as an IIR filter, and Gruenwald-Letnikov.
+//! - `rotor`: the discrete state and one step (filters, then RK4 with the fractional term held).
+//! - `point`: one point's run, the Lyapunov exponent, the trajectory on demand.
+//! - `regime`: period-p / quasi-periodic / chaotic / diverged, with the evidence.
+//! - `spectrum`: the power spectrum of X(T) and its peaks.
+//! - `batch`: many points at once, the interface the SIMD path sits behind.
+#![deny(missing_docs)]
+
+mod batch;
+pub mod operator;
+mod params;
+mod point;
+pub mod regime;
+pub mod rotor;
+pub mod spectrum;
+
+pub use batch::{compute_batch, compute_batch_with, Engine};
+pub use params::{
+    DampingScale, LyapunovOptions, Model, Numerics, Operator, Physical, PointParams,
+    DEFAULT_FRICTION,
+};
+pub use point::{compute_point, trajectory, Poincare, PointResult, Status, Trajectory};
+pub use regime::{Regime, RegimeKind};
+pub use spectrum::{power_spectrum, Peak, Spectrum};
