@@ -1,1 +1,41 @@
-fn main() {}
+//! `rotorsweep`: the command line. It only parses arguments and wires the crates together:
+//! the numerics live in `rotorsweep-kernel`, the job spec in `rotorsweep-spec`, and so on.
+//!
+//! Exit codes: 0 success, 1 a runtime failure, 2 bad input (flags, spec, files).
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod cmd;
+
+/// Bifurcation sweeps of a fractional-order-damped rub-impact Jeffcott rotor.
+#[derive(Parser, Debug)]
+#[command(name = "rotorsweep", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Compute one point locally and print its regime, LLE and Poincare samples.
+    Point(cmd::point::PointArgs),
+    /// Run a job spec locally (no server), with a progress bar on a terminal.
+    Sweep(cmd::sweep::SweepArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Point(args) => cmd::point::run(args),
+        Command::Sweep(args) => cmd::sweep::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("rotorsweep: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}

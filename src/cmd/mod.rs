@@ -1,0 +1,51 @@
+//! One module per subcommand, and the error type that maps failures to exit codes.
+
+pub mod point;
+pub mod sweep;
+
+use std::fmt;
+
+/// A command's failure: bad input (exit 2) or a runtime fault (exit 1).
+#[derive(Debug)]
+pub enum CliError {
+    /// The user's input is wrong: flags, spec, paths.
+    Input(String),
+    /// Something failed while running.
+    Runtime(anyhow::Error),
+}
+
+impl CliError {
+    /// The process exit code for this error.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CliError::Input(_) => 2,
+            CliError::Runtime(_) => 1,
+        }
+    }
+}
+
+impl fmt::Display for CliError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CliError::Input(m) => f.write_str(m),
+            CliError::Runtime(e) => write!(f, "{e:#}"),
+        }
+    }
+}
+
+impl From<rotorsweep_spec::SpecError> for CliError {
+    fn from(e: rotorsweep_spec::SpecError) -> Self {
+        CliError::Input(e.to_string())
+    }
+}
+
+impl From<anyhow::Error> for CliError {
+    fn from(e: anyhow::Error) -> Self {
+        CliError::Runtime(e)
+    }
+}
+
+/// Formats a float for people: 6 significant digits.
+pub fn fmt_num(v: f64) -> String {
+    format!("{v:.6}")
+}

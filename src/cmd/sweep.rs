@@ -1,0 +1,244 @@
+//! `rotorsweep sweep`: a job spec run locally, no server.
+//!
+//! Points are computed in blocks (in parallel within a block, in batches that the kernel may run
+//! in SIMD lanes) and written out in index order as each block finishes, so memory stays flat
+//! for large sweeps. The output file is written under a temporary name and renamed at the end:
+//! a failed or interrupted run leaves no partial file behind.
+
+use std::fs::File;
+use std::io::{BufWriter, IsTerminal, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use rotorsweep_kernel::{compute_batch, PointParams, PointResult};
+use rotorsweep_spec::{output, presets, JobSpec};
+
+use super::{fmt_num, CliError};
+
+/// Points handed to the kernel at once (a batch it may run in SIMD lanes).
+const BATCH: usize = 16;
+/// Points computed before their results are written out.
+const BLOCK: usize = 4096;
+
+/// Flags of `rotorsweep sweep`.
+#[derive(Args, Debug)]
+#[command(group(clap::ArgGroup::new("input").required(true).args(["spec", "preset"])))]
+pub struct SweepArgs {
+    /// The job spec file (JSON, API.md's job spec).
+    #[arg(long)]
+    spec: Option<PathBuf>,
+    /// A preset of the paper's figures instead of a spec file (e.g. fig1).
+    #[arg(long)]
+    preset: Option<String>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Write the points to this file: `.json` gives {"points": [...]}, `.csv` a table.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Format {
+    Json,
+    Csv,
+}
+
+/// Reads and validates the spec named by the flags.
+fn load_spec(args: &SweepArgs) -> Result<JobSpec, CliError> {
+    if let Some(name) = &args.preset {
+        if presets::preset(name).is_none() {
+            return Err(CliError::Input(format!(
+                "unknown preset {name:?}; the presets are: {}",
+                presets::PRESET_NAMES.join(", ")
+            )));
+        }
+        let json = serde_json::json!({ "preset": name }).to_string();
+        return Ok(JobSpec::parse(&json)?);
+    }
+    let path = args.spec.as_ref().expect("clap requires --spec or --preset");
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::Input(format!("cannot read spec {}: {e}", path.display())))?;
+    JobSpec::parse(&text).map_err(|e| CliError::Input(format!("{}: {e}", path.display())))
+}
+
+fn out_format(path: &Path) -> Result<Format, CliError> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("json") => Ok(Format::Json),
+        Some("csv") => Ok(Format::Csv),
+        _ => Err(CliError::Input(format!(
+            "--out {}: the file name must end in .json or .csv",
+            path.display()
+        ))),
+    }
+}
+
+/// Where results go: a temporary file renamed into place at the end, or stdout as a table.
+struct Sink {
+    format: Option<Format>,
+    out: Box<dyn Write>,
+    temp: Option<(PathBuf, PathBuf)>,
+    first: bool,
+}
+
+impl Sink {
+    fn new(path: Option<&Path>) -> Result<Sink, CliError> {
+        let Some(path) = path else {
+            return Ok(Sink {
+                format: None,
+                out: Box::new(BufWriter::new(std::io::stdout().lock())),
+                temp: None,
+                first: true,
+            });
+        };
+        let format = out_format(path)?;
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        if !dir.is_dir() {
+            return Err(CliError::Input(format!(
+                "--out {}: directory {} does not exist",
+                path.display(),
+                dir.display()
+            )));
+        }
+        let name = path
+            .file_name()
+            .ok_or_else(|| CliError::Input(format!("--out {}: not a file name", path.display())))?;
+        let temp = dir.join(format!(
+            ".{}.partial-{}",
+            name.to_string_lossy(),
+            std::process::id()
+        ));
+        let file = File::create(&temp)
+            .map_err(|e| CliError::Input(format!("cannot write {}: {e}", temp.display())))?;
+        let mut out: Box<dyn Write> = Box::new(BufWriter::new(file));
+        match format {
+            Format::Json => out.write_all(b"{\"points\": [")?,
+            Format::Csv => writeln!(out, "{}", output::csv_header())?,
+        }
+        Ok(Sink {
+            format: Some(format),
+            out,
+            temp: Some((temp, path.to_path_buf())),
+            first: true,
+        })
+    }
+
+    fn write(&mut self, index: usize, p: &PointParams, r: &PointResult) -> anyhow::Result<()> {
+        match self.format {
+            Some(Format::Json) => {
+                if !self.first {
+                    self.out.write_all(b",\n")?;
+                }
+                serde_json::to_writer(&mut self.out, &output::point_json(index, p, r))?;
+            }
+            Some(Format::Csv) => writeln!(self.out, "{}", output::csv_row(index, p, Some(r)))?,
+            None => {
+                if self.first {
+                    writeln!(
+                        self.out,
+                        "{:>7} {:>10} {:>10} {:>10} {:>10} {:>8} {:>16} {:>10} {:>10}",
+                        "index", "s", "alpha", "beta", "zeta", "f", "regime", "LLE", "max R"
+                    )?;
+                }
+                let m = &p.model;
+                writeln!(
+                    self.out,
+                    "{index:>7} {:>10} {:>10} {:>10} {:>10} {:>8} {:>16} {:>10} {:>10}",
+                    m.s,
+                    m.alpha,
+                    m.beta,
+                    format!("{:.6}", m.zeta),
+                    m.f,
+                    r.regime.kind.label(),
+                    r.lle.map_or("-".to_string(), fmt_num),
+                    fmt_num(r.max_r)
+                )?;
+            }
+        }
+        self.first = false;
+        Ok(())
+    }
+
+    fn finish(mut self) -> anyhow::Result<()> {
+        if self.format == Some(Format::Json) {
+            self.out.write_all(b"]}\n")?;
+        }
+        self.out.flush()?;
+        drop(self.out);
+        if let Some((temp, path)) = self.temp.take() {
+            std::fs::rename(&temp, &path)
+                .with_context(|| format!("cannot move output into {}", path.display()))?;
+        }
+        Ok(())
+    }
+}
+
+impl Drop for Sink {
+    fn drop(&mut self) {
+        // Only reached with `temp` still set when the sweep failed: remove the partial file.
+        if let Some((temp, _)) = self.temp.take() {
+            let _ = std::fs::remove_file(temp);
+        }
+    }
+}
+
+impl From<std::io::Error> for CliError {
+    fn from(e: std::io::Error) -> Self {
+        CliError::Runtime(e.into())
+    }
+}
+
+/// Runs `rotorsweep sweep`.
+pub fn run(args: SweepArgs) -> Result<(), CliError> {
+    let spec = load_spec(&args)?;
+    if args.threads == Some(0) {
+        return Err(CliError::Input("--threads must be at least 1".into()));
+    }
+    let mut sink = Sink::new(args.out.as_deref())?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .context("cannot start the worker threads")?;
+    let total = spec.point_count();
+    let bar = if std::io::stderr().is_terminal() {
+        let b = ProgressBar::new(total as u64);
+        b.set_style(
+            ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {pos}/{len} points ({per_sec}, eta {eta})",
+            )
+            .expect("a valid template")
+            .progress_chars("=> "),
+        );
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let mut start = 0;
+    while start < total {
+        let end = (start + BLOCK).min(total);
+        let params: Vec<PointParams> = (start..end).map(|i| spec.point(i)).collect();
+        let results: Vec<Vec<PointResult>> = pool.install(|| {
+            params
+                .par_chunks(BATCH)
+                .map(|chunk| {
+                    let r = compute_batch(chunk);
+                    bar.inc(chunk.len() as u64);
+                    r
+                })
+                .collect()
+        });
+        for (offset, (p, r)) in params.iter().zip(results.iter().flatten()).enumerate() {
+            sink.write(start + offset, p, r)?;
+        }
+        start = end;
+    }
+    bar.finish_and_clear();
+    sink.finish()?;
+    Ok(())
+}
