@@ -170,7 +170,8 @@ impl Sink {
             self.out.write_all(b"]}\n")?;
         }
         self.out.flush()?;
-        drop(self.out);
+        // Close the file before it is renamed.
+        self.out = Box::new(std::io::sink());
         if let Some((temp, path)) = self.temp.take() {
             std::fs::rename(&temp, &path)
                 .with_context(|| format!("cannot move output into {}", path.display()))?;
