@@ -23,6 +23,11 @@ enum Command {
     Point(cmd::point::PointArgs),
     /// Run a job spec locally (no server), with a progress bar on a terminal.
     Sweep(cmd::sweep::SweepArgs),
+    /// Run the HTTP API, the dashboard and the in-process workers.
+    Serve(cmd::serve::ServeArgs),
+    /// Manage users and their API tokens.
+    #[command(subcommand)]
+    User(cmd::serve::UserCommand),
 }
 
 fn main() -> ExitCode {
@@ -30,6 +35,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Point(args) => cmd::point::run(args),
         Command::Sweep(args) => cmd::sweep::run(args),
+        Command::Serve(args) => cmd::serve::serve(args),
+        Command::User(cmd) => cmd::serve::user(cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,6 +1,7 @@
 //! One module per subcommand, and the error type that maps failures to exit codes.
 
 pub mod point;
+pub mod serve;
 pub mod sweep;
 
 use std::fmt;

@@ -82,7 +82,10 @@ pub fn run(args: PointArgs) -> Result<(), CliError> {
     let result = rotorsweep_kernel::compute_point(&params);
     if args.json {
         let v = output::point_json(0, &params, &result);
-        println!("{}", serde_json::to_string(&v).map_err(anyhow::Error::from)?);
+        println!(
+            "{}",
+            serde_json::to_string(&v).map_err(anyhow::Error::from)?
+        );
         return Ok(());
     }
     let m = &params.model;

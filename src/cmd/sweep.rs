@@ -59,7 +59,10 @@ fn load_spec(args: &SweepArgs) -> Result<JobSpec, CliError> {
         let json = serde_json::json!({ "preset": name }).to_string();
         return Ok(JobSpec::parse(&json)?);
     }
-    let path = args.spec.as_ref().expect("clap requires --spec or --preset");
+    let path = args
+        .spec
+        .as_ref()
+        .expect("clap requires --spec or --preset");
     let text = std::fs::read_to_string(path)
         .map_err(|e| CliError::Input(format!("cannot read spec {}: {e}", path.display())))?;
     JobSpec::parse(&text).map_err(|e| CliError::Input(format!("{}: {e}", path.display())))
