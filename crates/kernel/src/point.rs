@@ -95,7 +95,7 @@ pub(crate) fn run(p: &PointParams, mut observe: impl FnMut(usize, &[f64; 4])) ->
     let mut rub_steps = 0usize;
     let mut kept_steps = 0usize;
     let mut status = Status::Ok;
-    let mut lyap = p.lyapunov.map(|o| Lyapunov::new(o));
+    let mut lyap = p.lyapunov.map(Lyapunov::new);
 
     for k in 0..total {
         if k >= first_kept {
@@ -183,7 +183,7 @@ impl Lyapunov {
         }
         p.step(c, table, n);
         let since = reference.k - first_kept;
-        if since % (self.options.renormalise_every * n) == 0 {
+        if since.is_multiple_of(self.options.renormalise_every * n) {
             let d = p.distance(reference);
             if !d.is_finite() || d == 0.0 {
                 self.failed = true;
@@ -253,7 +253,7 @@ pub fn trajectory(p: &PointParams, stride: usize) -> (Trajectory, PointResult) {
     let first = p.numerics.discard * p.numerics.steps_per_period;
     let mut tr = Trajectory::default();
     let run = run(p, |k, s| {
-        if (k - first) % stride == 0 {
+        if (k - first).is_multiple_of(stride) {
             tr.t.push(k as f64 * h);
             tr.x.push(s[0]);
             tr.xdot.push(s[1]);

@@ -124,7 +124,11 @@ pub fn rk4_step(
     let [x, v, y, w] = state;
     let j0 = 2 * phase;
     let j1 = j0 + 1;
-    let j2 = if phase + 1 == steps_per_period { 0 } else { j0 + 2 };
+    let j2 = if phase + 1 == steps_per_period {
+        0
+    } else {
+        j0 + 2
+    };
     let (c0, s0) = (table.cos[j0], table.sin[j0]);
     let (c1, s1) = (table.cos[j1], table.sin[j1]);
     let (c2, s2) = (table.cos[j2], table.sin[j2]);
@@ -148,6 +152,7 @@ pub fn rk4_step(
 /// True when the state after a step counts as diverged: R above the bound, or any component not
 /// finite (a NaN fails every comparison, so it lands here too).
 #[inline(always)]
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(a <= b)` is true for NaN, which is the point.
 pub fn is_diverged(c: &Coefficients, s: &[f64; 4]) -> bool {
     let r2 = s[0] * s[0] + s[2] * s[2];
     !(r2 <= c.radius2) || !s[1].is_finite() || !s[3].is_finite()
@@ -187,15 +192,7 @@ impl Rotor {
         let dxk = self.op_x.push(self.state[0]);
         let dyk = self.op_y.push(self.state[2]);
         let phase = self.k % n;
-        self.state = rk4_step(
-            c,
-            table,
-            phase,
-            n,
-            self.state,
-            c.damp * dxk,
-            c.damp * dyk,
-        );
+        self.state = rk4_step(c, table, phase, n, self.state, c.damp * dxk, c.damp * dyk);
         self.k += 1;
         is_diverged(c, &self.state)
     }

@@ -1,30 +1,421 @@
 //! The JSON and CSV form of a point (API.md "point object").
+//!
+//! A point object is
+//!
+//! ```text
+//! {"index", "params": {...}, "status": "ok" | "diverged" | "failed",
+//!  "diverged_at_period": n | null,
+//!  "poincare": {"x": [...], "xdot": [...], "y": [...], "ydot": [...]},
+//!  "regime": {"kind", "label", "period", "best_period", "period_residual", "stretching", "lle"}
+//!            | null,
+//!  "lle": v | null, "max_r": v | null, "rub_fraction": v | null}
+//! ```
+//!
+//! A failed point (status "failed", with "error") has empty Poincare arrays and nulls for the
+//! regime and the numbers. Floats are written by serde_json (shortest round-trip form) and read
+//! back with its `float_roundtrip` parser, so [`point_result_from_json`] of [`point_json`]
+//! reproduces the kernel's result bitwise. JSON has no NaN or infinity: the kernel's results are
+//! finite, and any non-finite number would be written as null (and then refused on reading).
 
-use rotorsweep_kernel::{PointParams, PointResult};
-use serde_json::Value;
+use rotorsweep_kernel::{
+    DampingScale, LyapunovOptions, Model, Numerics, Operator, Poincare, PointParams, PointResult,
+    Regime, RegimeKind, Status,
+};
+use serde_json::{json, Map, Value};
+
+use crate::error::{SpecError, SpecErrorKind};
+
+/// A float as JSON: null unless finite.
+fn num(v: f64) -> Value {
+    if v.is_finite() {
+        Value::from(v)
+    } else {
+        Value::Null
+    }
+}
+
+fn opt_num(v: Option<f64>) -> Value {
+    v.map_or(Value::Null, num)
+}
+
+fn floats(v: &[f64]) -> Value {
+    Value::Array(v.iter().map(|&x| num(x)).collect())
+}
 
 /// The `params` object of a point: s, alpha, beta, zeta, f, kappa, G, damping_scale, and the
 /// numerics that differ between points of no job (operator, order, steps_per_period...).
-pub fn params_json(_p: &PointParams) -> Value {
-    todo!("spec helper")
+///
+/// Beside the fields API.md names it holds `omega_n` (for the "dimensional" damping scale, else
+/// null), `divergence_radius` and `lyapunov` (null, or `{"d0", "renormalise_every"}`), so that
+/// [`point_params_from_json`] can rebuild the exact `PointParams`.
+pub fn params_json(p: &PointParams) -> Value {
+    let m = &p.model;
+    let n = &p.numerics;
+    let (damping_scale, omega_n) = match m.damping {
+        DampingScale::Paper => ("paper", Value::Null),
+        DampingScale::Dimensional { omega_n } => ("dimensional", num(omega_n)),
+    };
+    let (operator, order, memory) = match n.operator {
+        Operator::CfeEuler { order } => ("cfe-euler", json!(order), Value::Null),
+        Operator::Gl { memory } => ("gl", Value::Null, json!(memory)),
+    };
+    json!({
+        "s": num(m.s),
+        "alpha": num(m.alpha),
+        "beta": num(m.beta),
+        "zeta": num(m.zeta),
+        "f": num(m.f),
+        "kappa": num(m.kappa),
+        "G": num(m.big_g),
+        "damping_scale": damping_scale,
+        "omega_n": omega_n,
+        "operator": operator,
+        "order": order,
+        "memory": memory,
+        "steps_per_period": n.steps_per_period,
+        "discard": n.discard,
+        "keep": n.keep,
+        "divergence_radius": num(n.divergence_radius),
+        "lyapunov": p.lyapunov.map_or(Value::Null, |l| json!({
+            "d0": num(l.d0),
+            "renormalise_every": l.renormalise_every,
+        })),
+    })
+}
+
+fn regime_json(r: &Regime) -> Value {
+    let (kind, period) = match r.kind {
+        RegimeKind::Periodic(p) => ("periodic", json!(p)),
+        RegimeKind::QuasiPeriodic => ("quasi-periodic", Value::Null),
+        RegimeKind::Chaotic => ("chaotic", Value::Null),
+        RegimeKind::Diverged => ("diverged", Value::Null),
+    };
+    json!({
+        "kind": kind,
+        "label": r.kind.label(),
+        "period": period,
+        "best_period": r.best_period.map_or(Value::Null, |(p, _)| json!(p)),
+        "period_residual": r.best_period.map_or(Value::Null, |(_, res)| num(res)),
+        "stretching": opt_num(r.stretching),
+        "lle": opt_num(r.lle),
+    })
 }
 
 /// The API point object of a computed point.
-pub fn point_json(_index: usize, _p: &PointParams, _r: &PointResult) -> Value {
-    todo!("spec helper")
+pub fn point_json(index: usize, p: &PointParams, r: &PointResult) -> Value {
+    let (status, diverged_at) = match r.status {
+        Status::Ok => ("ok", Value::Null),
+        Status::Diverged { period } => ("diverged", json!(period)),
+    };
+    json!({
+        "index": index,
+        "params": params_json(p),
+        "status": status,
+        "diverged_at_period": diverged_at,
+        "poincare": {
+            "x": floats(&r.poincare.x),
+            "xdot": floats(&r.poincare.xdot),
+            "y": floats(&r.poincare.y),
+            "ydot": floats(&r.poincare.ydot),
+        },
+        "regime": regime_json(&r.regime),
+        "lle": opt_num(r.lle),
+        "max_r": num(r.max_r),
+        "rub_fraction": num(r.rub_fraction),
+    })
 }
 
 /// The API point object of a point that used up its retries (status "failed").
-pub fn failed_point_json(_index: usize, _p: &PointParams, _message: &str) -> Value {
-    todo!("spec helper")
+pub fn failed_point_json(index: usize, p: &PointParams, message: &str) -> Value {
+    json!({
+        "index": index,
+        "params": params_json(p),
+        "status": "failed",
+        "error": message,
+        "diverged_at_period": null,
+        "poincare": {"x": [], "xdot": [], "y": [], "ydot": []},
+        "regime": null,
+        "lle": null,
+        "max_r": null,
+        "rub_fraction": null,
+    })
 }
 
+// ---- reading point objects back ----------------------------------------------------------
+
+fn bad(field: &str, message: impl Into<String>) -> SpecError {
+    SpecError::new(SpecErrorKind::Syntax, Some(field), message)
+}
+
+fn get<'a>(obj: &'a Map<String, Value>, path: &str, key: &str) -> Result<&'a Value, SpecError> {
+    obj.get(key)
+        .ok_or_else(|| bad(&join(path, key), "missing field"))
+}
+
+fn join(path: &str, key: &str) -> String {
+    if path.is_empty() {
+        key.to_owned()
+    } else {
+        format!("{path}.{key}")
+    }
+}
+
+fn as_object<'a>(v: &'a Value, path: &str) -> Result<&'a Map<String, Value>, SpecError> {
+    v.as_object().ok_or_else(|| bad(path, "expected an object"))
+}
+
+fn as_f64(v: &Value, path: &str) -> Result<f64, SpecError> {
+    // serde_json keeps integers that were written without a fraction as integers; as_f64 converts
+    // them exactly for every value a finite f64 written by ryu can take (ryu always writes ".0"
+    // or an exponent, so this path is for hand-written input).
+    v.as_f64()
+        .ok_or_else(|| bad(path, "expected a finite number"))
+}
+
+fn opt_f64(v: &Value, path: &str) -> Result<Option<f64>, SpecError> {
+    if v.is_null() {
+        Ok(None)
+    } else {
+        as_f64(v, path).map(Some)
+    }
+}
+
+fn as_usize(v: &Value, path: &str) -> Result<usize, SpecError> {
+    v.as_u64()
+        .and_then(|n| usize::try_from(n).ok())
+        .ok_or_else(|| bad(path, "expected a non-negative integer"))
+}
+
+fn opt_usize(v: &Value, path: &str) -> Result<Option<usize>, SpecError> {
+    if v.is_null() {
+        Ok(None)
+    } else {
+        as_usize(v, path).map(Some)
+    }
+}
+
+fn as_str<'a>(v: &'a Value, path: &str) -> Result<&'a str, SpecError> {
+    v.as_str().ok_or_else(|| bad(path, "expected a string"))
+}
+
+fn float_array(v: &Value, path: &str) -> Result<Vec<f64>, SpecError> {
+    let items = v.as_array().ok_or_else(|| bad(path, "expected an array"))?;
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, x)| as_f64(x, &format!("{path}[{i}]")))
+        .collect()
+}
+
+/// Reads the result part of a point object written by [`point_json`] (the exact inverse:
+/// every float bitwise). Remote workers post their results in this form. A failed point, or an
+/// object of another shape, is an error (kind Syntax) naming the field at fault.
+pub fn point_result_from_json(v: &Value) -> Result<PointResult, SpecError> {
+    let o = as_object(v, "")?;
+    let status = match as_str(get(o, "", "status")?, "status")? {
+        "ok" => Status::Ok,
+        "diverged" => Status::Diverged {
+            period: as_usize(get(o, "", "diverged_at_period")?, "diverged_at_period")?,
+        },
+        "failed" => return Err(bad("status", "a failed point has no result")),
+        other => {
+            return Err(bad(
+                "status",
+                format!("must be \"ok\" or \"diverged\", got {other:?}"),
+            ))
+        }
+    };
+    let pc = as_object(get(o, "", "poincare")?, "poincare")?;
+    let poincare = Poincare {
+        x: float_array(get(pc, "poincare", "x")?, "poincare.x")?,
+        xdot: float_array(get(pc, "poincare", "xdot")?, "poincare.xdot")?,
+        y: float_array(get(pc, "poincare", "y")?, "poincare.y")?,
+        ydot: float_array(get(pc, "poincare", "ydot")?, "poincare.ydot")?,
+    };
+    let n = poincare.x.len();
+    if poincare.xdot.len() != n || poincare.y.len() != n || poincare.ydot.len() != n {
+        return Err(bad(
+            "poincare",
+            "x, xdot, y and ydot must have the same length",
+        ));
+    }
+    let regime = regime_from_json(get(o, "", "regime")?)?;
+    Ok(PointResult {
+        status,
+        poincare,
+        regime,
+        lle: opt_f64(get(o, "", "lle")?, "lle")?,
+        max_r: as_f64(get(o, "", "max_r")?, "max_r")?,
+        rub_fraction: as_f64(get(o, "", "rub_fraction")?, "rub_fraction")?,
+    })
+}
+
+fn regime_from_json(v: &Value) -> Result<Regime, SpecError> {
+    let o = as_object(v, "regime")?;
+    let p = "regime";
+    let kind = match as_str(get(o, p, "kind")?, "regime.kind")? {
+        "periodic" => {
+            let period = as_usize(get(o, p, "period")?, "regime.period")?;
+            if period == 0 {
+                return Err(bad("regime.period", "must be >= 1"));
+            }
+            RegimeKind::Periodic(period)
+        }
+        "quasi-periodic" => RegimeKind::QuasiPeriodic,
+        "chaotic" => RegimeKind::Chaotic,
+        "diverged" => RegimeKind::Diverged,
+        other => {
+            return Err(bad(
+                "regime.kind",
+                format!(
+                    "must be \"periodic\", \"quasi-periodic\", \"chaotic\" or \"diverged\", got {other:?}"
+                ),
+            ))
+        }
+    };
+    let best = opt_usize(get(o, p, "best_period")?, "regime.best_period")?;
+    let residual = opt_f64(get(o, p, "period_residual")?, "regime.period_residual")?;
+    let best_period = match (best, residual) {
+        (Some(b), Some(r)) => Some((b, r)),
+        (None, None) => None,
+        _ => {
+            return Err(bad(
+                "regime.best_period",
+                "best_period and period_residual must both be null or both be given",
+            ))
+        }
+    };
+    Ok(Regime {
+        kind,
+        best_period,
+        stretching: opt_f64(get(o, p, "stretching")?, "regime.stretching")?,
+        lle: opt_f64(get(o, p, "lle")?, "regime.lle")?,
+    })
+}
+
+/// Reads a `params` object written by [`params_json`] back into the exact `PointParams`
+/// (bitwise). Errors (kind Syntax) name the field at fault, as `params.alpha`.
+pub fn point_params_from_json(v: &Value) -> Result<PointParams, SpecError> {
+    let path = "params";
+    let o = as_object(v, path)?;
+    let f = |key: &str| as_f64(get(o, path, key)?, &join(path, key));
+    let u = |key: &str| as_usize(get(o, path, key)?, &join(path, key));
+    let damping = match as_str(get(o, path, "damping_scale")?, "params.damping_scale")? {
+        "paper" => DampingScale::Paper,
+        "dimensional" => DampingScale::Dimensional {
+            omega_n: f("omega_n")?,
+        },
+        other => {
+            return Err(bad(
+                "params.damping_scale",
+                format!("must be \"paper\" or \"dimensional\", got {other:?}"),
+            ))
+        }
+    };
+    let operator = match as_str(get(o, path, "operator")?, "params.operator")? {
+        "cfe-euler" => Operator::CfeEuler { order: u("order")? },
+        "gl" => Operator::Gl {
+            memory: opt_usize(get(o, path, "memory")?, "params.memory")?,
+        },
+        other => {
+            return Err(bad(
+                "params.operator",
+                format!("must be \"cfe-euler\" or \"gl\", got {other:?}"),
+            ))
+        }
+    };
+    let lyapunov = match o.get("lyapunov") {
+        None | Some(Value::Null) => None,
+        Some(l) => {
+            let lp = "params.lyapunov";
+            let lo = as_object(l, lp)?;
+            Some(LyapunovOptions {
+                d0: as_f64(get(lo, lp, "d0")?, "params.lyapunov.d0")?,
+                renormalise_every: as_usize(
+                    get(lo, lp, "renormalise_every")?,
+                    "params.lyapunov.renormalise_every",
+                )?,
+            })
+        }
+    };
+    Ok(PointParams {
+        model: Model {
+            alpha: f("alpha")?,
+            s: f("s")?,
+            beta: f("beta")?,
+            zeta: f("zeta")?,
+            kappa: f("kappa")?,
+            big_g: f("G")?,
+            f: f("f")?,
+            damping,
+        },
+        numerics: Numerics {
+            operator,
+            steps_per_period: u("steps_per_period")?,
+            discard: u("discard")?,
+            keep: u("keep")?,
+            divergence_radius: f("divergence_radius")?,
+        },
+        lyapunov,
+    })
+}
+
+// ---- CSV ---------------------------------------------------------------------------------
+
 /// The CSV header line (no newline).
+///
+/// `x` and `y` are the Poincare X and Y samples, each joined with ';'.
 pub fn csv_header() -> &'static str {
-    todo!("spec helper")
+    "index,status,s,alpha,beta,zeta,f,regime,period,lle,max_r,rub_fraction,x,y"
+}
+
+/// A float as a CSV cell: Rust's `{}` (the shortest string that reads back to the same f64);
+/// empty when missing or not finite.
+fn cell(v: Option<f64>) -> String {
+    match v {
+        Some(x) if x.is_finite() => format!("{x}"),
+        _ => String::new(),
+    }
+}
+
+fn joined(v: &[f64]) -> String {
+    v.iter()
+        .map(|&x| cell(Some(x)))
+        .collect::<Vec<_>>()
+        .join(";")
 }
 
 /// One CSV line (no newline) for a point; floats written so that they round-trip.
-pub fn csv_row(_index: usize, _p: &PointParams, _r: Option<&PointResult>) -> String {
-    todo!("spec helper")
+/// `None` is a failed point: status "failed", empty result cells.
+pub fn csv_row(index: usize, p: &PointParams, r: Option<&PointResult>) -> String {
+    let m = &p.model;
+    let mut cells = vec![
+        index.to_string(),
+        match r.map(|r| r.status) {
+            None => "failed".to_owned(),
+            Some(Status::Ok) => "ok".to_owned(),
+            Some(Status::Diverged { .. }) => "diverged".to_owned(),
+        },
+        cell(Some(m.s)),
+        cell(Some(m.alpha)),
+        cell(Some(m.beta)),
+        cell(Some(m.zeta)),
+        cell(Some(m.f)),
+    ];
+    match r {
+        None => cells.extend(std::iter::repeat_n(String::new(), 7)),
+        Some(r) => {
+            cells.push(r.regime.kind.label());
+            cells.push(match r.regime.kind {
+                RegimeKind::Periodic(p) => p.to_string(),
+                _ => String::new(),
+            });
+            cells.push(cell(r.lle));
+            cells.push(cell(Some(r.max_r)));
+            cells.push(cell(Some(r.rub_fraction)));
+            cells.push(joined(&r.poincare.x));
+            cells.push(joined(&r.poincare.y));
+        }
+    }
+    cells.join(",")
 }

@@ -1,9 +1,12 @@
 //! The job spec's serde form, validation and expansion.
 
-use rotorsweep_kernel::PointParams;
+use rotorsweep_kernel::{
+    DampingScale, LyapunovOptions, Model, Numerics, Operator, Physical, PointParams,
+    DEFAULT_FRICTION,
+};
 use serde::{Deserialize, Serialize};
 
-use crate::error::SpecError;
+use crate::error::{SpecError, SpecErrorKind};
 
 /// The default limit on points per job (API.md: 1,000,000).
 pub const DEFAULT_MAX_POINTS: usize = 1_000_000;
@@ -167,6 +170,243 @@ pub struct JobSpec {
     pub sweep: Vec<Axis>,
 }
 
+/// alpha when a spec gives none and does not sweep it.
+pub const DEFAULT_ALPHA: f64 = 0.5;
+/// s when a spec gives none and does not sweep it.
+pub const DEFAULT_S: f64 = 1.0;
+/// The largest CFE order a spec may ask for (the convergent's coefficients lose all precision
+/// long before this).
+pub const MAX_ORDER: u32 = 64;
+
+/// An axis length, or a count of points, when it is too large to represent: counts are kept in
+/// u128 so that the product of two axes never wraps.
+fn axis_len_f64(start: f64, stop: f64, step: f64) -> f64 {
+    // API.md: i = 0 ..= floor((stop - start)/step + 1e-9); the 1e-9 keeps a stop that is on the
+    // grid but lands a few ulps short of an integer quotient (0.09 / 0.0005) in the grid.
+    ((stop - start) / step + 1e-9).floor() + 1.0
+}
+
+impl AxisParam {
+    /// The parameter's name as the spec writes it: "s", "alpha", "beta", "zeta", "f".
+    pub fn name(self) -> &'static str {
+        match self {
+            AxisParam::S => "s",
+            AxisParam::Alpha => "alpha",
+            AxisParam::Beta => "beta",
+            AxisParam::Zeta => "zeta",
+            AxisParam::F => "f",
+        }
+    }
+
+    /// Sets this parameter of a model.
+    fn apply(self, model: &mut Model, value: f64) {
+        match self {
+            AxisParam::S => model.s = value,
+            AxisParam::Alpha => model.alpha = value,
+            AxisParam::Beta => model.beta = value,
+            AxisParam::Zeta => model.zeta = value,
+            AxisParam::F => model.f = value,
+        }
+    }
+}
+
+impl Axis {
+    /// A grid axis `start, start + step, ...` up to `stop` (included when on the grid).
+    pub fn grid(param: AxisParam, start: f64, stop: f64, step: f64) -> Axis {
+        Axis {
+            param,
+            start: Some(start),
+            stop: Some(stop),
+            step: Some(step),
+            values: None,
+        }
+    }
+
+    /// An axis of explicit values.
+    pub fn list(param: AxisParam, values: Vec<f64>) -> Axis {
+        Axis {
+            param,
+            start: None,
+            stop: None,
+            step: None,
+            values: Some(values),
+        }
+    }
+
+    /// The number of values, saturating at `u128::MAX` for absurd grids (a validated axis is
+    /// always small enough for usize).
+    fn len_u128(&self) -> u128 {
+        if let Some(v) = &self.values {
+            return v.len() as u128;
+        }
+        match (self.start, self.stop, self.step) {
+            (Some(a), Some(b), Some(h)) => {
+                let n = axis_len_f64(a, b, h);
+                if n.is_nan() || n < 1.0 {
+                    0
+                } else if n >= u128::MAX as f64 {
+                    u128::MAX
+                } else {
+                    n as u128
+                }
+            }
+            _ => 0,
+        }
+    }
+
+    /// The grid length as f64 (may be huge or not finite before validation), or the list length.
+    pub(crate) fn len_for_check(&self) -> f64 {
+        match (&self.values, self.start, self.stop, self.step) {
+            (Some(v), ..) => v.len() as f64,
+            (None, Some(a), Some(b), Some(h)) => axis_len_f64(a, b, h),
+            _ => 0.0,
+        }
+    }
+
+    /// The number of values of the axis (0 for an axis that is neither a grid nor a list).
+    pub fn len(&self) -> usize {
+        usize::try_from(self.len_u128()).unwrap_or(usize::MAX)
+    }
+
+    /// True when the axis has no value (never, once validated).
+    pub fn is_empty(&self) -> bool {
+        self.len_u128() == 0
+    }
+
+    /// Value `i` of the axis: `values[i]`, or `start + i * step` (computed, not accumulated, so
+    /// that no rounding builds up along the grid).
+    pub fn value(&self, i: usize) -> f64 {
+        match &self.values {
+            Some(v) => v[i],
+            None => {
+                let (start, step) = (
+                    self.start.expect("a grid axis has a start"),
+                    self.step.expect("a grid axis has a step"),
+                );
+                start + i as f64 * step
+            }
+        }
+    }
+}
+
+impl PhysicalSpec {
+    /// The physical set, with the paper's value for every field not given.
+    pub fn resolve(&self) -> Physical {
+        let p = Physical::PAPER;
+        Physical {
+            m: self.M.unwrap_or(p.m),
+            k: self.k.unwrap_or(p.k),
+            kc: self.kc.unwrap_or(p.kc),
+            c: self.c.unwrap_or(p.c),
+            delta: self.delta.unwrap_or(p.delta),
+            e_m: self.e_M.unwrap_or(p.e_m),
+            g: self.g.unwrap_or(p.g),
+        }
+    }
+
+    fn merged_over(self, base: PhysicalSpec) -> PhysicalSpec {
+        PhysicalSpec {
+            M: self.M.or(base.M),
+            k: self.k.or(base.k),
+            kc: self.kc.or(base.kc),
+            c: self.c.or(base.c),
+            delta: self.delta.or(base.delta),
+            e_M: self.e_M.or(base.e_M),
+            g: self.g.or(base.g),
+        }
+    }
+}
+
+impl ModelSpec {
+    /// The model before the sweep axes apply: defaults (Physical::PAPER-derived zeta, beta,
+    /// kappa, G in full precision; alpha 0.5, s 1.0, f = DEFAULT_FRICTION, paper damping scale)
+    /// overridden by the fields given.
+    pub fn resolve(&self) -> Model {
+        let physical = self.physical.clone().unwrap_or_default().resolve();
+        Model {
+            alpha: self.alpha.unwrap_or(DEFAULT_ALPHA),
+            s: self.s.unwrap_or(DEFAULT_S),
+            beta: self.beta.unwrap_or_else(|| physical.beta()),
+            zeta: self.zeta.unwrap_or_else(|| physical.zeta()),
+            kappa: self.kappa.unwrap_or_else(|| physical.kappa()),
+            big_g: self.G.unwrap_or_else(|| physical.big_g()),
+            f: self.f.unwrap_or(DEFAULT_FRICTION),
+            damping: match self.damping_scale.as_deref() {
+                Some("dimensional") => DampingScale::Dimensional {
+                    omega_n: physical.omega_n(),
+                },
+                _ => DampingScale::Paper,
+            },
+        }
+    }
+
+    fn merged_over(self, base: ModelSpec) -> ModelSpec {
+        let physical = match (self.physical, base.physical) {
+            (Some(u), Some(b)) => Some(u.merged_over(b)),
+            (u, b) => u.or(b),
+        };
+        ModelSpec {
+            physical,
+            alpha: self.alpha.or(base.alpha),
+            s: self.s.or(base.s),
+            beta: self.beta.or(base.beta),
+            zeta: self.zeta.or(base.zeta),
+            kappa: self.kappa.or(base.kappa),
+            G: self.G.or(base.G),
+            f: self.f.or(base.f),
+            damping_scale: self.damping_scale.or(base.damping_scale),
+        }
+    }
+}
+
+impl NumericsSpec {
+    /// The numerics: Numerics::PAPER overridden by the fields given.
+    pub fn resolve(&self) -> Numerics {
+        let d = Numerics::PAPER;
+        let default_order = match d.operator {
+            Operator::CfeEuler { order } => order,
+            Operator::Gl { .. } => 10,
+        };
+        Numerics {
+            operator: match self.operator.as_deref() {
+                Some("gl") => Operator::Gl {
+                    memory: self.memory.map(|m| m as usize),
+                },
+                _ => Operator::CfeEuler {
+                    order: self.order.map_or(default_order, |n| n as usize),
+                },
+            },
+            steps_per_period: self
+                .steps_per_period
+                .map_or(d.steps_per_period, |n| n as usize),
+            discard: self.discard.map_or(d.discard, |n| n as usize),
+            keep: self.keep.map_or(d.keep, |n| n as usize),
+            divergence_radius: self.divergence_radius.unwrap_or(d.divergence_radius),
+        }
+    }
+
+    fn merged_over(self, base: NumericsSpec) -> NumericsSpec {
+        NumericsSpec {
+            operator: self.operator.or(base.operator),
+            order: self.order.or(base.order),
+            memory: self.memory.or(base.memory),
+            steps_per_period: self.steps_per_period.or(base.steps_per_period),
+            discard: self.discard.or(base.discard),
+            keep: self.keep.or(base.keep),
+            divergence_radius: self.divergence_radius.or(base.divergence_radius),
+        }
+    }
+}
+
+impl OutputsSpec {
+    /// The Lyapunov options of every point: `Some(default)` when `lyapunov` is true.
+    pub fn resolve(&self) -> Option<LyapunovOptions> {
+        self.lyapunov
+            .unwrap_or(false)
+            .then(LyapunovOptions::default)
+    }
+}
+
 impl JobSpec {
     /// Parses and validates a spec from JSON with the default point limit.
     pub fn parse(json: &str) -> Result<JobSpec, SpecError> {
@@ -174,24 +414,104 @@ impl JobSpec {
     }
 
     /// Parses and validates a spec from JSON; more than `max_points` points is an error.
-    pub fn parse_with_limit(_json: &str, _max_points: usize) -> Result<JobSpec, SpecError> {
-        todo!("spec helper")
+    pub fn parse_with_limit(json: &str, max_points: usize) -> Result<JobSpec, SpecError> {
+        crate::diagnose::from_json(json)?.validate(max_points)
     }
 
     /// Validates an already-deserialised spec (resolving its preset).
-    pub fn validate(self, _max_points: usize) -> Result<JobSpec, SpecError> {
-        todo!("spec helper")
+    ///
+    /// The preset's fields are the defaults and the spec's own fields override them, field by
+    /// field (inside `model`, `model.physical`, `numerics` and `outputs`); a non-empty `sweep`
+    /// replaces the preset's sweep as a whole. The result keeps the preset's name in `preset`
+    /// and is a fixed point: validating it again gives the same spec.
+    pub fn validate(self, max_points: usize) -> Result<JobSpec, SpecError> {
+        let spec = self.resolve_preset()?;
+        crate::check::check(&spec, max_points)?;
+        Ok(spec)
+    }
+
+    fn resolve_preset(self) -> Result<JobSpec, SpecError> {
+        let Some(name) = self.preset.clone() else {
+            return Ok(self);
+        };
+        let Some(base) = crate::presets::preset(&name) else {
+            return Err(SpecError::new(
+                SpecErrorKind::UnknownPreset,
+                Some("preset"),
+                format!(
+                    "unknown preset `{name}`; known presets: {}",
+                    crate::presets::PRESET_NAMES.join(", ")
+                ),
+            ));
+        };
+        Ok(JobSpec {
+            name: self.name.or(base.name),
+            preset: Some(name),
+            model: self.model.merged_over(base.model),
+            numerics: self.numerics.merged_over(base.numerics),
+            outputs: OutputsSpec {
+                lyapunov: self.outputs.lyapunov.or(base.outputs.lyapunov),
+            },
+            sweep: if self.sweep.is_empty() {
+                base.sweep
+            } else {
+                self.sweep
+            },
+        })
+    }
+
+    /// The number of points as u128 (the product of the axes' lengths; never wraps).
+    pub(crate) fn point_count_u128(&self) -> u128 {
+        self.sweep
+            .iter()
+            .try_fold(1u128, |acc, a| acc.checked_mul(a.len_u128()))
+            .unwrap_or(u128::MAX)
     }
 
     /// Number of points (product of the axes' lengths).
     pub fn point_count(&self) -> usize {
-        todo!("spec helper")
+        if self.sweep.is_empty() {
+            return 0;
+        }
+        usize::try_from(self.point_count_u128()).unwrap_or(usize::MAX)
+    }
+
+    /// Calls `visit(axis, i)` with the index along each axis of point `index` (row-major: the
+    /// first axis outermost, the last varying fastest), last axis first. Allocates nothing.
+    fn for_each_axis_index<'a>(&'a self, index: usize, mut visit: impl FnMut(&'a Axis, usize)) {
+        let count = self.point_count();
+        assert!(
+            index < count,
+            "point index {index} out of range (the spec has {count} points)"
+        );
+        let mut rest = index;
+        for axis in self.sweep.iter().rev() {
+            let n = axis.len();
+            visit(axis, rest % n);
+            rest /= n;
+        }
+    }
+
+    /// The swept parameters' values at point `index`, one per axis, in axis order.
+    /// Panics if `index >= point_count()`.
+    pub fn axis_values(&self, index: usize) -> Vec<(AxisParam, f64)> {
+        let mut out = Vec::with_capacity(self.sweep.len());
+        self.for_each_axis_index(index, |a, i| out.push((a.param, a.value(i))));
+        out.reverse();
+        out
     }
 
     /// The parameters of point `index` (first axis outermost), computed directly.
     /// Panics if `index >= point_count()`.
-    pub fn point(&self, _index: usize) -> PointParams {
-        todo!("spec helper")
+    pub fn point(&self, index: usize) -> PointParams {
+        let mut model = self.model.resolve();
+        // The axes sweep distinct parameters, so the order they are applied in does not matter.
+        self.for_each_axis_index(index, |a, i| a.param.apply(&mut model, a.value(i)));
+        PointParams {
+            model,
+            numerics: self.numerics.resolve(),
+            lyapunov: self.outputs.resolve(),
+        }
     }
 
     /// Every point in index order.
