@@ -1,15 +1,53 @@
 //! SQLite persistence of rotorsweep (ARCHITECTURE.md): users and API tokens, jobs, points, and
 //! the queue of points leased to workers.
 //!
+//! The main type is [`Store`], opened with [`Store::open`] (creating and migrating the file).
+//!
+//! - Users: [`Store::add_user`] returns a [`User`] and its API token (`rs_` + 64 hex digits;
+//!   only its SHA-256 is stored), [`Store::authenticate`] maps a token back to its user.
+//! - Jobs: [`Store::create_job`] stores a validated [`JobSpec`] with all its points queued;
+//!   [`Store::job`] / [`Store::list_jobs`] give [`JobInfo`] (state and [`Progress`] come from
+//!   counters in the job row, never from counting points); [`Store::change_job`] applies a
+//!   [`JobAction`]; [`Store::retry_failed`], [`Store::delete_job`].
+//! - Results: [`Store::points`] pages through finished points ([`StoredPoint`]),
+//!   [`Store::stream_points`] streams them all with flat memory.
+//! - The queue: [`Store::lease`] hands out a [`Lease`] (a batch of points of one job, chosen
+//!   round robin between users, fenced by a new token), [`Store::complete`] stores
+//!   [`PointOutcome`]s if the lease still holds, [`Store::renew`], [`Store::release`],
+//!   [`Store::requeue_expired`], [`Store::release_workers`].
+//!
+//! # Concurrency
+//!
+//! All writes go through one connection (a pool of one) and start with `BEGIN IMMEDIATE`, so a
+//! write transaction takes SQLite's write lock at its start instead of failing with
+//! `SQLITE_BUSY` when a read inside it upgrades. Reads use a separate pool of read-only
+//! connections; in WAL mode they never wait for the writer. Other processes on the same file
+//! (`rotorsweep user add` while the server runs) wait up to the 5 s busy timeout.
+//!
+//! # Bitwise results
+//!
+//! A [`PointResult`] comes back from the store bitwise as it was computed: the Poincare arrays
+//! are little-endian f64 BLOBs, the scalars REAL columns ([`codec`]).
+//!
 //! CONTRACT (the server and worker crates are written against these signatures; keep them,
-//! add to them freely):
+//! add to them freely).
 #![deny(missing_docs)]
 
-use std::path::Path;
-use std::sync::Arc;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
 
 use rotorsweep_kernel::PointResult;
 use rotorsweep_spec::JobSpec;
+use sqlx::SqlitePool;
+
+pub mod codec;
+mod db;
+mod jobs;
+mod queue;
+mod users;
+
+pub use codec::results_bitwise_eq;
+pub use users::{token_hash, TOKEN_PREFIX};
 
 /// A store error.
 #[derive(Debug, thiserror::Error)]
@@ -27,6 +65,18 @@ pub enum StoreError {
     /// A migration fault.
     #[error("migration: {0}")]
     Migrate(#[from] sqlx::migrate::MigrateError),
+    /// Stored data that cannot be read back (a damaged or foreign database).
+    #[error("corrupt: {0}")]
+    Corrupt(String),
+    /// A file system fault while opening (creating the database's directory).
+    #[error("io: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+impl From<codec::CodecError> for StoreError {
+    fn from(e: codec::CodecError) -> Self {
+        StoreError::Corrupt(e.0)
+    }
 }
 
 /// A user.
@@ -151,6 +201,9 @@ pub struct StoredPoint {
 }
 
 /// What is stored for a point.
+// Not boxed: the size is a few words next to the Poincare vectors it owns, and the variant
+// shapes are the contract the server matches on.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum StoredOutcome {
     /// A result (ok or diverged), bitwise as computed, with the compute time.
@@ -176,6 +229,8 @@ pub struct Lease {
 }
 
 /// What a worker reports for one leased point.
+// Not boxed, as `StoredOutcome`.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum PointOutcome {
     /// Computed (ok or diverged), with its compute time.
@@ -197,111 +252,35 @@ pub struct QueueMetrics {
     pub failed: u64,
 }
 
-/// The store: one writer connection, a pool of readers.
+/// The store: one writer connection, a pool of readers. Cheap to clone (clones share the
+/// connections); [`Store::set_max_attempts`] applies to the clone it is called on.
 #[derive(Clone, Debug)]
 pub struct Store {
-    _private: (),
+    inner: Arc<Inner>,
+    max_attempts: u32,
 }
 
-#[allow(unused_variables, missing_docs)]
-impl Store {
-    /// Opens (creating and migrating if new) the database at `path`: WAL, synchronous NORMAL,
-    /// busy timeout, foreign keys.
-    pub async fn open(path: &Path) -> Result<Store, StoreError> {
-        todo!()
-    }
-    /// Retries before a point is failed (default 3).
-    pub fn set_max_attempts(&mut self, n: u32) {
-        todo!()
-    }
-    /// Creates a user; returns it with its new API token (only the hash is stored).
-    pub async fn add_user(&self, name: &str, admin: bool) -> Result<(User, String), StoreError> {
-        todo!()
-    }
-    /// The user a token belongs to.
-    pub async fn authenticate(&self, token: &str) -> Result<Option<User>, StoreError> {
-        todo!()
-    }
-    /// Creates a job with every point of `spec` queued (the spec must be validated).
-    pub async fn create_job(&self, owner: &User, spec: &JobSpec) -> Result<JobInfo, StoreError> {
-        todo!()
-    }
-    pub async fn job(&self, id: i64) -> Result<JobInfo, StoreError> {
-        todo!()
-    }
-    pub async fn job_spec(&self, id: i64) -> Result<Arc<JobSpec>, StoreError> {
-        todo!()
-    }
-    /// Newest first.
-    pub async fn list_jobs(&self, filter: &JobFilter) -> Result<Vec<JobInfo>, StoreError> {
-        todo!()
-    }
-    pub async fn change_job(&self, id: i64, action: JobAction) -> Result<JobInfo, StoreError> {
-        todo!()
-    }
-    /// Re-queues failed points (resetting attempts); returns how many. 409 if none failed.
-    pub async fn retry_failed(&self, id: i64) -> Result<JobInfo, StoreError> {
-        todo!()
-    }
-    /// Deletes a job and its points.
-    pub async fn delete_job(&self, id: i64) -> Result<(), StoreError> {
-        todo!()
-    }
-    /// Finished points (result or failed) with index >= offset, in index order, at most
-    /// `limit`; and the offset to ask for next (None when no finished point is beyond).
-    pub async fn points(
-        &self,
-        job_id: i64,
-        offset: u64,
-        limit: u64,
-    ) -> Result<(Vec<StoredPoint>, Option<u64>), StoreError> {
-        todo!()
-    }
-    /// One point, if it has finished.
-    pub async fn point(&self, job_id: i64, index: u64) -> Result<Option<StoredPoint>, StoreError> {
-        todo!()
-    }
-    /// Leases up to `max` queued points of one job, chosen round robin between users with
-    /// queued work (oldest job first within a user), for `lease_seconds`. None: no work.
-    pub async fn lease(
-        &self,
-        worker: &str,
-        max: usize,
-        lease_seconds: u64,
-    ) -> Result<Option<Lease>, StoreError> {
-        todo!()
-    }
-    /// Extends a lease; false if the token no longer holds (expired and re-leased).
-    pub async fn renew(&self, lease: &Lease, lease_seconds: u64) -> Result<bool, StoreError> {
-        todo!()
-    }
-    /// Stores outcomes of leased points in one write transaction, fenced by the token; points
-    /// whose lease no longer holds are skipped. Returns how many were stored.
-    pub async fn complete(
-        &self,
-        lease: &Lease,
-        outcomes: &[(u64, PointOutcome)],
-    ) -> Result<usize, StoreError> {
-        todo!()
-    }
-    /// Returns a lease's unfinished points to the queue (no attempt counted).
-    pub async fn release(&self, lease: &Lease) -> Result<(), StoreError> {
-        todo!()
-    }
-    /// Returns every expired lease's points to the queue; returns how many points.
-    pub async fn requeue_expired(&self) -> Result<u64, StoreError> {
-        todo!()
-    }
-    /// Returns to the queue every point leased by a worker whose name starts with `prefix`
-    /// (the server's in-process workers after a crash), without waiting for expiry.
-    pub async fn release_workers(&self, prefix: &str) -> Result<u64, StoreError> {
-        todo!()
-    }
-    pub async fn metrics(&self) -> Result<QueueMetrics, StoreError> {
-        todo!()
-    }
-    /// Runs `PRAGMA integrity_check`; Ok(true) when "ok".
-    pub async fn integrity_check(&self) -> Result<bool, StoreError> {
-        todo!()
+struct Inner {
+    /// max_connections 1: the one writer.
+    write: SqlitePool,
+    /// Read-only connections.
+    read: SqlitePool,
+    /// Parsed specs by job id (a spec never changes once stored).
+    specs: Mutex<HashMap<i64, Arc<JobSpec>>>,
+}
+
+impl std::fmt::Debug for Inner {
+    // Not the cached specs: a 250,000-point job's spec would fill a log line.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Inner")
+            .field("write", &self.write)
+            .field("read", &self.read)
+            .finish_non_exhaustive()
     }
 }
+
+/// Retries before a point is failed, unless [`Store::set_max_attempts`] says otherwise.
+pub const DEFAULT_MAX_ATTEMPTS: u32 = 3;
+
+/// Points per page of [`Store::stream_points`].
+pub const STREAM_PAGE: u64 = 1000;

@@ -1,0 +1,155 @@
+//! Opening the database: pragmas, the writer and reader pools, migrations.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
+use sqlx::{Sqlite, Transaction};
+
+use crate::{Inner, Store, StoreError, DEFAULT_MAX_ATTEMPTS};
+
+/// How long a connection waits for another process's write lock.
+pub(crate) const BUSY_TIMEOUT: Duration = Duration::from_secs(5);
+
+/// Reader connections.
+const READERS: u32 = 4;
+
+/// The current time as RFC 3339 UTC text with milliseconds, in SQL.
+pub(crate) const NOW_SQL: &str = "strftime('%Y-%m-%dT%H:%M:%fZ', 'now')";
+
+/// Unix time in milliseconds (lease expiry).
+pub(crate) fn now_ms() -> i64 {
+    let d = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap_or_default();
+    i64::try_from(d.as_millis()).unwrap_or(i64::MAX)
+}
+
+static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("../../migrations");
+
+impl Store {
+    /// Opens (creating and migrating if new) the database at `path`: WAL, synchronous NORMAL,
+    /// busy timeout, foreign keys. Missing parent directories are created.
+    pub async fn open(path: &Path) -> Result<Store, StoreError> {
+        if let Some(parent) = path.parent() {
+            if !parent.as_os_str().is_empty() {
+                std::fs::create_dir_all(parent)?;
+            }
+        }
+        let base = SqliteConnectOptions::new()
+            .filename(path)
+            .busy_timeout(BUSY_TIMEOUT)
+            .foreign_keys(true)
+            .synchronous(SqliteSynchronous::Normal);
+        // The writer stays open for the store's life: it owns the WAL, and read-only
+        // connections need the WAL's shared memory to exist.
+        let write = SqlitePoolOptions::new()
+            .max_connections(1)
+            .min_connections(1)
+            .idle_timeout(None)
+            .max_lifetime(None)
+            .connect_with(
+                base.clone()
+                    .create_if_missing(true)
+                    .journal_mode(SqliteJournalMode::Wal),
+            )
+            .await?;
+        MIGRATOR.run(&write).await?;
+        let read = SqlitePoolOptions::new()
+            .max_connections(READERS)
+            .connect_with(base.read_only(true))
+            .await?;
+        Ok(Store {
+            inner: Arc::new(Inner {
+                write,
+                read,
+                specs: Mutex::new(HashMap::new()),
+            }),
+            max_attempts: DEFAULT_MAX_ATTEMPTS,
+        })
+    }
+
+    /// Runs the embedded migrations again (a no-op when the database is current; `open`
+    /// already runs them).
+    pub async fn migrate(&self) -> Result<(), StoreError> {
+        MIGRATOR.run(&self.inner.write).await?;
+        Ok(())
+    }
+
+    /// The versions of the migrations applied to this database, ascending.
+    pub async fn applied_migrations(&self) -> Result<Vec<i64>, StoreError> {
+        let v: Vec<i64> = sqlx::query_scalar(
+            "SELECT version FROM _sqlx_migrations WHERE success ORDER BY version",
+        )
+        .fetch_all(&self.inner.read)
+        .await?;
+        Ok(v)
+    }
+
+    /// Retries before a point is failed (default 3). Applies to this handle (and clones made
+    /// from it afterwards).
+    pub fn set_max_attempts(&mut self, n: u32) {
+        self.max_attempts = n.max(1);
+    }
+
+    /// The current retry limit.
+    pub fn max_attempts(&self) -> u32 {
+        self.max_attempts
+    }
+
+    /// Closes the connections (checkpointing the WAL). Other clones fail afterwards.
+    pub async fn close(&self) {
+        self.inner.read.close().await;
+        self.inner.write.close().await;
+    }
+
+    /// Runs `PRAGMA integrity_check`; Ok(true) when "ok".
+    pub async fn integrity_check(&self) -> Result<bool, StoreError> {
+        let rows: Vec<String> = sqlx::query_scalar("PRAGMA integrity_check")
+            .fetch_all(&self.inner.read)
+            .await?;
+        Ok(rows.len() == 1 && rows[0] == "ok")
+    }
+
+    /// A write transaction: the one writer connection, `BEGIN IMMEDIATE`.
+    pub(crate) async fn begin_write(&self) -> Result<Transaction<'static, Sqlite>, StoreError> {
+        Ok(self.inner.write.begin_with("BEGIN IMMEDIATE").await?)
+    }
+
+    pub(crate) fn read_pool(&self) -> &sqlx::SqlitePool {
+        &self.inner.read
+    }
+
+    pub(crate) fn cached_spec(&self, job_id: i64) -> Option<Arc<rotorsweep_spec::JobSpec>> {
+        self.inner
+            .specs
+            .lock()
+            .expect("spec cache lock")
+            .get(&job_id)
+            .cloned()
+    }
+
+    pub(crate) fn cache_spec(&self, job_id: i64, spec: Arc<rotorsweep_spec::JobSpec>) {
+        self.inner
+            .specs
+            .lock()
+            .expect("spec cache lock")
+            .insert(job_id, spec);
+    }
+
+    pub(crate) fn forget_spec(&self, job_id: i64) {
+        self.inner
+            .specs
+            .lock()
+            .expect("spec cache lock")
+            .remove(&job_id);
+    }
+}
+
+/// Parses a stored spec (validated when it was stored, so no point limit applies now).
+pub(crate) fn parse_spec(json: &str) -> Result<rotorsweep_spec::JobSpec, StoreError> {
+    rotorsweep_spec::JobSpec::parse_with_limit(json, usize::MAX)
+        .map_err(|e| StoreError::Corrupt(format!("stored spec: {e}")))
+}

@@ -1,0 +1,474 @@
+//! Jobs: creation, reading, state changes, results.
+
+use std::sync::Arc;
+
+use futures_util::Stream;
+use rotorsweep_spec::JobSpec;
+use sqlx::sqlite::SqliteRow;
+use sqlx::{Row, SqliteConnection};
+
+use crate::codec::{ResultColumns, StoredF64};
+use crate::db::{parse_spec, NOW_SQL};
+use crate::{
+    JobAction, JobFilter, JobInfo, JobState, Progress, QueueMetrics, Store, StoreError,
+    StoredOutcome, StoredPoint, User, STREAM_PAGE,
+};
+
+/// The derived job state, in SQL over a `jobs` row aliased `j`: the paused / cancelled flag
+/// wins; else done when nothing is queued or running; running when any point has started.
+pub(crate) const STATE_SQL: &str = "(CASE WHEN j.flag IS NOT NULL THEN j.flag \
+     WHEN j.queued + j.running = 0 THEN 'done' \
+     WHEN j.done + j.failed + j.running > 0 THEN 'running' ELSE 'queued' END)";
+
+fn job_select() -> String {
+    format!(
+        "SELECT j.id, j.name, u.name AS owner, j.owner_id, {STATE_SQL} AS state, j.total, j.done, \
+         j.failed, j.running, j.queued, j.created_at, j.updated_at \
+         FROM jobs j JOIN users u ON u.id = j.owner_id"
+    )
+}
+
+fn count(row: &SqliteRow, col: &str) -> Result<u64, StoreError> {
+    let v: i64 = row.try_get(col)?;
+    u64::try_from(v).map_err(|_| StoreError::Corrupt(format!("negative {col} counter: {v}")))
+}
+
+fn job_from_row(row: &SqliteRow) -> Result<JobInfo, StoreError> {
+    let state: String = row.try_get("state")?;
+    Ok(JobInfo {
+        id: row.try_get("id")?,
+        name: row.try_get("name")?,
+        owner: row.try_get("owner")?,
+        owner_id: row.try_get("owner_id")?,
+        state: JobState::parse(&state)
+            .ok_or_else(|| StoreError::Corrupt(format!("job state {state:?}")))?,
+        progress: Progress {
+            total: count(row, "total")?,
+            done: count(row, "done")?,
+            failed: count(row, "failed")?,
+            running: count(row, "running")?,
+            queued: count(row, "queued")?,
+        },
+        created_at: row.try_get("created_at")?,
+        updated_at: row.try_get("updated_at")?,
+    })
+}
+
+/// The job, read on `conn` (a reader, or the writer inside a transaction).
+pub(crate) async fn job_on(conn: &mut SqliteConnection, id: i64) -> Result<JobInfo, StoreError> {
+    let row = sqlx::query(&format!("{} WHERE j.id = ?", job_select()))
+        .bind(id)
+        .fetch_optional(conn)
+        .await?;
+    match row {
+        Some(row) => job_from_row(&row),
+        None => Err(StoreError::NotFound),
+    }
+}
+
+/// Changes of a job's counters, applied with its `updated_at`.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Delta {
+    pub queued: i64,
+    pub running: i64,
+    pub done: i64,
+    pub failed: i64,
+}
+
+impl Delta {
+    pub(crate) fn is_zero(&self) -> bool {
+        self.queued == 0 && self.running == 0 && self.done == 0 && self.failed == 0
+    }
+}
+
+/// Applies `d` to the job's counters (inside the transaction that changed the points).
+pub(crate) async fn bump(
+    conn: &mut SqliteConnection,
+    job_id: i64,
+    d: Delta,
+) -> Result<(), StoreError> {
+    if d.is_zero() {
+        return Ok(());
+    }
+    sqlx::query(&format!(
+        "UPDATE jobs SET queued = queued + ?, running = running + ?, done = done + ?, \
+         failed = failed + ?, updated_at = {NOW_SQL} WHERE id = ?"
+    ))
+    .bind(d.queued)
+    .bind(d.running)
+    .bind(d.done)
+    .bind(d.failed)
+    .bind(job_id)
+    .execute(conn)
+    .await?;
+    Ok(())
+}
+
+/// The columns of a stored point, in the order [`point_from_row`] reads them.
+const POINT_COLUMNS: &str = "idx, state, error, status, diverged_period, regime_kind, \
+     regime_period, best_period, best_residual, stretching, regime_lle, lle, max_r, rub_fraction, \
+     compute_ns, poincare_rows, poincare";
+
+fn opt_f64(row: &SqliteRow, col: &str) -> Result<Option<f64>, StoreError> {
+    Ok(row.try_get::<Option<StoredF64>, _>(col)?.map(|v| v.0))
+}
+
+fn req_f64(row: &SqliteRow, col: &str, index: u64) -> Result<f64, StoreError> {
+    opt_f64(row, col)?.ok_or_else(|| StoreError::Corrupt(format!("point {index}: no {col}")))
+}
+
+fn point_from_row(row: &SqliteRow) -> Result<StoredPoint, StoreError> {
+    let idx: i64 = row.try_get("idx")?;
+    let index =
+        u64::try_from(idx).map_err(|_| StoreError::Corrupt(format!("point index {idx}")))?;
+    let state: String = row.try_get("state")?;
+    let outcome = match state.as_str() {
+        "failed" => StoredOutcome::Failed(
+            row.try_get::<Option<String>, _>("error")?
+                .unwrap_or_default(),
+        ),
+        "done" => {
+            let status: Option<String> = row.try_get("status")?;
+            let kind: Option<String> = row.try_get("regime_kind")?;
+            let cols = ResultColumns {
+                status: ResultColumns::static_status(status.as_deref().unwrap_or("")),
+                diverged_period: row.try_get("diverged_period")?,
+                regime_kind: ResultColumns::static_kind(kind.as_deref().unwrap_or("")),
+                regime_period: row.try_get("regime_period")?,
+                best_period: row.try_get("best_period")?,
+                best_residual: opt_f64(row, "best_residual")?,
+                stretching: opt_f64(row, "stretching")?,
+                regime_lle: opt_f64(row, "regime_lle")?,
+                lle: opt_f64(row, "lle")?,
+                max_r: req_f64(row, "max_r", index)?,
+                rub_fraction: req_f64(row, "rub_fraction", index)?,
+                compute_ns: row.try_get::<Option<i64>, _>("compute_ns")?.unwrap_or(0),
+                poincare_rows: row.try_get::<Option<i64>, _>("poincare_rows")?.unwrap_or(0),
+                poincare: row
+                    .try_get::<Option<Vec<u8>>, _>("poincare")?
+                    .unwrap_or_default(),
+            };
+            let (r, t) = cols
+                .into_result()
+                .map_err(|e| StoreError::Corrupt(format!("point {index}: {}", e.0)))?;
+            StoredOutcome::Result(r, t)
+        }
+        other => {
+            return Err(StoreError::Corrupt(format!(
+                "point {index} read as finished in state {other:?}"
+            )))
+        }
+    };
+    Ok(StoredPoint { index, outcome })
+}
+
+fn to_i64(v: u64) -> i64 {
+    i64::try_from(v).unwrap_or(i64::MAX)
+}
+
+async fn job_exists(conn: &mut SqliteConnection, id: i64) -> Result<(), StoreError> {
+    let found: Option<i64> = sqlx::query_scalar("SELECT id FROM jobs WHERE id = ?")
+        .bind(id)
+        .fetch_optional(conn)
+        .await?;
+    found.map(|_| ()).ok_or(StoreError::NotFound)
+}
+
+impl Store {
+    /// Creates a job with every point of `spec` queued (the spec must be validated). The
+    /// points are generated inside SQLite (a recursive series) in the same transaction.
+    pub async fn create_job(&self, owner: &User, spec: &JobSpec) -> Result<JobInfo, StoreError> {
+        let total = to_i64(spec.point_count() as u64);
+        let json = spec.to_json();
+        let mut tx = self.begin_write().await?;
+        let id: i64 = sqlx::query_scalar(&format!(
+            "INSERT INTO jobs (owner_id, name, spec_json, total, queued, created_at, updated_at) \
+             VALUES (?, ?, ?, ?, ?, {NOW_SQL}, {NOW_SQL}) RETURNING id"
+        ))
+        .bind(owner.id)
+        .bind(spec.name.as_deref())
+        .bind(&json)
+        .bind(total)
+        .bind(total)
+        .fetch_one(&mut *tx)
+        .await
+        .map_err(|e| match &e {
+            sqlx::Error::Database(d) if d.is_foreign_key_violation() => StoreError::NotFound,
+            _ => StoreError::Database(e),
+        })?;
+        sqlx::query(
+            "INSERT INTO points (job_id, idx) \
+             WITH RECURSIVE series(i) AS (SELECT 0 WHERE ?2 > 0 \
+                 UNION ALL SELECT i + 1 FROM series WHERE i + 1 < ?2) \
+             SELECT ?1, i FROM series",
+        )
+        .bind(id)
+        .bind(total)
+        .execute(&mut *tx)
+        .await?;
+        let info = job_on(&mut tx, id).await?;
+        tx.commit().await?;
+        self.cache_spec(id, Arc::new(spec.clone()));
+        Ok(info)
+    }
+
+    /// The job with this id.
+    pub async fn job(&self, id: i64) -> Result<JobInfo, StoreError> {
+        let mut conn = self.read_pool().acquire().await?;
+        job_on(&mut conn, id).await
+    }
+
+    /// The job's spec (parsed once, then cached).
+    pub async fn job_spec(&self, id: i64) -> Result<Arc<JobSpec>, StoreError> {
+        if let Some(spec) = self.cached_spec(id) {
+            return Ok(spec);
+        }
+        let json: Option<String> = sqlx::query_scalar("SELECT spec_json FROM jobs WHERE id = ?")
+            .bind(id)
+            .fetch_optional(self.read_pool())
+            .await?;
+        let spec = Arc::new(parse_spec(&json.ok_or(StoreError::NotFound)?)?);
+        self.cache_spec(id, spec.clone());
+        Ok(spec)
+    }
+
+    /// The stored JSON text of the job's spec.
+    pub async fn job_spec_json(&self, id: i64) -> Result<String, StoreError> {
+        let json: Option<String> = sqlx::query_scalar("SELECT spec_json FROM jobs WHERE id = ?")
+            .bind(id)
+            .fetch_optional(self.read_pool())
+            .await?;
+        json.ok_or(StoreError::NotFound)
+    }
+
+    /// Newest first.
+    pub async fn list_jobs(&self, filter: &JobFilter) -> Result<Vec<JobInfo>, StoreError> {
+        let rows = sqlx::query(&format!(
+            "{} WHERE (?1 IS NULL OR {STATE_SQL} = ?1) AND (?2 IS NULL OR u.name = ?2) \
+             ORDER BY j.id DESC LIMIT ?3 OFFSET ?4",
+            job_select()
+        ))
+        .bind(filter.state.map(|s| s.as_str()))
+        .bind(filter.owner.as_deref())
+        .bind(to_i64(filter.limit.unwrap_or(100)))
+        .bind(to_i64(filter.offset.unwrap_or(0)))
+        .fetch_all(self.read_pool())
+        .await?;
+        rows.iter().map(job_from_row).collect()
+    }
+
+    /// Applies a state change (API.md: 409 when the job's state does not allow it).
+    pub async fn change_job(&self, id: i64, action: JobAction) -> Result<JobInfo, StoreError> {
+        let mut tx = self.begin_write().await?;
+        let info = job_on(&mut tx, id).await?;
+        use JobState::*;
+        let flag = match (action, info.state) {
+            (JobAction::Pause, Queued | Running) => Some("paused"),
+            (JobAction::Resume, Paused) => None,
+            (JobAction::Cancel, Queued | Running | Paused) => Some("cancelled"),
+            (action, state) => {
+                return Err(StoreError::Conflict(format!(
+                    "cannot {} a {} job",
+                    match action {
+                        JobAction::Pause => "pause",
+                        JobAction::Resume => "resume",
+                        JobAction::Cancel => "cancel",
+                    },
+                    state.as_str()
+                )))
+            }
+        };
+        sqlx::query(&format!(
+            "UPDATE jobs SET flag = ?, updated_at = {NOW_SQL} WHERE id = ?"
+        ))
+        .bind(flag)
+        .bind(id)
+        .execute(&mut *tx)
+        .await?;
+        let info = job_on(&mut tx, id).await?;
+        tx.commit().await?;
+        Ok(info)
+    }
+
+    /// Re-queues failed points (resetting attempts). 409 if none failed or the job is
+    /// cancelled.
+    pub async fn retry_failed(&self, id: i64) -> Result<JobInfo, StoreError> {
+        let mut tx = self.begin_write().await?;
+        let info = job_on(&mut tx, id).await?;
+        if info.state == JobState::Cancelled {
+            return Err(StoreError::Conflict("cannot retry a cancelled job".into()));
+        }
+        if info.progress.failed == 0 {
+            return Err(StoreError::Conflict("no failed point to retry".into()));
+        }
+        let n = sqlx::query(
+            "UPDATE points SET state = 'queued', attempts = 0, error = NULL \
+             WHERE job_id = ? AND state = 'failed'",
+        )
+        .bind(id)
+        .execute(&mut *tx)
+        .await?
+        .rows_affected() as i64;
+        bump(
+            &mut tx,
+            id,
+            Delta {
+                queued: n,
+                failed: -n,
+                ..Delta::default()
+            },
+        )
+        .await?;
+        let info = job_on(&mut tx, id).await?;
+        tx.commit().await?;
+        Ok(info)
+    }
+
+    /// Deletes a job and its points. Leases on its points stop holding.
+    pub async fn delete_job(&self, id: i64) -> Result<(), StoreError> {
+        let mut tx = self.begin_write().await?;
+        let n = sqlx::query("DELETE FROM jobs WHERE id = ?")
+            .bind(id)
+            .execute(&mut *tx)
+            .await?
+            .rows_affected();
+        tx.commit().await?;
+        self.forget_spec(id);
+        if n == 0 {
+            Err(StoreError::NotFound)
+        } else {
+            Ok(())
+        }
+    }
+
+    /// Finished points (result or failed) with index >= offset, in index order, at most
+    /// `limit`; and the offset to ask for next (None when no finished point is beyond).
+    pub async fn points(
+        &self,
+        job_id: i64,
+        offset: u64,
+        limit: u64,
+    ) -> Result<(Vec<StoredPoint>, Option<u64>), StoreError> {
+        let mut conn = self.read_pool().acquire().await?;
+        job_exists(&mut conn, job_id).await?;
+        // One more than asked: whether a finished point lies beyond the page.
+        let rows = sqlx::query(&format!(
+            "SELECT {POINT_COLUMNS} FROM points \
+             WHERE job_id = ? AND idx >= ? AND state IN ('done', 'failed') ORDER BY idx LIMIT ?"
+        ))
+        .bind(job_id)
+        .bind(to_i64(offset))
+        .bind(to_i64(limit.saturating_add(1)))
+        .fetch_all(&mut *conn)
+        .await?;
+        let more = rows.len() as u64 > limit;
+        let mut points = rows
+            .iter()
+            .take(limit as usize)
+            .map(point_from_row)
+            .collect::<Result<Vec<_>, _>>()?;
+        points.shrink_to_fit();
+        let next = match (more, points.last()) {
+            (false, _) => None,
+            (true, Some(last)) => Some(last.index + 1),
+            (true, None) => Some(offset),
+        };
+        Ok((points, next))
+    }
+
+    /// One point, if it has finished (NotFound if the job does not exist).
+    pub async fn point(&self, job_id: i64, index: u64) -> Result<Option<StoredPoint>, StoreError> {
+        let mut conn = self.read_pool().acquire().await?;
+        job_exists(&mut conn, job_id).await?;
+        let Ok(idx) = i64::try_from(index) else {
+            return Ok(None);
+        };
+        let row = sqlx::query(&format!(
+            "SELECT {POINT_COLUMNS} FROM points \
+             WHERE job_id = ? AND idx = ? AND state IN ('done', 'failed')"
+        ))
+        .bind(job_id)
+        .bind(idx)
+        .fetch_optional(&mut *conn)
+        .await?;
+        row.as_ref().map(point_from_row).transpose()
+    }
+
+    /// Every finished point of the job in index order, read in pages of [`STREAM_PAGE`] (one
+    /// short read transaction each), so memory stays flat whatever the job's size. A job that
+    /// does not exist yields one `Err(NotFound)`; an error ends the stream.
+    pub fn stream_points(
+        &self,
+        job_id: i64,
+    ) -> impl Stream<Item = Result<StoredPoint, StoreError>> + Send + 'static {
+        use futures_util::stream::{self, StreamExt};
+        let store = self.clone();
+        stream::unfold(Some(0u64), move |next| {
+            let store = store.clone();
+            async move {
+                let offset = next?;
+                let (items, next): (Vec<Result<StoredPoint, StoreError>>, Option<u64>) =
+                    match store.points(job_id, offset, STREAM_PAGE).await {
+                        Ok((points, next)) => (points.into_iter().map(Ok).collect(), next),
+                        Err(e) => (vec![Err(e)], None),
+                    };
+                Some((stream::iter(items), next))
+            }
+        })
+        .flatten()
+    }
+
+    /// The job's point counts by state, counted from the points themselves (slow for big
+    /// jobs: for checks; [`JobInfo::progress`] is the fast, kept form of the same numbers).
+    pub async fn recount(&self, job_id: i64) -> Result<Progress, StoreError> {
+        let mut conn = self.read_pool().acquire().await?;
+        job_exists(&mut conn, job_id).await?;
+        let rows =
+            sqlx::query("SELECT state, COUNT(*) AS n FROM points WHERE job_id = ? GROUP BY state")
+                .bind(job_id)
+                .fetch_all(&mut *conn)
+                .await?;
+        let mut p = Progress::default();
+        for row in rows {
+            let state: String = row.try_get("state")?;
+            let n = count(&row, "n")?;
+            match state.as_str() {
+                "queued" => p.queued = n,
+                "running" => p.running = n,
+                "done" => p.done = n,
+                "failed" => p.failed = n,
+                other => return Err(StoreError::Corrupt(format!("point state {other:?}"))),
+            }
+        }
+        p.total = p.queued + p.running + p.done + p.failed;
+        Ok(p)
+    }
+
+    /// Attempts so far of one point (None if the job has no such point).
+    pub async fn point_attempts(&self, job_id: i64, index: u64) -> Result<Option<u32>, StoreError> {
+        let v: Option<i64> =
+            sqlx::query_scalar("SELECT attempts FROM points WHERE job_id = ? AND idx = ?")
+                .bind(job_id)
+                .bind(to_i64(index))
+                .fetch_optional(self.read_pool())
+                .await?;
+        Ok(v.map(|v| u32::try_from(v).unwrap_or(u32::MAX)))
+    }
+
+    /// Queue-wide numbers for /metrics (from the job counters).
+    pub async fn metrics(&self) -> Result<QueueMetrics, StoreError> {
+        let row = sqlx::query(
+            "SELECT COALESCE(SUM(CASE WHEN flag IS NULL THEN queued ELSE 0 END), 0) AS queued, \
+             COALESCE(SUM(running), 0) AS running, COALESCE(SUM(done), 0) AS done, \
+             COALESCE(SUM(failed), 0) AS failed FROM jobs",
+        )
+        .fetch_one(self.read_pool())
+        .await?;
+        Ok(QueueMetrics {
+            queued: count(&row, "queued")?,
+            running: count(&row, "running")?,
+            done: count(&row, "done")?,
+            failed: count(&row, "failed")?,
+        })
+    }
+}

@@ -1,0 +1,92 @@
+//! Computing a lease: the kernel's batch entry point, with panics turned into per-point errors.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::time::{Duration, Instant};
+
+use rotorsweep_kernel::{compute_batch, PointParams, PointResult};
+use rotorsweep_store::{Lease, PointOutcome};
+
+/// The text of a panic payload.
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_owned()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic payload".to_owned()
+    }
+}
+
+/// One point alone, its panic caught.
+fn compute_one(p: &PointParams) -> Result<(PointResult, Duration), String> {
+    let t = Instant::now();
+    match catch_unwind(AssertUnwindSafe(|| compute_batch(std::slice::from_ref(p)))) {
+        Ok(mut r) if r.len() == 1 => Ok((r.remove(0), t.elapsed())),
+        Ok(r) => Err(format!("kernel returned {} results for 1 point", r.len())),
+        Err(payload) => Err(format!("panicked: {}", panic_message(&*payload))),
+    }
+}
+
+/// Computes every point of a lease, blocking the calling thread (call it on a blocking thread
+/// or a rayon pool, never on an async runtime's thread).
+///
+/// The whole batch goes to `rotorsweep_kernel::compute_batch` (so SIMD lanes are used); each
+/// point's time is its share of the batch's time. If the batch panics, every point is
+/// computed alone, so one bad point becomes one [`PointOutcome::Error`] ("panicked: ...")
+/// and its neighbours still get their results. An index the spec does not have is an error
+/// for that point too. The result is one outcome per leased index, in the lease's order.
+pub fn compute_lease(lease: &Lease) -> Vec<(u64, PointOutcome)> {
+    let spec = &lease.spec;
+    // A stored spec was validated, but a lease can come from elsewhere: expansion panics are
+    // the points' errors too.
+    let count = catch_unwind(AssertUnwindSafe(|| spec.point_count()))
+        .map_err(|p| format!("panicked expanding the spec: {}", panic_message(&*p)));
+    let params: Vec<Result<PointParams, String>> = lease
+        .indices
+        .iter()
+        .map(|&i| {
+            let count = count.clone()?;
+            let index = usize::try_from(i)
+                .ok()
+                .filter(|&i| i < count)
+                .ok_or_else(|| {
+                    format!("point index {i} out of range: the job has {count} points")
+                })?;
+            catch_unwind(AssertUnwindSafe(|| spec.point(index)))
+                .map_err(|p| format!("panicked expanding the spec: {}", panic_message(&*p)))
+        })
+        .collect();
+    let good: Vec<PointParams> = params
+        .iter()
+        .filter_map(|p| p.as_ref().ok().copied())
+        .collect();
+
+    let t = Instant::now();
+    let batch = catch_unwind(AssertUnwindSafe(|| compute_batch(&good)));
+    let mut computed: Vec<Result<(PointResult, Duration), String>> = match batch {
+        Ok(results) if results.len() == good.len() => {
+            let share = t.elapsed() / u32::try_from(good.len().max(1)).unwrap_or(u32::MAX);
+            results.into_iter().map(|r| Ok((r, share))).collect()
+        }
+        // The batch panicked (or misbehaved): find the point at fault by computing each alone.
+        _ => good.iter().map(compute_one).collect(),
+    };
+    // Taken from the back below.
+    computed.reverse();
+
+    lease
+        .indices
+        .iter()
+        .zip(params)
+        .map(|(&i, p)| {
+            let outcome = match p {
+                Err(message) => PointOutcome::Error(message),
+                Ok(_) => match computed.pop().expect("one result per good point") {
+                    Ok((r, t)) => PointOutcome::Computed(r, t),
+                    Err(message) => PointOutcome::Error(message),
+                },
+            };
+            (i, outcome)
+        })
+        .collect()
+}

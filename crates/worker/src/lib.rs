@@ -1,0 +1,37 @@
+//! The rotorsweep worker loop (ARCHITECTURE.md): lease a batch of points, compute it with the
+//! kernel on a blocking thread, renew the lease while computing, report the outcomes in one
+//! call, repeat. The same loop serves the server's in-process workers and remote workers.
+//!
+//! - [`WorkSource`]: the lease protocol (lease, renew, complete, release) as the loop sees it,
+//!   object safe. [`StoreSource`] implements it over a local [`rotorsweep_store::Store`]; a
+//!   remote worker implements it over HTTP. The loop knows nothing of SQLite.
+//! - [`spawn_pool`] starts [`PoolConfig::workers`] loops and returns a [`PoolHandle`]:
+//!   [`PoolHandle::shutdown`] (stop leasing, finish and report the batch in hand),
+//!   [`PoolHandle::wait`] (for loops that exit when idle), [`PoolHandle::stats`]
+//!   ([`PoolStats`], for /metrics).
+//! - [`compute_lease`]: computes one lease's points with `rotorsweep_kernel::compute_batch`,
+//!   turning a panic into that point's [`rotorsweep_store::PointOutcome::Error`].
+//!
+//! ```no_run
+//! # async fn demo(store: rotorsweep_store::Store) {
+//! use std::sync::Arc;
+//! use rotorsweep_worker::{spawn_pool, PoolConfig, StoreSource};
+//!
+//! let source = Arc::new(StoreSource::new(store, 60));
+//! let pool = spawn_pool(source, PoolConfig { workers: 4, name: "local".into(), ..Default::default() });
+//! // ... on SIGTERM:
+//! pool.shutdown().await;
+//! # }
+//! ```
+//!
+//! Compute never runs on the async runtime's threads: each batch goes to
+//! `tokio::task::spawn_blocking`, while the loop's task renews the lease.
+#![deny(missing_docs)]
+
+mod compute;
+mod pool;
+mod source;
+
+pub use compute::compute_lease;
+pub use pool::{spawn_pool, PoolConfig, PoolHandle, PoolStats, StatsHandle};
+pub use source::{BoxFuture, SourceError, StoreSource, WorkSource};
