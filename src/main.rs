@@ -25,6 +25,10 @@ enum Command {
     Sweep(cmd::sweep::SweepArgs),
     /// Run the HTTP API, the dashboard and the in-process workers.
     Serve(cmd::serve::ServeArgs),
+    /// A remote worker: lease points from a server over HTTP, compute, report.
+    Worker(cmd::worker::WorkerArgs),
+    /// Reproduce the paper's figures and write the reproduction report.
+    Reproduce(rotorsweep_reproduce::ReproduceArgs),
     /// Manage users and their API tokens.
     #[command(subcommand)]
     User(cmd::serve::UserCommand),
@@ -37,6 +41,8 @@ fn main() -> ExitCode {
         Command::Sweep(args) => cmd::sweep::run(args),
         Command::Serve(args) => cmd::serve::serve(args),
         Command::User(cmd) => cmd::serve::user(cmd),
+        Command::Worker(args) => cmd::worker::run(args),
+        Command::Reproduce(args) => cmd::reproduce(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,6 +3,7 @@
 pub mod point;
 pub mod serve;
 pub mod sweep;
+pub mod worker;
 
 use std::fmt;
 
@@ -44,6 +45,24 @@ impl From<anyhow::Error> for CliError {
     fn from(e: anyhow::Error) -> Self {
         CliError::Runtime(e)
     }
+}
+
+/// Runs `rotorsweep reproduce`.
+pub fn reproduce(args: rotorsweep_reproduce::ReproduceArgs) -> Result<(), CliError> {
+    use rotorsweep_reproduce::ReproduceError;
+    let summary = rotorsweep_reproduce::run(&args.options()).map_err(|e| match e {
+        ReproduceError::UnknownFigure(_)
+        | ReproduceError::NotASweep(_)
+        | ReproduceError::Spec(_)
+        | ReproduceError::ServerNotSupported => CliError::Input(e.to_string()),
+        e => CliError::Runtime(anyhow::Error::new(e)),
+    })?;
+    println!(
+        "wrote {} and {} figures",
+        summary.report.display(),
+        summary.figures.len()
+    );
+    Ok(())
 }
 
 /// Formats a float for people: 6 significant digits.

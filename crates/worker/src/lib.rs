@@ -33,5 +33,5 @@ mod pool;
 mod source;
 
 pub use compute::compute_lease;
-pub use pool::{spawn_pool, PoolConfig, PoolHandle, PoolStats, StatsHandle};
+pub use pool::{spawn_pool, PoolConfig, PoolHandle, PoolStats, StatsHandle, Stopper};
 pub use source::{BoxFuture, SourceError, StoreSource, WorkSource};

@@ -87,11 +87,22 @@ impl StatsHandle {
     }
 }
 
+/// Asks a pool's loops to stop taking leases; see [`PoolHandle::stopper`].
+#[derive(Clone, Debug)]
+pub struct Stopper(Arc<watch::Sender<bool>>);
+
+impl Stopper {
+    /// Stop taking leases; the loops finish (or release) the batch in hand and end.
+    pub fn stop(&self) {
+        self.0.send_replace(true);
+    }
+}
+
 /// A running pool. Dropping it stops the loops as [`PoolHandle::shutdown`] does, without
 /// waiting for them.
 #[derive(Debug)]
 pub struct PoolHandle {
-    stop: watch::Sender<bool>,
+    stop: Arc<watch::Sender<bool>>,
     tasks: Vec<JoinHandle<()>>,
     counters: Arc<Counters>,
 }
@@ -115,6 +126,12 @@ impl PoolHandle {
     /// Asks the loops to stop taking leases (what `shutdown` does first), without waiting.
     pub fn stop(&self) {
         self.stop.send_replace(true);
+    }
+
+    /// A handle that can ask the loops to stop while another task waits on the pool (a signal
+    /// handler beside [`PoolHandle::wait`]).
+    pub fn stopper(&self) -> Stopper {
+        Stopper(self.stop.clone())
     }
 
     /// Stops taking leases; each loop finishes the batch in hand and reports it (or releases
@@ -157,7 +174,7 @@ pub fn spawn_pool(source: Arc<dyn WorkSource>, cfg: PoolConfig) -> PoolHandle {
         })
         .collect();
     PoolHandle {
-        stop,
+        stop: Arc::new(stop),
         tasks,
         counters,
     }

@@ -1,0 +1,43 @@
+//! The reproduction's error type.
+
+use std::path::PathBuf;
+
+/// Why a reproduction could not be made.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReproduceError {
+    /// A figure name that names no preset of the paper.
+    #[error("unknown figure {0:?} (the paper's figures are fig1 .. fig29, fig12a-c, fig27a-d)")]
+    UnknownFigure(String),
+    /// A preset that should be a sweep has no axis, or a single-point preset has no point.
+    #[error("preset {0} does not have the shape its figure needs")]
+    NotASweep(String),
+    /// The preset's spec did not validate.
+    #[error("preset spec: {0}")]
+    Spec(#[from] rotorsweep_spec::SpecError),
+    /// Running against a server is not implemented yet.
+    #[error("reproduce --server is not yet supported: run without --server to compute locally")]
+    ServerNotSupported,
+    /// No usable TrueType font for the figures' text.
+    #[error("no TrueType font found for the figures (tried {0}); install fonts-dejavu-core or set ROTORSWEEP_FONT")]
+    Font(String),
+    /// Reading or writing a file.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// Drawing a figure.
+    #[error("drawing {path}: {message}")]
+    Plot {
+        /// The figure file.
+        path: PathBuf,
+        /// What plotters said.
+        message: String,
+    },
+    /// The thread pool could not be built.
+    #[error("thread pool: {0}")]
+    ThreadPool(String),
+}

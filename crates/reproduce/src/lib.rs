@@ -1,0 +1,438 @@
+//! `rotorsweep reproduce`: the seed paper's figures recomputed by rotorsweep, what the paper
+//! states beside what we find, and studies of the inputs the paper leaves out or gets wrong.
+//!
+//! [`run()`] takes a [`ReproduceOptions`] (output directory, optional figure selection, quick
+//! mode, threads) and writes `figures/figNN.png` for every figure of the paper and a
+//! `REPRODUCTION.md` that shows, figure by figure, our picture, the regimes our classification
+//! finds along each sweep with their boundaries, the regimes the paper states, and our largest
+//! Lyapunov exponents beside the paper's. Unless a selection is given it adds four studies: the
+//! friction coefficient f (which the paper never states), the damping scale of eq. 12, the CFE
+//! operator against Gruenwald-Letnikov and other CFE orders, and the time step (fig. 1 against
+//! fig. 2). Every conclusion in the report is a sentence generated from the numbers beside it.
+//!
+//! ```no_run
+//! use rotorsweep_reproduce::{run, ReproduceOptions};
+//!
+//! let summary = run(&ReproduceOptions {
+//!     out: "target/repro".into(),
+//!     figures: None,
+//!     quick: true,
+//!     threads: None,
+//!     server: None,
+//! })?;
+//! println!("{} figures in {:.1} s", summary.figures.len(), summary.seconds);
+//! # Ok::<(), rotorsweep_reproduce::ReproduceError>(())
+//! ```
+//!
+//! # Layout
+//!
+//! - `paper`: the paper's figures, and the regimes and LLE values it states, as data.
+//! - `run`: the presets' points (paper resolution or quick), computed in parallel.
+//! - `regimes`: a sweep as runs of equal regime, and our points against a statement.
+//! - `studies`: f, damping scale, operator, time step; each with its conclusions.
+//! - `plot`: the PNG figures.
+//! - `report`: the REPRODUCTION.md writer.
+#![deny(missing_docs)]
+
+mod error;
+pub mod paper;
+pub mod plot;
+pub mod regimes;
+pub mod report;
+pub mod run;
+pub mod studies;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+pub use error::ReproduceError;
+
+use paper::{FigureKind, FIGURES};
+use report::{Report, SingleFigure, Studies, SweepFigure};
+use run::{Grid, Settings};
+
+/// What `rotorsweep reproduce` is asked to do.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ReproduceOptions {
+    /// Directory that receives `REPRODUCTION.md` and `figures/`.
+    pub out: PathBuf,
+    /// Only these figures (preset names such as "fig1", "fig12a"; "fig12" and "fig27" stand for
+    /// all their panels). `None` is every figure and the studies; a selection skips the studies,
+    /// which need fig. 1 and fig. 2.
+    pub figures: Option<Vec<String>>,
+    /// Coarse steps for a fast check (the test suite's mode).
+    pub quick: bool,
+    /// Worker threads (default: one per core).
+    pub threads: Option<usize>,
+    /// Run the presets against this server instead of locally (not yet supported).
+    pub server: Option<String>,
+}
+
+/// The `rotorsweep reproduce` command line.
+#[derive(Clone, Debug, clap::Args)]
+pub struct ReproduceArgs {
+    /// Directory to write REPRODUCTION.md and figures/figNN.png into.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Only these figures, comma separated (fig1, fig12a, fig27, ...); skips the studies.
+    #[arg(long, value_delimiter = ',', value_name = "FIG")]
+    pub figures: Option<Vec<String>>,
+    /// Coarse steps: every sweep at a few dozen points, short runs (seconds, not minutes).
+    #[arg(long)]
+    pub quick: bool,
+    /// Worker threads (default: one per core).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Compute on a rotorsweep server instead of locally (not yet supported).
+    #[arg(long, value_name = "URL")]
+    pub server: Option<String>,
+}
+
+impl ReproduceArgs {
+    /// The options these arguments ask for.
+    pub fn options(&self) -> ReproduceOptions {
+        ReproduceOptions {
+            out: self.out.clone(),
+            figures: self.figures.clone(),
+            quick: self.quick,
+            threads: self.threads,
+            server: self.server.clone(),
+        }
+    }
+}
+
+/// What a run wrote.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Summary {
+    /// The report.
+    pub report: PathBuf,
+    /// Every figure file written (paper figures first, then the studies').
+    pub figures: Vec<PathBuf>,
+    /// Points computed (sweeps, single points and studies).
+    pub points: usize,
+    /// Wall time, seconds.
+    pub seconds: f64,
+}
+
+/// The step of fig. 1's s grid in the f study (the figure's own is 0.003).
+pub const F_STUDY_STEP: f64 = 0.005;
+/// The step of fig. 1's s grid in the operator study (45 points over 0.1..4.5).
+pub const OPERATOR_STUDY_STEP: f64 = 0.1;
+/// The GL memory in quick mode (full memory at the paper's resolution).
+pub const QUICK_GL_MEMORY: usize = 400;
+
+/// Expands a figure selection into preset names, in the paper's order.
+fn select(figures: &Option<Vec<String>>) -> Result<Vec<&'static paper::Figure>, ReproduceError> {
+    let Some(names) = figures else {
+        return Ok(FIGURES.iter().collect());
+    };
+    let mut wanted: Vec<&'static str> = Vec::new();
+    for raw in names {
+        let name = raw.trim().to_ascii_lowercase();
+        // Accept the file names too: "fig01" names "fig1".
+        let digits: String = name
+            .trim_start_matches("fig")
+            .chars()
+            .take_while(|c| c.is_ascii_digit())
+            .collect();
+        let suffix = name.trim_start_matches("fig")[digits.len()..].to_owned();
+        let canonical = match digits.parse::<u32>() {
+            Ok(n) => format!("fig{n}{suffix}"),
+            Err(_) => name.clone(),
+        };
+        let matched: Vec<&'static str> = FIGURES
+            .iter()
+            .filter(|f| {
+                f.preset == canonical
+                    || (f.preset.len() == canonical.len() + 1
+                        && f.preset.starts_with(&canonical)
+                        && f.preset.ends_with(|c: char| c.is_ascii_lowercase()))
+            })
+            .map(|f| f.preset)
+            .collect();
+        if matched.is_empty() {
+            return Err(ReproduceError::UnknownFigure(raw.clone()));
+        }
+        wanted.extend(matched);
+    }
+    Ok(FIGURES
+        .iter()
+        .filter(|f| wanted.contains(&f.preset))
+        .collect())
+}
+
+fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> ReproduceError + '_ {
+    move |source| ReproduceError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Runs the reproduction and writes the report; see the crate documentation.
+pub fn run(opts: &ReproduceOptions) -> Result<Summary, ReproduceError> {
+    let start = Instant::now();
+    if opts.server.is_some() {
+        return Err(ReproduceError::ServerNotSupported);
+    }
+    let selected = select(&opts.figures)?;
+    let with_studies = opts.figures.is_none();
+    plot::init_fonts()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| ReproduceError::ThreadPool(e.to_string()))?;
+    let threads = pool.current_num_threads();
+    let fig_dir = opts.out.join("figures");
+    std::fs::create_dir_all(&fig_dir).map_err(io_error(&fig_dir))?;
+    let settings = Settings { quick: opts.quick };
+    let min_run = if opts.quick { 2 } else { 4 };
+    let mut stages: Vec<(String, f64)> = Vec::new();
+    let mut files: Vec<PathBuf> = Vec::new();
+    let mut points = 0usize;
+
+    // The bifurcation diagrams.
+    let t = Instant::now();
+    let mut sweeps: Vec<SweepFigure> = Vec::new();
+    for fig in selected.iter().filter(|f| f.kind == FigureKind::Sweep) {
+        let (param, params) = run::sweep_points(fig.preset, settings, Grid::Preset)?;
+        let sweep = run::compute_sweep(&pool, param, params);
+        points += sweep.params.len();
+        let (s, alpha) = sweep
+            .params
+            .first()
+            .map_or((0.0, 0.0), |p| (p.model.s, p.model.alpha));
+        let statements = paper::statements_for(fig.preset, s, alpha);
+        let eval = studies::evaluate(&pool, &sweep, &statements);
+        points += eval.at_points.iter().flatten().count();
+        let blocks = regimes::condense(&sweep.kinds(), min_run);
+        let file = paper::file_name(fig.preset);
+        let path = fig_dir.join(&file);
+        plot::bifurcation(
+            &path,
+            &report::figure_title(fig),
+            run::param_name(param),
+            &sweep,
+        )?;
+        files.push(path);
+        eprintln!(
+            "reproduce: {} ({} points) in {:.2} s",
+            fig.preset,
+            sweep.params.len(),
+            sweep.seconds
+        );
+        sweeps.push(SweepFigure {
+            figure: fig,
+            file,
+            sweep,
+            eval,
+            blocks,
+            min_run,
+        });
+    }
+    stages.push(("bifurcation diagrams".into(), t.elapsed().as_secs_f64()));
+
+    // The single-point figures.
+    let t = Instant::now();
+    let single_figs: Vec<&paper::Figure> = selected
+        .iter()
+        .copied()
+        .filter(|f| f.kind == FigureKind::Single)
+        .collect();
+    let single_params = single_figs
+        .iter()
+        .map(|f| run::single_point(f.preset, settings))
+        .collect::<Result<Vec<_>, _>>()?;
+    let computed = run::compute_singles(&pool, &single_params);
+    points += computed.len();
+    let mut singles: Vec<SingleFigure> = Vec::new();
+    for (fig, point) in single_figs.iter().zip(computed) {
+        let file = paper::file_name(fig.preset);
+        let path = fig_dir.join(&file);
+        plot::single(&path, &report::single_title(fig, &point), &point)?;
+        files.push(path);
+        singles.push(SingleFigure::new(fig, file, point));
+    }
+    eprintln!(
+        "reproduce: {} single-point figures in {:.1} s",
+        singles.len(),
+        t.elapsed().as_secs_f64()
+    );
+    stages.push(("single-point figures".into(), t.elapsed().as_secs_f64()));
+
+    // The studies.
+    let studies = if with_studies {
+        Some(run_studies(
+            &pool,
+            settings,
+            &sweeps,
+            &fig_dir,
+            &mut files,
+            &mut points,
+            &mut stages,
+        )?)
+    } else {
+        None
+    };
+
+    let report_path = opts.out.join("REPRODUCTION.md");
+    let seconds = start.elapsed().as_secs_f64();
+    let report = Report {
+        quick: opts.quick,
+        threads,
+        seconds,
+        points,
+        stages: &stages,
+        sweeps: &sweeps,
+        singles: &singles,
+        studies: studies.as_ref(),
+        selection: opts.figures.as_deref(),
+    };
+    std::fs::write(&report_path, report.render()).map_err(io_error(&report_path))?;
+    eprintln!(
+        "reproduce: {} points, {} figures, report {} in {:.1} s",
+        points,
+        files.len(),
+        report_path.display(),
+        seconds
+    );
+    Ok(Summary {
+        report: report_path,
+        figures: files,
+        points,
+        seconds,
+    })
+}
+
+/// The four studies, on the computed figures (fig. 1 and fig. 2 must be among them).
+fn run_studies(
+    pool: &rayon::ThreadPool,
+    settings: Settings,
+    sweeps: &[SweepFigure],
+    fig_dir: &Path,
+    files: &mut Vec<PathBuf>,
+    points: &mut usize,
+    stages: &mut Vec<(String, f64)>,
+) -> Result<Studies, ReproduceError> {
+    let find = |name: &str| {
+        sweeps
+            .iter()
+            .find(|s| s.figure.preset == name)
+            .ok_or_else(|| ReproduceError::UnknownFigure(name.to_owned()))
+    };
+    let fig1 = find("fig1")?;
+    let fig2 = find("fig2")?;
+    let statements = fig1.eval.statements.clone();
+
+    let t = Instant::now();
+    let (param, base) = run::sweep_points("fig1", settings, Grid::Step(F_STUDY_STEP))?;
+    let base = run::Sweep {
+        param,
+        xs: base.iter().map(|p| run::param_value(p, param)).collect(),
+        params: base,
+        results: Vec::new(),
+        seconds: 0.0,
+    };
+    let f = studies::f_study(pool, &base, &statements);
+    *points +=
+        f.rows.len() * (base.params.len() + statements.iter().filter(|s| s.is_point()).count());
+    let panels: Vec<(String, &run::Sweep)> = f
+        .rows
+        .iter()
+        .map(|r| (format!("f = {}", studies::fmt_f(r.f)), &r.sweep))
+        .collect();
+    let path = fig_dir.join("study-friction.png");
+    plot::stack(
+        &path,
+        "Fig. 1 (X) for each friction coefficient f",
+        "s",
+        &panels,
+    )?;
+    files.push(path);
+    eprintln!("reproduce: f study in {:.1} s", t.elapsed().as_secs_f64());
+    stages.push((
+        "study: friction coefficient".into(),
+        t.elapsed().as_secs_f64(),
+    ));
+
+    let t = Instant::now();
+    let damping = studies::damping_study(pool, &fig1.sweep, &fig1.eval, &statements);
+    *points += damping.dimensional.params.len();
+    let path = fig_dir.join("study-damping.png");
+    plot::stack(
+        &path,
+        "Fig. 1 (X): damping scale of eq. 12",
+        "s",
+        &[
+            ("paper scale 2 zeta / s".to_owned(), &damping.paper),
+            (
+                "dimensional scale 2 zeta s^(alpha-2) omega_n^(alpha-1)".to_owned(),
+                &damping.dimensional,
+            ),
+        ],
+    )?;
+    files.push(path);
+    eprintln!(
+        "reproduce: damping study in {:.1} s",
+        t.elapsed().as_secs_f64()
+    );
+    stages.push(("study: damping scale".into(), t.elapsed().as_secs_f64()));
+
+    let t = Instant::now();
+    let (param, base) = run::sweep_points("fig1", settings, Grid::Step(OPERATOR_STUDY_STEP))?;
+    let base = run::Sweep {
+        param,
+        xs: base.iter().map(|p| run::param_value(p, param)).collect(),
+        params: base,
+        results: Vec::new(),
+        seconds: 0.0,
+    };
+    let gl_memory = if settings.quick {
+        Some(QUICK_GL_MEMORY)
+    } else {
+        None
+    };
+    let operator = studies::operator_study(pool, &base, &statements, gl_memory);
+    *points += operator.rows.len()
+        * (base.params.len() + statements.iter().filter(|s| s.is_point()).count());
+    let panels: Vec<(String, &run::Sweep)> = operator
+        .rows
+        .iter()
+        .map(|r| (studies::operator_label(r.operator), &r.sweep))
+        .collect();
+    let path = fig_dir.join("study-operator.png");
+    plot::stack(
+        &path,
+        "Fig. 1 (X) on a coarse s grid, by fractional operator",
+        "s",
+        &panels,
+    )?;
+    files.push(path);
+    eprintln!(
+        "reproduce: operator study in {:.1} s",
+        t.elapsed().as_secs_f64()
+    );
+    stages.push(("study: operator".into(), t.elapsed().as_secs_f64()));
+
+    let t = Instant::now();
+    let time_step =
+        studies::time_step_study(pool, &fig1.sweep, &fig1.eval, &fig2.sweep, &statements);
+    stages.push(("study: time step".into(), t.elapsed().as_secs_f64()));
+
+    Ok(Studies {
+        f,
+        f_step: if settings.quick {
+            None
+        } else {
+            Some(F_STUDY_STEP)
+        },
+        damping,
+        operator,
+        operator_step: if settings.quick {
+            None
+        } else {
+            Some(OPERATOR_STUDY_STEP)
+        },
+        time_step,
+        cfe: studies::cfe_numbers(),
+    })
+}

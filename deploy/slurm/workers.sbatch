@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# rotorsweep remote workers as a Slurm job array: each array task is one worker that leases
+# points from the server, computes them on its CPUs, and exits once the server has had no work
+# for ROTORSWEEP_IDLE_SECONDS (default 30).
+#
+#   export ROTORSWEEP_SERVER=http://lab-server:8080 ROTORSWEEP_TOKEN=rs_...
+#   export ROTORSWEEP_BIN=/path/to/rotorsweep      # default: rotorsweep on PATH
+#   sbatch --array=0-15 deploy/slurm/workers.sbatch
+#
+#SBATCH --job-name=rotorsweep-worker
+#SBATCH --cpus-per-task=4
+#SBATCH --mem-per-cpu=256M
+#SBATCH --time=04:00:00
+#SBATCH --output=rotorsweep-worker-%A_%a.out
+#SBATCH --export=ALL
+set -euo pipefail
+
+: "${ROTORSWEEP_SERVER:?export ROTORSWEEP_SERVER (the server's URL) before sbatch}"
+: "${ROTORSWEEP_TOKEN:?export ROTORSWEEP_TOKEN (an API token) before sbatch}"
+bin="${ROTORSWEEP_BIN:-rotorsweep}"
+threads="${SLURM_CPUS_PER_TASK:-1}"
+idle="${ROTORSWEEP_IDLE_SECONDS:-30}"
+
+# The token travels in the environment (ROTORSWEEP_TOKEN), not on the command line, so that it
+# does not show in `ps` or in Slurm's accounting.
+exec "$bin" worker \
+  --server "$ROTORSWEEP_SERVER" \
+  --threads "$threads" \
+  --exit-when-idle "$idle"

@@ -1,0 +1,124 @@
+//! `rotorsweep worker`: a remote worker. It leases points from a server over HTTP, computes
+//! them, renews its lease while it works and posts the results: the same worker loop as the
+//! server's in-process pool, over `rotorsweep_remote::HttpSource`.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use anyhow::Context;
+use clap::Args;
+use rotorsweep_remote::HttpSource;
+use rotorsweep_worker::{spawn_pool, PoolConfig};
+
+use super::CliError;
+
+/// Flags of `rotorsweep worker`.
+#[derive(Args, Debug)]
+pub struct WorkerArgs {
+    /// The server's URL, e.g. http://lab-server:8080.
+    #[arg(long, env = "ROTORSWEEP_SERVER")]
+    server: String,
+    /// An API token (better given in ROTORSWEEP_TOKEN: command lines are visible in `ps`).
+    #[arg(long, env = "ROTORSWEEP_TOKEN", hide_env_values = true)]
+    token: String,
+    /// Points computed at once (default: one batch per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Exit once the server has had no work for this many seconds (default: run until killed).
+    #[arg(long)]
+    exit_when_idle: Option<u64>,
+    /// Points per lease.
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    batch: u64,
+    /// Lease length to ask for, seconds (renewed every third of it while computing).
+    #[arg(long, default_value_t = 60, value_parser = clap::value_parser!(u64).range(5..=3600))]
+    lease_seconds: u64,
+    /// The worker's name in the server's records (default: host name and process id).
+    #[arg(long, env = "ROTORSWEEP_WORKER_NAME")]
+    name: Option<String>,
+}
+
+fn default_name() -> String {
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|h| h.trim().to_owned())
+        .unwrap_or_else(|_| "worker".into());
+    // Slurm array tasks and Kubernetes pods get names that say where they run.
+    match (
+        std::env::var("SLURM_ARRAY_JOB_ID"),
+        std::env::var("SLURM_ARRAY_TASK_ID"),
+    ) {
+        (Ok(job), Ok(task)) => format!("slurm-{job}-{task}-{host}"),
+        _ => format!("remote-{host}-{}", std::process::id()),
+    }
+}
+
+/// Runs `rotorsweep worker` until it is idle for `--exit-when-idle` or gets SIGTERM/SIGINT.
+pub fn run(args: WorkerArgs) -> Result<(), CliError> {
+    if !(args.server.starts_with("http://") || args.server.starts_with("https://")) {
+        return Err(CliError::Input(format!(
+            "--server {}: give a URL such as http://lab-server:8080",
+            args.server
+        )));
+    }
+    if args.threads == Some(0) {
+        return Err(CliError::Input("--threads must be at least 1".into()));
+    }
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .context("cannot start the async runtime")?;
+    runtime.block_on(async {
+        let source = HttpSource::new(&args.server, &args.token, args.lease_seconds)
+            .map_err(|e| CliError::Runtime(anyhow::anyhow!("{e}")))?;
+        let cfg = PoolConfig {
+            workers: args
+                .threads
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+            batch_size: args.batch as usize,
+            lease_seconds: args.lease_seconds,
+            poll_interval: Duration::from_millis(500),
+            exit_when_idle: args.exit_when_idle.map(Duration::from_secs),
+            name: args.name.clone().unwrap_or_else(default_name),
+        };
+        eprintln!(
+            "rotorsweep worker {}: {} loops on {}",
+            cfg.name, cfg.workers, args.server
+        );
+        let pool = spawn_pool(Arc::new(source), cfg);
+        let stats = pool.stats_handle();
+        let stopper = pool.stopper();
+        let signal = tokio::spawn(async move {
+            shutdown_signal().await;
+            eprintln!("rotorsweep worker: stopping (finishing or releasing the leases in hand)");
+            stopper.stop();
+        });
+        // Ends when the loops have been idle for --exit-when-idle, or have stopped on a signal
+        // after reporting or releasing what they held.
+        pool.wait().await;
+        signal.abort();
+        let s = stats.get();
+        eprintln!(
+            "rotorsweep worker: {} points computed in {:.1} s of compute",
+            s.points_computed, s.compute_seconds_total
+        );
+        Ok(())
+    })
+}
+
+async fn shutdown_signal() {
+    let ctrl_c = tokio::signal::ctrl_c();
+    #[cfg(unix)]
+    {
+        let mut term =
+            tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+                .expect("a SIGTERM handler");
+        tokio::select! {
+            _ = ctrl_c => {}
+            _ = term.recv() => {}
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = ctrl_c.await;
+    }
+}
