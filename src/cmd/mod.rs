@@ -54,7 +54,7 @@ pub fn reproduce(args: rotorsweep_reproduce::ReproduceArgs) -> Result<(), CliErr
         ReproduceError::UnknownFigure(_)
         | ReproduceError::NotASweep(_)
         | ReproduceError::Spec(_)
-        | ReproduceError::ServerNotSupported => CliError::Input(e.to_string()),
+        | ReproduceError::NoToken => CliError::Input(e.to_string()),
         e => CliError::Runtime(anyhow::Error::new(e)),
     })?;
     println!(

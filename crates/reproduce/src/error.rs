@@ -15,9 +15,12 @@ pub enum ReproduceError {
     /// The preset's spec did not validate.
     #[error("preset spec: {0}")]
     Spec(#[from] rotorsweep_spec::SpecError),
-    /// Running against a server is not implemented yet.
-    #[error("reproduce --server is not yet supported: run without --server to compute locally")]
-    ServerNotSupported,
+    /// `--server` without a token.
+    #[error("reproduce --server needs an API token: --token or ROTORSWEEP_TOKEN")]
+    NoToken,
+    /// The server failed or answered something unexpected.
+    #[error("server: {0}")]
+    Server(String),
     /// No usable TrueType font for the figures' text.
     #[error("no TrueType font found for the figures (tried {0}); install fonts-dejavu-core or set ROTORSWEEP_FONT")]
     Font(String),

@@ -19,6 +19,7 @@
 //!     quick: true,
 //!     threads: None,
 //!     server: None,
+//!     token: None,
 //! })?;
 //! println!("{} figures in {:.1} s", summary.figures.len(), summary.seconds);
 //! # Ok::<(), rotorsweep_reproduce::ReproduceError>(())
@@ -32,10 +33,18 @@
 //! - `studies`: f, damping scale, operator, time step; each with its conclusions.
 //! - `plot`: the PNG figures.
 //! - `report`: the REPRODUCTION.md writer.
+//! - `server`: the presets computed as jobs on a rotorsweep server (`--server`).
+//!
+//! With `--server URL` (and a token) every figure's points are computed by the server as one job
+//! each, and read back through the API; the results are bitwise the local ones (each spec is
+//! checked to expand into exactly the points the local path computes, and a single-point
+//! figure's server result is compared with the local recomputation that gives its trajectory).
+//! The studies and the Lyapunov checks at the paper's stated points always run locally.
 #![deny(missing_docs)]
 
 mod error;
 pub mod paper;
+pub mod server;
 pub mod plot;
 pub mod regimes;
 pub mod report;
@@ -64,8 +73,10 @@ pub struct ReproduceOptions {
     pub quick: bool,
     /// Worker threads (default: one per core).
     pub threads: Option<usize>,
-    /// Run the presets against this server instead of locally (not yet supported).
+    /// Compute the presets on this rotorsweep server instead of locally.
     pub server: Option<String>,
+    /// The API token for `server`.
+    pub token: Option<String>,
 }
 
 /// The `rotorsweep reproduce` command line.
@@ -83,9 +94,12 @@ pub struct ReproduceArgs {
     /// Worker threads (default: one per core).
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
-    /// Compute on a rotorsweep server instead of locally (not yet supported).
+    /// Compute the presets on a rotorsweep server (e.g. http://lab:8080) instead of locally.
     #[arg(long, value_name = "URL")]
     pub server: Option<String>,
+    /// The API token for --server.
+    #[arg(long, env = "ROTORSWEEP_TOKEN", hide_env_values = true)]
+    pub token: Option<String>,
 }
 
 impl ReproduceArgs {
@@ -97,6 +111,7 @@ impl ReproduceArgs {
             quick: self.quick,
             threads: self.threads,
             server: self.server.clone(),
+            token: self.token.clone(),
         }
     }
 }
@@ -171,9 +186,11 @@ fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> ReproduceError + '_ {
 /// Runs the reproduction and writes the report; see the crate documentation.
 pub fn run(opts: &ReproduceOptions) -> Result<Summary, ReproduceError> {
     let start = Instant::now();
-    if opts.server.is_some() {
-        return Err(ReproduceError::ServerNotSupported);
-    }
+    let server = match (&opts.server, &opts.token) {
+        (None, _) => None,
+        (Some(_), None) => return Err(ReproduceError::NoToken),
+        (Some(url), Some(token)) => Some(server::Server::new(url, token)?),
+    };
     let selected = select(&opts.figures)?;
     let with_studies = opts.figures.is_none();
     plot::init_fonts()?;
@@ -195,7 +212,23 @@ pub fn run(opts: &ReproduceOptions) -> Result<Summary, ReproduceError> {
     let mut sweeps: Vec<SweepFigure> = Vec::new();
     for fig in selected.iter().filter(|f| f.kind == FigureKind::Sweep) {
         let (param, params) = run::sweep_points(fig.preset, settings, Grid::Preset)?;
-        let sweep = run::compute_sweep(&pool, param, params);
+        let sweep = match &server {
+            None => run::compute_sweep(&pool, param, params),
+            Some(server) => {
+                let t = Instant::now();
+                let spec = server::spec_for(param, &params).ok_or_else(|| {
+                    ReproduceError::Server(format!("{}: no job spec says these points", fig.preset))
+                })?;
+                let results = server.compute(&spec, fig.preset)?;
+                run::Sweep {
+                    param,
+                    xs: params.iter().map(|p| run::param_value(p, param)).collect(),
+                    params,
+                    results,
+                    seconds: t.elapsed().as_secs_f64(),
+                }
+            }
+        };
         points += sweep.params.len();
         let (s, alpha) = sweep
             .params
@@ -243,6 +276,25 @@ pub fn run(opts: &ReproduceOptions) -> Result<Summary, ReproduceError> {
         .map(|f| run::single_point(f.preset, settings))
         .collect::<Result<Vec<_>, _>>()?;
     let computed = run::compute_singles(&pool, &single_params);
+    if let Some(server) = &server {
+        for (fig, point) in single_figs.iter().zip(&computed) {
+            let param = run::preset_spec(fig.preset)?
+                .sweep
+                .first()
+                .map(|a| a.param)
+                .ok_or_else(|| ReproduceError::NotASweep(fig.preset.to_owned()))?;
+            let spec = server::spec_for(param, &[point.params]).ok_or_else(|| {
+                ReproduceError::Server(format!("{}: no job spec says this point", fig.preset))
+            })?;
+            let remote = server.compute(&spec, fig.preset)?;
+            if remote.first() != Some(&point.result) {
+                return Err(ReproduceError::Server(format!(
+                    "{}: the server's result differs from the local recomputation",
+                    fig.preset
+                )));
+            }
+        }
+    }
     points += computed.len();
     let mut singles: Vec<SingleFigure> = Vec::new();
     for (fig, point) in single_figs.iter().zip(computed) {

@@ -66,6 +66,7 @@ fn quick_reproduction_writes_every_figure_and_fills_every_table() {
         quick: true,
         threads: None,
         server: None,
+        token: None,
     })
     .expect("quick reproduction runs");
     eprintln!("quick reproduction: {:.1} s", t.elapsed().as_secs_f64());
@@ -137,6 +138,7 @@ fn a_figure_selection_writes_only_those_and_skips_the_studies() {
         quick: true,
         threads: Some(1),
         server: None,
+        token: None,
     })
     .unwrap();
     let names: Vec<String> = summary
@@ -153,7 +155,7 @@ fn a_figure_selection_writes_only_those_and_skips_the_studies() {
 }
 
 #[test]
-fn unknown_figures_and_server_mode_are_clear_errors() {
+fn unknown_figures_and_unusable_servers_are_clear_errors() {
     let dir = tempfile::tempdir().unwrap();
     let opts = ReproduceOptions {
         out: dir.path().to_path_buf(),
@@ -161,6 +163,7 @@ fn unknown_figures_and_server_mode_are_clear_errors() {
         quick: true,
         threads: None,
         server: None,
+        token: None,
     };
     assert!(matches!(run(&opts), Err(ReproduceError::UnknownFigure(f)) if f == "fig30"));
     let opts = ReproduceOptions {
@@ -169,6 +172,14 @@ fn unknown_figures_and_server_mode_are_clear_errors() {
         ..opts
     };
     let e = run(&opts).unwrap_err();
-    assert!(matches!(e, ReproduceError::ServerNotSupported));
-    assert!(e.to_string().contains("not yet supported"));
+    assert!(matches!(e, ReproduceError::NoToken), "{e}");
+    // A server that does not answer is an error that names it, not a hang or a panic.
+    let opts = ReproduceOptions {
+        token: Some("rs_x".into()),
+        figures: Some(vec!["fig4".into()]),
+        ..opts
+    };
+    let e = run(&opts).unwrap_err();
+    assert!(matches!(e, ReproduceError::Server(_)), "{e}");
+    assert!(e.to_string().contains("127.0.0.1:1"), "{e}");
 }
