@@ -324,9 +324,8 @@ impl Report<'_> {
         };
         let _ = writeln!(
             o,
-            "    rotorsweep reproduce --out docs{flags}\n\n\
-             (the same as `cargo run --release -p rotorsweep-reproduce --example reproduce -- --out docs{flags}`), \
-             which took **{:.0} s** on this machine ({} threads) for {} points.\n",
+            "    cargo run --release -- reproduce --out docs{flags}\n\n\
+             That run took **{:.0} s** on this machine ({} threads) for {} points.\n",
             self.seconds, self.threads, self.points
         );
         if self.quick {
