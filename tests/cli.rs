@@ -71,7 +71,10 @@ fn sweep_output_is_bitwise_the_same_on_any_thread_count() {
         .iter()
         .map(|p| p["status"].as_str().unwrap())
         .collect();
-    assert!(statuses.contains(&"ok") && statuses.contains(&"diverged"), "{statuses:?}");
+    assert!(
+        statuses.contains(&"ok") && statuses.contains(&"diverged"),
+        "{statuses:?}"
+    );
 }
 
 #[test]
@@ -124,7 +127,10 @@ fn bad_input_is_one_line_exit_code_two_and_no_partial_file() {
     let dir = tempfile::tempdir().unwrap();
     let cases = [
         ("{", "invalid JSON"),
-        (r#"{"sweep": [{"param": "s", "values": [1.0]}], "bogus": 1}"#, "bogus"),
+        (
+            r#"{"sweep": [{"param": "s", "values": [1.0]}], "bogus": 1}"#,
+            "bogus",
+        ),
         (
             r#"{"model": {"alpha": 2.5}, "sweep": [{"param": "s", "values": [1.0]}]}"#,
             "model.alpha",
@@ -149,7 +155,10 @@ fn bad_input_is_one_line_exit_code_two_and_no_partial_file() {
         assert_eq!(o.status.code(), Some(2), "case {i}: {}", stderr(&o));
         let err = stderr(&o);
         assert_eq!(err.trim_end().lines().count(), 1, "case {i}: {err}");
-        assert!(err.contains(needle), "case {i}: {err:?} should name {needle}");
+        assert!(
+            err.contains(needle),
+            "case {i}: {err:?} should name {needle}"
+        );
         assert!(!err.contains("panicked"), "case {i}: {err}");
         assert!(!out.exists(), "case {i}: partial output left behind");
     }
@@ -174,14 +183,7 @@ fn bad_input_is_one_line_exit_code_two_and_no_partial_file() {
 
 #[test]
 fn point_prints_regime_and_lyapunov_for_people() {
-    let o = rotorsweep(&[
-        "point",
-        "--s",
-        "0.5",
-        "--alpha",
-        "0.5",
-        "--lyapunov",
-    ]);
+    let o = rotorsweep(&["point", "--s", "0.5", "--alpha", "0.5", "--lyapunov"]);
     assert!(o.status.success());
     let text = stdout(&o);
     assert!(text.contains("period-1"), "{text}");

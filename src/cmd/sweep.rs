@@ -1,8 +1,8 @@
 //! `rotorsweep sweep`: a job spec run locally, no server.
 //!
-//! Points are computed in blocks (in parallel within a block, in batches that the kernel may run
-//! in SIMD lanes) and written out in index order as each block finishes, so memory stays flat
-//! for large sweeps. The output file is written under a temporary name and renamed at the end:
+//! Points are computed in blocks (the kernel spreads a block over the threads and keeps its SIMD
+//! lanes full, refilling the lanes of points that diverge) and written out in index order as
+//! each block finishes, so memory stays flat for large sweeps and the progress bar moves. The output file is written under a temporary name and renamed at the end:
 //! a failed or interrupted run leaves no partial file behind.
 
 use std::fs::File;
@@ -12,16 +12,14 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
-use rotorsweep_kernel::{compute_batch, PointParams, PointResult};
+use rotorsweep_kernel::{compute_points_parallel, PointParams, PointResult};
 use rotorsweep_spec::{output, presets, JobSpec};
 
 use super::{fmt_num, CliError};
 
-/// Points handed to the kernel at once (a batch it may run in SIMD lanes).
-const BATCH: usize = 16;
-/// Points computed before their results are written out.
-const BLOCK: usize = 4096;
+/// Points computed before their results are written out: large enough that the threads' last
+/// partly filled round of SIMD lanes costs little, small enough for a progress bar.
+const BLOCK: usize = 1024;
 
 /// Flags of `rotorsweep sweep`.
 #[derive(Args, Debug)]
@@ -227,17 +225,9 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
     while start < total {
         let end = (start + BLOCK).min(total);
         let params: Vec<PointParams> = (start..end).map(|i| spec.point(i)).collect();
-        let results: Vec<Vec<PointResult>> = pool.install(|| {
-            params
-                .par_chunks(BATCH)
-                .map(|chunk| {
-                    let r = compute_batch(chunk);
-                    bar.inc(chunk.len() as u64);
-                    r
-                })
-                .collect()
-        });
-        for (offset, (p, r)) in params.iter().zip(results.iter().flatten()).enumerate() {
+        let results: Vec<PointResult> = pool.install(|| compute_points_parallel(&params));
+        bar.inc(params.len() as u64);
+        for (offset, (p, r)) in params.iter().zip(&results).enumerate() {
             sink.write(start + offset, p, r)?;
         }
         start = end;

@@ -34,7 +34,9 @@
 //! - `point`: one point's run, the Lyapunov exponent, the trajectory on demand.
 //! - `regime`: period-p / quasi-periodic / chaotic / diverged, with the evidence.
 //! - `spectrum`: the power spectrum of X(T) and its peaks.
-//! - `batch`: many points at once, the interface the SIMD path sits behind.
+//! - `batch`: many points at once, the interface the SIMD path sits behind ([`Engine`],
+//!   [`compute_batch_with`], [`compute_points_parallel`]).
+//! - `simd`: the SIMD lane engines (portable, AVX2, AVX-512), bitwise equal to the scalar path.
 #![deny(missing_docs)]
 
 mod batch;
@@ -43,9 +45,13 @@ mod params;
 mod point;
 pub mod regime;
 pub mod rotor;
+mod simd;
 pub mod spectrum;
 
-pub use batch::{compute_batch, compute_batch_with, Engine};
+pub use batch::{
+    available_engines, compute_batch, compute_batch_with, compute_points_parallel,
+    compute_points_parallel_with, Engine,
+};
 pub use params::{
     DampingScale, LyapunovOptions, Model, Numerics, Operator, Physical, PointParams,
     DEFAULT_FRICTION,

@@ -22,7 +22,10 @@ impl C {
     }
     fn div(self, o: C) -> C {
         let d = o.0 * o.0 + o.1 * o.1;
-        C((self.0 * o.0 + self.1 * o.1) / d, (self.1 * o.0 - self.0 * o.1) / d)
+        C(
+            (self.0 * o.0 + self.1 * o.1) / d,
+            (self.1 * o.0 - self.0 * o.1) / d,
+        )
     }
     fn scale(self, k: f64) -> C {
         C(self.0 * k, self.1 * k)
@@ -60,7 +63,10 @@ fn no_rub_steady_state_matches_the_closed_form_of_the_discrete_operator() {
     for (alpha, s) in [(0.5, 0.7), (1.0, 0.7), (1.4, 1.6), (0.5, 2.5)] {
         let p = linear_point(alpha, s);
         let (tr, r) = trajectory(&p, 1);
-        assert_eq!(r.rub_fraction, 0.0, "alpha {alpha} s {s}: must stay out of contact");
+        assert_eq!(
+            r.rub_fraction, 0.0,
+            "alpha {alpha} s {s}: must stay out of contact"
+        );
         assert_eq!(r.regime.kind, RegimeKind::Periodic(1));
         let h = p.numerics.h();
         let damp = p.model.damping_coefficient();
@@ -73,11 +79,17 @@ fn no_rub_steady_state_matches_the_closed_form_of_the_discrete_operator() {
         let predicted = C(p.model.beta, 0.0).div(stiffness.add(discrete.scale(damp)));
         let measured = fundamental(&tr.t, &tr.x);
         let err = measured.sub(predicted).abs() / predicted.abs();
-        assert!(err < 1e-4, "alpha {alpha} s {s}: X1 {measured:?} vs {predicted:?} ({err})");
+        assert!(
+            err < 1e-4,
+            "alpha {alpha} s {s}: X1 {measured:?} vs {predicted:?} ({err})"
+        );
         // Y is forced by beta sin T: the same amplitude, a quarter period behind.
         let measured_y = fundamental(&tr.t, &tr.y);
         let err_y = measured_y.sub(predicted.mul(C(0.0, -1.0))).abs() / predicted.abs();
-        assert!(err_y < 1e-4, "alpha {alpha} s {s}: Y1 {measured_y:?} ({err_y})");
+        assert!(
+            err_y < 1e-4,
+            "alpha {alpha} s {s}: Y1 {measured_y:?} ({err_y})"
+        );
         // Against the exact operator (i)^alpha the discrete one is off by its documented error.
         let ph = alpha * std::f64::consts::FRAC_PI_2;
         let exact = C(ph.cos(), ph.sin());
@@ -111,7 +123,15 @@ fn energy_drift(steps_per_period: usize, periods: usize) -> (f64, usize) {
     let mut contacts = 0;
     let mut was_in = true;
     for k in 0..steps_per_period * periods {
-        state = rk4_step(&c, &table, k % steps_per_period, steps_per_period, state, 0.0, 0.0);
+        state = rk4_step(
+            &c,
+            &table,
+            k % steps_per_period,
+            steps_per_period,
+            state,
+            0.0,
+            0.0,
+        );
         let inside = state[0] * state[0] + state[2] * state[2] >= 1.0;
         contacts += usize::from(inside && !was_in);
         was_in = inside;
@@ -123,15 +143,27 @@ fn energy_drift(steps_per_period: usize, periods: usize) -> (f64, usize) {
 #[test]
 fn undamped_unforced_rubbing_orbit_conserves_energy() {
     let (drift, contacts) = energy_drift(500, 200);
-    assert!(contacts > 50, "the orbit must keep hitting the stator ({contacts} contacts)");
-    assert!(drift < 3e-4, "relative energy drift {drift} over 200 periods");
+    assert!(
+        contacts > 50,
+        "the orbit must keep hitting the stator ({contacts} contacts)"
+    );
+    assert!(
+        drift < 3e-4,
+        "relative energy drift {drift} over 200 periods"
+    );
     // The drift is the integrator's: it shrinks with the step. The contact force has a kink at
     // R = 1 (its derivative jumps), where RK4 drops to second order: halving h divides the drift
     // by about 4 (measured: 2.1e-3, 5.2e-4, 1.4e-4, 2.8e-5 at N = 125, 250, 500, 1000).
     let (coarse, _) = energy_drift(250, 200);
     let (fine, _) = energy_drift(1000, 200);
-    assert!(drift < coarse / 3.0, "drift {coarse} at N 250 vs {drift} at N 500");
-    assert!(fine < drift / 3.0, "drift {drift} at N 500 vs {fine} at N 1000");
+    assert!(
+        drift < coarse / 3.0,
+        "drift {coarse} at N 250 vs {drift} at N 500"
+    );
+    assert!(
+        fine < drift / 3.0,
+        "drift {drift} at N 500 vs {fine} at N 1000"
+    );
 }
 
 #[test]
@@ -215,7 +247,11 @@ fn bits(r: &rotorsweep_kernel::PointResult) -> Vec<u64> {
 fn same_point_alone_in_a_batch_in_any_order_or_thread_gives_the_same_bits() {
     let points: Vec<PointParams> = (0..13)
         .map(|i| {
-            let mut p = cheap(0.4 + 0.3 * i as f64, 0.3 + 0.1 * i as f64, 0.05 * (i % 4) as f64);
+            let mut p = cheap(
+                0.4 + 0.3 * i as f64,
+                0.3 + 0.1 * i as f64,
+                0.05 * (i % 4) as f64,
+            );
             if i % 3 == 0 {
                 p.lyapunov = Some(LyapunovOptions::default());
             }

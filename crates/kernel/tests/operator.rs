@@ -57,7 +57,10 @@ fn alpha_one_is_the_backward_difference() {
             let u = (0.37 * k as f64 * h).sin() + 0.2 * (3.1 * k as f64 * h).cos();
             let d = f.push(u);
             let want = (u - prev) / h;
-            assert!((d - want).abs() < 1e-8 * want.abs().max(1.0), "n {n} k {k}: {d} vs {want}");
+            assert!(
+                (d - want).abs() < 1e-8 * want.abs().max(1.0),
+                "n {n} k {k}: {d} vs {want}"
+            );
             prev = u;
         }
     }
@@ -107,7 +110,10 @@ fn frequency_response_is_within_the_documented_error_band() {
     let at_1 = relative_error(0.5, 1.0);
     let at_half = relative_error(0.5, 0.5);
     let at_tenth = relative_error(0.5, 0.05);
-    assert!((0.05..0.09).contains(&at_1), "w = 1: {at_1} (w 0.5: {at_half}, w 0.05: {at_tenth})");
+    assert!(
+        (0.05..0.09).contains(&at_1),
+        "w = 1: {at_1} (w 0.5: {at_half}, w 0.05: {at_tenth})"
+    );
     assert!((0.15..0.21).contains(&at_half), "w = 0.5: {at_half}");
     assert!(at_tenth > 0.5, "w = 0.05: {at_tenth}");
     for w in [2.0, 5.0] {

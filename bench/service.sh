@@ -1,0 +1,130 @@
+#!/usr/bin/env bash
+# Service benchmark (not a test). Prints, in one run:
+#   1. the fig. 1 sweep (preset fig1, 1,467 points) through the server vs `rotorsweep sweep
+#      --preset fig1`, on the same cores, and their ratio;
+#   2. GET /api/v1/jobs/{id} latency (p50, p99) with 100 concurrent pollers (wrk) while a
+#      fig. 1 sweep runs;
+#   3. the server's peak RSS (VmHWM) while it streams the CSV of a 250,000-point job, in a
+#      fresh server process that does nothing else.
+#
+# Usage: bash bench/service.sh            (builds the release binary if BIN is not given)
+# Env:   BIN      the rotorsweep binary (default target/release/rotorsweep)
+#        THREADS  cores to use for both sides (default: all)
+#        WRK_SECONDS  length of the latency run (default 10)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+THREADS="${THREADS:-$(nproc)}"
+WRK_SECONDS="${WRK_SECONDS:-10}"
+if [ -z "${BIN:-}" ]; then
+  cargo build --release -q -p rotorsweep
+  BIN=target/release/rotorsweep
+fi
+command -v wrk >/dev/null 2>&1 || { apt-get install -y -qq wrk >/dev/null 2>&1 || { apt-get update -qq && apt-get install -y -qq wrk; }; }
+command -v curl >/dev/null 2>&1 || apt-get install -y -qq curl
+
+TMP="$(mktemp -d)"
+PID=""
+stop_server() {
+  if [ -n "$PID" ] && kill -0 "$PID" 2>/dev/null; then
+    kill -TERM "$PID"
+    for _ in $(seq 1 300); do kill -0 "$PID" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL "$PID" 2>/dev/null || true
+  fi
+  PID=""
+}
+trap 'stop_server; rm -rf "$TMP"' EXIT
+
+# start_server DB WORKERS: starts `rotorsweep serve` on a free port; sets PID and URL.
+start_server() {
+  RUST_LOG=warn "$BIN" serve --db "$1" --bind 127.0.0.1:0 --workers "$2" \
+    >"$TMP/stdout" 2>>"$TMP/server.log" &
+  PID=$!
+  URL=""
+  for _ in $(seq 1 200); do
+    URL="$(sed -n 's/^listening on \(http:[^ ]*\)$/\1/p' "$TMP/stdout" | head -n 1)"
+    [ -n "$URL" ] && return 0
+    sleep 0.05
+  done
+  echo "the server did not start:" >&2; cat "$TMP/server.log" >&2; exit 1
+}
+
+now() { date +%s.%N; }
+
+# submit BODY: prints the new job's id.
+submit() {
+  curl -sf -H "Authorization: Bearer $TOKEN" -H 'Content-Type: application/json' \
+    "$URL/api/v1/jobs" -d "$1" | python3 -c 'import json,sys; print(json.load(sys.stdin)["id"])'
+}
+
+# wait_done ID: polls every 100 ms until the job is done.
+wait_done() {
+  while :; do
+    state="$(curl -sf -H "Authorization: Bearer $TOKEN" "$URL/api/v1/jobs/$1" \
+      | python3 -c 'import json,sys; print(json.load(sys.stdin)["state"])')"
+    [ "$state" = done ] && return 0
+    sleep 0.1
+  done
+}
+
+DB="$TMP/bench.db"
+TOKEN="$("$BIN" user add bench --db "$DB" | tail -n 1)"
+echo "binary: $BIN; cores used: $THREADS of $(nproc)"
+
+# 1. fig. 1 locally and through the server.
+t0="$(now)"
+"$BIN" sweep --preset fig1 --threads "$THREADS" --out "$TMP/fig1.json" 2>/dev/null
+t1="$(now)"
+local_s="$(python3 -c "print(f'{$t1 - $t0:.2f}')")"
+
+start_server "$DB" "$THREADS"
+t0="$(now)"
+JOB="$(submit '{"preset": "fig1"}')"
+wait_done "$JOB"
+t1="$(now)"
+server_s="$(python3 -c "print(f'{$t1 - $t0:.2f}')")"
+echo "fig1 (1467 points): local sweep ${local_s} s, through the server ${server_s} s" \
+  "(submit to done), ratio $(python3 -c "print(f'{$server_s / $local_s:.2f}')")"
+
+# 2. Latency of GET /api/v1/jobs/{id} with 100 pollers while another fig. 1 sweep runs.
+JOB2="$(submit '{"preset": "fig1", "name": "under load"}')"
+wrk -t 2 -c 100 -d "${WRK_SECONDS}s" --latency -H "Authorization: Bearer $TOKEN" \
+  "$URL/api/v1/jobs/$JOB2" >"$TMP/wrk.txt"
+done_pts="$(curl -sf -H "Authorization: Bearer $TOKEN" "$URL/api/v1/jobs/$JOB2" \
+  | python3 -c 'import json,sys; p=json.load(sys.stdin)["progress"]; print(p["done"], "of", p["total"])')"
+p50="$(awk '$1 == "50%" {print $2}' "$TMP/wrk.txt")"
+p99="$(awk '$1 == "99%" {print $2}' "$TMP/wrk.txt")"
+rps="$(awk '/Requests\/sec/ {print $2}' "$TMP/wrk.txt")"
+errors="$(grep -E 'Non-2xx|Socket errors' "$TMP/wrk.txt" || true)"
+echo "GET /api/v1/jobs/{id}, 100 pollers for ${WRK_SECONDS} s during a sweep:" \
+  "p50 ${p50}, p99 ${p99}, ${rps} req/s; the sweep got ${done_pts} points done meanwhile" \
+  "${errors:+($errors)}"
+wait_done "$JOB2"
+stop_server
+
+# 3. Peak RSS while streaming the CSV of a 250,000-point job (500 x 500 grid, tiny numerics).
+DB3="$TMP/big.db"
+TOKEN="$("$BIN" user add bench --db "$DB3" | tail -n 1)"
+start_server "$DB3" "$THREADS"
+t0="$(now)"
+JOB3="$(submit '{"name": "250k", "numerics": {"steps_per_period": 8, "discard": 0, "keep": 1},
+  "sweep": [{"param": "s", "start": 0.1, "stop": 5.095, "step": 0.01},
+            {"param": "alpha", "start": 0.1, "stop": 1.8965, "step": 0.0036}]}')"
+total="$(curl -sf -H "Authorization: Bearer $TOKEN" "$URL/api/v1/jobs/$JOB3" \
+  | python3 -c 'import json,sys; print(json.load(sys.stdin)["progress"]["total"])')"
+wait_done "$JOB3"
+t1="$(now)"
+echo "250k job: ${total} points computed and stored in $(python3 -c "print(f'{$t1 - $t0:.1f}')") s"
+stop_server
+# A fresh process, no workers: its peak RSS is start-up plus the stream.
+start_server "$DB3" 0
+idle_kb="$(awk '/VmHWM/ {print $2}' "/proc/$PID/status")"
+t0="$(now)"
+curl -sf -H "Authorization: Bearer $TOKEN" "$URL/api/v1/jobs/$JOB3/points.csv" -o "$TMP/big.csv"
+t1="$(now)"
+peak_kb="$(awk '/VmHWM/ {print $2}' "/proc/$PID/status")"
+rows="$(($(wc -l <"$TMP/big.csv") - 1))"
+size_mb="$(python3 -c "import os; print(f'{os.path.getsize(\"$TMP/big.csv\") / 1e6:.1f}')")"
+echo "CSV of ${rows} points (${size_mb} MB) streamed in $(python3 -c "print(f'{$t1 - $t0:.1f}')") s:" \
+  "server peak RSS ${peak_kb} kB (VmHWM; ${idle_kb} kB before the download)"
+stop_server

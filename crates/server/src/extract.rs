@@ -1,0 +1,227 @@
+//! Extractors whose rejections have the API's error shape (axum's own answer in plain text):
+//! a JSON body ([`JsonText`]), query parameters ([`Params`]), and path ids ([`JobId`],
+//! [`JobPoint`]).
+
+use std::collections::HashMap;
+
+use axum::body::Bytes;
+use axum::extract::rejection::BytesRejection;
+use axum::extract::{FromRequest, FromRequestParts, Path, Query, Request};
+use axum::http::header::CONTENT_TYPE;
+use axum::http::request::Parts;
+use axum::http::StatusCode;
+
+use crate::error::ApiError;
+
+/// A JSON request body as text, not yet parsed: the handler parses it with the parser that
+/// reports the field at fault (the job spec's). 415 unless `Content-Type` is
+/// `application/json` (or `application/*+json`), 413 past the body limit, 400 for non-UTF-8.
+#[derive(Debug)]
+pub struct JsonText(pub String);
+
+/// Whether a `Content-Type` value is JSON.
+fn is_json(content_type: &str) -> bool {
+    let essence = content_type
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase();
+    essence == "application/json"
+        || (essence.starts_with("application/") && essence.ends_with("+json"))
+}
+
+impl<S: Send + Sync> FromRequest<S> for JsonText {
+    type Rejection = ApiError;
+
+    async fn from_request(request: Request, state: &S) -> Result<JsonText, ApiError> {
+        let json = request
+            .headers()
+            .get(CONTENT_TYPE)
+            .and_then(|v| v.to_str().ok())
+            .is_some_and(is_json);
+        if !json {
+            return Err(ApiError::UnsupportedMediaType);
+        }
+        let bytes = Bytes::from_request(request, state)
+            .await
+            .map_err(|e: BytesRejection| {
+                if e.status() == StatusCode::PAYLOAD_TOO_LARGE {
+                    ApiError::PayloadTooLarge
+                } else {
+                    ApiError::BadRequest {
+                        code: "invalid_body",
+                        message: format!("could not read the body: {e}"),
+                        field: None,
+                    }
+                }
+            })?;
+        match String::from_utf8(bytes.to_vec()) {
+            Ok(text) => Ok(JsonText(text)),
+            Err(_) => Err(ApiError::BadRequest {
+                code: "invalid_json",
+                message: "the body is not UTF-8 text".into(),
+                field: None,
+            }),
+        }
+    }
+}
+
+/// Query parameters by name, read with typed getters whose errors name the parameter.
+/// Unknown parameters are ignored, as is usual for a query string.
+#[derive(Debug, Default)]
+pub struct Params(HashMap<String, String>);
+
+impl<S: Send + Sync> FromRequestParts<S> for Params {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Params, ApiError> {
+        match Query::<HashMap<String, String>>::from_request_parts(parts, state).await {
+            Ok(Query(map)) => Ok(Params(map)),
+            Err(e) => Err(ApiError::BadRequest {
+                code: "invalid_parameter",
+                message: format!("the query string does not parse: {e}"),
+                field: None,
+            }),
+        }
+    }
+}
+
+impl Params {
+    /// An integer parameter in `min..=max`, `default` when absent.
+    pub fn int(&self, name: &str, default: u64, min: u64, max: u64) -> Result<u64, ApiError> {
+        let Some(raw) = self.0.get(name) else {
+            return Ok(default);
+        };
+        let value: u64 = parse_decimal(raw).ok_or_else(|| {
+            ApiError::invalid_parameter(name, format!("{name} must be an integer, not {raw:?}"))
+        })?;
+        if value < min || value > max {
+            return Err(ApiError::out_of_range(
+                name,
+                format!("{name} must be in {min}..={max}, not {value}"),
+            ));
+        }
+        Ok(value)
+    }
+
+    /// A finite number parameter in `(min_exclusive, max]`, `default` when absent.
+    pub fn number(
+        &self,
+        name: &str,
+        default: f64,
+        min_exclusive: f64,
+        max: f64,
+    ) -> Result<f64, ApiError> {
+        let Some(raw) = self.0.get(name) else {
+            return Ok(default);
+        };
+        let value: f64 = raw.trim().parse().map_err(|_| {
+            ApiError::invalid_parameter(name, format!("{name} must be a number, not {raw:?}"))
+        })?;
+        if !value.is_finite() || value <= min_exclusive || value > max {
+            return Err(ApiError::out_of_range(
+                name,
+                format!("{name} must be greater than {min_exclusive} and at most {max}"),
+            ));
+        }
+        Ok(value)
+    }
+
+    /// A string parameter, if present.
+    pub fn text(&self, name: &str) -> Option<&str> {
+        self.0.get(name).map(String::as_str)
+    }
+}
+
+/// A canonical unsigned decimal: ASCII digits only, no sign, no leading zero (except "0").
+/// Ids and indices have exactly one spelling, so "017" or "+17" name nothing.
+pub(crate) fn parse_decimal(s: &str) -> Option<u64> {
+    let canonical =
+        !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit()) && (s == "0" || !s.starts_with('0'));
+    if canonical {
+        s.parse().ok()
+    } else {
+        None
+    }
+}
+
+/// A job id from the path. Any id that is not the decimal form of an existing job's id is a
+/// 404 (API.md: "404 for any job id that names no job, whatever its form"), never a 400; the
+/// handler answers 404 for a well-formed id that names no job.
+#[derive(Clone, Copy, Debug)]
+pub struct JobId(pub i64);
+
+/// A job id and a point index from the path; a malformed index is a 404 like a malformed id.
+#[derive(Clone, Copy, Debug)]
+pub struct JobPoint(pub i64, pub u64);
+
+/// The named path parameters of the request; none at all if they do not decode.
+async fn path_params<S: Send + Sync>(parts: &mut Parts, state: &S) -> HashMap<String, String> {
+    Path::<HashMap<String, String>>::from_request_parts(parts, state)
+        .await
+        .map(|Path(map)| map)
+        .unwrap_or_default()
+}
+
+fn job_id(params: &HashMap<String, String>) -> Result<i64, ApiError> {
+    params
+        .get("id")
+        .and_then(|s| parse_decimal(s))
+        .and_then(|v| i64::try_from(v).ok())
+        .ok_or_else(ApiError::no_job)
+}
+
+impl<S: Send + Sync> FromRequestParts<S> for JobId {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<JobId, ApiError> {
+        Ok(JobId(job_id(&path_params(parts, state).await)?))
+    }
+}
+
+impl<S: Send + Sync> FromRequestParts<S> for JobPoint {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<JobPoint, ApiError> {
+        let params = path_params(parts, state).await;
+        let id = job_id(&params)?;
+        let index = params
+            .get("index")
+            .and_then(|s| parse_decimal(s))
+            .ok_or_else(|| ApiError::NotFound("no point with that index".into()))?;
+        Ok(JobPoint(id, index))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_canonical_decimals_name_an_id() {
+        assert_eq!(parse_decimal("17"), Some(17));
+        assert_eq!(parse_decimal("0"), Some(0));
+        for bad in [
+            "",
+            "017",
+            "+17",
+            "-1",
+            "1e3",
+            "abc",
+            " 1",
+            "99999999999999999999999",
+        ] {
+            assert_eq!(parse_decimal(bad), None, "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn json_content_types() {
+        assert!(is_json("application/json"));
+        assert!(is_json("Application/JSON; charset=utf-8"));
+        assert!(is_json("application/merge-patch+json"));
+        assert!(!is_json("text/plain"));
+        assert!(!is_json("application/jsonx"));
+    }
+}

@@ -1,0 +1,107 @@
+//! Liveness and metrics. Both are public (no token), as monitoring expects: /healthz for load
+//! balancers and orchestrators, /metrics for a Prometheus scraper. Neither reveals a job's
+//! content, only counts.
+
+use std::fmt::Write;
+
+use axum::extract::State;
+use axum::http::{header, Method};
+use axum::response::IntoResponse;
+use axum::Json;
+use serde_json::{json, Value};
+
+use super::Route;
+use crate::error::ApiError;
+use crate::state::AppState;
+
+pub(super) fn routes() -> Vec<Route> {
+    vec![
+        Route::new(Method::GET, "/healthz", healthz),
+        Route::new(Method::GET, "/metrics", metrics),
+    ]
+}
+
+/// GET /healthz: 200 while the process serves.
+async fn healthz() -> Json<Value> {
+    Json(json!({ "status": "ok" }))
+}
+
+/// One metric in the Prometheus text format (version 0.0.4).
+fn metric(out: &mut String, name: &str, kind: &str, help: &str, value: impl std::fmt::Display) {
+    // Writing to a String cannot fail.
+    let _ = writeln!(
+        out,
+        "# HELP {name} {help}\n# TYPE {name} {kind}\n{name} {value}"
+    );
+}
+
+/// GET /metrics: queue depth and point counts from the database, compute-time counters from the
+/// in-process worker pool.
+async fn metrics(State(state): State<AppState>) -> Result<impl IntoResponse, ApiError> {
+    let q = state.store().metrics().await?;
+    let c = state.compute_stats();
+    let mut out = String::new();
+    metric(
+        &mut out,
+        "rotorsweep_queue_depth",
+        "gauge",
+        "Points queued in jobs that can run (not paused or cancelled).",
+        q.queued,
+    );
+    metric(
+        &mut out,
+        "rotorsweep_points_running",
+        "gauge",
+        "Points under a lease.",
+        q.running,
+    );
+    metric(
+        &mut out,
+        "rotorsweep_points_done",
+        "gauge",
+        "Points with a result (ok or diverged), over all jobs.",
+        q.done,
+    );
+    metric(
+        &mut out,
+        "rotorsweep_points_failed",
+        "gauge",
+        "Points that used up their retries, over all jobs.",
+        q.failed,
+    );
+    metric(
+        &mut out,
+        "rotorsweep_workers",
+        "gauge",
+        "In-process workers of this server.",
+        c.workers,
+    );
+    metric(
+        &mut out,
+        "rotorsweep_point_compute_seconds_total",
+        "counter",
+        "Compute time of the points the in-process workers computed since start.",
+        c.compute_time.as_secs_f64(),
+    );
+    metric(
+        &mut out,
+        "rotorsweep_point_compute_count",
+        "counter",
+        "Points the in-process workers computed (with a result) since start.",
+        c.points,
+    );
+    metric(
+        &mut out,
+        "rotorsweep_batches_total",
+        "counter",
+        "Batches the in-process workers computed since start.",
+        c.batches,
+    );
+    Ok((
+        [(
+            header::CONTENT_TYPE,
+            "text/plain; version=0.0.4; charset=utf-8",
+        )],
+        out,
+    ))
+}

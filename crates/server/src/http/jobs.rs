@@ -1,0 +1,200 @@
+//! Jobs: submit, list, read, pause, resume, cancel, retry failed points, delete.
+
+use axum::extract::State;
+use axum::http::{header, Method, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use rotorsweep_spec::JobSpec;
+use rotorsweep_store::{JobAction, JobFilter, JobInfo, JobState};
+use serde_json::{json, Value};
+
+use super::Route;
+use crate::auth::Caller;
+use crate::error::ApiError;
+use crate::extract::{JobId, JsonText, Params};
+use crate::state::AppState;
+
+/// The default and the largest `limit` of a listing (jobs or points).
+pub(crate) const DEFAULT_LIMIT: u64 = 100;
+/// See [`DEFAULT_LIMIT`].
+pub(crate) const MAX_LIMIT: u64 = 1000;
+/// The largest `offset` (SQLite integers are i64).
+pub(crate) const MAX_OFFSET: u64 = i64::MAX as u64;
+
+pub(super) fn routes() -> Vec<Route> {
+    vec![
+        Route::new(Method::POST, "/api/v1/jobs", create),
+        Route::new(Method::GET, "/api/v1/jobs", list),
+        Route::new(Method::GET, "/api/v1/jobs/{id}", read),
+        Route::new(Method::DELETE, "/api/v1/jobs/{id}", delete),
+        Route::new(Method::POST, "/api/v1/jobs/{id}/pause", pause),
+        Route::new(Method::POST, "/api/v1/jobs/{id}/resume", resume),
+        Route::new(Method::POST, "/api/v1/jobs/{id}/cancel", cancel),
+        Route::new(Method::POST, "/api/v1/jobs/{id}/retry", retry),
+    ]
+}
+
+/// The job object of the API: the store's job with its spec.
+pub(crate) fn job_json(job: &JobInfo, spec: &JobSpec) -> Value {
+    let p = &job.progress;
+    json!({
+        "id": job.id.to_string(),
+        "name": job.name,
+        "owner": job.owner,
+        "state": job.state.as_str(),
+        "progress": {
+            "total": p.total,
+            "done": p.done,
+            "failed": p.failed,
+            "running": p.running,
+            "queued": p.queued,
+        },
+        "created_at": job.created_at,
+        "updated_at": job.updated_at,
+        "spec": serde_json::to_value(spec).unwrap_or(Value::Null),
+    })
+}
+
+/// The job object of a stored job, reading its spec.
+async fn stored_job_json(state: &AppState, job: &JobInfo) -> Result<Value, ApiError> {
+    let spec = state.store().job_spec(job.id).await?;
+    Ok(job_json(job, &spec))
+}
+
+/// POST /api/v1/jobs: validates the spec (400 with the field at fault) and queues every point.
+async fn create(
+    caller: Caller,
+    State(state): State<AppState>,
+    JsonText(body): JsonText,
+) -> Result<Response, ApiError> {
+    let spec = JobSpec::parse_with_limit(&body, state.max_points())?;
+    let job = state.store().create_job(&caller.0, &spec).await?;
+    tracing::info!(job = job.id, owner = %job.owner, points = job.progress.total, "job created");
+    let location = format!("/api/v1/jobs/{}", job.id);
+    Ok((
+        StatusCode::CREATED,
+        [(header::LOCATION, location)],
+        Json(job_json(&job, &spec)),
+    )
+        .into_response())
+}
+
+/// GET /api/v1/jobs?state=&owner=&limit=&offset=: newest first.
+async fn list(
+    _caller: Caller,
+    State(state): State<AppState>,
+    params: Params,
+) -> Result<Json<Value>, ApiError> {
+    let job_state = match params.text("state") {
+        None => None,
+        Some(s) => Some(JobState::parse(s).ok_or_else(|| {
+            ApiError::invalid_parameter(
+                "state",
+                "state must be one of queued, running, paused, done, cancelled",
+            )
+        })?),
+    };
+    let limit = params.int("limit", DEFAULT_LIMIT, 1, MAX_LIMIT)?;
+    let offset = params.int("offset", 0, 0, MAX_OFFSET)?;
+    // One more than asked tells whether there is a next page.
+    let filter = JobFilter {
+        state: job_state,
+        owner: params.text("owner").map(str::to_owned),
+        limit: Some(limit + 1),
+        offset: Some(offset),
+    };
+    let mut jobs = state.store().list_jobs(&filter).await?;
+    let more = jobs.len() as u64 > limit;
+    jobs.truncate(limit as usize);
+    let mut out = Vec::with_capacity(jobs.len());
+    for job in &jobs {
+        match stored_job_json(&state, job).await {
+            Ok(v) => out.push(v),
+            // Deleted between the listing and the spec read: leave it out.
+            Err(ApiError::NotFound(_)) => {}
+            Err(e) => return Err(e),
+        }
+    }
+    let next_offset = more.then(|| offset + limit);
+    Ok(Json(json!({ "jobs": out, "next_offset": next_offset })))
+}
+
+/// GET /api/v1/jobs/{id}.
+async fn read(
+    _caller: Caller,
+    State(state): State<AppState>,
+    JobId(id): JobId,
+) -> Result<Json<Value>, ApiError> {
+    let job = state.store().job(id).await?;
+    Ok(Json(stored_job_json(&state, &job).await?))
+}
+
+/// The job after checking that the caller may change it (404, then 403).
+async fn changeable(state: &AppState, caller: &Caller, id: i64) -> Result<JobInfo, ApiError> {
+    let job = state.store().job(id).await?;
+    caller.check_may_change(&job)?;
+    Ok(job)
+}
+
+async fn act(
+    caller: Caller,
+    state: AppState,
+    id: i64,
+    action: JobAction,
+) -> Result<Json<Value>, ApiError> {
+    changeable(&state, &caller, id).await?;
+    let job = state.store().change_job(id, action).await?;
+    tracing::info!(job = id, ?action, by = %caller.0.name, "job changed");
+    Ok(Json(stored_job_json(&state, &job).await?))
+}
+
+/// POST /api/v1/jobs/{id}/pause: queued/running -> paused (409 otherwise).
+async fn pause(
+    caller: Caller,
+    State(state): State<AppState>,
+    JobId(id): JobId,
+) -> Result<Json<Value>, ApiError> {
+    act(caller, state, id, JobAction::Pause).await
+}
+
+/// POST /api/v1/jobs/{id}/resume: paused -> queued/running (409 otherwise).
+async fn resume(
+    caller: Caller,
+    State(state): State<AppState>,
+    JobId(id): JobId,
+) -> Result<Json<Value>, ApiError> {
+    act(caller, state, id, JobAction::Resume).await
+}
+
+/// POST /api/v1/jobs/{id}/cancel: queued/running/paused -> cancelled (409 otherwise).
+async fn cancel(
+    caller: Caller,
+    State(state): State<AppState>,
+    JobId(id): JobId,
+) -> Result<Json<Value>, ApiError> {
+    act(caller, state, id, JobAction::Cancel).await
+}
+
+/// POST /api/v1/jobs/{id}/retry: re-queues the failed points (409 if none failed).
+async fn retry(
+    caller: Caller,
+    State(state): State<AppState>,
+    JobId(id): JobId,
+) -> Result<Json<Value>, ApiError> {
+    changeable(&state, &caller, id).await?;
+    let job = state.store().retry_failed(id).await?;
+    tracing::info!(job = id, by = %caller.0.name, "failed points re-queued");
+    Ok(Json(stored_job_json(&state, &job).await?))
+}
+
+/// DELETE /api/v1/jobs/{id}: the job and its points; 204.
+async fn delete(
+    caller: Caller,
+    State(state): State<AppState>,
+    JobId(id): JobId,
+) -> Result<StatusCode, ApiError> {
+    changeable(&state, &caller, id).await?;
+    state.store().delete_job(id).await?;
+    tracing::info!(job = id, by = %caller.0.name, "job deleted");
+    Ok(StatusCode::NO_CONTENT)
+}

@@ -1,0 +1,109 @@
+//! The rotorsweep HTTP service (API.md, openapi.yaml): an axum router over the SQLite
+//! [`Store`](rotorsweep_store::Store), in-process workers that compute the queued points, and the
+//! minimal dashboard.
+//!
+//! [`serve`] is what `rotorsweep serve` runs: it opens the store, returns to the queue the
+//! leases its own workers held before a crash, starts the worker pool and a task that
+//! re-queues expired leases, binds, prints `listening on http://ADDR`, and serves until SIGTERM
+//! or SIGINT, then stops leasing, finishes or releases what the workers hold, and returns.
+//! Remote workers (`rotorsweep worker`, crates/remote) lease over `/api/v1/leases`.
+//! [`router`] builds the routes over an [`AppState`] alone (no pool), for tests.
+//!
+//! ```no_run
+//! # async fn run() -> anyhow::Result<()> {
+//! use rotorsweep_server::{serve, ServeConfig};
+//!
+//! let mut cfg = ServeConfig::default();
+//! cfg.bind = "127.0.0.1:0".parse()?;
+//! cfg.workers = 2;
+//! serve(cfg).await
+//! # }
+//! ```
+//!
+//! # Conventions
+//!
+//! - Every /api/v1 route needs `Authorization: Bearer TOKEN` (401 otherwise); / (the dashboard
+//!   page), /healthz and /metrics do not.
+//! - Every 4xx and 5xx answer is `{"error": {"code", "message", "field"}}` ([`ApiError`]);
+//!   internal errors are logged, never sent.
+//! - A job id or point index that is not the canonical decimal of an existing one is a 404, not
+//!   a 400; a change the caller may not make is a 403, one the state does not allow a 409.
+//! - Compute (trajectories, spectra, point JSON of large pages) runs on blocking threads, never
+//!   on the async ones.
+//!
+//! # Layout
+//!
+//! - `error`: [`ApiError`], its status and JSON shape, and the middleware that gives layers'
+//!   own error answers (405, 413) the same shape.
+//! - `auth`: the [`Caller`] extractor (bearer token -> user) and who may change a job.
+//! - `extract`: the JSON body, query and path extractors whose rejections have the shape.
+//! - `state`: [`AppState`], what every handler shares.
+//! - `http`: one module per resource (`jobs`, `points`, `detail` for trajectories and
+//!   spectra, `leases` for remote workers, `health` for /healthz and /metrics, `dashboard`),
+//!   each with its `routes()`; the merged list is the one [`router`] is built from and
+//!   [`route_list`] reports.
+//! - `pool`: the in-process worker pool on a runtime of its own, so that a computation that
+//!   cannot finish never keeps the process from exiting.
+//! - `serve`: [`ServeConfig`], [`serve`], logging setup, the lease reaper, graceful shutdown.
+#![deny(missing_docs)]
+
+mod auth;
+mod error;
+mod extract;
+mod http;
+mod pool;
+mod serve;
+mod state;
+
+use std::convert::Infallible;
+
+use axum::extract::DefaultBodyLimit;
+use axum::http::Method;
+use axum::Router;
+use tower_http::limit::RequestBodyLimitLayer;
+use tower_http::trace::{DefaultMakeSpan, DefaultOnResponse, TraceLayer};
+use tracing::Level;
+
+pub use auth::Caller;
+pub use error::ApiError;
+pub use serve::{serve, ServeConfig};
+pub use state::{AppState, ComputeStats, StatsFn};
+
+/// The largest request body accepted (1 MiB; a remote worker's report may be larger); larger
+/// ones get a 413 with the error shape. A job spec is a few hundred bytes; an explicit `values`
+/// list of 50,000 numbers still fits.
+pub const BODY_LIMIT: usize = 1024 * 1024;
+
+/// Every route as (method, path template), in the `{param}` syntax openapi.yaml uses. It is the
+/// list [`router`] is built from, so a test can compare it with openapi.yaml.
+pub fn route_list() -> Vec<(Method, &'static str)> {
+    http::routes()
+        .into_iter()
+        .map(|r| (r.method, r.path))
+        .collect()
+}
+
+/// The service's router over `state`: every route of [`route_list`], a 404 with the error
+/// shape for any other path, per-request tracing spans, and the body limit.
+pub fn router(state: AppState) -> Router {
+    let mut app = Router::new();
+    for route in http::routes() {
+        // Each route carries its own body limit: tower-http's layer answers 413 for a
+        // Content-Length past it, axum's bounds what an extractor reads of a chunked body.
+        let handler = route
+            .handler
+            .layer::<_, Infallible>(DefaultBodyLimit::max(route.body_limit))
+            .layer::<_, Infallible>(RequestBodyLimitLayer::new(route.body_limit));
+        app = app.route(route.path, handler);
+    }
+    app.fallback(|| async { ApiError::NotFound("no such route".into()) })
+        .with_state(state)
+        // Layers run outside in: the last added sees the request first. The shape middleware
+        // sits outside the routes' body limits so that their plain-text 413 gets the shape.
+        .layer(axum::middleware::from_fn(error::ensure_error_shape))
+        .layer(
+            TraceLayer::new_for_http()
+                .make_span_with(DefaultMakeSpan::new().level(Level::INFO))
+                .on_response(DefaultOnResponse::new().level(Level::DEBUG)),
+        )
+}

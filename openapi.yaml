@@ -1,0 +1,1318 @@
+openapi: 3.0.3
+info:
+  title: rotorsweep
+  version: 0.1.0
+  description: |
+    Bifurcation sweeps of a fractional-order-damped rub-impact Jeffcott rotor, as a service.
+
+    A job is a spec (model, numerics, outputs, one or two sweep axes) expanded into indexed
+    points; in-process and remote workers compute them; the API serves the results as pages of
+    point objects or as one CSV, and recomputes any point's trajectory or spectrum on demand.
+
+    Conventions:
+
+    - Every `/api/v1` call needs `Authorization: Bearer TOKEN` (a token from
+      `rotorsweep user add`); `/`, `/healthz` and `/metrics` are public (they show no job's
+      content, only the page and counts).
+    - Every 4xx and 5xx answer has the body `{"error": {"code", "message", "field"}}`
+      (`Error`); `field` names the part of the request at fault (`model.alpha`, `limit`) or is
+      null. An invalid job spec is a 400 (not 422) with the spec's code: `invalid_json`
+      (malformed JSON, wrong type, unknown field, missing sweep), `out_of_range`,
+      `too_many_points`, `unknown_preset`.
+    - A job id or point index that is not the decimal form of an existing one is a 404 whatever
+      its form (`abc`, `017`, `-1`), never a 400.
+    - Every user may read every job; changing one (pause, resume, cancel, retry, delete) is for
+      its owner or an admin (403 otherwise); a change the job's state does not allow is a 409.
+    - Floats round-trip bitwise: they are written in their shortest exact form.
+servers:
+  - url: http://127.0.0.1:8080
+security:
+  - bearerAuth: []
+
+paths:
+  /:
+    get:
+      operationId: dashboard
+      summary: The dashboard page (HTML); `/?token=TOKEN` signs the browser in
+      security: []
+      parameters:
+        - name: token
+          in: query
+          required: false
+          description: An API token; the page stores it in localStorage and uses it as Bearer.
+          schema:
+            type: string
+      responses:
+        '200':
+          description: The page.
+          content:
+            text/html:
+              schema:
+                type: string
+
+  /healthz:
+    get:
+      operationId: healthz
+      summary: Liveness (no token)
+      security: []
+      responses:
+        '200':
+          description: The server is up.
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [status]
+                properties:
+                  status:
+                    type: string
+                    enum: [ok]
+
+  /metrics:
+    get:
+      operationId: metrics
+      summary: Prometheus metrics (no token)
+      description: |
+        Text format 0.0.4. Gauges from the database: `rotorsweep_queue_depth`,
+        `rotorsweep_points_running`, `rotorsweep_points_done`, `rotorsweep_points_failed`;
+        counters of this server's in-process workers: `rotorsweep_workers`,
+        `rotorsweep_point_compute_seconds_total`, `rotorsweep_point_compute_count`,
+        `rotorsweep_batches_total`.
+      security: []
+      responses:
+        '200':
+          description: The metrics.
+          content:
+            text/plain:
+              schema:
+                type: string
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/jobs:
+    post:
+      operationId: createJob
+      summary: Submit a job spec; every point is queued
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/JobSpec'
+      responses:
+        '201':
+          description: The job, state `queued`.
+          headers:
+            Location:
+              description: The job's URL.
+              schema:
+                type: string
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+          links:
+            GetJob:
+              operationId: getJob
+              parameters:
+                id: '$response.body#/id'
+            ListPoints:
+              operationId: listPoints
+              parameters:
+                id: '$response.body#/id'
+            PauseJob:
+              operationId: pauseJob
+              parameters:
+                id: '$response.body#/id'
+            ResumeJob:
+              operationId: resumeJob
+              parameters:
+                id: '$response.body#/id'
+            CancelJob:
+              operationId: cancelJob
+              parameters:
+                id: '$response.body#/id'
+            RetryJob:
+              operationId: retryJob
+              parameters:
+                id: '$response.body#/id'
+            GetTrajectory:
+              operationId: getTrajectory
+              parameters:
+                id: '$response.body#/id'
+                index: 0
+            GetSpectrum:
+              operationId: getSpectrum
+              parameters:
+                id: '$response.body#/id'
+                index: 0
+            ExportPointsCsv:
+              operationId: exportPointsCsv
+              parameters:
+                id: '$response.body#/id'
+            DeleteJob:
+              operationId: deleteJob
+              parameters:
+                id: '$response.body#/id'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '500':
+          $ref: '#/components/responses/InternalError'
+    get:
+      operationId: listJobs
+      summary: The jobs, newest first
+      parameters:
+        - name: state
+          in: query
+          required: false
+          schema:
+            $ref: '#/components/schemas/JobState'
+        - name: owner
+          in: query
+          required: false
+          description: Only the jobs of this user name.
+          schema:
+            type: string
+        - $ref: '#/components/parameters/Limit'
+        - $ref: '#/components/parameters/Offset'
+      responses:
+        '200':
+          description: A page of jobs.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobPage'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/jobs/{id}:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      operationId: getJob
+      summary: One job with its progress and spec
+      responses:
+        '200':
+          description: The job.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '500':
+          $ref: '#/components/responses/InternalError'
+    delete:
+      operationId: deleteJob
+      summary: Delete a job and its points (owner or admin)
+      responses:
+        '204':
+          description: Deleted.
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/jobs/{id}/pause:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    post:
+      operationId: pauseJob
+      summary: queued or running -> paused (owner or admin); no new leases
+      responses:
+        '200':
+          $ref: '#/components/responses/JobChanged'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Conflict'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/jobs/{id}/resume:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    post:
+      operationId: resumeJob
+      summary: paused -> queued or running (owner or admin)
+      responses:
+        '200':
+          $ref: '#/components/responses/JobChanged'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Conflict'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/jobs/{id}/cancel:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    post:
+      operationId: cancelJob
+      summary: queued, running or paused -> cancelled (owner or admin); queued points never run
+      responses:
+        '200':
+          $ref: '#/components/responses/JobChanged'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Conflict'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/jobs/{id}/retry:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    post:
+      operationId: retryJob
+      summary: Re-queue the failed points (owner or admin); 409 if none failed
+      responses:
+        '200':
+          $ref: '#/components/responses/JobChanged'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Conflict'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/jobs/{id}/points:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      operationId: listPoints
+      summary: The finished points (ok, diverged or failed) with index >= offset, in index order
+      description: |
+        `next_offset` is the offset to ask for next, or null when no finished point lies
+        beyond this page. Points still queued or running are not in the pages; they appear once
+        they finish.
+      parameters:
+        - name: offset
+          in: query
+          required: false
+          description: The smallest point index to return.
+          schema:
+            type: integer
+            minimum: 0
+            maximum: 9223372036854775807
+            default: 0
+        - $ref: '#/components/parameters/Limit'
+      responses:
+        '200':
+          description: A page of points.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/PointPage'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/jobs/{id}/points.csv:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      operationId: exportPointsCsv
+      summary: Every finished point as one CSV row, in index order, streamed
+      description: |
+        A header line, then one line per finished point. Streamed from the database page by
+        page, so the server's memory does not grow with the job. Floats are written in their
+        shortest round-trip form.
+      responses:
+        '200':
+          description: The table.
+          headers:
+            Content-Disposition:
+              schema:
+                type: string
+          content:
+            text/csv:
+              schema:
+                type: string
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/jobs/{id}/points/{index}:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+      - $ref: '#/components/parameters/PointIndex'
+    get:
+      operationId: getPoint
+      summary: One finished point (404 until it has finished)
+      responses:
+        '200':
+          description: The point object.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Point'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/jobs/{id}/points/{index}/trajectory:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+      - $ref: '#/components/parameters/PointIndex'
+    get:
+      operationId: getTrajectory
+      summary: The point's phase trajectory over the kept window, recomputed
+      description: |
+        (T, X, X', Y, Y') at every `stride`-th step of the kept window (of the steps reached, if
+        the point diverged). Any point of the job can be asked for, finished or not. 400 with
+        field `stride` when the answer would hold more than 200,000 rows, and with field
+        `numerics` when the point is too costly to recompute on demand.
+      parameters:
+        - $ref: '#/components/parameters/Stride'
+      responses:
+        '200':
+          description: The trajectory.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Trajectory'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '500':
+          $ref: '#/components/responses/InternalError'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /api/v1/jobs/{id}/points/{index}/spectrum:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+      - $ref: '#/components/parameters/PointIndex'
+    get:
+      operationId: getSpectrum
+      summary: The power spectrum of X(T) over the kept window, recomputed
+      description: |
+        Frequencies in multiples of the rotation frequency, power normalised to a largest bin
+        of 1, the peaks strongest first. `stride` must divide the job's steps_per_period (400
+        with field `stride` otherwise); 400 with field `numerics` when the point is too costly
+        to recompute on demand.
+      parameters:
+        - name: max_order
+          in: query
+          required: false
+          description: The highest frequency, in multiples of the rotation frequency.
+          schema:
+            type: number
+            minimum: 0
+            exclusiveMinimum: true
+            maximum: 1000
+            default: 3
+        - $ref: '#/components/parameters/Stride'
+      responses:
+        '200':
+          description: The spectrum.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Spectrum'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '500':
+          $ref: '#/components/responses/InternalError'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /api/v1/leases:
+    post:
+      operationId: leasePoints
+      summary: Remote workers - lease a batch of queued points (one job, chosen fairly between users)
+      description: |
+        The lease protocol of `rotorsweep worker` (any authenticated user may run one). The
+        answer holds the job's spec, so the worker computes `spec.point(index)` for each leased
+        index, and a fencing token that renew, complete and release name. A lease not renewed
+        within its length returns to the queue (and counts as an attempt). The points are held
+        under the name `remote:USER:WORKER`. 204 when no point is queued.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/LeaseRequest'
+      responses:
+        '200':
+          description: The lease.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/LeaseResponse'
+        '204':
+          description: No point is queued.
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/leases/{token}/renew:
+    parameters:
+      - $ref: '#/components/parameters/LeaseToken'
+    post:
+      operationId: renewLease
+      summary: Remote workers - extend a lease by the server's lease length
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/LeaseRef'
+      responses:
+        '200':
+          description: Whether the lease still holds (false once it expired and was re-leased, was reported, or its job was deleted).
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [renewed]
+                properties:
+                  renewed:
+                    type: boolean
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/leases/{token}/complete:
+    parameters:
+      - $ref: '#/components/parameters/LeaseToken'
+    post:
+      operationId: completeLease
+      summary: Remote workers - report the outcomes of leased points
+      description: |
+        Each point is either a `result` (the API's point object, floats written so that they
+        round-trip) or an `error` message (the point is retried, then failed). Only points whose
+        lease still holds are stored; `stored` says how many. The body may be up to 256 MiB.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/CompleteRequest'
+      responses:
+        '200':
+          description: How many points were stored.
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [stored]
+                properties:
+                  stored:
+                    type: integer
+                    minimum: 0
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/leases/{token}/release:
+    parameters:
+      - $ref: '#/components/parameters/LeaseToken'
+    post:
+      operationId: releaseLease
+      summary: Remote workers - give the lease's unreported points back to the queue
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/LeaseRef'
+      responses:
+        '204':
+          description: Released (also when the lease no longer held).
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+components:
+  securitySchemes:
+    bearerAuth:
+      type: http
+      scheme: bearer
+      description: An API token printed by `rotorsweep user add NAME`.
+
+  parameters:
+    LeaseToken:
+      name: token
+      in: path
+      required: true
+      description: |
+        The lease's fencing token (a decimal string; anything else is a 404). A token or job id
+        that names no lease is not an error: renew answers false, complete stores nothing,
+        release does nothing.
+      schema:
+        type: string
+    JobId:
+      name: id
+      in: path
+      required: true
+      description: The job id (a decimal string). Anything else names no job (404).
+      schema:
+        type: string
+    PointIndex:
+      name: index
+      in: path
+      required: true
+      description: The point index, from 0 (first sweep axis outermost).
+      schema:
+        type: integer
+        minimum: 0
+    Limit:
+      name: limit
+      in: query
+      required: false
+      description: The most items in a page.
+      schema:
+        type: integer
+        minimum: 1
+        maximum: 1000
+        default: 100
+    Offset:
+      name: offset
+      in: query
+      required: false
+      description: Items to skip.
+      schema:
+        type: integer
+        minimum: 0
+        maximum: 9223372036854775807
+        default: 0
+    Stride:
+      name: stride
+      in: query
+      required: false
+      description: Every stride-th step of the kept window.
+      schema:
+        type: integer
+        minimum: 1
+        maximum: 1000000
+        default: 1
+
+  responses:
+    JobChanged:
+      description: The job after the change.
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Job'
+    BadRequest:
+      description: Invalid request (spec, body or parameter); `field` names the part at fault.
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+    Unauthorized:
+      description: No `Authorization` header, or a token that names no user.
+      headers:
+        WWW-Authenticate:
+          schema:
+            type: string
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+    Forbidden:
+      description: Only the job's owner or an admin may change it.
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+    NotFound:
+      description: No job (or point) with that id (or index).
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+    Conflict:
+      description: The job's state does not allow the change.
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+    PayloadTooLarge:
+      description: The body is larger than 1 MiB.
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+    UnsupportedMediaType:
+      description: The body is not `application/json`.
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+    Unavailable:
+      description: The server is shutting down.
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+    InternalError:
+      description: The server's own fault (details are in its log, never in the answer).
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+
+  schemas:
+    LeaseRequest:
+      type: object
+      additionalProperties: false
+      required: [worker, max_points]
+      properties:
+        worker:
+          type: string
+          minLength: 1
+          maxLength: 200
+          description: The worker's name (kept with its points, for diagnosis).
+        max_points:
+          type: integer
+          minimum: 1
+          maximum: 1024
+        lease_seconds:
+          type: integer
+          nullable: true
+          minimum: 0
+          maximum: 18446744073709551615
+          description: The lease length asked for; clamped to 5..=3600 (default the server's).
+
+    LeaseResponse:
+      type: object
+      additionalProperties: false
+      required: [token, job_id, spec, indices, lease_seconds]
+      properties:
+        token:
+          type: string
+        job_id:
+          type: string
+        spec:
+          type: object
+          description: The job's spec in canonical form.
+        indices:
+          type: array
+          items:
+            type: integer
+            minimum: 0
+        lease_seconds:
+          type: integer
+
+    LeaseRef:
+      type: object
+      additionalProperties: false
+      required: [job_id]
+      properties:
+        job_id:
+          type: string
+
+    CompleteRequest:
+      type: object
+      additionalProperties: false
+      required: [job_id, points]
+      properties:
+        job_id:
+          type: string
+        points:
+          type: array
+          items:
+            type: object
+            additionalProperties: false
+            required: [index]
+            description: Exactly one of `result` and `error`.
+            properties:
+              index:
+                type: integer
+                minimum: 0
+                maximum: 18446744073709551615
+              result:
+                description: The point object of a computed point (null or absent otherwise).
+                nullable: true
+                allOf:
+                  - $ref: '#/components/schemas/Point'
+              error:
+                type: string
+                nullable: true
+                description: The message of a failed computation (null or absent otherwise).
+              compute_ns:
+                type: integer
+                minimum: 0
+                maximum: 18446744073709551615
+
+    Error:
+      type: object
+      additionalProperties: false
+      required: [error]
+      properties:
+        error:
+          type: object
+          additionalProperties: false
+          required: [code, message, field]
+          properties:
+            code:
+              type: string
+              description: |
+                Machine-readable: unauthorized, forbidden, not_found, method_not_allowed,
+                conflict, invalid_json, out_of_range, too_many_points, unknown_preset,
+                invalid_parameter, invalid_body, too_expensive, payload_too_large,
+                unsupported_media_type, unavailable, internal.
+            message:
+              type: string
+            field:
+              type: string
+              nullable: true
+              description: The dotted path of the field (or the parameter) at fault.
+
+    JobState:
+      type: string
+      enum: [queued, running, paused, done, cancelled]
+
+    Progress:
+      type: object
+      additionalProperties: false
+      required: [total, done, failed, running, queued]
+      properties:
+        total:
+          type: integer
+          minimum: 0
+        done:
+          type: integer
+          minimum: 0
+          description: Points with a result (ok or diverged).
+        failed:
+          type: integer
+          minimum: 0
+          description: Points that used up their retries.
+        running:
+          type: integer
+          minimum: 0
+        queued:
+          type: integer
+          minimum: 0
+
+    Job:
+      type: object
+      additionalProperties: false
+      required: [id, name, owner, state, progress, created_at, updated_at, spec]
+      properties:
+        id:
+          type: string
+          description: The job id (decimal digits).
+        name:
+          type: string
+          nullable: true
+        owner:
+          type: string
+        state:
+          $ref: '#/components/schemas/JobState'
+        progress:
+          $ref: '#/components/schemas/Progress'
+        created_at:
+          type: string
+          description: RFC 3339, UTC.
+        updated_at:
+          type: string
+          description: RFC 3339, UTC; the last change of state or progress.
+        spec:
+          type: object
+          description: The job's spec in canonical form (preset, if any, resolved).
+
+    JobPage:
+      type: object
+      additionalProperties: false
+      required: [jobs, next_offset]
+      properties:
+        jobs:
+          type: array
+          items:
+            $ref: '#/components/schemas/Job'
+        next_offset:
+          type: integer
+          nullable: true
+          description: The offset of the next page, or null on the last.
+
+    JobSpec:
+      type: object
+      additionalProperties: false
+      description: |
+        API.md "Job spec". Every field is optional except `sweep` (unless a preset gives one).
+        A field left out takes MODEL.md's value. Rules the schema cannot state and the server
+        checks (400 `out_of_range` naming the field): `order` only with operator cfe-euler,
+        `memory` only with gl; an axis gives start/stop/step or values, not both; stop >= start;
+        every grid value in its parameter's range (alpha in (0, 2), s > 0, beta, zeta, f >= 0);
+        the two axes sweep different parameters; the physical set's derived ratios are finite;
+        the points number at most the server's limit (400 `too_many_points`).
+      anyOf:
+        - required: [sweep]
+        - required: [preset]
+      properties:
+        name:
+          type: string
+          nullable: true
+        preset:
+          type: string
+          nullable: true
+          description: A paper figure (MODEL.md section 6) whose fields the rest of the spec overrides.
+          enum: [fig1, fig2, fig3, fig4, fig5, fig6, fig7, fig8, fig9, fig10, fig11, fig12a,
+                 fig12b, fig12c, fig13, fig14, fig15, fig16, fig17, fig18, fig19, fig20, fig21,
+                 fig22, fig23, fig24, fig25, fig26, fig27a, fig27b, fig27c, fig27d, fig28, fig29,
+                 null]
+        model:
+          $ref: '#/components/schemas/ModelSpec'
+        numerics:
+          $ref: '#/components/schemas/NumericsSpec'
+        outputs:
+          $ref: '#/components/schemas/OutputsSpec'
+        sweep:
+          type: array
+          minItems: 1
+          maxItems: 2
+          items:
+            $ref: '#/components/schemas/Axis'
+
+    PhysicalSpec:
+      type: object
+      additionalProperties: false
+      description: SI units; zeta, beta, kappa and G derive from these unless given.
+      properties:
+        M:
+          type: number
+          nullable: true
+          minimum: 0
+          exclusiveMinimum: true
+        k:
+          type: number
+          nullable: true
+          minimum: 0
+          exclusiveMinimum: true
+        kc:
+          type: number
+          nullable: true
+          minimum: 0
+          exclusiveMinimum: true
+        c:
+          type: number
+          nullable: true
+          minimum: 0
+        delta:
+          type: number
+          nullable: true
+          minimum: 0
+          exclusiveMinimum: true
+        e_M:
+          type: number
+          nullable: true
+          minimum: 0
+        g:
+          type: number
+          nullable: true
+          minimum: 0
+
+    ModelSpec:
+      type: object
+      additionalProperties: false
+      properties:
+        physical:
+          $ref: '#/components/schemas/PhysicalSpec'
+        alpha:
+          type: number
+          nullable: true
+          minimum: 0
+          exclusiveMinimum: true
+          maximum: 2
+          exclusiveMaximum: true
+        s:
+          type: number
+          nullable: true
+          minimum: 0
+          exclusiveMinimum: true
+        beta:
+          type: number
+          nullable: true
+          minimum: 0
+        zeta:
+          type: number
+          nullable: true
+          minimum: 0
+        kappa:
+          type: number
+          nullable: true
+          minimum: 0
+        G:
+          type: number
+          nullable: true
+        f:
+          type: number
+          nullable: true
+          minimum: 0
+        damping_scale:
+          type: string
+          nullable: true
+          enum: [paper, dimensional, null]
+
+    NumericsSpec:
+      type: object
+      additionalProperties: false
+      properties:
+        operator:
+          type: string
+          nullable: true
+          enum: [cfe-euler, gl, null]
+        order:
+          type: integer
+          nullable: true
+          minimum: 1
+          maximum: 64
+        memory:
+          type: integer
+          nullable: true
+          minimum: 1
+          maximum: 18446744073709551615
+          description: GL memory length in steps; null for full memory.
+        steps_per_period:
+          type: integer
+          nullable: true
+          minimum: 8
+          maximum: 4294967295
+        discard:
+          type: integer
+          nullable: true
+          minimum: 0
+          maximum: 4294967295
+        keep:
+          type: integer
+          nullable: true
+          minimum: 1
+          maximum: 4294967295
+        divergence_radius:
+          type: number
+          nullable: true
+          minimum: 1
+          exclusiveMinimum: true
+
+    OutputsSpec:
+      type: object
+      additionalProperties: false
+      properties:
+        lyapunov:
+          type: boolean
+          nullable: true
+
+    Axis:
+      type: object
+      additionalProperties: false
+      required: [param]
+      properties:
+        param:
+          type: string
+          enum: [s, alpha, beta, zeta, f]
+        start:
+          type: number
+          nullable: true
+        stop:
+          type: number
+          nullable: true
+        step:
+          type: number
+          nullable: true
+          minimum: 0
+          exclusiveMinimum: true
+        values:
+          type: array
+          nullable: true
+          minItems: 1
+          items:
+            type: number
+
+    PointPage:
+      type: object
+      additionalProperties: false
+      required: [points, next_offset]
+      properties:
+        points:
+          type: array
+          items:
+            $ref: '#/components/schemas/Point'
+        next_offset:
+          type: integer
+          nullable: true
+          minimum: 0
+
+    PointParams:
+      type: object
+      description: The point's parameters, enough to recompute it exactly.
+      required: [s, alpha, beta, zeta, f, kappa, G, damping_scale, operator, steps_per_period,
+                 discard, keep, divergence_radius]
+      properties:
+        s:
+          type: number
+        alpha:
+          type: number
+        beta:
+          type: number
+        zeta:
+          type: number
+        f:
+          type: number
+        kappa:
+          type: number
+        G:
+          type: number
+        damping_scale:
+          type: string
+          enum: [paper, dimensional]
+        omega_n:
+          type: number
+          nullable: true
+        operator:
+          type: string
+          enum: [cfe-euler, gl]
+        order:
+          type: integer
+          nullable: true
+        memory:
+          type: integer
+          nullable: true
+        steps_per_period:
+          type: integer
+        discard:
+          type: integer
+        keep:
+          type: integer
+        divergence_radius:
+          type: number
+        lyapunov:
+          type: object
+          nullable: true
+          properties:
+            d0:
+              type: number
+            renormalise_every:
+              type: integer
+
+    Regime:
+      type: object
+      nullable: true
+      required: [kind, label]
+      properties:
+        kind:
+          type: string
+          enum: [periodic, quasi-periodic, chaotic, diverged]
+        label:
+          type: string
+          description: period-2, quasi-periodic, chaotic, diverged
+        period:
+          type: integer
+          nullable: true
+        best_period:
+          type: integer
+          nullable: true
+        period_residual:
+          type: number
+          nullable: true
+        stretching:
+          type: number
+          nullable: true
+        lle:
+          type: number
+          nullable: true
+
+    Point:
+      type: object
+      description: |
+        API.md "point object", the same form `rotorsweep sweep --out x.json` writes. A failed
+        point has status "failed", an `error` message, empty Poincare arrays and nulls.
+      required: [index, params, status, poincare, regime, lle, max_r, rub_fraction]
+      properties:
+        index:
+          type: integer
+          minimum: 0
+        params:
+          $ref: '#/components/schemas/PointParams'
+        status:
+          type: string
+          enum: [ok, diverged, failed]
+        error:
+          type: string
+        diverged_at_period:
+          type: integer
+          nullable: true
+        poincare:
+          type: object
+          required: [x, xdot, y, ydot]
+          properties:
+            x:
+              $ref: '#/components/schemas/Floats'
+            xdot:
+              $ref: '#/components/schemas/Floats'
+            y:
+              $ref: '#/components/schemas/Floats'
+            ydot:
+              $ref: '#/components/schemas/Floats'
+        regime:
+          $ref: '#/components/schemas/Regime'
+        lle:
+          type: number
+          nullable: true
+        max_r:
+          type: number
+          nullable: true
+        rub_fraction:
+          type: number
+          nullable: true
+
+    Floats:
+      type: array
+      items:
+        type: number
+        nullable: true
+        description: Finite numbers; null would stand for a non-finite value.
+
+    Trajectory:
+      type: object
+      additionalProperties: false
+      required: [index, stride, params, status, regime, t, x, xdot, y, ydot]
+      properties:
+        index:
+          type: integer
+        stride:
+          type: integer
+        params:
+          $ref: '#/components/schemas/PointParams'
+        status:
+          type: string
+          enum: [ok, diverged]
+        regime:
+          type: string
+          description: The regime label of the recomputed point.
+        t:
+          $ref: '#/components/schemas/Floats'
+        x:
+          $ref: '#/components/schemas/Floats'
+        xdot:
+          $ref: '#/components/schemas/Floats'
+        y:
+          $ref: '#/components/schemas/Floats'
+        ydot:
+          $ref: '#/components/schemas/Floats'
+
+    Spectrum:
+      type: object
+      additionalProperties: false
+      required: [index, stride, max_order, params, status, regime, order, power, peaks]
+      properties:
+        index:
+          type: integer
+        stride:
+          type: integer
+        max_order:
+          type: number
+        params:
+          $ref: '#/components/schemas/PointParams'
+        status:
+          type: string
+          enum: [ok, diverged]
+        regime:
+          type: string
+        order:
+          $ref: '#/components/schemas/Floats'
+        power:
+          $ref: '#/components/schemas/Floats'
+        peaks:
+          type: array
+          items:
+            type: object
+            additionalProperties: false
+            required: [order, power]
+            properties:
+              order:
+                type: number
+              power:
+                type: number

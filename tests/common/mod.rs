@@ -1,0 +1,267 @@
+//! Helpers of the service tests: the real `rotorsweep serve` on 127.0.0.1:0 over a database in
+//! a temporary directory, users made with the real `rotorsweep user add`, real HTTP.
+#![allow(dead_code)]
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+use reqwest::blocking::{Client, RequestBuilder};
+use reqwest::Method;
+use serde_json::Value;
+
+pub const BIN: &str = env!("CARGO_BIN_EXE_rotorsweep");
+
+/// `rotorsweep user add NAME --db DB [--admin]`; returns the token (the last stdout line).
+pub fn user_add(db: &Path, name: &str, admin: bool) -> String {
+    let mut cmd = Command::new(BIN);
+    cmd.args(["user", "add", name, "--db"]).arg(db);
+    if admin {
+        cmd.arg("--admin");
+    }
+    let out = cmd.output().expect("rotorsweep user add runs");
+    assert!(
+        out.status.success(),
+        "user add failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    stdout
+        .lines()
+        .last()
+        .expect("a token line")
+        .trim()
+        .to_owned()
+}
+
+/// A running `rotorsweep serve`. Dropping it kills the process.
+pub struct Server {
+    pub child: Child,
+    pub base: String,
+    pub log: PathBuf,
+    http: Client,
+}
+
+impl Server {
+    /// Starts `rotorsweep serve --db DB --bind 127.0.0.1:0 --workers N` and waits for its
+    /// `listening on http://ADDR` line. Its log (stderr) goes to `DB.N.log`, so that a full
+    /// pipe can never block it.
+    pub fn start(db: &Path, workers: usize) -> Server {
+        Server::start_with(db, workers, &[])
+    }
+
+    pub fn start_with(db: &Path, workers: usize, extra: &[&str]) -> Server {
+        let mut n = 0;
+        let log = loop {
+            let p = db.with_extension(format!("{n}.log"));
+            if !p.exists() {
+                break p;
+            }
+            n += 1;
+        };
+        let mut child = Command::new(BIN)
+            .args(["serve", "--bind", "127.0.0.1:0", "--workers"])
+            .arg(workers.to_string())
+            .arg("--db")
+            .arg(db)
+            .args(extra)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(std::fs::File::create(&log).unwrap())
+            .spawn()
+            .expect("rotorsweep serve starts");
+        let mut line = String::new();
+        let mut stdout = BufReader::new(child.stdout.take().unwrap());
+        stdout.read_line(&mut line).unwrap();
+        let base = match line.trim().strip_prefix("listening on ") {
+            Some(url) => url.to_owned(),
+            None => {
+                let _ = child.kill();
+                panic!(
+                    "no `listening on` line but {line:?}; log:\n{}",
+                    std::fs::read_to_string(&log).unwrap_or_default()
+                );
+            }
+        };
+        // Keep reading stdout so that the server never blocks on a full pipe.
+        std::thread::spawn(move || {
+            let mut sink = String::new();
+            while stdout.read_line(&mut sink).map(|n| n > 0).unwrap_or(false) {
+                sink.clear();
+            }
+        });
+        Server {
+            child,
+            base,
+            log,
+            http: Client::builder()
+                .timeout(Duration::from_secs(60))
+                .build()
+                .unwrap(),
+        }
+    }
+
+    pub fn req(&self, method: Method, path: &str, token: Option<&str>) -> RequestBuilder {
+        let r = self.http.request(method, format!("{}{path}", self.base));
+        match token {
+            Some(t) => r.bearer_auth(t),
+            None => r,
+        }
+    }
+
+    /// A call's status and JSON body (a string if the body is not JSON).
+    pub fn call(&self, method: Method, path: &str, token: &str) -> (u16, Value) {
+        let r = self.req(method, path, Some(token)).send().unwrap();
+        let status = r.status().as_u16();
+        let text = r.text().unwrap();
+        (
+            status,
+            serde_json::from_str(&text).unwrap_or(Value::String(text)),
+        )
+    }
+
+    pub fn get(&self, path: &str, token: &str) -> (u16, Value) {
+        self.call(Method::GET, path, token)
+    }
+
+    /// POST /api/v1/jobs with a JSON body; the job id.
+    pub fn submit(&self, spec: &Value, token: &str) -> String {
+        let r = self
+            .req(Method::POST, "/api/v1/jobs", Some(token))
+            .json(spec)
+            .send()
+            .unwrap();
+        assert_eq!(r.status().as_u16(), 201);
+        let job: Value = r.json().unwrap();
+        assert_eq!(job["state"], "queued", "{job}");
+        job["id"].as_str().expect("a string id").to_owned()
+    }
+
+    pub fn job(&self, id: &str, token: &str) -> Value {
+        let (status, job) = self.get(&format!("/api/v1/jobs/{id}"), token);
+        assert_eq!(status, 200, "{job}");
+        job
+    }
+
+    /// Polls the job until it is done (panics after `timeout`).
+    pub fn wait_done(&self, id: &str, token: &str, timeout: Duration) -> Value {
+        let start = Instant::now();
+        loop {
+            let job = self.job(id, token);
+            if job["state"] == "done" {
+                return job;
+            }
+            assert!(
+                start.elapsed() < timeout,
+                "job {id} not done after {timeout:?}: {job}"
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    /// Every finished point, paging with `limit`; asserts pages are in index order.
+    pub fn all_points(&self, id: &str, token: &str, limit: u64) -> Vec<Value> {
+        let mut out: Vec<Value> = Vec::new();
+        let mut offset = Some(0u64);
+        while let Some(o) = offset {
+            let (status, page) = self.get(
+                &format!("/api/v1/jobs/{id}/points?offset={o}&limit={limit}"),
+                token,
+            );
+            assert_eq!(status, 200, "{page}");
+            let points = page["points"].as_array().unwrap();
+            assert!(points.len() as u64 <= limit);
+            out.extend(points.iter().cloned());
+            offset = page["next_offset"].as_u64();
+        }
+        out
+    }
+
+    /// Sends SIGTERM and waits for the exit (panics after `timeout`).
+    pub fn terminate(&mut self, timeout: Duration) -> ExitStatus {
+        let status = Command::new("kill")
+            .args(["-TERM", &self.child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let start = Instant::now();
+        loop {
+            if let Some(status) = self.child.try_wait().unwrap() {
+                return status;
+            }
+            assert!(
+                start.elapsed() < timeout,
+                "still running {timeout:?} after SIGTERM; log:\n{}",
+                self.log_text()
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// SIGKILL, no chance to clean up.
+    pub fn kill9(&mut self) {
+        self.child.kill().unwrap();
+        self.child.wait().unwrap();
+    }
+
+    pub fn log_text(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        if let Ok(None) = self.child.try_wait() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
+
+/// Runs `rotorsweep sweep --spec SPEC --out DIR/NAME.json` and returns its points by index.
+pub fn local_sweep(dir: &Path, spec: &Value, name: &str) -> Vec<Value> {
+    let spec_path = dir.join(format!("{name}.spec.json"));
+    std::fs::write(&spec_path, spec.to_string()).unwrap();
+    let out = dir.join(format!("{name}.json"));
+    let o = Command::new(BIN)
+        .args(["sweep", "--threads", "2", "--spec"])
+        .arg(&spec_path)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "sweep failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+    v["points"].as_array().unwrap().clone()
+}
+
+/// Runs `f` on a fresh current-thread runtime (for reading the database with the store).
+pub fn block_on<F: std::future::Future>(f: F) -> F::Output {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap()
+        .block_on(f)
+}
+
+/// Asserts the API's error shape with `code` (and `field`, if given).
+pub fn assert_error(body: &Value, code: &str, field: Option<&str>) {
+    let e = &body["error"];
+    assert_eq!(e["code"], code, "{body}");
+    assert!(
+        e["message"].as_str().is_some_and(|m| !m.is_empty()),
+        "{body}"
+    );
+    assert!(
+        e.as_object().is_some_and(|o| o.contains_key("field")),
+        "{body}"
+    );
+    if let Some(f) = field {
+        assert_eq!(e["field"], f, "{body}");
+    }
+}
