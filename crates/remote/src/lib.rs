@@ -30,8 +30,8 @@
 mod wire;
 
 pub use wire::{
-    CompleteRequest, CompleteResponse, LeaseRef, LeaseRequest, LeaseResponse, ReportedPoint,
-    RenewResponse,
+    CompleteRequest, CompleteResponse, LeaseRef, LeaseRequest, LeaseResponse, RenewResponse,
+    ReportedPoint,
 };
 
 use std::sync::Arc;
@@ -89,7 +89,9 @@ impl HttpSource {
             return Ok(resp);
         }
         let text = resp.text().await.unwrap_or_default();
-        Err(SourceError::other(format!("server answered {status}: {text}")))
+        Err(SourceError::other(format!(
+            "server answered {status}: {text}"
+        )))
     }
 }
 

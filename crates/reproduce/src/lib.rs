@@ -44,11 +44,11 @@
 
 mod error;
 pub mod paper;
-pub mod server;
 pub mod plot;
 pub mod regimes;
 pub mod report;
 pub mod run;
+pub mod server;
 pub mod studies;
 
 use std::path::{Path, PathBuf};

@@ -72,7 +72,10 @@ pub fn spec_for(param: AxisParam, params: &[PointParams]) -> Option<Value> {
     // Only a spec that expands into exactly these points may stand for them.
     let parsed = JobSpec::parse_with_limit(&spec.to_string(), DEFAULT_MAX_POINTS).ok()?;
     let same = parsed.point_count() == params.len()
-        && params.iter().enumerate().all(|(i, p)| parsed.point(i) == *p);
+        && params
+            .iter()
+            .enumerate()
+            .all(|(i, p)| parsed.point(i) == *p);
     same.then_some(spec)
 }
 
@@ -151,17 +154,22 @@ impl Server {
                     return Err(err(format!("job {id}: point {} out of order", p["index"])));
                 }
                 if p["status"] == "failed" {
-                    return Err(err(format!("job {id}: point {} failed: {}", p["index"], p["error"])));
+                    return Err(err(format!(
+                        "job {id}: point {} failed: {}",
+                        p["index"], p["error"]
+                    )));
                 }
                 results.push(
-                    output::point_result_from_json(p)
-                        .map_err(|e| err(format!("job {id}: {e}")))?,
+                    output::point_result_from_json(p).map_err(|e| err(format!("job {id}: {e}")))?,
                 );
             }
             offset = page["next_offset"].as_u64();
         }
         if results.len() as u64 != total {
-            return Err(err(format!("job {id}: {} of {total} points came back", results.len())));
+            return Err(err(format!(
+                "job {id}: {} of {total} points came back",
+                results.len()
+            )));
         }
         Ok(results)
     }
