@@ -1039,6 +1039,11 @@ components:
 
     NumericsSpec:
       type: object
+      description: >-
+        MODEL.md sections 3-4. Beyond the per-field ranges, one point may take at most
+        100,000,000 RK4 steps ((discard + keep) * steps_per_period), and a full-memory GL point
+        (operator gl, memory null) at most 200,000: a 400 out_of_range with field `numerics`
+        (or `numerics.memory`) otherwise.
       additionalProperties: false
       properties:
         operator:

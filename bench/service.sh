@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Service benchmark (not a test). Prints, in one run:
 #   1. the fig. 1 sweep (preset fig1, 1,467 points) through the server vs `rotorsweep sweep
-#      --preset fig1`, on the same cores, and their ratio;
+#      --preset fig1`, on the same cores, and their ratio (medians of RUNS=5 alternating runs);
 #   2. GET /api/v1/jobs/{id} latency (p50, p99) with 100 concurrent pollers (wrk) while a
 #      fig. 1 sweep runs;
 #   3. the server's peak RSS (VmHWM) while it streams the CSV of a 250,000-point job, in a
@@ -71,20 +71,42 @@ DB="$TMP/bench.db"
 TOKEN="$("$BIN" user add bench --db "$DB" | tail -n 1)"
 echo "binary: $BIN; cores used: $THREADS of $(nproc)"
 
-# 1. fig. 1 locally and through the server.
-t0="$(now)"
-"$BIN" sweep --preset fig1 --threads "$THREADS" --out "$TMP/fig1.json" 2>/dev/null
-t1="$(now)"
-local_s="$(python3 -c "print(f'{$t1 - $t0:.2f}')")"
-
+# 1. fig. 1 locally and through the server, alternating, RUNS times each; medians.
+#    "through the server" is the job's own span, created_at -> updated_at of its last result
+#    (no client polling in it); the client's submit-to-done (curl polling every 10 ms) is shown
+#    beside it.
+RUNS="${RUNS:-5}"
 start_server "$DB" "$THREADS"
-t0="$(now)"
-JOB="$(submit '{"preset": "fig1"}')"
-wait_done "$JOB"
-t1="$(now)"
-server_s="$(python3 -c "print(f'{$t1 - $t0:.2f}')")"
-echo "fig1 (1467 points): local sweep ${local_s} s, through the server ${server_s} s" \
-  "(submit to done), ratio $(python3 -c "print(f'{$server_s / $local_s:.2f}')")"
+locals=(); servers=(); clients=()
+for _ in $(seq 1 "$RUNS"); do
+  t0="$(now)"
+  "$BIN" sweep --preset fig1 --threads "$THREADS" --out "$TMP/fig1.json" 2>/dev/null
+  t1="$(now)"
+  locals+=("$(python3 -c "print($t1 - $t0)")")
+  t0="$(now)"
+  JOB="$(curl -sf -H "Authorization: Bearer $TOKEN" -H 'Content-Type: application/json' \
+    "$URL/api/v1/jobs" -d '{"preset": "fig1"}' | sed -n 's/.*"id":"\([0-9]*\)".*/\1/p')"
+  until curl -sf -H "Authorization: Bearer $TOKEN" "$URL/api/v1/jobs/$JOB" \
+      | grep -q '"state":"done"'; do sleep 0.01; done
+  t1="$(now)"
+  clients+=("$(python3 -c "print($t1 - $t0)")")
+  servers+=("$(curl -sf -H "Authorization: Bearer $TOKEN" "$URL/api/v1/jobs/$JOB" | python3 -c '
+import json, sys
+from datetime import datetime
+j = json.load(sys.stdin)
+t = lambda s: datetime.fromisoformat(s.replace("Z", "+00:00")).timestamp()
+print(t(j["updated_at"]) - t(j["created_at"]))')")
+done
+python3 - "${locals[*]}" "${servers[*]}" "${clients[*]}" <<'PY'
+import statistics, sys
+loc, srv, cli = ([float(x) for x in a.split()] for a in sys.argv[1:4])
+ml, ms, mc = (statistics.median(v) for v in (loc, srv, cli))
+print(f"fig1 (1467 points), medians of {len(loc)} alternating runs: local sweep {ml:.2f} s, "
+      f"through the server {ms:.2f} s (job created -> last result; {mc:.2f} s submit to done "
+      f"seen by a client polling every 10 ms); ratio {ms / ml:.2f} ({mc / ml:.2f} client-side)")
+print("  runs: local " + " ".join(f"{x:.2f}" for x in loc) + "; server " +
+      " ".join(f"{x:.2f}" for x in srv) + "; client " + " ".join(f"{x:.2f}" for x in cli))
+PY
 
 # 2. Latency of GET /api/v1/jobs/{id} with 100 pollers while another fig. 1 sweep runs.
 JOB2="$(submit '{"preset": "fig1", "name": "under load"}')"

@@ -200,9 +200,11 @@ fn sigterm_while_a_point_computes_for_ever_still_exits_0_and_requeues_it() {
     let db = dir.path().join("stuck.db");
     let token = user_add(&db, "alice", false);
     let mut server = Server::start(&db, 1);
-    // About 10^11 steps: this point would compute for hours.
+    // 10^8 steps (the most a point may have) of a GL operator with a memory of 10^5 steps:
+    // 10^13 multiply-adds, hours of computing.
     let spec = json!({
-        "numerics": {"steps_per_period": 100_000_000, "discard": 0, "keep": 1000},
+        "numerics": {"operator": "gl", "memory": 100_000, "steps_per_period": 100_000,
+                     "discard": 0, "keep": 1000},
         "sweep": [{"param": "s", "values": [1.0]}]
     });
     let id = server.submit(&spec, &token);

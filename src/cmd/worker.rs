@@ -12,6 +12,10 @@ use rotorsweep_worker::{spawn_pool, PoolConfig};
 
 use super::CliError;
 
+/// Points leased per compute thread: two rounds of AVX-512's 16 lanes, so that a lease is
+/// tens of milliseconds of work and its two small transactions cost little beside it.
+pub const BATCH_PER_THREAD: usize = 32;
+
 /// Flags of `rotorsweep worker`.
 #[derive(Args, Debug)]
 pub struct WorkerArgs {
@@ -21,15 +25,15 @@ pub struct WorkerArgs {
     /// An API token (better given in ROTORSWEEP_TOKEN: command lines are visible in `ps`).
     #[arg(long, env = "ROTORSWEEP_TOKEN", hide_env_values = true)]
     token: String,
-    /// Points computed at once (default: one batch per core).
+    /// Compute threads (default: one per core).
     #[arg(long)]
     threads: Option<usize>,
     /// Exit once the server has had no work for this many seconds (default: run until killed).
     #[arg(long)]
     exit_when_idle: Option<u64>,
-    /// Points per lease.
-    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u64).range(1..=1024))]
-    batch: u64,
+    /// Points per lease (default: 32 per compute thread).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    batch: Option<u64>,
     /// Lease length to ask for, seconds (renewed every third of it while computing).
     #[arg(long, default_value_t = 60, value_parser = clap::value_parser!(u64).range(5..=3600))]
     lease_seconds: u64,
@@ -70,19 +74,25 @@ pub fn run(args: WorkerArgs) -> Result<(), CliError> {
     runtime.block_on(async {
         let source = HttpSource::new(&args.server, &args.token, args.lease_seconds)
             .map_err(|e| CliError::Runtime(anyhow::anyhow!("{e}")))?;
+        let threads = args
+            .threads
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        // Two loops over one pool of compute threads: while one loop reports and leases, the
+        // other's batch keeps every thread busy.
         let cfg = PoolConfig {
-            workers: args
-                .threads
-                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
-            batch_size: args.batch as usize,
+            workers: 2,
+            compute_threads: Some(threads),
+            batch_size: args
+                .batch
+                .map_or(BATCH_PER_THREAD * threads, |b| b as usize),
             lease_seconds: args.lease_seconds,
             poll_interval: Duration::from_millis(500),
             exit_when_idle: args.exit_when_idle.map(Duration::from_secs),
             name: args.name.clone().unwrap_or_else(default_name),
         };
         eprintln!(
-            "rotorsweep worker {}: {} loops on {}",
-            cfg.name, cfg.workers, args.server
+            "rotorsweep worker {}: {threads} compute threads, leases of {} points from {}",
+            cfg.name, cfg.batch_size, args.server
         );
         let pool = spawn_pool(Arc::new(source), cfg);
         let stats = pool.stats_handle();

@@ -21,6 +21,11 @@ pub(crate) const NAME: &str = "local";
 /// worker name that merely starts with "local" is taken for one of them; remote workers are
 /// stored as `remote:USER:NAME` anyway).
 pub(crate) const LOCAL_WORKERS: &str = "local-";
+/// Points per lease and compute thread: two rounds of AVX-512's 16 lanes, so that the lease and
+/// report transactions are small beside the computing, while the last lease of a job is short.
+pub(crate) const BATCH_PER_THREAD: usize = 32;
+/// Worker loops over the shared compute threads.
+pub(crate) const LOOPS: usize = 2;
 /// How long a shutdown waits for the batches in hand before it returns them to the queue.
 pub(crate) const SHUTDOWN_GRACE: Duration = Duration::from_secs(15);
 
@@ -29,10 +34,13 @@ pub(crate) struct LocalPool {
     runtime: tokio::runtime::Runtime,
     handle: PoolHandle,
     store: Store,
+    /// Compute threads (what `--workers` asked for).
+    threads: usize,
 }
 
 impl LocalPool {
-    /// Starts `workers` in-process loops leasing from `store` for `lease_seconds` at a time.
+    /// Starts the in-process workers: `workers` compute threads (0: none) fed by two loops
+    /// leasing from `store` for `lease_seconds` at a time.
     pub(crate) fn start(
         store: &Store,
         workers: usize,
@@ -51,7 +59,11 @@ impl LocalPool {
             spawn_pool(
                 source,
                 PoolConfig {
-                    workers,
+                    // Two loops share `workers` compute threads: while one reports its batch and
+                    // leases the next, the other's batch keeps every thread busy.
+                    workers: if workers == 0 { 0 } else { LOOPS },
+                    compute_threads: Some(workers),
+                    batch_size: BATCH_PER_THREAD * workers.max(1),
                     lease_seconds,
                     name: NAME.to_owned(),
                     ..PoolConfig::default()
@@ -62,12 +74,13 @@ impl LocalPool {
             runtime,
             handle,
             store: store.clone(),
+            threads: workers,
         })
     }
 
     /// The pool's counters as /metrics reads them.
     pub(crate) fn stats_fn(&self) -> StatsFn {
-        let workers = self.handle.workers();
+        let workers = self.threads;
         let handle = self.handle.stats_handle();
         Arc::new(move || {
             let s = handle.get();
@@ -89,6 +102,7 @@ impl LocalPool {
             runtime,
             handle,
             store,
+            ..
         } = self;
         if tokio::time::timeout(grace, handle.shutdown())
             .await

@@ -551,7 +551,8 @@ async fn trajectory_and_spectrum_are_recomputed_for_any_point() {
 
     // A point too costly to recompute on demand is refused, not run.
     let huge = json!({
-        "numerics": {"operator": "gl", "steps_per_period": 100000, "keep": 10000},
+        "numerics": {"operator": "gl", "memory": 100000, "steps_per_period": 100000,
+                     "discard": 0, "keep": 1000},
         "sweep": [{"param": "s", "values": [1.0]}]
     });
     let big = s.submit_ok(&huge, &s.alice).await;
@@ -597,6 +598,7 @@ async fn remote_workers_lease_compute_and_report_over_http() {
             poll_interval: Duration::from_millis(20),
             exit_when_idle: Some(Duration::from_millis(300)),
             name: "node7".into(),
+            compute_threads: Some(2),
         },
     );
     tokio::time::timeout(Duration::from_secs(60), pool.wait())

@@ -1,6 +1,8 @@
 //! Validation of a spec whose preset is resolved: every rule of API.md "Job spec", each error
 //! naming the field at fault and the allowed range.
 
+use rotorsweep_kernel::Operator;
+
 use crate::error::{SpecError, SpecErrorKind};
 use crate::spec::{Axis, AxisParam, JobSpec, MAX_ORDER};
 
@@ -180,14 +182,40 @@ fn check_numerics(spec: &JobSpec) -> Result<(), SpecError> {
         .discard
         .checked_add(r.keep)
         .and_then(|p| p.checked_mul(r.steps_per_period));
-    if total.is_none() {
+    let Some(total) = total else {
         return Err(out_of_range(
             "numerics",
             "(discard + keep) * steps_per_period overflows the step counter".into(),
         ));
+    };
+    // One point must stay a bounded piece of work: a lease is renewed while it computes, but a
+    // point that runs for hours holds a worker and cannot be stopped.
+    if total > MAX_STEPS_PER_POINT {
+        return Err(out_of_range(
+            "numerics",
+            format!(
+                "(discard + keep) * steps_per_period must be at most {MAX_STEPS_PER_POINT}, got {total}"
+            ),
+        ));
+    }
+    // Full-memory GL sums the whole history at every step: K^2 / 2 multiply-adds a point.
+    if matches!(r.operator, Operator::Gl { memory: None }) && total > MAX_GL_FULL_MEMORY_STEPS {
+        return Err(out_of_range(
+            "numerics.memory",
+            format!(
+                "full-memory GL costs steps^2: at most {MAX_GL_FULL_MEMORY_STEPS} steps a point                  (got {total}); give a memory length"
+            ),
+        ));
     }
     Ok(())
 }
+
+/// The most RK4 steps one point may take, (discard + keep) * steps_per_period (the paper's
+/// point takes 75,000; this is over a second even on the SIMD path).
+pub const MAX_STEPS_PER_POINT: usize = 100_000_000;
+/// The most steps of a full-memory GL point (its cost grows with the square: this is about ten
+/// seconds).
+pub const MAX_GL_FULL_MEMORY_STEPS: usize = 200_000;
 
 fn check_sweep(spec: &JobSpec, max_points: usize) -> Result<(), SpecError> {
     if spec.sweep.is_empty() {

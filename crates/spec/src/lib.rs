@@ -65,6 +65,7 @@ pub mod output;
 pub mod presets;
 mod spec;
 
+pub use check::{MAX_GL_FULL_MEMORY_STEPS, MAX_STEPS_PER_POINT};
 pub use error::{SpecError, SpecErrorKind};
 pub use spec::{
     Axis, AxisParam, JobSpec, ModelSpec, NumericsSpec, OutputsSpec, PhysicalSpec, DEFAULT_ALPHA,

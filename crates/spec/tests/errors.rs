@@ -436,3 +436,27 @@ fn unknown_preset() {
     assert!(e.message.contains("fig1"), "lists the known presets: {e}");
     assert_eq!(e.code(), "unknown_preset");
 }
+
+#[test]
+fn a_point_that_would_run_for_hours_is_refused() {
+    // 1e9 steps a point: (10,000 + 90,000) periods of 10,000 steps.
+    let e = expect(
+        r#"{"numerics": {"steps_per_period": 10000, "discard": 10000, "keep": 90000},
+            "sweep": [{"param": "s", "values": [1.0]}]}"#,
+        SpecErrorKind::OutOfRange,
+        Some("numerics"),
+    );
+    assert!(e.message.contains("at most"), "{e}");
+    // Full-memory GL is quadratic in the steps: the paper's 75,000 pass, 20 times that not.
+    let ok = r#"{"numerics": {"operator": "gl"}, "sweep": [{"param": "s", "values": [1.0]}]}"#;
+    assert!(JobSpec::parse(ok).is_ok());
+    expect(
+        r#"{"numerics": {"operator": "gl", "keep": 2950},
+            "sweep": [{"param": "s", "values": [1.0]}]}"#,
+        SpecErrorKind::OutOfRange,
+        Some("numerics.memory"),
+    );
+    let with_memory = r#"{"numerics": {"operator": "gl", "keep": 2950, "memory": 5000},
+        "sweep": [{"param": "s", "values": [1.0]}]}"#;
+    assert!(JobSpec::parse(with_memory).is_ok());
+}

@@ -30,6 +30,18 @@ pub(crate) fn now_ms() -> i64 {
 static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("../../migrations");
 
 impl Store {
+    /// Signalled (`notify_waiters`) whenever points may have become leasable in this process:
+    /// a job created, resumed or retried, a lease released, expired leases requeued. Workers in
+    /// the same process wait on it between polls.
+    pub fn work_signal(&self) -> Arc<tokio::sync::Notify> {
+        self.inner.work.clone()
+    }
+
+    /// Wakes the workers waiting on [`Store::work_signal`].
+    pub(crate) fn signal_work(&self) {
+        self.inner.work.notify_waiters();
+    }
+
     /// Opens (creating and migrating if new) the database at `path`: WAL, synchronous NORMAL,
     /// busy timeout, foreign keys. Missing parent directories are created.
     pub async fn open(path: &Path) -> Result<Store, StoreError> {
@@ -66,6 +78,7 @@ impl Store {
                 write,
                 read,
                 specs: Mutex::new(HashMap::new()),
+                work: Arc::new(tokio::sync::Notify::new()),
             }),
             max_attempts: DEFAULT_MAX_ATTEMPTS,
         })

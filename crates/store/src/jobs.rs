@@ -209,6 +209,7 @@ impl Store {
         let info = job_on(&mut tx, id).await?;
         tx.commit().await?;
         self.cache_spec(id, Arc::new(spec.clone()));
+        self.signal_work();
         Ok(info)
     }
 
@@ -287,6 +288,7 @@ impl Store {
         .await?;
         let info = job_on(&mut tx, id).await?;
         tx.commit().await?;
+        self.signal_work();
         Ok(info)
     }
 
@@ -321,6 +323,7 @@ impl Store {
         .await?;
         let info = job_on(&mut tx, id).await?;
         tx.commit().await?;
+        self.signal_work();
         Ok(info)
     }
 

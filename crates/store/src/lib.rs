@@ -267,6 +267,10 @@ struct Inner {
     read: SqlitePool,
     /// Parsed specs by job id (a spec never changes once stored).
     specs: Mutex<HashMap<i64, Arc<JobSpec>>>,
+    /// Signalled whenever points may have become leasable (a job created, resumed or retried,
+    /// a lease released or expired), so that idle in-process workers start at once instead of
+    /// at their next poll.
+    work: Arc<tokio::sync::Notify>,
 }
 
 impl std::fmt::Debug for Inner {

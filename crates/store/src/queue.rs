@@ -332,6 +332,7 @@ impl Store {
         )
         .await?;
         tx.commit().await?;
+        self.signal_work();
         Ok(())
     }
 
@@ -342,6 +343,9 @@ impl Store {
         let mut tx = self.begin_write().await?;
         let n = requeue_expired_on(&mut tx, self.max_attempts, now_ms()).await?;
         tx.commit().await?;
+        if n > 0 {
+            self.signal_work();
+        }
         Ok(n)
     }
 
@@ -369,6 +373,9 @@ impl Store {
         )
         .await?;
         tx.commit().await?;
+        if n > 0 {
+            self.signal_work();
+        }
         Ok(n)
     }
 

@@ -3,7 +3,7 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
 
-use rotorsweep_kernel::{compute_batch, PointParams, PointResult};
+use rotorsweep_kernel::{compute_batch, compute_points_parallel, PointParams, PointResult};
 use rotorsweep_store::{Lease, PointOutcome};
 
 /// The text of a panic payload.
@@ -36,6 +36,16 @@ fn compute_one(p: &PointParams) -> Result<(PointResult, Duration), String> {
 /// and its neighbours still get their results. An index the spec does not have is an error
 /// for that point too. The result is one outcome per leased index, in the lease's order.
 pub fn compute_lease(lease: &Lease) -> Vec<(u64, PointOutcome)> {
+    compute_lease_on(lease, None)
+}
+
+/// [`compute_lease`], with the batch spread over the threads of `threads` when given
+/// (`rotorsweep_kernel::compute_points_parallel`, which keeps every thread's SIMD lanes full and
+/// balances the batch's tail between them). The results are bitwise the same either way.
+pub fn compute_lease_on(
+    lease: &Lease,
+    threads: Option<&rayon::ThreadPool>,
+) -> Vec<(u64, PointOutcome)> {
     let spec = &lease.spec;
     // A stored spec was validated, but a lease can come from elsewhere: expansion panics are
     // the points' errors too.
@@ -62,7 +72,10 @@ pub fn compute_lease(lease: &Lease) -> Vec<(u64, PointOutcome)> {
         .collect();
 
     let t = Instant::now();
-    let batch = catch_unwind(AssertUnwindSafe(|| compute_batch(&good)));
+    let batch = catch_unwind(AssertUnwindSafe(|| match threads {
+        Some(pool) => pool.install(|| compute_points_parallel(&good)),
+        None => compute_batch(&good),
+    }));
     let mut computed: Vec<Result<(PointResult, Duration), String>> = match batch {
         Ok(results) if results.len() == good.len() => {
             let share = t.elapsed() / u32::try_from(good.len().max(1)).unwrap_or(u32::MAX);

@@ -9,7 +9,7 @@ use tokio::sync::watch;
 use tokio::task::JoinHandle;
 use tokio::time::Instant;
 
-use crate::compute::compute_lease;
+use crate::compute::compute_lease_on;
 use crate::source::WorkSource;
 
 /// How a pool of worker loops runs.
@@ -29,6 +29,11 @@ pub struct PoolConfig {
     pub exit_when_idle: Option<Duration>,
     /// Loop i leases as `{name}-{i}`.
     pub name: String,
+    /// `Some(n)`: the loops share a pool of n compute threads, and each batch is spread over
+    /// all of them; two loops then keep the threads busy while one of them reports and leases
+    /// (the server and the remote worker run this way). `None`: each loop computes its batch
+    /// on one blocking thread.
+    pub compute_threads: Option<usize>,
 }
 
 impl Default for PoolConfig {
@@ -42,6 +47,7 @@ impl Default for PoolConfig {
             poll_interval: Duration::from_millis(200),
             exit_when_idle: None,
             name: "worker".to_owned(),
+            compute_threads: None,
         }
     }
 }
@@ -160,6 +166,15 @@ impl PoolHandle {
 pub fn spawn_pool(source: Arc<dyn WorkSource>, cfg: PoolConfig) -> PoolHandle {
     let (stop, stop_rx) = watch::channel(false);
     let counters = Arc::new(Counters::default());
+    let threads = cfg.compute_threads.filter(|_| cfg.workers > 0).map(|n| {
+        Arc::new(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n.max(1))
+                .thread_name(|i| format!("rotorsweep-compute-{i}"))
+                .build()
+                .expect("the compute threads start"),
+        )
+    });
     let cfg = Arc::new(cfg);
     let tasks = (0..cfg.workers)
         .map(|i| {
@@ -168,6 +183,7 @@ pub fn spawn_pool(source: Arc<dyn WorkSource>, cfg: PoolConfig) -> PoolHandle {
                 source.clone(),
                 name,
                 cfg.clone(),
+                threads.clone(),
                 stop_rx.clone(),
                 counters.clone(),
             ))
@@ -189,19 +205,28 @@ async fn worker_loop(
     source: Arc<dyn WorkSource>,
     name: String,
     cfg: Arc<PoolConfig>,
+    threads: Option<Arc<rayon::ThreadPool>>,
     mut stop: watch::Receiver<bool>,
     counters: Arc<Counters>,
 ) {
     tracing::debug!(worker = %name, "worker loop started");
     let mut idle_since: Option<Instant> = None;
+    let signal = source.work_signal();
     loop {
         if *stop.borrow() {
             break;
         }
+        // Registered before the lease attempt, so that work arriving between an empty lease
+        // and the wait below still wakes this loop.
+        let woken = signal.as_ref().map(|n| n.notified());
+        tokio::pin!(woken);
+        if let Some(w) = woken.as_mut().as_pin_mut() {
+            w.enable();
+        }
         match source.lease(&name, cfg.batch_size.max(1)).await {
             Ok(Some(lease)) => {
                 idle_since = None;
-                run_lease(&*source, &name, lease, &cfg, &counters).await;
+                run_lease(&*source, &name, lease, &cfg, threads.clone(), &counters).await;
                 continue;
             }
             Ok(None) => {}
@@ -216,6 +241,10 @@ async fn worker_loop(
         }
         tokio::select! {
             _ = tokio::time::sleep(cfg.poll_interval) => {}
+            Some(()) = async { match woken.as_mut().as_pin_mut() {
+                Some(w) => { w.await; Some(()) }
+                None => None,
+            } } => {}
             changed = stop.changed() => {
                 // Err: the handle was dropped, which stops the pool too.
                 if changed.is_err() {
@@ -233,13 +262,14 @@ async fn run_lease(
     name: &str,
     lease: Lease,
     cfg: &PoolConfig,
+    threads: Option<Arc<rayon::ThreadPool>>,
     counters: &Counters,
 ) {
     let lease = Arc::new(lease);
     let for_compute = lease.clone();
     let mut compute = tokio::task::spawn_blocking(move || {
         let t = std::time::Instant::now();
-        let outcomes = compute_lease(&for_compute);
+        let outcomes = compute_lease_on(&for_compute, threads.as_deref());
         (outcomes, t.elapsed())
     });
     let every = renew_interval(cfg.lease_seconds);

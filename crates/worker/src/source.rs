@@ -2,6 +2,9 @@
 
 use std::future::Future;
 use std::pin::Pin;
+use std::sync::Arc;
+
+use tokio::sync::Notify;
 
 use rotorsweep_store::{Lease, PointOutcome, Store, StoreError};
 
@@ -52,6 +55,13 @@ pub trait WorkSource: Send + Sync {
 
     /// Gives the lease's unreported points back to the queue.
     fn release<'a>(&'a self, lease: &'a Lease) -> BoxFuture<'a, Result<(), SourceError>>;
+
+    /// A signal that work may have arrived, if the source can give one (the in-process store
+    /// can; a remote server cannot, so remote workers poll). An idle loop waits on it as well as
+    /// on its poll interval.
+    fn work_signal(&self) -> Option<Arc<Notify>> {
+        None
+    }
 }
 
 /// The in-process source: a [`Store`] on the same database as the server.
@@ -111,5 +121,9 @@ impl WorkSource for StoreSource {
 
     fn release<'a>(&'a self, lease: &'a Lease) -> BoxFuture<'a, Result<(), SourceError>> {
         Box::pin(async move { Ok(self.store.release(lease).await?) })
+    }
+
+    fn work_signal(&self) -> Option<Arc<Notify>> {
+        Some(self.store.work_signal())
     }
 }

@@ -41,6 +41,7 @@ fn config(workers: usize, batch_size: usize) -> PoolConfig {
         poll_interval: Duration::from_millis(20),
         exit_when_idle: None,
         name: "test".into(),
+        compute_threads: None,
     }
 }
 
@@ -98,6 +99,42 @@ async fn pool_computes_a_job_bitwise() {
     assert_eq!(s.points_computed, 20);
     assert!(s.batches >= 7, "{s:?}");
     assert!(s.compute_seconds_total > 0.0);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn loops_sharing_compute_threads_compute_a_job_bitwise() {
+    let (_dir, store, alice) = store().await;
+    let job = store.create_job(&alice, &spec(40, SMALL)).await.unwrap();
+    let source = Arc::new(StoreSource::new(store.clone(), 30));
+    let pool = spawn_pool(
+        source,
+        PoolConfig {
+            compute_threads: Some(3),
+            ..config(2, 7)
+        },
+    );
+    wait_done(&store, job.id, Duration::from_secs(60)).await;
+    pool.shutdown().await;
+    assert_eq!(store.job(job.id).await.unwrap().progress.done, 40);
+    assert_eq!(check_results(&store, job.id).await, 40);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_new_job_wakes_idle_loops_before_their_poll() {
+    let (_dir, store, alice) = store().await;
+    let source = Arc::new(StoreSource::new(store.clone(), 30));
+    // A poll interval far longer than the test: only the store's work signal can start them.
+    let pool = spawn_pool(
+        source,
+        PoolConfig {
+            poll_interval: Duration::from_secs(3600),
+            ..config(2, 4)
+        },
+    );
+    tokio::time::sleep(Duration::from_millis(100)).await;
+    let job = store.create_job(&alice, &spec(8, SMALL)).await.unwrap();
+    wait_done(&store, job.id, Duration::from_secs(30)).await;
+    pool.shutdown().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
