@@ -65,7 +65,9 @@ impl Physical {
 /// The paper never states f (MODEL.md section 1). 0.1 makes many alpha = 0.5 points above s ~ 2
 /// grow without bound (dry-friction backward whirl against a linear stator spring), which the
 /// paper's figures do not show; 0.05 keeps fig. 1 bounded while still coupling the tangential
-/// friction into the orbit. The reproduction report scores other values against the paper.
+/// friction into the orbit. The reproduction report (docs/REPRODUCTION.md) scores f from 0 to
+/// 0.15 against the regimes the paper states: none reproduces them, and 0.05 is the largest
+/// value tried with no diverged point in fig. 1.
 pub const DEFAULT_FRICTION: f64 = 0.05;
 
 /// How the fractional damping term is scaled in the non-dimensional equations (MODEL.md section 2).

@@ -353,7 +353,9 @@ impl Report<'_> {
             o,
             "- **Our regimes** are the kernel's classification of each point (MODEL.md section 5, \
              `rotorsweep_kernel::regime`): period-p when the Poincare samples repeat with period \
-             p <= 16 to a relative 1e-5; otherwise chaotic when the largest Lyapunov exponent exceeds \
+             p <= 16 to a relative 1e-5, or visibly converge onto such a cycle within the kept \
+             window (the residual |P(i+p) - P(i)| falling block by block to under a tenth; such a \
+             point's best-period residual stays above 1e-5); otherwise chaotic when the largest Lyapunov exponent exceeds \
              0.01 per unit of T, quasi-periodic when not; diverged when the run left R <= 1000. \
              The LLE is computed for every point of this report, so no regime rests on the \
              Poincare-map heuristic.\n\
