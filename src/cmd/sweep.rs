@@ -190,12 +190,6 @@ impl Drop for Sink {
     }
 }
 
-impl From<std::io::Error> for CliError {
-    fn from(e: std::io::Error) -> Self {
-        CliError::Runtime(e.into())
-    }
-}
-
 /// Runs `rotorsweep sweep`.
 pub fn run(args: SweepArgs) -> Result<(), CliError> {
     let spec = load_spec(&args)?;

@@ -929,11 +929,7 @@ impl Report<'_> {
             o.push('\n');
         }
         let _ = writeln!(o, "![fig. 1 for each f](figures/study-friction.png)\n");
-        let _ = writeln!(o, "**Conclusions.**\n");
-        for s in f.conclusions() {
-            let _ = writeln!(o, "- {s}");
-        }
-        o.push('\n');
+        conclusions(o, &f.conclusions());
     }
 
     fn damping_study(&self, o: &mut String, d: &DampingStudy) {
@@ -976,11 +972,7 @@ impl Report<'_> {
         ));
         o.push('\n');
         let _ = writeln!(o, "![fig. 1 by damping scale](figures/study-damping.png)\n");
-        let _ = writeln!(o, "**Conclusions.**\n");
-        for s in d.conclusions() {
-            let _ = writeln!(o, "- {s}");
-        }
-        o.push('\n');
+        conclusions(o, &d.conclusions());
     }
 
     fn operator_study(&self, o: &mut String, st: &Studies) {
@@ -1061,11 +1053,7 @@ impl Report<'_> {
             o.push('\n');
         }
         let _ = writeln!(o, "![fig. 1 by operator](figures/study-operator.png)\n");
-        let _ = writeln!(o, "**Conclusions.**\n");
-        for s in op.conclusions() {
-            let _ = writeln!(o, "- {s}");
-        }
-        o.push('\n');
+        conclusions(o, &op.conclusions());
         let _ = writeln!(
             o,
             "The operator's numbers behind this (static gain, frequency-response error) are in \
@@ -1106,11 +1094,7 @@ impl Report<'_> {
             &rows,
         ));
         o.push('\n');
-        let _ = writeln!(o, "**Conclusions.**\n");
-        for s in t.conclusions() {
-            let _ = writeln!(o, "- {s}");
-        }
-        o.push('\n');
+        conclusions(o, &t.conclusions());
     }
 }
 
@@ -1143,6 +1127,15 @@ fn short_label(k: RegimeKind) -> String {
 /// The HTML anchor of a figure's section.
 fn anchor(preset: &str) -> String {
     preset.to_owned()
+}
+
+/// A study's "Conclusions." paragraph: one bullet per sentence.
+fn conclusions(o: &mut String, sentences: &[String]) {
+    let _ = writeln!(o, "**Conclusions.**\n");
+    for s in sentences {
+        let _ = writeln!(o, "- {s}");
+    }
+    o.push('\n');
 }
 
 #[cfg(test)]
