@@ -39,11 +39,18 @@ impl Rng {
     }
 }
 
-/// 300 points over s with the paper's numerics and the Lyapunov exponent (several ms each), so
+/// POINTS points over s with the paper's numerics and the Lyapunov exponent (several ms each), so
 /// that the job runs for a second or more on two workers: long enough to be killed in the
 /// middle several times.
+/// Points of the crash job: enough for three kills mid-run when each kill can interrupt
+/// [`IN_FLIGHT`] points.
+const POINTS: u64 = 1000;
+/// Points a server with 2 compute threads has leased at once: two loops, each a lease of 32 per
+/// thread (crates/server/src/pool.rs).
+const IN_FLIGHT: u64 = 128;
+
 fn crash_spec() -> Value {
-    let values: Vec<f64> = (0..300).map(|i| 0.1 + 0.01 * i as f64).collect();
+    let values: Vec<f64> = (0..POINTS).map(|i| 0.1 + 0.004 * i as f64).collect();
     json!({
         "name": "crash test",
         "model": {"alpha": 0.5},
@@ -86,14 +93,14 @@ fn kill_9_at_random_moments_loses_and_duplicates_nothing() {
         );
         let mut server = Server::start(&db, 2);
         // Let the run get past the points the last kill interrupted (they are leased again
-        // first, one batch of 16 per worker), so that no point is caught in flight by every
-        // kill (each lease counts as an attempt; the third fails the point), then kill at a
-        // random moment of the next 80 ms.
+        // first: the lowest queued indices, IN_FLIGHT of them at most), so that no point is
+        // caught in flight by every kill (each lease counts as an attempt; the third fails the
+        // point), then kill at a random moment of the next 80 ms.
         let start = Instant::now();
         loop {
             let job = server.job(&id, &token);
             let done = job["progress"]["done"].as_u64().unwrap();
-            if job["state"] == "done" || done >= done_at_last_kill + 32 {
+            if job["state"] == "done" || done >= done_at_last_kill + IN_FLIGHT {
                 break;
             }
             assert!(start.elapsed() < Duration::from_secs(60), "{job}");
@@ -113,7 +120,7 @@ fn kill_9_at_random_moments_loses_and_duplicates_nothing() {
 
     let mut server = Server::start(&db, 2);
     let job = server.wait_done(&id, &token, Duration::from_secs(120));
-    assert_eq!(job["progress"]["done"], 300, "{job}");
+    assert_eq!(job["progress"]["done"], POINTS, "{job}");
     assert_eq!(job["progress"]["failed"], 0, "{job}");
 
     // Every point exactly once, in index order, across pages of an odd size.
@@ -122,7 +129,7 @@ fn kill_9_at_random_moments_loses_and_duplicates_nothing() {
         .iter()
         .map(|p| p["index"].as_u64().unwrap())
         .collect();
-    assert_eq!(indices, (0..300).collect::<Vec<_>>());
+    assert_eq!(indices, (0..POINTS).collect::<Vec<_>>());
     // Bitwise the results of a local sweep (JSON floats round-trip, so Value equality is
     // equality of the f64 bits for every finite number).
     let local = local_sweep(dir.path(), &spec, "crash");
@@ -141,9 +148,9 @@ fn kill_9_at_random_moments_loses_and_duplicates_nothing() {
         );
         let m = store.metrics().await.unwrap();
         assert_eq!(m.running, 0);
-        assert_eq!(m.done, 300);
+        assert_eq!(m.done, POINTS);
         let recount = store.recount(id.parse().unwrap()).await.unwrap();
-        assert_eq!(recount.done, 300);
+        assert_eq!(recount.done, POINTS);
         store.close().await;
     });
 }
@@ -191,7 +198,7 @@ fn sigterm_during_a_sweep_exits_0_and_leaves_no_point_running() {
         .iter()
         .map(|p| p["index"].as_u64().unwrap())
         .collect();
-    assert_eq!(indices.len(), 300);
+    assert_eq!(indices.len() as u64, POINTS);
 }
 
 #[test]
