@@ -114,6 +114,18 @@ impl Store {
         let now = now_ms();
         let expires = now
             .saturating_add(i64::try_from(lease_seconds.saturating_mul(1000)).unwrap_or(i64::MAX));
+        // Idle workers ask several times a second: answer "no work" from a read when there is
+        // none (no runnable job with queued points, no expired lease), so that they do not take
+        // the one write lock from the workers that are reporting results.
+        let maybe_work: bool = sqlx::query_scalar(
+            "SELECT EXISTS (SELECT 1 FROM jobs WHERE flag IS NULL AND queued > 0)                  OR EXISTS (SELECT 1 FROM points WHERE state = 'running' AND lease_expires_at < ?)",
+        )
+        .bind(now)
+        .fetch_one(self.read_pool())
+        .await?;
+        if !maybe_work {
+            return Ok(None);
+        }
         let mut tx = self.begin_write().await?;
         requeue_expired_on(&mut tx, self.max_attempts, now).await?;
         let pick = sqlx::query(
