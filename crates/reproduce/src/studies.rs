@@ -212,22 +212,25 @@ pub struct FStudy {
     pub rows: Vec<FRow>,
 }
 
+/// The points of `base` with one change made to each (a study's variant of a figure).
+fn varied(base: &Sweep, change: impl Fn(&mut PointParams)) -> Vec<PointParams> {
+    base.params
+        .iter()
+        .map(|p| {
+            let mut p = *p;
+            change(&mut p);
+            p
+        })
+        .collect()
+}
+
 /// Runs the f study: fig. 1's sweep on `base` (its points, f replaced) for every f of
 /// [`F_VALUES`], each scored against `statements`.
 pub fn f_study(pool: &ThreadPool, base: &Sweep, statements: &[&'static Statement]) -> FStudy {
     let rows = F_VALUES
         .iter()
         .map(|&f| {
-            let params: Vec<PointParams> = base
-                .params
-                .iter()
-                .map(|p| {
-                    let mut p = *p;
-                    p.model.f = f;
-                    p
-                })
-                .collect();
-            let sweep = compute_sweep(pool, base.param, params);
+            let sweep = compute_sweep(pool, base.param, varied(base, |p| p.model.f = f));
             let eval = evaluate(pool, &sweep, statements);
             FRow { f, sweep, eval }
         })
@@ -349,15 +352,9 @@ pub fn damping_study(
     statements: &[&'static Statement],
 ) -> DampingStudy {
     let omega_n = Physical::PAPER.omega_n();
-    let params: Vec<PointParams> = paper
-        .params
-        .iter()
-        .map(|p| {
-            let mut p = *p;
-            p.model.damping = DampingScale::Dimensional { omega_n };
-            p
-        })
-        .collect();
+    let params = varied(paper, |p| {
+        p.model.damping = DampingScale::Dimensional { omega_n }
+    });
     let ratio = paper
         .params
         .iter()
@@ -479,16 +476,7 @@ pub fn operator_study(
     let sweeps: Vec<(Operator, Sweep, Evaluation)> = ops
         .iter()
         .map(|&op| {
-            let params: Vec<PointParams> = base
-                .params
-                .iter()
-                .map(|p| {
-                    let mut p = *p;
-                    p.numerics.operator = op;
-                    p
-                })
-                .collect();
-            let sweep = compute_sweep(pool, base.param, params);
+            let sweep = compute_sweep(pool, base.param, varied(base, |p| p.numerics.operator = op));
             let eval = evaluate(pool, &sweep, statements);
             (op, sweep, eval)
         })
