@@ -1,5 +1,6 @@
 //! Remote workers as real processes: `rotorsweep serve --workers 0` computes nothing itself,
-//! two `rotorsweep worker` processes lease, compute and report over HTTP, and leave when the
+//! two `rotorsweep worker` processes (one of them started by deploy/slurm/workers.sbatch, run
+//! as an array task would run it) lease, compute and report over HTTP, and leave when the
 //! queue has stayed empty; the results are bitwise those of `rotorsweep sweep`.
 
 mod common;
@@ -25,28 +26,32 @@ fn two_worker_processes_finish_a_job_bitwise_and_exit_when_idle() {
     });
     let id = server.submit(&spec, &token);
     let started = Instant::now();
-    // The token through the environment, as the Slurm script passes it.
-    let workers: Vec<_> = (0..2)
-        .map(|i| {
-            Command::new(BIN)
-                .args([
-                    "worker",
-                    "--threads",
-                    "1",
-                    "--batch",
-                    "8",
-                    "--exit-when-idle",
-                    "2",
-                ])
-                .args(["--name", &format!("test-{i}")])
-                .env("ROTORSWEEP_SERVER", &server.base)
-                .env("ROTORSWEEP_TOKEN", &token)
-                .stdout(Stdio::null())
-                .stderr(Stdio::piped())
-                .spawn()
-                .expect("the worker starts")
-        })
-        .collect();
+    // One worker started by hand, one by the Slurm array script as an array task would run it
+    // (bash, with the variables Slurm sets); the token through the environment in both.
+    let by_hand = Command::new(BIN)
+        .args(["worker", "--threads", "1", "--batch", "8"])
+        .args(["--exit-when-idle", "2", "--name", "by-hand"])
+        .env("ROTORSWEEP_SERVER", &server.base)
+        .env("ROTORSWEEP_TOKEN", &token)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the worker starts");
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/slurm/workers.sbatch");
+    let array_task = Command::new("bash")
+        .arg(script)
+        .env("ROTORSWEEP_SERVER", &server.base)
+        .env("ROTORSWEEP_TOKEN", &token)
+        .env("ROTORSWEEP_BIN", BIN)
+        .env("ROTORSWEEP_IDLE_SECONDS", "2")
+        .env("SLURM_ARRAY_JOB_ID", "7")
+        .env("SLURM_ARRAY_TASK_ID", "1")
+        .env("SLURM_CPUS_PER_TASK", "1")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the script starts");
+    let workers = [by_hand, array_task];
     let job = server.wait_done(&id, &token, Duration::from_secs(120));
     assert_eq!(job["progress"]["done"], 151, "{job}");
     assert_eq!(job["progress"]["failed"], 0, "{job}");

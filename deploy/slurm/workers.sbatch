@@ -15,7 +15,7 @@
 #SBATCH --export=ALL
 set -euo pipefail
 
-: "${ROTORSWEEP_SERVER:?export ROTORSWEEP_SERVER (the server's URL) before sbatch}"
+: "${ROTORSWEEP_SERVER:?export ROTORSWEEP_SERVER, the URL of the server, before sbatch}"
 : "${ROTORSWEEP_TOKEN:?export ROTORSWEEP_TOKEN (an API token) before sbatch}"
 bin="${ROTORSWEEP_BIN:-rotorsweep}"
 threads="${SLURM_CPUS_PER_TASK:-1}"
