@@ -176,6 +176,13 @@ fn select(figures: &Option<Vec<String>>) -> Result<Vec<&'static paper::Figure>, 
         .collect())
 }
 
+/// Records a stage's wall time for the report (`name`) and says it on stderr (`label`).
+fn end_stage(stages: &mut Vec<(String, f64)>, name: &str, label: &str, started: Instant) {
+    let seconds = started.elapsed().as_secs_f64();
+    eprintln!("reproduce: {label} in {seconds:.1} s");
+    stages.push((name.to_owned(), seconds));
+}
+
 fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> ReproduceError + '_ {
     move |source| ReproduceError::Io {
         path: path.to_path_buf(),
@@ -400,11 +407,7 @@ fn run_studies(
         &panels,
     )?;
     files.push(path);
-    eprintln!("reproduce: f study in {:.1} s", t.elapsed().as_secs_f64());
-    stages.push((
-        "study: friction coefficient".into(),
-        t.elapsed().as_secs_f64(),
-    ));
+    end_stage(stages, "study: friction coefficient", "f study", t);
 
     let t = Instant::now();
     let damping = studies::damping_study(pool, &fig1.sweep, &fig1.eval, &statements);
@@ -423,11 +426,7 @@ fn run_studies(
         ],
     )?;
     files.push(path);
-    eprintln!(
-        "reproduce: damping study in {:.1} s",
-        t.elapsed().as_secs_f64()
-    );
-    stages.push(("study: damping scale".into(), t.elapsed().as_secs_f64()));
+    end_stage(stages, "study: damping scale", "damping study", t);
 
     let t = Instant::now();
     let (param, base) = run::sweep_points("fig1", settings, Grid::Step(OPERATOR_STUDY_STEP))?;
@@ -459,11 +458,7 @@ fn run_studies(
         &panels,
     )?;
     files.push(path);
-    eprintln!(
-        "reproduce: operator study in {:.1} s",
-        t.elapsed().as_secs_f64()
-    );
-    stages.push(("study: operator".into(), t.elapsed().as_secs_f64()));
+    end_stage(stages, "study: operator", "operator study", t);
 
     let t = Instant::now();
     let time_step =

@@ -644,19 +644,7 @@ impl Report<'_> {
 
     fn sweep_figure(&self, o: &mut String, s: &SweepFigure) {
         let p = param_name(s.sweep.param);
-        let _ = writeln!(
-            o,
-            "### {}\n\n<a id=\"{}\"></a>*Paper's caption:* {}\n",
-            figure_label(s.figure.preset),
-            anchor(s.figure.preset),
-            s.figure.caption
-        );
-        let _ = writeln!(
-            o,
-            "![{} by rotorsweep](figures/{})\n",
-            figure_label(s.figure.preset),
-            s.file
-        );
+        figure_heading(o, s.figure, &s.file);
         let (lo, hi) = s
             .sweep
             .xs
@@ -773,19 +761,7 @@ impl Report<'_> {
     }
 
     fn single_figure(&self, o: &mut String, s: &SingleFigure) {
-        let _ = writeln!(
-            o,
-            "### {}\n\n<a id=\"{}\"></a>*Paper's caption:* {}\n",
-            figure_label(s.figure.preset),
-            anchor(s.figure.preset),
-            s.figure.caption
-        );
-        let _ = writeln!(
-            o,
-            "![{} by rotorsweep](figures/{})\n",
-            figure_label(s.figure.preset),
-            s.file
-        );
+        figure_heading(o, s.figure, &s.file);
         let _ = writeln!(o, "{}.\n", all_params(&s.params, None));
         let r = &s.result;
         let st = s.statement;
@@ -1136,6 +1112,18 @@ fn conclusions(o: &mut String, sentences: &[String]) {
         let _ = writeln!(o, "- {s}");
     }
     o.push('\n');
+}
+
+/// A figure's section heading with its anchor, the paper's caption, and our picture.
+fn figure_heading(o: &mut String, figure: &Figure, file: &str) {
+    let label = figure_label(figure.preset);
+    let _ = writeln!(
+        o,
+        "### {label}\n\n<a id=\"{}\"></a>*Paper's caption:* {}\n",
+        anchor(figure.preset),
+        figure.caption
+    );
+    let _ = writeln!(o, "![{label} by rotorsweep](figures/{file})\n");
 }
 
 #[cfg(test)]

@@ -112,6 +112,20 @@ pub struct DiagramDistance {
 }
 
 impl DiagramDistance {
+    /// "the same regime at S of N {unit} (P%){distance}M (median D, largest X)": the part of a
+    /// conclusion that every comparison of two diagrams shares.
+    pub fn sentence(&self, unit: &str, distance: &str) -> String {
+        format!(
+            "the same regime at {} of {} {unit} ({:.0}%){distance}{:.3} (median {:.3}, largest {:.3})",
+            self.same_regime,
+            self.points,
+            100.0 * self.same_share(),
+            self.mean,
+            self.median,
+            self.max
+        )
+    }
+
     /// The share of points with the same regime.
     pub fn same_share(&self) -> f64 {
         if self.points == 0 {
@@ -524,14 +538,9 @@ impl OperatorStudy {
         };
         let d = &c10.to_gl;
         out.push(format!(
-            "Against the Gruenwald-Letnikov reference ({}), the paper's order-10 CFE-Euler diagram has the same regime at {} of {} grid points ({:.0}%) and a mean Poincare distance of {:.3} (median {:.3}, largest {:.3}).",
+            "Against the Gruenwald-Letnikov reference ({}), the paper's order-10 CFE-Euler diagram has {}.",
             operator_label(gl_op),
-            d.same_regime,
-            d.points,
-            100.0 * d.same_share(),
-            d.mean,
-            d.median,
-            d.max
+            d.sentence("grid points", " and a mean Poincare distance of ")
         ));
         let others: Vec<&OperatorRow> = self
             .rows
@@ -748,15 +757,10 @@ impl TimeStepStudy {
         let (a, b) = (self.fig1.score.mean_share, self.fig2.score.mean_share);
         vec![
             format!(
-                "Fig. 1 (N = {}) and fig. 2 (N = {}) have the same regime at {} of {} values of s ({:.0}%); the mean Poincare distance between them is {:.3} (median {:.3}, largest {:.3}).",
+                "Fig. 1 (N = {}) and fig. 2 (N = {}) have {}.",
                 self.steps.0,
                 self.steps.1,
-                d.same_regime,
-                d.points,
-                100.0 * d.same_share(),
-                d.mean,
-                d.median,
-                d.max
+                d.sentence("values of s", "; the mean Poincare distance between them is ")
             ),
             format!(
                 "Diverged points: {} in fig. 1, {} in fig. 2. Scored against the paper's fig. 1 statements: {a:.3} for N = {}, {b:.3} for N = {}.",
