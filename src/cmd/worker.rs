@@ -1,13 +1,17 @@
 //! `rotorsweep worker`: a remote worker. It leases points from a server over HTTP, computes
 //! them, renews its lease while it works and posts the results: the same worker loop as the
 //! server's in-process pool, over `rotorsweep_remote::HttpSource`.
+//!
+//! A server that is away is retried with backoff (`--retry-seconds` per call, logged). SIGTERM
+//! or SIGINT gives the leases in hand back at once, so that their points are queued again
+//! within a second, and ends the process without waiting for the batch being computed.
 
 use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::Context;
 use clap::Args;
-use rotorsweep_remote::HttpSource;
+use rotorsweep_remote::{HttpSource, RetryPolicy};
 use rotorsweep_worker::{spawn_pool, PoolConfig};
 
 use super::CliError;
@@ -37,6 +41,10 @@ pub struct WorkerArgs {
     /// Lease length to ask for, seconds (renewed every third of it while computing).
     #[arg(long, default_value_t = 60, value_parser = clap::value_parser!(u64).range(5..=3600))]
     lease_seconds: u64,
+    /// Keep retrying a server that is away (connection refused, 5xx, timeouts) for this many
+    /// seconds per call, with exponential backoff and jitter, before counting it as no work.
+    #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u64).range(0..=86400))]
+    retry_seconds: u64,
     /// The worker's name in the server's records (default: host name and process id).
     #[arg(long, env = "ROTORSWEEP_WORKER_NAME")]
     name: Option<String>,
@@ -67,13 +75,20 @@ pub fn run(args: WorkerArgs) -> Result<(), CliError> {
     if args.threads == Some(0) {
         return Err(CliError::Input("--threads must be at least 1".into()));
     }
+    init_logging();
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
         .context("cannot start the async runtime")?;
-    runtime.block_on(async {
-        let source = HttpSource::new(&args.server, &args.token, args.lease_seconds)
-            .map_err(|e| CliError::Runtime(anyhow::anyhow!("{e}")))?;
+    let result = runtime.block_on(async {
+        // Installed before the first lease, so that a signal right after start is not lost.
+        let signal = shutdown_signal().context("cannot install the signal handlers")?;
+        let retry = RetryPolicy::default().with_budget(Duration::from_secs(args.retry_seconds));
+        let source = Arc::new(
+            HttpSource::new(&args.server, &args.token, args.lease_seconds)
+                .map_err(|e| CliError::Runtime(anyhow::anyhow!("{e}")))?
+                .with_retry(retry),
+        );
         let threads = args
             .threads
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -94,40 +109,66 @@ pub fn run(args: WorkerArgs) -> Result<(), CliError> {
             "rotorsweep worker {}: {threads} compute threads, leases of {} points from {}",
             cfg.name, cfg.batch_size, args.server
         );
-        let pool = spawn_pool(Arc::new(source), cfg);
+        let pool = spawn_pool(source.clone(), cfg);
         let stats = pool.stats_handle();
-        let stopper = pool.stopper();
-        let signal = tokio::spawn(async move {
-            shutdown_signal().await;
-            eprintln!("rotorsweep worker: stopping (finishing or releasing the leases in hand)");
-            stopper.stop();
-        });
-        // Ends when the loops have been idle for --exit-when-idle, or have stopped on a signal
-        // after reporting or releasing what they held.
-        pool.wait().await;
-        signal.abort();
+        tokio::select! {
+            // The loops have been idle for --exit-when-idle.
+            () = pool.wait() => {}
+            name = signal => {
+                // Give the points in hand back now rather than after computing them: the
+                // signal may be Slurm's end of the task's time, or a node being drained, and
+                // other workers can take the points at once. The compute threads are left
+                // behind; the process ends without waiting for them.
+                let released = source.release_held().await;
+                eprintln!("rotorsweep worker: {name}: released {released} leases, stopping");
+            }
+        }
         let s = stats.get();
         eprintln!(
             "rotorsweep worker: {} points computed in {:.1} s of compute",
             s.points_computed, s.compute_seconds_total
         );
         Ok(())
-    })
+    });
+    // A batch that was abandoned on a signal may still be computing: do not wait for it.
+    runtime.shutdown_background();
+    result
 }
 
-async fn shutdown_signal() {
-    let ctrl_c = tokio::signal::ctrl_c();
+/// Logs to stderr: the filter from `RUST_LOG` (default `info`), so that retries and lost
+/// leases show in a Slurm task's output file.
+fn init_logging() {
+    use std::io::IsTerminal;
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    // An error means a subscriber is already installed: keep it.
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_ansi(std::io::stderr().is_terminal())
+        .with_writer(std::io::stderr)
+        .try_init();
+}
+
+/// Resolves on the first SIGTERM or SIGINT with the signal's name. The handlers are installed
+/// when this is called, not when it is first polled.
+fn shutdown_signal() -> std::io::Result<impl std::future::Future<Output = &'static str>> {
     #[cfg(unix)]
     {
-        let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-            .expect("a SIGTERM handler");
-        tokio::select! {
-            _ = ctrl_c => {}
-            _ = term.recv() => {}
-        }
+        use tokio::signal::unix::{signal, SignalKind};
+        let mut term = signal(SignalKind::terminate())?;
+        let mut int = signal(SignalKind::interrupt())?;
+        Ok(async move {
+            tokio::select! {
+                _ = term.recv() => "SIGTERM",
+                _ = int.recv() => "SIGINT",
+            }
+        })
     }
     #[cfg(not(unix))]
     {
-        let _ = ctrl_c.await;
+        Ok(async {
+            let _ = tokio::signal::ctrl_c().await;
+            "Ctrl-C"
+        })
     }
 }

@@ -9,11 +9,25 @@
 //! use rotorsweep_worker::{spawn_pool, PoolConfig};
 //!
 //! # async fn run() -> Result<(), Box<dyn std::error::Error>> {
-//! let source = HttpSource::new("http://lab-server:8080", "rs_token", 60)?;
-//! let pool = spawn_pool(Arc::new(source), PoolConfig { workers: 4, ..PoolConfig::default() });
-//! pool.wait().await;
+//! let source = Arc::new(HttpSource::new("http://lab-server:8080", "rs_token", 60)?);
+//! let pool = spawn_pool(source.clone(), PoolConfig { workers: 4, ..PoolConfig::default() });
+//! tokio::select! {
+//!     _ = pool.wait() => {}
+//!     _ = tokio::signal::ctrl_c() => {
+//!         // Give the points in hand back at once rather than computing them to the end.
+//!         source.release_held().await;
+//!     }
+//! }
 //! # Ok(()) }
 //! ```
+//!
+//! # Faults
+//!
+//! A call that fails for a reason that may pass (connection refused or reset, a timeout, a 5xx,
+//! 429) is tried again with exponential backoff and jitter ([`RetryPolicy`]) until its time
+//! budget is spent; each retry is logged through `tracing`. [`HttpSource::release_held`] gives
+//! every lease in hand back to the server at once (a worker's SIGTERM): the points are queued
+//! again for other workers instead of waiting for their leases to expire.
 //!
 //! # The wire format
 //!
@@ -27,20 +41,29 @@
 //! - `POST /api/v1/leases/{token}/release` with [`LeaseRef`] answers 204.
 #![deny(missing_docs)]
 
+mod retry;
 mod wire;
 
+pub use retry::{retryable_error, retryable_status, RetryPolicy};
 pub use wire::{
     CompleteRequest, CompleteResponse, LeaseRef, LeaseRequest, LeaseResponse, RenewResponse,
     ReportedPoint,
 };
 
-use std::sync::Arc;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use reqwest::StatusCode;
 use rotorsweep_spec::JobSpec;
 use rotorsweep_store::{Lease, PointOutcome};
 use rotorsweep_worker::{BoxFuture, SourceError, WorkSource};
+use tokio::sync::watch;
+
+/// How long one release may take while the worker stops: the points must be back in the queue
+/// within a second of SIGTERM, and a server that does not answer that fast gets them back when
+/// the lease expires anyway.
+const STOP_RELEASE_TIMEOUT: Duration = Duration::from_millis(800);
 
 /// A [`WorkSource`] that leases from a rotorsweep server over HTTP.
 #[derive(Clone, Debug)]
@@ -49,13 +72,43 @@ pub struct HttpSource {
     base: String,
     token: String,
     lease_seconds: u64,
+    retry: RetryPolicy,
+    held: Arc<Mutex<Held>>,
+    /// Set once by [`HttpSource::release_held`]; cuts every backoff wait short.
+    stopping: Arc<watch::Sender<bool>>,
+}
+
+/// The leases in hand (token -> job id), so that a stopping worker can give them back.
+#[derive(Debug, Default)]
+struct Held {
+    leases: HashMap<String, String>,
+    /// After [`HttpSource::release_held`]: a lease granted now is given back at once.
+    stopping: bool,
+}
+
+/// A failed call, and whether trying again may help.
+struct Failure {
+    error: SourceError,
+    retryable: bool,
+}
+
+impl Failure {
+    fn transport(base: &str, e: reqwest::Error) -> Failure {
+        Failure {
+            retryable: retryable_error(&e),
+            error: SourceError::other(format!("{base}: {e}")),
+        }
+    }
 }
 
 impl HttpSource {
     /// A source for the server at `base` (e.g. `http://lab:8080`), authenticating with `token`,
-    /// asking for leases of `lease_seconds`.
+    /// asking for leases of `lease_seconds`, retrying as [`RetryPolicy::default`] says.
     pub fn new(base: &str, token: &str, lease_seconds: u64) -> Result<HttpSource, SourceError> {
         let client = reqwest::Client::builder()
+            // A server that accepts no connection within seconds is away; one that takes a
+            // minute to answer is overloaded or stopped. Both are retried.
+            .connect_timeout(Duration::from_secs(5))
             .timeout(Duration::from_secs(60))
             .build()
             .map_err(|e| SourceError::other(format!("cannot build the HTTP client: {e}")))?;
@@ -64,34 +117,160 @@ impl HttpSource {
             base: base.trim_end_matches('/').to_owned(),
             token: token.to_owned(),
             lease_seconds,
+            retry: RetryPolicy::default(),
+            held: Arc::default(),
+            stopping: Arc::new(watch::channel(false).0),
         })
+    }
+
+    /// The same source with another retry policy.
+    pub fn with_retry(mut self, retry: RetryPolicy) -> HttpSource {
+        self.retry = retry;
+        self
     }
 
     fn url(&self, path: &str) -> String {
         format!("{}/api/v1/leases{path}", self.base)
     }
 
+    /// One POST of a JSON body; the status and body of a 2xx answer.
+    async fn post_once(
+        &self,
+        path: &str,
+        body: &[u8],
+        timeout: Option<Duration>,
+    ) -> Result<(StatusCode, Vec<u8>), Failure> {
+        let mut req = self
+            .client
+            .post(self.url(path))
+            .bearer_auth(&self.token)
+            .header(reqwest::header::CONTENT_TYPE, "application/json")
+            .body(body.to_vec());
+        if let Some(t) = timeout {
+            req = req.timeout(t);
+        }
+        let resp = req
+            .send()
+            .await
+            .map_err(|e| Failure::transport(&self.base, e))?;
+        let status = resp.status();
+        // The body is read inside the retried call: a server killed mid-answer is a fault
+        // that passes, like one killed before it.
+        let bytes = resp
+            .bytes()
+            .await
+            .map_err(|e| Failure::transport(&self.base, e))?;
+        if status.is_success() {
+            return Ok((status, bytes.to_vec()));
+        }
+        Err(Failure {
+            retryable: retryable_status(status),
+            error: SourceError::other(format!(
+                "server answered {status}: {}",
+                String::from_utf8_lossy(&bytes)
+            )),
+        })
+    }
+
+    /// POSTs `body` (serialized with serde_json, whose `float_roundtrip` writes every float
+    /// bitwise), retrying faults that may pass for at most `budget`.
     async fn post<B: serde::Serialize>(
         &self,
         path: &str,
         body: &B,
-    ) -> Result<reqwest::Response, SourceError> {
-        let resp = self
-            .client
-            .post(self.url(path))
-            .bearer_auth(&self.token)
-            .json(body)
-            .send()
-            .await
-            .map_err(|e| SourceError::other(format!("{}: {e}", self.base)))?;
-        let status = resp.status();
-        if status.is_success() {
-            return Ok(resp);
+        budget: Duration,
+    ) -> Result<(StatusCode, Vec<u8>), SourceError> {
+        let body = serde_json::to_vec(body).map_err(decode_err)?;
+        let policy = self.retry.with_budget(budget);
+        let started = tokio::time::Instant::now();
+        let mut stopping = self.stopping.subscribe();
+        let mut attempt = 0u32;
+        loop {
+            attempt += 1;
+            let failure = match self.post_once(path, &body, None).await {
+                Ok(answer) => {
+                    if attempt > 1 {
+                        tracing::info!(server = %self.base, attempt, "server reachable again");
+                    }
+                    return Ok(answer);
+                }
+                Err(f) => f,
+            };
+            let delay = policy.delay(attempt);
+            if !failure.retryable
+                || *stopping.borrow()
+                || started.elapsed() + delay > policy.budget
+            {
+                return Err(failure.error);
+            }
+            tracing::warn!(server = %self.base, path, attempt, delay_ms = delay.as_millis() as u64,
+                error = %failure.error, "server unavailable; retrying");
+            tokio::select! {
+                _ = tokio::time::sleep(delay) => {}
+                _ = stopping.wait_for(|s| *s) => return Err(failure.error),
+            }
         }
-        let text = resp.text().await.unwrap_or_default();
-        Err(SourceError::other(format!(
-            "server answered {status}: {text}"
-        )))
+    }
+
+    /// Gives every lease in hand back to the server at once, and every lease granted from now
+    /// on as soon as it arrives; cuts short every retry in progress. Returns how many leases
+    /// were released. For a worker that stops: its points go back to the queue for other
+    /// workers now, not when their leases expire. Each release gets one try of less than a
+    /// second; a lease whose release fails expires as usual.
+    pub async fn release_held(&self) -> usize {
+        let leases: Vec<(String, String)> = {
+            let mut held = self.held.lock().expect("held leases lock");
+            held.stopping = true;
+            held.leases.drain().collect()
+        };
+        self.stopping.send_replace(true);
+        let releases = leases
+            .iter()
+            .map(|(token, job_id)| self.release_now(token, job_id));
+        let results = futures_util::future::join_all(releases).await;
+        results.into_iter().filter(|released| *released).count()
+    }
+
+    /// One quick release of lease `token` of job `job_id`; whether the server took it back.
+    async fn release_now(&self, token: &str, job_id: &str) -> bool {
+        let body = serde_json::to_vec(&LeaseRef {
+            job_id: job_id.to_owned(),
+        })
+        .expect("a lease reference serializes");
+        match self
+            .post_once(
+                &format!("/{token}/release"),
+                &body,
+                Some(STOP_RELEASE_TIMEOUT),
+            )
+            .await
+        {
+            Ok(_) => {
+                tracing::info!(job = job_id, token, "lease released");
+                true
+            }
+            Err(f) => {
+                tracing::warn!(job = job_id, token, error = %f.error,
+                    "release failed; the lease will expire");
+                false
+            }
+        }
+    }
+
+    fn forget(&self, lease: &Lease) {
+        self.held
+            .lock()
+            .expect("held leases lock")
+            .leases
+            .remove(&lease.token.to_string());
+    }
+
+    /// The budget of a renewal: it must not hold up the lease it renews for longer than the
+    /// next renewal's turn.
+    fn renew_budget(&self) -> Duration {
+        self.retry
+            .budget
+            .min(Duration::from_secs(self.lease_seconds) / 3)
     }
 }
 
@@ -117,12 +296,23 @@ impl WorkSource for HttpSource {
                 max_points: max as u64,
                 lease_seconds: Some(self.lease_seconds),
             };
-            let resp = self.post("", &req).await?;
-            if resp.status() == StatusCode::NO_CONTENT {
+            let (status, bytes) = self.post("", &req, self.retry.budget).await?;
+            if status == StatusCode::NO_CONTENT {
                 return Ok(None);
             }
-            let text = resp.text().await.map_err(decode_err)?;
-            let body: LeaseResponse = serde_json::from_str(&text).map_err(decode_err)?;
+            let body: LeaseResponse = serde_json::from_slice(&bytes).map_err(decode_err)?;
+            let stopping = {
+                let mut held = self.held.lock().expect("held leases lock");
+                if !held.stopping {
+                    held.leases.insert(body.token.clone(), body.job_id.clone());
+                }
+                held.stopping
+            };
+            if stopping {
+                // Granted while the worker stops: nobody will compute it.
+                self.release_now(&body.token, &body.job_id).await;
+                return Ok(None);
+            }
             let spec = JobSpec::validate(
                 serde_json::from_value(body.spec).map_err(decode_err)?,
                 usize::MAX,
@@ -140,10 +330,14 @@ impl WorkSource for HttpSource {
 
     fn renew<'a>(&'a self, lease: &'a Lease) -> BoxFuture<'a, Result<bool, SourceError>> {
         Box::pin(async move {
-            let resp = self
-                .post(&format!("/{}/renew", lease.token), &job_ref(lease))
+            let (_, bytes) = self
+                .post(
+                    &format!("/{}/renew", lease.token),
+                    &job_ref(lease),
+                    self.renew_budget(),
+                )
                 .await?;
-            let body: RenewResponse = resp.json().await.map_err(decode_err)?;
+            let body: RenewResponse = serde_json::from_slice(&bytes).map_err(decode_err)?;
             Ok(body.renewed)
         })
     }
@@ -162,34 +356,34 @@ impl WorkSource for HttpSource {
                 job_id: lease.job_id.to_string(),
                 points,
             };
-            // serde_json with float_roundtrip writes and reads every float bitwise.
-            let body = serde_json::to_vec(&req).map_err(decode_err)?;
-            let resp = self
-                .client
-                .post(self.url(&format!("/{}/complete", lease.token)))
-                .bearer_auth(&self.token)
-                .header(reqwest::header::CONTENT_TYPE, "application/json")
-                .body(body)
-                .send()
-                .await
-                .map_err(|e| SourceError::other(format!("{}: {e}", self.base)))?;
-            if !resp.status().is_success() {
-                let status = resp.status();
-                let text = resp.text().await.unwrap_or_default();
-                return Err(SourceError::other(format!(
-                    "server answered {status}: {text}"
-                )));
-            }
-            let body: CompleteResponse = resp.json().await.map_err(decode_err)?;
+            // Retried for the whole budget: the lease (renewed until the compute ended) may
+            // outlast a server restart, and then the report is still accepted.
+            let (_, bytes) = self
+                .post(
+                    &format!("/{}/complete", lease.token),
+                    &req,
+                    self.retry.budget,
+                )
+                .await?;
+            self.forget(lease);
+            let body: CompleteResponse = serde_json::from_slice(&bytes).map_err(decode_err)?;
             Ok(body.stored as usize)
         })
     }
 
     fn release<'a>(&'a self, lease: &'a Lease) -> BoxFuture<'a, Result<(), SourceError>> {
         Box::pin(async move {
-            self.post(&format!("/{}/release", lease.token), &job_ref(lease))
-                .await?;
-            Ok(())
+            // The worker loop gives a lease back after its report failed for good; a short
+            // budget, since the lease expires by itself anyway.
+            let result = self
+                .post(
+                    &format!("/{}/release", lease.token),
+                    &job_ref(lease),
+                    self.renew_budget(),
+                )
+                .await;
+            self.forget(lease);
+            result.map(|_| ())
         })
     }
 }
