@@ -52,6 +52,11 @@ impl Server {
     }
 
     pub fn start_with(db: &Path, workers: usize, extra: &[&str]) -> Server {
+        Server::start_at(db, workers, "127.0.0.1:0", extra)
+    }
+
+    /// [`Server::start_with`] on the address `bind` (to restart a server on the port it had).
+    pub fn start_at(db: &Path, workers: usize, bind: &str, extra: &[&str]) -> Server {
         let mut n = 0;
         let log = loop {
             let p = db.with_extension(format!("{n}.log"));
@@ -61,7 +66,7 @@ impl Server {
             n += 1;
         };
         let mut child = Command::new(BIN)
-            .args(["serve", "--bind", "127.0.0.1:0", "--workers"])
+            .args(["serve", "--bind", bind, "--workers"])
             .arg(workers.to_string())
             .arg("--db")
             .arg(db)

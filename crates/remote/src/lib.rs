@@ -197,9 +197,7 @@ impl HttpSource {
                 Err(f) => f,
             };
             let delay = policy.delay(attempt);
-            if !failure.retryable
-                || *stopping.borrow()
-                || started.elapsed() + delay > policy.budget
+            if !failure.retryable || *stopping.borrow() || started.elapsed() + delay > policy.budget
             {
                 return Err(failure.error);
             }

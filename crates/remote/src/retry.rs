@@ -92,7 +92,10 @@ mod tests {
             let c = p.ceiling(attempt);
             for _ in 0..50 {
                 let d = p.delay(attempt);
-                assert!(d >= c / 2 && d <= c, "attempt {attempt}: {d:?} outside {c:?}");
+                assert!(
+                    d >= c / 2 && d <= c,
+                    "attempt {attempt}: {d:?} outside {c:?}"
+                );
             }
         }
     }
