@@ -254,6 +254,8 @@ fn kill_9_of_a_worker_mid_lease_its_points_are_leased_again_after_expiry() {
                 return None;
             }
             doomed.signal("STOP");
+            // A request sent just before the stop may still be granted: let it land.
+            std::thread::sleep(Duration::from_millis(300));
             let held = leased_by(&db, &id, "doomed");
             if held.is_empty() {
                 doomed.signal("CONT");
