@@ -64,6 +64,9 @@ teardown() {
   exit "$status"
 }
 trap teardown EXIT
+# A signal ends the script through `exit`, so that the EXIT trap tears down all the same.
+trap 'exit 130' INT
+trap 'exit 143' TERM
 
 step "munge"
 mkdir -p "$T/munge" "$T/state" "$T/spool"

@@ -28,11 +28,12 @@ set -euo pipefail
 bin="${ROTORSWEEP_BIN:-rotorsweep}"
 threads="${SLURM_CPUS_PER_TASK:-1}"
 idle="${ROTORSWEEP_IDLE_SECONDS:-30}"
+# ROTORSWEEP_BATCH (optional): points per lease, default 32 per thread (deploy/README.md).
 
 # The token travels in the environment (ROTORSWEEP_TOKEN), not on the command line, so that it
 # does not show in `ps` or in Slurm's accounting. `exec`: the worker itself gets Slurm's
 # SIGTERM, not a shell that would ignore it until the worker ends.
-exec "$bin" worker \
+exec "$bin" worker ${ROTORSWEEP_BATCH:+--batch "$ROTORSWEEP_BATCH"} \
   --server "$ROTORSWEEP_SERVER" \
   --threads "$threads" \
   --exit-when-idle "$idle"
