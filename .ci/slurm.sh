@@ -47,6 +47,8 @@ stop_pid() { # pid
 teardown() {
   local status=$?
   set +e
+  # A second signal must not cut the teardown short.
+  trap '' INT TERM
   if [ -n "$JOB" ]; then
     scancel "$JOB" 2>/dev/null
     for _ in $(seq 1 50); do [ -z "$(squeue -h -j "$JOB" 2>/dev/null)" ] && break; sleep 0.2; done
