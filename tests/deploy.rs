@@ -128,7 +128,7 @@ fn problems(doc: &Value) -> Vec<String> {
             bad("no resources.requests.cpu");
         }
         for field in [["requests", "memory"], ["limits", "memory"]] {
-            if !get(c, &["resources", field[0], field[1]]).is_some_and(|v| !v.is_null()) {
+            if get(c, &["resources", field[0], field[1]]).is_none_or(Value::is_null) {
                 bad(&format!("no resources.{}.{}", field[0], field[1]));
             }
         }
