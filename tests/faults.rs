@@ -486,3 +486,29 @@ fn sigterm_to_a_worker_returns_its_points_to_the_queue_at_once() {
         next.log_text()
     );
 }
+
+#[test]
+fn a_worker_whose_server_is_gone_for_good_retries_within_its_budget_then_leaves() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("gone.db");
+    let token = user_add(&db, "alice", false);
+    let mut server = Server::start(&db, 0);
+    // The server's address, with nothing listening on it any more.
+    server.kill9();
+    let mut orphan = Worker::start(
+        dir.path(),
+        &server,
+        &token,
+        "orphan",
+        &["--retry-seconds", "2", "--exit-when-idle", "1"],
+    );
+    let status = orphan.wait(Duration::from_secs(60));
+    let log = orphan.log_text();
+    assert!(status.success(), "{log}");
+    // It backed off several times before it gave up (a lease call fails after its budget,
+    // then counts as no work).
+    let retries = log.matches("server unavailable; retrying").count();
+    assert!(retries >= 3, "{retries} retries: {log}");
+    assert!(log.contains("lease failed"), "{log}");
+    assert!(!log.contains("server reachable again"), "{log}");
+}
