@@ -21,9 +21,9 @@ pub enum ReproduceError {
     /// The server failed or answered something unexpected.
     #[error("server: {0}")]
     Server(String),
-    /// No usable TrueType font for the figures' text.
-    #[error("no TrueType font found for the figures (tried {0}); install fonts-dejavu-core or set ROTORSWEEP_FONT")]
-    Font(String),
+    /// The figures' embedded font could not be registered.
+    #[error("{0}")]
+    Font(rotorsweep_plot::PlotError),
     /// Reading or writing a file.
     #[error("{path}: {source}")]
     Io {
@@ -33,12 +33,12 @@ pub enum ReproduceError {
         source: std::io::Error,
     },
     /// Drawing a figure.
-    #[error("drawing {path}: {message}")]
+    #[error("drawing {path}: {source}")]
     Plot {
         /// The figure file.
         path: PathBuf,
-        /// What plotters said.
-        message: String,
+        /// What went wrong.
+        source: rotorsweep_plot::PlotError,
     },
     /// The thread pool could not be built.
     #[error("thread pool: {0}")]

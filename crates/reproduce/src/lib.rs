@@ -31,7 +31,7 @@
 //! - `run`: the presets' points (paper resolution or quick), computed in parallel.
 //! - `regimes`: a sweep as runs of equal regime, and our points against a statement.
 //! - `studies`: f, damping scale, operator, time step; each with its conclusions.
-//! - `plot`: the PNG figures.
+//! - `figures`: the PNG figures, drawn by `rotorsweep-plot`.
 //! - `report`: the REPRODUCTION.md writer.
 //! - `server`: the presets computed as jobs on a rotorsweep server (`--server`).
 //!
@@ -43,8 +43,8 @@
 #![deny(missing_docs)]
 
 mod error;
+mod figures;
 pub mod paper;
-pub mod plot;
 pub mod regimes;
 pub mod report;
 pub mod run;
@@ -200,7 +200,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<Summary, ReproduceError> {
     };
     let selected = select(&opts.figures)?;
     let with_studies = opts.figures.is_none();
-    plot::init_fonts()?;
+    rotorsweep_plot::init_fonts().map_err(ReproduceError::Font)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads.unwrap_or(0))
         .build()
@@ -247,7 +247,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<Summary, ReproduceError> {
         let blocks = regimes::condense(&sweep.kinds(), min_run);
         let file = paper::file_name(fig.preset);
         let path = fig_dir.join(&file);
-        plot::bifurcation(
+        figures::bifurcation(
             &path,
             &report::figure_title(fig),
             run::param_name(param),
@@ -307,7 +307,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<Summary, ReproduceError> {
     for (fig, point) in single_figs.iter().zip(computed) {
         let file = paper::file_name(fig.preset);
         let path = fig_dir.join(&file);
-        plot::single(&path, &report::single_title(fig, &point), &point)?;
+        figures::single(&path, &report::single_title(fig, &point), &point)?;
         files.push(path);
         singles.push(SingleFigure::new(fig, file, point));
     }
@@ -400,7 +400,7 @@ fn run_studies(
         .map(|r| (format!("f = {}", studies::fmt_f(r.f)), &r.sweep))
         .collect();
     let path = fig_dir.join("study-friction.png");
-    plot::stack(
+    figures::stack(
         &path,
         "Fig. 1 (X) for each friction coefficient f",
         "s",
@@ -413,7 +413,7 @@ fn run_studies(
     let damping = studies::damping_study(pool, &fig1.sweep, &fig1.eval, &statements);
     *points += damping.dimensional.params.len();
     let path = fig_dir.join("study-damping.png");
-    plot::stack(
+    figures::stack(
         &path,
         "Fig. 1 (X): damping scale of eq. 12",
         "s",
@@ -451,7 +451,7 @@ fn run_studies(
         .map(|r| (studies::operator_label(r.operator), &r.sweep))
         .collect();
     let path = fig_dir.join("study-operator.png");
-    plot::stack(
+    figures::stack(
         &path,
         "Fig. 1 (X) on a coarse s grid, by fractional operator",
         "s",

@@ -4,13 +4,12 @@
 use std::fmt::Write as _;
 
 use rotorsweep_kernel::{
-    power_spectrum, DampingScale, Peak, PointParams, PointResult, RegimeKind, Status,
+    DampingScale, Peak, PointParams, PointResult, RegimeKind, Status,
     DEFAULT_FRICTION,
 };
 use rotorsweep_spec::AxisParam;
 
 use crate::paper::{self, Figure, PointStatement};
-use crate::plot::SPECTRUM_MAX_ORDER;
 use crate::regimes::Block;
 use crate::run::{param_name, param_value, set_param, Single, Sweep};
 use crate::studies::{
@@ -55,17 +54,12 @@ pub struct SingleFigure {
 impl SingleFigure {
     /// Keeps what the report needs of a computed point.
     pub fn new(figure: &'static Figure, file: String, point: Single) -> SingleFigure {
-        let sp = power_spectrum(
-            &point.trajectory.x,
-            point.params.numerics.steps_per_period,
-            SPECTRUM_MAX_ORDER,
-        );
         SingleFigure {
             figure,
             file,
             params: point.params,
             result: point.result,
-            peaks: sp.peaks,
+            peaks: point.spectrum.peaks,
             statement: paper::point_statement(figure.preset),
         }
     }

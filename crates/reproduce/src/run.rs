@@ -6,9 +6,10 @@ use std::time::Instant;
 use rayon::prelude::*;
 use rayon::ThreadPool;
 use rotorsweep_kernel::{
-    compute_points_parallel, trajectory, LyapunovOptions, Numerics, PointParams, PointResult,
-    Trajectory,
+    compute_points_parallel, power_spectrum, trajectory, LyapunovOptions, Numerics, PointParams,
+    PointResult, Spectrum, Trajectory,
 };
+use rotorsweep_plot::SPECTRUM_MAX_ORDER;
 use rotorsweep_spec::{AxisParam, JobSpec, DEFAULT_MAX_POINTS};
 
 use crate::error::ReproduceError;
@@ -210,6 +211,9 @@ pub struct Single {
     pub trajectory: Trajectory,
     /// The result (with the LLE).
     pub result: PointResult,
+    /// The power spectrum of X over the kept window, up to [`SPECTRUM_MAX_ORDER`] (computed
+    /// once: the figure draws it, the report lists its peaks).
+    pub spectrum: Spectrum,
 }
 
 /// Computes single points with their trajectories, in parallel, in order.
@@ -219,10 +223,16 @@ pub fn compute_singles(pool: &ThreadPool, points: &[PointParams]) -> Vec<Single>
             .par_iter()
             .map(|p| {
                 let (trajectory, result) = trajectory(p, 1);
+                let spectrum = power_spectrum(
+                    &trajectory.x,
+                    p.numerics.steps_per_period,
+                    SPECTRUM_MAX_ORDER,
+                );
                 Single {
                     params: *p,
                     trajectory,
                     result,
+                    spectrum,
                 }
             })
             .collect()

@@ -198,8 +198,31 @@ impl AxisParam {
         }
     }
 
+    /// The paper's symbol for the parameter, as figures label their axes: "s", "α", "β", "ζ",
+    /// "f".
+    pub fn symbol(self) -> &'static str {
+        match self {
+            AxisParam::S => "s",
+            AxisParam::Alpha => "α",
+            AxisParam::Beta => "β",
+            AxisParam::Zeta => "ζ",
+            AxisParam::F => "f",
+        }
+    }
+
+    /// This parameter's value in a model.
+    pub fn value(self, model: &Model) -> f64 {
+        match self {
+            AxisParam::S => model.s,
+            AxisParam::Alpha => model.alpha,
+            AxisParam::Beta => model.beta,
+            AxisParam::Zeta => model.zeta,
+            AxisParam::F => model.f,
+        }
+    }
+
     /// Sets this parameter of a model.
-    fn apply(self, model: &mut Model, value: f64) {
+    pub fn apply(self, model: &mut Model, value: f64) {
         match self {
             AxisParam::S => model.s = value,
             AxisParam::Alpha => model.alpha = value,

@@ -1,0 +1,224 @@
+//! One point's panels: the rotor orbit X-Y over the kept window (with the contact circle
+//! R = 1), the phase plane X-X', the Poincare map (X, Y samples) and the power spectrum of X
+//! with its strongest peaks labelled in multiples of the rotation frequency.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use rotorsweep_kernel::{Poincare, Spectrum, Trajectory};
+
+use crate::style::range_of;
+use crate::{DrawResult, Figure, Format};
+
+/// The spectrum is drawn up to this multiple of the rotation frequency (its harmonics up to 3x
+/// show; the paper reads peaks up to 1x).
+pub const SPECTRUM_MAX_ORDER: f64 = 3.0;
+
+/// At most this many trajectory rows are drawn as a line (more only repeat pixels).
+const LINE_ROWS: usize = 25_000;
+
+/// One panel of a point's figure.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Panel {
+    /// The orbit Y against X, with the contact circle.
+    Orbit,
+    /// X' against X.
+    PhasePlane,
+    /// The Poincare samples, Y against X.
+    Poincare,
+    /// The power spectrum of X, log10, against the frequency in multiples of the rotation's.
+    Spectrum,
+}
+
+impl Panel {
+    /// All four, in the order the service draws them.
+    pub const ALL: [Panel; 4] = [
+        Panel::Orbit,
+        Panel::PhasePlane,
+        Panel::Poincare,
+        Panel::Spectrum,
+    ];
+}
+
+/// A point's figure: its panels in one row (up to three) or two by two (four).
+pub struct PointFigure<'a> {
+    /// The title above the panels.
+    pub title: String,
+    /// The trajectory over the kept window.
+    pub trajectory: &'a Trajectory,
+    /// The Poincare samples.
+    pub poincare: &'a Poincare,
+    /// The spectrum of X over the kept window, up to `max_order`.
+    pub spectrum: &'a Spectrum,
+    /// The spectrum panel's frequency range, multiples of the rotation frequency.
+    pub max_order: f64,
+    /// Which panels, in order.
+    pub panels: Vec<Panel>,
+    /// Width and height, pixels.
+    pub size: (u32, u32),
+}
+
+impl Figure for PointFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        self.size
+    }
+
+    fn draw<DB: DrawingBackend>(&mut self, root: &DrawingArea<DB, Shift>, _: Format) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let root = root.titled(&self.title, ("sans-serif", 22))?;
+        let n = self.panels.len().max(1);
+        let areas = if n == 4 {
+            root.split_evenly((2, 2))
+        } else {
+            root.split_evenly((1, n))
+        };
+        for (area, panel) in areas.iter().zip(&self.panels) {
+            match panel {
+                Panel::Orbit => self.orbit(area)?,
+                Panel::PhasePlane => self.phase_plane(area)?,
+                Panel::Poincare => self.poincare_map(area)?,
+                Panel::Spectrum => self.spectrum_panel(area)?,
+            }
+        }
+        Ok(())
+    }
+}
+
+impl PointFigure<'_> {
+    fn orbit<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let tr = self.trajectory;
+        let (x0, x1) = range_of(tr.x.iter().chain([-1.0, 1.0].iter()));
+        let (y0, y1) = range_of(tr.y.iter().chain([-1.0, 1.0].iter()));
+        let mut chart = ChartBuilder::on(area)
+            .caption("orbit (grey: contact circle R = 1)", ("sans-serif", 17))
+            .margin(8)
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        chart
+            .configure_mesh()
+            .x_desc("X")
+            .y_desc("Y")
+            .light_line_style(WHITE)
+            .label_style(("sans-serif", 14))
+            .draw()?;
+        chart.draw_series(LineSeries::new(
+            (0..=200).map(|i| {
+                let t = 2.0 * std::f64::consts::PI * i as f64 / 200.0;
+                (t.cos(), t.sin())
+            }),
+            RGBColor(170, 170, 170),
+        ))?;
+        let stride = (tr.x.len() / LINE_ROWS).max(1);
+        chart.draw_series(LineSeries::new(
+            tr.x.iter()
+                .zip(&tr.y)
+                .step_by(stride)
+                .map(|(&x, &y)| (x, y)),
+            BLUE,
+        ))?;
+        Ok(())
+    }
+
+    fn phase_plane<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let tr = self.trajectory;
+        let (x0, x1) = range_of(tr.x.iter());
+        let (y0, y1) = range_of(tr.xdot.iter());
+        let mut chart = ChartBuilder::on(area)
+            .caption("phase plane", ("sans-serif", 17))
+            .margin(8)
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        chart
+            .configure_mesh()
+            .x_desc("X")
+            .y_desc("X'")
+            .light_line_style(WHITE)
+            .label_style(("sans-serif", 14))
+            .draw()?;
+        let stride = (tr.x.len() / LINE_ROWS).max(1);
+        chart.draw_series(LineSeries::new(
+            tr.x.iter()
+                .zip(&tr.xdot)
+                .step_by(stride)
+                .map(|(&x, &v)| (x, v)),
+            BLUE,
+        ))?;
+        Ok(())
+    }
+
+    fn poincare_map<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let pc = self.poincare;
+        let (px0, px1) = range_of(pc.x.iter());
+        let (py0, py1) = range_of(pc.y.iter());
+        let mut chart = ChartBuilder::on(area)
+            .caption(
+                format!("Poincare map ({} samples)", pc.len()),
+                ("sans-serif", 17),
+            )
+            .margin(8)
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d(px0..px1, py0..py1)?;
+        chart
+            .configure_mesh()
+            .x_desc("X")
+            .y_desc("Y")
+            .light_line_style(WHITE)
+            .label_style(("sans-serif", 14))
+            .draw()?;
+        chart.draw_series(
+            pc.x.iter()
+                .zip(&pc.y)
+                .map(|(&x, &y)| Circle::new((x, y), 3, RED.filled())),
+        )?;
+        Ok(())
+    }
+
+    fn spectrum_panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let sp = self.spectrum;
+        let floor = 1e-8f64;
+        let mut chart = ChartBuilder::on(area)
+            .caption("power spectrum of X (log10)", ("sans-serif", 17))
+            .margin(8)
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0.0..self.max_order, floor.log10()..0.5)?;
+        chart
+            .configure_mesh()
+            .x_desc("frequency / rotation frequency")
+            .y_desc("log10 power")
+            .light_line_style(WHITE)
+            .label_style(("sans-serif", 14))
+            .draw()?;
+        chart.draw_series(LineSeries::new(
+            sp.order
+                .iter()
+                .zip(&sp.power)
+                .map(|(&o, &p)| (o, p.max(floor).log10())),
+            BLACK,
+        ))?;
+        for pk in sp.peaks.iter().take(4) {
+            chart.draw_series(std::iter::once(Text::new(
+                format!("{:.2}x", pk.order),
+                (pk.order, pk.power.max(floor).log10() + 0.25),
+                ("sans-serif", 14).into_font().color(&RED),
+            )))?;
+        }
+        Ok(())
+    }
+}

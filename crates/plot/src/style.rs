@@ -1,0 +1,139 @@
+//! Colours and ranges shared by the figures.
+
+use plotters::style::RGBColor;
+use rotorsweep_kernel::RegimeKind;
+
+/// The colour classes of regimes: periods 1 to 4 each (the period-doubling cascade the paper
+/// follows), longer periods together, then the non-periodic kinds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum RegimeClass {
+    /// Period 1.
+    Period1,
+    /// Period 2.
+    Period2,
+    /// Period 3.
+    Period3,
+    /// Period 4.
+    Period4,
+    /// Periods 5 to 16.
+    PeriodLong,
+    /// Quasi-periodic.
+    QuasiPeriodic,
+    /// Chaotic.
+    Chaotic,
+    /// Diverged.
+    Diverged,
+}
+
+/// Every class, in legend order.
+pub(crate) const CLASSES: [RegimeClass; 8] = [
+    RegimeClass::Period1,
+    RegimeClass::Period2,
+    RegimeClass::Period3,
+    RegimeClass::Period4,
+    RegimeClass::PeriodLong,
+    RegimeClass::QuasiPeriodic,
+    RegimeClass::Chaotic,
+    RegimeClass::Diverged,
+];
+
+/// The colour class of a regime.
+pub fn regime_class(kind: RegimeKind) -> RegimeClass {
+    match kind {
+        RegimeKind::Periodic(1) => RegimeClass::Period1,
+        RegimeKind::Periodic(2) => RegimeClass::Period2,
+        RegimeKind::Periodic(3) => RegimeClass::Period3,
+        RegimeKind::Periodic(4) => RegimeClass::Period4,
+        RegimeKind::Periodic(_) => RegimeClass::PeriodLong,
+        RegimeKind::QuasiPeriodic => RegimeClass::QuasiPeriodic,
+        RegimeKind::Chaotic => RegimeClass::Chaotic,
+        RegimeKind::Diverged => RegimeClass::Diverged,
+    }
+}
+
+impl RegimeClass {
+    /// The legend's words.
+    pub fn label(self) -> &'static str {
+        match self {
+            RegimeClass::Period1 => "period-1",
+            RegimeClass::Period2 => "period-2",
+            RegimeClass::Period3 => "period-3",
+            RegimeClass::Period4 => "period-4",
+            RegimeClass::PeriodLong => "period-5..16",
+            RegimeClass::QuasiPeriodic => "quasi-periodic",
+            RegimeClass::Chaotic => "chaotic",
+            RegimeClass::Diverged => "diverged",
+        }
+    }
+
+    /// The colour (a categorical palette that stays distinct on white).
+    pub fn color(self) -> RGBColor {
+        match self {
+            RegimeClass::Period1 => RGBColor(31, 119, 180),
+            RegimeClass::Period2 => RGBColor(44, 160, 44),
+            RegimeClass::Period3 => RGBColor(140, 86, 75),
+            RegimeClass::Period4 => RGBColor(148, 103, 189),
+            RegimeClass::PeriodLong => RGBColor(227, 119, 194),
+            RegimeClass::QuasiPeriodic => RGBColor(255, 127, 14),
+            RegimeClass::Chaotic => RGBColor(214, 39, 40),
+            RegimeClass::Diverged => RGBColor(127, 127, 127),
+        }
+    }
+
+    /// The class's position in [`CLASSES`].
+    pub(crate) fn code(self) -> usize {
+        CLASSES.iter().position(|c| *c == self).unwrap_or(0)
+    }
+}
+
+/// The range of a set of values with 5% padding (a unit range around a single value).
+pub(crate) fn padded(lo: f64, hi: f64) -> (f64, f64) {
+    if !lo.is_finite() || !hi.is_finite() {
+        return (-1.0, 1.0);
+    }
+    if hi - lo < 1e-9 {
+        return (lo - 0.5, hi + 0.5);
+    }
+    let pad = 0.05 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+/// The padded range of the finite values.
+pub(crate) fn range_of<'a>(values: impl Iterator<Item = &'a f64>) -> (f64, f64) {
+    let mut acc = Extent::default();
+    values.for_each(|&v| acc.add(v));
+    acc.padded()
+}
+
+/// The smallest and largest finite value seen.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Extent {
+    pub lo: f64,
+    pub hi: f64,
+}
+
+impl Default for Extent {
+    fn default() -> Extent {
+        Extent {
+            lo: f64::INFINITY,
+            hi: f64::NEG_INFINITY,
+        }
+    }
+}
+
+impl Extent {
+    pub fn add(&mut self, v: f64) {
+        if v.is_finite() {
+            self.lo = self.lo.min(v);
+            self.hi = self.hi.max(v);
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.lo > self.hi
+    }
+
+    pub fn padded(&self) -> (f64, f64) {
+        padded(self.lo, self.hi)
+    }
+}
