@@ -60,7 +60,7 @@ pub(super) fn routes() -> Vec<Route> {
 }
 
 /// The parameters of point `index` of job `id` (404 for either).
-async fn point_params(state: &AppState, id: i64, index: u64) -> Result<PointParams, ApiError> {
+pub(super) async fn point_params(state: &AppState, id: i64, index: u64) -> Result<PointParams, ApiError> {
     let spec = state.store().job_spec(id).await?;
     if index >= spec.point_count() as u64 {
         return Err(ApiError::NotFound(format!(
@@ -88,7 +88,7 @@ async fn point_params(state: &AppState, id: i64, index: u64) -> Result<PointPara
 }
 
 /// Runs `f` on a blocking thread once a detail permit is free.
-async fn compute<T: Send + 'static>(
+pub(super) async fn compute<T: Send + 'static>(
     state: &AppState,
     f: impl FnOnce() -> T + Send + 'static,
 ) -> Result<T, ApiError> {

@@ -10,6 +10,7 @@ use crate::state::AppState;
 
 mod dashboard;
 mod detail;
+mod figures;
 mod health;
 mod jobs;
 mod leases;
@@ -60,6 +61,7 @@ pub(crate) fn routes() -> Vec<Route> {
     all.extend(jobs::routes());
     all.extend(points::routes());
     all.extend(detail::routes());
+    all.extend(figures::routes());
     all.extend(leases::routes());
     all
 }
