@@ -470,6 +470,200 @@ paths:
         '503':
           $ref: '#/components/responses/Unavailable'
 
+  /api/v1/jobs/{id}/diagram.png:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      operationId: getDiagramPng
+      x-access: read
+      summary: The job's bifurcation diagram (one axis) or regime map (two axes), as PNG
+      description: |
+        One axis: the X and Y Poincare samples of every finished point against the swept
+        parameter (`var` picks the panels), coloured by regime with a legend or black as the
+        paper prints (`color`); diverged points are crosses along the bottom of the first panel.
+        Two axes: one cell per finished point coloured by regime, first axis along x, and beside
+        it the heat map of the largest Lyapunov exponent when the job computed it (`var` and
+        `color` do not apply). Axes are labelled in the paper's symbols (s, α, β, ζ, f; X, Y).
+        A running job is drawn as it stands. The points are read from the database page by page,
+        so that the server's memory does not grow with the job. 400 names the parameter at fault
+        (`width`, `height` outside 200..=4096, `var`, `color`); 409 when the job has no finished
+        point yet.
+      parameters:
+        - $ref: '#/components/parameters/Width'
+        - $ref: '#/components/parameters/Height'
+        - name: var
+          in: query
+          required: false
+          description: The Poincare coordinate(s) of a one-axis diagram, X above Y for both.
+          schema:
+            type: string
+            enum: [x, y, both]
+            default: both
+        - name: color
+          in: query
+          required: false
+          description: Colour samples by regime (with a legend), or draw them black.
+          schema:
+            type: string
+            enum: [regime, black]
+            default: regime
+      responses:
+        '200':
+          description: The figure.
+          content:
+            image/png:
+              schema:
+                type: string
+                format: binary
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/NotReady'
+        '500':
+          $ref: '#/components/responses/InternalError'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /api/v1/jobs/{id}/diagram.svg:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      operationId: getDiagramSvg
+      x-access: read
+      summary: The job's bifurcation diagram (one axis) or regime map (two axes), as SVG
+      description: |
+        One axis: the X and Y Poincare samples of every finished point against the swept
+        parameter (`var` picks the panels), coloured by regime with a legend or black as the
+        paper prints (`color`); diverged points are crosses along the bottom of the first panel.
+        Two axes: one cell per finished point coloured by regime, first axis along x, and beside
+        it the heat map of the largest Lyapunov exponent when the job computed it (`var` and
+        `color` do not apply). Axes are labelled in the paper's symbols (s, α, β, ζ, f; X, Y).
+        A running job is drawn as it stands. The points are read from the database page by page,
+        so that the server's memory does not grow with the job. 400 names the parameter at fault
+        (`width`, `height` outside 200..=4096, `var`, `color`); 409 when the job has no finished
+        point yet.
+      parameters:
+        - $ref: '#/components/parameters/Width'
+        - $ref: '#/components/parameters/Height'
+        - name: var
+          in: query
+          required: false
+          description: The Poincare coordinate(s) of a one-axis diagram, X above Y for both.
+          schema:
+            type: string
+            enum: [x, y, both]
+            default: both
+        - name: color
+          in: query
+          required: false
+          description: Colour samples by regime (with a legend), or draw them black.
+          schema:
+            type: string
+            enum: [regime, black]
+            default: regime
+      responses:
+        '200':
+          description: The figure.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+                format: binary
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/NotReady'
+        '500':
+          $ref: '#/components/responses/InternalError'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /api/v1/jobs/{id}/points/{index}/figure.png:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+      - $ref: '#/components/parameters/PointIndex'
+    get:
+      operationId: getPointFigurePng
+      x-access: read
+      summary: A finished point's four panels, as PNG
+      description: |
+        The rotor orbit X-Y over the kept window (with the contact circle R = 1), the phase
+        plane X-X', the Poincare map and the power spectrum of X up to 3x the rotation frequency
+        with its strongest peaks labelled: the paper's single-point figures for any point, from
+        its trajectory recomputed on demand (as `trajectory` and `spectrum`; the same cost cap:
+        400 with field `numerics` when the point is too costly). 400 names `width` or `height`
+        outside 200..=4096; 409 when the point has not finished, or failed.
+      parameters:
+        - $ref: '#/components/parameters/Width'
+        - $ref: '#/components/parameters/Height'
+      responses:
+        '200':
+          description: The figure.
+          content:
+            image/png:
+              schema:
+                type: string
+                format: binary
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/NotReady'
+        '500':
+          $ref: '#/components/responses/InternalError'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /api/v1/jobs/{id}/points/{index}/figure.svg:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+      - $ref: '#/components/parameters/PointIndex'
+    get:
+      operationId: getPointFigureSvg
+      x-access: read
+      summary: A finished point's four panels, as SVG
+      description: |
+        The rotor orbit X-Y over the kept window (with the contact circle R = 1), the phase
+        plane X-X', the Poincare map and the power spectrum of X up to 3x the rotation frequency
+        with its strongest peaks labelled: the paper's single-point figures for any point, from
+        its trajectory recomputed on demand (as `trajectory` and `spectrum`; the same cost cap:
+        400 with field `numerics` when the point is too costly). 400 names `width` or `height`
+        outside 200..=4096; 409 when the point has not finished, or failed.
+      parameters:
+        - $ref: '#/components/parameters/Width'
+        - $ref: '#/components/parameters/Height'
+      responses:
+        '200':
+          description: The figure.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+                format: binary
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/NotReady'
+        '500':
+          $ref: '#/components/responses/InternalError'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
   /api/v1/leases:
     post:
       operationId: leasePoints
@@ -677,6 +871,25 @@ components:
         maximum: 1000000
         default: 1
 
+    Width:
+      name: width
+      in: query
+      required: false
+      description: The figure's width in pixels (default 1200 for a diagram, 1000 for a point).
+      schema:
+        type: integer
+        minimum: 200
+        maximum: 4096
+    Height:
+      name: height
+      in: query
+      required: false
+      description: The figure's height in pixels (default 900).
+      schema:
+        type: integer
+        minimum: 200
+        maximum: 4096
+
   responses:
     JobChanged:
       description: The job after the change.
@@ -708,6 +921,12 @@ components:
             $ref: '#/components/schemas/Error'
     NotFound:
       description: No job (or point) with that id (or index).
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+    NotReady:
+      description: Nothing finished to draw yet (the job has no finished point, or the point has not finished or failed).
       content:
         application/json:
           schema:
