@@ -144,7 +144,10 @@ fn diagram_and_point_figures_are_images_of_the_requested_size_with_the_papers_sy
     let (texts, w, h) = svg_texts(&svg);
     assert_eq!((w.as_str(), h.as_str()), ("800", "600"));
     for name in ["s", "X", "Y"] {
-        assert!(texts.iter().any(|t| t == name), "no axis {name:?} in {texts:?}");
+        assert!(
+            texts.iter().any(|t| t == name),
+            "no axis {name:?} in {texts:?}"
+        );
     }
     let (_, _, svg) = fetch(
         &server,
@@ -164,7 +167,11 @@ fn diagram_and_point_figures_are_images_of_the_requested_size_with_the_papers_sy
     let (w, h, pixels) = decode_png(&png);
     assert_eq!((w, h), (900, 400));
     assert!(coloured(&pixels) > 5000, "{} coloured", coloured(&pixels));
-    let (_, _, svg) = fetch(&server, &format!("/api/v1/jobs/{two_axes}/diagram.svg"), &token);
+    let (_, _, svg) = fetch(
+        &server,
+        &format!("/api/v1/jobs/{two_axes}/diagram.svg"),
+        &token,
+    );
     let (texts, ..) = svg_texts(&svg);
     for name in ["s", "α", "LLE"] {
         assert!(texts.iter().any(|t| t == name), "no {name:?} in {texts:?}");

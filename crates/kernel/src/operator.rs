@@ -78,6 +78,24 @@ pub fn cfe_static_gain(alpha: f64, order: usize, h: f64) -> f64 {
     h.powf(-alpha) * p.iter().sum::<f64>() / q.iter().sum::<f64>()
 }
 
+/// The relative error |H(w) - (i w)^alpha| / |(i w)^alpha| of the CFE filter of `order` at step
+/// `h` against the exact operator, at angular frequency `w` (MODEL.md section 3).
+pub fn cfe_relative_error(alpha: f64, order: usize, h: f64, w: f64) -> f64 {
+    let (re, im) = cfe_frequency_response(alpha, order, h, w);
+    let mag = w.powf(alpha);
+    let phase = alpha * std::f64::consts::FRAC_PI_2;
+    let (er, ei) = (mag * phase.cos(), mag * phase.sin());
+    ((re - er).powi(2) + (im - ei).powi(2)).sqrt() / mag
+}
+
+/// The gain h^-alpha sum_{j <= K} w_j that a full-memory GL operator gives a constant input
+/// after K = `steps` steps at h = 2 pi / `steps_per_period` (it tends to 0 as K grows, as the
+/// exact operator's static gain is 0).
+pub fn gl_gain_after(alpha: f64, steps_per_period: usize, steps: usize) -> f64 {
+    let h = 2.0 * std::f64::consts::PI / steps_per_period as f64;
+    h.powf(-alpha) * gl_weights(alpha, steps + 1).iter().sum::<f64>()
+}
+
 /// The CFE-Euler operator as a direct-form IIR filter on the samples u_k:
 ///
 /// d_k = sum_{i=0..n} (h^-alpha p_i) u_{k-i} - sum_{i=1..n} q_i d_{k-i},  u_j = d_j = 0, j < 0.

@@ -311,7 +311,10 @@ where
                 CLASSES[code as usize - 2].color()
             };
             let (cx, cy0, cy1) = (px - xr.start, top - yr.start, bottom - yr.start);
-            pixels.draw(&Rectangle::new([(cx, cy0), (cx + 1, cy1 + 1)], color.filled()))?;
+            pixels.draw(&Rectangle::new(
+                [(cx, cy0), (cx + 1, cy1 + 1)],
+                color.filled(),
+            ))?;
         }
     }
     let mark_y = y0 + 0.02 * (y1 - y0);
@@ -319,18 +322,16 @@ where
         Coloring::Black => RED,
         Coloring::Regime => RegimeClass::Diverged.color(),
     };
-    chart.draw_series(
-        diverged
-            .iter()
-            .map(|&x| Cross::new((x, mark_y), 3, cross)),
-    )?;
+    chart.draw_series(diverged.iter().map(|&x| Cross::new((x, mark_y), 3, cross)))?;
     if let Some(present) = spec.legend {
         for class in CLASSES.iter().filter(|c| present[c.code()]) {
             let color = class.color();
             chart
                 .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
                 .label(class.label())
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled()));
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled())
+                });
         }
         chart
             .configure_series_labels()
@@ -357,7 +358,11 @@ impl<S: PointSource> Figure for Diagram<'_, S> {
         self.size
     }
 
-    fn draw<DB: DrawingBackend>(&mut self, root: &DrawingArea<DB, Shift>, format: Format) -> DrawResult
+    fn draw<DB: DrawingBackend>(
+        &mut self,
+        root: &DrawingArea<DB, Shift>,
+        format: Format,
+    ) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
@@ -411,7 +416,11 @@ impl Figure for Stack<'_> {
         (1200, self.height())
     }
 
-    fn draw<DB: DrawingBackend>(&mut self, root: &DrawingArea<DB, Shift>, format: Format) -> DrawResult
+    fn draw<DB: DrawingBackend>(
+        &mut self,
+        root: &DrawingArea<DB, Shift>,
+        format: Format,
+    ) -> DrawResult
     where
         DB::ErrorType: 'static,
     {

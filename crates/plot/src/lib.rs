@@ -203,7 +203,8 @@ pub fn render<F: Figure>(figure: &mut F, format: Format) -> Result<Vec<u8>, Plot
             let mut rgb = vec![0u8; w as usize * h as usize * 3];
             {
                 let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-                root.fill(&WHITE).map_err(|e| PlotError::Draw(e.to_string()))?;
+                root.fill(&WHITE)
+                    .map_err(|e| PlotError::Draw(e.to_string()))?;
                 figure.draw(&root, format).map_err(draw_error)?;
                 root.present().map_err(|e| PlotError::Draw(e.to_string()))?;
             }
@@ -213,7 +214,8 @@ pub fn render<F: Figure>(figure: &mut F, format: Format) -> Result<Vec<u8>, Plot
             let mut svg = String::new();
             {
                 let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-                root.fill(&WHITE).map_err(|e| PlotError::Draw(e.to_string()))?;
+                root.fill(&WHITE)
+                    .map_err(|e| PlotError::Draw(e.to_string()))?;
                 figure.draw(&root, format).map_err(draw_error)?;
                 root.present().map_err(|e| PlotError::Draw(e.to_string()))?;
             }
@@ -227,7 +229,8 @@ pub fn render<F: Figure>(figure: &mut F, format: Format) -> Result<Vec<u8>, Plot
 pub fn render_file<F: Figure>(figure: &mut F, path: &Path) -> Result<(), PlotError> {
     init_fonts()?;
     let root = BitMapBackend::new(path, figure.size()).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| PlotError::Draw(e.to_string()))?;
+    root.fill(&WHITE)
+        .map_err(|e| PlotError::Draw(e.to_string()))?;
     figure.draw(&root, Format::Png).map_err(draw_error)?;
     root.present().map_err(|e| PlotError::Draw(e.to_string()))
 }

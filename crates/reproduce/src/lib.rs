@@ -32,7 +32,7 @@
 //! - `regimes`: a sweep as runs of equal regime, and our points against a statement.
 //! - `studies`: f, damping scale, operator, time step; each with its conclusions.
 //! - `figures`: the PNG figures, drawn by `rotorsweep-plot`.
-//! - `report`: the REPRODUCTION.md writer.
+//! - `report`: the REPRODUCTION.md writer; `markdown`: its tables and number formats.
 //! - `server`: the presets computed as jobs on a rotorsweep server (`--server`).
 //!
 //! With `--server URL` (and a token) every figure's points are computed by the server as one job
@@ -44,6 +44,7 @@
 
 mod error;
 mod figures;
+mod markdown;
 pub mod paper;
 pub mod regimes;
 pub mod report;
@@ -129,12 +130,7 @@ pub struct Summary {
     pub seconds: f64,
 }
 
-/// The step of fig. 1's s grid in the f study (the figure's own is 0.003).
-pub const F_STUDY_STEP: f64 = 0.005;
-/// The step of fig. 1's s grid in the operator study (45 points over 0.1..4.5).
-pub const OPERATOR_STUDY_STEP: f64 = 0.1;
-/// The GL memory in quick mode (full memory at the paper's resolution).
-pub const QUICK_GL_MEMORY: usize = 400;
+pub use studies::{F_STUDY_STEP, OPERATOR_STUDY_STEP, QUICK_GL_MEMORY};
 
 /// Expands a figure selection into preset names, in the paper's order.
 fn select(figures: &Option<Vec<String>>) -> Result<Vec<&'static paper::Figure>, ReproduceError> {
@@ -229,7 +225,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<Summary, ReproduceError> {
                 let results = server.compute(&spec, fig.preset)?;
                 run::Sweep {
                     param,
-                    xs: params.iter().map(|p| run::param_value(p, param)).collect(),
+                    xs: params.iter().map(|p| param.value(&p.model)).collect(),
                     params,
                     results,
                     seconds: t.elapsed().as_secs_f64(),
@@ -247,12 +243,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<Summary, ReproduceError> {
         let blocks = regimes::condense(&sweep.kinds(), min_run);
         let file = paper::file_name(fig.preset);
         let path = fig_dir.join(&file);
-        figures::bifurcation(
-            &path,
-            &report::figure_title(fig),
-            run::param_name(param),
-            &sweep,
-        )?;
+        figures::bifurcation(&path, &report::figure_title(fig), param.name(), &sweep)?;
         files.push(path);
         eprintln!(
             "reproduce: {} ({} points) in {:.2} s",
@@ -383,102 +374,39 @@ fn run_studies(
     let statements = fig1.eval.statements.clone();
 
     let t = Instant::now();
-    let (param, base) = run::sweep_points("fig1", settings, Grid::Step(F_STUDY_STEP))?;
-    let base = run::Sweep {
-        param,
-        xs: base.iter().map(|p| run::param_value(p, param)).collect(),
-        params: base,
-        results: Vec::new(),
-        seconds: 0.0,
-    };
-    let f = studies::f_study(pool, &base, &statements);
-    *points +=
-        f.rows.len() * (base.params.len() + statements.iter().filter(|s| s.is_point()).count());
-    let panels: Vec<(String, &run::Sweep)> = f
-        .rows
-        .iter()
-        .map(|r| (format!("f = {}", studies::fmt_f(r.f)), &r.sweep))
-        .collect();
-    let path = fig_dir.join("study-friction.png");
-    figures::stack(
-        &path,
-        "Fig. 1 (X) for each friction coefficient f",
-        "s",
-        &panels,
-    )?;
+    let (f, path) = studies::friction::run(pool, settings, &statements, fig_dir)?;
+    *points += f.points;
     files.push(path);
     end_stage(stages, "study: friction coefficient", "f study", t);
 
     let t = Instant::now();
-    let damping = studies::damping_study(pool, &fig1.sweep, &fig1.eval, &statements);
-    *points += damping.dimensional.params.len();
-    let path = fig_dir.join("study-damping.png");
-    figures::stack(
-        &path,
-        "Fig. 1 (X): damping scale of eq. 12",
-        "s",
-        &[
-            ("paper scale 2 zeta / s".to_owned(), &damping.paper),
-            (
-                "dimensional scale 2 zeta s^(alpha-2) omega_n^(alpha-1)".to_owned(),
-                &damping.dimensional,
-            ),
-        ],
-    )?;
+    let (damping, path) =
+        studies::damping::run(pool, &fig1.sweep, &fig1.eval, &statements, fig_dir)?;
+    *points += damping.points;
     files.push(path);
     end_stage(stages, "study: damping scale", "damping study", t);
 
     let t = Instant::now();
-    let (param, base) = run::sweep_points("fig1", settings, Grid::Step(OPERATOR_STUDY_STEP))?;
-    let base = run::Sweep {
-        param,
-        xs: base.iter().map(|p| run::param_value(p, param)).collect(),
-        params: base,
-        results: Vec::new(),
-        seconds: 0.0,
-    };
-    let gl_memory = if settings.quick {
-        Some(QUICK_GL_MEMORY)
-    } else {
-        None
-    };
-    let operator = studies::operator_study(pool, &base, &statements, gl_memory);
-    *points += operator.rows.len()
-        * (base.params.len() + statements.iter().filter(|s| s.is_point()).count());
-    let panels: Vec<(String, &run::Sweep)> = operator
-        .rows
-        .iter()
-        .map(|r| (studies::operator_label(r.operator), &r.sweep))
-        .collect();
-    let path = fig_dir.join("study-operator.png");
-    figures::stack(
-        &path,
-        "Fig. 1 (X) on a coarse s grid, by fractional operator",
-        "s",
-        &panels,
-    )?;
+    let (operator, path) = studies::operator::run(pool, settings, &statements, fig_dir)?;
+    *points += operator.points;
     files.push(path);
     end_stage(stages, "study: operator", "operator study", t);
 
     let t = Instant::now();
-    let time_step =
-        studies::time_step_study(pool, &fig1.sweep, &fig1.eval, &fig2.sweep, &statements);
+    let time_step = studies::time_step::time_step_study(
+        pool,
+        &fig1.sweep,
+        &fig1.eval,
+        &fig2.sweep,
+        &statements,
+    );
+    *points += time_step.points;
     stages.push(("study: time step".into(), t.elapsed().as_secs_f64()));
 
     Ok(Studies {
         f,
-        f_step: if settings.quick {
-            None
-        } else {
-            Some(F_STUDY_STEP)
-        },
         damping,
         operator,
-        operator_step: if settings.quick {
-            None
-        } else {
-            Some(OPERATOR_STUDY_STEP)
-        },
         time_step,
         cfe: studies::cfe_numbers(),
     })

@@ -3,18 +3,22 @@
 
 use std::fmt::Write as _;
 
+use crate::markdown::{fmt_lle, fmt_pct};
+pub use crate::markdown::{fmt_x, table};
+
+use rotorsweep_kernel::regime::{LLE_CHAOS_THRESHOLD, MAX_PERIOD, PERIOD_TOLERANCE};
+use rotorsweep_kernel::Numerics;
 use rotorsweep_kernel::{
-    DampingScale, Peak, PointParams, PointResult, RegimeKind, Status,
-    DEFAULT_FRICTION,
+    DampingScale, Peak, PointParams, PointResult, RegimeKind, Status, DEFAULT_FRICTION,
 };
 use rotorsweep_spec::AxisParam;
 
 use crate::paper::{self, Figure, PointStatement};
 use crate::regimes::Block;
-use crate::run::{param_name, param_value, set_param, Single, Sweep};
+use crate::run::{Single, Sweep};
 use crate::studies::{
-    self, cfe_conclusions, describe_counts, mean_max_r, operator_label, CfeNumbers, DampingStudy,
-    Evaluation, FStudy, OperatorStudy, TimeStepStudy,
+    self, cfe_conclusions, describe_counts, operator_label, CfeNumbers, DampingStudy, Evaluation,
+    FStudy, OperatorStudy, TimeStepStudy,
 };
 
 /// A computed bifurcation diagram with what the report says about it.
@@ -70,14 +74,10 @@ impl SingleFigure {
 pub struct Studies {
     /// Friction coefficient.
     pub f: FStudy,
-    /// The s step of the f study (None: quick mode's coarse grid).
-    pub f_step: Option<f64>,
     /// Damping scale.
     pub damping: DampingStudy,
     /// Operator.
     pub operator: OperatorStudy,
-    /// The s step of the operator study (None: quick mode's coarse grid).
-    pub operator_step: Option<f64>,
     /// Time step.
     pub time_step: TimeStepStudy,
     /// The CFE operator's numbers.
@@ -129,28 +129,6 @@ pub fn single_title(fig: &Figure, point: &Single) -> String {
     )
 }
 
-/// A swept value as the report writes it: at most 4 decimals, no trailing zeros.
-pub fn fmt_x(v: f64) -> String {
-    let s = format!("{v:.4}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".into()
-    } else {
-        s.into()
-    }
-}
-
-fn fmt_lle(l: Option<f64>) -> String {
-    match l {
-        Some(v) => format!("{v:.4}"),
-        None => "none (diverged)".into(),
-    }
-}
-
-fn fmt_pct(x: f64) -> String {
-    format!("{:.0}%", 100.0 * x)
-}
-
 /// The parameters that set a single point apart: s, alpha, beta, zeta.
 pub fn point_params(p: &PointParams) -> String {
     format!(
@@ -178,7 +156,7 @@ pub fn all_params(p: &PointParams, skip: Option<AxisParam>) -> String {
             let digits = if param == AxisParam::Zeta { 6 } else { 4 };
             let s = format!("{v:.digits$}");
             let s = s.trim_end_matches('0').trim_end_matches('.').to_owned();
-            parts.push(format!("{} = {}", param_name(param), s));
+            parts.push(format!("{} = {}", param.name(), s));
         }
     }
     parts.push(format!("kappa = {:.6}", m.kappa));
@@ -198,42 +176,6 @@ pub fn all_params(p: &PointParams, skip: Option<AxisParam>) -> String {
     parts.join(", ")
 }
 
-/// A markdown table. Empty cells are written as "none" so that no cell is ever blank, and
-/// pipes inside cells are escaped.
-pub fn table(header: &[&str], rows: &[Vec<String>]) -> String {
-    let cell = |c: &str| {
-        let c = c.trim();
-        if c.is_empty() {
-            "none".to_owned()
-        } else {
-            c.replace('|', "\\|")
-        }
-    };
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "| {} |",
-        header
-            .iter()
-            .map(|h| cell(h))
-            .collect::<Vec<_>>()
-            .join(" | ")
-    );
-    let _ = writeln!(
-        out,
-        "|{}|",
-        header.iter().map(|_| "---").collect::<Vec<_>>().join("|")
-    );
-    for r in rows {
-        let _ = writeln!(
-            out,
-            "| {} |",
-            r.iter().map(|c| cell(c)).collect::<Vec<_>>().join(" | ")
-        );
-    }
-    out
-}
-
 fn peaks_text(peaks: &[Peak], n: usize) -> String {
     if peaks.is_empty() {
         return "no peak above -30 dB".into();
@@ -246,7 +188,7 @@ fn peaks_text(peaks: &[Peak], n: usize) -> String {
         .join(", ")
 }
 
-fn stated_interval(st: &paper::Statement, param: &str) -> String {
+pub(crate) fn stated_interval(st: &paper::Statement, param: &str) -> String {
     let core = if st.is_point() {
         format!("{param} = {}", fmt_x(st.lo))
     } else {
@@ -275,9 +217,9 @@ fn on_sweep(sweep: &Sweep, q: &PointParams) -> bool {
     let Some(base) = sweep.params.first() else {
         return false;
     };
-    let v = param_value(q, sweep.param);
+    let v = sweep.param.value(&q.model);
     let mut moved = *base;
-    set_param(&mut moved, sweep.param, v);
+    sweep.param.apply(&mut moved.model, v);
     let (lo, hi) = sweep
         .xs
         .iter()
@@ -347,10 +289,10 @@ impl Report<'_> {
             o,
             "- **Our regimes** are the kernel's classification of each point (MODEL.md section 5, \
              `rotorsweep_kernel::regime`): period-p when the Poincare samples repeat with period \
-             p <= 16 to a relative 1e-5, or visibly converge onto such a cycle within the kept \
+             p <= {MAX_PERIOD} to a relative {PERIOD_TOLERANCE:e}, or visibly converge onto such a cycle within the kept \
              window (the residual |P(i+p) - P(i)| falling block by block to under a tenth; such a \
-             point's best-period residual stays above 1e-5); otherwise chaotic when the largest Lyapunov exponent exceeds \
-             0.01 per unit of T, quasi-periodic when not; diverged when the run left R <= 1000. \
+             point's best-period residual stays above {PERIOD_TOLERANCE:e}); otherwise chaotic when the largest Lyapunov exponent exceeds \
+             {LLE_CHAOS_THRESHOLD} per unit of T, quasi-periodic when not; diverged when the run left R <= {}. \
              The LLE is computed for every point of this report, so no regime rests on the \
              Poincare-map heuristic.\n\
              - **Runs and boundaries.** Along a sweep, consecutive points with the same regime form a \
@@ -373,7 +315,8 @@ impl Report<'_> {
              over X and Y; points that diverged in either diagram are left out. 0 means the same \
              samples; its unit is the clearance delta.\n\
              - The paper does not say in which unit its Lyapunov exponents are; ours are per unit of \
-             non-dimensional time T (per forcing period they would be 2 pi times larger).\n"
+             non-dimensional time T (per forcing period they would be 2 pi times larger).\n",
+            Numerics::PAPER.divergence_radius
         );
     }
 
@@ -498,7 +441,7 @@ impl Report<'_> {
                 "Of our {qp} quasi-periodic points over all diagrams, {c} ({}) have an LLE below \
                  -{CONTRACTING_LLE}: they contract onto an attractor rather than wander on a torus \
                  (whose LLE is 0), most likely a periodic orbit that has not settled to the period \
-                 test's 1e-5 within the discarded periods. Read *quasi-periodic* in the tables \
+                 test's {PERIOD_TOLERANCE:e} within the discarded periods. Read *quasi-periodic* in the tables \
                  with that in mind.\n",
                 fmt_pct(c as f64 / qp as f64)
             );
@@ -590,7 +533,7 @@ impl Report<'_> {
                 .filter(|s| {
                     let p = s.statement.and_then(|p| p.lle).unwrap_or(0.0);
                     match s.result.lle {
-                        Some(l) => (p > 0.01) == (l > 0.01),
+                        Some(l) => (p > LLE_CHAOS_THRESHOLD) == (l > LLE_CHAOS_THRESHOLD),
                         None => false,
                     }
                 })
@@ -598,7 +541,7 @@ impl Report<'_> {
             let _ = writeln!(
                 o,
                 "Of the {} points where the paper gives an LLE, ours is on the same side of the \
-                 chaos threshold 0.01 at {sign_agrees}.",
+                 chaos threshold {LLE_CHAOS_THRESHOLD} at {sign_agrees}.",
                 with_lle.len()
             );
         }
@@ -637,7 +580,7 @@ impl Report<'_> {
     }
 
     fn sweep_figure(&self, o: &mut String, s: &SweepFigure) {
-        let p = param_name(s.sweep.param);
+        let p = s.sweep.param.name();
         figure_heading(o, s.figure, &s.file);
         let (lo, hi) = s
             .sweep
@@ -728,7 +671,7 @@ impl Report<'_> {
                             figure_label(q.figure.preset),
                             anchor(q.figure.preset)
                         ),
-                        format!("{p} = {}", fmt_x(param_value(&q.params, s.sweep.param))),
+                        format!("{p} = {}", fmt_x(s.sweep.param.value(&q.params.model))),
                         q.statement
                             .map_or("not stated".into(), |st| st.regime.label()),
                         q.result.regime.kind.label(),
@@ -809,262 +752,10 @@ impl Report<'_> {
 
     fn studies_section(&self, o: &mut String, st: &Studies) {
         let _ = writeln!(o, "## Studies\n");
-        self.f_study(o, st);
-        self.damping_study(o, &st.damping);
-        self.operator_study(o, st);
-        self.time_step_study(o, &st.time_step);
-    }
-
-    fn f_study(&self, o: &mut String, st: &Studies) {
-        let f = &st.f;
-        let _ = writeln!(o, "### Which friction coefficient f matches the paper\n");
-        let n = f.rows.first().map_or(0, |r| r.sweep.params.len());
-        let grid = match st.f_step {
-            Some(step) => format!(
-                "s step {} ({} points) instead of the figure's 0.003",
-                fmt_x(step),
-                n
-            ),
-            None => format!("the quick grid ({n} points)"),
-        };
-        let _ = writeln!(
-            o,
-            "Fig. 1 (alpha = 0.5, every other parameter the figure's) for f in {{{}}}, on {grid}; \
-             each f scored against the paper's {} fig. 1 statements as defined above.\n",
-            studies::F_VALUES
-                .iter()
-                .map(|v| studies::fmt_f(*v))
-                .collect::<Vec<_>>()
-                .join(", "),
-            f.rows.first().map_or(0, |r| r.eval.statements.len())
-        );
-        let rows: Vec<Vec<String>> = f
-            .rows
-            .iter()
-            .map(|r| {
-                vec![
-                    studies::fmt_f(r.f),
-                    format!("{:.3}", r.eval.score.mean_share),
-                    format!("{} of {}", r.eval.score.majority, r.eval.score.statements),
-                    format!("{} of {}", r.sweep.diverged(), r.sweep.params.len()),
-                    format!("{:.3}", mean_max_r(&r.sweep.results)),
-                    describe_counts(&r.sweep.kinds(), 3),
-                ]
-            })
-            .collect();
-        o.push_str(&table(
-            &[
-                "f",
-                "score",
-                "statements agreeing",
-                "diverged",
-                "mean max R",
-                "our regimes",
-            ],
-            &rows,
-        ));
-        o.push('\n');
-        let _ = writeln!(o, "Agreeing share of each statement, by f:\n");
-        if let Some(first) = f.rows.first() {
-            let mut header: Vec<String> = vec!["paper's statement".into()];
-            header.extend(
-                f.rows
-                    .iter()
-                    .map(|r| format!("f = {}", studies::fmt_f(r.f))),
-            );
-            let rows: Vec<Vec<String>> = first
-                .eval
-                .statements
-                .iter()
-                .enumerate()
-                .map(|(i, stm)| {
-                    let mut row = vec![format!(
-                        "{}: {}",
-                        stm.regime.label(),
-                        stated_interval(stm, "s")
-                    )];
-                    row.extend(f.rows.iter().map(|r| {
-                        let c = &r.eval.comparisons[i];
-                        if c.points == 0 {
-                            "no point".into()
-                        } else {
-                            format!("{:.2}", c.share())
-                        }
-                    }));
-                    row
-                })
-                .collect();
-            let h: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
-            o.push_str(&table(&h, &rows));
-            o.push('\n');
-        }
-        let _ = writeln!(o, "![fig. 1 for each f](figures/study-friction.png)\n");
-        conclusions(o, &f.conclusions());
-    }
-
-    fn damping_study(&self, o: &mut String, d: &DampingStudy) {
-        let _ = writeln!(o, "### The damping scale of eq. 12\n");
-        let _ = writeln!(
-            o,
-            "Fig. 1 at its own resolution ({} points) with the paper's scale (the figure above) and \
-             with the dimensional scale (omega_n = {:.4} 1/s from the physical set).\n",
-            d.paper.params.len(),
-            rotorsweep_kernel::Physical::PAPER.omega_n()
-        );
-        let row = |name: &str, s: &Sweep, e: &Evaluation| {
-            vec![
-                name.to_owned(),
-                format!("{:.3}", e.score.mean_share),
-                format!("{} of {}", e.score.majority, e.score.statements),
-                format!("{} of {}", s.diverged(), s.params.len()),
-                format!("{:.3}", mean_max_r(&s.results)),
-                describe_counts(&s.kinds(), 3),
-            ]
-        };
-        let rows = vec![
-            row("paper (2 zeta / s)", &d.paper, &d.paper_eval),
-            row(
-                "dimensional (2 zeta s^(alpha-2) omega_n^(alpha-1))",
-                &d.dimensional,
-                &d.dimensional_eval,
-            ),
-        ];
-        o.push_str(&table(
-            &[
-                "damping scale",
-                "score",
-                "statements agreeing",
-                "diverged",
-                "mean max R",
-                "our regimes",
-            ],
-            &rows,
-        ));
-        o.push('\n');
-        let _ = writeln!(o, "![fig. 1 by damping scale](figures/study-damping.png)\n");
-        conclusions(o, &d.conclusions());
-    }
-
-    fn operator_study(&self, o: &mut String, st: &Studies) {
-        let op = &st.operator;
-        let _ = writeln!(
-            o,
-            "### CFE-Euler order 10 against Gruenwald-Letnikov and other orders\n"
-        );
-        let n = op.rows.first().map_or(0, |r| r.sweep.params.len());
-        let grid = match st.operator_step {
-            Some(step) => format!("an s grid of step {} ({n} points)", fmt_x(step)),
-            None => format!("the quick grid ({n} points)"),
-        };
-        let gl = match op.gl_memory {
-            None => "full memory (every past sample, O(K^2) per point)".to_owned(),
-            Some(m) => format!("a memory of {m} steps"),
-        };
-        let _ = writeln!(
-            o,
-            "Fig. 1 on {grid}, every other parameter the figure's, with CFE-Euler orders {} and GL with {gl}.\n",
-            studies::CFE_ORDERS
-                .iter()
-                .map(|v| v.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-        let rows: Vec<Vec<String>> = op
-            .rows
-            .iter()
-            .map(|r| {
-                vec![
-                    operator_label(r.operator),
-                    format!("{:.3}", r.to_cfe10.mean),
-                    format!("{} of {}", r.to_cfe10.same_regime, r.to_cfe10.points),
-                    format!("{:.3}", r.to_gl.mean),
-                    format!("{} of {}", r.to_gl.same_regime, r.to_gl.points),
-                    format!("{} of {}", r.sweep.diverged(), r.sweep.params.len()),
-                    format!("{:.3}", r.eval.score.mean_share),
-                    format!("{:.1}", r.sweep.seconds),
-                ]
-            })
-            .collect();
-        o.push_str(&table(
-            &[
-                "operator",
-                "distance to CFE n = 10 (mean)",
-                "same regime as n = 10",
-                "distance to GL (mean)",
-                "same regime as GL",
-                "diverged",
-                "score vs paper",
-                "time (s)",
-            ],
-            &rows,
-        ));
-        o.push('\n');
-        let _ = writeln!(o, "Regime at each grid point, by operator:\n");
-        if let Some(first) = op.rows.first() {
-            let mut header: Vec<String> = vec!["s".into()];
-            header.extend(op.rows.iter().map(|r| operator_label(r.operator)));
-            let rows: Vec<Vec<String>> = first
-                .sweep
-                .xs
-                .iter()
-                .enumerate()
-                .map(|(i, x)| {
-                    let mut row = vec![fmt_x(*x)];
-                    row.extend(
-                        op.rows
-                            .iter()
-                            .map(|r| short_label(r.sweep.results[i].regime.kind)),
-                    );
-                    row
-                })
-                .collect();
-            let h: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
-            o.push_str(&table(&h, &rows));
-            o.push('\n');
-        }
-        let _ = writeln!(o, "![fig. 1 by operator](figures/study-operator.png)\n");
-        conclusions(o, &op.conclusions());
-        let _ = writeln!(
-            o,
-            "The operator's numbers behind this (static gain, frequency-response error) are in \
-             [the paper's missing and questionable inputs](#the-papers-missing-and-questionable-inputs).\n"
-        );
-    }
-
-    fn time_step_study(&self, o: &mut String, t: &TimeStepStudy) {
-        let _ = writeln!(o, "### The time step: fig. 1 against fig. 2\n");
-        let _ = writeln!(
-            o,
-            "The paper draws fig. 1 at h = 2 pi/{} and fig. 2 at h = 2 pi/{} and prefers the \
-             smaller step. Both are computed above on the same s grid; here they are compared point \
-             by point, and fig. 2 is scored against the paper's fig. 1 statements.\n",
-            t.steps.0, t.steps.1
-        );
-        let rows = vec![
-            vec![
-                format!("fig. 1, N = {}", t.steps.0),
-                format!("{:.3}", t.fig1.score.mean_share),
-                format!("{} of {}", t.fig1.score.majority, t.fig1.score.statements),
-                t.diverged.0.to_string(),
-            ],
-            vec![
-                format!("fig. 2, N = {}", t.steps.1),
-                format!("{:.3}", t.fig2.score.mean_share),
-                format!("{} of {}", t.fig2.score.majority, t.fig2.score.statements),
-                t.diverged.1.to_string(),
-            ],
-        ];
-        o.push_str(&table(
-            &[
-                "diagram",
-                "score vs fig. 1 statements",
-                "statements agreeing",
-                "diverged",
-            ],
-            &rows,
-        ));
-        o.push('\n');
-        conclusions(o, &t.conclusions());
+        st.f.section(o);
+        st.damping.section(o);
+        st.operator.section(o);
+        st.time_step.section(o);
     }
 }
 
@@ -1085,7 +776,7 @@ pub fn contracting_qp(results: &[PointResult]) -> (usize, usize) {
 }
 
 /// "P2", "QP", "chaos", "div" for the dense per-point table.
-fn short_label(k: RegimeKind) -> String {
+pub(crate) fn short_label(k: RegimeKind) -> String {
     match k {
         RegimeKind::Periodic(p) => format!("P{p}"),
         RegimeKind::QuasiPeriodic => "QP".into(),
@@ -1099,15 +790,6 @@ fn anchor(preset: &str) -> String {
     preset.to_owned()
 }
 
-/// A study's "Conclusions." paragraph: one bullet per sentence.
-fn conclusions(o: &mut String, sentences: &[String]) {
-    let _ = writeln!(o, "**Conclusions.**\n");
-    for s in sentences {
-        let _ = writeln!(o, "- {s}");
-    }
-    o.push('\n');
-}
-
 /// A figure's section heading with its anchor, the paper's caption, and our picture.
 fn figure_heading(o: &mut String, figure: &Figure, file: &str) {
     let label = figure_label(figure.preset);
@@ -1118,22 +800,4 @@ fn figure_heading(o: &mut String, figure: &Figure, file: &str) {
         figure.caption
     );
     let _ = writeln!(o, "![{label} by rotorsweep](figures/{file})\n");
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn empty_cells_are_never_written() {
-        let t = table(&["a", "b"], &[vec!["".into(), "x|y".into()]]);
-        assert!(t.contains("| none | x\\|y |"), "{t}");
-    }
-
-    #[test]
-    fn swept_values_print_without_float_noise() {
-        assert_eq!(fmt_x(0.1 + 370.0 * 0.003), "1.21");
-        assert_eq!(fmt_x(2.0), "2");
-        assert_eq!(fmt_x(0.0345), "0.0345");
-    }
 }

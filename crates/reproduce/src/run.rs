@@ -80,39 +80,6 @@ impl Sweep {
     }
 }
 
-/// A parameter's name as the report writes it.
-pub fn param_name(param: AxisParam) -> &'static str {
-    match param {
-        AxisParam::S => "s",
-        AxisParam::Alpha => "alpha",
-        AxisParam::Beta => "beta",
-        AxisParam::Zeta => "zeta",
-        AxisParam::F => "f",
-    }
-}
-
-/// The value of `param` in a point.
-pub fn param_value(p: &PointParams, param: AxisParam) -> f64 {
-    match param {
-        AxisParam::S => p.model.s,
-        AxisParam::Alpha => p.model.alpha,
-        AxisParam::Beta => p.model.beta,
-        AxisParam::Zeta => p.model.zeta,
-        AxisParam::F => p.model.f,
-    }
-}
-
-/// Sets `param` in a point.
-pub fn set_param(p: &mut PointParams, param: AxisParam, v: f64) {
-    match param {
-        AxisParam::S => p.model.s = v,
-        AxisParam::Alpha => p.model.alpha = v,
-        AxisParam::Beta => p.model.beta = v,
-        AxisParam::Zeta => p.model.zeta = v,
-        AxisParam::F => p.model.f = v,
-    }
-}
-
 /// The validated spec of preset `name`.
 pub fn preset_spec(name: &str) -> Result<JobSpec, ReproduceError> {
     let spec = rotorsweep_spec::presets::preset(name)
@@ -195,7 +162,7 @@ pub fn compute_sweep(pool: &ThreadPool, param: AxisParam, params: Vec<PointParam
     let results = compute(pool, &params);
     Sweep {
         param,
-        xs: params.iter().map(|p| param_value(p, param)).collect(),
+        xs: params.iter().map(|p| param.value(&p.model)).collect(),
         params,
         results,
         seconds: t.elapsed().as_secs_f64(),

@@ -8,11 +8,12 @@
 use std::time::{Duration, Instant};
 
 use rotorsweep_kernel::{DampingScale, Operator, PointParams, PointResult};
-use rotorsweep_spec::{output, AxisParam, JobSpec, DEFAULT_MAX_POINTS};
-use serde_json::{json, Value};
+use rotorsweep_spec::{
+    output, Axis, AxisParam, JobSpec, ModelSpec, NumericsSpec, OutputsSpec, DEFAULT_MAX_POINTS,
+};
+use serde_json::Value;
 
 use crate::error::ReproduceError;
-use crate::run::param_value;
 
 /// A client of one server.
 #[derive(Debug)]
@@ -28,7 +29,7 @@ fn err(message: impl Into<String>) -> ReproduceError {
 
 /// The job spec whose points are `params` (which differ only in `param`), or None when the
 /// points cannot be one job (a damping scale or Lyapunov setting the spec cannot say).
-pub fn spec_for(param: AxisParam, params: &[PointParams]) -> Option<Value> {
+pub fn spec_for(param: AxisParam, params: &[PointParams]) -> Option<JobSpec> {
     let p0 = params.first()?;
     let m = &p0.model;
     if m.damping != DampingScale::Paper {
@@ -42,35 +43,42 @@ pub fn spec_for(param: AxisParam, params: &[PointParams]) -> Option<Value> {
     }
     let n = &p0.numerics;
     let (operator, order, memory) = match n.operator {
-        Operator::CfeEuler { order } => ("cfe-euler", Some(order), None),
-        Operator::Gl { memory } => ("gl", None, memory),
+        Operator::CfeEuler { order } => ("cfe-euler", Some(u32::try_from(order).ok()?), None),
+        Operator::Gl { memory } => ("gl", None, memory.map(|m| m as u64)),
     };
-    let mut numerics = json!({
-        "operator": operator,
-        "steps_per_period": n.steps_per_period,
-        "discard": n.discard,
-        "keep": n.keep,
-        "divergence_radius": n.divergence_radius,
-    });
-    if let Some(o) = order {
-        numerics["order"] = json!(o);
-    }
-    if let Some(mem) = memory {
-        numerics["memory"] = json!(mem);
-    }
-    let values: Vec<f64> = params.iter().map(|p| param_value(p, param)).collect();
-    let spec = json!({
-        "name": "rotorsweep reproduce",
-        "model": {
-            "alpha": m.alpha, "s": m.s, "beta": m.beta, "zeta": m.zeta, "kappa": m.kappa,
-            "G": m.big_g, "f": m.f, "damping_scale": "paper",
+    let spec = JobSpec {
+        name: Some("rotorsweep reproduce".into()),
+        model: ModelSpec {
+            alpha: Some(m.alpha),
+            s: Some(m.s),
+            beta: Some(m.beta),
+            zeta: Some(m.zeta),
+            kappa: Some(m.kappa),
+            G: Some(m.big_g),
+            f: Some(m.f),
+            damping_scale: Some("paper".into()),
+            ..ModelSpec::default()
         },
-        "numerics": numerics,
-        "outputs": { "lyapunov": p0.lyapunov.is_some() },
-        "sweep": [ { "param": param.name(), "values": values } ],
-    });
+        numerics: NumericsSpec {
+            operator: Some(operator.into()),
+            order,
+            memory,
+            steps_per_period: Some(u32::try_from(n.steps_per_period).ok()?),
+            discard: Some(u32::try_from(n.discard).ok()?),
+            keep: Some(u32::try_from(n.keep).ok()?),
+            divergence_radius: Some(n.divergence_radius),
+        },
+        outputs: OutputsSpec {
+            lyapunov: Some(p0.lyapunov.is_some()),
+        },
+        sweep: vec![Axis::list(
+            param,
+            params.iter().map(|p| param.value(&p.model)).collect(),
+        )],
+        ..JobSpec::default()
+    };
     // Only a spec that expands into exactly these points may stand for them.
-    let parsed = JobSpec::parse_with_limit(&spec.to_string(), DEFAULT_MAX_POINTS).ok()?;
+    let parsed = JobSpec::parse_with_limit(&spec.to_json(), DEFAULT_MAX_POINTS).ok()?;
     let same = parsed.point_count() == params.len()
         && params
             .iter()
@@ -113,12 +121,13 @@ impl Server {
     }
 
     /// Submits a spec as a job, waits for it, and returns its points' results in index order.
-    pub fn compute(&self, spec: &Value, label: &str) -> Result<Vec<PointResult>, ReproduceError> {
+    pub fn compute(&self, spec: &JobSpec, label: &str) -> Result<Vec<PointResult>, ReproduceError> {
         let resp = self
             .client
             .post(format!("{}/api/v1/jobs", self.base))
             .bearer_auth(&self.token)
-            .json(spec)
+            .header(reqwest::header::CONTENT_TYPE, "application/json")
+            .body(spec.to_json())
             .send()
             .map_err(|e| err(format!("{}: {e}", self.base)))?;
         let job = Self::body(resp)?;

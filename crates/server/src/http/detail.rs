@@ -60,7 +60,11 @@ pub(super) fn routes() -> Vec<Route> {
 }
 
 /// The parameters of point `index` of job `id` (404 for either).
-pub(super) async fn point_params(state: &AppState, id: i64, index: u64) -> Result<PointParams, ApiError> {
+pub(super) async fn point_params(
+    state: &AppState,
+    id: i64,
+    index: u64,
+) -> Result<PointParams, ApiError> {
     let spec = state.store().job_spec(id).await?;
     if index >= spec.point_count() as u64 {
         return Err(ApiError::NotFound(format!(
