@@ -15,47 +15,8 @@ if [ -z "${BIN:-}" ]; then
 fi
 command -v curl >/dev/null 2>&1 || apt-get install -y -qq curl
 
-TMP="$(mktemp -d)"
-PID=""
-stop_server() {
-  if [ -n "$PID" ] && kill -0 "$PID" 2>/dev/null; then
-    kill -TERM "$PID"
-    for _ in $(seq 1 300); do kill -0 "$PID" 2>/dev/null || break; sleep 0.1; done
-    kill -KILL "$PID" 2>/dev/null || true
-  fi
-  PID=""
-}
-trap 'stop_server; rm -rf "$TMP"' EXIT
-
-# start_server DB WORKERS: starts `rotorsweep serve` on a free port; sets PID and URL.
-start_server() {
-  RUST_LOG=warn "$BIN" serve --db "$1" --bind 127.0.0.1:0 --workers "$2" \
-    >"$TMP/stdout" 2>>"$TMP/server.log" &
-  PID=$!
-  URL=""
-  for _ in $(seq 1 200); do
-    URL="$(sed -n 's/^listening on \(http:[^ ]*\)$/\1/p' "$TMP/stdout" | head -n 1)"
-    [ -n "$URL" ] && return 0
-    sleep 0.05
-  done
-  echo "the server did not start:" >&2; cat "$TMP/server.log" >&2; exit 1
-}
-
-now() { date +%s.%N; }
-
-submit() {
-  curl -sf -H "Authorization: Bearer $TOKEN" -H 'Content-Type: application/json' \
-    "$URL/api/v1/jobs" -d "$1" | python3 -c 'import json,sys; print(json.load(sys.stdin)["id"])'
-}
-
-wait_done() {
-  while :; do
-    state="$(curl -sf -H "Authorization: Bearer $TOKEN" "$URL/api/v1/jobs/$1" \
-      | python3 -c 'import json,sys; print(json.load(sys.stdin)["state"])')"
-    [ "$state" = done ] && return 0
-    sleep 0.2
-  done
-}
+# shellcheck source=bench/common.sh
+source bench/common.sh
 
 DB="$TMP/big.db"
 TOKEN="$("$BIN" user add bench --db "$DB" | tail -n 1)"

@@ -11,7 +11,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use rotorsweep_kernel::RegimeKind;
 
-use crate::style::{range_of, regime_class, Extent, RegimeClass, CLASSES};
+use crate::style::{draw_legend, range_of, regime_class, Extent, RegimeClass, CLASSES};
 use crate::{pass, DrawResult, Figure, Format, PointSource, Results, Sample};
 
 /// Below this many samples in a panel, samples are dots of radius 2; from it on, pixels.
@@ -324,22 +324,7 @@ where
     };
     chart.draw_series(diverged.iter().map(|&x| Cross::new((x, mark_y), 3, cross)))?;
     if let Some(present) = spec.legend {
-        for class in CLASSES.iter().filter(|c| present[c.code()]) {
-            let color = class.color();
-            chart
-                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-                .label(class.label())
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled())
-                });
-        }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()?;
+        draw_legend(&mut chart, present)?;
     }
     Ok(())
 }

@@ -6,7 +6,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::style::{regime_class, Extent, CLASSES};
+use crate::style::{draw_legend, regime_class, Extent, CLASSES};
 use crate::{pass, DrawResult, Figure, Format, PointSource};
 
 /// A regime map (and LLE heat map) of a two-axis sweep.
@@ -123,22 +123,7 @@ impl<S: PointSource> RegimeMap<'_, S> {
             return Err(e);
         }
         if let Some(present) = legend {
-            for class in CLASSES.iter().filter(|c| present[c.code()]) {
-                let color = class.color();
-                chart
-                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-                    .label(class.label())
-                    .legend(move |(x, y)| {
-                        Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled())
-                    });
-            }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .draw()?;
+            draw_legend(&mut chart, present)?;
         }
         Ok(())
     }

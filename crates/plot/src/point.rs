@@ -2,6 +2,7 @@
 //! R = 1), the phase plane X-X', the Poincare map (X, Y samples) and the power spectrum of X
 //! with its strongest peaks labelled in multiples of the rotation frequency.
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rotorsweep_kernel::{Poincare, Spectrum, Trajectory};
@@ -85,6 +86,36 @@ impl Figure for PointFigure<'_> {
     }
 }
 
+/// The chart of one panel: caption, axes and their labels, in the panels' common style.
+fn panel_chart<'a, DB: DrawingBackend + 'a>(
+    area: &'a DrawingArea<DB, Shift>,
+    caption: impl AsRef<str>,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    (xdesc, ydesc): (&str, &str),
+) -> Result<
+    ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    Box<dyn std::error::Error>,
+>
+where
+    DB::ErrorType: 'static,
+{
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 17))
+        .margin(8)
+        .x_label_area_size(36)
+        .y_label_area_size(56)
+        .build_cartesian_2d(x, y)?;
+    chart
+        .configure_mesh()
+        .x_desc(xdesc)
+        .y_desc(ydesc)
+        .light_line_style(WHITE)
+        .label_style(("sans-serif", 14))
+        .draw()?;
+    Ok(chart)
+}
+
 impl PointFigure<'_> {
     fn orbit<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult
     where
@@ -93,19 +124,13 @@ impl PointFigure<'_> {
         let tr = self.trajectory;
         let (x0, x1) = range_of(tr.x.iter().chain([-1.0, 1.0].iter()));
         let (y0, y1) = range_of(tr.y.iter().chain([-1.0, 1.0].iter()));
-        let mut chart = ChartBuilder::on(area)
-            .caption("orbit (grey: contact circle R = 1)", ("sans-serif", 17))
-            .margin(8)
-            .x_label_area_size(36)
-            .y_label_area_size(56)
-            .build_cartesian_2d(x0..x1, y0..y1)?;
-        chart
-            .configure_mesh()
-            .x_desc("X")
-            .y_desc("Y")
-            .light_line_style(WHITE)
-            .label_style(("sans-serif", 14))
-            .draw()?;
+        let mut chart = panel_chart(
+            area,
+            "orbit (grey: contact circle R = 1)",
+            x0..x1,
+            y0..y1,
+            ("X", "Y"),
+        )?;
         chart.draw_series(LineSeries::new(
             (0..=200).map(|i| {
                 let t = 2.0 * std::f64::consts::PI * i as f64 / 200.0;
@@ -131,19 +156,7 @@ impl PointFigure<'_> {
         let tr = self.trajectory;
         let (x0, x1) = range_of(tr.x.iter());
         let (y0, y1) = range_of(tr.xdot.iter());
-        let mut chart = ChartBuilder::on(area)
-            .caption("phase plane", ("sans-serif", 17))
-            .margin(8)
-            .x_label_area_size(36)
-            .y_label_area_size(56)
-            .build_cartesian_2d(x0..x1, y0..y1)?;
-        chart
-            .configure_mesh()
-            .x_desc("X")
-            .y_desc("X'")
-            .light_line_style(WHITE)
-            .label_style(("sans-serif", 14))
-            .draw()?;
+        let mut chart = panel_chart(area, "phase plane", x0..x1, y0..y1, ("X", "X'"))?;
         let stride = (tr.x.len() / LINE_ROWS).max(1);
         chart.draw_series(LineSeries::new(
             tr.x.iter()
@@ -162,22 +175,13 @@ impl PointFigure<'_> {
         let pc = self.poincare;
         let (px0, px1) = range_of(pc.x.iter());
         let (py0, py1) = range_of(pc.y.iter());
-        let mut chart = ChartBuilder::on(area)
-            .caption(
-                format!("Poincare map ({} samples)", pc.len()),
-                ("sans-serif", 17),
-            )
-            .margin(8)
-            .x_label_area_size(36)
-            .y_label_area_size(56)
-            .build_cartesian_2d(px0..px1, py0..py1)?;
-        chart
-            .configure_mesh()
-            .x_desc("X")
-            .y_desc("Y")
-            .light_line_style(WHITE)
-            .label_style(("sans-serif", 14))
-            .draw()?;
+        let mut chart = panel_chart(
+            area,
+            format!("Poincare map ({} samples)", pc.len()),
+            px0..px1,
+            py0..py1,
+            ("X", "Y"),
+        )?;
         chart.draw_series(
             pc.x.iter()
                 .zip(&pc.y)
@@ -192,19 +196,13 @@ impl PointFigure<'_> {
     {
         let sp = self.spectrum;
         let floor = 1e-8f64;
-        let mut chart = ChartBuilder::on(area)
-            .caption("power spectrum of X (log10)", ("sans-serif", 17))
-            .margin(8)
-            .x_label_area_size(36)
-            .y_label_area_size(56)
-            .build_cartesian_2d(0.0..self.max_order, floor.log10()..0.5)?;
-        chart
-            .configure_mesh()
-            .x_desc("frequency / rotation frequency")
-            .y_desc("log10 power")
-            .light_line_style(WHITE)
-            .label_style(("sans-serif", 14))
-            .draw()?;
+        let mut chart = panel_chart(
+            area,
+            "power spectrum of X (log10)",
+            0.0..self.max_order,
+            floor.log10()..0.5,
+            ("frequency / rotation frequency", "log10 power"),
+        )?;
         chart.draw_series(LineSeries::new(
             sp.order
                 .iter()

@@ -1,5 +1,7 @@
 //! Colours and ranges shared by the figures.
 
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
 use plotters::style::RGBColor;
 use rotorsweep_kernel::RegimeKind;
 
@@ -136,4 +138,30 @@ impl Extent {
     pub fn padded(&self) -> (f64, f64) {
         padded(self.lo, self.hi)
     }
+}
+
+/// Draws the legend of the regime classes `present` (indexed by [`RegimeClass::code`]) in the
+/// chart's upper right corner.
+pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    present: &[bool; CLASSES.len()],
+) -> crate::DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    for class in CLASSES.iter().filter(|c| present[c.code()]) {
+        let color = class.color();
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label(class.label())
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()?;
+    Ok(())
 }

@@ -42,18 +42,35 @@ const PAGE: u64 = 500;
 const MAX_FIGURE_ROWS: u64 = 1_000_000;
 
 pub(super) fn routes() -> Vec<Route> {
+    // One handler per kind of figure; the format is the route's (the path's extension).
+    let diagram_as = |format: Format| {
+        move |c: Caller, s: State<AppState>, id: JobId, p: Params| diagram(c, s, id, p, format)
+    };
+    let figure_as = |format: Format| {
+        move |c: Caller, s: State<AppState>, pt: JobPoint, p: Params| {
+            point_figure(c, s, pt, p, format)
+        }
+    };
     vec![
-        Route::new(Method::GET, "/api/v1/jobs/{id}/diagram.png", diagram_png),
-        Route::new(Method::GET, "/api/v1/jobs/{id}/diagram.svg", diagram_svg),
+        Route::new(
+            Method::GET,
+            "/api/v1/jobs/{id}/diagram.png",
+            diagram_as(Format::Png),
+        ),
+        Route::new(
+            Method::GET,
+            "/api/v1/jobs/{id}/diagram.svg",
+            diagram_as(Format::Svg),
+        ),
         Route::new(
             Method::GET,
             "/api/v1/jobs/{id}/points/{index}/figure.png",
-            figure_png,
+            figure_as(Format::Png),
         ),
         Route::new(
             Method::GET,
             "/api/v1/jobs/{id}/points/{index}/figure.svg",
-            figure_svg,
+            figure_as(Format::Svg),
         ),
     ]
 }
@@ -139,24 +156,6 @@ fn job_title(spec: &JobSpec, id: i64) -> String {
     }
 }
 
-async fn diagram_png(
-    caller: Caller,
-    state: State<AppState>,
-    id: JobId,
-    params: Params,
-) -> Result<Response, ApiError> {
-    diagram(caller, state, id, params, Format::Png).await
-}
-
-async fn diagram_svg(
-    caller: Caller,
-    state: State<AppState>,
-    id: JobId,
-    params: Params,
-) -> Result<Response, ApiError> {
-    diagram(caller, state, id, params, Format::Svg).await
-}
-
 /// GET /api/v1/jobs/{id}/diagram.{png,svg}?width&height&var&color: a one-axis job's
 /// bifurcation diagram, or a two-axis job's regime map (`var` and `color` apply to diagrams).
 async fn diagram(
@@ -218,24 +217,6 @@ async fn diagram(
     .await?
     .map_err(plot_failed)?;
     Ok(figure_response(bytes, format))
-}
-
-async fn figure_png(
-    caller: Caller,
-    state: State<AppState>,
-    point: JobPoint,
-    params: Params,
-) -> Result<Response, ApiError> {
-    point_figure(caller, state, point, params, Format::Png).await
-}
-
-async fn figure_svg(
-    caller: Caller,
-    state: State<AppState>,
-    point: JobPoint,
-    params: Params,
-) -> Result<Response, ApiError> {
-    point_figure(caller, state, point, params, Format::Svg).await
 }
 
 /// The stride at which a point's kept window is recomputed for its figure: 1, or the smallest
