@@ -265,6 +265,7 @@ pub use time_step::TimeStepStudy;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rotorsweep_kernel::operator::gl_gain_after;
 
     #[test]
     fn w1_of_a_shift_is_the_shift() {
