@@ -6,9 +6,10 @@ use std::time::Instant;
 use rayon::prelude::*;
 use rayon::ThreadPool;
 use rotorsweep_kernel::{
-    compute_points_parallel, trajectory, LyapunovOptions, Numerics, PointParams, PointResult,
-    Trajectory,
+    compute_points_parallel, power_spectrum, trajectory, LyapunovOptions, Numerics, PointParams,
+    PointResult, Spectrum, Trajectory,
 };
+use rotorsweep_plot::SPECTRUM_MAX_ORDER;
 use rotorsweep_spec::{AxisParam, JobSpec, DEFAULT_MAX_POINTS};
 
 use crate::error::ReproduceError;
@@ -76,39 +77,6 @@ impl Sweep {
             .iter()
             .filter(|r| r.regime.kind == rotorsweep_kernel::RegimeKind::Diverged)
             .count()
-    }
-}
-
-/// A parameter's name as the report writes it.
-pub fn param_name(param: AxisParam) -> &'static str {
-    match param {
-        AxisParam::S => "s",
-        AxisParam::Alpha => "alpha",
-        AxisParam::Beta => "beta",
-        AxisParam::Zeta => "zeta",
-        AxisParam::F => "f",
-    }
-}
-
-/// The value of `param` in a point.
-pub fn param_value(p: &PointParams, param: AxisParam) -> f64 {
-    match param {
-        AxisParam::S => p.model.s,
-        AxisParam::Alpha => p.model.alpha,
-        AxisParam::Beta => p.model.beta,
-        AxisParam::Zeta => p.model.zeta,
-        AxisParam::F => p.model.f,
-    }
-}
-
-/// Sets `param` in a point.
-pub fn set_param(p: &mut PointParams, param: AxisParam, v: f64) {
-    match param {
-        AxisParam::S => p.model.s = v,
-        AxisParam::Alpha => p.model.alpha = v,
-        AxisParam::Beta => p.model.beta = v,
-        AxisParam::Zeta => p.model.zeta = v,
-        AxisParam::F => p.model.f = v,
     }
 }
 
@@ -194,7 +162,7 @@ pub fn compute_sweep(pool: &ThreadPool, param: AxisParam, params: Vec<PointParam
     let results = compute(pool, &params);
     Sweep {
         param,
-        xs: params.iter().map(|p| param_value(p, param)).collect(),
+        xs: params.iter().map(|p| param.value(&p.model)).collect(),
         params,
         results,
         seconds: t.elapsed().as_secs_f64(),
@@ -210,6 +178,9 @@ pub struct Single {
     pub trajectory: Trajectory,
     /// The result (with the LLE).
     pub result: PointResult,
+    /// The power spectrum of X over the kept window, up to [`SPECTRUM_MAX_ORDER`] (computed
+    /// once: the figure draws it, the report lists its peaks).
+    pub spectrum: Spectrum,
 }
 
 /// Computes single points with their trajectories, in parallel, in order.
@@ -219,10 +190,16 @@ pub fn compute_singles(pool: &ThreadPool, points: &[PointParams]) -> Vec<Single>
             .par_iter()
             .map(|p| {
                 let (trajectory, result) = trajectory(p, 1);
+                let spectrum = power_spectrum(
+                    &trajectory.x,
+                    p.numerics.steps_per_period,
+                    SPECTRUM_MAX_ORDER,
+                );
                 Single {
                     params: *p,
                     trajectory,
                     result,
+                    spectrum,
                 }
             })
             .collect()
