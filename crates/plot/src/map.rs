@@ -218,3 +218,15 @@ impl<S: PointSource> Figure for RegimeMap<'_, S> {
         color_bar(&bar, m)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::cells;
+
+    #[test]
+    fn cells_meet_halfway_whatever_the_order_of_the_values() {
+        let c = cells(&[2.0, 0.0, 1.0]);
+        assert_eq!(c, vec![(1.5, 2.5), (-0.5, 0.5), (0.5, 1.5)]);
+        assert_eq!(cells(&[3.0]), vec![(2.5, 3.5)]);
+    }
+}

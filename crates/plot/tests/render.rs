@@ -1,0 +1,152 @@
+//! Figures rendered from real kernel results: PNGs decode to the asked size with data drawn in
+//! regime colours, SVGs parse and name their axes, and an SVG of many samples stays a bounded
+//! number of elements (runs of pixels, not one element per sample).
+
+use rotorsweep_kernel::{compute_point, power_spectrum, trajectory, PointParams, PointResult};
+use rotorsweep_plot::{
+    render, Coloring, Diagram, Format, Panel, PointFigure, RegimeMap, Results, Vars,
+    SPECTRUM_MAX_ORDER,
+};
+
+/// Points along s with cheap numerics: `keep` Poincare samples each.
+fn sweep(n: usize, keep: usize) -> (Vec<f64>, Vec<PointResult>) {
+    let xs: Vec<f64> = (0..n).map(|i| 0.5 + 3.0 * i as f64 / n as f64).collect();
+    let results = xs
+        .iter()
+        .map(|&s| {
+            let mut p = PointParams::paper(0.5, s);
+            p.numerics.steps_per_period = 16;
+            p.numerics.discard = 10;
+            p.numerics.keep = keep;
+            compute_point(&p)
+        })
+        .collect();
+    (xs, results)
+}
+
+fn decode(png_bytes: &[u8]) -> (u32, u32, Vec<[u8; 3]>) {
+    let decoder = png::Decoder::new(std::io::Cursor::new(png_bytes));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let px = buf[..info.buffer_size()]
+        .chunks(3)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect();
+    (info.width, info.height, px)
+}
+
+fn coloured(px: &[[u8; 3]]) -> usize {
+    px.iter().filter(|[r, g, b]| !(r == g && g == b)).count()
+}
+
+fn texts(svg: &[u8]) -> Vec<String> {
+    let text = std::str::from_utf8(svg).unwrap();
+    let doc = roxmltree::Document::parse(text).unwrap();
+    doc.descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .map(|n| n.text().unwrap_or("").trim().to_owned())
+        .collect()
+}
+
+#[test]
+fn diagram_png_has_the_asked_size_and_regime_colours_and_black_has_none() {
+    let (xs, results) = sweep(40, 20);
+    let mut figure = Diagram {
+        title: "test".into(),
+        param: "s".into(),
+        xs: &xs,
+        vars: Vars::Both,
+        coloring: Coloring::Regime,
+        size: (700, 500),
+        source: Results(&results),
+    };
+    let (w, h, px) = decode(&render(&mut figure, Format::Png).unwrap());
+    assert_eq!((w, h), (700, 500));
+    assert!(coloured(&px) > 500, "{}", coloured(&px));
+    figure.coloring = Coloring::Black;
+    let (_, _, px) = decode(&render(&mut figure, Format::Png).unwrap());
+    // In black only the diverged points' crosses are coloured, and they are red.
+    assert!(px
+        .iter()
+        .filter(|[r, g, b]| !(r == g && g == b))
+        .all(|p| *p == [255, 0, 0]));
+    assert!(px.iter().filter(|p| **p == [0, 0, 0]).count() > 500);
+}
+
+#[test]
+fn svg_of_many_samples_is_runs_of_pixels_not_one_element_per_sample() {
+    // 300 points x 700 samples = 210,000 samples per panel: pixels, merged into vertical runs.
+    let (xs, results) = sweep(300, 700);
+    let mut figure = Diagram {
+        title: "many".into(),
+        param: "α".into(),
+        xs: &xs,
+        vars: Vars::X,
+        coloring: Coloring::Regime,
+        size: (600, 400),
+        source: Results(&results),
+    };
+    let svg = render(&mut figure, Format::Svg).unwrap();
+    let t = texts(&svg);
+    assert!(
+        t.iter().any(|s| s == "α") && t.iter().any(|s| s == "X"),
+        "{t:?}"
+    );
+    let rects = std::str::from_utf8(&svg).unwrap().matches("<rect").count();
+    // At most one run per colour change in each of the plotting area's < 600 columns.
+    eprintln!("{rects} rects for 210,000 samples");
+    assert!(rects > 300 && rects < 60_000, "{rects} rects");
+}
+
+#[test]
+fn regime_map_and_point_figure_render_with_their_axes() {
+    let mut points = Vec::new();
+    let (s_values, a_values) = ([0.5, 1.5, 2.5], [0.4, 0.8]);
+    for &s in &s_values {
+        for &alpha in &a_values {
+            let mut p = PointParams::paper(alpha, s);
+            p.numerics.steps_per_period = 16;
+            p.numerics.discard = 10;
+            p.numerics.keep = 20;
+            p.lyapunov = Some(Default::default());
+            points.push(compute_point(&p));
+        }
+    }
+    let mut map = RegimeMap {
+        title: "map".into(),
+        x: ("s".into(), &s_values),
+        y: ("α".into(), &a_values),
+        size: (900, 400),
+        source: Results(&points),
+    };
+    let (w, h, px) = decode(&render(&mut map, Format::Png).unwrap());
+    assert_eq!((w, h), (900, 400));
+    assert!(coloured(&px) > 10_000);
+    let t = texts(&render(&mut map, Format::Svg).unwrap());
+    for name in ["s", "α", "LLE"] {
+        assert!(t.iter().any(|s| s == name), "{name} not in {t:?}");
+    }
+
+    let mut p = PointParams::paper(0.5, 1.3);
+    p.numerics.discard = 5;
+    p.numerics.keep = 10;
+    let (tr, result) = trajectory(&p, 1);
+    let spectrum = power_spectrum(&tr.x, p.numerics.steps_per_period, SPECTRUM_MAX_ORDER);
+    let mut figure = PointFigure {
+        title: "point".into(),
+        trajectory: &tr,
+        poincare: &result.poincare,
+        spectrum: &spectrum,
+        max_order: SPECTRUM_MAX_ORDER,
+        panels: Panel::ALL.to_vec(),
+        size: (800, 800),
+    };
+    let (w, h, px) = decode(&render(&mut figure, Format::Png).unwrap());
+    assert_eq!((w, h), (800, 800));
+    assert!(coloured(&px) > 1000);
+    let t = texts(&render(&mut figure, Format::Svg).unwrap());
+    for name in ["X", "Y", "X'", "log10 power"] {
+        assert!(t.iter().any(|s| s == name), "{name} not in {t:?}");
+    }
+}
