@@ -11,7 +11,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use rotorsweep_kernel::RegimeKind;
 
-use crate::style::{draw_legend, range_of, regime_class, Extent, RegimeClass, CLASSES};
+use crate::style::{
+    draw_legend, large_chart, range_of, regime_class, Extent, RegimeClass, CLASSES,
+};
 use crate::{pass, DrawResult, Figure, Format, PointSource, Results, Sample};
 
 /// Below this many samples in a panel, samples are dots of radius 2; from it on, pixels.
@@ -237,20 +239,13 @@ where
     };
     let (x0, x1) = range_of(xs.iter());
     let (y0, y1) = scan.range();
-    let mut chart = ChartBuilder::on(area)
-        .caption(spec.caption, ("sans-serif", 20))
-        .margin(8)
-        .x_label_area_size(40)
-        .y_label_area_size(64)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc(spec.xlabel)
-        .y_desc(spec.var.label())
-        .light_line_style(WHITE)
-        .label_style(("sans-serif", 15))
-        .axis_desc_style(("sans-serif", 17))
-        .draw()?;
+    let mut chart = large_chart(
+        area,
+        spec.caption,
+        x0..x1,
+        y0..y1,
+        (spec.xlabel, spec.var.label()),
+    )?;
     let big = scan.samples < DOT_SAMPLES;
     let inside = |y: f64| y >= y0 && y <= y1;
     let mut grid = (!big && spec.format == Format::Svg).then(|| {

@@ -6,7 +6,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::style::{draw_legend, regime_class, Extent, CLASSES};
+use crate::style::{draw_legend, large_chart, regime_class, Extent, CLASSES};
 use crate::{pass, DrawResult, Figure, Format, PointSource};
 
 /// A regime map (and LLE heat map) of a two-axis sweep.
@@ -86,20 +86,13 @@ impl<S: PointSource> RegimeMap<'_, S> {
     {
         let (x0, x1) = extent(xcells);
         let (y0, y1) = extent(ycells);
-        let mut chart = ChartBuilder::on(area)
-            .caption(caption, ("sans-serif", 20))
-            .margin(8)
-            .x_label_area_size(40)
-            .y_label_area_size(64)
-            .build_cartesian_2d(x0..x1, y0..y1)?;
-        chart
-            .configure_mesh()
-            .x_desc(self.x.0.as_str())
-            .y_desc(self.y.0.as_str())
-            .light_line_style(WHITE)
-            .label_style(("sans-serif", 15))
-            .axis_desc_style(("sans-serif", 17))
-            .draw()?;
+        let mut chart = large_chart(
+            area,
+            caption,
+            x0..x1,
+            y0..y1,
+            (self.x.0.as_str(), self.y.0.as_str()),
+        )?;
         let ny = ycells.len().max(1);
         let mut failure: Option<Box<dyn std::error::Error>> = None;
         pass(&mut self.source, &mut |s| {

@@ -30,7 +30,8 @@
 //! - `paper`: the paper's figures, and the regimes and LLE values it states, as data.
 //! - `run`: the presets' points (paper resolution or quick), computed in parallel.
 //! - `regimes`: a sweep as runs of equal regime, and our points against a statement.
-//! - `studies`: f, damping scale, operator, time step; each with its conclusions.
+//! - `studies`: one module each for f, the damping scale, the operator and the time step, owning
+//!   its computation, figure, point count, conclusions and report section.
 //! - `figures`: the PNG figures, drawn by `rotorsweep-plot`.
 //! - `report`: the REPRODUCTION.md writer; `markdown`: its tables and number formats.
 //! - `server`: the presets computed as jobs on a rotorsweep server (`--server`).

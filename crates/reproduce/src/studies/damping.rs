@@ -144,35 +144,15 @@ impl DampingStudy {
             d.paper.params.len(),
             rotorsweep_kernel::Physical::PAPER.omega_n()
         );
-        let row = |name: &str, s: &Sweep, e: &Evaluation| {
-            vec![
-                name.to_owned(),
-                format!("{:.3}", e.score.mean_share),
-                format!("{} of {}", e.score.majority, e.score.statements),
-                format!("{} of {}", s.diverged(), s.params.len()),
-                format!("{:.3}", mean_max_r(&s.results)),
-                describe_counts(&s.kinds(), 3),
-            ]
-        };
         let rows = vec![
-            row("paper (2 zeta / s)", &d.paper, &d.paper_eval),
-            row(
-                "dimensional (2 zeta s^(alpha-2) omega_n^(alpha-1))",
+            score_row("paper (2 zeta / s)".into(), &d.paper, &d.paper_eval),
+            score_row(
+                "dimensional (2 zeta s^(alpha-2) omega_n^(alpha-1))".into(),
                 &d.dimensional,
                 &d.dimensional_eval,
             ),
         ];
-        o.push_str(&table(
-            &[
-                "damping scale",
-                "score",
-                "statements agreeing",
-                "diverged",
-                "mean max R",
-                "our regimes",
-            ],
-            &rows,
-        ));
+        o.push_str(&table(&score_header("damping scale"), &rows));
         o.push('\n');
         let _ = writeln!(o, "![fig. 1 by damping scale](figures/study-damping.png)\n");
         conclusions(o, &d.conclusions());

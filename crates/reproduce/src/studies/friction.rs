@@ -195,28 +195,9 @@ impl FStudy {
         let rows: Vec<Vec<String>> = f
             .rows
             .iter()
-            .map(|r| {
-                vec![
-                    fmt_f(r.f),
-                    format!("{:.3}", r.eval.score.mean_share),
-                    format!("{} of {}", r.eval.score.majority, r.eval.score.statements),
-                    format!("{} of {}", r.sweep.diverged(), r.sweep.params.len()),
-                    format!("{:.3}", mean_max_r(&r.sweep.results)),
-                    describe_counts(&r.sweep.kinds(), 3),
-                ]
-            })
+            .map(|r| score_row(fmt_f(r.f), &r.sweep, &r.eval))
             .collect();
-        o.push_str(&table(
-            &[
-                "f",
-                "score",
-                "statements agreeing",
-                "diverged",
-                "mean max R",
-                "our regimes",
-            ],
-            &rows,
-        ));
+        o.push_str(&table(&score_header("f"), &rows));
         o.push('\n');
         let _ = writeln!(o, "Agreeing share of each statement, by f:\n");
         if let Some(first) = f.rows.first() {

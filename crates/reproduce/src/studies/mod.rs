@@ -219,6 +219,31 @@ fn varied(base: &Sweep, change: impl Fn(&mut PointParams)) -> Vec<PointParams> {
         .collect()
 }
 
+/// The header of a table of sweep variants scored against the paper ([`score_row`]).
+fn score_header(variant: &str) -> [&str; 6] {
+    [
+        variant,
+        "score",
+        "statements agreeing",
+        "diverged",
+        "mean max R",
+        "our regimes",
+    ]
+}
+
+/// A variant's row: its score against the paper's statements, diverged points, mean max R and
+/// its regimes.
+fn score_row(variant: String, s: &Sweep, e: &Evaluation) -> Vec<String> {
+    vec![
+        variant,
+        format!("{:.3}", e.score.mean_share),
+        format!("{} of {}", e.score.majority, e.score.statements),
+        format!("{} of {}", s.diverged(), s.params.len()),
+        format!("{:.3}", mean_max_r(&s.results)),
+        describe_counts(&s.kinds(), 3),
+    ]
+}
+
 /// Fig. 1's points on `grid` under `settings`, not yet computed: a study's base.
 fn empty_sweep(settings: Settings, grid: Grid) -> Result<Sweep, ReproduceError> {
     let (param, params) = sweep_points("fig1", settings, grid)?;
