@@ -42,13 +42,89 @@ paths:
           description: An API token; the page stores it in localStorage and uses it as Bearer.
           schema:
             type: string
+      x-access: public
       responses:
         '200':
-          description: The page.
-          content:
-            text/html:
+          $ref: '#/components/responses/DashboardPage'
+        '304':
+          description: The client's copy (If-None-Match) is current.
+
+  /jobs/{id}:
+    get:
+      operationId: dashboardJob
+      summary: The dashboard's job page (the same HTML as `/`; its script draws the job)
+      x-access: public
+      security: []
+      parameters:
+        - name: id
+          in: path
+          required: true
+          description: A job id; the page itself is served for any, and shows the API's 404.
+          schema:
+            type: string
+      responses:
+        '200':
+          $ref: '#/components/responses/DashboardPage'
+        '304':
+          description: The client's copy (If-None-Match) is current.
+
+  /jobs/{id}/points/{index}:
+    get:
+      operationId: dashboardPoint
+      summary: The dashboard's point inspector (the same HTML as `/`)
+      x-access: public
+      security: []
+      parameters:
+        - name: id
+          in: path
+          required: true
+          schema:
+            type: string
+        - name: index
+          in: path
+          required: true
+          schema:
+            type: string
+      responses:
+        '200':
+          $ref: '#/components/responses/DashboardPage'
+        '304':
+          description: The client's copy (If-None-Match) is current.
+
+  /assets/{file}:
+    get:
+      operationId: dashboardAsset
+      summary: A file of the dashboard (ES module or style sheet), compiled into the binary
+      description: |
+        Served with `Cache-Control: no-cache` and a strong `ETag` of its bytes: a browser
+        revalidates and gets a 304 until the server is upgraded.
+      x-access: public
+      security: []
+      parameters:
+        - name: file
+          in: path
+          required: true
+          description: app.js, api.js, list.js, job.js, diagram.js, map.js, inspector.js, plot.js, regimes.js, style.css.
+          schema:
+            type: string
+      responses:
+        '200':
+          description: The file.
+          headers:
+            ETag:
               schema:
                 type: string
+          content:
+            text/javascript:
+              schema:
+                type: string
+            text/css:
+              schema:
+                type: string
+        '304':
+          description: The client's copy (If-None-Match) is current.
+        '404':
+          $ref: '#/components/responses/NotFound'
 
   /healthz:
     get:
@@ -87,6 +163,23 @@ paths:
             text/plain:
               schema:
                 type: string
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/me:
+    get:
+      operationId: me
+      summary: The caller (the token's user), so that a client can show only what it may do
+      x-access: member
+      responses:
+        '200':
+          description: The caller.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Me'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '500':
           $ref: '#/components/responses/InternalError'
 
@@ -368,6 +461,138 @@ paths:
             text/csv:
               schema:
                 type: string
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/jobs/{id}/points.json:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      operationId: exportPointsJson
+      summary: Every finished point as a point object, in index order, streamed
+      description: |
+        `{"points": [point, ...]}`, the form `rotorsweep sweep --out x.json` writes. Streamed
+        from the database page by page (flat server memory); floats in their shortest
+        round-trip form, so parsing with a correct parser gives the stored numbers bitwise.
+      x-access: read
+      responses:
+        '200':
+          description: The points.
+          headers:
+            Content-Disposition:
+              schema:
+                type: string
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [points]
+                properties:
+                  points:
+                    type: array
+                    items:
+                      $ref: '#/components/schemas/Point'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/jobs/{id}/samples.csv:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      operationId: exportSamplesCsv
+      summary: The long ("tidy") table, one row per Poincare sample, in index order, streamed
+      description: |
+        Header `index,s,alpha,beta,zeta,f,regime,sample,x,xdot,y,ydot`, then one line per
+        Poincare sample of every finished point (`sample` counts the kept periods from 0; a
+        diverged point has the rows recorded before it diverged; a failed point has none).
+        The layout pandas or R want for plotting a diagram:
+        `pd.read_csv(url).plot.scatter("s", "x")`. Streamed with flat server memory; floats in
+        their shortest round-trip form.
+      x-access: read
+      responses:
+        '200':
+          description: The table.
+          headers:
+            Content-Disposition:
+              schema:
+                type: string
+          content:
+            text/csv:
+              schema:
+                type: string
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/jobs/{id}/results.bin:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      operationId: resultsSince
+      summary: Results in completion order after a cursor, compact binary (for live diagrams)
+      description: |
+        Every point gets a completion number (1, 2, ... within its job) when its result is
+        stored; the job object's `result_seq` is the latest. This answers the results with a
+        number above `after`, in that order, at most `limit`, so that a client drawing a job
+        while it runs fetches only what is new: ask with `after=0`, then with the `cursor` of
+        each answer. Failed points have no result and are not listed (see `/points`).
+
+        Little-endian layout: a 24-byte header (`"RSR1"`; u32 n; u32 more (1: ask again);
+        u32 axes; f64 cursor), then n records: u32 index, u32 rows m, u8 status (0 ok,
+        1 diverged), u8 regime (0 periodic, 1 quasi-periodic, 2 chaotic, 3 diverged),
+        u16 period, f32 LLE (NaN if not computed), f64 first axis value, f64 second axis value
+        (NaN for one axis), f32 max R, u32 diverged period (0: none), then m f32 Poincare X and
+        m f32 Poincare Y (rounded to single precision; the exact values are in the point
+        objects). Every record is a multiple of 4 bytes long. In numpy:
+        `np.frombuffer(body, "<f4", m, offset + 40)`.
+      x-access: read
+      parameters:
+        - name: after
+          in: query
+          required: false
+          description: Completion number to start after (0, the default, is the beginning).
+          schema:
+            type: integer
+            minimum: 0
+            maximum: 9007199254740992
+        - name: limit
+          in: query
+          required: false
+          description: At most this many points (default 2000).
+          schema:
+            type: integer
+            minimum: 1
+            maximum: 20000
+        - name: samples
+          in: query
+          required: false
+          description: 0 to leave the samples out (m = 0; for regime and LLE maps), 1 (default) to send them.
+          schema:
+            type: integer
+            minimum: 0
+            maximum: 1
+      responses:
+        '200':
+          description: The page.
+          content:
+            application/octet-stream:
+              schema:
+                type: string
+                format: binary
+        '400':
+          $ref: '#/components/responses/BadRequest'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '404':
@@ -678,6 +903,14 @@ components:
         default: 1
 
   responses:
+    DashboardPage:
+      description: |
+        The dashboard's one HTML page (every view's address answers it; the script draws the
+        view). `Cache-Control: no-cache` with an `ETag`.
+      content:
+        text/html:
+          schema:
+            type: string
     JobChanged:
       description: The job after the change.
       content:
@@ -880,7 +1113,7 @@ components:
     Job:
       type: object
       additionalProperties: false
-      required: [id, name, owner, state, progress, created_at, updated_at, spec]
+      required: [id, name, owner, state, progress, created_at, updated_at, result_seq, spec]
       properties:
         id:
           type: string
@@ -900,9 +1133,26 @@ components:
         updated_at:
           type: string
           description: RFC 3339, UTC; the last change of state or progress.
+        result_seq:
+          type: integer
+          description: |
+            The completion number of the job's latest stored result (0: none yet); a
+            `results.bin` cursor equal to it has every result.
         spec:
           type: object
           description: The job's spec in canonical form (preset, if any, resolved).
+
+    Me:
+      type: object
+      additionalProperties: false
+      required: [name, admin]
+      properties:
+        name:
+          type: string
+          description: The user's name (a job's `owner` is one).
+        admin:
+          type: boolean
+          description: Whether the user may change every job (else only their own).
 
     JobPage:
       type: object

@@ -419,3 +419,38 @@ pub fn csv_row(index: usize, p: &PointParams, r: Option<&PointResult>) -> String
     }
     cells.join(",")
 }
+
+/// The header line (no newline) of the long ("tidy") table: one row per Poincare sample, the
+/// layout that plotting a bifurcation diagram with pandas or R wants. `sample` counts the
+/// point's kept periods from 0.
+pub fn tidy_header() -> &'static str {
+    "index,s,alpha,beta,zeta,f,regime,sample,x,xdot,y,ydot"
+}
+
+/// Appends the long-table lines of one point (each ending in a newline), one per Poincare
+/// sample; floats written so that they round-trip.
+pub fn tidy_rows(out: &mut String, index: usize, p: &PointParams, r: &PointResult) {
+    use std::fmt::Write;
+    let m = &p.model;
+    let head = format!(
+        "{index},{},{},{},{},{},{}",
+        cell(Some(m.s)),
+        cell(Some(m.alpha)),
+        cell(Some(m.beta)),
+        cell(Some(m.zeta)),
+        cell(Some(m.f)),
+        r.regime.kind.label()
+    );
+    let q = &r.poincare;
+    for k in 0..q.len() {
+        // Writing to a String cannot fail.
+        let _ = writeln!(
+            out,
+            "{head},{k},{},{},{},{}",
+            cell(Some(q.x[k])),
+            cell(Some(q.xdot[k])),
+            cell(Some(q.y[k])),
+            cell(Some(q.ydot[k]))
+        );
+    }
+}

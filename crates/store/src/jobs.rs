@@ -23,7 +23,7 @@ pub(crate) const STATE_SQL: &str = "(CASE WHEN j.flag IS NOT NULL THEN j.flag \
 fn job_select() -> String {
     format!(
         "SELECT j.id, j.name, u.name AS owner, j.owner_id, {STATE_SQL} AS state, j.total, j.done, \
-         j.failed, j.running, j.queued, j.created_at, j.updated_at \
+         j.failed, j.running, j.queued, j.created_at, j.updated_at, j.result_seq \
          FROM jobs j JOIN users u ON u.id = j.owner_id"
     )
 }
@@ -51,6 +51,7 @@ fn job_from_row(row: &SqliteRow) -> Result<JobInfo, StoreError> {
         },
         created_at: row.try_get("created_at")?,
         updated_at: row.try_get("updated_at")?,
+        result_seq: count(row, "result_seq")?,
     })
 }
 
@@ -377,6 +378,35 @@ impl Store {
             (true, None) => Some(offset),
         };
         Ok((points, next))
+    }
+
+    /// Points with a result stored after completion number `after` (0: from the first), in
+    /// completion order, at most `limit`, each with its completion number; and whether more
+    /// follow. Failed points have no completion number and are not listed.
+    pub async fn results_since(
+        &self,
+        job_id: i64,
+        after: u64,
+        limit: u64,
+    ) -> Result<(Vec<(u64, StoredPoint)>, bool), StoreError> {
+        let mut conn = self.read_pool().acquire().await?;
+        job_exists(&mut conn, job_id).await?;
+        let rows = sqlx::query(&format!(
+            "SELECT result_seq, {POINT_COLUMNS} FROM points \
+             WHERE job_id = ? AND result_seq > ? ORDER BY result_seq LIMIT ?"
+        ))
+        .bind(job_id)
+        .bind(to_i64(after))
+        .bind(to_i64(limit.saturating_add(1)))
+        .fetch_all(&mut *conn)
+        .await?;
+        let more = rows.len() as u64 > limit;
+        let points = rows
+            .iter()
+            .take(limit as usize)
+            .map(|row| Ok((count(row, "result_seq")?, point_from_row(row)?)))
+            .collect::<Result<Vec<_>, StoreError>>()?;
+        Ok((points, more))
     }
 
     /// One point, if it has finished (NotFound if the job does not exist).

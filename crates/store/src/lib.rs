@@ -10,7 +10,8 @@
 //!   counters in the job row, never from counting points); [`Store::change_job`] applies a
 //!   [`JobAction`]; [`Store::retry_failed`], [`Store::delete_job`].
 //! - Results: [`Store::points`] pages through finished points ([`StoredPoint`]),
-//!   [`Store::stream_points`] streams them all with flat memory.
+//!   [`Store::stream_points`] streams them all with flat memory, [`Store::results_since`] reads
+//!   them in completion order from a cursor (what a live diagram fetches).
 //! - The queue: [`Store::lease`] hands out a [`Lease`] (a batch of points of one job, chosen
 //!   round robin between users, fenced by a new token), [`Store::complete`] stores
 //!   [`PointOutcome`]s if the lease still holds, [`Store::renew`], [`Store::release`],
@@ -164,6 +165,9 @@ pub struct JobInfo {
     pub created_at: String,
     /// RFC 3339 UTC time of the last change of state or progress.
     pub updated_at: String,
+    /// The completion number of the job's latest stored result (0: none yet); see
+    /// [`Store::results_since`].
+    pub result_seq: u64,
 }
 
 /// Changes of a job's state that its owner (or an admin) may ask for.

@@ -246,6 +246,14 @@ impl Store {
         let mut tx = self.begin_write().await?;
         let mut d = Delta::default();
         let mut stored = 0usize;
+        // Each stored result takes the next value of the job's completion counter (0004), in
+        // this transaction, so that the order of seqs is the order results became readable.
+        let mut seq: i64 = sqlx::query_scalar("SELECT result_seq FROM jobs WHERE id = ?")
+            .bind(lease.job_id)
+            .fetch_optional(&mut *tx)
+            .await?
+            .unwrap_or(0);
+        let first_seq = seq;
         for (index, outcome) in outcomes {
             let Some(idx) = index_i64(*index) else {
                 continue;
@@ -259,7 +267,7 @@ impl Store {
                            diverged_period = ?, regime_kind = ?, regime_period = ?, \
                            best_period = ?, best_residual = ?, stretching = ?, regime_lle = ?, \
                            lle = ?, max_r = ?, rub_fraction = ?, compute_ns = ?, \
-                           poincare_rows = ?, poincare = ? \
+                           poincare_rows = ?, poincare = ?, result_seq = ? \
                          WHERE job_id = ? AND idx = ? AND state = 'running' AND lease_token = ?",
                     )
                     .bind(c.status)
@@ -276,6 +284,7 @@ impl Store {
                     .bind(c.compute_ns)
                     .bind(c.poincare_rows)
                     .bind(c.poincare)
+                    .bind(seq + 1)
                     .bind(lease.job_id)
                     .bind(idx)
                     .bind(lease.token)
@@ -284,6 +293,7 @@ impl Store {
                     .rows_affected();
                     if n > 0 {
                         stored += 1;
+                        seq += 1;
                         d.running -= 1;
                         d.done += 1;
                     }
@@ -316,6 +326,13 @@ impl Store {
             }
         }
         bump(&mut tx, lease.job_id, d).await?;
+        if seq != first_seq {
+            sqlx::query("UPDATE jobs SET result_seq = ? WHERE id = ?")
+                .bind(seq)
+                .bind(lease.job_id)
+                .execute(&mut *tx)
+                .await?;
+        }
         tx.commit().await?;
         Ok(stored)
     }

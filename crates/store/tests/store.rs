@@ -110,6 +110,21 @@ async fn counters_agree(store: &Store, job: i64) {
     assert_eq!(kept, counted);
 }
 
+/// The version numbers of the files in migrations/, ascending: every one must be applied.
+fn migration_files() -> Vec<i64> {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../migrations");
+    let mut v: Vec<i64> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| {
+            let name = e.unwrap().file_name().into_string().unwrap();
+            let (num, rest) = name.split_once('_')?;
+            rest.ends_with(".sql").then(|| num.parse().unwrap())
+        })
+        .collect();
+    v.sort();
+    v
+}
+
 #[tokio::test]
 async fn open_is_idempotent_and_creates_directories() {
     let dir = tempfile::tempdir().unwrap();
@@ -118,13 +133,13 @@ async fn open_is_idempotent_and_creates_directories() {
     assert!(path.exists());
     let (alice, _) = store.add_user("alice", true).await.unwrap();
     store.migrate().await.unwrap();
-    assert_eq!(store.applied_migrations().await.unwrap(), vec![1]);
+    assert_eq!(store.applied_migrations().await.unwrap(), migration_files());
     store.close().await;
     drop(store);
 
     let store = Store::open(&path).await.unwrap();
     store.migrate().await.unwrap();
-    assert_eq!(store.applied_migrations().await.unwrap(), vec![1]);
+    assert_eq!(store.applied_migrations().await.unwrap(), migration_files());
     assert_eq!(store.user_by_name("alice").await.unwrap(), Some(alice));
     assert!(store.integrity_check().await.unwrap());
     // Two stores on one file (the CLI next to a running server) both work.

@@ -1,28 +1,106 @@
-//! GET /: a minimal dashboard page (static HTML and JS compiled into the binary). It lists the
-//! jobs with progress bars, polling /api/v1/jobs. Opening `/?token=TOKEN` stores the token in
-//! the browser's localStorage and sends it as `Authorization: Bearer`; the page itself needs no
-//! token, every API call it makes does.
+//! The dashboard: one HTML page and its ES modules and style sheet, compiled into the binary
+//! (crates/server/assets/), so that the service works offline and ships as one file.
+//!
+//! Every page path (`/`, `/jobs/{id}`, `/jobs/{id}/points/{index}`) answers the same HTML; the
+//! page's script reads the path and draws that view, and moves between views with the History
+//! API, so that each view can be linked to, reloaded and left with the back button. The page
+//! needs no token; every /api/v1 call it makes sends the one it holds (`/?token=TOKEN` stores
+//! it in localStorage and removes it from the address bar).
+//!
+//! Caching: the assets change only with the binary, but their URLs do not carry a version (ES
+//! modules import each other by plain relative names), so they are served with `no-cache` and
+//! a strong ETag of their bytes: a browser revalidates and gets a body-less 304 until the
+//! server is upgraded.
 
-use axum::http::{header, Method};
-use axum::response::IntoResponse;
+use std::sync::OnceLock;
+
+use axum::extract::Path;
+use axum::http::{header, HeaderMap, HeaderValue, Method, StatusCode};
+use axum::response::{IntoResponse, Response};
 
 use super::Route;
+use crate::error::ApiError;
 
-/// The page (assets/dashboard.html).
-const PAGE: &str = include_str!("../../assets/dashboard.html");
+/// The page every view is drawn in.
+const PAGE: &str = include_str!("../../assets/index.html");
+
+/// The files under /assets/: name, Content-Type, bytes.
+const ASSETS: &[(&str, &str, &str)] = &[
+    ("app.js", JS, include_str!("../../assets/app.js")),
+    ("api.js", JS, include_str!("../../assets/api.js")),
+    ("list.js", JS, include_str!("../../assets/list.js")),
+    ("job.js", JS, include_str!("../../assets/job.js")),
+    ("diagram.js", JS, include_str!("../../assets/diagram.js")),
+    ("map.js", JS, include_str!("../../assets/map.js")),
+    ("inspector.js", JS, include_str!("../../assets/inspector.js")),
+    ("plot.js", JS, include_str!("../../assets/plot.js")),
+    ("regimes.js", JS, include_str!("../../assets/regimes.js")),
+    ("style.css", "text/css; charset=utf-8", include_str!("../../assets/style.css")),
+];
+
+const JS: &str = "text/javascript; charset=utf-8";
 
 pub(super) fn routes() -> Vec<Route> {
-    vec![Route::new(Method::GET, "/", page)]
+    vec![
+        Route::new(Method::GET, "/", page),
+        Route::new(Method::GET, "/jobs/{id}", page),
+        Route::new(Method::GET, "/jobs/{id}/points/{index}", page),
+        Route::new(Method::GET, "/assets/{file}", asset),
+    ]
 }
 
-/// GET /.
-async fn page() -> impl IntoResponse {
-    (
-        [
-            (header::CONTENT_TYPE, "text/html; charset=utf-8"),
-            // The page holds no data; the API answers are never cached either way.
-            (header::CACHE_CONTROL, "no-cache"),
-        ],
-        PAGE,
-    )
+/// FNV-1a, 64 bits: an ETag needs to change when the bytes do, not to resist forgery.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// The ETags of [`PAGE`] (index 0) and of [`ASSETS`] (index 1 + k), computed once.
+fn etags() -> &'static [String] {
+    static TAGS: OnceLock<Vec<String>> = OnceLock::new();
+    TAGS.get_or_init(|| {
+        std::iter::once(PAGE)
+            .chain(ASSETS.iter().map(|a| a.2))
+            .map(|body| format!("\"{:016x}\"", fnv1a(body.as_bytes())))
+            .collect()
+    })
+}
+
+/// `body` with its type and ETag, or a 304 if the client holds it already.
+fn cached(headers: &HeaderMap, content_type: &'static str, etag: &str, body: &'static str) -> Response {
+    let tag = HeaderValue::from_str(etag).unwrap_or_else(|_| HeaderValue::from_static("\"\""));
+    let fresh = headers
+        .get(header::IF_NONE_MATCH)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|v| v.split(',').any(|t| t.trim() == etag));
+    let common = [
+        (header::CACHE_CONTROL, HeaderValue::from_static("no-cache")),
+        (header::ETAG, tag),
+    ];
+    if fresh {
+        (StatusCode::NOT_MODIFIED, common).into_response()
+    } else {
+        (
+            common,
+            [(header::CONTENT_TYPE, HeaderValue::from_static(content_type))],
+            body,
+        )
+            .into_response()
+    }
+}
+
+/// GET /, /jobs/{id}, /jobs/{id}/points/{index}: the page (the script draws the view).
+async fn page(headers: HeaderMap) -> Response {
+    cached(&headers, "text/html; charset=utf-8", &etags()[0], PAGE)
+}
+
+/// GET /assets/{file}.
+async fn asset(headers: HeaderMap, Path(file): Path<String>) -> Result<Response, ApiError> {
+    let (k, (_, content_type, body)) = ASSETS
+        .iter()
+        .enumerate()
+        .find(|(_, a)| a.0 == file)
+        .ok_or_else(|| ApiError::NotFound(format!("no asset {file:?}")))?;
+    Ok(cached(&headers, content_type, &etags()[k + 1], body))
 }

@@ -51,6 +51,9 @@ pub(crate) fn job_json(job: &JobInfo, spec: &JobSpec) -> Value {
         },
         "created_at": job.created_at,
         "updated_at": job.updated_at,
+        // The completion number of the latest result: a client holding a results.bin cursor
+        // equal to it has everything.
+        "result_seq": job.result_seq,
         "spec": serde_json::to_value(spec).unwrap_or(Value::Null),
     })
 }

@@ -13,7 +13,9 @@ mod detail;
 mod health;
 mod jobs;
 mod leases;
+mod me;
 mod points;
+mod results;
 
 /// One route: a method, an axum path (the same `{param}` syntax as OpenAPI), and its handler.
 pub(crate) struct Route {
@@ -58,7 +60,9 @@ pub(crate) fn routes() -> Vec<Route> {
     all.extend(health::routes());
     all.extend(dashboard::routes());
     all.extend(jobs::routes());
+    all.extend(me::routes());
     all.extend(points::routes());
+    all.extend(results::routes());
     all.extend(detail::routes());
     all.extend(leases::routes());
     all

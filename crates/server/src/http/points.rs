@@ -1,4 +1,5 @@
-//! Finished points of a job: pages of point objects, one stored point, and the CSV export
+//! Finished points of a job: pages of point objects, one stored point, and the downloads (the
+//! points table as CSV, the point objects as JSON, the long table of Poincare samples as CSV)
 //! streamed from the database page by page.
 
 use std::sync::Arc;
@@ -8,7 +9,9 @@ use axum::extract::State;
 use axum::http::{header, Method};
 use axum::response::{IntoResponse, Response};
 use futures_util::stream;
-use rotorsweep_spec::output::{csv_header, csv_row, failed_point_json, point_json};
+use rotorsweep_spec::output::{
+    csv_header, csv_row, failed_point_json, point_json, tidy_header, tidy_rows,
+};
 use rotorsweep_spec::JobSpec;
 use rotorsweep_store::{StoredOutcome, StoredPoint};
 use serde_json::{json, Value};
@@ -20,7 +23,7 @@ use crate::error::ApiError;
 use crate::extract::{JobId, JobPoint, Params};
 use crate::state::AppState;
 
-/// Points read from the database per CSV chunk: large enough that a chunk is one indexed range
+/// Points read from the database per download chunk: large enough that a chunk is one indexed range
 /// read, small enough that memory stays flat (a page of paper-sized points is a few MB).
 const CSV_PAGE: u64 = 500;
 
@@ -28,6 +31,8 @@ pub(super) fn routes() -> Vec<Route> {
     vec![
         Route::new(Method::GET, "/api/v1/jobs/{id}/points", page),
         Route::new(Method::GET, "/api/v1/jobs/{id}/points.csv", csv),
+        Route::new(Method::GET, "/api/v1/jobs/{id}/points.json", json_download),
+        Route::new(Method::GET, "/api/v1/jobs/{id}/samples.csv", tidy),
         Route::new(Method::GET, "/api/v1/jobs/{id}/points/{index}", one),
     ]
 }
@@ -92,42 +97,90 @@ async fn one(
     }
 }
 
-/// Where the CSV stream is.
+/// Where a download stream is.
 enum Cursor {
-    /// Before the header line.
-    Header,
-    /// Next: the finished points from this index on.
-    Page(u64),
-    /// After the last row.
+    /// Before the head (the CSV header line, the JSON opening).
+    Head,
+    /// Next: the finished points from this index on; `first` while no page has been written.
+    Page { offset: u64, first: bool },
+    /// Before the tail (the JSON closing).
+    Tail,
+    /// After the last byte.
     End,
 }
 
-/// GET /api/v1/jobs/{id}/points.csv: every finished point as one CSV row, in index order,
-/// read from the database one page at a time while the client downloads, so that the
-/// server's memory does not grow with the job.
-async fn csv(
-    _caller: Caller,
-    State(state): State<AppState>,
-    JobId(id): JobId,
-) -> Result<Response, ApiError> {
+/// A download's format: its head, one page of points, its tail.
+#[derive(Clone, Copy)]
+pub(crate) struct Format {
+    /// The Content-Type.
+    content_type: &'static str,
+    /// The file name's extension.
+    extension: &'static str,
+    /// The bytes before the first point.
+    head: fn() -> String,
+    /// The bytes of a page of points (`first`: the first page of the download).
+    page: fn(&JobSpec, &[StoredPoint], bool) -> Bytes,
+    /// The bytes after the last point.
+    tail: &'static str,
+}
+
+/// The points table: one row per point, the Poincare samples packed into one cell each.
+const CSV: Format = Format {
+    content_type: "text/csv; charset=utf-8",
+    extension: "csv",
+    head: || format!("{}\n", csv_header()),
+    page: |spec, points, _| csv_chunk(spec, points),
+    tail: "",
+};
+
+/// `{"points": [point object, ...]}`, the form of `rotorsweep sweep --out x.json`.
+const JSON: Format = Format {
+    content_type: "application/json",
+    extension: "json",
+    head: || "{\"points\":[".to_owned(),
+    page: json_chunk,
+    tail: "]}\n",
+};
+
+/// The long ("tidy") table: one row per Poincare sample.
+const TIDY: Format = Format {
+    content_type: "text/csv; charset=utf-8",
+    extension: "samples.csv",
+    head: || format!("{}\n", tidy_header()),
+    page: |spec, points, _| tidy_chunk(spec, points),
+    tail: "",
+};
+
+/// Every finished point of job `id` in `format`, in index order, read from the database one
+/// page at a time while the client downloads, so that the server's memory does not grow with
+/// the job.
+async fn download(state: AppState, id: i64, format: Format) -> Result<Response, ApiError> {
     let spec = state.store().job_spec(id).await?;
     let store = state.store().clone();
-    let rows = stream::unfold(Cursor::Header, move |cursor| {
+    let chunks = stream::unfold(Cursor::Head, move |cursor| {
         let store = store.clone();
         let spec = Arc::clone(&spec);
         async move {
             match cursor {
-                Cursor::Header => {
-                    let line = format!("{}\n", csv_header());
-                    Some((Ok(Bytes::from(line)), Cursor::Page(0)))
-                }
-                Cursor::Page(offset) => match store.points(id, offset, CSV_PAGE).await {
+                Cursor::Head => Some((
+                    Ok(Bytes::from((format.head)())),
+                    Cursor::Page {
+                        offset: 0,
+                        first: true,
+                    },
+                )),
+                Cursor::Page { offset, first } => match store.points(id, offset, CSV_PAGE).await {
                     Ok((points, next)) => {
-                        let chunk = tokio::task::spawn_blocking(move || csv_chunk(&spec, &points))
-                            .await
-                            .map_err(std::io::Error::other);
+                        let chunk =
+                            tokio::task::spawn_blocking(move || (format.page)(&spec, &points, first))
+                                .await
+                                .map_err(std::io::Error::other);
                         let cursor = match (&chunk, next) {
-                            (Ok(_), Some(next)) => Cursor::Page(next),
+                            (Ok(_), Some(next)) => Cursor::Page {
+                                offset: next,
+                                first: false,
+                            },
+                            (Ok(_), None) => Cursor::Tail,
                             _ => Cursor::End,
                         };
                         Some((chunk, cursor))
@@ -135,23 +188,51 @@ async fn csv(
                     Err(e) => {
                         // The status line is long gone: all that is left is to cut the
                         // download short, so that the client sees an incomplete body.
-                        tracing::error!(job = id, error = %e, "CSV export failed");
+                        tracing::error!(job = id, error = %e, "download failed");
                         Some((Err(std::io::Error::other(e)), Cursor::End))
                     }
                 },
+                Cursor::Tail => Some((Ok(Bytes::from_static(format.tail.as_bytes())), Cursor::End)),
                 Cursor::End => None,
             }
         }
     });
-    let filename = format!("attachment; filename=\"job-{id}.csv\"");
+    let filename = format!("attachment; filename=\"job-{id}.{}\"", format.extension);
     Ok((
         [
-            (header::CONTENT_TYPE, "text/csv; charset=utf-8".to_owned()),
+            (header::CONTENT_TYPE, format.content_type.to_owned()),
             (header::CONTENT_DISPOSITION, filename),
         ],
-        Body::from_stream(rows),
+        Body::from_stream(chunks),
     )
         .into_response())
+}
+
+/// GET /api/v1/jobs/{id}/points.csv: every finished point as one CSV row, in index order.
+async fn csv(
+    _caller: Caller,
+    State(state): State<AppState>,
+    JobId(id): JobId,
+) -> Result<Response, ApiError> {
+    download(state, id, CSV).await
+}
+
+/// GET /api/v1/jobs/{id}/points.json: every finished point as a point object, in index order.
+async fn json_download(
+    _caller: Caller,
+    State(state): State<AppState>,
+    JobId(id): JobId,
+) -> Result<Response, ApiError> {
+    download(state, id, JSON).await
+}
+
+/// GET /api/v1/jobs/{id}/samples.csv: one row per Poincare sample of every finished point.
+async fn tidy(
+    _caller: Caller,
+    State(state): State<AppState>,
+    JobId(id): JobId,
+) -> Result<Response, ApiError> {
+    download(state, id, TIDY).await
 }
 
 /// The CSV lines of a page of points.
@@ -166,6 +247,31 @@ fn csv_chunk(spec: &JobSpec, points: &[StoredPoint]) -> Bytes {
         };
         out.push_str(&csv_row(index, &params, result));
         out.push('\n');
+    }
+    Bytes::from(out)
+}
+
+/// The point objects of a page, comma-separated (and after a comma unless `first`).
+fn json_chunk(spec: &JobSpec, points: &[StoredPoint], first: bool) -> Bytes {
+    let mut out = Vec::new();
+    for (k, point) in points.iter().enumerate() {
+        if k > 0 || !first {
+            out.push(b',');
+        }
+        // Writing a Value into a Vec cannot fail.
+        let _ = serde_json::to_writer(&mut out, &stored_point_json(spec, point));
+    }
+    Bytes::from(out)
+}
+
+/// The long-table lines of a page of points (a failed point has no sample, so no line).
+fn tidy_chunk(spec: &JobSpec, points: &[StoredPoint]) -> Bytes {
+    let mut out = String::new();
+    for point in points {
+        if let StoredOutcome::Result(r, _) = &point.outcome {
+            let index = point.index as usize;
+            tidy_rows(&mut out, index, &spec.point(index), r);
+        }
     }
     Bytes::from(out)
 }

@@ -1,0 +1,113 @@
+// The API client: the token the browser holds, and fetch with it. Every call goes to the same
+// /api/v1 a curl user calls; nothing here is a private route.
+
+const KEY = 'rotorsweep.token';
+
+export function token() {
+  return localStorage.getItem(KEY);
+}
+
+export function setToken(t) {
+  localStorage.setItem(KEY, t);
+}
+
+export function clearToken() {
+  localStorage.removeItem(KEY);
+}
+
+/** An API error answer: its HTTP status and the body's {error: {code, message}}. */
+export class ApiError extends Error {
+  constructor(status, code, message) {
+    super(message);
+    this.status = status;
+    this.code = code;
+  }
+}
+
+/** Listeners told when any call answers 401 (the token was revoked or is wrong). */
+const unauthorized = new Set();
+export function onUnauthorized(f) {
+  unauthorized.add(f);
+}
+
+/**
+ * Calls `path` with the token. `as`: 'json' (default), 'buffer' (ArrayBuffer), 'blob', or
+ * 'none'. Throws ApiError on a 4xx/5xx, with the server's message.
+ */
+export async function api(path, { method = 'GET', body, as = 'json', signal } = {}) {
+  const headers = {};
+  const t = token();
+  if (t) headers.Authorization = `Bearer ${t}`;
+  if (body !== undefined) headers['Content-Type'] = 'application/json';
+  const res = await fetch(path, {
+    method,
+    headers,
+    body: body === undefined ? undefined : JSON.stringify(body),
+    signal,
+  });
+  if (!res.ok) {
+    let code = 'http_' + res.status;
+    let message = `${res.status} ${res.statusText}`;
+    try {
+      const e = (await res.json()).error;
+      if (e) {
+        code = e.code;
+        message = e.message;
+      }
+    } catch {
+      // Not the error shape (a proxy's page): keep the status line.
+    }
+    const err = new ApiError(res.status, code, message);
+    if (res.status === 401) unauthorized.forEach((f) => f(err));
+    throw err;
+  }
+  if (as === 'buffer') return res.arrayBuffer();
+  if (as === 'blob') return res.blob();
+  if (as === 'none') return null;
+  return res.json();
+}
+
+/** Fetches `path` with the token and saves it as `filename` (a link cannot send the token). */
+export async function download(path, filename) {
+  const blob = await api(path, { as: 'blob' });
+  const url = URL.createObjectURL(blob);
+  const a = document.createElement('a');
+  a.href = url;
+  a.download = filename;
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 10000);
+}
+
+/** Reads one page of results.bin (the layout is in openapi.yaml). */
+export function parseResults(buffer) {
+  const dv = new DataView(buffer);
+  const magic = String.fromCharCode(dv.getUint8(0), dv.getUint8(1), dv.getUint8(2), dv.getUint8(3));
+  if (magic !== 'RSR1') throw new Error('results.bin: bad magic ' + magic);
+  const n = dv.getUint32(4, true);
+  const more = dv.getUint32(8, true) === 1;
+  const axes = dv.getUint32(12, true);
+  const cursor = dv.getFloat64(16, true);
+  const points = [];
+  let off = 24;
+  for (let k = 0; k < n; k++) {
+    const rows = dv.getUint32(off + 4, true);
+    points.push({
+      index: dv.getUint32(off, true),
+      rows,
+      status: dv.getUint8(off + 8),
+      regime: dv.getUint8(off + 9),
+      period: dv.getUint16(off + 10, true),
+      lle: dv.getFloat32(off + 12, true),
+      p1: dv.getFloat64(off + 16, true),
+      p2: dv.getFloat64(off + 24, true),
+      maxR: dv.getFloat32(off + 32, true),
+      divergedPeriod: dv.getUint32(off + 36, true),
+      x: new Float32Array(buffer, off + 40, rows),
+      y: new Float32Array(buffer, off + 40 + 4 * rows, rows),
+    });
+    off += 40 + 8 * rows;
+  }
+  return { more, axes, cursor, points };
+}

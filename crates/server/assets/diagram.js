@@ -1,0 +1,439 @@
+// The one-axis bifurcation diagram: Poincare samples of X and of Y against the swept
+// parameter, one panel each, drawn by pixel into ImageData (no DOM node or path per sample),
+// so that 250,000 points x 100 samples stay interactive.
+//
+// Data arrive in completion order (results.bin pages) and are appended to flat typed arrays;
+// while the view does not change, a new page is drawn into the existing image alone (the
+// diagram draws itself as points arrive at the cost of the new points only). A change of view
+// (zoom, pan, reset, a colour toggle, a range that grew) redraws everything.
+
+import { BACKGROUND, drawAxes, fitCanvas, fmt, padded, plotArea } from './plot.js';
+import { regimeColour, regimeKey, regimeLabel, regimeOrder, rgbaWord, REGIME } from './regimes.js';
+
+const BG_WORD = rgbaWord(BACKGROUND);
+const BLACK = rgbaWord('#000000');
+const PANELS = [
+  { key: 'x', label: 'X' },
+  { key: 'y', label: 'Y' },
+];
+
+/** Flat, growable storage of the points and their samples. */
+class Store {
+  constructor() {
+    this.n = 0;
+    this.m = 0;
+    this.param = new Float64Array(1024);
+    this.index = new Uint32Array(1024);
+    this.key = new Uint8Array(1024);
+    this.start = new Uint32Array(1024);
+    this.rows = new Uint32Array(1024);
+    this.diverged = new Uint8Array(1024);
+    this.xs = new Float32Array(65536);
+    this.ys = new Float32Array(65536);
+    this.keys = [];
+    this.keyId = new Map();
+    this.counts = [];
+    this.min = { x: Infinity, y: Infinity };
+    this.max = { x: -Infinity, y: -Infinity };
+    this.pmin = Infinity;
+    this.pmax = -Infinity;
+  }
+
+  static grow(a, need) {
+    if (need <= a.length) return a;
+    let len = a.length;
+    while (len < need) len *= 2;
+    const b = new a.constructor(len);
+    b.set(a);
+    return b;
+  }
+
+  idOf(key) {
+    let id = this.keyId.get(key);
+    if (id === undefined) {
+      id = this.keys.length;
+      this.keys.push(key);
+      this.counts.push(0);
+      this.keyId.set(key, id);
+    }
+    return id;
+  }
+
+  /** Appends parsed results.bin points; returns the range [from, to) of the new ones. */
+  add(points) {
+    const from = this.n;
+    const n = this.n + points.length;
+    for (const f of ['param', 'index', 'key', 'start', 'rows', 'diverged']) {
+      this[f] = Store.grow(this[f], n);
+    }
+    let m = this.m;
+    for (const p of points) m += p.rows;
+    this.xs = Store.grow(this.xs, m);
+    this.ys = Store.grow(this.ys, m);
+    let i = this.n;
+    for (const p of points) {
+      this.param[i] = p.p1;
+      this.index[i] = p.index;
+      const id = this.idOf(regimeKey(p.regime, p.period));
+      this.key[i] = id;
+      this.counts[id]++;
+      this.diverged[i] = p.regime === REGIME.DIVERGED ? 1 : 0;
+      this.start[i] = this.m;
+      this.rows[i] = p.rows;
+      this.xs.set(p.x, this.m);
+      this.ys.set(p.y, this.m);
+      for (const [arr, k] of [
+        [p.x, 'x'],
+        [p.y, 'y'],
+      ]) {
+        for (let j = 0; j < arr.length; j++) {
+          const v = arr[j];
+          if (v < this.min[k]) this.min[k] = v;
+          if (v > this.max[k]) this.max[k] = v;
+        }
+      }
+      if (p.p1 < this.pmin) this.pmin = p.p1;
+      if (p.p1 > this.pmax) this.pmax = p.p1;
+      this.m += p.rows;
+      i++;
+    }
+    this.n = n;
+    return [from, n];
+  }
+}
+
+export class Diagram {
+  /**
+   * `root`: the element to build in; `axis`: {param, range: [min, max]}; `onPick(index)`:
+   * called with a point's index when the user clicks it.
+   */
+  constructor(root, axis, onPick) {
+    this.axis = axis;
+    this.onPick = onPick;
+    this.data = new Store();
+    this.black = false;
+    this.view = { x: null, x_y: null, y_y: null };
+    this.drawn = null;
+    this.frame = 0;
+    this.lastRenderMs = 0;
+    this.pending = undefined;
+    root.innerHTML = `
+      <div class="diagram-tools">
+        <label><input type="checkbox" id="d-black"> black (as printed)</label>
+        <button type="button" id="d-reset">Reset zoom</button>
+        <span class="muted">wheel: zoom s (shift: the value) · drag: zoom to box · shift-drag: pan ·
+          double-click: reset · click a sample: inspect its point</span>
+      </div>
+      <div class="legend" id="d-legend"></div>
+      <div class="panels"></div>
+      <div class="readout" id="d-readout">&nbsp;</div>`;
+    this.legend = root.querySelector('#d-legend');
+    this.readout = root.querySelector('#d-readout');
+    root.querySelector('#d-black').addEventListener('change', (e) => {
+      this.black = e.target.checked;
+      this.invalidate();
+    });
+    root.querySelector('#d-reset').addEventListener('click', () => this.reset());
+    const box = root.querySelector('.panels');
+    this.panels = PANELS.map((p) => {
+      const wrap = document.createElement('div');
+      wrap.className = 'panel';
+      const canvas = document.createElement('canvas');
+      canvas.className = 'diagram';
+      canvas.dataset.var = p.key;
+      const sel = document.createElement('div');
+      sel.className = 'selection';
+      sel.hidden = true;
+      wrap.append(canvas, sel);
+      box.append(wrap);
+      const panel = { ...p, canvas, sel, image: null };
+      this.attach(panel);
+      return panel;
+    });
+    this.onResize = () => this.invalidate();
+    window.addEventListener('resize', this.onResize);
+  }
+
+  destroy() {
+    window.removeEventListener('resize', this.onResize);
+    cancelAnimationFrame(this.frame);
+  }
+
+  add(points) {
+    if (!points.length) return;
+    const range = this.data.add(points);
+    this.schedule(range);
+  }
+
+  reset() {
+    this.view = { x: null, x_y: null, y_y: null };
+    this.invalidate();
+  }
+
+  invalidate() {
+    this.drawn = null;
+    this.schedule(null);
+  }
+
+  /** Draws at the next frame: the new points in `range` if nothing else changed, else all. */
+  schedule(range) {
+    // pending: undefined (nothing to draw), null (everything), [from, to) (new points only).
+    if (range === null || this.pending === null) this.pending = null;
+    else if (this.pending === undefined) this.pending = range;
+    else this.pending = [Math.min(this.pending[0], range[0]), Math.max(this.pending[1], range[1])];
+    cancelAnimationFrame(this.frame);
+    this.frame = requestAnimationFrame(() => {
+      const r = this.pending;
+      this.pending = undefined;
+      this.render(r);
+    });
+  }
+
+  xRange() {
+    if (this.view.x) return this.view.x;
+    const [a, b] = this.axis.range;
+    return padded(Math.min(a, this.data.pmin), Math.max(b, this.data.pmax), 0.01);
+  }
+
+  yRange(k) {
+    return this.view[k + '_y'] || padded(this.data.min[k], this.data.max[k]);
+  }
+
+  /** A key describing everything an image depends on but the points themselves. */
+  viewKey(panel, area) {
+    return JSON.stringify([this.xRange(), this.yRange(panel.key), this.black, area, this.dpr]);
+  }
+
+  render(range) {
+    const t0 = performance.now();
+    const d = this.data;
+    const lut = new Uint32Array(d.keys.length);
+    d.keys.forEach((k, i) => (lut[i] = this.black ? BLACK : rgbaWord(regimeColour(k))));
+    for (const panel of this.panels) {
+      const { ctx, dpr, width, height } = fitCanvas(panel.canvas);
+      this.dpr = dpr;
+      const area = plotArea(width, height);
+      const W = Math.round(area.width * dpr);
+      const H = Math.round(area.height * dpr);
+      const xr = this.xRange();
+      const yr = this.yRange(panel.key);
+      const key = this.viewKey(panel, area);
+      let from = 0;
+      if (panel.image && panel.viewKey === key && range && panel.image.width === W) {
+        from = range[0];
+      } else {
+        panel.image = new ImageData(W, H);
+        panel.words = new Uint32Array(panel.image.data.buffer);
+        panel.words.fill(BG_WORD);
+        panel.viewKey = key;
+        from = 0;
+      }
+      const words = panel.words;
+      const vals = panel.key === 'x' ? d.xs : d.ys;
+      const sx = W / (xr[1] - xr[0]);
+      const sy = H / (yr[1] - yr[0]);
+      const x0 = xr[0];
+      const y1 = yr[1];
+      const param = d.param, start = d.start, rows = d.rows, keyOf = d.key;
+      // The hot loop: one multiply-add, one compare and one store per sample.
+      for (let i = from; i < d.n; i++) {
+        const fx = (param[i] - x0) * sx;
+        if (!(fx >= 0 && fx < W)) continue;
+        const px = fx | 0;
+        const c = lut[keyOf[i]];
+        const s = start[i];
+        const e = s + rows[i];
+        for (let k = s; k < e; k++) {
+          const fy = (y1 - vals[k]) * sy;
+          if (fy >= 0 && fy < H) words[(fy | 0) * W + px] = c;
+        }
+      }
+      ctx.fillStyle = BACKGROUND;
+      ctx.fillRect(0, 0, width, height);
+      ctx.putImageData(panel.image, Math.round(area.left * dpr), Math.round(area.top * dpr));
+      this.markDiverged(ctx, area, xr);
+      drawAxes(ctx, area, xr, yr, this.axis.param, panel.label);
+      panel.area = area;
+      panel.xr = xr;
+      panel.yr = yr;
+      const c = panel.canvas.dataset;
+      c.plot = [area.left, area.top, area.width, area.height].join(',');
+      c.x0 = xr[0];
+      c.x1 = xr[1];
+      c.y0 = yr[0];
+      c.y1 = yr[1];
+      c.points = d.n;
+    }
+    this.drawLegend();
+    this.lastRenderMs = performance.now() - t0;
+    for (const p of this.panels) p.canvas.dataset.renderMs = this.lastRenderMs.toFixed(2);
+  }
+
+  /** Diverged points: a grey tick under the axis at their parameter. */
+  markDiverged(ctx, area, xr) {
+    const d = this.data;
+    const sx = area.width / (xr[1] - xr[0]);
+    ctx.fillStyle = '#b2182b';
+    const y = area.top + area.height + 1;
+    for (let i = 0; i < d.n; i++) {
+      if (!d.diverged[i]) continue;
+      const x = area.left + (d.param[i] - xr[0]) * sx;
+      if (x >= area.left && x <= area.left + area.width) ctx.fillRect(x - 1, y, 2, 4);
+    }
+  }
+
+  drawLegend() {
+    const d = this.data;
+    const entries = d.keys
+      .map((k, i) => [k, d.counts[i]])
+      .sort((a, b) => regimeOrder(a[0]) - regimeOrder(b[0]));
+    const sig = JSON.stringify([entries, this.black]);
+    if (sig === this.legendSig) return;
+    this.legendSig = sig;
+    this.legend.replaceChildren(
+      ...entries.map(([k, n]) => {
+        const s = document.createElement('span');
+        s.className = 'entry';
+        const sw = document.createElement('i');
+        sw.style.background = this.black ? '#000' : regimeColour(k);
+        s.append(sw, `${regimeLabel(k)} (${n})`);
+        if (k === 'diverged') s.title = 'diverged points are also marked under the axis';
+        return s;
+      }),
+    );
+  }
+
+  /** Data coordinates of a mouse event over a panel, and whether it is inside the plot. */
+  at(panel, e) {
+    const r = panel.canvas.getBoundingClientRect();
+    const a = panel.area;
+    const cx = e.clientX - r.left - a.left;
+    const cy = e.clientY - r.top - a.top;
+    const xr = panel.xr, yr = panel.yr;
+    return {
+      cx,
+      cy,
+      inside: cx >= 0 && cy >= 0 && cx <= a.width && cy <= a.height,
+      x: xr[0] + (cx / a.width) * (xr[1] - xr[0]),
+      y: yr[1] - (cy / a.height) * (yr[1] - yr[0]),
+    };
+  }
+
+  /** The point whose sample is nearest (in pixels) to a click, within a few pixels. */
+  pick(panel, p) {
+    const d = this.data;
+    const a = panel.area, xr = panel.xr, yr = panel.yr;
+    const sx = a.width / (xr[1] - xr[0]);
+    const sy = a.height / (yr[1] - yr[0]);
+    const vals = panel.key === 'x' ? d.xs : d.ys;
+    let best = -1, bestD = 36;
+    for (let i = 0; i < d.n; i++) {
+      const dx = (d.param[i] - xr[0]) * sx - p.cx;
+      if (dx * dx > bestD) continue;
+      for (let k = d.start[i]; k < d.start[i] + d.rows[i]; k++) {
+        const dy = (yr[1] - vals[k]) * sy - p.cy;
+        const dd = dx * dx + dy * dy;
+        if (dd < bestD) {
+          bestD = dd;
+          best = i;
+        }
+      }
+    }
+    return best < 0 ? null : d.index[best];
+  }
+
+  attach(panel) {
+    const c = panel.canvas;
+    c.addEventListener(
+      'wheel',
+      (e) => {
+        if (!panel.area) return;
+        e.preventDefault();
+        const p = this.at(panel, e);
+        const f = Math.exp(Math.max(-1, Math.min(1, e.deltaY * 0.0015)));
+        if (e.shiftKey) {
+          const yr = panel.yr;
+          this.view[panel.key + '_y'] = [p.y - (p.y - yr[0]) * f, p.y + (yr[1] - p.y) * f];
+        } else {
+          const xr = panel.xr;
+          this.view.x = [p.x - (p.x - xr[0]) * f, p.x + (xr[1] - p.x) * f];
+        }
+        this.invalidate();
+      },
+      { passive: false },
+    );
+    let drag = null;
+    c.addEventListener('mousedown', (e) => {
+      if (e.button !== 0 || !panel.area) return;
+      e.preventDefault();
+      drag = { start: this.at(panel, e), pan: e.shiftKey, xr: panel.xr, yr: panel.yr, moved: false };
+    });
+    const move = (e) => {
+      if (!panel.area) return;
+      const p = this.at(panel, e);
+      if (!drag) {
+        this.showReadout(panel, p);
+        return;
+      }
+      const s = drag.start;
+      if (Math.abs(p.cx - s.cx) + Math.abs(p.cy - s.cy) > 4) drag.moved = true;
+      if (!drag.moved) return;
+      if (drag.pan) {
+        const a = panel.area;
+        const dx = ((p.cx - s.cx) / a.width) * (drag.xr[1] - drag.xr[0]);
+        const dy = ((p.cy - s.cy) / a.height) * (drag.yr[1] - drag.yr[0]);
+        this.view.x = [drag.xr[0] - dx, drag.xr[1] - dx];
+        this.view[panel.key + '_y'] = [drag.yr[0] + dy, drag.yr[1] + dy];
+        this.invalidate();
+      } else {
+        const a = panel.area;
+        const l = Math.max(0, Math.min(s.cx, p.cx)), r = Math.min(a.width, Math.max(s.cx, p.cx));
+        const t = Math.max(0, Math.min(s.cy, p.cy)), b = Math.min(a.height, Math.max(s.cy, p.cy));
+        Object.assign(panel.sel.style, {
+          left: a.left + l + 'px',
+          top: a.top + t + 'px',
+          width: r - l + 'px',
+          height: b - t + 'px',
+        });
+        panel.sel.hidden = false;
+      }
+    };
+    c.addEventListener('mousemove', move);
+    window.addEventListener('mousemove', (e) => drag && move(e));
+    window.addEventListener('mouseup', (e) => {
+      if (!drag) return;
+      const d = drag;
+      drag = null;
+      panel.sel.hidden = true;
+      const p = this.at(panel, e);
+      if (!d.moved) {
+        if (p.inside) {
+          const index = this.pick(panel, p);
+          if (index !== null) this.onPick(index);
+        }
+        return;
+      }
+      if (d.pan) return;
+      const x0 = Math.min(d.start.x, p.x), x1 = Math.max(d.start.x, p.x);
+      const y0 = Math.min(d.start.y, p.y), y1 = Math.max(d.start.y, p.y);
+      if (x1 > x0 && y1 > y0) {
+        this.view.x = [x0, x1];
+        this.view[panel.key + '_y'] = [y0, y1];
+        this.invalidate();
+      }
+    });
+    c.addEventListener('mouseleave', () => (this.readout.innerHTML = '&nbsp;'));
+    c.addEventListener('dblclick', () => this.reset());
+  }
+
+  showReadout(panel, p) {
+    if (!p.inside) {
+      this.readout.innerHTML = '&nbsp;';
+      return;
+    }
+    const xr = panel.xr, yr = panel.yr;
+    this.readout.textContent =
+      `${this.axis.param} = ${fmt(p.x, (xr[1] - xr[0]) / 100)}   ` +
+      `${panel.label} = ${fmt(p.y, (yr[1] - yr[0]) / 100)}`;
+  }
+}

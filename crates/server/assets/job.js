@@ -1,0 +1,227 @@
+// The job page: the spec in short, live progress, the owner's actions, the downloads, and the
+// diagram (one axis) or the maps (two axes), fed incrementally from results.bin.
+
+import { api, download, parseResults } from './api.js';
+import { Diagram } from './diagram.js';
+import { duration, progressBar, Rates } from './list.js';
+import { RegimeMaps } from './map.js';
+
+const POLL_MS = 1000;
+const PAGE = 5000;
+
+/** The values of a spec axis, as the server computes them (start + i * step). */
+export function axisValues(axis) {
+  if (axis.values) return axis.values;
+  const n = Math.floor((axis.stop - axis.start) / axis.step + 1e-9) + 1;
+  return Array.from({ length: n }, (_, i) => axis.start + i * axis.step);
+}
+
+function axisText(a) {
+  if (a.values) return `${a.param}: ${a.values.length} values`;
+  return `${a.param} = ${a.start} … ${a.stop} step ${a.step} (${axisValues(a).length})`;
+}
+
+function objText(o) {
+  if (!o) return 'defaults';
+  const parts = Object.entries(o)
+    .filter(([, v]) => v !== null && v !== undefined && typeof v !== 'object')
+    .map(([k, v]) => `${k} ${v}`);
+  return parts.length ? parts.join(', ') : 'defaults';
+}
+
+export function mayChange(me, job) {
+  return me.admin || me.name === job.owner;
+}
+
+export function showJob(main, ctx, id) {
+  delete main.dataset.complete;
+  main.innerHTML = `
+    <p><a href="/" data-link>← all jobs</a></p>
+    <h1 id="j-title">Job ${id}</h1>
+    <div class="job-head">
+      <dl class="spec" id="j-spec"></dl>
+      <div class="job-progress"><div id="j-progress"></div><p id="j-counts" class="muted"></p></div>
+    </div>
+    <div class="actions" id="j-actions"></div>
+    <div class="downloads" id="j-downloads"></div>
+    <p class="error" id="j-error" role="alert"></p>
+    <section id="j-plot"></section>`;
+  const $ = (s) => main.querySelector(s);
+  const rates = new Rates();
+  let stopped = false;
+  let timer = null;
+  let plot = null;
+  let cursor = 0;
+  let fetching = false;
+  let job = null;
+  let complete = false;
+
+  const pick = (index) => ctx.navigate(`/jobs/${id}/points/${index}`);
+
+  function setup(j) {
+    const s = j.spec;
+    $('#j-title').textContent = j.name || `Job ${j.id}`;
+    const rows = [
+      ['owner', j.owner],
+      ['sweep', s.preset ? `preset ${s.preset}; ` + s.sweep.map(axisText).join(' × ') : s.sweep.map(axisText).join(' × ')],
+      ['model', objText(s.model)],
+      ['numerics', objText(s.numerics)],
+      ['Lyapunov', s.outputs && s.outputs.lyapunov ? 'computed' : 'not computed'],
+      ['created', new Date(j.created_at).toLocaleString()],
+    ];
+    $('#j-spec').replaceChildren(
+      ...rows.flatMap(([k, v]) => [
+        Object.assign(document.createElement('dt'), { textContent: k }),
+        Object.assign(document.createElement('dd'), { textContent: v }),
+      ]),
+    );
+    const dl = $('#j-downloads');
+    const links = [
+      ['points.csv', `/api/v1/jobs/${id}/points.csv`, `job-${id}.csv`],
+      ['points.json', `/api/v1/jobs/${id}/points.json`, `job-${id}.json`],
+      ['samples.csv (one row per sample)', `/api/v1/jobs/${id}/samples.csv`, `job-${id}.samples.csv`],
+      ['diagram.png', `/api/v1/jobs/${id}/diagram.png`, `job-${id}.png`],
+      ['diagram.svg', `/api/v1/jobs/${id}/diagram.svg`, `job-${id}.svg`],
+    ];
+    dl.replaceChildren(
+      'Download: ',
+      ...links.map(([label, path, name]) => {
+        const b = document.createElement('button');
+        b.type = 'button';
+        b.className = 'link';
+        b.textContent = label;
+        b.addEventListener('click', () =>
+          download(path, name).catch((e) => ($('#j-error').textContent = `${label}: ${e.message}`)),
+        );
+        return b;
+      }),
+    );
+    const root = $('#j-plot');
+    if (s.sweep.length === 1) {
+      const values = axisValues(s.sweep[0]);
+      plot = new Diagram(
+        root,
+        { param: s.sweep[0].param, range: [Math.min(...values), Math.max(...values)] },
+        pick,
+      );
+    } else {
+      plot = new RegimeMaps(
+        root,
+        s.sweep.map((a) => ({ param: a.param, values: axisValues(a) })),
+        !!(s.outputs && s.outputs.lyapunov),
+        pick,
+      );
+    }
+  }
+
+  function actions(j) {
+    const box = $('#j-actions');
+    if (!mayChange(ctx.me, j)) {
+      box.replaceChildren();
+      return;
+    }
+    const p = j.progress;
+    const list = [
+      ['pause', j.state === 'queued' || j.state === 'running'],
+      ['resume', j.state === 'paused'],
+      ['cancel', ['queued', 'running', 'paused'].includes(j.state)],
+      ['retry', p.failed > 0],
+      ['delete', true],
+    ];
+    const sig = JSON.stringify(list);
+    if (box.dataset.sig === sig) return;
+    box.dataset.sig = sig;
+    box.replaceChildren(
+      ...list.map(([name, enabled]) => {
+        const b = document.createElement('button');
+        b.type = 'button';
+        b.dataset.action = name;
+        b.textContent = name === 'retry' ? 'retry failed' : name;
+        b.disabled = !enabled;
+        b.addEventListener('click', () => act(name));
+        return b;
+      }),
+    );
+  }
+
+  async function act(name) {
+    $('#j-error').textContent = '';
+    try {
+      if (name === 'delete') {
+        if (!confirm(`Delete job ${id} and all its results? This cannot be undone.`)) return;
+        await api(`/api/v1/jobs/${id}`, { method: 'DELETE', as: 'none' });
+        ctx.navigate('/');
+        return;
+      }
+      update(await api(`/api/v1/jobs/${id}/${name}`, { method: 'POST' }));
+    } catch (e) {
+      $('#j-error').textContent = `${name}: ${e.message}`;
+    }
+  }
+
+  function update(j) {
+    job = j;
+    const p = j.progress;
+    $('#j-progress').replaceChildren(progressBar(p));
+    const rate = rates.observe(j);
+    const left = p.queued + p.running;
+    $('#j-counts').textContent =
+      `${j.state}: ${p.done} done, ${p.failed} failed, ${p.running} running, ${p.queued} queued of ${p.total}` +
+      (rate !== null ? ` · ${rate.toFixed(1)} points/s` : '') +
+      (rate > 0 && left ? ` · ETA ${duration(left / rate)}` : '');
+    actions(j);
+  }
+
+  /** Fetches every result past the cursor, page by page. */
+  async function fetchNew() {
+    if (fetching) return;
+    fetching = true;
+    try {
+      for (;;) {
+        const buf = await api(
+          `/api/v1/jobs/${id}/results.bin?after=${cursor}&limit=${PAGE}` +
+            (job.spec.sweep.length === 2 ? '&samples=0' : ''),
+          { as: 'buffer' },
+        );
+        if (stopped) return;
+        const page = parseResults(buf);
+        cursor = page.cursor;
+        plot.add(page.points);
+        if (!page.more) break;
+      }
+    } finally {
+      fetching = false;
+    }
+    const settled = !['queued', 'running'].includes(job.state) && cursor >= job.result_seq;
+    if (settled && !complete) {
+      complete = true;
+      // A flag a test or a measurement can wait for: everything the job has is drawn.
+      requestAnimationFrame(() => requestAnimationFrame(() => (main.dataset.complete = '1')));
+    }
+  }
+
+  async function poll() {
+    try {
+      const j = await api(`/api/v1/jobs/${id}`);
+      if (stopped) return;
+      if (!job) setup(j);
+      update(j);
+      if (j.result_seq > cursor || !complete) await fetchNew();
+    } catch (e) {
+      if (stopped) return;
+      $('#j-error').textContent = e.status === 404 ? `There is no job ${id}.` : e.message;
+      if (e.status === 404) return;
+    }
+    if (stopped) return;
+    const active = job && ['queued', 'running'].includes(job.state);
+    timer = setTimeout(poll, active ? POLL_MS : 4 * POLL_MS);
+  }
+  poll();
+  return {
+    destroy() {
+      stopped = true;
+      clearTimeout(timer);
+      plot?.destroy();
+    },
+  };
+}

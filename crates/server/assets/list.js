@@ -1,0 +1,153 @@
+// The jobs list: name, owner, state, progress, points per second, ETA, created; filters by
+// owner and state (kept in the address, so a filtered list can be linked); polls for changes.
+//
+// Points per second are measured here, from the change of `progress.done` between polls
+// (smoothed), because the rate that matters is the one now, not the average since creation.
+
+import { api } from './api.js';
+
+const POLL_MS = 1500;
+const STATES = ['', 'queued', 'running', 'paused', 'done', 'cancelled'];
+
+export function progressBar(p) {
+  const bar = document.createElement('div');
+  bar.className = 'progress';
+  bar.title = `${p.done} done, ${p.failed} failed, ${p.running} running, ${p.queued} queued of ${p.total}`;
+  for (const k of ['done', 'failed', 'running', 'queued']) {
+    const seg = document.createElement('span');
+    seg.className = k;
+    seg.style.width = p.total ? (100 * p[k]) / p.total + '%' : '0';
+    bar.append(seg);
+  }
+  return bar;
+}
+
+export function duration(s) {
+  if (!isFinite(s) || s < 0) return '–';
+  if (s < 60) return Math.ceil(s) + ' s';
+  if (s < 3600) return Math.floor(s / 60) + ' min ' + Math.round(s % 60) + ' s';
+  return Math.floor(s / 3600) + ' h ' + Math.round((s % 3600) / 60) + ' min';
+}
+
+/** Rates per job id from successive observations of `done`. */
+export class Rates {
+  constructor() {
+    this.seen = new Map();
+  }
+  observe(job) {
+    const now = performance.now();
+    const old = this.seen.get(job.id);
+    let rate = old ? old.rate : null;
+    if (old && now > old.t) {
+      const r = ((job.progress.done - old.done) * 1000) / (now - old.t);
+      rate = rate === null ? r : 0.5 * rate + 0.5 * r;
+    }
+    const active = job.state === 'running' || job.state === 'queued';
+    if (!active) rate = null;
+    this.seen.set(job.id, { t: now, done: job.progress.done, rate });
+    return rate;
+  }
+}
+
+export function showList(main, ctx) {
+  const q = new URLSearchParams(location.search);
+  main.innerHTML = `
+    <h1>Jobs</h1>
+    <form class="filters" id="filters">
+      <label>Owner <input name="owner" id="f-owner" placeholder="anyone" value=""></label>
+      <label>State <select name="state" id="f-state">
+        ${STATES.map((s) => `<option value="${s}">${s || 'any'}</option>`).join('')}
+      </select></label>
+      <button type="button" id="f-mine">Mine</button>
+    </form>
+    <table class="jobs" id="jobs">
+      <thead><tr><th>Job</th><th>Owner</th><th>State</th><th class="wide">Progress</th>
+        <th>Points/s</th><th>ETA</th><th>Created</th></tr></thead>
+      <tbody></tbody>
+    </table>
+    <p class="muted" id="jobs-status"></p>`;
+  const owner = main.querySelector('#f-owner');
+  const state = main.querySelector('#f-state');
+  owner.value = q.get('owner') || '';
+  state.value = q.get('state') || '';
+  const tbody = main.querySelector('tbody');
+  const status = main.querySelector('#jobs-status');
+  const rates = new Rates();
+  let timer = null;
+  let stopped = false;
+  // Answers of superseded polls are dropped by generation, not aborted: an aborted fetch is a
+  // failed request in the browser's log, and nothing here is worth one.
+  let generation = 0;
+
+  function filterQuery() {
+    const f = new URLSearchParams();
+    if (owner.value.trim()) f.set('owner', owner.value.trim());
+    if (state.value) f.set('state', state.value);
+    return f.toString();
+  }
+
+  function changed() {
+    const f = filterQuery();
+    history.replaceState(null, '', '/' + (f ? '?' + f : ''));
+    clearTimeout(timer);
+    poll();
+  }
+  owner.addEventListener('change', changed);
+  state.addEventListener('change', changed);
+  main.querySelector('#f-mine').addEventListener('click', () => {
+    owner.value = ctx.me.name;
+    changed();
+  });
+
+  function row(job) {
+    const tr = document.createElement('tr');
+    tr.dataset.job = job.id;
+    const rate = rates.observe(job);
+    const left = job.progress.queued + job.progress.running;
+    const cells = [
+      Object.assign(document.createElement('a'), {
+        href: `/jobs/${job.id}`,
+        textContent: job.name || `job ${job.id}`,
+      }),
+      job.owner,
+      job.state,
+      progressBar(job.progress),
+      rate === null ? '–' : rate.toFixed(1),
+      rate > 0 ? duration(left / rate) : '–',
+      new Date(job.created_at).toLocaleString(),
+    ];
+    cells[0].dataset.link = '';
+    for (const [k, c] of cells.entries()) {
+      const td = document.createElement('td');
+      if (k === 2) td.className = 'state ' + job.state;
+      if (k === 3) {
+        td.append(c, ` ${job.progress.done + job.progress.failed} / ${job.progress.total}`);
+        td.className = 'wide';
+      } else td.append(c);
+      tr.append(td);
+    }
+    return tr;
+  }
+
+  async function poll() {
+    const mine = ++generation;
+    const f = filterQuery();
+    try {
+      const body = await api('/api/v1/jobs?limit=200' + (f ? '&' + f : ''));
+      if (stopped || mine !== generation) return;
+      tbody.replaceChildren(...body.jobs.map(row));
+      status.textContent = body.jobs.length ? '' : 'No jobs match.';
+    } catch (e) {
+      if (stopped || mine !== generation) return;
+      status.textContent = 'Could not load the jobs: ' + e.message;
+    }
+    if (!stopped) timer = setTimeout(poll, POLL_MS);
+  }
+  poll();
+  return {
+    destroy() {
+      stopped = true;
+      clearTimeout(timer);
+    },
+  };
+}

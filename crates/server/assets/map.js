@@ -1,0 +1,193 @@
+// The two-axis maps: one cell per point, coloured by regime, and (when the job computed
+// Lyapunov exponents) a heat map of the LLE with its colour scale. Cells are pixels of a small
+// offscreen canvas (one pixel per point) scaled up without smoothing, so a 500 x 500 map is
+// one drawImage.
+
+import { BACKGROUND, drawAxes, fitCanvas, fmt, plotArea } from './plot.js';
+import { regimeColour, regimeKey, regimeLabel, regimeOrder, rgbaWord } from './regimes.js';
+
+const MARGIN = { left: 62, right: 90, top: 12, bottom: 40 };
+
+/** A diverging blue-white-red scale for t in [-1, 1]. */
+function diverging(t) {
+  const u = Math.max(-1, Math.min(1, t));
+  const a = Math.abs(u);
+  const [r, g, b] = u < 0 ? [33, 102, 172] : [178, 24, 43];
+  const mix = (c) => Math.round(255 + (c - 255) * a);
+  return [mix(r), mix(g), mix(b)];
+}
+
+export class RegimeMaps {
+  /**
+   * axes: [{param, values}, {param, values}] (first axis outermost: index = i1 * n2 + i2);
+   * lle: whether the job computes exponents; onPick(index) on a click on a cell.
+   */
+  constructor(root, axes, lle, onPick) {
+    this.axes = axes;
+    this.n1 = axes[0].values.length;
+    this.n2 = axes[1].values.length;
+    this.onPick = onPick;
+    this.withLle = lle;
+    this.regime = new Uint8Array(this.n1 * this.n2).fill(255);
+    this.lle = new Float32Array(this.n1 * this.n2).fill(NaN);
+    this.keys = [];
+    this.keyId = new Map();
+    this.counts = [];
+    this.lleMax = 0;
+    root.innerHTML = `
+      <h2>Regime map</h2><div class="legend" id="m-legend"></div>
+      <canvas class="map" id="m-regime" data-var="regime"></canvas>
+      ${lle ? '<h2>Largest Lyapunov exponent</h2><canvas class="map" id="m-lle" data-var="lle"></canvas>' : ''}
+      <div class="readout" id="m-readout">&nbsp;</div>`;
+    this.legend = root.querySelector('#m-legend');
+    this.readout = root.querySelector('#m-readout');
+    this.canvases = [root.querySelector('#m-regime'), root.querySelector('#m-lle')].filter(Boolean);
+    for (const c of this.canvases) this.attach(c);
+    this.onResize = () => this.schedule();
+    window.addEventListener('resize', this.onResize);
+  }
+
+  destroy() {
+    window.removeEventListener('resize', this.onResize);
+    cancelAnimationFrame(this.frame);
+  }
+
+  add(points) {
+    for (const p of points) {
+      let id = this.keyId.get(regimeKey(p.regime, p.period));
+      if (id === undefined) {
+        id = this.keys.length;
+        this.keys.push(regimeKey(p.regime, p.period));
+        this.counts.push(0);
+        this.keyId.set(this.keys[id], id);
+      }
+      this.counts[id]++;
+      this.regime[p.index] = id;
+      this.lle[p.index] = p.lle;
+      if (isFinite(p.lle)) this.lleMax = Math.max(this.lleMax, Math.abs(p.lle));
+    }
+    if (points.length) this.schedule();
+  }
+
+  schedule() {
+    cancelAnimationFrame(this.frame);
+    this.frame = requestAnimationFrame(() => this.render());
+  }
+
+  range(k) {
+    const v = this.axes[k].values;
+    const n = v.length;
+    const d = n > 1 ? (v[n - 1] - v[0]) / (n - 1) : Math.abs(v[0]) * 0.1 || 1;
+    return [v[0] - d / 2, v[n - 1] + d / 2];
+  }
+
+  /** The cells as an offscreen canvas, one pixel each, second axis upwards. */
+  cells(colourOf) {
+    const off = document.createElement('canvas');
+    off.width = this.n1;
+    off.height = this.n2;
+    const octx = off.getContext('2d');
+    const img = octx.createImageData(this.n1, this.n2);
+    const w = new Uint32Array(img.data.buffer);
+    w.fill(rgbaWord('#eeeeee'));
+    for (let i1 = 0; i1 < this.n1; i1++) {
+      for (let i2 = 0; i2 < this.n2; i2++) {
+        const c = colourOf(i1 * this.n2 + i2);
+        if (c !== null) w[(this.n2 - 1 - i2) * this.n1 + i1] = c;
+      }
+    }
+    octx.putImageData(img, 0, 0);
+    return off;
+  }
+
+  render() {
+    const lut = this.keys.map((k) => rgbaWord(regimeColour(k)));
+    const scale = this.lleMax || 1;
+    const layers = [
+      (i) => (this.regime[i] === 255 ? null : lut[this.regime[i]]),
+      (i) => {
+        const v = this.lle[i];
+        if (!isFinite(v)) return null;
+        const [r, g, b] = diverging(v / scale);
+        return ((255 << 24) | (b << 16) | (g << 8) | r) >>> 0;
+      },
+    ];
+    this.canvases.forEach((canvas, k) => {
+      const { ctx, width, height } = fitCanvas(canvas);
+      ctx.fillStyle = BACKGROUND;
+      ctx.fillRect(0, 0, width, height);
+      const area = plotArea(width, height, MARGIN);
+      ctx.imageSmoothingEnabled = false;
+      ctx.drawImage(this.cells(layers[k]), area.left, area.top, area.width, area.height);
+      drawAxes(ctx, area, this.range(0), this.range(1), this.axes[0].param, this.axes[1].param);
+      if (k === 1) this.colourBar(ctx, area, scale);
+      canvas.dataset.plot = [area.left, area.top, area.width, area.height].join(',');
+      canvas.area = area;
+    });
+    const entries = this.keys
+      .map((key, i) => [key, this.counts[i]])
+      .sort((a, b) => regimeOrder(a[0]) - regimeOrder(b[0]));
+    this.legend.replaceChildren(
+      ...entries.map(([key, n]) => {
+        const s = document.createElement('span');
+        s.className = 'entry';
+        const sw = document.createElement('i');
+        sw.style.background = regimeColour(key);
+        s.append(sw, `${regimeLabel(key)} (${n})`);
+        return s;
+      }),
+    );
+  }
+
+  colourBar(ctx, area, scale) {
+    const x = area.left + area.width + 16, w = 14;
+    for (let j = 0; j < area.height; j++) {
+      const t = 1 - (2 * j) / area.height;
+      const [r, g, b] = diverging(t);
+      ctx.fillStyle = `rgb(${r},${g},${b})`;
+      ctx.fillRect(x, area.top + j, w, 1);
+    }
+    ctx.strokeStyle = '#333';
+    ctx.strokeRect(x - 0.5, area.top - 0.5, w + 1, area.height + 1);
+    ctx.fillStyle = '#333';
+    ctx.font = '11px system-ui, sans-serif';
+    ctx.textAlign = 'left';
+    ctx.textBaseline = 'middle';
+    for (const [t, v] of [[0, scale], [0.5, 0], [1, -scale]]) {
+      ctx.fillText(fmt(v, scale), x + w + 4, area.top + t * area.height);
+    }
+    ctx.fillText('LLE', x - 2, area.top + area.height + 14);
+  }
+
+  cellAt(canvas, e) {
+    const a = canvas.area;
+    if (!a) return null;
+    const r = canvas.getBoundingClientRect();
+    const cx = e.clientX - r.left - a.left, cy = e.clientY - r.top - a.top;
+    if (cx < 0 || cy < 0 || cx >= a.width || cy >= a.height) return null;
+    const i1 = Math.floor((cx / a.width) * this.n1);
+    const i2 = this.n2 - 1 - Math.floor((cy / a.height) * this.n2);
+    return { i1, i2, index: i1 * this.n2 + i2 };
+  }
+
+  attach(canvas) {
+    canvas.addEventListener('mousemove', (e) => {
+      const c = this.cellAt(canvas, e);
+      if (!c) {
+        this.readout.innerHTML = '&nbsp;';
+        return;
+      }
+      const id = this.regime[c.index];
+      const lle = this.lle[c.index];
+      this.readout.textContent =
+        `${this.axes[0].param} = ${this.axes[0].values[c.i1]}   ${this.axes[1].param} = ` +
+        `${this.axes[1].values[c.i2]}   point ${c.index}: ` +
+        (id === 255 ? 'not finished' : regimeLabel(this.keys[id])) +
+        (isFinite(lle) ? `   LLE = ${lle.toFixed(4)}` : '');
+    });
+    canvas.addEventListener('click', (e) => {
+      const c = this.cellAt(canvas, e);
+      if (c && this.regime[c.index] !== 255) this.onPick(c.index);
+    });
+  }
+}

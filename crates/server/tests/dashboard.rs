@@ -1,0 +1,393 @@
+//! The dashboard's routes and the data routes it draws from, over a real SQLite file and real
+//! HTTP: the pages and assets, /api/v1/me, results.bin's completion-order cursor, and the JSON
+//! and long-CSV downloads parsed back into the stored numbers, bitwise.
+
+use std::collections::BTreeSet;
+use std::time::Instant;
+
+use reqwest::{Client, StatusCode};
+use rotorsweep_kernel::{compute_point, PointResult, RegimeKind, Status};
+use rotorsweep_server::{router, AppState};
+use rotorsweep_store::{PointOutcome, Store, StoredOutcome};
+use serde_json::{json, Value};
+
+struct Service {
+    base: String,
+    store: Store,
+    http: Client,
+    alice: String,
+    root: String,
+    _dir: tempfile::TempDir,
+}
+
+impl Service {
+    async fn start() -> Service {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(&dir.path().join("dash.db")).await.unwrap();
+        let (_, alice) = store.add_user("alice", false).await.unwrap();
+        let (_, root) = store.add_user("root", true).await.unwrap();
+        let app = router(AppState::new(store.clone(), 100_000));
+        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let addr = listener.local_addr().unwrap();
+        tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
+        Service {
+            base: format!("http://{addr}"),
+            store,
+            http: Client::new(),
+            alice,
+            root,
+            _dir: dir,
+        }
+    }
+
+    async fn get(&self, path: &str, token: Option<&str>) -> reqwest::Response {
+        let r = self.http.get(format!("{}{path}", self.base));
+        let r = match token {
+            Some(t) => r.bearer_auth(t),
+            None => r,
+        };
+        r.send().await.unwrap()
+    }
+
+    async fn json(&self, path: &str, token: &str) -> Value {
+        let r = self.get(path, Some(token)).await;
+        assert_eq!(r.status(), StatusCode::OK, "{path}");
+        r.json().await.unwrap()
+    }
+
+    async fn submit(&self, spec: &Value) -> String {
+        let r = self
+            .http
+            .post(format!("{}/api/v1/jobs", self.base))
+            .bearer_auth(&self.alice)
+            .json(spec)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), StatusCode::CREATED);
+        r.json::<Value>().await.unwrap()["id"]
+            .as_str()
+            .unwrap()
+            .to_owned()
+    }
+
+    /// Leases and computes up to `batches` batches of `size` points (all, if None), as a
+    /// worker would; returns the indices computed in completion order.
+    async fn compute(&self, size: u32, batches: Option<usize>) -> Vec<u64> {
+        let mut order = Vec::new();
+        let mut left = batches.unwrap_or(usize::MAX);
+        while left > 0 {
+            let Some(lease) = self.store.lease("test-worker", size, 60).await.unwrap() else {
+                break;
+            };
+            // Reversed within the batch: the completion order is the order of storing.
+            let outcomes: Vec<_> = lease
+                .indices
+                .iter()
+                .rev()
+                .map(|&i| {
+                    let t = Instant::now();
+                    let r = compute_point(&lease.spec.point(i as usize));
+                    (i, PointOutcome::Computed(r, t.elapsed()))
+                })
+                .collect();
+            self.store.complete(&lease, &outcomes).await.unwrap();
+            order.extend(outcomes.iter().map(|(i, _)| *i));
+            left -= 1;
+        }
+        order
+    }
+
+    /// The stored results of job `id` by index.
+    async fn stored(&self, id: &str) -> Vec<(u64, PointResult)> {
+        let (points, _) = self
+            .store
+            .points(id.parse().unwrap(), 0, 10_000)
+            .await
+            .unwrap();
+        points
+            .into_iter()
+            .map(|p| match p.outcome {
+                StoredOutcome::Result(r, _) => (p.index, r),
+                StoredOutcome::Failed(m) => panic!("point {} failed: {m}", p.index),
+            })
+            .collect()
+    }
+}
+
+/// Cheap numerics and a divergence radius low enough that the larger s values diverge, so
+/// that the downloads hold both kinds of point.
+fn spec(n: usize) -> Value {
+    let values: Vec<f64> = (0..n).map(|i| 0.3 + 0.37 * i as f64).collect();
+    json!({
+        "name": "dash",
+        "model": {"alpha": 0.5},
+        "numerics": {"steps_per_period": 48, "discard": 4, "keep": 12, "divergence_radius": 1.6},
+        "sweep": [{"param": "s", "values": values}]
+    })
+}
+
+/// One parsed results.bin record.
+#[derive(Debug)]
+struct Record {
+    index: u64,
+    status: u8,
+    regime: u8,
+    period: u16,
+    param: f64,
+    second: f64,
+    x: Vec<f32>,
+    y: Vec<f32>,
+}
+
+/// Parses a results.bin body: (more, axes, cursor, records). Checks the layout's lengths.
+fn parse_results(b: &[u8]) -> (bool, u32, u64, Vec<Record>) {
+    let u32_at = |o: usize| u32::from_le_bytes(b[o..o + 4].try_into().unwrap());
+    let f64_at = |o: usize| f64::from_le_bytes(b[o..o + 8].try_into().unwrap());
+    let f32_at = |o: usize| f32::from_le_bytes(b[o..o + 4].try_into().unwrap());
+    assert_eq!(&b[0..4], b"RSR1");
+    let n = u32_at(4) as usize;
+    let more = u32_at(8) == 1;
+    let axes = u32_at(12);
+    let cursor = f64_at(16);
+    let mut off = 24;
+    let mut out = Vec::new();
+    for _ in 0..n {
+        let m = u32_at(off + 4) as usize;
+        let x = (0..m).map(|k| f32_at(off + 40 + 4 * k)).collect();
+        let y = (0..m).map(|k| f32_at(off + 40 + 4 * (m + k))).collect();
+        out.push(Record {
+            index: u64::from(u32_at(off)),
+            status: b[off + 8],
+            regime: b[off + 9],
+            period: u16::from_le_bytes([b[off + 10], b[off + 11]]),
+            param: f64_at(off + 16),
+            second: f64_at(off + 24),
+            x,
+            y,
+        });
+        off += 40 + 8 * m;
+    }
+    assert_eq!(off, b.len(), "the records fill the body exactly");
+    (more, axes, cursor as u64, out)
+}
+
+async fn results(s: &Service, id: &str, query: &str) -> (bool, u32, u64, Vec<Record>) {
+    let r = s
+        .get(
+            &format!("/api/v1/jobs/{id}/results.bin?{query}"),
+            Some(&s.alice),
+        )
+        .await;
+    assert_eq!(r.status(), StatusCode::OK);
+    assert_eq!(r.headers()["content-type"], "application/octet-stream");
+    parse_results(&r.bytes().await.unwrap())
+}
+
+#[tokio::test]
+async fn results_bin_sends_only_new_results_in_completion_order() {
+    let s = Service::start().await;
+    let id = s.submit(&spec(12)).await;
+    let (more, axes, cursor, recs) = results(&s, &id, "after=0").await;
+    assert!(!more && recs.is_empty() && cursor == 0 && axes == 1);
+
+    let first = s.compute(3, Some(2)).await;
+    let (more, _, cursor, recs) = results(&s, &id, "after=0").await;
+    assert!(!more);
+    assert_eq!(recs.iter().map(|r| r.index).collect::<Vec<_>>(), first);
+    assert_eq!(cursor, first.len() as u64);
+    let job = s.json(&format!("/api/v1/jobs/{id}"), &s.alice).await;
+    assert_eq!(job["result_seq"], cursor);
+
+    // Only what is new after the cursor, and paged by limit.
+    let rest = s.compute(4, None).await;
+    let mut seen = Vec::new();
+    let mut at = cursor;
+    loop {
+        let (more, _, next, recs) = results(&s, &id, &format!("after={at}&limit=2")).await;
+        assert!(recs.len() <= 2);
+        seen.extend(recs.iter().map(|r| r.index));
+        at = next;
+        if !more {
+            break;
+        }
+    }
+    assert_eq!(seen, rest);
+    assert_eq!(at, 12);
+    let all: BTreeSet<u64> = first.iter().chain(&rest).copied().collect();
+    assert_eq!(all.len(), 12);
+
+    // Every record holds its stored point, the samples rounded to f32.
+    let stored = s.stored(&id).await;
+    let (_, _, _, recs) = results(&s, &id, "after=0&limit=20000").await;
+    let spec = rotorsweep_spec::JobSpec::parse(&spec(12).to_string()).unwrap();
+    let mut kinds = BTreeSet::new();
+    for rec in &recs {
+        let r = &stored.iter().find(|(i, _)| *i == rec.index).unwrap().1;
+        assert_eq!(rec.param.to_bits(), spec.point(rec.index as usize).model.s.to_bits());
+        assert!(rec.second.is_nan());
+        let as32 = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<_>>();
+        assert_eq!(rec.x, as32(&r.poincare.x));
+        assert_eq!(rec.y, as32(&r.poincare.y));
+        let (regime, period) = match r.regime.kind {
+            RegimeKind::Periodic(p) => (0, p as u16),
+            RegimeKind::QuasiPeriodic => (1, 0),
+            RegimeKind::Chaotic => (2, 0),
+            RegimeKind::Diverged => (3, 0),
+        };
+        assert_eq!((rec.regime, rec.period), (regime, period));
+        assert_eq!(rec.status, u8::from(matches!(r.status, Status::Diverged { .. })));
+        kinds.insert(rec.status);
+    }
+    assert_eq!(kinds.len(), 2, "the spec should give ok and diverged points");
+
+    // samples=0 for maps: the heads alone.
+    let (_, _, _, recs) = results(&s, &id, "samples=0&limit=20000").await;
+    assert_eq!(recs.len(), 12);
+    assert!(recs.iter().all(|r| r.x.is_empty()));
+
+    for q in ["after=-1", "limit=0", "limit=20001", "samples=2"] {
+        let r = s
+            .get(&format!("/api/v1/jobs/{id}/results.bin?{q}"), Some(&s.alice))
+            .await;
+        assert_eq!(r.status(), StatusCode::BAD_REQUEST, "{q}");
+    }
+    let r = s.get("/api/v1/jobs/999/results.bin", Some(&s.alice)).await;
+    assert_eq!(r.status(), StatusCode::NOT_FOUND);
+    let r = s.get(&format!("/api/v1/jobs/{id}/results.bin"), None).await;
+    assert_eq!(r.status(), StatusCode::UNAUTHORIZED);
+}
+
+#[tokio::test]
+async fn json_and_tidy_csv_downloads_parse_into_the_stored_numbers_bitwise() {
+    let s = Service::start().await;
+    let id = s.submit(&spec(9)).await;
+    s.compute(4, None).await;
+    let stored = s.stored(&id).await;
+    assert_eq!(stored.len(), 9);
+    let spec = rotorsweep_spec::JobSpec::parse(&spec(9).to_string()).unwrap();
+
+    let r = s
+        .get(&format!("/api/v1/jobs/{id}/points.json"), Some(&s.alice))
+        .await;
+    assert_eq!(r.status(), StatusCode::OK);
+    assert_eq!(r.headers()["content-type"], "application/json");
+    let body: Value = serde_json::from_str(&r.text().await.unwrap()).unwrap();
+    let points = body["points"].as_array().unwrap();
+    assert_eq!(points.len(), 9);
+    for (p, (index, r)) in points.iter().zip(&stored) {
+        assert_eq!(p["index"], *index);
+        let back = rotorsweep_spec::output::point_result_from_json(p).unwrap();
+        assert!(rotorsweep_store::results_bitwise_eq(&back, r), "point {index}");
+    }
+
+    let r = s
+        .get(&format!("/api/v1/jobs/{id}/samples.csv"), Some(&s.alice))
+        .await;
+    assert_eq!(r.status(), StatusCode::OK);
+    assert!(r.headers()["content-type"]
+        .to_str()
+        .unwrap()
+        .starts_with("text/csv"));
+    let text = r.text().await.unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "index,s,alpha,beta,zeta,f,regime,sample,x,xdot,y,ydot"
+    );
+    let mut rows = 0;
+    let expected: usize = stored.iter().map(|(_, r)| r.poincare.len()).sum();
+    for line in lines {
+        let c: Vec<&str> = line.split(',').collect();
+        assert_eq!(c.len(), 12, "{line}");
+        let index: u64 = c[0].parse().unwrap();
+        let k: usize = c[7].parse().unwrap();
+        let r = &stored.iter().find(|(i, _)| *i == index).unwrap().1;
+        let m = spec.point(index as usize).model;
+        let bits = |s: &str| s.parse::<f64>().unwrap().to_bits();
+        assert_eq!(bits(c[1]), m.s.to_bits());
+        assert_eq!(bits(c[2]), m.alpha.to_bits());
+        assert_eq!(bits(c[4]), m.zeta.to_bits());
+        assert_eq!(c[6], r.regime.kind.label());
+        let q = &r.poincare;
+        assert_eq!(bits(c[8]), q.x[k].to_bits(), "{line}");
+        assert_eq!(bits(c[9]), q.xdot[k].to_bits(), "{line}");
+        assert_eq!(bits(c[10]), q.y[k].to_bits(), "{line}");
+        assert_eq!(bits(c[11]), q.ydot[k].to_bits(), "{line}");
+        rows += 1;
+    }
+    assert_eq!(rows, expected);
+    assert!(stored.iter().any(|(_, r)| r.regime.kind == RegimeKind::Diverged));
+
+    // An empty job downloads as an empty list and a header alone.
+    let empty = s.submit(&json!({"sweep": [{"param": "s", "values": [1.0]}]})).await;
+    let v = s.json(&format!("/api/v1/jobs/{empty}/points.json"), &s.alice).await;
+    assert_eq!(v, json!({"points": []}));
+}
+
+#[tokio::test]
+async fn me_names_the_caller_and_whether_admin() {
+    let s = Service::start().await;
+    assert_eq!(
+        s.json("/api/v1/me", &s.alice).await,
+        json!({"name": "alice", "admin": false})
+    );
+    assert_eq!(
+        s.json("/api/v1/me", &s.root).await,
+        json!({"name": "root", "admin": true})
+    );
+    assert_eq!(s.get("/api/v1/me", None).await.status(), StatusCode::UNAUTHORIZED);
+    assert_eq!(
+        s.get("/api/v1/me", Some("rs_wrong")).await.status(),
+        StatusCode::UNAUTHORIZED
+    );
+}
+
+#[tokio::test]
+async fn every_view_serves_the_page_and_assets_revalidate_by_etag() {
+    let s = Service::start().await;
+    let mut pages = Vec::new();
+    for path in ["/", "/jobs/1", "/jobs/abc/points/3", "/?token=x"] {
+        let r = s.get(path, None).await;
+        assert_eq!(r.status(), StatusCode::OK, "{path}");
+        assert!(r.headers()["content-type"]
+            .to_str()
+            .unwrap()
+            .starts_with("text/html"));
+        pages.push(r.text().await.unwrap());
+    }
+    assert!(pages.windows(2).all(|w| w[0] == w[1]));
+    assert!(pages[0].contains("/assets/app.js"));
+
+    for (file, kind) in [
+        ("app.js", "text/javascript"),
+        ("diagram.js", "text/javascript"),
+        ("style.css", "text/css"),
+    ] {
+        let r = s.get(&format!("/assets/{file}"), None).await;
+        assert_eq!(r.status(), StatusCode::OK);
+        assert!(r.headers()["content-type"].to_str().unwrap().starts_with(kind));
+        assert_eq!(r.headers()["cache-control"], "no-cache");
+        let etag = r.headers()["etag"].clone();
+        let again = s
+            .http
+            .get(format!("{}/assets/{file}", s.base))
+            .header("If-None-Match", etag)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(again.status(), StatusCode::NOT_MODIFIED);
+        assert!(again.bytes().await.unwrap().is_empty());
+    }
+    // Every module the page imports is served (a missing one would break the page).
+    let app = s.get("/assets/app.js", None).await.text().await.unwrap();
+    for line in app.lines().filter(|l| l.starts_with("import ")) {
+        let name = line.rsplit("'./").next().unwrap().trim_end_matches("';");
+        let r = s.get(&format!("/assets/{name}"), None).await;
+        assert_eq!(r.status(), StatusCode::OK, "{name}");
+    }
+    let r = s.get("/assets/nothing.js", None).await;
+    assert_eq!(r.status(), StatusCode::NOT_FOUND);
+    let body: Value = r.json().await.unwrap();
+    assert_eq!(body["error"]["code"], "not_found");
+}

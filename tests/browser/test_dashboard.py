@@ -1,0 +1,276 @@
+"""The dashboard in a real headless Chromium against a real `rotorsweep serve` with real
+in-process workers (started by .ci/browser.sh, which passes the URL and two users' tokens).
+
+It signs in with ?token=, watches a job's progress change in the list, counts the diagram's
+drawn pixels twice while the job runs (the count must grow) and once finished (both panels),
+zooms (the axis range must change), clicks a drawn sample (the inspector's four panels must
+be drawn), checks that another user sees no owner actions, draws a two-axis job's maps, and
+checks the 401 message and sign-out. Any console error, page error, failed request or HTTP
+error answer fails the run. Screenshots go to $OUT (target/browser).
+
+Env: BASE_URL, TOKEN_ALICE, TOKEN_BOB, OUT.
+"""
+
+import json
+import os
+import sys
+import time
+import urllib.request
+
+from playwright.sync_api import sync_playwright
+
+BASE = os.environ["BASE_URL"].rstrip("/")
+ALICE = os.environ["TOKEN_ALICE"]
+BOB = os.environ["TOKEN_BOB"]
+OUT = os.environ.get("OUT", "target/browser")
+CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
+ARGS = [
+    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+]
+
+# Counts the pixels of a canvas's plot area (data-plot, CSS pixels; one pixel inset so the
+# frame is not counted) that are none of the `ignore` colours (white background by default).
+COUNT_JS = """([sel, ignore]) => {
+  const c = document.querySelector(sel);
+  if (!c || !c.dataset.plot) return -1;
+  const [l, t, w, h] = c.dataset.plot.split(',').map(Number);
+  const dpr = c.width / c.clientWidth;
+  const x = Math.round(l * dpr) + 1, y = Math.round(t * dpr) + 1;
+  const d = c.getContext('2d').getImageData(x, y, Math.floor(w * dpr) - 2, Math.floor(h * dpr) - 2).data;
+  const skip = new Set(ignore);
+  let n = 0;
+  for (let i = 0; i < d.length; i += 4) {
+    if (!skip.has((d[i] << 16) | (d[i + 1] << 8) | d[i + 2])) n++;
+  }
+  return n;
+}"""
+
+# The CSS position (page coordinates) of a drawn pixel near the middle of a canvas's plot area.
+FIND_JS = """(sel) => {
+  const c = document.querySelector(sel);
+  const [l, t, w, h] = c.dataset.plot.split(',').map(Number);
+  const dpr = c.width / c.clientWidth;
+  const W = Math.floor(w * dpr), H = Math.floor(h * dpr);
+  const x0 = Math.round(l * dpr), y0 = Math.round(t * dpr);
+  const d = c.getContext('2d').getImageData(x0, y0, W, H).data;
+  const r = c.getBoundingClientRect();
+  let best = null, bestD = Infinity;
+  for (let y = 2; y < H - 2; y++) for (let x = 2; x < W - 2; x++) {
+    const i = 4 * (y * W + x);
+    if (d[i] === 255 && d[i + 1] === 255 && d[i + 2] === 255) continue;
+    const dd = (x - W / 2) ** 2 + (y - H / 2) ** 2;
+    if (dd < bestD) { bestD = dd; best = [x, y]; }
+  }
+  if (!best) return null;
+  return [r.left + window.scrollX + (x0 + best[0]) / dpr, r.top + window.scrollY + (y0 + best[1]) / dpr];
+}"""
+
+WHITE = 0xFFFFFF
+UNFINISHED = 0xEEEEEE
+
+
+def api(path, token, body=None, method=None):
+    req = urllib.request.Request(BASE + path, method=method or ("POST" if body else "GET"))
+    req.add_header("Authorization", "Bearer " + token)
+    data = None
+    if body is not None:
+        req.add_header("Content-Type", "application/json")
+        data = json.dumps(body).encode()
+    with urllib.request.urlopen(req, data, timeout=30) as r:
+        return json.loads(r.read() or b"null")
+
+
+class Watch:
+    """Collects console errors, page errors, failed requests and HTTP error answers."""
+
+    def __init__(self, page, name, allow_401=False):
+        self.problems = []
+        self.name = name
+        self.allow_401 = allow_401
+        page.on("console", self.console)
+        page.on("pageerror", lambda e: self.problems.append(f"page error: {e}"))
+        page.on("requestfailed", lambda r: self.problems.append(f"request failed: {r.url} {r.failure}"))
+        page.on("response", self.response)
+
+    def console(self, msg):
+        if msg.type != "error":
+            return
+        if self.allow_401 and "401" in msg.text:
+            return
+        self.problems.append(f"console error: {msg.text}")
+
+    def response(self, r):
+        if r.status >= 400 and not (self.allow_401 and r.status == 401):
+            self.problems.append(f"HTTP {r.status}: {r.url}")
+
+    def check(self):
+        assert not self.problems, f"{self.name}: " + "; ".join(self.problems)
+
+
+def wait_until(f, timeout, what):
+    end = time.time() + timeout
+    while time.time() < end:
+        v = f()
+        if v:
+            return v
+        time.sleep(0.2)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+def count(page, sel, ignore=(WHITE,)):
+    return page.evaluate(COUNT_JS, [sel, list(ignore)])
+
+
+def shot(page, name):
+    os.makedirs(OUT, exist_ok=True)
+    page.screenshot(path=os.path.join(OUT, name), full_page=True)
+
+
+def main():
+    steps = int(os.environ.get("SLOW_STEPS", "3000"))
+    points = int(os.environ.get("SLOW_POINTS", "900"))
+    # The two-axis job first: it is small and done by the time it is looked at.
+    grid = api("/api/v1/jobs", ALICE, {
+        "name": "browser map",
+        "model": {"alpha": 0.5},
+        "numerics": {"steps_per_period": 64, "discard": 5, "keep": 16},
+        "outputs": {"lyapunov": True},
+        "sweep": [{"param": "s", "start": 0.5, "stop": 3.0, "step": 0.1},
+                  {"param": "alpha", "start": 0.3, "stop": 1.5, "step": 0.1}],
+    })
+    # The one-axis job: slow enough per point (many steps a period) to be seen running.
+    slow = api("/api/v1/jobs", ALICE, {
+        "name": "browser diagram",
+        "model": {"alpha": 0.5},
+        "numerics": {"steps_per_period": steps, "discard": 10, "keep": 40},
+        "sweep": [{"param": "s", "start": 0.1, "stop": 0.1 + 0.004 * (points - 1), "step": 0.004}],
+    })
+    jid, gid = slow["id"], grid["id"]
+
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
+        ctx = browser.new_context(viewport={"width": 1280, "height": 900})
+        page = ctx.new_page()
+        watch = Watch(page, "alice")
+
+        # Sign in with ?token=: stored, and gone from the address bar.
+        page.goto(f"{BASE}/?token={ALICE}")
+        page.wait_for_selector(f'tr[data-job="{jid}"]')
+        assert "token" not in page.url, page.url
+        assert page.evaluate("localStorage.getItem('rotorsweep.token')") == ALICE
+        assert page.inner_text("#who").startswith("alice")
+
+        # The list updates itself: the job's progress text changes.
+        row = f'tr[data-job="{jid}"] td.wide'
+        first = page.inner_text(row)
+        wait_until(lambda: page.inner_text(row) != first, 60, "the list's progress to change")
+        shot(page, "list.png")
+
+        # The job page while it runs: the diagram's drawn pixels grow.
+        page.click(f'tr[data-job="{jid}"] a')
+        page.wait_for_url(f"**/jobs/{jid}")
+        xs, ys = 'canvas.diagram[data-var="x"]', 'canvas.diagram[data-var="y"]'
+        wait_until(lambda: count(page, xs) > 0, 60, "the first drawn samples")
+        c1 = count(page, xs) + count(page, ys)
+        state1 = api(f"/api/v1/jobs/{jid}", ALICE)
+        wait_until(lambda: count(page, xs) + count(page, ys) > c1, 60, "the drawn pixels to grow")
+        c2 = count(page, xs) + count(page, ys)
+        state2 = api(f"/api/v1/jobs/{jid}", ALICE)
+        print(f"diagram pixels while running: {c1} -> {c2} "
+              f"(done {state1['progress']['done']} -> {state2['progress']['done']} of {state1['progress']['total']})")
+        assert state1["state"] == "running", state1["state"]
+        assert c2 > c1
+        assert page.query_selector('button[data-action="pause"]'), "the owner sees the actions"
+
+        # Finished: both panels drawn.
+        page.wait_for_selector("main[data-complete='1']", timeout=180_000)
+        nx, ny = count(page, xs), count(page, ys)
+        print(f"finished diagram pixels: X {nx}, Y {ny}")
+        assert nx > 1000 and ny > 1000
+        assert page.query_selector('button[data-action="pause"]').is_disabled()
+        shot(page, "job.png")
+
+        # Wheel zoom narrows s; a drag box narrows the panel's value range.
+        box = page.query_selector(xs).bounding_box()
+        before = float(page.get_attribute(xs, "data-x1")) - float(page.get_attribute(xs, "data-x0"))
+        page.mouse.move(box["x"] + box["width"] * 0.5, box["y"] + box["height"] * 0.5)
+        page.mouse.wheel(0, -400)
+        wait_until(lambda: float(page.get_attribute(xs, "data-x1")) - float(page.get_attribute(xs, "data-x0")) < before * 0.9,
+                   10, "the s range to shrink after a wheel zoom")
+        yb = page.query_selector(ys).bounding_box()
+        y_before = float(page.get_attribute(ys, "data-y1")) - float(page.get_attribute(ys, "data-y0"))
+        page.mouse.move(yb["x"] + 200, yb["y"] + 60)
+        page.mouse.down()
+        page.mouse.move(yb["x"] + 400, yb["y"] + 150, steps=5)
+        page.mouse.up()
+        wait_until(lambda: float(page.get_attribute(ys, "data-y1")) - float(page.get_attribute(ys, "data-y0")) < y_before * 0.9,
+                   10, "the Y range to shrink after a box zoom")
+        shot(page, "job-zoomed.png")
+        page.click("#d-reset")
+        wait_until(lambda: abs(float(page.get_attribute(xs, "data-x1")) - float(page.get_attribute(xs, "data-x0")) - before) < 1e-9,
+                   10, "reset to restore the range")
+
+        # Click a drawn sample: the inspector with its four panels drawn.
+        page.mouse.move(0, 0)
+        at = page.evaluate(FIND_JS, xs)
+        assert at, "a drawn pixel to click"
+        page.mouse.click(at[0], at[1])
+        page.wait_for_url(f"**/jobs/{jid}/points/*")
+        page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+        for panel in ["orbit", "phase", "poincare", "spectrum"]:
+            n = count(page, f'canvas[data-panel="{panel}"]')
+            print(f"inspector {panel}: {n} pixels")
+            assert n > 50, panel
+        assert "x" in page.get_attribute('canvas[data-panel="spectrum"]', "data-peaks")
+        shot(page, "inspector.png")
+
+        # Back returns to the job page, which draws again.
+        page.go_back()
+        page.wait_for_url(f"**/jobs/{jid}")
+        page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+        assert count(page, xs) > 1000
+        watch.check()
+
+        # Another user: the same job, no owner actions; the two-axis job's maps.
+        bctx = browser.new_context(viewport={"width": 1280, "height": 1100})
+        bob = bctx.new_page()
+        bwatch = Watch(bob, "bob")
+        bob.goto(f"{BASE}/jobs/{jid}?token={BOB}")
+        bob.wait_for_selector("main[data-complete='1']", timeout=60_000)
+        assert bob.inner_text("#who").startswith("bob")
+        assert bob.query_selector("[data-action]") is None, "bob must not see owner actions"
+        bob.goto(f"{BASE}/jobs/{gid}")
+        bob.wait_for_selector("main[data-complete='1']", timeout=120_000)
+        nr = count(bob, "#m-regime", (WHITE, UNFINISHED))
+        nl = count(bob, "#m-lle", (WHITE, UNFINISHED))
+        print(f"two-axis maps: regime {nr} pixels, LLE {nl} pixels")
+        assert nr > 1000 and nl > 1000
+        shot(bob, "map.png")
+        # Sign-out forgets the token.
+        bob.click("#signout")
+        bob.wait_for_selector("#signin")
+        assert bob.evaluate("localStorage.getItem('rotorsweep.token')") is None
+        bwatch.check()
+
+        # A wrong token: the 401 message, then the form signs in.
+        wctx = browser.new_context()
+        wrong = wctx.new_page()
+        wwatch = Watch(wrong, "wrong token", allow_401=True)
+        wrong.goto(f"{BASE}/?token=rs_not_a_token")
+        wrong.wait_for_selector("#signin-error:has-text('401')")
+        assert "token" not in wrong.url
+        wrong.fill("#token", BOB)
+        wrong.click("#signin button")
+        wrong.wait_for_selector(f'tr[data-job="{jid}"]')
+        wwatch.check()
+        browser.close()
+    print("browser test: ok")
+
+
+if __name__ == "__main__":
+    try:
+        main()
+    except AssertionError as e:
+        print(f"browser test FAILED: {e}", file=sys.stderr)
+        sys.exit(1)
