@@ -1,6 +1,7 @@
 //! The rotorsweep HTTP service (API.md, openapi.yaml): an axum router over the SQLite
 //! [`Store`](rotorsweep_store::Store), in-process workers that compute the queued points, and the
-//! minimal dashboard.
+//! dashboard (ES modules and canvas views compiled into the binary, drawing from the same
+//! /api/v1 a curl user calls).
 //!
 //! [`serve`] is what `rotorsweep serve` runs: it opens the store, returns to the queue the
 //! leases its own workers held before a crash, starts the worker pool and a task that
@@ -22,8 +23,8 @@
 //!
 //! # Conventions
 //!
-//! - Every /api/v1 route needs `Authorization: Bearer TOKEN` (401 otherwise); / (the dashboard
-//!   page), /healthz and /metrics do not.
+//! - Every /api/v1 route needs `Authorization: Bearer TOKEN` (401 otherwise); the dashboard's
+//!   pages and assets, /healthz and /metrics do not.
 //! - Every 4xx and 5xx answer is `{"error": {"code", "message", "field"}}` ([`ApiError`]);
 //!   internal errors are logged, never sent.
 //! - A job id or point index that is not the canonical decimal of an existing one is a 404, not
@@ -39,7 +40,8 @@
 //! - `extract`: the JSON body, query and path extractors whose rejections have the shape.
 //! - `state`: [`AppState`], what every handler shares.
 //! - `http`: one module per resource (`jobs`, `points`, `detail` for trajectories and
-//!   spectra, `leases` for remote workers, `health` for /healthz and /metrics, `dashboard`),
+//!   spectra, `results` for the completion-order cursor, `me` for the caller, `leases` for
+//!   remote workers, `health` for /healthz and /metrics, `dashboard` for the pages and assets),
 //!   each with its `routes()`; the merged list is the one [`router`] is built from and
 //!   [`route_list`] reports.
 //! - `pool`: the in-process worker pool on a runtime of its own, so that a computation that
