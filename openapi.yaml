@@ -49,17 +49,19 @@ paths:
         '304':
           description: The client's copy (If-None-Match) is current.
 
-  /jobs/{id}:
+  /jobs/{job}:
     get:
       operationId: dashboardJob
       summary: The dashboard's job page (the same HTML as `/`; its script draws the job)
       x-access: public
       security: []
       parameters:
-        - name: id
+        - name: job
           in: path
           required: true
-          description: A job id; the page itself is served for any, and shows the API's 404.
+          description: |
+            A job id. The page is served for any value (its script shows the API's 404), so
+            the parameter is not `{id}`, whose routes answer 404 for an unknown job.
           schema:
             type: string
       responses:
@@ -68,14 +70,14 @@ paths:
         '304':
           description: The client's copy (If-None-Match) is current.
 
-  /jobs/{id}/points/{index}:
+  /jobs/{job}/points/{index}:
     get:
       operationId: dashboardPoint
       summary: The dashboard's point inspector (the same HTML as `/`)
       x-access: public
       security: []
       parameters:
-        - name: id
+        - name: job
           in: path
           required: true
           schema:

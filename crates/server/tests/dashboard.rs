@@ -73,7 +73,7 @@ impl Service {
 
     /// Leases and computes up to `batches` batches of `size` points (all, if None), as a
     /// worker would; returns the indices computed in completion order.
-    async fn compute(&self, size: u32, batches: Option<usize>) -> Vec<u64> {
+    async fn compute(&self, size: usize, batches: Option<usize>) -> Vec<u64> {
         let mut order = Vec::new();
         let mut left = batches.unwrap_or(usize::MAX);
         while left > 0 {

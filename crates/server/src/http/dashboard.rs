@@ -1,7 +1,7 @@
 //! The dashboard: one HTML page and its ES modules and style sheet, compiled into the binary
 //! (crates/server/assets/), so that the service works offline and ships as one file.
 //!
-//! Every page path (`/`, `/jobs/{id}`, `/jobs/{id}/points/{index}`) answers the same HTML; the
+//! Every page path (`/`, `/jobs/{job}`, `/jobs/{job}/points/{index}`) answers the same HTML; the
 //! page's script reads the path and draws that view, and moves between views with the History
 //! API, so that each view can be linked to, reloaded and left with the back button. The page
 //! needs no token; every /api/v1 call it makes sends the one it holds (`/?token=TOKEN` stores
@@ -43,8 +43,8 @@ const JS: &str = "text/javascript; charset=utf-8";
 pub(super) fn routes() -> Vec<Route> {
     vec![
         Route::new(Method::GET, "/", page),
-        Route::new(Method::GET, "/jobs/{id}", page),
-        Route::new(Method::GET, "/jobs/{id}/points/{index}", page),
+        Route::new(Method::GET, "/jobs/{job}", page),
+        Route::new(Method::GET, "/jobs/{job}/points/{index}", page),
         Route::new(Method::GET, "/assets/{file}", asset),
     ]
 }
@@ -90,7 +90,7 @@ fn cached(headers: &HeaderMap, content_type: &'static str, etag: &str, body: &'s
     }
 }
 
-/// GET /, /jobs/{id}, /jobs/{id}/points/{index}: the page (the script draws the view).
+/// GET /, /jobs/{job}, /jobs/{job}/points/{index}: the page (the script draws the view).
 async fn page(headers: HeaderMap) -> Response {
     cached(&headers, "text/html; charset=utf-8", &etags()[0], PAGE)
 }
