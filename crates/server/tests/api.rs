@@ -151,7 +151,8 @@ async fn health_and_metrics_are_public_and_api_calls_need_a_valid_token() {
     }
     let r = s.req(Method::GET, "/", None).send().await.unwrap();
     assert_eq!(r.status(), StatusCode::OK);
-    assert!(r.text().await.unwrap().contains("localStorage"));
+    // The page loads the dashboard's modules (tests/dashboard.rs checks them further).
+    assert!(r.text().await.unwrap().contains("/assets/app.js"));
 
     for token in [None, Some("wrong"), Some("")] {
         let r = s
