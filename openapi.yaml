@@ -7,13 +7,17 @@ info:
 
     A job is a spec (model, numerics, outputs, one or two sweep axes) expanded into indexed
     points; in-process and remote workers compute them; the API serves the results as pages of
-    point objects or as one CSV, and recomputes any point's trajectory or spectrum on demand.
+    point objects, as CSV and JSON downloads, as a long CSV of every Poincare sample, and in
+    completion order from a cursor (`results.bin`, what a live diagram fetches), and recomputes
+    any point's trajectory or spectrum on demand.
 
     Conventions:
 
     - Every `/api/v1` call needs `Authorization: Bearer TOKEN` (a token from
-      `rotorsweep user add`); `/`, `/healthz` and `/metrics` are public (they show no job's
-      content, only the page and counts).
+      `rotorsweep user add`); the dashboard's pages (`/`, `/jobs/{job}`,
+      `/jobs/{job}/points/{index}`) and `/assets/{file}`, `/healthz` and `/metrics` are public
+      (they show no job's content, only the page and counts; the page's script calls the API
+      with the token it holds).
     - Every 4xx and 5xx answer has the body `{"error": {"code", "message", "field"}}`
       (`Error`); `field` names the part of the request at fault (`model.alpha`, `limit`) or is
       null. An invalid job spec is a 400 (not 422) with the spec's code: `invalid_json`

@@ -6,14 +6,17 @@ driven by playwright; never `playwright install`) and prints medians:
   1. navigation to the finished fig. 1 diagram (preset fig1: 1,467 points x 100 samples, both
      panels drawn, results already computed), goal < 1 s, over RUNS fresh page loads;
   2. the bytes transferred for it (the results.bin pages; and everything the page loads);
-  3. the frame time of a wheel zoom on a 250,000-point job (x 100 samples, tiny numerics):
-     the redraw of both panels (the diagram's own timer), and dispatch to the next frame
-     (requestAnimationFrame after the redraw), goal < 50 ms, over ZOOMS zoom steps.
+  3. the frame time of a wheel zoom on a 250,000-point job (x 100 samples, tiny numerics),
+     goal < 50 ms, over ZOOMS zoom steps: the frame drawn at once (a preview of every k-th
+     point, both panels; the diagram's own timer), dispatch to the next frame
+     (requestAnimationFrame after it), and the full redraw that follows when the wheel pauses.
 
 Usage: python3 bench/dashboard.py     (from the workspace root)
 Env:   BIN     the rotorsweep binary (default target/release/rotorsweep, else target/debug)
        RUNS    page loads of fig. 1 (default 5); ZOOMS  zoom steps (default 15)
        BIG     points of the big job (default 250000); WORKERS  in-process workers (default 2)
+       DB      a database file to keep between runs (its finished jobs named "fig1" and "big"
+               are reused; computing the big job takes minutes here)
 """
 
 import json
@@ -71,8 +74,9 @@ def wait_done(base, token, jid, what):
 def main():
     bin_ = binary()
     tmp = tempfile.mkdtemp()
-    db = os.path.join(tmp, "bench.db")
-    token = subprocess.check_output([bin_, "user", "add", "bench", "--db", db], text=True).split()[-1]
+    db = os.environ.get("DB") or os.path.join(tmp, "bench.db")
+    name = f"bench{os.getpid()}"
+    token = subprocess.check_output([bin_, "user", "add", name, "--db", db], text=True).split()[-1]
     server = subprocess.Popen(
         [bin_, "serve", "--db", db, "--bind", "127.0.0.1:0", "--workers", os.environ.get("WORKERS", "2")],
         stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
@@ -80,10 +84,11 @@ def main():
         line = server.stdout.readline()
         base = re.search(r"listening on (http://\S+)", line).group(1)
         print(f"binary: {bin_}; server {base}")
-        fig1 = api(base, "/api/v1/jobs", token, {"preset": "fig1"})["id"]
+        have = {j["name"]: j["id"] for j in api(base, "/api/v1/jobs?state=done", token)["jobs"]}
+        fig1 = have.get("fig1") or api(base, "/api/v1/jobs", token, {"preset": "fig1", "name": "fig1"})["id"]
         wait_done(base, token, fig1, "fig. 1")
         step = 4.4 / BIG
-        big = api(base, "/api/v1/jobs", token, {
+        big = have.get("big") or api(base, "/api/v1/jobs", token, {
             "name": "big", "model": {"alpha": 0.5},
             "numerics": {"steps_per_period": 8, "discard": 1, "keep": 100},
             "sweep": [{"param": "s", "start": 0.1, "stop": 0.1 + step * (BIG - 0.5), "step": step}],
@@ -128,7 +133,7 @@ def main():
             page.wait_for_selector("main[data-complete='1']", timeout=600_000)
             print(f"{BIG}-point job: loaded and drawn in {page.evaluate('performance.now()') / 1e3:.1f} s "
                   f"(wall {time.time() - t0:.1f} s)")
-            renders, frames = [], []
+            renders, frames, fulls, strides = [], [], [], []
             for k in range(ZOOMS):
                 # Alternate in and out so that every step redraws most of the points.
                 dy = -240 if k % 2 == 0 else 240
@@ -143,9 +148,16 @@ def main():
                 })""", dy)
                 renders.append(r[0])
                 frames.append(r[1])
-            print(f"{BIG}-point zoom, median of {ZOOMS}: redraw {statistics.median(renders):.1f} ms, "
-                  f"dispatch to next frame {statistics.median(frames):.1f} ms "
-                  f"(redraw min {min(renders):.1f}, max {max(renders):.1f})")
+                strides.append(int(page.get_attribute('canvas.diagram[data-var="x"]', "data-stride") or 1))
+                # The full drawing that follows once the wheel pauses.
+                page.wait_for_function(
+                    "document.querySelector('canvas.diagram[data-var=\"x\"]').dataset.stride === '1'")
+                fulls.append(float(page.get_attribute('canvas.diagram[data-var="x"]', "data-full-render-ms")))
+            print(f"{BIG}-point zoom, median of {ZOOMS}: frame (preview of every "
+                  f"{int(statistics.median(strides))}th point) {statistics.median(renders):.1f} ms, "
+                  f"dispatch to next frame {statistics.median(frames):.1f} ms; "
+                  f"full redraw once the wheel pauses {statistics.median(fulls):.1f} ms "
+                  f"(min {min(fulls):.1f}, max {max(fulls):.1f})")
             browser.close()
     finally:
         server.terminate()

@@ -6,12 +6,19 @@
 // while the view does not change, a new page is drawn into the existing image alone (the
 // diagram draws itself as points arrive at the cost of the new points only). A change of view
 // (zoom, pan, reset, a colour toggle, a range that grew) redraws everything.
+//
+// A wheel zoom or a pan on a huge job first draws a preview: every k-th point, so that at
+// most PREVIEW_SAMPLES samples are drawn and the frame keeps up with the wheel; the full
+// drawing follows once the interaction pauses (FULL_AFTER_MS). At 250,000 points a pixel
+// column holds hundreds of points, so the preview looks almost the same.
 
 import { BACKGROUND, drawAxes, fitCanvas, fmt, padded, plotArea } from './plot.js';
 import { regimeColour, regimeKey, regimeLabel, regimeOrder, rgbaWord, REGIME } from './regimes.js';
 
 const BG_WORD = rgbaWord(BACKGROUND);
 const BLACK = rgbaWord('#000000');
+const PREVIEW_SAMPLES = 3_000_000;
+const FULL_AFTER_MS = 150;
 const PANELS = [
   { key: 'x', label: 'X' },
   { key: 'y', label: 'Y' },
@@ -102,6 +109,26 @@ class Store {
   }
 }
 
+/**
+ * The hot loop, on its own so that the JIT sees one shape of arguments: for points from,
+ * from + step, ..., each sample is one multiply-add, one compare and one store into `words`
+ * (the image as little-endian RGBA words), in pixel column (param - x0) * sx.
+ */
+function drawSamples(words, W, H, d, vals, lut, x0, sx, y1, sy, from, step) {
+  const param = d.param, start = d.start, rows = d.rows, keyOf = d.key, n = d.n;
+  for (let i = from; i < n; i += step) {
+    const fx = (param[i] - x0) * sx;
+    if (!(fx >= 0 && fx < W)) continue;
+    const px = fx | 0;
+    const c = lut[keyOf[i]];
+    const e = start[i] + rows[i];
+    for (let k = start[i]; k < e; k++) {
+      const fy = (y1 - vals[k]) * sy;
+      if (fy >= 0 && fy < H) words[(fy | 0) * W + px] = c;
+    }
+  }
+}
+
 export class Diagram {
   /**
    * `root`: the element to build in; `axis`: {param, range: [min, max]}; `onPick(index)`:
@@ -113,8 +140,9 @@ export class Diagram {
     this.data = new Store();
     this.black = false;
     this.view = { x: null, x_y: null, y_y: null };
-    this.drawn = null;
     this.frame = 0;
+    this.previewing = false;
+    this.fullTimer = 0;
     this.lastRenderMs = 0;
     this.pending = undefined;
     root.innerHTML = `
@@ -157,6 +185,7 @@ export class Diagram {
   destroy() {
     window.removeEventListener('resize', this.onResize);
     cancelAnimationFrame(this.frame);
+    clearTimeout(this.fullTimer);
   }
 
   add(points) {
@@ -171,8 +200,18 @@ export class Diagram {
   }
 
   invalidate() {
-    this.drawn = null;
     this.schedule(null);
+  }
+
+  /** A redraw while the user zooms or pans: a preview now, the full drawing when they pause. */
+  interact() {
+    this.previewing = true;
+    clearTimeout(this.fullTimer);
+    this.fullTimer = setTimeout(() => {
+      this.previewing = false;
+      this.invalidate();
+    }, FULL_AFTER_MS);
+    this.invalidate();
   }
 
   /** Draws at the next frame: the new points in `range` if nothing else changed, else all. */
@@ -204,9 +243,21 @@ export class Diagram {
     return JSON.stringify([this.xRange(), this.yRange(panel.key), this.black, area, this.dpr]);
   }
 
+  /** The point stride of a preview: 1 (every point) unless the view holds too many samples. */
+  stride(xr) {
+    if (!this.previewing) return 1;
+    const d = this.data;
+    let n = 0;
+    for (let i = 0; i < d.n; i++) {
+      if (d.param[i] >= xr[0] && d.param[i] <= xr[1]) n += d.rows[i];
+    }
+    return Math.max(1, Math.ceil((2 * n) / PREVIEW_SAMPLES));
+  }
+
   render(range) {
     const t0 = performance.now();
     const d = this.data;
+    const step = this.stride(this.xRange());
     const lut = new Uint32Array(d.keys.length);
     d.keys.forEach((k, i) => (lut[i] = this.black ? BLACK : rgbaWord(regimeColour(k))));
     for (const panel of this.panels) {
@@ -217,9 +268,9 @@ export class Diagram {
       const H = Math.round(area.height * dpr);
       const xr = this.xRange();
       const yr = this.yRange(panel.key);
-      const key = this.viewKey(panel, area);
+      const key = this.viewKey(panel, area) + step;
       let from = 0;
-      if (panel.image && panel.viewKey === key && range && panel.image.width === W) {
+      if (panel.image && panel.viewKey === key && range && panel.image.width === W && step === 1) {
         from = range[0];
       } else {
         panel.image = new ImageData(W, H);
@@ -228,26 +279,8 @@ export class Diagram {
         panel.viewKey = key;
         from = 0;
       }
-      const words = panel.words;
       const vals = panel.key === 'x' ? d.xs : d.ys;
-      const sx = W / (xr[1] - xr[0]);
-      const sy = H / (yr[1] - yr[0]);
-      const x0 = xr[0];
-      const y1 = yr[1];
-      const param = d.param, start = d.start, rows = d.rows, keyOf = d.key;
-      // The hot loop: one multiply-add, one compare and one store per sample.
-      for (let i = from; i < d.n; i++) {
-        const fx = (param[i] - x0) * sx;
-        if (!(fx >= 0 && fx < W)) continue;
-        const px = fx | 0;
-        const c = lut[keyOf[i]];
-        const s = start[i];
-        const e = s + rows[i];
-        for (let k = s; k < e; k++) {
-          const fy = (y1 - vals[k]) * sy;
-          if (fy >= 0 && fy < H) words[(fy | 0) * W + px] = c;
-        }
-      }
+      drawSamples(panel.words, W, H, d, vals, lut, xr[0], W / (xr[1] - xr[0]), yr[1], H / (yr[1] - yr[0]), from, step);
       ctx.fillStyle = BACKGROUND;
       ctx.fillRect(0, 0, width, height);
       ctx.putImageData(panel.image, Math.round(area.left * dpr), Math.round(area.top * dpr));
@@ -266,7 +299,12 @@ export class Diagram {
     }
     this.drawLegend();
     this.lastRenderMs = performance.now() - t0;
-    for (const p of this.panels) p.canvas.dataset.renderMs = this.lastRenderMs.toFixed(2);
+    for (const p of this.panels) {
+      // For measurements: how long the last drawing took, and whether it was a preview.
+      p.canvas.dataset.renderMs = this.lastRenderMs.toFixed(2);
+      p.canvas.dataset.stride = step;
+      if (step === 1) p.canvas.dataset.fullRenderMs = this.lastRenderMs.toFixed(2);
+    }
   }
 
   /** Diverged points: a grey tick under the axis at their parameter. */
@@ -358,7 +396,7 @@ export class Diagram {
           const xr = panel.xr;
           this.view.x = [p.x - (p.x - xr[0]) * f, p.x + (xr[1] - p.x) * f];
         }
-        this.invalidate();
+        this.interact();
       },
       { passive: false },
     );
@@ -384,7 +422,7 @@ export class Diagram {
         const dy = ((p.cy - s.cy) / a.height) * (drag.yr[1] - drag.yr[0]);
         this.view.x = [drag.xr[0] - dx, drag.xr[1] - dx];
         this.view[panel.key + '_y'] = [drag.yr[0] + dy, drag.yr[1] + dy];
-        this.invalidate();
+        this.interact();
       } else {
         const a = panel.area;
         const l = Math.max(0, Math.min(s.cx, p.cx)), r = Math.min(a.width, Math.max(s.cx, p.cx));

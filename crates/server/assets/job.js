@@ -7,7 +7,9 @@ import { duration, progressBar, Rates } from './list.js';
 import { RegimeMaps } from './map.js';
 
 const POLL_MS = 1000;
-const PAGE = 5000;
+// Results per results.bin request: the server's largest page, so that a 250,000-point job
+// arrives in 13 requests.
+const PAGE = 20000;
 
 /** The values of a spec axis, as the server computes them (start + i * step). */
 export function axisValues(axis) {
@@ -98,12 +100,13 @@ export function showJob(main, ctx, id) {
     );
     const root = $('#j-plot');
     if (s.sweep.length === 1) {
-      const values = axisValues(s.sweep[0]);
-      plot = new Diagram(
-        root,
-        { param: s.sweep[0].param, range: [Math.min(...values), Math.max(...values)] },
-        pick,
-      );
+      // A loop, not Math.min(...values): spreading 250,000 arguments overflows the stack.
+      let lo = Infinity, hi = -Infinity;
+      for (const v of axisValues(s.sweep[0])) {
+        if (v < lo) lo = v;
+        if (v > hi) hi = v;
+      }
+      plot = new Diagram(root, { param: s.sweep[0].param, range: [lo, hi] }, pick);
     } else {
       plot = new RegimeMaps(
         root,
@@ -172,17 +175,19 @@ export function showJob(main, ctx, id) {
     actions(j);
   }
 
-  /** Fetches every result past the cursor, page by page. */
-  async function fetchNew() {
+  const resultsPage = (samples) =>
+    api(`/api/v1/jobs/${id}/results.bin?after=${cursor}&limit=${PAGE}` + (samples ? '' : '&samples=0'), {
+      as: 'buffer',
+    });
+
+  /** Fetches every result past the cursor, page by page (the first may be fetched already). */
+  async function fetchNew(first) {
     if (fetching) return;
     fetching = true;
     try {
       for (;;) {
-        const buf = await api(
-          `/api/v1/jobs/${id}/results.bin?after=${cursor}&limit=${PAGE}` +
-            (job.spec.sweep.length === 2 ? '&samples=0' : ''),
-          { as: 'buffer' },
-        );
+        const buf = first || (await resultsPage(job.spec.sweep.length === 1));
+        first = null;
         if (stopped) return;
         const page = parseResults(buf);
         cursor = page.cursor;
@@ -202,11 +207,21 @@ export function showJob(main, ctx, id) {
 
   async function poll() {
     try {
-      const j = await api(`/api/v1/jobs/${id}`);
-      if (stopped) return;
-      if (!job) setup(j);
+      // The first time, the job and the first results page in parallel (one round trip
+      // less before the first pixels); the samples are asked for before the axis count is
+      // known, and a map ignores them.
+      let first = null;
+      let j;
+      if (!job) {
+        [j, first] = await Promise.all([api(`/api/v1/jobs/${id}`), resultsPage(true)]);
+        if (stopped) return;
+        setup(j);
+      } else {
+        j = await api(`/api/v1/jobs/${id}`);
+        if (stopped) return;
+      }
       update(j);
-      if (j.result_seq > cursor || !complete) await fetchNew();
+      if (first || j.result_seq > cursor || !complete) await fetchNew(first);
     } catch (e) {
       if (stopped) return;
       $('#j-error').textContent = e.status === 404 ? `There is no job ${id}.` : e.message;

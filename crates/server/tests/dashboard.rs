@@ -224,7 +224,10 @@ async fn results_bin_sends_only_new_results_in_completion_order() {
     let mut kinds = BTreeSet::new();
     for rec in &recs {
         let r = &stored.iter().find(|(i, _)| *i == rec.index).unwrap().1;
-        assert_eq!(rec.param.to_bits(), spec.point(rec.index as usize).model.s.to_bits());
+        assert_eq!(
+            rec.param.to_bits(),
+            spec.point(rec.index as usize).model.s.to_bits()
+        );
         assert!(rec.second.is_nan());
         let as32 = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<_>>();
         assert_eq!(rec.x, as32(&r.poincare.x));
@@ -236,10 +239,17 @@ async fn results_bin_sends_only_new_results_in_completion_order() {
             RegimeKind::Diverged => (3, 0),
         };
         assert_eq!((rec.regime, rec.period), (regime, period));
-        assert_eq!(rec.status, u8::from(matches!(r.status, Status::Diverged { .. })));
+        assert_eq!(
+            rec.status,
+            u8::from(matches!(r.status, Status::Diverged { .. }))
+        );
         kinds.insert(rec.status);
     }
-    assert_eq!(kinds.len(), 2, "the spec should give ok and diverged points");
+    assert_eq!(
+        kinds.len(),
+        2,
+        "the spec should give ok and diverged points"
+    );
 
     // samples=0 for maps: the heads alone.
     let (_, _, _, recs) = results(&s, &id, "samples=0&limit=20000").await;
@@ -248,7 +258,10 @@ async fn results_bin_sends_only_new_results_in_completion_order() {
 
     for q in ["after=-1", "limit=0", "limit=20001", "samples=2"] {
         let r = s
-            .get(&format!("/api/v1/jobs/{id}/results.bin?{q}"), Some(&s.alice))
+            .get(
+                &format!("/api/v1/jobs/{id}/results.bin?{q}"),
+                Some(&s.alice),
+            )
             .await;
         assert_eq!(r.status(), StatusCode::BAD_REQUEST, "{q}");
     }
@@ -278,7 +291,10 @@ async fn json_and_tidy_csv_downloads_parse_into_the_stored_numbers_bitwise() {
     for (p, (index, r)) in points.iter().zip(&stored) {
         assert_eq!(p["index"], *index);
         let back = rotorsweep_spec::output::point_result_from_json(p).unwrap();
-        assert!(rotorsweep_store::results_bitwise_eq(&back, r), "point {index}");
+        assert!(
+            rotorsweep_store::results_bitwise_eq(&back, r),
+            "point {index}"
+        );
     }
 
     let r = s
@@ -317,11 +333,17 @@ async fn json_and_tidy_csv_downloads_parse_into_the_stored_numbers_bitwise() {
         rows += 1;
     }
     assert_eq!(rows, expected);
-    assert!(stored.iter().any(|(_, r)| r.regime.kind == RegimeKind::Diverged));
+    assert!(stored
+        .iter()
+        .any(|(_, r)| r.regime.kind == RegimeKind::Diverged));
 
     // An empty job downloads as an empty list and a header alone.
-    let empty = s.submit(&json!({"sweep": [{"param": "s", "values": [1.0]}]})).await;
-    let v = s.json(&format!("/api/v1/jobs/{empty}/points.json"), &s.alice).await;
+    let empty = s
+        .submit(&json!({"sweep": [{"param": "s", "values": [1.0]}]}))
+        .await;
+    let v = s
+        .json(&format!("/api/v1/jobs/{empty}/points.json"), &s.alice)
+        .await;
     assert_eq!(v, json!({"points": []}));
 }
 
@@ -336,7 +358,10 @@ async fn me_names_the_caller_and_whether_admin() {
         s.json("/api/v1/me", &s.root).await,
         json!({"name": "root", "admin": true})
     );
-    assert_eq!(s.get("/api/v1/me", None).await.status(), StatusCode::UNAUTHORIZED);
+    assert_eq!(
+        s.get("/api/v1/me", None).await.status(),
+        StatusCode::UNAUTHORIZED
+    );
     assert_eq!(
         s.get("/api/v1/me", Some("rs_wrong")).await.status(),
         StatusCode::UNAUTHORIZED
@@ -366,7 +391,10 @@ async fn every_view_serves_the_page_and_assets_revalidate_by_etag() {
     ] {
         let r = s.get(&format!("/assets/{file}"), None).await;
         assert_eq!(r.status(), StatusCode::OK);
-        assert!(r.headers()["content-type"].to_str().unwrap().starts_with(kind));
+        assert!(r.headers()["content-type"]
+            .to_str()
+            .unwrap()
+            .starts_with(kind));
         assert_eq!(r.headers()["cache-control"], "no-cache");
         let etag = r.headers()["etag"].clone();
         let again = s

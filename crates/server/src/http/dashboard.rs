@@ -32,10 +32,18 @@ const ASSETS: &[(&str, &str, &str)] = &[
     ("job.js", JS, include_str!("../../assets/job.js")),
     ("diagram.js", JS, include_str!("../../assets/diagram.js")),
     ("map.js", JS, include_str!("../../assets/map.js")),
-    ("inspector.js", JS, include_str!("../../assets/inspector.js")),
+    (
+        "inspector.js",
+        JS,
+        include_str!("../../assets/inspector.js"),
+    ),
     ("plot.js", JS, include_str!("../../assets/plot.js")),
     ("regimes.js", JS, include_str!("../../assets/regimes.js")),
-    ("style.css", "text/css; charset=utf-8", include_str!("../../assets/style.css")),
+    (
+        "style.css",
+        "text/css; charset=utf-8",
+        include_str!("../../assets/style.css"),
+    ),
 ];
 
 const JS: &str = "text/javascript; charset=utf-8";
@@ -68,7 +76,12 @@ fn etags() -> &'static [String] {
 }
 
 /// `body` with its type and ETag, or a 304 if the client holds it already.
-fn cached(headers: &HeaderMap, content_type: &'static str, etag: &str, body: &'static str) -> Response {
+fn cached(
+    headers: &HeaderMap,
+    content_type: &'static str,
+    etag: &str,
+    body: &'static str,
+) -> Response {
     let tag = HeaderValue::from_str(etag).unwrap_or_else(|_| HeaderValue::from_static("\"\""));
     let fresh = headers
         .get(header::IF_NONE_MATCH)

@@ -171,10 +171,11 @@ async fn download(state: AppState, id: i64, format: Format) -> Result<Response, 
                 )),
                 Cursor::Page { offset, first } => match store.points(id, offset, CSV_PAGE).await {
                     Ok((points, next)) => {
-                        let chunk =
-                            tokio::task::spawn_blocking(move || (format.page)(&spec, &points, first))
-                                .await
-                                .map_err(std::io::Error::other);
+                        let chunk = tokio::task::spawn_blocking(move || {
+                            (format.page)(&spec, &points, first)
+                        })
+                        .await
+                        .map_err(std::io::Error::other);
                         let cursor = match (&chunk, next) {
                             (Ok(_), Some(next)) => Cursor::Page {
                                 offset: next,

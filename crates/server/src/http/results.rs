@@ -93,7 +93,13 @@ fn record(out: &mut Vec<u8>, spec: &JobSpec, index: u64, r: &PointResult, sample
 }
 
 /// The whole answer for a page of `(seq, point)`.
-fn encode(spec: &JobSpec, page: &[(u64, StoredPoint)], after: u64, more: bool, samples: bool) -> Vec<u8> {
+fn encode(
+    spec: &JobSpec,
+    page: &[(u64, StoredPoint)],
+    after: u64,
+    more: bool,
+    samples: bool,
+) -> Vec<u8> {
     let cursor = page.last().map_or(after, |(seq, _)| *seq);
     let mut out = Vec::with_capacity(HEADER_BYTES + page.len() * (RECORD_HEAD_BYTES + 800));
     out.extend_from_slice(b"RSR1");
