@@ -8,7 +8,8 @@ be drawn), checks that another user sees no owner actions, draws a two-axis job'
 checks the 401 message and sign-out. Any console error, page error, failed request or HTTP
 error answer fails the run. Screenshots go to $OUT (target/browser).
 
-Env: BASE_URL, TOKEN_ALICE, TOKEN_BOB, OUT.
+Env: BASE_URL, TOKEN_ALICE, TOKEN_BOB, OUT; SLOW_SECONDS (default 15), how long the diagram
+job should run.
 """
 
 import json
@@ -128,8 +129,20 @@ def shot(page, name):
 
 
 def main():
-    steps = int(os.environ.get("SLOW_STEPS", "3000"))
-    points = int(os.environ.get("SLOW_POINTS", "900"))
+    steps = 3000
+    numerics = {"steps_per_period": steps, "discard": 10, "keep": 40}
+    # Calibration: time a small job of the slow job's numerics, and size the slow job so that
+    # it runs about SLOW_SECONDS on this machine whatever its speed (it must still be running
+    # when the diagram's pixels are counted twice).
+    t0 = time.time()
+    calib = api("/api/v1/jobs", ALICE, {
+        "name": "browser calibration", "model": {"alpha": 0.5}, "numerics": numerics,
+        "sweep": [{"param": "s", "start": 0.5, "stop": 0.5 + 0.01 * 59, "step": 0.01}],
+    })
+    wait_until(lambda: api(f"/api/v1/jobs/{calib['id']}", ALICE)["state"] == "done", 120, "calibration")
+    per_point = max(1e-4, (time.time() - t0) / 60)
+    points = int(min(20_000, max(300, float(os.environ.get("SLOW_SECONDS", "15")) / per_point)))
+    print(f"calibration: {per_point * 1e3:.1f} ms a point; the diagram job gets {points} points")
     # The two-axis job first: it is small and done by the time it is looked at.
     grid = api("/api/v1/jobs", ALICE, {
         "name": "browser map",
@@ -143,8 +156,8 @@ def main():
     slow = api("/api/v1/jobs", ALICE, {
         "name": "browser diagram",
         "model": {"alpha": 0.5},
-        "numerics": {"steps_per_period": steps, "discard": 10, "keep": 40},
-        "sweep": [{"param": "s", "start": 0.1, "stop": 0.1 + 0.004 * (points - 1), "step": 0.004}],
+        "numerics": numerics,
+        "sweep": [{"param": "s", "start": 0.1, "stop": 4.4, "step": 4.3 / (points - 0.5)}],
     })
     jid, gid = slow["id"], grid["id"]
 
