@@ -29,9 +29,16 @@ enum Command {
     Worker(cmd::worker::WorkerArgs),
     /// Reproduce the paper's figures and write the reproduction report.
     Reproduce(rotorsweep_reproduce::ReproduceArgs),
-    /// Manage users and their API tokens.
+    /// Manage users: add, list, disable, enable.
     #[command(subcommand)]
-    User(cmd::serve::UserCommand),
+    User(cmd::account::UserCommand),
+    /// Manage API tokens: create, list, revoke.
+    #[command(subcommand)]
+    Token(cmd::account::TokenCommand),
+    /// Show the audit log (who did what), newest first.
+    Audit(cmd::account::AuditArgs),
+    /// Copy the database consistently while a server may be using it.
+    Backup(cmd::account::BackupArgs),
 }
 
 fn main() -> ExitCode {
@@ -40,7 +47,10 @@ fn main() -> ExitCode {
         Command::Point(args) => cmd::point::run(args),
         Command::Sweep(args) => cmd::sweep::run(args),
         Command::Serve(args) => cmd::serve::serve(args),
-        Command::User(cmd) => cmd::serve::user(cmd),
+        Command::User(cmd) => cmd::account::user(cmd),
+        Command::Token(cmd) => cmd::account::token(cmd),
+        Command::Audit(args) => cmd::account::audit_log(args),
+        Command::Backup(args) => cmd::account::backup(args),
         Command::Worker(args) => cmd::worker::run(args),
         Command::Reproduce(args) => cmd::reproduce(args),
     };

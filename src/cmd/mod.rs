@@ -1,5 +1,6 @@
 //! One module per subcommand, and the error type that maps failures to exit codes.
 
+pub mod account;
 pub mod point;
 pub mod serve;
 pub mod sweep;

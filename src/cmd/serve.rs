@@ -1,10 +1,10 @@
-//! `rotorsweep serve` and `rotorsweep user add`: the service and its users.
+//! `rotorsweep serve`: the service.
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
 
 use anyhow::Context;
-use clap::{Args, Subcommand, ValueEnum};
+use clap::{Args, ValueEnum};
 use rotorsweep_server::ServeConfig;
 
 use super::CliError;
@@ -39,29 +39,26 @@ pub struct ServeArgs {
     /// Log format (filter with RUST_LOG, e.g. RUST_LOG=rotorsweep=debug,tower_http=info).
     #[arg(long, value_enum, default_value = "text")]
     log_format: LogFormat,
-}
-
-/// `rotorsweep user ...`.
-#[derive(Subcommand, Debug)]
-pub enum UserCommand {
-    /// Create a user and print its API token (the last line of stdout; only its hash is kept).
-    Add(UserAddArgs),
-}
-
-/// Flags of `rotorsweep user add`.
-#[derive(Args, Debug)]
-pub struct UserAddArgs {
-    /// The user's unique name.
-    name: String,
-    /// The SQLite database (created and migrated if new).
-    #[arg(long, env = "ROTORSWEEP_DB", default_value = "rotorsweep.db")]
-    db: PathBuf,
-    /// May change every job, not only its own.
+    /// Let anyone read jobs and results (the GET routes of class `read`) without a token,
+    /// e.g. for a read-only dashboard on a lab screen.
     #[arg(long)]
-    admin: bool,
+    public_read: bool,
+    /// The most points queued over one user's jobs (0: no limit).
+    #[arg(long, default_value_t = rotorsweep_server::DEFAULT_MAX_QUEUED_POINTS)]
+    max_queued_points: u64,
+    /// The most jobs of one user that are not done or cancelled (0: no limit).
+    #[arg(long, default_value_t = rotorsweep_server::DEFAULT_MAX_RUNNING_JOBS)]
+    max_running_jobs: u64,
+    /// Requests per second per token, on average (0: no limit).
+    #[arg(long, default_value_t = rotorsweep_server::DEFAULT_RATE_LIMIT.per_second)]
+    rate_limit: u32,
+    /// Requests per token in a burst (the token bucket's size).
+    #[arg(long, default_value_t = rotorsweep_server::DEFAULT_RATE_LIMIT.burst,
+          value_parser = clap::value_parser!(u32).range(1..))]
+    rate_burst: u32,
 }
 
-fn runtime() -> Result<tokio::runtime::Runtime, CliError> {
+pub(crate) fn runtime() -> Result<tokio::runtime::Runtime, CliError> {
     Ok(tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
@@ -78,36 +75,17 @@ pub fn serve(args: ServeArgs) -> Result<(), CliError> {
         lease_seconds: args.lease_seconds,
         max_points: args.max_points,
         log_json: matches!(args.log_format, LogFormat::Json),
+        public_read: args.public_read,
+        quota: rotorsweep_store::Quota {
+            max_queued_points: (args.max_queued_points > 0).then_some(args.max_queued_points),
+            max_running_jobs: (args.max_running_jobs > 0).then_some(args.max_running_jobs),
+        },
+        rate_limit: (args.rate_limit > 0).then_some(rotorsweep_server::RateLimit {
+            per_second: args.rate_limit,
+            burst: args.rate_burst,
+        }),
     };
     runtime()?.block_on(rotorsweep_server::serve(cfg))?;
     Ok(())
 }
 
-/// Runs `rotorsweep user ...`.
-pub fn user(cmd: UserCommand) -> Result<(), CliError> {
-    match cmd {
-        UserCommand::Add(args) => runtime()?.block_on(async {
-            let store = rotorsweep_store::Store::open(&args.db)
-                .await
-                .with_context(|| format!("cannot open {}", args.db.display()))?;
-            let (user, token) =
-                store
-                    .add_user(&args.name, args.admin)
-                    .await
-                    .map_err(|e| match e {
-                        rotorsweep_store::StoreError::Conflict(m) => CliError::Input(m),
-                        e => {
-                            CliError::Runtime(anyhow::Error::new(e).context("cannot add the user"))
-                        }
-                    })?;
-            println!(
-                "created user {} (id {}{})",
-                user.name,
-                user.id,
-                if user.admin { ", admin" } else { "" }
-            );
-            println!("{token}");
-            Ok(())
-        }),
-    }
-}

@@ -1,16 +1,321 @@
-//! Bearer-token authentication and the rule of who may change a job.
+//! Who may call what: bearer-token authentication, the access class of every route, the
+//! per-token request rate limit, and the rule of who may change a job.
+//!
+//! Every operation of openapi.yaml carries an `x-access` class ([`Access`]); that annotation
+//! is the one home of a route's class: the server embeds openapi.yaml and reads them from it
+//! ([`access_of`]), and the authorization-matrix test drives every route against the same
+//! annotations. The router wraps each route in [`authorize`], which runs before the handler
+//! and its extractors: it authenticates the token (401), applies the rate limit (429), checks
+//! the class (403), and leaves the caller's [`Identity`] in the request for [`Caller`]. A route
+//! without an annotation is admin-only: forgetting one fails closed.
+//!
+//! Verified tokens are cached for [`TOKEN_CACHE_TTL`] so that a polling dashboard does not pay
+//! a database lookup per request. The cache is keyed by the store's auth epoch, which every
+//! revocation and user disabling through the server bumps, so those take effect at once; a
+//! revocation by `rotorsweep token revoke` in another process reaches a running server within
+//! the TTL.
 
-use axum::extract::FromRequestParts;
+use std::collections::HashMap;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use axum::extract::{FromRequestParts, Request, State};
 use axum::http::header::AUTHORIZATION;
 use axum::http::request::Parts;
-use rotorsweep_store::{JobInfo, User};
+use axum::middleware::Next;
+use axum::response::{IntoResponse, Response};
+use rotorsweep_store::{token_hash, Identity, JobInfo, TokenRole, User};
 
 use crate::error::ApiError;
 use crate::state::AppState;
 
-/// The authenticated caller of an /api/v1 route. Extracting it answers 401 when the
-/// `Authorization: Bearer TOKEN` header is missing, malformed, or names no user; handlers take it
-/// as their first argument so that authentication comes before every other check.
+/// How long a verified token is trusted without asking the database again (see the module
+/// docs for what this means for revocation).
+pub const TOKEN_CACHE_TTL: Duration = Duration::from_secs(2);
+
+/// How often a token's last-use time is written at most.
+pub const LAST_USED_EVERY: Duration = Duration::from_secs(60);
+
+/// The most tokens the cache holds; past it the cache is emptied (a flood of distinct valid
+/// tokens is not a pattern worth an LRU).
+const CACHE_CAPACITY: usize = 10_000;
+
+/// Who may call a route: openapi.yaml's `x-access` classes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Access {
+    /// No token needed (/healthz, /metrics, the dashboard).
+    Public,
+    /// Any signed-in admin or member; with `serve --public-read` also anonymous. Worker
+    /// tokens are refused.
+    Read,
+    /// Any signed-in admin or member, acting for themselves.
+    Member,
+    /// The job's owner or an admin (the handler checks the job; the layer checks membership).
+    Owner,
+    /// Admins only.
+    Admin,
+    /// The lease routes: admin, member or worker tokens.
+    Lease,
+}
+
+/// openapi.yaml, embedded: the source of every route's class.
+const OPENAPI: &str = include_str!("../../../openapi.yaml");
+
+/// The `x-access` class of every (METHOD, path) of openapi.yaml, parsed once.
+fn classes() -> &'static HashMap<(String, String), Access> {
+    static CLASSES: std::sync::OnceLock<HashMap<(String, String), Access>> =
+        std::sync::OnceLock::new();
+    CLASSES.get_or_init(|| {
+        let doc: serde_yaml::Value = match serde_yaml::from_str(OPENAPI) {
+            Ok(doc) => doc,
+            Err(e) => {
+                // Fails closed: every route becomes admin-only (and the openapi test fails).
+                tracing::error!(error = %e, "openapi.yaml does not parse: every route is admin-only");
+                return HashMap::new();
+            }
+        };
+        let mut out = HashMap::new();
+        if let Some(paths) = doc.get("paths").and_then(|p| p.as_mapping()) {
+            for (path, item) in paths {
+                let (Some(path), Some(item)) = (path.as_str(), item.as_mapping()) else {
+                    continue;
+                };
+                for (method, op) in item {
+                    let class = op
+                        .get("x-access")
+                        .and_then(|v| v.as_str())
+                        .and_then(Access::parse);
+                    if let (Some(method), Some(class)) = (method.as_str(), class) {
+                        out.insert((method.to_uppercase(), path.to_owned()), class);
+                    }
+                }
+            }
+        }
+        out
+    })
+}
+
+/// The class of a route, from its `x-access` in openapi.yaml; [`Access::Admin`] when it has
+/// none (fail closed).
+pub fn access_of(method: &axum::http::Method, path: &str) -> Access {
+    classes()
+        .get(&(method.as_str().to_owned(), path.to_owned()))
+        .copied()
+        .unwrap_or(Access::Admin)
+}
+
+impl Access {
+    /// Parses openapi.yaml's spelling.
+    pub fn parse(s: &str) -> Option<Access> {
+        Some(match s {
+            "public" => Access::Public,
+            "read" => Access::Read,
+            "member" => Access::Member,
+            "owner" => Access::Owner,
+            "admin" => Access::Admin,
+            "lease" => Access::Lease,
+            _ => return None,
+        })
+    }
+
+    /// openapi.yaml's spelling.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Access::Public => "public",
+            Access::Read => "read",
+            Access::Member => "member",
+            Access::Owner => "owner",
+            Access::Admin => "admin",
+            Access::Lease => "lease",
+        }
+    }
+}
+
+/// The per-token token bucket: `per_second` requests a second on average, bursts of `burst`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RateLimit {
+    /// Refill rate, requests per second (> 0).
+    pub per_second: u32,
+    /// Bucket size, requests (>= 1).
+    pub burst: u32,
+}
+
+/// The authentication caches of one server: verified tokens, rate buckets, last-use writes.
+#[derive(Debug, Default)]
+pub(crate) struct AuthCache {
+    /// SHA-256 of the token -> identity, when verified, at which auth epoch.
+    verified: Mutex<HashMap<String, (Identity, Instant, u64)>>,
+    /// Token id -> (tokens left, last refill).
+    buckets: Mutex<HashMap<i64, (f64, Instant)>>,
+    /// Token id -> when its last use was last written.
+    touched: Mutex<HashMap<i64, Instant>>,
+}
+
+impl AuthCache {
+    /// The identity of `token`, from the cache or the store; None when it does not
+    /// authenticate (unknown, revoked, expired, user disabled).
+    async fn verify(&self, state: &AppState, token: &str) -> Result<Option<Identity>, ApiError> {
+        let hash = token_hash(token);
+        let epoch = state.store().auth_epoch();
+        let now = Instant::now();
+        let now_ms = unix_ms();
+        if let Some((id, at, e)) = self.verified.lock().expect("token cache").get(&hash) {
+            let expired = id.expires_at_ms.is_some_and(|ms| ms <= now_ms);
+            if *e == epoch && now.duration_since(*at) < TOKEN_CACHE_TTL && !expired {
+                return Ok(Some(id.clone()));
+            }
+        }
+        let found = state.store().authenticate_token(token).await?;
+        let mut cache = self.verified.lock().expect("token cache");
+        match &found {
+            // An epoch that moved while the store was asked may mean a revocation raced this
+            // lookup: answer from the lookup, but do not cache it.
+            Some(id) if state.store().auth_epoch() == epoch => {
+                if cache.len() >= CACHE_CAPACITY {
+                    cache.clear();
+                }
+                cache.insert(hash, (id.clone(), now, epoch));
+            }
+            _ => {
+                cache.remove(&hash);
+            }
+        }
+        Ok(found)
+    }
+
+    /// Takes one request from the token's bucket; Err(seconds to wait) when it is empty.
+    fn take(&self, token_id: i64, limit: RateLimit) -> Result<(), u64> {
+        let now = Instant::now();
+        let mut buckets = self.buckets.lock().expect("rate buckets");
+        let rate = f64::from(limit.per_second.max(1));
+        let burst = f64::from(limit.burst.max(1));
+        let (left, last) = buckets.entry(token_id).or_insert((burst, now));
+        let refill = now.duration_since(*last).as_secs_f64() * rate;
+        *left = (*left + refill).min(burst);
+        *last = now;
+        if *left >= 1.0 {
+            *left -= 1.0;
+            Ok(())
+        } else {
+            Err(((1.0 - *left) / rate).ceil().max(1.0) as u64)
+        }
+    }
+
+    /// Whether the token's last use is due to be written now (and marks it written).
+    fn due_for_touch(&self, id: &Identity) -> bool {
+        let now = Instant::now();
+        let mut touched = self.touched.lock().expect("touch times");
+        if let Some(at) = touched.get(&id.token_id) {
+            if now.duration_since(*at) < LAST_USED_EVERY {
+                return false;
+            }
+        } else if id
+            .last_used_ms
+            .is_some_and(|ms| unix_ms() - ms < LAST_USED_EVERY.as_millis() as i64)
+        {
+            touched.insert(id.token_id, now);
+            return false;
+        }
+        touched.insert(id.token_id, now);
+        true
+    }
+}
+
+fn unix_ms() -> i64 {
+    let d = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap_or_default();
+    i64::try_from(d.as_millis()).unwrap_or(i64::MAX)
+}
+
+/// The token of an `Authorization` header value: `Bearer TOKEN`, the scheme case-insensitive.
+fn bearer_token(value: &str) -> Option<&str> {
+    let (scheme, token) = value.trim().split_once(' ')?;
+    let token = token.trim();
+    (scheme.eq_ignore_ascii_case("bearer") && !token.is_empty()).then_some(token)
+}
+
+/// What [`authorize`] needs besides the request: the state and the route's class.
+#[derive(Clone, Debug)]
+pub(crate) struct Guard {
+    /// The service state.
+    pub state: AppState,
+    /// The route's class.
+    pub access: Access,
+}
+
+/// Middleware of every route (module docs): 401, 429, 403 in that order, then the handler with
+/// the caller's [`Identity`] in the request's extensions (none for an anonymous reader).
+pub(crate) async fn authorize(
+    State(guard): State<Guard>,
+    mut request: Request,
+    next: Next,
+) -> Response {
+    match check(&guard, &mut request).await {
+        Ok(()) => next.run(request).await,
+        Err(e) => e.into_response(),
+    }
+}
+
+async fn check(guard: &Guard, request: &mut Request) -> Result<(), ApiError> {
+    if guard.access == Access::Public {
+        return Ok(());
+    }
+    let state = &guard.state;
+    let header = request.headers().get(AUTHORIZATION);
+    if header.is_none() {
+        // Only a request with no credentials at all may read anonymously: a bad token is a
+        // 401 even on a public-read server, so a client learns its token is wrong.
+        return if guard.access == Access::Read && state.public_read() {
+            Ok(())
+        } else {
+            Err(ApiError::Unauthorized)
+        };
+    }
+    let token = header
+        .and_then(|v| v.to_str().ok())
+        .and_then(bearer_token)
+        .ok_or(ApiError::Unauthorized)?;
+    let cache = state.auth_cache();
+    let identity = cache
+        .verify(state, token)
+        .await?
+        .ok_or(ApiError::Unauthorized)?;
+    if let Some(limit) = state.rate_limit() {
+        cache
+            .take(identity.token_id, limit)
+            .map_err(|retry_after| ApiError::RateLimited { retry_after })?;
+    }
+    if cache.due_for_touch(&identity) {
+        let store = state.store().clone();
+        let token_id = identity.token_id;
+        // Off the request's path: a last-use time a moment late costs nothing.
+        tokio::spawn(async move {
+            if let Err(e) = store.touch_token(token_id).await {
+                tracing::warn!(error = %e, token = token_id, "recording a token's use failed");
+            }
+        });
+    }
+    let worker = identity.role == TokenRole::Worker;
+    match guard.access {
+        Access::Public | Access::Lease => {}
+        Access::Read | Access::Member | Access::Owner if worker => {
+            return Err(ApiError::Denied(
+                "a worker token may only use the lease routes".into(),
+            ))
+        }
+        Access::Read | Access::Member | Access::Owner => {}
+        Access::Admin if worker || !identity.user.admin => {
+            return Err(ApiError::Denied("only an admin may do this".into()))
+        }
+        Access::Admin => {}
+    }
+    request.extensions_mut().insert(identity);
+    Ok(())
+}
+
+/// The authenticated caller of a route ([`authorize`] ran first). Extracting it answers 401
+/// for an anonymous reader of a public-read server, so a handler that needs a user takes it.
 #[derive(Clone, Debug)]
 pub struct Caller(pub User);
 
@@ -31,33 +336,38 @@ impl Caller {
     }
 }
 
-/// The token of an `Authorization` header value: `Bearer TOKEN`, the scheme case-insensitive.
-fn bearer_token(value: &str) -> Option<&str> {
-    let (scheme, token) = value.trim().split_once(' ')?;
-    let token = token.trim();
-    (scheme.eq_ignore_ascii_case("bearer") && !token.is_empty()).then_some(token)
-}
-
-impl FromRequestParts<AppState> for Caller {
+impl<S: Send + Sync> FromRequestParts<S> for Caller {
     type Rejection = ApiError;
 
-    async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Caller, ApiError> {
-        let token = parts
-            .headers
-            .get(AUTHORIZATION)
-            .and_then(|v| v.to_str().ok())
-            .and_then(bearer_token)
-            .ok_or(ApiError::Unauthorized)?;
-        match state.store().authenticate(token).await? {
-            Some(user) => Ok(Caller(user)),
-            None => Err(ApiError::Unauthorized),
-        }
+    async fn from_request_parts(parts: &mut Parts, _state: &S) -> Result<Caller, ApiError> {
+        parts
+            .extensions
+            .get::<Identity>()
+            .map(|i| Caller(i.user.clone()))
+            .ok_or(ApiError::Unauthorized)
+    }
+}
+
+/// The caller's whole identity (user, token id, role), for handlers that need the token.
+#[derive(Clone, Debug)]
+pub struct CallerToken(pub Identity);
+
+impl<S: Send + Sync> FromRequestParts<S> for CallerToken {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, _state: &S) -> Result<CallerToken, ApiError> {
+        parts
+            .extensions
+            .get::<Identity>()
+            .cloned()
+            .map(CallerToken)
+            .ok_or(ApiError::Unauthorized)
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::bearer_token;
+    use super::*;
 
     #[test]
     fn bearer_scheme_is_case_insensitive_and_needs_a_token() {
@@ -66,5 +376,21 @@ mod tests {
         assert_eq!(bearer_token("Basic abc"), None);
         assert_eq!(bearer_token("Bearer "), None);
         assert_eq!(bearer_token("Bearer"), None);
+    }
+
+    #[test]
+    fn token_bucket_allows_the_burst_then_asks_to_wait() {
+        let cache = AuthCache::default();
+        let limit = RateLimit {
+            per_second: 1,
+            burst: 3,
+        };
+        for _ in 0..3 {
+            assert_eq!(cache.take(7, limit), Ok(()));
+        }
+        // Empty: one request needs up to 1 s of refill (less the instant that passed).
+        assert_eq!(cache.take(7, limit), Err(1));
+        // Another token has its own bucket.
+        assert_eq!(cache.take(8, limit), Ok(()));
     }
 }

@@ -23,6 +23,20 @@ pub enum ApiError {
     /// 403: the caller may read the job but not change it (neither its owner nor an admin).
     #[error("only the job's owner or an admin may change it")]
     Forbidden,
+    /// 403: the caller is signed in but the route is not for them (a worker token on a
+    /// non-lease route, a member on an admin route, someone else's token). The text says why.
+    #[error("{0}")]
+    Denied(String),
+    /// 429 `rate_limited`: the token's request budget is spent; `Retry-After` says when to
+    /// come back.
+    #[error("too many requests with this token: retry after {retry_after} s")]
+    RateLimited {
+        /// Seconds until one request is allowed again.
+        retry_after: u64,
+    },
+    /// 429 `quota_exceeded`: a per-user limit; nothing was created.
+    #[error("{0}")]
+    Quota(rotorsweep_store::QuotaExceeded),
     /// 404: no such job, point or route. The text says what was not found.
     #[error("{0}")]
     NotFound(String),
@@ -87,7 +101,8 @@ impl ApiError {
     pub fn status(&self) -> StatusCode {
         match self {
             ApiError::Unauthorized => StatusCode::UNAUTHORIZED,
-            ApiError::Forbidden => StatusCode::FORBIDDEN,
+            ApiError::Forbidden | ApiError::Denied(_) => StatusCode::FORBIDDEN,
+            ApiError::RateLimited { .. } | ApiError::Quota(_) => StatusCode::TOO_MANY_REQUESTS,
             ApiError::NotFound(_) => StatusCode::NOT_FOUND,
             ApiError::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
             ApiError::Conflict(_) => StatusCode::CONFLICT,
@@ -103,7 +118,9 @@ impl ApiError {
     pub fn code(&self) -> &'static str {
         match self {
             ApiError::Unauthorized => "unauthorized",
-            ApiError::Forbidden => "forbidden",
+            ApiError::Forbidden | ApiError::Denied(_) => "forbidden",
+            ApiError::RateLimited { .. } => "rate_limited",
+            ApiError::Quota(_) => "quota_exceeded",
             ApiError::NotFound(_) => "not_found",
             ApiError::MethodNotAllowed => "method_not_allowed",
             ApiError::Conflict(_) => "conflict",
@@ -162,6 +179,7 @@ impl From<StoreError> for ApiError {
         match e {
             StoreError::NotFound => ApiError::no_job(),
             StoreError::Conflict(m) => ApiError::Conflict(m),
+            StoreError::QuotaExceeded(q) => ApiError::Quota(q),
             other => ApiError::Internal(other.into()),
         }
     }
@@ -181,14 +199,27 @@ impl IntoResponse for ApiError {
             // that it was the server's fault.
             tracing::error!(error = format!("{e:#}"), "internal error");
         }
-        let body = json!({
+        let mut body = json!({
             "error": {
                 "code": self.code(),
                 "message": self.message(),
                 "field": self.field(),
             }
         });
+        if let ApiError::Quota(q) = &self {
+            body["error"]["limit"] = json!({
+                "name": q.kind.as_str(),
+                "value": q.limit,
+                "current": q.current,
+                "requested": q.requested,
+            });
+        }
         let mut response = (status, axum::Json(body)).into_response();
+        if let ApiError::RateLimited { retry_after } = &self {
+            response
+                .headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from(*retry_after));
+        }
         if status == StatusCode::UNAUTHORIZED {
             response
                 .headers_mut()

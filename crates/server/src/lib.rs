@@ -64,9 +64,11 @@ use tower_http::limit::RequestBodyLimitLayer;
 use tower_http::trace::{DefaultMakeSpan, DefaultOnResponse, TraceLayer};
 use tracing::Level;
 
-pub use auth::Caller;
+pub use auth::{access_of, Access, Caller, CallerToken, RateLimit};
 pub use error::ApiError;
-pub use serve::{serve, ServeConfig};
+pub use serve::{
+    serve, ServeConfig, DEFAULT_MAX_QUEUED_POINTS, DEFAULT_MAX_RUNNING_JOBS, DEFAULT_RATE_LIMIT,
+};
 pub use state::{AppState, ComputeStats, StatsFn};
 
 /// The largest request body accepted (1 MiB; a remote worker's report may be larger); larger
@@ -76,6 +78,8 @@ pub const BODY_LIMIT: usize = 1024 * 1024;
 
 /// Every route as (method, path template), in the `{param}` syntax openapi.yaml uses. It is the
 /// list [`router`] is built from, so a test can compare it with openapi.yaml.
+///
+/// Each route's access class is its `x-access` in openapi.yaml ([`access_of`]).
 pub fn route_list() -> Vec<(Method, &'static str)> {
     http::routes()
         .into_iter()
@@ -90,10 +94,20 @@ pub fn router(state: AppState) -> Router {
     for route in http::routes() {
         // Each route carries its own body limit: tower-http's layer answers 413 for a
         // Content-Length past it, axum's bounds what an extractor reads of a chunked body.
+        let guard = auth::Guard {
+            state: state.clone(),
+            access: auth::access_of(&route.method, route.path),
+        };
+        // The guard sits outside the body limits: a caller who may not call the route learns
+        // that (401/403/429) before anything of the body is read.
         let handler = route
             .handler
             .layer::<_, Infallible>(DefaultBodyLimit::max(route.body_limit))
-            .layer::<_, Infallible>(RequestBodyLimitLayer::new(route.body_limit));
+            .layer::<_, Infallible>(RequestBodyLimitLayer::new(route.body_limit))
+            .layer::<_, Infallible>(axum::middleware::from_fn_with_state(
+                guard,
+                auth::authorize,
+            ));
         app = app.route(route.path, handler);
     }
     app.fallback(|| async { ApiError::NotFound("no such route".into()) })

@@ -12,7 +12,9 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::Context;
-use rotorsweep_store::Store;
+use rotorsweep_store::{Quota, Store};
+
+use crate::auth::RateLimit;
 use tokio::sync::watch;
 
 use crate::pool::{LocalPool, SHUTDOWN_GRACE};
@@ -34,11 +36,29 @@ pub struct ServeConfig {
     pub max_points: usize,
     /// Log as JSON lines (`--log-format json`) instead of human-readable text.
     pub log_json: bool,
+    /// Anyone may read (the GET routes of class `read`) without a token (`--public-read`).
+    pub public_read: bool,
+    /// Per-user limits on submissions (`--max-queued-points`, `--max-running-jobs`).
+    pub quota: Quota,
+    /// The per-token request rate limit (`--rate-limit`, `--rate-burst`; None: unlimited).
+    pub rate_limit: Option<RateLimit>,
 }
+
+/// The default limit of points queued over one user's jobs: two jobs of the largest size.
+pub const DEFAULT_MAX_QUEUED_POINTS: u64 = 2 * rotorsweep_spec::DEFAULT_MAX_POINTS as u64;
+/// The default limit of one user's jobs that are not done or cancelled.
+pub const DEFAULT_MAX_RUNNING_JOBS: u64 = 20;
+/// The default per-token rate: a dashboard polls a few times a second, a remote worker renews
+/// every few seconds; scripts that need more ask for a higher limit.
+pub const DEFAULT_RATE_LIMIT: RateLimit = RateLimit {
+    per_second: 50,
+    burst: 100,
+};
 
 impl Default for ServeConfig {
     /// API.md's defaults: ./rotorsweep.db, 127.0.0.1:8080, one worker per core, 60 s leases,
-    /// 1,000,000 points a job, text logs.
+    /// 1,000,000 points a job, text logs; no public reading, 2,000,000 queued points and 20
+    /// running jobs per user, 50 requests a second per token (bursts of 100).
     fn default() -> Self {
         ServeConfig {
             db: PathBuf::from("rotorsweep.db"),
@@ -47,6 +67,12 @@ impl Default for ServeConfig {
             lease_seconds: 60,
             max_points: rotorsweep_spec::DEFAULT_MAX_POINTS,
             log_json: false,
+            public_read: false,
+            quota: Quota {
+                max_queued_points: Some(DEFAULT_MAX_QUEUED_POINTS),
+                max_running_jobs: Some(DEFAULT_MAX_RUNNING_JOBS),
+            },
+            rate_limit: Some(DEFAULT_RATE_LIMIT),
         }
     }
 }
@@ -141,7 +167,10 @@ pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
     let stats = pool.stats_fn();
     let state = AppState::new(store.clone(), cfg.max_points)
         .with_stats(stats)
-        .with_lease_seconds(cfg.lease_seconds);
+        .with_lease_seconds(cfg.lease_seconds)
+        .with_public_read(cfg.public_read)
+        .with_quota(cfg.quota)
+        .with_rate_limit(cfg.rate_limit);
 
     let (stop_tx, stop_rx) = watch::channel(false);
     let reaper = tokio::spawn(reap_expired(
@@ -160,7 +189,13 @@ pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
         writeln!(out, "listening on http://{addr}")?;
         out.flush()?;
     }
-    tracing::info!(%addr, workers = cfg.workers, db = %cfg.db.display(), "serving");
+    tracing::info!(
+        %addr,
+        workers = cfg.workers,
+        db = %cfg.db.display(),
+        public_read = cfg.public_read,
+        "serving"
+    );
 
     let mut http_stop = stop_rx.clone();
     let server = axum::serve(listener, crate::router(state)).with_graceful_shutdown(async move {

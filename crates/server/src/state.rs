@@ -4,7 +4,9 @@
 use std::sync::Arc;
 use std::time::Duration;
 
-use rotorsweep_store::Store;
+use rotorsweep_store::{Quota, Store};
+
+use crate::auth::{AuthCache, RateLimit};
 use tokio::sync::Semaphore;
 
 /// Counters of the in-process worker pool, as /metrics reports them.
@@ -42,6 +44,14 @@ struct Inner {
     /// Bounds trajectories and spectra computed at once, so that a burst of detail requests
     /// queues instead of taking every blocking thread (and all memory) at once.
     detail_permits: Arc<Semaphore>,
+    /// `serve --public-read`: read routes answer without a token.
+    public_read: bool,
+    /// Per-user limits on submissions.
+    quota: Quota,
+    /// The per-token request rate limit (None: unlimited).
+    rate_limit: Option<RateLimit>,
+    /// Verified tokens, rate buckets, last-use writes (shared by the clones of the state).
+    auth: Arc<AuthCache>,
 }
 
 impl std::fmt::Debug for AppState {
@@ -65,6 +75,10 @@ impl AppState {
                 lease_seconds: 60,
                 stats: Arc::new(ComputeStats::default),
                 detail_permits: Arc::new(Semaphore::new(permits)),
+                public_read: false,
+                quota: Quota::default(),
+                rate_limit: None,
+                auth: Arc::new(AuthCache::default()),
             }),
         }
     }
@@ -84,6 +98,40 @@ impl AppState {
     /// another length.
     pub fn with_lease_seconds(self, lease_seconds: u64) -> AppState {
         self.map(|i| i.lease_seconds = lease_seconds)
+    }
+
+    /// The same state, letting anyone read (GET routes of class `read`) without a token.
+    pub fn with_public_read(self, public_read: bool) -> AppState {
+        self.map(|i| i.public_read = public_read)
+    }
+
+    /// The same state, with per-user limits on what a submission may add.
+    pub fn with_quota(self, quota: Quota) -> AppState {
+        self.map(|i| i.quota = quota)
+    }
+
+    /// The same state, with a per-token request rate limit (None: unlimited).
+    pub fn with_rate_limit(self, limit: Option<RateLimit>) -> AppState {
+        self.map(|i| i.rate_limit = limit)
+    }
+
+    /// Whether read routes answer without a token.
+    pub fn public_read(&self) -> bool {
+        self.inner.public_read
+    }
+
+    /// The per-user limits.
+    pub fn quota(&self) -> Quota {
+        self.inner.quota
+    }
+
+    /// The per-token rate limit.
+    pub fn rate_limit(&self) -> Option<RateLimit> {
+        self.inner.rate_limit
+    }
+
+    pub(crate) fn auth_cache(&self) -> &AuthCache {
+        &self.inner.auth
     }
 
     /// The store.

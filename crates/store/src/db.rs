@@ -79,6 +79,7 @@ impl Store {
                 read,
                 specs: Mutex::new(HashMap::new()),
                 work: Arc::new(tokio::sync::Notify::new()),
+                auth_epoch: std::sync::atomic::AtomicU64::new(0),
             }),
             max_attempts: DEFAULT_MAX_ATTEMPTS,
         })
@@ -124,6 +125,46 @@ impl Store {
             .fetch_all(&self.inner.read)
             .await?;
         Ok(rows.len() == 1 && rows[0] == "ok")
+    }
+
+    /// A consistent copy of the database in a new file `to` (`VACUUM INTO`), taken while
+    /// others read and write: it runs on a reader connection inside one read transaction, so
+    /// it sees one snapshot (WAL mode: the writer goes on meanwhile) and the copy is a
+    /// complete, compacted database that opens on its own. An existing `to` is an error (the
+    /// caller decides about replacing it).
+    pub async fn backup_to(&self, to: &Path) -> Result<(), StoreError> {
+        let path = to.to_str().ok_or_else(|| {
+            StoreError::Io(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "the backup path is not UTF-8",
+            ))
+        })?;
+        if to.exists() {
+            return Err(StoreError::Io(std::io::Error::new(
+                std::io::ErrorKind::AlreadyExists,
+                format!("{path} exists"),
+            )));
+        }
+        // VACUUM INTO writes through its own pager even on a read-only connection.
+        sqlx::query("VACUUM INTO ?")
+            .bind(path)
+            .execute(&self.inner.read)
+            .await?;
+        Ok(())
+    }
+
+    /// A counter bumped by every token revocation and user (dis/en)abling through this store:
+    /// a cache of verified tokens keyed by it forgets them the moment one changes.
+    pub fn auth_epoch(&self) -> u64 {
+        self.inner
+            .auth_epoch
+            .load(std::sync::atomic::Ordering::Acquire)
+    }
+
+    pub(crate) fn bump_auth_epoch(&self) {
+        self.inner
+            .auth_epoch
+            .fetch_add(1, std::sync::atomic::Ordering::AcqRel);
     }
 
     /// A write transaction: the one writer connection, `BEGIN IMMEDIATE`.

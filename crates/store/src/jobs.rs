@@ -10,7 +10,8 @@ use sqlx::{Row, SqliteConnection};
 use crate::codec::{ResultColumns, StoredF64};
 use crate::db::{parse_spec, NOW_SQL};
 use crate::{
-    JobAction, JobFilter, JobInfo, JobState, Progress, QueueMetrics, Store, StoreError,
+    JobAction, JobFilter, JobInfo, JobState, Progress, QueueMetrics, Quota, QuotaExceeded,
+    QuotaKind, Store, StoreError,
     StoredOutcome, StoredPoint, User, STREAM_PAGE,
 };
 
@@ -178,9 +179,55 @@ impl Store {
     /// Creates a job with every point of `spec` queued (the spec must be validated). The
     /// points are generated inside SQLite (a recursive series) in the same transaction.
     pub async fn create_job(&self, owner: &User, spec: &JobSpec) -> Result<JobInfo, StoreError> {
+        self.create_job_within(owner, spec, &Quota::default()).await
+    }
+
+    /// [`Store::create_job`] within the owner's [`Quota`]: the owner's use is read and the job
+    /// inserted in one write transaction, so two submissions at once cannot both slip under a
+    /// limit, and a refused job ([`StoreError::QuotaExceeded`]) leaves nothing behind.
+    pub async fn create_job_within(
+        &self,
+        owner: &User,
+        spec: &JobSpec,
+        quota: &Quota,
+    ) -> Result<JobInfo, StoreError> {
         let total = to_i64(spec.point_count() as u64);
         let json = spec.to_json();
         let mut tx = self.begin_write().await?;
+        if quota.max_queued_points.is_some() || quota.max_running_jobs.is_some() {
+            let row = sqlx::query(&format!(
+                "SELECT COALESCE(SUM(CASE WHEN j.flag IS NULL OR j.flag = 'paused' \
+                 THEN j.queued ELSE 0 END), 0) AS queued, \
+                 COALESCE(SUM(CASE WHEN {STATE_SQL} IN ('queued', 'running', 'paused') \
+                 THEN 1 ELSE 0 END), 0) AS open FROM jobs j WHERE j.owner_id = ?"
+            ))
+            .bind(owner.id)
+            .fetch_one(&mut *tx)
+            .await?;
+            let queued = count(&row, "queued")?;
+            let open = count(&row, "open")?;
+            if let Some(limit) = quota.max_running_jobs {
+                if open + 1 > limit {
+                    return Err(StoreError::QuotaExceeded(QuotaExceeded {
+                        kind: QuotaKind::RunningJobs,
+                        limit,
+                        current: open,
+                        requested: 1,
+                    }));
+                }
+            }
+            if let Some(limit) = quota.max_queued_points {
+                let requested = spec.point_count() as u64;
+                if queued.saturating_add(requested) > limit {
+                    return Err(StoreError::QuotaExceeded(QuotaExceeded {
+                        kind: QuotaKind::QueuedPoints,
+                        limit,
+                        current: queued,
+                        requested,
+                    }));
+                }
+            }
+        }
         let id: i64 = sqlx::query_scalar(&format!(
             "INSERT INTO jobs (owner_id, name, spec_json, total, queued, created_at, updated_at) \
              VALUES (?, ?, ?, ?, ?, {NOW_SQL}, {NOW_SQL}) RETURNING id"

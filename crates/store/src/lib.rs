@@ -5,7 +5,11 @@
 //!
 //! - Users: [`Store::add_user`] returns a [`User`] and its API token (`rs_` + 64 hex digits;
 //!   only its SHA-256 is stored), [`Store::authenticate`] maps a token back to its user.
-//! - Jobs: [`Store::create_job`] stores a validated [`JobSpec`] with all its points queued;
+//! - Tokens: [`Store::create_token`] (named, a [`TokenRole`], an optional expiry),
+//!   [`Store::tokens`], [`Store::revoke_token_id`], [`Store::authenticate_token`] (an
+//!   [`Identity`]); users: [`Store::set_user_disabled`], [`Store::user_infos`].
+//! - The audit log: [`Store::record_audit`], [`Store::audit`]; backups: [`Store::backup_to`].
+//! - Jobs: [`Store::create_job`] (or [`Store::create_job_within`] a [`Quota`]) stores a validated [`JobSpec`] with all its points queued;
 //!   [`Store::job`] / [`Store::list_jobs`] give [`JobInfo`] (state and [`Progress`] come from
 //!   counters in the job row, never from counting points); [`Store::change_job`] applies a
 //!   [`JobAction`]; [`Store::retry_failed`], [`Store::delete_job`].
@@ -40,14 +44,16 @@ use rotorsweep_kernel::PointResult;
 use rotorsweep_spec::JobSpec;
 use sqlx::SqlitePool;
 
+mod audit;
 pub mod codec;
 mod db;
 mod jobs;
 mod queue;
 mod users;
 
+pub use audit::SERVER_ACTOR;
 pub use codec::results_bitwise_eq;
-pub use users::{token_hash, TOKEN_PREFIX};
+pub use users::{token_hash, valid_name, MAX_NAME_CHARS, TOKEN_PREFIX};
 
 /// A store error.
 #[derive(Debug, thiserror::Error)]
@@ -71,6 +77,255 @@ pub enum StoreError {
     /// A file system fault while opening (creating the database's directory).
     #[error("io: {0}")]
     Io(#[from] std::io::Error),
+    /// A per-user limit would be passed (API: 429 `quota_exceeded`); nothing was created.
+    #[error("{0}")]
+    QuotaExceeded(QuotaExceeded),
+}
+
+/// Which per-user limit a refused job would pass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum QuotaKind {
+    /// Points queued over the user's jobs (`serve --max-queued-points`).
+    QueuedPoints,
+    /// Jobs not yet done or cancelled: queued, running or paused (`serve --max-running-jobs`).
+    RunningJobs,
+}
+
+impl QuotaKind {
+    /// "queued_points", "running_jobs": the `limit` of the API's error.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            QuotaKind::QueuedPoints => "queued_points",
+            QuotaKind::RunningJobs => "running_jobs",
+        }
+    }
+}
+
+/// A refused job: the limit, the user's use before it, and what the job asked for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct QuotaExceeded {
+    /// The limit passed.
+    pub kind: QuotaKind,
+    /// Its value.
+    pub limit: u64,
+    /// The user's use now (queued points, or jobs not finished).
+    pub current: u64,
+    /// What the job would add (its points, or 1 job).
+    pub requested: u64,
+}
+
+impl std::fmt::Display for QuotaExceeded {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.kind {
+            QuotaKind::QueuedPoints => write!(
+                f,
+                "quota exceeded: at most {} queued points per user; you have {} queued and \
+                 this job adds {}",
+                self.limit, self.current, self.requested
+            ),
+            QuotaKind::RunningJobs => write!(
+                f,
+                "quota exceeded: at most {} running jobs (queued, running or paused) per user; \
+                 you have {}",
+                self.limit, self.current
+            ),
+        }
+    }
+}
+
+/// Per-user limits checked when a job is created, in the transaction that creates it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Quota {
+    /// The most points queued over a user's jobs (None: no limit).
+    pub max_queued_points: Option<u64>,
+    /// The most jobs of a user not yet done or cancelled (None: no limit).
+    pub max_running_jobs: Option<u64>,
+}
+
+/// What a token may do beyond authenticating.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TokenRole {
+    /// The user's own rights (admin or member).
+    User,
+    /// The lease routes only (a remote worker's token).
+    Worker,
+}
+
+impl TokenRole {
+    /// "user" or "worker".
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            TokenRole::User => "user",
+            TokenRole::Worker => "worker",
+        }
+    }
+
+    /// Parses [`TokenRole::as_str`]'s form.
+    pub fn parse(s: &str) -> Option<TokenRole> {
+        match s {
+            "user" => Some(TokenRole::User),
+            "worker" => Some(TokenRole::Worker),
+            _ => None,
+        }
+    }
+}
+
+/// Who a valid token stands for.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Identity {
+    /// The token's user (enabled).
+    pub user: User,
+    /// The token's id (its public handle).
+    pub token_id: i64,
+    /// The token's role.
+    pub role: TokenRole,
+    /// Unix milliseconds of its last recorded use.
+    pub last_used_ms: Option<i64>,
+    /// Unix milliseconds of its expiry, if it has one.
+    pub expires_at_ms: Option<i64>,
+}
+
+/// A token as listings show it (never its text or hash).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TokenInfo {
+    /// Its id.
+    pub id: i64,
+    /// Its name, unique per user.
+    pub name: String,
+    /// Its role.
+    pub role: TokenRole,
+    /// Its user's name.
+    pub user: String,
+    /// Its user's id.
+    pub user_id: i64,
+    /// RFC 3339 UTC.
+    pub created_at: String,
+    /// RFC 3339 UTC, if it expires.
+    pub expires_at: Option<String>,
+    /// Whether the expiry has passed.
+    pub expired: bool,
+    /// RFC 3339 UTC of the last use (recorded at most once a minute), if used.
+    pub last_used_at: Option<String>,
+    /// RFC 3339 UTC, if revoked.
+    pub revoked_at: Option<String>,
+}
+
+/// A user as listings show it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct UserInfo {
+    /// The user.
+    pub user: User,
+    /// RFC 3339 UTC.
+    pub created_at: String,
+    /// RFC 3339 UTC, if disabled.
+    pub disabled_at: Option<String>,
+}
+
+/// What an audit entry records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum AuditAction {
+    /// A job was submitted.
+    Submit,
+    /// A job was paused.
+    Pause,
+    /// A job was resumed.
+    Resume,
+    /// A job was cancelled.
+    Cancel,
+    /// A job's failed points were re-queued.
+    Retry,
+    /// A job was deleted.
+    Delete,
+    /// A token was created.
+    TokenCreate,
+    /// A token was revoked.
+    TokenRevoke,
+    /// A user was created.
+    UserAdd,
+    /// A user was disabled.
+    UserDisable,
+    /// A user was enabled again.
+    UserEnable,
+    /// A remote worker's reported result did not match the server's recomputation.
+    VerificationFailed,
+}
+
+impl AuditAction {
+    /// Every action, for listings and parsing.
+    pub const ALL: [AuditAction; 12] = [
+        AuditAction::Submit,
+        AuditAction::Pause,
+        AuditAction::Resume,
+        AuditAction::Cancel,
+        AuditAction::Retry,
+        AuditAction::Delete,
+        AuditAction::TokenCreate,
+        AuditAction::TokenRevoke,
+        AuditAction::UserAdd,
+        AuditAction::UserDisable,
+        AuditAction::UserEnable,
+        AuditAction::VerificationFailed,
+    ];
+
+    /// The stored and API form: "submit", "token_create", "verification_failed", ...
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            AuditAction::Submit => "submit",
+            AuditAction::Pause => "pause",
+            AuditAction::Resume => "resume",
+            AuditAction::Cancel => "cancel",
+            AuditAction::Retry => "retry",
+            AuditAction::Delete => "delete",
+            AuditAction::TokenCreate => "token_create",
+            AuditAction::TokenRevoke => "token_revoke",
+            AuditAction::UserAdd => "user_add",
+            AuditAction::UserDisable => "user_disable",
+            AuditAction::UserEnable => "user_enable",
+            AuditAction::VerificationFailed => "verification_failed",
+        }
+    }
+
+    /// Parses [`AuditAction::as_str`]'s form.
+    pub fn parse(s: &str) -> Option<AuditAction> {
+        AuditAction::ALL.into_iter().find(|a| a.as_str() == s)
+    }
+}
+
+/// One audit entry.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct AuditEntry {
+    /// Ascending with time.
+    pub id: i64,
+    /// RFC 3339 UTC.
+    pub at: String,
+    /// The user's name at the time, or [`SERVER_ACTOR`].
+    pub actor: String,
+    /// What was done.
+    pub action: AuditAction,
+    /// To what: "job 12", "token 3", "user bob".
+    pub target: String,
+    /// Free text.
+    pub detail: String,
+}
+
+/// Listing filter of the audit log (all optional; newest first).
+#[derive(Clone, Debug, Default)]
+pub struct AuditFilter {
+    /// Only this actor's entries.
+    pub actor: Option<String>,
+    /// Only this action.
+    pub action: Option<AuditAction>,
+    /// Only entries about this target ("job 12").
+    pub target: Option<String>,
+    /// Only entries at or after this RFC 3339 UTC time (compared as text).
+    pub since: Option<String>,
+    /// Only entries older than this id (stable paging while entries are added).
+    pub before_id: Option<i64>,
+    /// At most this many (default 100).
+    pub limit: Option<u64>,
+    /// Skip this many.
+    pub offset: Option<u64>,
 }
 
 impl From<codec::CodecError> for StoreError {
@@ -271,6 +526,9 @@ struct Inner {
     /// a lease released or expired), so that idle in-process workers start at once instead of
     /// at their next poll.
     work: Arc<tokio::sync::Notify>,
+    /// Bumped by every revocation and user disabling through this store, so that a cache of
+    /// verified tokens above it ([`Store::auth_epoch`]) drops its entries at once.
+    auth_epoch: std::sync::atomic::AtomicU64,
 }
 
 impl std::fmt::Debug for Inner {

@@ -1,15 +1,23 @@
 //! Users and API tokens. A token is `rs_` followed by 32 random bytes in hex; only its
 //! SHA-256 (hex) is stored, so a copy of the database does not hand out working tokens.
+//!
+//! A user may hold several named tokens, each with a role (`user`: the user's own rights;
+//! `worker`: the lease routes only), an optional expiry, and a last-use time. Revoking keeps
+//! the row (for the listing and the audit log) and sets `revoked_at`; disabling a user keeps
+//! their jobs and tokens but makes every token of theirs fail to authenticate.
 
 use rand::RngCore;
 use sha2::{Digest, Sha256};
 use sqlx::Row;
 
-use crate::db::NOW_SQL;
-use crate::{Store, StoreError, User};
+use crate::db::{now_ms, NOW_SQL};
+use crate::{Identity, Store, StoreError, TokenInfo, TokenRole, User, UserInfo};
 
 /// The prefix of every API token.
 pub const TOKEN_PREFIX: &str = "rs_";
+
+/// The most characters of a user or token name.
+pub const MAX_NAME_CHARS: usize = 64;
 
 /// A new random token.
 fn new_token() -> String {
@@ -23,11 +31,62 @@ pub fn token_hash(token: &str) -> String {
     hex::encode(Sha256::digest(token.as_bytes()))
 }
 
+/// A user or token name: 1 to [`MAX_NAME_CHARS`] characters of letters, digits, `.`, `_`, `-`
+/// (they appear in URLs, worker names and log lines).
+pub fn valid_name(name: &str) -> bool {
+    !name.is_empty()
+        && name.chars().count() <= MAX_NAME_CHARS
+        && name
+            .chars()
+            .all(|c| c.is_alphanumeric() || matches!(c, '.' | '_' | '-'))
+}
+
 fn user_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<User, sqlx::Error> {
     Ok(User {
         id: row.try_get("id")?,
         name: row.try_get("name")?,
         admin: row.try_get::<i64, _>("admin")? != 0,
+    })
+}
+
+fn user_info_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<UserInfo, sqlx::Error> {
+    Ok(UserInfo {
+        user: user_from_row(row)?,
+        created_at: row.try_get("created_at")?,
+        disabled_at: row.try_get("disabled_at")?,
+    })
+}
+
+/// RFC 3339 UTC (milliseconds) of unix milliseconds `col`, in SQL.
+fn ms_to_text(col: &str) -> String {
+    format!("strftime('%Y-%m-%dT%H:%M:%fZ', {col} / 1000.0, 'unixepoch')")
+}
+
+fn token_select() -> String {
+    format!(
+        "SELECT t.id, t.name, t.role, u.name AS user_name, t.user_id, t.created_at, \
+         t.expires_at, {} AS expires_text, {} AS last_used_text, t.revoked_at \
+         FROM tokens t JOIN users u ON u.id = t.user_id",
+        ms_to_text("t.expires_at"),
+        ms_to_text("t.last_used_at"),
+    )
+}
+
+fn token_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<TokenInfo, StoreError> {
+    let role: String = row.try_get("role")?;
+    let expires_ms: Option<i64> = row.try_get("expires_at")?;
+    Ok(TokenInfo {
+        id: row.try_get("id")?,
+        name: row.try_get("name")?,
+        role: TokenRole::parse(&role)
+            .ok_or_else(|| StoreError::Corrupt(format!("token role {role:?}")))?,
+        user: row.try_get("user_name")?,
+        user_id: row.try_get("user_id")?,
+        created_at: row.try_get("created_at")?,
+        expires_at: row.try_get("expires_text")?,
+        expired: expires_ms.is_some_and(|ms| ms <= now_ms()),
+        last_used_at: row.try_get("last_used_text")?,
+        revoked_at: row.try_get("revoked_at")?,
     })
 }
 
@@ -40,11 +99,40 @@ fn unique_to_conflict(e: sqlx::Error, what: &str) -> StoreError {
     }
 }
 
+/// Inserts a token row on the writer (inside `tx`); returns its id and the token text.
+async fn insert_token(
+    conn: &mut sqlx::SqliteConnection,
+    user_id: i64,
+    name: Option<&str>,
+    role: TokenRole,
+    expires_at_ms: Option<i64>,
+) -> Result<(i64, String), StoreError> {
+    let token = new_token();
+    // The one writer serialises inserts, so max + 1 cannot be taken twice.
+    let id: i64 = sqlx::query_scalar("SELECT COALESCE(MAX(id), 0) + 1 FROM tokens")
+        .fetch_one(&mut *conn)
+        .await?;
+    let name = name.map_or_else(|| format!("token-{id}"), str::to_owned);
+    sqlx::query(&format!(
+        "INSERT INTO tokens (hash, user_id, created_at, id, name, role, expires_at) \
+         VALUES (?, ?, {NOW_SQL}, ?, ?, ?, ?)"
+    ))
+    .bind(token_hash(&token))
+    .bind(user_id)
+    .bind(id)
+    .bind(&name)
+    .bind(role.as_str())
+    .bind(expires_at_ms)
+    .execute(&mut *conn)
+    .await
+    .map_err(|e| unique_to_conflict(e, &format!("a token named {name:?}")))?;
+    Ok((id, token))
+}
+
 impl Store {
-    /// Creates a user; returns it with its new API token (only the hash is stored).
-    /// A name that is taken is a [`StoreError::Conflict`].
+    /// Creates a user; returns it with its new API token (named `default`, role `user`; only
+    /// the hash is stored). A name that is taken is a [`StoreError::Conflict`].
     pub async fn add_user(&self, name: &str, admin: bool) -> Result<(User, String), StoreError> {
-        let token = new_token();
         let mut tx = self.begin_write().await?;
         let id: i64 = sqlx::query_scalar(&format!(
             "INSERT INTO users (name, admin, created_at) VALUES (?, ?, {NOW_SQL}) RETURNING id"
@@ -54,13 +142,7 @@ impl Store {
         .fetch_one(&mut *tx)
         .await
         .map_err(|e| unique_to_conflict(e, &format!("user {name:?}")))?;
-        sqlx::query(&format!(
-            "INSERT INTO tokens (hash, user_id, created_at) VALUES (?, ?, {NOW_SQL})"
-        ))
-        .bind(token_hash(&token))
-        .bind(id)
-        .execute(&mut *tx)
-        .await?;
+        let (_, token) = insert_token(&mut tx, id, Some("default"), TokenRole::User, None).await?;
         tx.commit().await?;
         Ok((
             User {
@@ -72,9 +154,26 @@ impl Store {
         ))
     }
 
-    /// Issues another token for an existing user (NotFound if the user is gone).
+    /// Issues another token (role `user`, no expiry, a generated name) for an existing user
+    /// (NotFound if the user is gone).
     pub async fn add_token(&self, user_id: i64) -> Result<String, StoreError> {
-        let token = new_token();
+        let (info, token) = self
+            .create_token(user_id, None, TokenRole::User, None)
+            .await?;
+        debug_assert_eq!(info.user_id, user_id);
+        Ok(token)
+    }
+
+    /// Issues a token for `user_id`: `name` (generated `token-N` when None; a name the user
+    /// already has is a Conflict), `role`, and an expiry in unix milliseconds (None: never).
+    /// Returns its listing and the token text, which is shown only now.
+    pub async fn create_token(
+        &self,
+        user_id: i64,
+        name: Option<&str>,
+        role: TokenRole,
+        expires_at_ms: Option<i64>,
+    ) -> Result<(TokenInfo, String), StoreError> {
         let mut tx = self.begin_write().await?;
         let exists: Option<i64> = sqlx::query_scalar("SELECT id FROM users WHERE id = ?")
             .bind(user_id)
@@ -83,39 +182,140 @@ impl Store {
         if exists.is_none() {
             return Err(StoreError::NotFound);
         }
-        sqlx::query(&format!(
-            "INSERT INTO tokens (hash, user_id, created_at) VALUES (?, ?, {NOW_SQL})"
-        ))
-        .bind(token_hash(&token))
-        .bind(user_id)
-        .execute(&mut *tx)
-        .await?;
+        let (id, token) = insert_token(&mut tx, user_id, name, role, expires_at_ms).await?;
+        let row = sqlx::query(&format!("{} WHERE t.id = ?", token_select()))
+            .bind(id)
+            .fetch_one(&mut *tx)
+            .await?;
+        let info = token_from_row(&row)?;
         tx.commit().await?;
-        Ok(token)
+        Ok((info, token))
     }
 
-    /// Revokes a token; true if it existed.
+    /// Revokes a token by its text; true if it existed and was not revoked yet.
     pub async fn revoke_token(&self, token: &str) -> Result<bool, StoreError> {
         let mut tx = self.begin_write().await?;
-        let n = sqlx::query("DELETE FROM tokens WHERE hash = ?")
-            .bind(token_hash(token))
-            .execute(&mut *tx)
-            .await?
-            .rows_affected();
+        let n = sqlx::query(&format!(
+            "UPDATE tokens SET revoked_at = {NOW_SQL} WHERE hash = ? AND revoked_at IS NULL"
+        ))
+        .bind(token_hash(token))
+        .execute(&mut *tx)
+        .await?
+        .rows_affected();
         tx.commit().await?;
+        self.bump_auth_epoch();
         Ok(n > 0)
     }
 
-    /// The user a token belongs to.
-    pub async fn authenticate(&self, token: &str) -> Result<Option<User>, StoreError> {
+    /// Revokes the token with this id: its listing after the change; NotFound if no token has
+    /// that id (revoking a revoked token again changes nothing and is no error).
+    pub async fn revoke_token_id(&self, id: i64) -> Result<TokenInfo, StoreError> {
+        let mut tx = self.begin_write().await?;
+        sqlx::query(&format!(
+            "UPDATE tokens SET revoked_at = {NOW_SQL} WHERE id = ? AND revoked_at IS NULL"
+        ))
+        .bind(id)
+        .execute(&mut *tx)
+        .await?;
+        let row = sqlx::query(&format!("{} WHERE t.id = ?", token_select()))
+            .bind(id)
+            .fetch_optional(&mut *tx)
+            .await?
+            .ok_or(StoreError::NotFound)?;
+        let info = token_from_row(&row)?;
+        tx.commit().await?;
+        self.bump_auth_epoch();
+        Ok(info)
+    }
+
+    /// A token's listing by id.
+    pub async fn token(&self, id: i64) -> Result<Option<TokenInfo>, StoreError> {
+        let row = sqlx::query(&format!("{} WHERE t.id = ?", token_select()))
+            .bind(id)
+            .fetch_optional(self.read_pool())
+            .await?;
+        row.as_ref().map(token_from_row).transpose()
+    }
+
+    /// The tokens of one user (by user id), or of everyone (None), by id.
+    pub async fn tokens(&self, user_id: Option<i64>) -> Result<Vec<TokenInfo>, StoreError> {
+        let rows = sqlx::query(&format!(
+            "{} WHERE (?1 IS NULL OR t.user_id = ?1) ORDER BY t.id",
+            token_select()
+        ))
+        .bind(user_id)
+        .fetch_all(self.read_pool())
+        .await?;
+        rows.iter().map(token_from_row).collect()
+    }
+
+    /// The identity a token stands for: None when it names no token, or its token is revoked
+    /// or expired, or its user is disabled (all of them a 401 to the API).
+    pub async fn authenticate_token(&self, token: &str) -> Result<Option<Identity>, StoreError> {
         let row = sqlx::query(
-            "SELECT u.id, u.name, u.admin FROM tokens t JOIN users u ON u.id = t.user_id \
-             WHERE t.hash = ?",
+            "SELECT u.id, u.name, u.admin, t.id AS token_id, t.role, t.last_used_at, t.expires_at \
+             FROM tokens t JOIN users u ON u.id = t.user_id \
+             WHERE t.hash = ? AND t.revoked_at IS NULL AND u.disabled_at IS NULL \
+             AND (t.expires_at IS NULL OR t.expires_at > ?)",
         )
         .bind(token_hash(token))
+        .bind(now_ms())
         .fetch_optional(self.read_pool())
         .await?;
-        Ok(row.as_ref().map(user_from_row).transpose()?)
+        let Some(row) = row else { return Ok(None) };
+        let role: String = row.try_get("role")?;
+        Ok(Some(Identity {
+            user: user_from_row(&row)?,
+            token_id: row.try_get("token_id")?,
+            role: TokenRole::parse(&role)
+                .ok_or_else(|| StoreError::Corrupt(format!("token role {role:?}")))?,
+            last_used_ms: row.try_get("last_used_at")?,
+            expires_at_ms: row.try_get("expires_at")?,
+        }))
+    }
+
+    /// The user a token belongs to, if the token authenticates (whatever its role).
+    pub async fn authenticate(&self, token: &str) -> Result<Option<User>, StoreError> {
+        Ok(self.authenticate_token(token).await?.map(|i| i.user))
+    }
+
+    /// Records that the token was used now (the caller throttles: at most once a minute).
+    pub async fn touch_token(&self, token_id: i64) -> Result<(), StoreError> {
+        let mut tx = self.begin_write().await?;
+        sqlx::query("UPDATE tokens SET last_used_at = ? WHERE id = ?")
+            .bind(now_ms())
+            .bind(token_id)
+            .execute(&mut *tx)
+            .await?;
+        tx.commit().await?;
+        Ok(())
+    }
+
+    /// Disables (true) or enables (false) a user by name: their listing after the change;
+    /// NotFound if no user has that name. Disabling twice keeps the first time.
+    pub async fn set_user_disabled(
+        &self,
+        name: &str,
+        disabled: bool,
+    ) -> Result<UserInfo, StoreError> {
+        let mut tx = self.begin_write().await?;
+        let sql = if disabled {
+            format!("UPDATE users SET disabled_at = COALESCE(disabled_at, {NOW_SQL}) WHERE name = ?")
+        } else {
+            "UPDATE users SET disabled_at = NULL WHERE name = ?".to_owned()
+        };
+        sqlx::query(&sql).bind(name).execute(&mut *tx).await?;
+        let row = sqlx::query(
+            "SELECT id, name, admin, created_at, disabled_at FROM users WHERE name = ?",
+        )
+        .bind(name)
+        .fetch_optional(&mut *tx)
+        .await?
+        .ok_or(StoreError::NotFound)?;
+        let info = user_info_from_row(&row)?;
+        tx.commit().await?;
+        self.bump_auth_epoch();
+        Ok(info)
     }
 
     /// A user by name.
@@ -138,12 +338,18 @@ impl Store {
 
     /// Every user, by id.
     pub async fn users(&self) -> Result<Vec<User>, StoreError> {
-        let rows = sqlx::query("SELECT id, name, admin FROM users ORDER BY id")
-            .fetch_all(self.read_pool())
-            .await?;
+        Ok(self.user_infos().await?.into_iter().map(|u| u.user).collect())
+    }
+
+    /// Every user with their creation and disabling times, by id.
+    pub async fn user_infos(&self) -> Result<Vec<UserInfo>, StoreError> {
+        let rows =
+            sqlx::query("SELECT id, name, admin, created_at, disabled_at FROM users ORDER BY id")
+                .fetch_all(self.read_pool())
+                .await?;
         Ok(rows
             .iter()
-            .map(user_from_row)
+            .map(user_info_from_row)
             .collect::<Result<Vec<_>, _>>()?)
     }
 }

@@ -10,7 +10,6 @@ use rotorsweep_spec::output::params_json;
 use serde_json::{json, Value};
 
 use super::Route;
-use crate::auth::Caller;
 use crate::error::ApiError;
 use crate::extract::{JobPoint, Params};
 use crate::state::AppState;
@@ -117,7 +116,6 @@ fn kept_steps(p: &PointParams) -> u64 {
 /// GET /api/v1/jobs/{id}/points/{index}/trajectory?stride=N: (T, X, X', Y, Y') at every N-th
 /// step of the kept window (of the steps reached, if the point diverged).
 async fn trajectory_of(
-    _caller: Caller,
     State(state): State<AppState>,
     JobPoint(id, index): JobPoint,
     params: Params,
@@ -154,7 +152,6 @@ async fn trajectory_of(
 /// X(T) over the kept window, frequencies in multiples of the rotation frequency. The stride
 /// must divide steps_per_period so that the samples stay evenly spaced in whole periods.
 async fn spectrum_of(
-    _caller: Caller,
     State(state): State<AppState>,
     JobPoint(id, index): JobPoint,
     params: Params,

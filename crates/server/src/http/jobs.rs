@@ -5,7 +5,7 @@ use axum::http::{header, Method, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use rotorsweep_spec::JobSpec;
-use rotorsweep_store::{JobAction, JobFilter, JobInfo, JobState};
+use rotorsweep_store::{AuditAction, JobAction, JobFilter, JobInfo, JobState};
 use serde_json::{json, Value};
 
 use super::Route;
@@ -68,8 +68,19 @@ async fn create(
     JsonText(body): JsonText,
 ) -> Result<Response, ApiError> {
     let spec = JobSpec::parse_with_limit(&body, state.max_points())?;
-    let job = state.store().create_job(&caller.0, &spec).await?;
+    let job = state
+        .store()
+        .create_job_within(&caller.0, &spec, &state.quota())
+        .await?;
     tracing::info!(job = job.id, owner = %job.owner, points = job.progress.total, "job created");
+    super::audit::record(
+        &state,
+        &caller,
+        AuditAction::Submit,
+        &format!("job {}", job.id),
+        &format!("{} points", job.progress.total),
+    )
+    .await;
     let location = format!("/api/v1/jobs/{}", job.id);
     Ok((
         StatusCode::CREATED,
@@ -81,7 +92,6 @@ async fn create(
 
 /// GET /api/v1/jobs?state=&owner=&limit=&offset=: newest first.
 async fn list(
-    _caller: Caller,
     State(state): State<AppState>,
     params: Params,
 ) -> Result<Json<Value>, ApiError> {
@@ -121,7 +131,6 @@ async fn list(
 
 /// GET /api/v1/jobs/{id}.
 async fn read(
-    _caller: Caller,
     State(state): State<AppState>,
     JobId(id): JobId,
 ) -> Result<Json<Value>, ApiError> {
@@ -145,6 +154,12 @@ async fn act(
     changeable(&state, &caller, id).await?;
     let job = state.store().change_job(id, action).await?;
     tracing::info!(job = id, ?action, by = %caller.0.name, "job changed");
+    let audited = match action {
+        JobAction::Pause => AuditAction::Pause,
+        JobAction::Resume => AuditAction::Resume,
+        JobAction::Cancel => AuditAction::Cancel,
+    };
+    super::audit::record(&state, &caller, audited, &format!("job {id}"), "").await;
     Ok(Json(stored_job_json(&state, &job).await?))
 }
 
@@ -184,6 +199,14 @@ async fn retry(
     changeable(&state, &caller, id).await?;
     let job = state.store().retry_failed(id).await?;
     tracing::info!(job = id, by = %caller.0.name, "failed points re-queued");
+    super::audit::record(
+        &state,
+        &caller,
+        AuditAction::Retry,
+        &format!("job {id}"),
+        &format!("{} points re-queued", job.progress.queued),
+    )
+    .await;
     Ok(Json(stored_job_json(&state, &job).await?))
 }
 
@@ -193,8 +216,16 @@ async fn delete(
     State(state): State<AppState>,
     JobId(id): JobId,
 ) -> Result<StatusCode, ApiError> {
-    changeable(&state, &caller, id).await?;
+    let job = changeable(&state, &caller, id).await?;
     state.store().delete_job(id).await?;
     tracing::info!(job = id, by = %caller.0.name, "job deleted");
+    super::audit::record(
+        &state,
+        &caller,
+        AuditAction::Delete,
+        &format!("job {id}"),
+        &format!("owner {}", job.owner),
+    )
+    .await;
     Ok(StatusCode::NO_CONTENT)
 }

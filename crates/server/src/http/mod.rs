@@ -8,12 +8,15 @@ use axum::routing::{on, MethodFilter, MethodRouter};
 
 use crate::state::AppState;
 
+mod audit;
 mod dashboard;
 mod detail;
 mod health;
 mod jobs;
 mod leases;
 mod points;
+mod tokens;
+mod users;
 
 /// One route: a method, an axum path (the same `{param}` syntax as OpenAPI), and its handler.
 pub(crate) struct Route {
@@ -61,5 +64,8 @@ pub(crate) fn routes() -> Vec<Route> {
     all.extend(points::routes());
     all.extend(detail::routes());
     all.extend(leases::routes());
+    all.extend(users::routes());
+    all.extend(tokens::routes());
+    all.extend(audit::routes());
     all
 }

@@ -15,7 +15,6 @@ use serde_json::{json, Value};
 
 use super::jobs::{DEFAULT_LIMIT, MAX_LIMIT, MAX_OFFSET};
 use super::Route;
-use crate::auth::Caller;
 use crate::error::ApiError;
 use crate::extract::{JobId, JobPoint, Params};
 use crate::state::AppState;
@@ -50,7 +49,6 @@ fn json_response(body: Vec<u8>) -> Response {
 /// GET /api/v1/jobs/{id}/points?offset=K&limit=L: finished points with index >= K in index
 /// order, at most L (1..=1000, default 100), and the offset of the next page or null.
 async fn page(
-    _caller: Caller,
     State(state): State<AppState>,
     JobId(id): JobId,
     params: Params,
@@ -73,7 +71,6 @@ async fn page(
 /// GET /api/v1/jobs/{id}/points/{index}: the stored point; 404 if it has not finished (or
 /// does not exist).
 async fn one(
-    _caller: Caller,
     State(state): State<AppState>,
     JobPoint(id, index): JobPoint,
 ) -> Result<axum::Json<Value>, ApiError> {
@@ -106,7 +103,6 @@ enum Cursor {
 /// read from the database one page at a time while the client downloads, so that the
 /// server's memory does not grow with the job.
 async fn csv(
-    _caller: Caller,
     State(state): State<AppState>,
     JobId(id): JobId,
 ) -> Result<Response, ApiError> {
