@@ -12,8 +12,18 @@ info:
     Conventions:
 
     - Every `/api/v1` call needs `Authorization: Bearer TOKEN` (a token from
-      `rotorsweep user add`); `/`, `/healthz` and `/metrics` are public (they show no job's
-      content, only the page and counts).
+      `rotorsweep user add` or `rotorsweep token create`); `/`, `/healthz` and `/metrics` are
+      public (they show no job's content, only the page and counts).
+    - Every operation carries `x-access`, the one statement of who may call it (the server
+      reads it from this file): `public` (no token), `read` (any signed-in admin or member;
+      with `serve --public-read` also a request without an `Authorization` header), `member`
+      (any signed-in admin or member, acting for themselves), `owner` (the job's owner or an
+      admin), `admin`, `lease` (admin, member or worker tokens). A worker token (role
+      `worker`) on any other route is a 403; a missing, wrong, revoked or expired token, or a
+      disabled user's, is a 401 (also on a public-read server: a bad token never reads
+      anonymously).
+    - Each token has a request budget (`serve --rate-limit`): past it, 429 `rate_limited`
+      with `Retry-After`.
     - Every 4xx and 5xx answer has the body `{"error": {"code", "message", "field"}}`
       (`Error`); `field` names the part of the request at fault (`model.alpha`, `limit`) or is
       null. An invalid job spec is a 400 (not 422) with the spec's code: `invalid_json`
@@ -33,6 +43,7 @@ paths:
   /:
     get:
       operationId: dashboard
+      x-access: public
       summary: The dashboard page (HTML); `/?token=TOKEN` signs the browser in
       security: []
       parameters:
@@ -53,6 +64,7 @@ paths:
   /healthz:
     get:
       operationId: healthz
+      x-access: public
       summary: Liveness (no token)
       security: []
       responses:
@@ -72,6 +84,7 @@ paths:
   /metrics:
     get:
       operationId: metrics
+      x-access: public
       summary: Prometheus metrics (no token)
       description: |
         Text format 0.0.4. Gauges from the database: `rotorsweep_queue_depth`,
@@ -93,6 +106,7 @@ paths:
   /api/v1/jobs:
     post:
       operationId: createJob
+      x-access: member
       summary: Submit a job spec; every point is queued
       requestBody:
         required: true
@@ -163,10 +177,15 @@ paths:
           $ref: '#/components/responses/PayloadTooLarge'
         '415':
           $ref: '#/components/responses/UnsupportedMediaType'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
     get:
       operationId: listJobs
+      x-access: read
       summary: The jobs, newest first
       parameters:
         - name: state
@@ -193,6 +212,10 @@ paths:
           $ref: '#/components/responses/BadRequest'
         '401':
           $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
 
@@ -201,6 +224,7 @@ paths:
       - $ref: '#/components/parameters/JobId'
     get:
       operationId: getJob
+      x-access: read
       summary: One job with its progress and spec
       responses:
         '200':
@@ -213,10 +237,15 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '404':
           $ref: '#/components/responses/NotFound'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
     delete:
       operationId: deleteJob
+      x-access: owner
       summary: Delete a job and its points (owner or admin)
       responses:
         '204':
@@ -227,6 +256,8 @@ paths:
           $ref: '#/components/responses/Forbidden'
         '404':
           $ref: '#/components/responses/NotFound'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
 
@@ -235,6 +266,7 @@ paths:
       - $ref: '#/components/parameters/JobId'
     post:
       operationId: pauseJob
+      x-access: owner
       summary: queued or running -> paused (owner or admin); no new leases
       responses:
         '200':
@@ -247,6 +279,8 @@ paths:
           $ref: '#/components/responses/NotFound'
         '409':
           $ref: '#/components/responses/Conflict'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
 
@@ -255,6 +289,7 @@ paths:
       - $ref: '#/components/parameters/JobId'
     post:
       operationId: resumeJob
+      x-access: owner
       summary: paused -> queued or running (owner or admin)
       responses:
         '200':
@@ -267,6 +302,8 @@ paths:
           $ref: '#/components/responses/NotFound'
         '409':
           $ref: '#/components/responses/Conflict'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
 
@@ -275,6 +312,7 @@ paths:
       - $ref: '#/components/parameters/JobId'
     post:
       operationId: cancelJob
+      x-access: owner
       summary: queued, running or paused -> cancelled (owner or admin); queued points never run
       responses:
         '200':
@@ -287,6 +325,8 @@ paths:
           $ref: '#/components/responses/NotFound'
         '409':
           $ref: '#/components/responses/Conflict'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
 
@@ -295,6 +335,7 @@ paths:
       - $ref: '#/components/parameters/JobId'
     post:
       operationId: retryJob
+      x-access: owner
       summary: Re-queue the failed points (owner or admin); 409 if none failed
       responses:
         '200':
@@ -307,6 +348,8 @@ paths:
           $ref: '#/components/responses/NotFound'
         '409':
           $ref: '#/components/responses/Conflict'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
 
@@ -315,6 +358,7 @@ paths:
       - $ref: '#/components/parameters/JobId'
     get:
       operationId: listPoints
+      x-access: read
       summary: The finished points (ok, diverged or failed) with index >= offset, in index order
       description: |
         `next_offset` is the offset to ask for next, or null when no finished point lies
@@ -344,6 +388,10 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '404':
           $ref: '#/components/responses/NotFound'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
 
@@ -352,6 +400,7 @@ paths:
       - $ref: '#/components/parameters/JobId'
     get:
       operationId: exportPointsCsv
+      x-access: read
       summary: Every finished point as one CSV row, in index order, streamed
       description: |
         A header line, then one line per finished point. Streamed from the database page by
@@ -372,6 +421,10 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '404':
           $ref: '#/components/responses/NotFound'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
 
@@ -381,6 +434,7 @@ paths:
       - $ref: '#/components/parameters/PointIndex'
     get:
       operationId: getPoint
+      x-access: read
       summary: One finished point (404 until it has finished)
       responses:
         '200':
@@ -393,6 +447,10 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '404':
           $ref: '#/components/responses/NotFound'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
 
@@ -402,6 +460,7 @@ paths:
       - $ref: '#/components/parameters/PointIndex'
     get:
       operationId: getTrajectory
+      x-access: read
       summary: The point's phase trajectory over the kept window, recomputed
       description: |
         (T, X, X', Y, Y') at every `stride`-th step of the kept window (of the steps reached, if
@@ -423,6 +482,10 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '404':
           $ref: '#/components/responses/NotFound'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
         '503':
@@ -434,6 +497,7 @@ paths:
       - $ref: '#/components/parameters/PointIndex'
     get:
       operationId: getSpectrum
+      x-access: read
       summary: The power spectrum of X(T) over the kept window, recomputed
       description: |
         Frequencies in multiples of the rotation frequency, power normalised to a largest bin
@@ -465,6 +529,10 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '404':
           $ref: '#/components/responses/NotFound'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
         '503':
@@ -473,6 +541,7 @@ paths:
   /api/v1/leases:
     post:
       operationId: leasePoints
+      x-access: lease
       summary: Remote workers - lease a batch of queued points (one job, chosen fairly between users)
       description: |
         The lease protocol of `rotorsweep worker` (any authenticated user may run one). The
@@ -503,6 +572,10 @@ paths:
           $ref: '#/components/responses/PayloadTooLarge'
         '415':
           $ref: '#/components/responses/UnsupportedMediaType'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
 
@@ -511,6 +584,7 @@ paths:
       - $ref: '#/components/parameters/LeaseToken'
     post:
       operationId: renewLease
+      x-access: lease
       summary: Remote workers - extend a lease by the server's lease length
       requestBody:
         required: true
@@ -540,6 +614,10 @@ paths:
           $ref: '#/components/responses/PayloadTooLarge'
         '415':
           $ref: '#/components/responses/UnsupportedMediaType'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
 
@@ -548,6 +626,7 @@ paths:
       - $ref: '#/components/parameters/LeaseToken'
     post:
       operationId: completeLease
+      x-access: lease
       summary: Remote workers - report the outcomes of leased points
       description: |
         Each point is either a `result` (the API's point object, floats written so that they
@@ -582,6 +661,10 @@ paths:
           $ref: '#/components/responses/PayloadTooLarge'
         '415':
           $ref: '#/components/responses/UnsupportedMediaType'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
 
@@ -590,6 +673,7 @@ paths:
       - $ref: '#/components/parameters/LeaseToken'
     post:
       operationId: releaseLease
+      x-access: lease
       summary: Remote workers - give the lease's unreported points back to the queue
       requestBody:
         required: true
@@ -610,6 +694,295 @@ paths:
           $ref: '#/components/responses/PayloadTooLarge'
         '415':
           $ref: '#/components/responses/UnsupportedMediaType'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/users:
+    get:
+      operationId: listUsers
+      x-access: admin
+      summary: Every user (admins)
+      responses:
+        '200':
+          description: The users, by id.
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [users]
+                properties:
+                  users:
+                    type: array
+                    items:
+                      $ref: '#/components/schemas/User'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
+        '500':
+          $ref: '#/components/responses/InternalError'
+    post:
+      operationId: createUser
+      x-access: admin
+      summary: Create a user and its first token (admins); the token is shown only here
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/NewUser'
+      responses:
+        '201':
+          description: The user and its token (named `default`, role `user`).
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [user, token]
+                properties:
+                  user:
+                    $ref: '#/components/schemas/User'
+                  token:
+                    type: string
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '409':
+          $ref: '#/components/responses/Conflict'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/users/{name}/disable:
+    parameters:
+      - $ref: '#/components/parameters/UserName'
+    post:
+      operationId: disableUser
+      x-access: admin
+      summary: Disable a user (admins) - every token of theirs answers 401 from now on; their jobs stay
+      responses:
+        '200':
+          description: The user after the change.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/User'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/users/{name}/enable:
+    parameters:
+      - $ref: '#/components/parameters/UserName'
+    post:
+      operationId: enableUser
+      x-access: admin
+      summary: Enable a disabled user again (admins)
+      responses:
+        '200':
+          description: The user after the change.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/User'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/tokens:
+    get:
+      operationId: listTokens
+      x-access: member
+      summary: The caller's tokens; an admin's without `user` are everyone's
+      parameters:
+        - name: user
+          in: query
+          required: false
+          description: Whose tokens (a member may only name themselves; 403 otherwise).
+          schema:
+            type: string
+      responses:
+        '200':
+          description: The tokens, by id (never their text).
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [tokens]
+                properties:
+                  tokens:
+                    type: array
+                    items:
+                      $ref: '#/components/schemas/Token'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
+        '500':
+          $ref: '#/components/responses/InternalError'
+    post:
+      operationId: createToken
+      x-access: member
+      summary: Create a token for the caller (an admin for anyone); its text is shown only here
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/NewToken'
+      responses:
+        '201':
+          description: The token's listing and its text (`token`).
+          content:
+            application/json:
+              schema:
+                allOf:
+                  - $ref: '#/components/schemas/Token'
+                  - type: object
+                    required: [token]
+                    properties:
+                      token:
+                        type: string
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Conflict'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/tokens/{id}:
+    parameters:
+      - $ref: '#/components/parameters/TokenId'
+    delete:
+      operationId: revokeToken
+      x-access: member
+      summary: Revoke a token (one's own; an admin any) - it answers 401 from now on
+      description: |
+        Someone else's token is, to a member, a token that does not exist (404): members do not
+        learn other users' token ids. Revoking a revoked token again is a 204 that changes
+        nothing.
+      responses:
+        '204':
+          description: Revoked.
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/audit:
+    get:
+      operationId: listAudit
+      x-access: admin
+      summary: The audit log, newest first (admins)
+      description: |
+        Who did what: submit, pause, resume, cancel, retry, delete, token_create,
+        token_revoke, user_add, user_disable, user_enable, verification_failed. `actor` is the
+        user's name, `server` for the server itself, `cli:LOGIN` for the command line.
+      parameters:
+        - name: actor
+          in: query
+          required: false
+          schema:
+            type: string
+        - name: action
+          in: query
+          required: false
+          schema:
+            type: string
+            enum: [submit, pause, resume, cancel, retry, delete, token_create, token_revoke,
+                   user_add, user_disable, user_enable, verification_failed]
+        - name: target
+          in: query
+          required: false
+          description: e.g. `job 12`, `token 3`, `user bob`.
+          schema:
+            type: string
+        - name: since
+          in: query
+          required: false
+          description: Entries at or after this RFC 3339 UTC time.
+          schema:
+            type: string
+        - $ref: '#/components/parameters/Limit'
+        - $ref: '#/components/parameters/Offset'
+      responses:
+        '200':
+          description: A page of entries.
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [entries, next_offset]
+                properties:
+                  entries:
+                    type: array
+                    items:
+                      $ref: '#/components/schemas/AuditEntry'
+                  next_offset:
+                    type: integer
+                    nullable: true
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
 
@@ -621,6 +994,20 @@ components:
       description: An API token printed by `rotorsweep user add NAME`.
 
   parameters:
+    UserName:
+      name: name
+      in: path
+      required: true
+      description: The user's name.
+      schema:
+        type: string
+    TokenId:
+      name: id
+      in: path
+      required: true
+      description: The token's id (a decimal string, from the listing). Anything else is a 404.
+      schema:
+        type: string
     LeaseToken:
       name: token
       in: path
@@ -701,7 +1088,10 @@ components:
           schema:
             $ref: '#/components/schemas/Error'
     Forbidden:
-      description: Only the job's owner or an admin may change it.
+      description: |
+        Signed in, but not allowed: only the job's owner or an admin may change it; only an
+        admin may call an admin route or manage another user's tokens; a worker token may only
+        use the lease routes.
       content:
         application/json:
           schema:
@@ -732,6 +1122,22 @@ components:
             $ref: '#/components/schemas/Error'
     Unavailable:
       description: The server is shutting down.
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+    TooManyRequests:
+      description: |
+        `rate_limited`: the token's request budget (`serve --rate-limit`, `--rate-burst`) is
+        spent; come back after `Retry-After` seconds. `quota_exceeded` (POST /api/v1/jobs): a
+        per-user limit (`serve --max-queued-points`, `--max-running-jobs`) would be passed;
+        `error.limit` names it with its value, the current use and what the job asked for,
+        and nothing was created.
+      headers:
+        Retry-After:
+          description: Seconds to wait (rate_limited only).
+          schema:
+            type: integer
       content:
         application/json:
           schema:
@@ -842,13 +1248,133 @@ components:
                 Machine-readable: unauthorized, forbidden, not_found, method_not_allowed,
                 conflict, invalid_json, out_of_range, too_many_points, unknown_preset,
                 invalid_parameter, invalid_body, too_expensive, payload_too_large,
-                unsupported_media_type, unavailable, internal.
+                unsupported_media_type, unavailable, internal, rate_limited, quota_exceeded.
             message:
               type: string
             field:
               type: string
               nullable: true
               description: The dotted path of the field (or the parameter) at fault.
+            limit:
+              type: object
+              additionalProperties: false
+              description: With `quota_exceeded` only - the limit that would be passed.
+              required: [name, value, current, requested]
+              properties:
+                name:
+                  type: string
+                  enum: [queued_points, running_jobs]
+                value:
+                  type: integer
+                current:
+                  type: integer
+                  description: The user's use now (queued points, or jobs not done or cancelled).
+                requested:
+                  type: integer
+                  description: What the job would add (its points, or 1 job).
+
+    User:
+      type: object
+      additionalProperties: false
+      required: [id, name, role, created_at, disabled_at]
+      properties:
+        id:
+          type: string
+        name:
+          type: string
+        role:
+          type: string
+          enum: [admin, member]
+        created_at:
+          type: string
+        disabled_at:
+          type: string
+          nullable: true
+
+    NewUser:
+      type: object
+      additionalProperties: false
+      required: [name]
+      properties:
+        name:
+          type: string
+          minLength: 1
+          maxLength: 64
+          pattern: '^[A-Za-z0-9._-]+$'
+        admin:
+          type: boolean
+          default: false
+
+    Token:
+      type: object
+      required: [id, name, role, user, state, created_at, expires_at, last_used_at, revoked_at]
+      properties:
+        id:
+          type: string
+        name:
+          type: string
+        role:
+          type: string
+          enum: [user, worker]
+          description: "`user`: the user's own rights; `worker`: the lease routes only."
+        user:
+          type: string
+        state:
+          type: string
+          enum: [active, expired, revoked]
+        created_at:
+          type: string
+        expires_at:
+          type: string
+          nullable: true
+        last_used_at:
+          type: string
+          nullable: true
+          description: Recorded at most once a minute.
+        revoked_at:
+          type: string
+          nullable: true
+
+    NewToken:
+      type: object
+      additionalProperties: false
+      properties:
+        name:
+          type: string
+          minLength: 1
+          maxLength: 64
+          pattern: '^[A-Za-z0-9._-]+$'
+          description: Unique per user (default `token-ID`).
+        role:
+          type: string
+          enum: [user, worker]
+          default: user
+        expires_in_seconds:
+          type: integer
+          minimum: 1
+          maximum: 316224000
+          description: Default never.
+        user:
+          type: string
+          description: Whose token (admins only; default the caller).
+
+    AuditEntry:
+      type: object
+      additionalProperties: false
+      required: [id, at, actor, action, target, detail]
+      properties:
+        id:
+          type: string
+        at:
+          type: string
+        actor:
+          type: string
+        action:
+          type: string
+        target:
+          type: string
+        detail:
+          type: string
 
     JobState:
       type: string

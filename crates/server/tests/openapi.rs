@@ -148,3 +148,32 @@ fn request_schemas_reject_unknown_fields() {
         );
     }
 }
+
+#[test]
+fn every_operation_has_an_access_class_and_the_server_applies_it() {
+    let spec = spec();
+    for (method, path, op) in operations(&spec) {
+        let class = op["x-access"].as_str();
+        let parsed = class.and_then(rotorsweep_server::Access::parse);
+        assert!(
+            parsed.is_some(),
+            "{method} {path}: x-access must be one of public, read, member, owner, admin, lease (is {class:?})"
+        );
+        let m: reqwest::Method = method.parse().unwrap();
+        assert_eq!(
+            rotorsweep_server::access_of(&m, &path).as_str(),
+            class.unwrap(),
+            "{method} {path}"
+        );
+        let public = class == Some("public");
+        let responses = op["responses"].as_mapping().expect("responses");
+        if !public {
+            for code in ["403", "429"] {
+                assert!(
+                    responses.contains_key(Value::from(code)),
+                    "{method} {path} lacks {code} (worker tokens, rate limit)"
+                );
+            }
+        }
+    }
+}
