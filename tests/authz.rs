@@ -11,7 +11,7 @@ use std::time::Duration;
 
 use common::{block_on, user_add, Server, BIN};
 use reqwest::Method;
-use rotorsweep_store::{Store, TokenRole};
+use rotorsweep_store::{results_bitwise_eq, Store, StoredOutcome, TokenRole};
 use serde_json::{json, Value};
 
 /// A spec whose points take about a millisecond each.
@@ -387,4 +387,154 @@ fn authorization_matrix_over_every_route_of_openapi_yaml() {
         }
     }
     assert!(failures.is_empty(), "{} cells wrong:\n{}", failures.len(), failures.join("\n"));
+}
+
+#[test]
+fn quotas_refuse_with_the_limit_and_current_use_and_create_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("q.db");
+    let alice = user_add(&db, "alice", false);
+    let root = user_add(&db, "root", true);
+    let server = Server::start_with(
+        &db,
+        0,
+        &["--max-queued-points", "10", "--max-running-jobs", "2", "--rate-limit", "0"],
+    );
+    let jobs = |token: &str| server.get("/api/v1/jobs", token).1["jobs"].as_array().unwrap().len();
+    let audits = || server.get("/api/v1/audit", &root).1["entries"].as_array().unwrap().len();
+    let submit = |n: usize| {
+        let r = server
+            .req(Method::POST, "/api/v1/jobs", Some(&alice))
+            .json(&cheap(n))
+            .send()
+            .unwrap();
+        let status = r.status().as_u16();
+        (status, r.json::<Value>().unwrap())
+    };
+    assert_eq!(submit(6).0, 201);
+    let (jobs0, audits0) = (jobs(&alice), audits());
+
+    // 6 queued + 6 more > 10.
+    let (status, body) = submit(6);
+    assert_eq!(status, 429, "{body}");
+    common::assert_error(&body, "quota_exceeded", None);
+    assert_eq!(
+        body["error"]["limit"],
+        json!({"name": "queued_points", "value": 10, "current": 6, "requested": 6})
+    );
+    assert_eq!((jobs(&alice), audits()), (jobs0, audits0), "nothing half-created");
+
+    // 6 + 3 fits; then a third job passes the running-jobs limit of 2.
+    let second = submit(3);
+    assert_eq!(second.0, 201);
+    let (status, body) = submit(1);
+    assert_eq!(status, 429, "{body}");
+    assert_eq!(
+        body["error"]["limit"],
+        json!({"name": "running_jobs", "value": 2, "current": 2, "requested": 1})
+    );
+    assert!(body["error"]["message"].as_str().unwrap().contains("2 running jobs"));
+    assert_eq!(jobs(&alice), jobs0 + 1);
+
+    // A cancelled job no longer counts (neither its queued points nor itself).
+    let id = second.1["id"].as_str().unwrap();
+    let (s, _) = server.call(Method::POST, &format!("/api/v1/jobs/{id}/cancel"), &alice);
+    assert_eq!(s, 200);
+    assert_eq!(submit(4).0, 201);
+    // The limits are per user: another user's jobs do not count against alice.
+    let r = server
+        .req(Method::POST, "/api/v1/jobs", Some(&root))
+        .json(&cheap(10))
+        .send()
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 201);
+}
+
+#[test]
+fn the_rate_limit_answers_429_with_retry_after_per_token() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("r.db");
+    let alice = user_add(&db, "alice", false);
+    let bob = user_add(&db, "bob", false);
+    let server = Server::start_with(&db, 0, &["--rate-limit", "1", "--rate-burst", "3"]);
+    let mut limited = None;
+    // The bucket holds 3 and refills at 1 a second: of 20 back-to-back calls most are refused
+    // however slow the machine (each refusal also costs nothing from the bucket).
+    let mut ok = 0;
+    for _ in 0..20 {
+        let r = server.req(Method::POST, "/api/v1/jobs", Some(&alice)).json(&cheap(1)).send().unwrap();
+        match r.status().as_u16() {
+            201 => ok += 1,
+            429 => {
+                let retry: u64 = r.headers()["retry-after"].to_str().unwrap().parse().unwrap();
+                limited = Some((retry, r.json::<Value>().unwrap()));
+            }
+            s => panic!("status {s}"),
+        }
+    }
+    let (retry, body) = limited.expect("some calls were rate limited");
+    assert!(retry >= 1);
+    common::assert_error(&body, "rate_limited", None);
+    assert!(ok >= 3 && ok < 20, "{ok}");
+    // Only the admitted submissions exist: a refused one created nothing.
+    let (s, jobs) = server.get("/api/v1/jobs?limit=1000", &bob);
+    assert_eq!(s, 200, "another token has its own bucket");
+    assert_eq!(jobs["jobs"].as_array().unwrap().len(), ok);
+}
+
+#[test]
+fn a_backup_taken_while_a_job_runs_restores_consistently() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("lab.db");
+    let alice = user_add(&db, "alice", false);
+    let server = Server::start_with(&db, 1, &["--rate-limit", "0"]);
+    let spec = json!({
+        "name": "long",
+        "model": {"alpha": 0.5},
+        "numerics": {"steps_per_period": 100, "discard": 10, "keep": 20},
+        "sweep": [{"param": "s", "start": 0.5, "stop": 3.5, "step": 0.002}]
+    });
+    let id = server.submit(&spec, &alice);
+    // Wait until the job is part-way, then back up while the worker writes.
+    loop {
+        let job = server.job(&id, &alice);
+        if job["progress"]["done"].as_u64().unwrap() >= 50 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let copy = dir.path().join("copy.db");
+    run(&["backup", "--db", db.to_str().unwrap(), "--to", copy.to_str().unwrap()]);
+    let during = server.job(&id, &alice);
+    assert_ne!(during["state"], "done", "the backup must be taken while the job runs");
+    server.wait_done(&id, &alice, Duration::from_secs(300));
+
+    // Restore: the copy is a database of its own; open it as the server would.
+    let restored = dir.path().join("restored.db");
+    std::fs::copy(&copy, &restored).unwrap();
+    block_on(async {
+        let back = Store::open(&restored).await.unwrap();
+        let orig = Store::open(&db).await.unwrap();
+        assert!(back.integrity_check().await.unwrap());
+        let jid: i64 = id.parse().unwrap();
+        let job = back.job(jid).await.unwrap();
+        // One snapshot: the counters in the job row agree with the points' states.
+        assert_eq!(back.recount(jid).await.unwrap(), job.progress);
+        assert!(job.progress.done > 0 && job.progress.done < job.progress.total);
+        assert_eq!(back.job_spec_json(jid).await.unwrap(), orig.job_spec_json(jid).await.unwrap());
+        // Every point finished in the copy is bitwise the original's.
+        let (saved, _) = back.points(jid, 0, 100_000).await.unwrap();
+        assert_eq!(saved.len() as u64, job.progress.done + job.progress.failed);
+        for p in &saved {
+            let o = orig.point(jid, p.index).await.unwrap().unwrap();
+            match (&o.outcome, &p.outcome) {
+                (StoredOutcome::Result(a, ta), StoredOutcome::Result(b, tb)) => {
+                    assert!(results_bitwise_eq(a, b) && ta == tb, "point {}", p.index)
+                }
+                (a, b) => assert_eq!(a, b, "point {}", p.index),
+            }
+        }
+        // The users and their tokens came along: alice's token works on the restored file.
+        assert_eq!(back.authenticate(&alice).await.unwrap().unwrap().name, "alice");
+    });
 }
