@@ -22,8 +22,11 @@
 //!
 //! # Conventions
 //!
-//! - Every /api/v1 route needs `Authorization: Bearer TOKEN` (401 otherwise); / (the dashboard
-//!   page), /healthz and /metrics do not.
+//! - Every route's access class is its `x-access` in openapi.yaml ([`Access`], [`access_of`]):
+//!   the guard in front of each route authenticates (401), applies the per-token rate limit
+//!   (429 with `Retry-After`) and checks the class (403) before the handler runs. /api/v1
+//!   routes need `Authorization: Bearer TOKEN`, but the `read` ones with `--public-read`; / (the
+//!   dashboard page), /healthz and /metrics do not.
 //! - Every 4xx and 5xx answer is `{"error": {"code", "message", "field"}}` ([`ApiError`]);
 //!   internal errors are logged, never sent.
 //! - A job id or point index that is not the canonical decimal of an existing one is a 404, not
@@ -35,11 +38,13 @@
 //!
 //! - `error`: [`ApiError`], its status and JSON shape, and the middleware that gives layers'
 //!   own error answers (405, 413) the same shape.
-//! - `auth`: the [`Caller`] extractor (bearer token -> user) and who may change a job.
+//! - `auth`: the access classes, the guard (token cache, rate buckets, last-use writes), the
+//!   [`Caller`] extractor and who may change a job.
 //! - `extract`: the JSON body, query and path extractors whose rejections have the shape.
 //! - `state`: [`AppState`], what every handler shares.
 //! - `http`: one module per resource (`jobs`, `points`, `detail` for trajectories and
-//!   spectra, `leases` for remote workers, `health` for /healthz and /metrics, `dashboard`),
+//!   spectra, `leases` for remote workers, `users`, `tokens`, `audit`, `health` for /healthz
+//!   and /metrics, `dashboard`),
 //!   each with its `routes()`; the merged list is the one [`router`] is built from and
 //!   [`route_list`] reports.
 //! - `pool`: the in-process worker pool on a runtime of its own, so that a computation that

@@ -110,6 +110,21 @@ async fn counters_agree(store: &Store, job: i64) {
     assert_eq!(kept, counted);
 }
 
+/// The versions of migrations/NNNN_*.sql, ascending: every one of them is applied once.
+fn migration_files() -> Vec<i64> {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../migrations");
+    let mut v: Vec<i64> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| {
+            let name = e.unwrap().file_name().into_string().unwrap();
+            name.strip_suffix(".sql")
+                .and_then(|n| n.split('_').next()?.parse().ok())
+        })
+        .collect();
+    v.sort_unstable();
+    v
+}
+
 #[tokio::test]
 async fn open_is_idempotent_and_creates_directories() {
     let dir = tempfile::tempdir().unwrap();
@@ -118,13 +133,13 @@ async fn open_is_idempotent_and_creates_directories() {
     assert!(path.exists());
     let (alice, _) = store.add_user("alice", true).await.unwrap();
     store.migrate().await.unwrap();
-    assert_eq!(store.applied_migrations().await.unwrap(), vec![1]);
+    assert_eq!(store.applied_migrations().await.unwrap(), migration_files());
     store.close().await;
     drop(store);
 
     let store = Store::open(&path).await.unwrap();
     store.migrate().await.unwrap();
-    assert_eq!(store.applied_migrations().await.unwrap(), vec![1]);
+    assert_eq!(store.applied_migrations().await.unwrap(), migration_files());
     assert_eq!(store.user_by_name("alice").await.unwrap(), Some(alice));
     assert!(store.integrity_check().await.unwrap());
     // Two stores on one file (the CLI next to a running server) both work.
@@ -877,4 +892,65 @@ async fn concurrent_workers_never_double_lease() {
         counters_agree(&d.store, job).await;
     }
     assert!(d.store.integrity_check().await.unwrap());
+}
+
+#[tokio::test]
+async fn revoked_expired_and_disabled_tokens_do_not_authenticate() {
+    use rotorsweep_store::{AuditAction, AuditFilter, TokenRole};
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&dir.path().join("t.db")).await.unwrap();
+    let (alice, first) = store.add_user("alice", false).await.unwrap();
+    let (w, worker) = store
+        .create_token(alice.id, Some("slurm"), TokenRole::Worker, None)
+        .await
+        .unwrap();
+    let id = store.authenticate_token(&worker).await.unwrap().unwrap();
+    assert_eq!((id.role, id.token_id, id.user.id), (TokenRole::Worker, w.id, alice.id));
+    assert!(matches!(
+        store.create_token(alice.id, Some("slurm"), TokenRole::User, None).await,
+        Err(StoreError::Conflict(_))
+    ));
+    let (_, old) = store
+        .create_token(alice.id, None, TokenRole::User, Some(1))
+        .await
+        .unwrap();
+    assert_eq!(store.authenticate_token(&old).await.unwrap(), None, "expired");
+    let epoch = store.auth_epoch();
+    store.revoke_token_id(w.id).await.unwrap();
+    assert!(store.auth_epoch() > epoch);
+    assert_eq!(store.authenticate_token(&worker).await.unwrap(), None, "revoked");
+    let listed = store.tokens(Some(alice.id)).await.unwrap();
+    assert_eq!(listed.len(), 3);
+    assert!(listed.iter().any(|t| t.id == w.id && t.revoked_at.is_some()));
+    assert!(listed.iter().any(|t| t.expired));
+    store.set_user_disabled("alice", true).await.unwrap();
+    assert_eq!(store.authenticate(&first).await.unwrap(), None, "disabled");
+    store.set_user_disabled("alice", false).await.unwrap();
+    assert_eq!(store.authenticate(&first).await.unwrap().unwrap().id, alice.id);
+
+    // The audit log filters and pages newest first.
+    for i in 0..5 {
+        store
+            .record_audit(Some(&alice), AuditAction::Submit, &format!("job {i}"), "")
+            .await
+            .unwrap();
+    }
+    store
+        .record_audit(None, AuditAction::VerificationFailed, "job 3", "point 7")
+        .await
+        .unwrap();
+    let all = store.audit(&AuditFilter::default()).await.unwrap();
+    assert_eq!(all.len(), 6);
+    assert_eq!(all[0].actor, rotorsweep_store::SERVER_ACTOR);
+    let page = store
+        .audit(&AuditFilter {
+            action: Some(AuditAction::Submit),
+            limit: Some(2),
+            offset: Some(1),
+            ..AuditFilter::default()
+        })
+        .await
+        .unwrap();
+    let targets: Vec<&str> = page.iter().map(|e| e.target.as_str()).collect();
+    assert_eq!(targets, ["job 3", "job 2"]);
 }
