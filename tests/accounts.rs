@@ -46,8 +46,15 @@ fn users_are_added_listed_disabled_and_enabled() {
 
     let list = ok(&["user", "list", "--db", &db]);
     let alice = list.lines().find(|l| l.contains("alice")).unwrap();
-    assert!(alice.contains("member") && alice.trim_end().ends_with('-'), "{list}");
-    assert!(list.lines().any(|l| l.contains("root") && l.contains("admin")), "{list}");
+    assert!(
+        alice.contains("member") && alice.trim_end().ends_with('-'),
+        "{list}"
+    );
+    assert!(
+        list.lines()
+            .any(|l| l.contains("root") && l.contains("admin")),
+        "{list}"
+    );
 
     ok(&["user", "disable", "alice", "--db", &db]);
     let list = ok(&["user", "list", "--db", &db]);
@@ -55,7 +62,12 @@ fn users_are_added_listed_disabled_and_enabled() {
     assert!(alice.trim_end().ends_with('Z'), "a disabling time: {list}");
     ok(&["user", "enable", "alice", "--db", &db]);
     let list = ok(&["user", "list", "--db", &db]);
-    assert!(list.lines().find(|l| l.contains("alice")).unwrap().trim_end().ends_with('-'));
+    assert!(list
+        .lines()
+        .find(|l| l.contains("alice"))
+        .unwrap()
+        .trim_end()
+        .ends_with('-'));
     assert!(fails(&["user", "disable", "nobody", "--db", &db], 2).contains("no user"));
     // Listing a database that does not exist does not create one.
     let missing = dir.path().join("missing.db");
@@ -69,19 +81,44 @@ fn tokens_are_created_listed_and_revoked_and_the_audit_log_shows_it() {
     let db = db_arg(&dir.path().join("lab.db"));
     ok(&["user", "add", "alice", "--db", &db]);
     let out = ok(&[
-        "token", "create", "--user", "alice", "--name", "slurm", "--worker", "--expires-in", "30d",
-        "--db", &db,
+        "token",
+        "create",
+        "--user",
+        "alice",
+        "--name",
+        "slurm",
+        "--worker",
+        "--expires-in",
+        "30d",
+        "--db",
+        &db,
     ]);
     let (first, token) = (out.lines().next().unwrap(), out.lines().last().unwrap());
     assert!(token.starts_with("rs_"), "{out}");
-    assert!(first.contains("role worker") && first.contains("expires"), "{out}");
-    let id = first.split_whitespace().nth(2).unwrap();
     assert!(
-        fails(&["token", "create", "--user", "alice", "--name", "slurm", "--db", &db], 2)
-            .contains("already exists")
+        first.contains("role worker") && first.contains("expires"),
+        "{out}"
     );
+    let id = first.split_whitespace().nth(2).unwrap();
+    assert!(fails(
+        &["token", "create", "--user", "alice", "--name", "slurm", "--db", &db],
+        2
+    )
+    .contains("already exists"));
     fails(&["token", "create", "--user", "nobody", "--db", &db], 2);
-    fails(&["token", "create", "--user", "alice", "--expires-in", "5x", "--db", &db], 2);
+    fails(
+        &[
+            "token",
+            "create",
+            "--user",
+            "alice",
+            "--expires-in",
+            "5x",
+            "--db",
+            &db,
+        ],
+        2,
+    );
 
     let list = ok(&["token", "list", "--user", "alice", "--db", &db]);
     let row = list.lines().find(|l| l.contains("slurm")).unwrap();
@@ -92,7 +129,11 @@ fn tokens_are_created_listed_and_revoked_and_the_audit_log_shows_it() {
 
     ok(&["token", "revoke", id, "--db", &db]);
     let list = ok(&["token", "list", "--db", &db]);
-    assert!(list.lines().find(|l| l.contains("slurm")).unwrap().contains("revoked"));
+    assert!(list
+        .lines()
+        .find(|l| l.contains("slurm"))
+        .unwrap()
+        .contains("revoked"));
     fails(&["token", "revoke", "999", "--db", &db], 2);
 
     let audit = ok(&["audit", "--db", &db]);
@@ -120,8 +161,21 @@ fn backup_writes_a_new_file_and_never_overwrites() {
     assert!(list.contains("alice"), "{list}");
     let before = std::fs::read(&to).unwrap();
     assert!(fails(&["backup", "--db", &db, "--to", &db_arg(&to)], 2).contains("exists"));
-    assert_eq!(std::fs::read(&to).unwrap(), before, "the existing file is untouched");
+    assert_eq!(
+        std::fs::read(&to).unwrap(),
+        before,
+        "the existing file is untouched"
+    );
     let missing = dir.path().join("none.db");
-    fails(&["backup", "--db", &db_arg(&missing), "--to", &db_arg(&dir.path().join("x.db"))], 2);
+    fails(
+        &[
+            "backup",
+            "--db",
+            &db_arg(&missing),
+            "--to",
+            &db_arg(&dir.path().join("x.db")),
+        ],
+        2,
+    );
     assert!(!dir.path().join("x.db").exists() && !missing.exists());
 }

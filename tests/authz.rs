@@ -42,8 +42,8 @@ fn last_line(s: &str) -> String {
 
 /// Every (METHOD, path, x-access) of openapi.yaml.
 fn operations() -> Vec<(Method, String, String)> {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi.yaml"))
-        .unwrap();
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi.yaml")).unwrap();
     let doc: serde_yaml::Value = serde_yaml::from_str(&text).unwrap();
     let mut out = Vec::new();
     for (path, item) in doc["paths"].as_mapping().unwrap() {
@@ -66,7 +66,15 @@ fn operations() -> Vec<(Method, String, String)> {
 
 /// The identities of the matrix.
 const IDENTITIES: [&str; 10] = [
-    "owner", "member", "admin", "worker", "none", "wrong", "revoked", "expired", "disabled",
+    "owner",
+    "member",
+    "admin",
+    "worker",
+    "none",
+    "wrong",
+    "revoked",
+    "expired",
+    "disabled",
     "public_reader",
 ];
 
@@ -157,9 +165,13 @@ fn lab() -> Lab {
     tokens.insert("member", user_add(&db, "bob", false));
     tokens.insert("admin", user_add(&db, "root", true));
     user_add(&db, "dave", false);
-    let worker = run(&["token", "create", "--user", "alice", "--worker", "--name", "w", "--db", &dbs]);
+    let worker = run(&[
+        "token", "create", "--user", "alice", "--worker", "--name", "w", "--db", &dbs,
+    ]);
     tokens.insert("worker", last_line(&worker));
-    let revoked = run(&["token", "create", "--user", "alice", "--name", "gone", "--db", &dbs]);
+    let revoked = run(&[
+        "token", "create", "--user", "alice", "--name", "gone", "--db", &dbs,
+    ]);
     let revoked_id = revoked.split_whitespace().nth(2).unwrap().to_owned();
     tokens.insert("revoked", last_line(&revoked));
     run(&["token", "revoke", &revoked_id, "--db", &dbs]);
@@ -182,11 +194,15 @@ fn lab() -> Lab {
         t
     });
     tokens.insert("expired", expired);
-    tokens.insert(
-        "wrong",
-        format!("rs_{}", "0123456789abcdef".repeat(4)),
-    );
-    let open = ["--rate-limit", "0", "--max-running-jobs", "0", "--max-queued-points", "0"];
+    tokens.insert("wrong", format!("rs_{}", "0123456789abcdef".repeat(4)));
+    let open = [
+        "--rate-limit",
+        "0",
+        "--max-running-jobs",
+        "0",
+        "--max-queued-points",
+        "0",
+    ];
     let server = Server::start_with(&db, 0, &open);
     let mut public_flags = open.to_vec();
     public_flags.push("--public-read");
@@ -304,8 +320,12 @@ fn cell(lab: &Lab, method: &Method, path: &str, who: &str, n: usize) -> Cell {
             job: Some(lab.done_job.clone()),
             ok: Some(200),
         },
-        ("GET", "/") | ("GET", "/healthz") | ("GET", "/metrics") | ("GET", "/api/v1/users")
-        | ("GET", "/api/v1/tokens") | ("GET", "/api/v1/audit") => Cell {
+        ("GET", "/")
+        | ("GET", "/healthz")
+        | ("GET", "/metrics")
+        | ("GET", "/api/v1/users")
+        | ("GET", "/api/v1/tokens")
+        | ("GET", "/api/v1/audit") => Cell {
             path: path.into(),
             body: None,
             job: None,
@@ -376,17 +396,28 @@ fn authorization_matrix_over_every_route_of_openapi_yaml() {
             if let Some(before) = before {
                 let body: Value = serde_json::from_str(&text).unwrap_or(Value::Null);
                 let code = body["error"]["code"].as_str().unwrap_or("");
-                let want_code = if status == 401 { "unauthorized" } else { "forbidden" };
+                let want_code = if status == 401 {
+                    "unauthorized"
+                } else {
+                    "forbidden"
+                };
                 if code != want_code {
                     failures.push(format!("{method} {path} as {who}: code {code:?}: {text}"));
                 }
                 if lab.snapshot(c.job.as_deref()) != before {
-                    failures.push(format!("{method} {path} as {who}: a refused call changed data"));
+                    failures.push(format!(
+                        "{method} {path} as {who}: a refused call changed data"
+                    ));
                 }
             }
         }
     }
-    assert!(failures.is_empty(), "{} cells wrong:\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} cells wrong:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
 }
 
 #[test]
@@ -398,10 +429,27 @@ fn quotas_refuse_with_the_limit_and_current_use_and_create_nothing() {
     let server = Server::start_with(
         &db,
         0,
-        &["--max-queued-points", "10", "--max-running-jobs", "2", "--rate-limit", "0"],
+        &[
+            "--max-queued-points",
+            "10",
+            "--max-running-jobs",
+            "2",
+            "--rate-limit",
+            "0",
+        ],
     );
-    let jobs = |token: &str| server.get("/api/v1/jobs", token).1["jobs"].as_array().unwrap().len();
-    let audits = || server.get("/api/v1/audit", &root).1["entries"].as_array().unwrap().len();
+    let jobs = |token: &str| {
+        server.get("/api/v1/jobs", token).1["jobs"]
+            .as_array()
+            .unwrap()
+            .len()
+    };
+    let audits = || {
+        server.get("/api/v1/audit", &root).1["entries"]
+            .as_array()
+            .unwrap()
+            .len()
+    };
     let submit = |n: usize| {
         let r = server
             .req(Method::POST, "/api/v1/jobs", Some(&alice))
@@ -422,7 +470,11 @@ fn quotas_refuse_with_the_limit_and_current_use_and_create_nothing() {
         body["error"]["limit"],
         json!({"name": "queued_points", "value": 10, "current": 6, "requested": 6})
     );
-    assert_eq!((jobs(&alice), audits()), (jobs0, audits0), "nothing half-created");
+    assert_eq!(
+        (jobs(&alice), audits()),
+        (jobs0, audits0),
+        "nothing half-created"
+    );
 
     // 6 + 3 fits; then a third job passes the running-jobs limit of 2.
     let second = submit(3);
@@ -433,7 +485,10 @@ fn quotas_refuse_with_the_limit_and_current_use_and_create_nothing() {
         body["error"]["limit"],
         json!({"name": "running_jobs", "value": 2, "current": 2, "requested": 1})
     );
-    assert!(body["error"]["message"].as_str().unwrap().contains("2 running jobs"));
+    assert!(body["error"]["message"]
+        .as_str()
+        .unwrap()
+        .contains("2 running jobs"));
     assert_eq!(jobs(&alice), jobs0 + 1);
 
     // A cancelled job no longer counts (neither its queued points nor itself).
@@ -462,11 +517,19 @@ fn the_rate_limit_answers_429_with_retry_after_per_token() {
     // however slow the machine (each refusal also costs nothing from the bucket).
     let mut ok = 0;
     for _ in 0..20 {
-        let r = server.req(Method::POST, "/api/v1/jobs", Some(&alice)).json(&cheap(1)).send().unwrap();
+        let r = server
+            .req(Method::POST, "/api/v1/jobs", Some(&alice))
+            .json(&cheap(1))
+            .send()
+            .unwrap();
         match r.status().as_u16() {
             201 => ok += 1,
             429 => {
-                let retry: u64 = r.headers()["retry-after"].to_str().unwrap().parse().unwrap();
+                let retry: u64 = r.headers()["retry-after"]
+                    .to_str()
+                    .unwrap()
+                    .parse()
+                    .unwrap();
                 limited = Some((retry, r.json::<Value>().unwrap()));
             }
             s => panic!("status {s}"),
@@ -475,7 +538,7 @@ fn the_rate_limit_answers_429_with_retry_after_per_token() {
     let (retry, body) = limited.expect("some calls were rate limited");
     assert!(retry >= 1);
     common::assert_error(&body, "rate_limited", None);
-    assert!(ok >= 3 && ok < 20, "{ok}");
+    assert!((3..20).contains(&ok), "{ok}");
     // Only the admitted submissions exist: a refused one created nothing.
     let (s, jobs) = server.get("/api/v1/jobs?limit=1000", &bob);
     assert_eq!(s, 200, "another token has its own bucket");
@@ -504,9 +567,18 @@ fn a_backup_taken_while_a_job_runs_restores_consistently() {
         std::thread::sleep(Duration::from_millis(20));
     }
     let copy = dir.path().join("copy.db");
-    run(&["backup", "--db", db.to_str().unwrap(), "--to", copy.to_str().unwrap()]);
+    run(&[
+        "backup",
+        "--db",
+        db.to_str().unwrap(),
+        "--to",
+        copy.to_str().unwrap(),
+    ]);
     let during = server.job(&id, &alice);
-    assert_ne!(during["state"], "done", "the backup must be taken while the job runs");
+    assert_ne!(
+        during["state"], "done",
+        "the backup must be taken while the job runs"
+    );
     server.wait_done(&id, &alice, Duration::from_secs(300));
 
     // Restore: the copy is a database of its own; open it as the server would.
@@ -521,7 +593,10 @@ fn a_backup_taken_while_a_job_runs_restores_consistently() {
         // One snapshot: the counters in the job row agree with the points' states.
         assert_eq!(back.recount(jid).await.unwrap(), job.progress);
         assert!(job.progress.done > 0 && job.progress.done < job.progress.total);
-        assert_eq!(back.job_spec_json(jid).await.unwrap(), orig.job_spec_json(jid).await.unwrap());
+        assert_eq!(
+            back.job_spec_json(jid).await.unwrap(),
+            orig.job_spec_json(jid).await.unwrap()
+        );
         // Every point finished in the copy is bitwise the original's.
         let (saved, _) = back.points(jid, 0, 100_000).await.unwrap();
         assert_eq!(saved.len() as u64, job.progress.done + job.progress.failed);
@@ -535,6 +610,9 @@ fn a_backup_taken_while_a_job_runs_restores_consistently() {
             }
         }
         // The users and their tokens came along: alice's token works on the restored file.
-        assert_eq!(back.authenticate(&alice).await.unwrap().unwrap().name, "alice");
+        assert_eq!(
+            back.authenticate(&alice).await.unwrap().unwrap().name,
+            "alice"
+        );
     });
 }

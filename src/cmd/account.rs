@@ -231,7 +231,13 @@ pub fn user(cmd: UserCommand) -> Result<(), CliError> {
                     .await
                     .map_err(|e| runtime_err(e, "cannot add the user"))?;
                 let role = if user.admin { "admin" } else { "member" };
-                audit(&store, AuditAction::UserAdd, &format!("user {}", user.name), role).await;
+                audit(
+                    &store,
+                    AuditAction::UserAdd,
+                    &format!("user {}", user.name),
+                    role,
+                )
+                .await;
                 println!(
                     "created user {} (id {}{})",
                     user.name,
@@ -246,7 +252,10 @@ pub fn user(cmd: UserCommand) -> Result<(), CliError> {
                     .user_infos()
                     .await
                     .map_err(|e| runtime_err(e, "cannot list the users"))?;
-                println!("{:>4}  {:<20} {:<7} {:<25} disabled", "id", "name", "role", "created");
+                println!(
+                    "{:>4}  {:<20} {:<7} {:<25} disabled",
+                    "id", "name", "role", "created"
+                );
                 for u in users {
                     let role = if u.user.admin { "admin" } else { "member" };
                     println!(

@@ -88,4 +88,3 @@ pub fn serve(args: ServeArgs) -> Result<(), CliError> {
     runtime()?.block_on(rotorsweep_server::serve(cfg))?;
     Ok(())
 }
-

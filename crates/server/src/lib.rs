@@ -109,10 +109,7 @@ pub fn router(state: AppState) -> Router {
             .handler
             .layer::<_, Infallible>(DefaultBodyLimit::max(route.body_limit))
             .layer::<_, Infallible>(RequestBodyLimitLayer::new(route.body_limit))
-            .layer::<_, Infallible>(axum::middleware::from_fn_with_state(
-                guard,
-                auth::authorize,
-            ));
+            .layer::<_, Infallible>(axum::middleware::from_fn_with_state(guard, auth::authorize));
         app = app.route(route.path, handler);
     }
     app.fallback(|| async { ApiError::NotFound("no such route".into()) })

@@ -11,8 +11,7 @@ use crate::codec::{ResultColumns, StoredF64};
 use crate::db::{parse_spec, NOW_SQL};
 use crate::{
     JobAction, JobFilter, JobInfo, JobState, Progress, QueueMetrics, Quota, QuotaExceeded,
-    QuotaKind, Store, StoreError,
-    StoredOutcome, StoredPoint, User, STREAM_PAGE,
+    QuotaKind, Store, StoreError, StoredOutcome, StoredPoint, User, STREAM_PAGE,
 };
 
 /// The derived job state, in SQL over a `jobs` row aliased `j`: the paused / cancelled flag

@@ -300,7 +300,9 @@ impl Store {
     ) -> Result<UserInfo, StoreError> {
         let mut tx = self.begin_write().await?;
         let sql = if disabled {
-            format!("UPDATE users SET disabled_at = COALESCE(disabled_at, {NOW_SQL}) WHERE name = ?")
+            format!(
+                "UPDATE users SET disabled_at = COALESCE(disabled_at, {NOW_SQL}) WHERE name = ?"
+            )
         } else {
             "UPDATE users SET disabled_at = NULL WHERE name = ?".to_owned()
         };
@@ -338,7 +340,12 @@ impl Store {
 
     /// Every user, by id.
     pub async fn users(&self) -> Result<Vec<User>, StoreError> {
-        Ok(self.user_infos().await?.into_iter().map(|u| u.user).collect())
+        Ok(self
+            .user_infos()
+            .await?
+            .into_iter()
+            .map(|u| u.user)
+            .collect())
     }
 
     /// Every user with their creation and disabling times, by id.

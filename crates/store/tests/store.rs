@@ -905,28 +905,46 @@ async fn revoked_expired_and_disabled_tokens_do_not_authenticate() {
         .await
         .unwrap();
     let id = store.authenticate_token(&worker).await.unwrap().unwrap();
-    assert_eq!((id.role, id.token_id, id.user.id), (TokenRole::Worker, w.id, alice.id));
+    assert_eq!(
+        (id.role, id.token_id, id.user.id),
+        (TokenRole::Worker, w.id, alice.id)
+    );
     assert!(matches!(
-        store.create_token(alice.id, Some("slurm"), TokenRole::User, None).await,
+        store
+            .create_token(alice.id, Some("slurm"), TokenRole::User, None)
+            .await,
         Err(StoreError::Conflict(_))
     ));
     let (_, old) = store
         .create_token(alice.id, None, TokenRole::User, Some(1))
         .await
         .unwrap();
-    assert_eq!(store.authenticate_token(&old).await.unwrap(), None, "expired");
+    assert_eq!(
+        store.authenticate_token(&old).await.unwrap(),
+        None,
+        "expired"
+    );
     let epoch = store.auth_epoch();
     store.revoke_token_id(w.id).await.unwrap();
     assert!(store.auth_epoch() > epoch);
-    assert_eq!(store.authenticate_token(&worker).await.unwrap(), None, "revoked");
+    assert_eq!(
+        store.authenticate_token(&worker).await.unwrap(),
+        None,
+        "revoked"
+    );
     let listed = store.tokens(Some(alice.id)).await.unwrap();
     assert_eq!(listed.len(), 3);
-    assert!(listed.iter().any(|t| t.id == w.id && t.revoked_at.is_some()));
+    assert!(listed
+        .iter()
+        .any(|t| t.id == w.id && t.revoked_at.is_some()));
     assert!(listed.iter().any(|t| t.expired));
     store.set_user_disabled("alice", true).await.unwrap();
     assert_eq!(store.authenticate(&first).await.unwrap(), None, "disabled");
     store.set_user_disabled("alice", false).await.unwrap();
-    assert_eq!(store.authenticate(&first).await.unwrap().unwrap().id, alice.id);
+    assert_eq!(
+        store.authenticate(&first).await.unwrap().unwrap().id,
+        alice.id
+    );
 
     // The audit log filters and pages newest first.
     for i in 0..5 {

@@ -91,10 +91,7 @@ async fn create(
 }
 
 /// GET /api/v1/jobs?state=&owner=&limit=&offset=: newest first.
-async fn list(
-    State(state): State<AppState>,
-    params: Params,
-) -> Result<Json<Value>, ApiError> {
+async fn list(State(state): State<AppState>, params: Params) -> Result<Json<Value>, ApiError> {
     let job_state = match params.text("state") {
         None => None,
         Some(s) => Some(JobState::parse(s).ok_or_else(|| {
@@ -130,10 +127,7 @@ async fn list(
 }
 
 /// GET /api/v1/jobs/{id}.
-async fn read(
-    State(state): State<AppState>,
-    JobId(id): JobId,
-) -> Result<Json<Value>, ApiError> {
+async fn read(State(state): State<AppState>, JobId(id): JobId) -> Result<Json<Value>, ApiError> {
     let job = state.store().job(id).await?;
     Ok(Json(stored_job_json(&state, &job).await?))
 }
@@ -204,7 +198,7 @@ async fn retry(
         &caller,
         AuditAction::Retry,
         &format!("job {id}"),
-        &format!("{} points re-queued", job.progress.queued),
+        &format!("{} points queued now", job.progress.queued),
     )
     .await;
     Ok(Json(stored_job_json(&state, &job).await?))

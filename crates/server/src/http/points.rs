@@ -102,10 +102,7 @@ enum Cursor {
 /// GET /api/v1/jobs/{id}/points.csv: every finished point as one CSV row, in index order,
 /// read from the database one page at a time while the client downloads, so that the
 /// server's memory does not grow with the job.
-async fn csv(
-    State(state): State<AppState>,
-    JobId(id): JobId,
-) -> Result<Response, ApiError> {
+async fn csv(State(state): State<AppState>, JobId(id): JobId) -> Result<Response, ApiError> {
     let spec = state.store().job_spec(id).await?;
     let store = state.store().clone();
     let rows = stream::unfold(Cursor::Header, move |cursor| {

@@ -143,7 +143,12 @@ async fn create(
         &caller,
         AuditAction::TokenCreate,
         &format!("token {}", info.id),
-        &format!("{} for {}, role {}", info.name, info.user, info.role.as_str()),
+        &format!(
+            "{} for {}, role {}",
+            info.name,
+            info.user,
+            info.role.as_str()
+        ),
     )
     .await;
     let mut body = token_json(&info);
