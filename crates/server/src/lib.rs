@@ -23,8 +23,11 @@
 //!
 //! # Conventions
 //!
-//! - Every /api/v1 route needs `Authorization: Bearer TOKEN` (401 otherwise); the dashboard's
-//!   pages and assets, /healthz and /metrics do not.
+//! - Every route's access class is its `x-access` in openapi.yaml ([`Access`], [`access_of`]):
+//!   the guard in front of each route authenticates (401), applies the per-token rate limit
+//!   (429 with `Retry-After`) and checks the class (403) before the handler runs. /api/v1
+//!   routes need `Authorization: Bearer TOKEN`, but the `read` ones with `--public-read`; / (the
+//!   dashboard page), /healthz and /metrics do not.
 //! - Every 4xx and 5xx answer is `{"error": {"code", "message", "field"}}` ([`ApiError`]);
 //!   internal errors are logged, never sent.
 //! - A job id or point index that is not the canonical decimal of an existing one is a 404, not
@@ -36,12 +39,14 @@
 //!
 //! - `error`: [`ApiError`], its status and JSON shape, and the middleware that gives layers'
 //!   own error answers (405, 413) the same shape.
-//! - `auth`: the [`Caller`] extractor (bearer token -> user) and who may change a job.
+//! - `auth`: the access classes, the guard (token cache, rate buckets, last-use writes), the
+//!   [`Caller`] extractor and who may change a job.
 //! - `extract`: the JSON body, query and path extractors whose rejections have the shape.
 //! - `state`: [`AppState`], what every handler shares.
 //! - `http`: one module per resource (`jobs`, `points`, `detail` for trajectories and
-//!   spectra, `results` for the completion-order cursor, `me` for the caller, `leases` for
-//!   remote workers, `health` for /healthz and /metrics, `dashboard` for the pages and assets),
+//!   spectra, `results` for the completion-order cursor, `me` for the caller, `figures` for
+//!   the PNG and SVG figures, `leases` for remote workers, `users`, `tokens`, `audit`, `health`
+//!   for /healthz and /metrics, `dashboard` for the pages and assets),
 //!   each with its `routes()`; the merged list is the one [`router`] is built from and
 //!   [`route_list`] reports.
 //! - `pool`: the in-process worker pool on a runtime of its own, so that a computation that
@@ -66,9 +71,11 @@ use tower_http::limit::RequestBodyLimitLayer;
 use tower_http::trace::{DefaultMakeSpan, DefaultOnResponse, TraceLayer};
 use tracing::Level;
 
-pub use auth::Caller;
+pub use auth::{access_of, Access, Caller, CallerToken, RateLimit};
 pub use error::ApiError;
-pub use serve::{serve, ServeConfig};
+pub use serve::{
+    serve, ServeConfig, DEFAULT_MAX_QUEUED_POINTS, DEFAULT_MAX_RUNNING_JOBS, DEFAULT_RATE_LIMIT,
+};
 pub use state::{AppState, ComputeStats, StatsFn};
 
 /// The largest request body accepted (1 MiB; a remote worker's report may be larger); larger
@@ -78,6 +85,8 @@ pub const BODY_LIMIT: usize = 1024 * 1024;
 
 /// Every route as (method, path template), in the `{param}` syntax openapi.yaml uses. It is the
 /// list [`router`] is built from, so a test can compare it with openapi.yaml.
+///
+/// Each route's access class is its `x-access` in openapi.yaml ([`access_of`]).
 pub fn route_list() -> Vec<(Method, &'static str)> {
     http::routes()
         .into_iter()
@@ -92,10 +101,17 @@ pub fn router(state: AppState) -> Router {
     for route in http::routes() {
         // Each route carries its own body limit: tower-http's layer answers 413 for a
         // Content-Length past it, axum's bounds what an extractor reads of a chunked body.
+        let guard = auth::Guard {
+            state: state.clone(),
+            access: auth::access_of(&route.method, route.path),
+        };
+        // The guard sits outside the body limits: a caller who may not call the route learns
+        // that (401/403/429) before anything of the body is read.
         let handler = route
             .handler
             .layer::<_, Infallible>(DefaultBodyLimit::max(route.body_limit))
-            .layer::<_, Infallible>(RequestBodyLimitLayer::new(route.body_limit));
+            .layer::<_, Infallible>(RequestBodyLimitLayer::new(route.body_limit))
+            .layer::<_, Infallible>(axum::middleware::from_fn_with_state(guard, auth::authorize));
         app = app.route(route.path, handler);
     }
     app.fallback(|| async { ApiError::NotFound("no such route".into()) })

@@ -26,7 +26,6 @@ use tokio::runtime::Handle;
 
 use super::detail::{compute, point_params};
 use super::Route;
-use crate::auth::Caller;
 use crate::error::ApiError;
 use crate::extract::{JobId, JobPoint, Params};
 use crate::state::AppState;
@@ -43,13 +42,10 @@ const MAX_FIGURE_ROWS: u64 = 1_000_000;
 
 pub(super) fn routes() -> Vec<Route> {
     // One handler per kind of figure; the format is the route's (the path's extension).
-    let diagram_as = |format: Format| {
-        move |c: Caller, s: State<AppState>, id: JobId, p: Params| diagram(c, s, id, p, format)
-    };
+    let diagram_as =
+        |format: Format| move |s: State<AppState>, id: JobId, p: Params| diagram(s, id, p, format);
     let figure_as = |format: Format| {
-        move |c: Caller, s: State<AppState>, pt: JobPoint, p: Params| {
-            point_figure(c, s, pt, p, format)
-        }
+        move |s: State<AppState>, pt: JobPoint, p: Params| point_figure(s, pt, p, format)
     };
     vec![
         Route::new(
@@ -159,7 +155,6 @@ fn job_title(spec: &JobSpec, id: i64) -> String {
 /// GET /api/v1/jobs/{id}/diagram.{png,svg}?width&height&var&color: a one-axis job's
 /// bifurcation diagram, or a two-axis job's regime map (`var` and `color` apply to diagrams).
 async fn diagram(
-    _caller: Caller,
     State(state): State<AppState>,
     JobId(id): JobId,
     params: Params,
@@ -230,7 +225,6 @@ fn figure_stride(p: &PointParams) -> Option<u64> {
 /// GET /api/v1/jobs/{id}/points/{index}/figure.{png,svg}?width&height: the point's orbit X-Y,
 /// phase plane X-X', Poincare map and spectrum of X, from its trajectory recomputed on demand.
 async fn point_figure(
-    _caller: Caller,
     State(state): State<AppState>,
     JobPoint(id, index): JobPoint,
     params: Params,

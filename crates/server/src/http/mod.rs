@@ -8,6 +8,7 @@ use axum::routing::{on, MethodFilter, MethodRouter};
 
 use crate::state::AppState;
 
+mod audit;
 mod dashboard;
 mod detail;
 mod figures;
@@ -17,6 +18,8 @@ mod leases;
 mod me;
 mod points;
 mod results;
+mod tokens;
+mod users;
 
 /// One route: a method, an axum path (the same `{param}` syntax as OpenAPI), and its handler.
 pub(crate) struct Route {
@@ -67,5 +70,8 @@ pub(crate) fn routes() -> Vec<Route> {
     all.extend(detail::routes());
     all.extend(figures::routes());
     all.extend(leases::routes());
+    all.extend(users::routes());
+    all.extend(tokens::routes());
+    all.extend(audit::routes());
     all
 }

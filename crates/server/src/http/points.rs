@@ -18,7 +18,6 @@ use serde_json::{json, Value};
 
 use super::jobs::{DEFAULT_LIMIT, MAX_LIMIT, MAX_OFFSET};
 use super::Route;
-use crate::auth::Caller;
 use crate::error::ApiError;
 use crate::extract::{JobId, JobPoint, Params};
 use crate::state::AppState;
@@ -55,7 +54,6 @@ fn json_response(body: Vec<u8>) -> Response {
 /// GET /api/v1/jobs/{id}/points?offset=K&limit=L: finished points with index >= K in index
 /// order, at most L (1..=1000, default 100), and the offset of the next page or null.
 async fn page(
-    _caller: Caller,
     State(state): State<AppState>,
     JobId(id): JobId,
     params: Params,
@@ -78,7 +76,6 @@ async fn page(
 /// GET /api/v1/jobs/{id}/points/{index}: the stored point; 404 if it has not finished (or
 /// does not exist).
 async fn one(
-    _caller: Caller,
     State(state): State<AppState>,
     JobPoint(id, index): JobPoint,
 ) -> Result<axum::Json<Value>, ApiError> {
@@ -210,17 +207,12 @@ async fn download(state: AppState, id: i64, format: Format) -> Result<Response, 
 }
 
 /// GET /api/v1/jobs/{id}/points.csv: every finished point as one CSV row, in index order.
-async fn csv(
-    _caller: Caller,
-    State(state): State<AppState>,
-    JobId(id): JobId,
-) -> Result<Response, ApiError> {
+async fn csv(State(state): State<AppState>, JobId(id): JobId) -> Result<Response, ApiError> {
     download(state, id, CSV).await
 }
 
 /// GET /api/v1/jobs/{id}/points.json: every finished point as a point object, in index order.
 async fn json_download(
-    _caller: Caller,
     State(state): State<AppState>,
     JobId(id): JobId,
 ) -> Result<Response, ApiError> {
@@ -228,11 +220,7 @@ async fn json_download(
 }
 
 /// GET /api/v1/jobs/{id}/samples.csv: one row per Poincare sample of every finished point.
-async fn tidy(
-    _caller: Caller,
-    State(state): State<AppState>,
-    JobId(id): JobId,
-) -> Result<Response, ApiError> {
+async fn tidy(State(state): State<AppState>, JobId(id): JobId) -> Result<Response, ApiError> {
     download(state, id, TIDY).await
 }
 

@@ -35,7 +35,6 @@ use rotorsweep_spec::JobSpec;
 use rotorsweep_store::{StoredOutcome, StoredPoint};
 
 use super::Route;
-use crate::auth::Caller;
 use crate::error::ApiError;
 use crate::extract::{JobId, Params};
 use crate::state::AppState;
@@ -118,7 +117,6 @@ fn encode(
 
 /// GET /api/v1/jobs/{id}/results.bin?after=SEQ&limit=N&samples=1.
 async fn results(
-    _caller: Caller,
     State(state): State<AppState>,
     JobId(id): JobId,
     params: Params,
