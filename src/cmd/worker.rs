@@ -111,6 +111,7 @@ pub fn run(args: WorkerArgs) -> Result<(), CliError> {
         );
         let pool = spawn_pool(source.clone(), cfg);
         let stats = pool.stats_handle();
+        let stopper = pool.stopper();
         tokio::select! {
             // The loops have been idle for --exit-when-idle.
             () = pool.wait() => {}
@@ -119,6 +120,7 @@ pub fn run(args: WorkerArgs) -> Result<(), CliError> {
                 // signal may be Slurm's end of the task's time, or a node being drained, and
                 // other workers can take the points at once. The compute threads are left
                 // behind; the process ends without waiting for them.
+                stopper.stop();
                 let released = source.release_held().await;
                 eprintln!("rotorsweep worker: {name}: released {released} leases, stopping");
             }
