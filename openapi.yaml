@@ -113,6 +113,7 @@ paths:
           description: app.js, api.js, list.js, job.js, diagram.js, map.js, inspector.js, plot.js, regimes.js, style.css.
           schema:
             type: string
+            example: app.js
       responses:
         '200':
           description: The file.
