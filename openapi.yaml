@@ -47,7 +47,6 @@ paths:
   /:
     get:
       operationId: dashboard
-      x-access: public
       summary: The dashboard page (HTML); `/?token=TOKEN` signs the browser in
       security: []
       parameters:
