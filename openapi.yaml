@@ -191,6 +191,10 @@ paths:
       summary: The caller (the token's user), so that a client can show only what it may do
       x-access: member
       responses:
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '200':
           description: The caller.
           content:
@@ -539,6 +543,10 @@ paths:
         round-trip form, so parsing with a correct parser gives the stored numbers bitwise.
       x-access: read
       responses:
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '200':
           description: The points.
           headers:
@@ -578,6 +586,10 @@ paths:
         their shortest round-trip form.
       x-access: read
       responses:
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '200':
           description: The table.
           headers:
@@ -643,6 +655,10 @@ paths:
             minimum: 0
             maximum: 1
       responses:
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '200':
           description: The page.
           content:
@@ -807,6 +823,10 @@ paths:
             enum: [regime, black]
             default: regime
       responses:
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '200':
           description: The figure.
           content:
@@ -865,6 +885,10 @@ paths:
             enum: [regime, black]
             default: regime
       responses:
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '200':
           description: The figure.
           content:
@@ -904,6 +928,10 @@ paths:
         - $ref: '#/components/parameters/Width'
         - $ref: '#/components/parameters/Height'
       responses:
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '200':
           description: The figure.
           content:
@@ -943,6 +971,10 @@ paths:
         - $ref: '#/components/parameters/Width'
         - $ref: '#/components/parameters/Height'
       responses:
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '200':
           description: The figure.
           content:
