@@ -314,7 +314,7 @@ async fn check(guard: &Guard, request: &mut Request) -> Result<(), ApiError> {
     Ok(())
 }
 
-/// The authenticated caller of a route ([`authorize`] ran first). Extracting it answers 401
+/// The authenticated caller of a route (the route's guard ran first). Extracting it answers 401
 /// for an anonymous reader of a public-read server, so a handler that needs a user takes it.
 #[derive(Clone, Debug)]
 pub struct Caller(pub User);
