@@ -94,6 +94,20 @@ paths:
     post:
       operationId: createJob
       summary: Submit a job spec; every point is queued
+      description: |
+        The spec is checked against its ranges and against the server's limits, computed by the
+        cost model of every stage of a point before anything runs (`rotorsweep serve
+        --max-*` flags; defaults): at most 1,000,000 points a job (`too_many_points`); at most
+        100,000,000 RK4 steps a point, (discard + keep) * steps_per_period (field `numerics`);
+        at most 64 MiB allocated by a point (the GL operator's history and weights, both
+        trajectories with the Lyapunov exponent; field `numerics.memory`, or `numerics.order`);
+        at most 1 MiB of stored result a point, 32 bytes a kept period (field `numerics.keep`),
+        and 16 GiB a job; at most 1e11 units of work a point (about one flop each: the
+        integration, the Lyapunov pass and the classification; field `outputs.lyapunov` when the
+        point fits without it, `numerics.memory` for GL, else `numerics`). Each is a 400
+        `out_of_range` whose message names the limit. A GL `memory` longer than the run costs
+        what the run holds (it is full memory). Bodies are parsed straight into the typed spec;
+        concurrent large bodies wait for a share of a 64 MiB budget.
       requestBody:
         required: true
         content:
@@ -405,9 +419,13 @@ paths:
       summary: The point's phase trajectory over the kept window, recomputed
       description: |
         (T, X, X', Y, Y') at every `stride`-th step of the kept window (of the steps reached, if
-        the point diverged). Any point of the job can be asked for, finished or not. 400 with
-        field `stride` when the answer would hold more than 200,000 rows, and with field
-        `numerics` when the point is too costly to recompute on demand.
+        the point diverged). Any point of the job can be asked for, finished or not. Checked
+        against the cost model before it runs: 400 `out_of_range` with field `stride` when the
+        answer would hold more than 200,000 rows (`--max-trajectory-rows`) or allocate more than
+        128 MiB (`--max-detail-bytes`), and 400 `too_expensive` with field `numerics` when the
+        point costs more than 1e10 units of work to recompute (`--max-detail-work`). A client
+        that disconnects leaves the computation to finish within that bound, holding its
+        concurrency permit until it ends.
       parameters:
         - $ref: '#/components/parameters/Stride'
       responses:
@@ -438,8 +456,10 @@ paths:
       description: |
         Frequencies in multiples of the rotation frequency, power normalised to a largest bin
         of 1, the peaks strongest first. `stride` must divide the job's steps_per_period (400
-        with field `stride` otherwise); 400 with field `numerics` when the point is too costly
-        to recompute on demand.
+        with field `stride` otherwise). Checked against the cost model before it runs: 400
+        `out_of_range` with field `stride` when its rows and FFT would allocate more than
+        128 MiB (`--max-detail-bytes`; a larger stride samples less), 400 `too_expensive` with
+        field `numerics` when the point costs more than 1e10 units of work to recompute.
       parameters:
         - name: max_order
           in: query

@@ -2,10 +2,12 @@
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
+use std::time::Duration;
 
 use anyhow::Context;
 use clap::{Args, Subcommand, ValueEnum};
-use rotorsweep_server::ServeConfig;
+use rotorsweep_server::{ServeConfig, TlsFiles};
+use rotorsweep_spec::Limits;
 
 use super::CliError;
 
@@ -36,6 +38,40 @@ pub struct ServeArgs {
     /// The most points one job may have.
     #[arg(long, default_value_t = rotorsweep_spec::DEFAULT_MAX_POINTS)]
     max_points: usize,
+    /// The most RK4 steps of one point, (discard + keep) * steps_per_period.
+    #[arg(long, default_value_t = Limits::default().max_steps_per_point)]
+    max_steps_per_point: u64,
+    /// The most work of one point in the cost model's units (about one flop; every stage).
+    #[arg(long, default_value_t = Limits::default().max_point_work)]
+    max_point_work: u64,
+    /// The most bytes one point may allocate while it computes.
+    #[arg(long, default_value_t = Limits::default().max_point_bytes)]
+    max_point_bytes: u64,
+    /// The most bytes of one point's stored result.
+    #[arg(long, default_value_t = Limits::default().max_result_bytes)]
+    max_result_bytes: u64,
+    /// The most bytes of one job's stored results.
+    #[arg(long, default_value_t = Limits::default().max_job_result_bytes)]
+    max_job_result_bytes: u64,
+    /// The most work of one on-demand trajectory or spectrum.
+    #[arg(long, default_value_t = Limits::default().max_detail_work)]
+    max_detail_work: u64,
+    /// The most bytes of one on-demand trajectory or spectrum.
+    #[arg(long, default_value_t = Limits::default().max_detail_bytes)]
+    max_detail_bytes: u64,
+    /// The most rows of one trajectory answer.
+    #[arg(long, default_value_t = Limits::default().max_trajectory_rows)]
+    max_trajectory_rows: u64,
+    /// Serve HTTPS with this PEM certificate chain (with --tls-key); else plain HTTP, for
+    /// loopback or behind a TLS reverse proxy.
+    #[arg(long, requires = "tls_key", env = "ROTORSWEEP_TLS_CERT")]
+    tls_cert: Option<PathBuf>,
+    /// The PEM private key of --tls-cert.
+    #[arg(long, requires = "tls_cert", env = "ROTORSWEEP_TLS_KEY")]
+    tls_key: Option<PathBuf>,
+    /// Seconds a shutdown waits for open requests and batches in hand before it exits anyway.
+    #[arg(long, default_value_t = 15)]
+    shutdown_grace: u64,
     /// Log format (filter with RUST_LOG, e.g. RUST_LOG=rotorsweep=debug,tower_http=info).
     #[arg(long, value_enum, default_value = "text")]
     log_format: LogFormat,
@@ -76,10 +112,29 @@ pub fn serve(args: ServeArgs) -> Result<(), CliError> {
         bind: args.bind,
         workers: args.workers.unwrap_or(defaults.workers),
         lease_seconds: args.lease_seconds,
-        max_points: args.max_points,
+        limits: Limits {
+            max_points: args.max_points,
+            max_steps_per_point: args.max_steps_per_point,
+            max_point_work: args.max_point_work,
+            max_point_bytes: args.max_point_bytes,
+            max_result_bytes: args.max_result_bytes,
+            max_job_result_bytes: args.max_job_result_bytes,
+            max_detail_work: args.max_detail_work,
+            max_detail_bytes: args.max_detail_bytes,
+            max_trajectory_rows: args.max_trajectory_rows,
+        },
+        shutdown_grace: Duration::from_secs(args.shutdown_grace),
+        tls: match (args.tls_cert, args.tls_key) {
+            (Some(cert), Some(key)) => Some(TlsFiles { cert, key }),
+            _ => None,
+        },
         log_json: matches!(args.log_format, LogFormat::Json),
     };
-    runtime()?.block_on(rotorsweep_server::serve(cfg))?;
+    let runtime = runtime()?;
+    let served = runtime.block_on(rotorsweep_server::serve(cfg));
+    // Whatever a request left running past the grace period is not waited for.
+    runtime.shutdown_background();
+    served?;
     Ok(())
 }
 

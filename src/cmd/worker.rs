@@ -89,6 +89,8 @@ pub fn run(args: WorkerArgs) -> Result<(), CliError> {
             poll_interval: Duration::from_millis(500),
             exit_when_idle: args.exit_when_idle.map(Duration::from_secs),
             name: args.name.clone().unwrap_or_else(default_name),
+            // A point past the default limits fails alone instead of exhausting this machine.
+            limits: rotorsweep_spec::Limits::default(),
         };
         eprintln!(
             "rotorsweep worker {}: {threads} compute threads, leases of {} points from {}",

@@ -28,6 +28,8 @@
 //!
 //! # Layout
 //!
+//! - [`cost`]: the modelled work and memory of a point and of its on-demand detail, stage by
+//!   stage, in saturating arithmetic (what limits are checked against before anything runs).
 //! - `params`: the physical set, the non-dimensional model, the numerics.
 //! - `operator`: the CFE-Euler convergent (closed form) as an IIR filter, and Gruenwald-Letnikov.
 //! - `rotor`: the discrete state and one step (filters, then RK4 with the fractional term held).
@@ -40,6 +42,7 @@
 #![deny(missing_docs)]
 
 mod batch;
+pub mod cost;
 pub mod operator;
 mod params;
 mod point;

@@ -23,8 +23,14 @@ pub fn cfe_coefficients(alpha: f64, order: usize) -> (Vec<f64>, Vec<f64>) {
 
 /// Gruenwald-Letnikov weights w_j = (-1)^j binom(alpha, j), j = 0..len-1, by the recursion
 /// w_j = w_{j-1} (1 - (alpha + 1) / j).
+///
+/// # Panics
+///
+/// If `len` numbers cannot be allocated (a panic the worker turns into that point's error,
+/// rather than the process abort of a failed infallible allocation).
 pub fn gl_weights(alpha: f64, len: usize) -> Vec<f64> {
-    let mut w = Vec::with_capacity(len);
+    let mut w = Vec::new();
+    reserve_or_panic(&mut w, len, "Gruenwald-Letnikov weights");
     if len == 0 {
         return w;
     }
@@ -34,6 +40,15 @@ pub fn gl_weights(alpha: f64, len: usize) -> Vec<f64> {
         w.push(prev * (1.0 - (alpha + 1.0) / j as f64));
     }
     w
+}
+
+/// Reserves room for `len` more numbers, or panics with what could not be allocated. Sizes that
+/// come from a spec go through here: an infallible allocation that fails aborts the whole
+/// process, a panic is caught per point.
+pub(crate) fn reserve_or_panic(v: &mut Vec<f64>, len: usize, what: &str) {
+    if let Err(e) = v.try_reserve_exact(len) {
+        panic!("cannot allocate {len} numbers for the {what}: {e}");
+    }
 }
 
 /// The first `len` Taylor coefficients of P(x) / Q(x) (power series division, q_0 = 1).
@@ -157,9 +172,15 @@ pub struct GlOperator {
 
 impl GlOperator {
     /// A GL operator for D^alpha at step h with the given memory length (None: full memory).
+    ///
+    /// The weights are allocated as the history grows (first [`crate::cost::GL_INITIAL_WEIGHTS`],
+    /// then doubled, never past `memory + 1`), so a memory longer than the run costs what the
+    /// run holds, and a memory near `usize::MAX` is full memory (its `memory + 1` saturates
+    /// instead of wrapping to an empty operator).
     pub fn new(alpha: f64, h: f64, memory: Option<usize>) -> GlOperator {
         let scale = h.powf(-alpha);
-        let len = memory.map_or(1024, |m| m + 1);
+        let initial = crate::cost::GL_INITIAL_WEIGHTS as usize;
+        let len = memory.map_or(initial, |m| m.saturating_add(1).min(initial));
         GlOperator {
             hw: gl_weights(alpha, len).iter().map(|w| scale * w).collect(),
             u_hist: Vec::new(),
@@ -173,15 +194,22 @@ impl GlOperator {
     pub fn push(&mut self, u: f64) -> f64 {
         // Newest first: push at the front by keeping the vector reversed in time would cost a
         // shift per step; instead the history is stored oldest-first and summed backwards.
+        if self.u_hist.len() == self.u_hist.capacity() {
+            let more = self.u_hist.len().max(16);
+            if let Err(e) = self.u_hist.try_reserve(more) {
+                panic!("cannot grow the Gruenwald-Letnikov history past {more}: {e}");
+            }
+        }
         self.u_hist.push(u);
         if let Some(m) = self.memory {
-            if self.u_hist.len() > m + 1 {
+            if self.u_hist.len() > m.saturating_add(1) {
                 self.u_hist.remove(0);
             }
         }
         let len = self.u_hist.len();
         if len > self.hw.len() {
-            let new_len = (2 * self.hw.len()).max(len);
+            let cap = self.memory.map_or(usize::MAX, |m| m.saturating_add(1));
+            let new_len = self.hw.len().saturating_mul(2).max(len).min(cap);
             self.hw = gl_weights(self.alpha, new_len)
                 .iter()
                 .map(|w| self.scale * w)

@@ -30,6 +30,18 @@ pub struct Poincare {
 }
 
 impl Poincare {
+    /// Empty, with room for `rows` rows reserved up to a few thousand (more grow as they come,
+    /// so a spec's `keep` never decides a large allocation up front).
+    pub fn with_capacity(rows: usize) -> Poincare {
+        let rows = rows.min(4096);
+        Poincare {
+            x: Vec::with_capacity(rows),
+            xdot: Vec::with_capacity(rows),
+            y: Vec::with_capacity(rows),
+            ydot: Vec::with_capacity(rows),
+        }
+    }
+
     /// Number of rows.
     pub fn len(&self) -> usize {
         self.x.len()
@@ -90,7 +102,7 @@ pub(crate) fn run(p: &PointParams, mut observe: impl FnMut(usize, &[f64; 4])) ->
     let total = p.numerics.total_steps();
     let first_kept = p.numerics.discard * n;
     let mut rotor = Rotor::new(p);
-    let mut poincare = Poincare::default();
+    let mut poincare = Poincare::with_capacity(p.numerics.keep);
     let mut max_r2: f64 = 0.0;
     let mut rub_steps = 0usize;
     let mut kept_steps = 0usize;

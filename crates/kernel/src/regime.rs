@@ -25,6 +25,9 @@
 //!      the median log-ratio is near 0; on a chaotic attractor nearby points separate and it is
 //!      clearly positive. Chaotic when the median log-ratio exceeds `STRETCH_CHAOS_THRESHOLD`.
 //!      This is a heuristic on 100 samples; the Lyapunov exponent is the measurement to trust.
+//!      Comparing every row with every other is quadratic in the rows, so the test looks at the
+//!      last `MAX_STRETCH_ROWS` rows only (the most settled ones): its cost is bounded whatever
+//!      `keep` is, and a point with at most that many rows is classified as before.
 
 use crate::point::{Poincare, Status};
 
@@ -35,6 +38,9 @@ pub const PERIOD_TOLERANCE: f64 = 1e-5;
 pub const CONVERGING_TOLERANCE: f64 = 0.1;
 /// The largest period tested.
 pub const MAX_PERIOD: usize = 16;
+/// The most Poincare rows (the last ones) the nearest-neighbour stretching test compares with
+/// each other: it is quadratic in them (`crate::cost` models it).
+pub const MAX_STRETCH_ROWS: usize = 2048;
 /// LLE (per unit of T) above which a non-periodic point is chaotic.
 pub const LLE_CHAOS_THRESHOLD: f64 = 0.01;
 /// Median nearest-neighbour log-stretching above which a non-periodic point is chaotic when no
@@ -185,10 +191,12 @@ fn period_residuals(poincare: &Poincare) -> Option<(usize, f64)> {
         })
 }
 
-/// Median over rows of ln(|P_{i+1} - P_{j+1}| / |P_i - P_j|), j the nearest neighbour of i.
+/// Median over rows of ln(|P_{i+1} - P_{j+1}| / |P_i - P_j|), j the nearest neighbour of i,
+/// over the last [`MAX_STRETCH_ROWS`] rows.
 pub fn nearest_neighbour_stretching(poincare: &Poincare) -> Option<f64> {
     let n = poincare.len();
-    if n < 8 {
+    let first = n.saturating_sub(MAX_STRETCH_ROWS);
+    if n - first < 8 {
         return None;
     }
     let dist = |a: [f64; 4], b: [f64; 4]| {
@@ -197,11 +205,11 @@ pub fn nearest_neighbour_stretching(poincare: &Poincare) -> Option<f64> {
             .sum::<f64>()
             .sqrt()
     };
-    let mut logs = Vec::with_capacity(n - 1);
-    for i in 0..n - 1 {
+    let mut logs = Vec::with_capacity(n - first - 1);
+    for i in first..n - 1 {
         let pi = poincare.row(i);
         let mut best: Option<(usize, f64)> = None;
-        for j in 0..n - 1 {
+        for j in first..n - 1 {
             if j == i {
                 continue;
             }

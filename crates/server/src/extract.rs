@@ -56,7 +56,8 @@ impl<S: Send + Sync> FromRequest<S> for JsonText {
                     }
                 }
             })?;
-        match String::from_utf8(bytes.to_vec()) {
+        // Into a Vec without a copy (the body's buffer is not shared).
+        match String::from_utf8(Vec::from(bytes)) {
             Ok(text) => Ok(JsonText(text)),
             Err(_) => Err(ApiError::BadRequest {
                 code: "invalid_json",
@@ -65,6 +66,50 @@ impl<S: Send + Sync> FromRequest<S> for JsonText {
             }),
         }
     }
+}
+
+/// The bytes of request bodies all routes together may hold at once (in KiB permits), so that
+/// many concurrent large bodies queue instead of growing memory: 64 MiB.
+pub(crate) const BODY_BUDGET_KIB: usize = 64 * 1024;
+
+/// The process-wide body budget (one for every router, so that several routers in one test
+/// process share it as one server's routes do).
+static BODY_BUDGET: tokio::sync::Semaphore = tokio::sync::Semaphore::const_new(BODY_BUDGET_KIB);
+
+/// Middleware of a route whose bodies may be up to `limit` bytes: takes the body's share of the
+/// budget (its Content-Length, else the route's limit, at most the whole budget) before the
+/// body is read and holds it until the answer is made, which covers the parsed form too.
+/// Requests that declare an empty body take nothing.
+pub(crate) async fn body_budget(
+    limit: usize,
+    request: Request,
+    next: axum::middleware::Next,
+) -> axum::response::Response {
+    let declared = request
+        .headers()
+        .get(axum::http::header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.trim().parse::<u64>().ok());
+    let bodiless = matches!(
+        *request.method(),
+        axum::http::Method::GET | axum::http::Method::HEAD
+    );
+    let bytes = match declared {
+        Some(n) => usize::try_from(n).unwrap_or(usize::MAX).min(limit),
+        None if bodiless => 0,
+        None => limit,
+    };
+    let kib = bytes.div_ceil(1024).min(BODY_BUDGET_KIB);
+    if kib == 0 {
+        return next.run(request).await;
+    }
+    // u32 permits: the budget is far below u32::MAX KiB.
+    let Ok(_permit) = BODY_BUDGET.acquire_many(kib as u32).await else {
+        return axum::response::IntoResponse::into_response(ApiError::Unavailable(
+            "the server is shutting down".into(),
+        ));
+    };
+    next.run(request).await
 }
 
 /// Query parameters by name, read with typed getters whose errors name the parameter.

@@ -61,12 +61,12 @@ use axum::extract::DefaultBodyLimit;
 use axum::http::Method;
 use axum::Router;
 use tower_http::limit::RequestBodyLimitLayer;
-use tower_http::trace::{DefaultMakeSpan, DefaultOnResponse, TraceLayer};
+use tower_http::trace::{DefaultOnResponse, TraceLayer};
 use tracing::Level;
 
 pub use auth::Caller;
 pub use error::ApiError;
-pub use serve::{serve, ServeConfig};
+pub use serve::{serve, ServeConfig, TlsFiles};
 pub use state::{AppState, ComputeStats, StatsFn};
 
 /// The largest request body accepted (1 MiB; a remote worker's report may be larger); larger
@@ -90,10 +90,15 @@ pub fn router(state: AppState) -> Router {
     for route in http::routes() {
         // Each route carries its own body limit: tower-http's layer answers 413 for a
         // Content-Length past it, axum's bounds what an extractor reads of a chunked body.
+        // Outermost, the body budget: a large body waits for its share before it is read.
+        let limit = route.body_limit;
         let handler = route
             .handler
-            .layer::<_, Infallible>(DefaultBodyLimit::max(route.body_limit))
-            .layer::<_, Infallible>(RequestBodyLimitLayer::new(route.body_limit));
+            .layer::<_, Infallible>(DefaultBodyLimit::max(limit))
+            .layer::<_, Infallible>(RequestBodyLimitLayer::new(limit))
+            .layer::<_, Infallible>(axum::middleware::from_fn(move |req, next| {
+                extract::body_budget(limit, req, next)
+            }));
         app = app.route(route.path, handler);
     }
     app.fallback(|| async { ApiError::NotFound("no such route".into()) })
@@ -103,7 +108,18 @@ pub fn router(state: AppState) -> Router {
         .layer(axum::middleware::from_fn(error::ensure_error_shape))
         .layer(
             TraceLayer::new_for_http()
-                .make_span_with(DefaultMakeSpan::new().level(Level::INFO))
+                .make_span_with(request_span)
                 .on_response(DefaultOnResponse::new().level(Level::DEBUG)),
         )
+}
+
+/// The span of a request: its method and path, never its query (the dashboard signs in with
+/// `?token=`, and a token must not reach the logs) nor its headers.
+fn request_span(request: &axum::http::Request<axum::body::Body>) -> tracing::Span {
+    tracing::info_span!(
+        "request",
+        method = %request.method(),
+        path = %request.uri().path(),
+        version = ?request.version(),
+    )
 }

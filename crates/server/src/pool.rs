@@ -40,11 +40,13 @@ pub(crate) struct LocalPool {
 
 impl LocalPool {
     /// Starts the in-process workers: `workers` compute threads (0: none) fed by two loops
-    /// leasing from `store` for `lease_seconds` at a time.
+    /// leasing from `store` for `lease_seconds` at a time, each point checked against `limits`
+    /// before it is computed.
     pub(crate) fn start(
         store: &Store,
         workers: usize,
         lease_seconds: u64,
+        limits: rotorsweep_spec::Limits,
     ) -> std::io::Result<LocalPool> {
         // One thread drives the loops (they only wait: on the store, on their batch); the
         // computation itself runs on the runtime's blocking threads.
@@ -65,6 +67,7 @@ impl LocalPool {
                     compute_threads: Some(workers),
                     batch_size: BATCH_PER_THREAD * workers.max(1),
                     lease_seconds,
+                    limits,
                     name: NAME.to_owned(),
                     ..PoolConfig::default()
                 },

@@ -4,7 +4,8 @@
 //! Shutdown order on SIGTERM or SIGINT: the listener stops accepting and open requests finish
 //! (axum's graceful shutdown) while, at the same time, the pool stops leasing and its workers
 //! finish and report the batches in hand (a batch still computing after 15 s is returned to the
-//! queue instead); then the reaper stops and `serve` returns Ok, so the process exits 0 with no
+//! queue instead), each side waiting at most `ServeConfig::shutdown_grace`; an open request
+//! still running after it (an on-demand computation) is left behind; then the reaper stops and `serve` returns Ok, so the process exits 0 with no
 //! point left leased by this server.
 
 use std::net::SocketAddr;
@@ -12,6 +13,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::Context;
+use rotorsweep_spec::Limits;
 use rotorsweep_store::Store;
 use tokio::sync::watch;
 
@@ -30,25 +32,64 @@ pub struct ServeConfig {
     /// Lease length in seconds; a worker renews while it computes, and an expired lease returns
     /// to the queue.
     pub lease_seconds: u64,
-    /// The most points one job may have (larger specs get 400 `too_many_points`).
-    pub max_points: usize,
+    /// Every limit of a job, a point and an on-demand computation (`--max-points` and the other
+    /// `--max-*` flags; a spec past one gets a 400 naming the field and the limit).
+    pub limits: Limits,
+    /// How long a shutdown waits for open requests and the batches in hand before it returns
+    /// the leases and exits anyway.
+    pub shutdown_grace: Duration,
+    /// Serve HTTPS with this certificate chain and private key (PEM files; `--tls-cert`,
+    /// `--tls-key`), else plain HTTP (for loopback or behind a TLS reverse proxy).
+    pub tls: Option<TlsFiles>,
     /// Log as JSON lines (`--log-format json`) instead of human-readable text.
     pub log_json: bool,
 }
 
 impl Default for ServeConfig {
     /// API.md's defaults: ./rotorsweep.db, 127.0.0.1:8080, one worker per core, 60 s leases,
-    /// 1,000,000 points a job, text logs.
+    /// [`Limits::default`] (1,000,000 points a job), a 15 s shutdown grace, text logs.
     fn default() -> Self {
         ServeConfig {
             db: PathBuf::from("rotorsweep.db"),
             bind: SocketAddr::from(([127, 0, 0, 1], 8080)),
             workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
             lease_seconds: 60,
-            max_points: rotorsweep_spec::DEFAULT_MAX_POINTS,
+            limits: Limits::default(),
+            shutdown_grace: SHUTDOWN_GRACE,
+            tls: None,
             log_json: false,
         }
     }
+}
+
+/// The PEM files of `serve --tls-cert FILE --tls-key FILE`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TlsFiles {
+    /// The certificate chain, leaf first.
+    pub cert: PathBuf,
+    /// The private key (PKCS#8, PKCS#1 or SEC1).
+    pub key: PathBuf,
+}
+
+/// The rustls configuration of `tls`, with the ring provider (built from source, no download
+/// at build time); HTTP/1.1 and HTTP/2 by ALPN.
+async fn tls_config(tls: &TlsFiles) -> anyhow::Result<axum_server::tls_rustls::RustlsConfig> {
+    // A provider installed already (by a test, an embedding program) is kept. rustls deprecates
+    // ring's provider for lacking post-quantum key exchange; aws-lc-rs has it but needs cmake
+    // and a long C build, which this project's machines cannot afford. Classical ECDHE is what
+    // every browser and curl still negotiate.
+    #[allow(deprecated)]
+    let provider = rustls::crypto::ring::default_provider();
+    let _ = provider.install_default();
+    axum_server::tls_rustls::RustlsConfig::from_pem_file(&tls.cert, &tls.key)
+        .await
+        .with_context(|| {
+            format!(
+                "reading the TLS certificate {} and key {}",
+                tls.cert.display(),
+                tls.key.display()
+            )
+        })
 }
 
 /// Sets up logging to stderr (stdout carries only the `listening on` line): the filter from
@@ -136,10 +177,11 @@ pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
         );
     }
 
-    let pool = LocalPool::start(&store, cfg.workers, cfg.lease_seconds)
+    let pool = LocalPool::start(&store, cfg.workers, cfg.lease_seconds, cfg.limits)
         .context("starting the worker pool's runtime")?;
     let stats = pool.stats_fn();
-    let state = AppState::new(store.clone(), cfg.max_points)
+    let state = AppState::new(store.clone(), cfg.limits.max_points)
+        .with_limits(cfg.limits)
         .with_stats(stats)
         .with_lease_seconds(cfg.lease_seconds);
 
@@ -150,23 +192,47 @@ pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
         stop_rx.clone(),
     ));
 
+    // The certificate is read before binding, so that a bad file is an error at once.
+    let tls = match &cfg.tls {
+        Some(tls) => Some(tls_config(tls).await?),
+        None => None,
+    };
     let listener = tokio::net::TcpListener::bind(cfg.bind)
         .await
         .with_context(|| format!("binding {}", cfg.bind))?;
     let addr = listener.local_addr()?;
     {
         use std::io::Write;
+        let scheme = if tls.is_some() { "https" } else { "http" };
         let mut out = std::io::stdout().lock();
-        writeln!(out, "listening on http://{addr}")?;
+        writeln!(out, "listening on {scheme}://{addr}")?;
         out.flush()?;
     }
-    tracing::info!(%addr, workers = cfg.workers, db = %cfg.db.display(), "serving");
+    tracing::info!(%addr, workers = cfg.workers, db = %cfg.db.display(), tls = tls.is_some(), "serving");
 
     let mut http_stop = stop_rx.clone();
-    let server = axum::serve(listener, crate::router(state)).with_graceful_shutdown(async move {
-        let _ = http_stop.wait_for(|stop| *stop).await;
-    });
-    let server = tokio::spawn(async move { server.await });
+    let app = crate::router(state);
+    let server = match tls {
+        None => {
+            let server = axum::serve(listener, app).with_graceful_shutdown(async move {
+                let _ = http_stop.wait_for(|stop| *stop).await;
+            });
+            tokio::spawn(async move { server.await.map_err(anyhow::Error::from) })
+        }
+        Some(tls) => {
+            let handle = axum_server::Handle::new();
+            let stopper = handle.clone();
+            let grace = cfg.shutdown_grace;
+            tokio::spawn(async move {
+                let _ = http_stop.wait_for(|stop| *stop).await;
+                stopper.graceful_shutdown(Some(grace));
+            });
+            let server = axum_server::from_tcp_rustls(listener.into_std()?, tls)
+                .handle(handle)
+                .serve(app.into_make_service());
+            tokio::spawn(async move { server.await.map_err(anyhow::Error::from) })
+        }
+    };
 
     let which = signal.await;
     tracing::info!(
@@ -174,10 +240,21 @@ pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
         "shutting down: finishing requests and leases in hand"
     );
     let _ = stop_tx.send(true);
-    let (served, ()) = tokio::join!(server, pool.shutdown(SHUTDOWN_GRACE));
+    // Open requests get the grace period, like the batches in hand; an on-demand computation
+    // still running after it is left behind (it runs on a thread of its own, and the process
+    // exits without waiting for it).
+    let grace = cfg.shutdown_grace;
+    let http = async move { tokio::time::timeout(grace, server).await };
+    let (served, ()) = tokio::join!(http, pool.shutdown(grace));
     let _ = reaper.await;
-    served.context("the HTTP server task panicked")??;
-    tracing::info!("shut down cleanly");
+    match served {
+        Ok(served) => served.context("the HTTP server task panicked")??,
+        Err(_) => tracing::warn!(
+            ?grace,
+            "open requests still running after the grace period: exiting without them"
+        ),
+    }
+    tracing::info!("shut down");
     Ok(())
 }
 
@@ -198,7 +275,8 @@ mod tests {
         let cfg = ServeConfig::default();
         assert_eq!(cfg.bind.to_string(), "127.0.0.1:8080");
         assert_eq!(cfg.lease_seconds, 60);
-        assert_eq!(cfg.max_points, 1_000_000);
+        assert_eq!(cfg.limits.max_points, 1_000_000);
+        assert_eq!(cfg.shutdown_grace, Duration::from_secs(15));
         assert!(cfg.workers >= 1);
     }
 }

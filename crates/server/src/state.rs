@@ -4,6 +4,7 @@
 use std::sync::Arc;
 use std::time::Duration;
 
+use rotorsweep_spec::Limits;
 use rotorsweep_store::Store;
 use tokio::sync::Semaphore;
 
@@ -33,8 +34,9 @@ pub struct AppState {
 struct Inner {
     /// The database.
     store: Store,
-    /// The most points one job may have (`--max-points`).
-    max_points: usize,
+    /// The limits of a job, a point and an on-demand computation (`--max-points` and the
+    /// other `--max-*` flags of `serve`).
+    limits: Limits,
     /// The default lease length for remote workers (`--lease-seconds`).
     lease_seconds: u64,
     /// The pool's counters for /metrics.
@@ -48,7 +50,7 @@ impl std::fmt::Debug for AppState {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("AppState")
             .field("store", &self.inner.store)
-            .field("max_points", &self.inner.max_points)
+            .field("limits", &self.inner.limits)
             .finish_non_exhaustive()
     }
 }
@@ -61,7 +63,7 @@ impl AppState {
         AppState {
             inner: Arc::new(Inner {
                 store,
-                max_points,
+                limits: Limits::with_max_points(max_points),
                 lease_seconds: 60,
                 stats: Arc::new(ComputeStats::default),
                 detail_permits: Arc::new(Semaphore::new(permits)),
@@ -73,6 +75,11 @@ impl AppState {
     fn map(mut self, f: impl FnOnce(&mut Inner)) -> AppState {
         f(Arc::make_mut(&mut self.inner));
         self
+    }
+
+    /// The same state with every limit of `limits` (its `max_points` included).
+    pub fn with_limits(self, limits: Limits) -> AppState {
+        self.map(|i| i.limits = limits)
     }
 
     /// The same state, its /metrics reading the pool counters from `stats`.
@@ -93,7 +100,12 @@ impl AppState {
 
     /// The point limit per job.
     pub fn max_points(&self) -> usize {
-        self.inner.max_points
+        self.inner.limits.max_points
+    }
+
+    /// Every limit.
+    pub fn limits(&self) -> &Limits {
+        &self.inner.limits
     }
 
     /// The default lease length of remote workers, seconds.
@@ -106,8 +118,9 @@ impl AppState {
         (self.inner.stats)()
     }
 
-    /// The permits for on-demand recomputation.
-    pub(crate) fn detail_permits(&self) -> &Semaphore {
-        &self.inner.detail_permits
+    /// The permits for on-demand recomputation (owned, so that a computation carries its
+    /// permit to the thread that runs it and frees it only when it ends).
+    pub(crate) fn detail_permits(&self) -> Arc<Semaphore> {
+        self.inner.detail_permits.clone()
     }
 }

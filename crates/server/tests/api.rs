@@ -549,17 +549,18 @@ async fn trajectory_and_spectrum_are_recomputed_for_any_point() {
         assert_eq!(body["error"]["field"], field, "{path}: {body}");
     }
 
-    // A point too costly to recompute on demand is refused, not run.
+    // A point too costly to recompute on demand is refused, not run (it is within the limit of
+    // a queued point, ten times the on-demand limit by default).
     let huge = json!({
-        "numerics": {"operator": "gl", "memory": 100000, "steps_per_period": 100000,
-                     "discard": 0, "keep": 1000},
+        "numerics": {"operator": "gl", "memory": 5000, "steps_per_period": 1000,
+                     "discard": 0, "keep": 3000},
         "sweep": [{"param": "s", "values": [1.0]}]
     });
     let big = s.submit_ok(&huge, &s.alice).await;
     let started = Instant::now();
     let (status, body) = s
         .get(
-            &format!("/api/v1/jobs/{big}/points/0/trajectory?stride=100000"),
+            &format!("/api/v1/jobs/{big}/points/0/trajectory?stride=1000"),
             &s.bob,
         )
         .await;
@@ -599,6 +600,7 @@ async fn remote_workers_lease_compute_and_report_over_http() {
             exit_when_idle: Some(Duration::from_millis(300)),
             name: "node7".into(),
             compute_threads: Some(2),
+            ..PoolConfig::default()
         },
     );
     tokio::time::timeout(Duration::from_secs(60), pool.wait())

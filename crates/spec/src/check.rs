@@ -1,9 +1,10 @@
 //! Validation of a spec whose preset is resolved: every rule of API.md "Job spec", each error
 //! naming the field at fault and the allowed range.
 
-use rotorsweep_kernel::Operator;
+use rotorsweep_kernel::PointParams;
 
 use crate::error::{SpecError, SpecErrorKind};
+use crate::limits::Limits;
 use crate::spec::{Axis, AxisParam, JobSpec, MAX_ORDER};
 
 /// A range rule: the predicate and the words that say what it allows ("in (0, 2)").
@@ -66,10 +67,11 @@ fn axis_rule(p: AxisParam) -> &'static Rule {
 }
 
 /// Checks every rule; the first broken one is the error.
-pub(crate) fn check(spec: &JobSpec, max_points: usize) -> Result<(), SpecError> {
+pub(crate) fn check(spec: &JobSpec, limits: &Limits) -> Result<(), SpecError> {
     check_model(spec)?;
     check_numerics(spec)?;
-    check_sweep(spec, max_points)
+    check_sweep(spec, limits.max_points)?;
+    check_cost(spec, limits)
 }
 
 fn check_model(spec: &JobSpec) -> Result<(), SpecError> {
@@ -182,40 +184,27 @@ fn check_numerics(spec: &JobSpec) -> Result<(), SpecError> {
         .discard
         .checked_add(r.keep)
         .and_then(|p| p.checked_mul(r.steps_per_period));
-    let Some(total) = total else {
+    if total.is_none() {
         return Err(out_of_range(
             "numerics",
             "(discard + keep) * steps_per_period overflows the step counter".into(),
-        ));
-    };
-    // One point must stay a bounded piece of work: a lease is renewed while it computes, but a
-    // point that runs for hours holds a worker and cannot be stopped.
-    if total > MAX_STEPS_PER_POINT {
-        return Err(out_of_range(
-            "numerics",
-            format!(
-                "(discard + keep) * steps_per_period must be at most {MAX_STEPS_PER_POINT}, got {total}"
-            ),
-        ));
-    }
-    // Full-memory GL sums the whole history at every step: K^2 / 2 multiply-adds a point.
-    if matches!(r.operator, Operator::Gl { memory: None }) && total > MAX_GL_FULL_MEMORY_STEPS {
-        return Err(out_of_range(
-            "numerics.memory",
-            format!(
-                "full-memory GL costs steps^2: at most {MAX_GL_FULL_MEMORY_STEPS} steps a point                  (got {total}); give a memory length"
-            ),
         ));
     }
     Ok(())
 }
 
-/// The most RK4 steps one point may take, (discard + keep) * steps_per_period (the paper's
-/// point takes 75,000; this is over a second even on the SIMD path).
-pub const MAX_STEPS_PER_POINT: usize = 100_000_000;
-/// The most steps of a full-memory GL point (its cost grows with the square: this is about ten
-/// seconds).
-pub const MAX_GL_FULL_MEMORY_STEPS: usize = 200_000;
+/// Every stage of a point against the limits (the cost model); every point of a job shares its
+/// numerics and outputs, and the model's parameters do not change the cost, so the first point
+/// stands for all.
+fn check_cost(spec: &JobSpec, limits: &Limits) -> Result<(), SpecError> {
+    let point = PointParams {
+        model: rotorsweep_kernel::Model::paper(0.5, 1.0),
+        numerics: spec.numerics.resolve(),
+        lyapunov: spec.outputs.resolve(),
+    };
+    let cost = limits.check_point(&point)?;
+    limits.check_job(spec.point_count() as u64, &cost)
+}
 
 fn check_sweep(spec: &JobSpec, max_points: usize) -> Result<(), SpecError> {
     if spec.sweep.is_empty() {

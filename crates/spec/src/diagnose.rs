@@ -12,8 +12,32 @@ use serde_json::Value;
 use crate::error::{SpecError, SpecErrorKind};
 use crate::spec::{AxisParam, JobSpec};
 
-/// Parses JSON text into an unvalidated spec.
+/// Bodies longer than this are not walked for the path of a fault: that needs a `Value` tree,
+/// several times the text's size, and a spec that long is a `values` list whose serde error
+/// (with its line and column) says enough.
+pub(crate) const DIAGNOSE_MAX_BYTES: usize = 64 * 1024;
+
+/// Parses JSON text into an unvalidated spec: straight into the typed form (no `Value` tree,
+/// so a large body costs its own size once); only a failing body of at most
+/// [`DIAGNOSE_MAX_BYTES`] is parsed again as a tree to find the field at fault.
 pub(crate) fn from_json(json: &str) -> Result<JobSpec, SpecError> {
+    let direct = serde_json::from_str::<JobSpec>(json);
+    let error = match direct {
+        Ok(spec) => return Ok(spec),
+        Err(e) => e,
+    };
+    if json.len() > DIAGNOSE_MAX_BYTES {
+        let what = if error.is_syntax() || error.is_eof() {
+            "invalid JSON"
+        } else {
+            "invalid spec"
+        };
+        return Err(SpecError::new(
+            SpecErrorKind::Syntax,
+            None,
+            format!("{what}: {}", one_line(&error.to_string())),
+        ));
+    }
     let value: Value = serde_json::from_str(json).map_err(|e| {
         SpecError::new(
             SpecErrorKind::Syntax,

@@ -29,7 +29,8 @@
 //!
 //! # Main items (other crates are written against these; keep their signatures)
 //!
-//! - [`JobSpec::parse`], [`JobSpec::parse_with_limit`], [`JobSpec::validate`]: JSON -> validated
+//! - [`JobSpec::parse`], [`JobSpec::parse_with_limit`], [`JobSpec::parse_with_limits`],
+//!   [`JobSpec::validate`], [`JobSpec::validate_with`]: JSON -> validated
 //!   spec, unknown fields rejected, presets resolved
 //! - [`JobSpec::point_count`], [`JobSpec::point`] (index -> kernel `PointParams`, no allocation
 //!   of the whole grid), [`JobSpec::points`] (iterator over all), [`JobSpec::to_json`]
@@ -51,6 +52,8 @@
 //!
 //! - `spec`: the serde types, preset resolution, defaults and point expansion.
 //! - `check`: the validation rules (ranges, axes, the point limit).
+//! - [`Limits`]: every limit of a point, a job and an on-demand computation, checked against
+//!   the kernel's cost model (`rotorsweep_kernel::cost`).
 //! - `diagnose`: JSON -> spec with the path of the field at fault.
 //! - [`presets`]: the paper's figures.
 //! - [`output`]: the point object and the CSV table.
@@ -61,12 +64,13 @@
 mod check;
 mod diagnose;
 mod error;
+mod limits;
 pub mod output;
 pub mod presets;
 mod spec;
 
-pub use check::{MAX_GL_FULL_MEMORY_STEPS, MAX_STEPS_PER_POINT};
 pub use error::{SpecError, SpecErrorKind};
+pub use limits::{Limits, MAX_STEPS_PER_POINT};
 pub use spec::{
     Axis, AxisParam, JobSpec, ModelSpec, NumericsSpec, OutputsSpec, PhysicalSpec, DEFAULT_ALPHA,
     DEFAULT_MAX_POINTS, DEFAULT_S, MAX_ORDER,

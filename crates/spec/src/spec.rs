@@ -7,6 +7,7 @@ use rotorsweep_kernel::{
 use serde::{Deserialize, Serialize};
 
 use crate::error::{SpecError, SpecErrorKind};
+use crate::limits::Limits;
 
 /// The default limit on points per job (API.md: 1,000,000).
 pub const DEFAULT_MAX_POINTS: usize = 1_000_000;
@@ -415,7 +416,13 @@ impl JobSpec {
 
     /// Parses and validates a spec from JSON; more than `max_points` points is an error.
     pub fn parse_with_limit(json: &str, max_points: usize) -> Result<JobSpec, SpecError> {
-        crate::diagnose::from_json(json)?.validate(max_points)
+        JobSpec::parse_with_limits(json, &Limits::with_max_points(max_points))
+    }
+
+    /// Parses and validates a spec from JSON against every limit of `limits` (the point count
+    /// and each stage of the cost model).
+    pub fn parse_with_limits(json: &str, limits: &Limits) -> Result<JobSpec, SpecError> {
+        crate::diagnose::from_json(json)?.validate_with(limits)
     }
 
     /// Validates an already-deserialised spec (resolving its preset).
@@ -425,8 +432,13 @@ impl JobSpec {
     /// replaces the preset's sweep as a whole. The result keeps the preset's name in `preset`
     /// and is a fixed point: validating it again gives the same spec.
     pub fn validate(self, max_points: usize) -> Result<JobSpec, SpecError> {
+        self.validate_with(&Limits::with_max_points(max_points))
+    }
+
+    /// [`JobSpec::validate`] against every limit of `limits`.
+    pub fn validate_with(self, limits: &Limits) -> Result<JobSpec, SpecError> {
         let spec = self.resolve_preset()?;
-        crate::check::check(&spec, max_points)?;
+        crate::check::check(&spec, limits)?;
         Ok(spec)
     }
 

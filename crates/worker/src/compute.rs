@@ -4,6 +4,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
 
 use rotorsweep_kernel::{compute_batch, compute_points_parallel, PointParams, PointResult};
+use rotorsweep_spec::Limits;
 use rotorsweep_store::{Lease, PointOutcome};
 
 /// The text of a panic payload.
@@ -46,6 +47,18 @@ pub fn compute_lease_on(
     lease: &Lease,
     threads: Option<&rayon::ThreadPool>,
 ) -> Vec<(u64, PointOutcome)> {
+    compute_lease_within(lease, threads, &Limits::default())
+}
+
+/// [`compute_lease_on`], each point first checked against `limits` (the kernel's cost model):
+/// a point past one is that point's [`PointOutcome::Error`] ("refused: ..."), never computed,
+/// so that a lease from a server with looser limits (or a spec stored before they existed)
+/// cannot make this process allocate what it does not have.
+pub fn compute_lease_within(
+    lease: &Lease,
+    threads: Option<&rayon::ThreadPool>,
+    limits: &Limits,
+) -> Vec<(u64, PointOutcome)> {
     let spec = &lease.spec;
     // A stored spec was validated, but a lease can come from elsewhere: expansion panics are
     // the points' errors too.
@@ -62,8 +75,12 @@ pub fn compute_lease_on(
                 .ok_or_else(|| {
                     format!("point index {i} out of range: the job has {count} points")
                 })?;
-            catch_unwind(AssertUnwindSafe(|| spec.point(index)))
-                .map_err(|p| format!("panicked expanding the spec: {}", panic_message(&*p)))
+            let p = catch_unwind(AssertUnwindSafe(|| spec.point(index)))
+                .map_err(|p| format!("panicked expanding the spec: {}", panic_message(&*p)))?;
+            limits
+                .check_point(&p)
+                .map_err(|e| format!("refused by the worker's limits: {e}"))?;
+            Ok(p)
         })
         .collect();
     let good: Vec<PointParams> = params

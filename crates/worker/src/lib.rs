@@ -32,6 +32,6 @@ mod compute;
 mod pool;
 mod source;
 
-pub use compute::{compute_lease, compute_lease_on};
+pub use compute::{compute_lease, compute_lease_on, compute_lease_within};
 pub use pool::{spawn_pool, PoolConfig, PoolHandle, PoolStats, StatsHandle, Stopper};
 pub use source::{BoxFuture, SourceError, StoreSource, WorkSource};

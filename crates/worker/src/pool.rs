@@ -9,7 +9,8 @@ use tokio::sync::watch;
 use tokio::task::JoinHandle;
 use tokio::time::Instant;
 
-use crate::compute::compute_lease_on;
+use crate::compute::compute_lease_within;
+use rotorsweep_spec::Limits;
 use crate::source::WorkSource;
 
 /// How a pool of worker loops runs.
@@ -34,11 +35,15 @@ pub struct PoolConfig {
     /// (the server and the remote worker run this way). `None`: each loop computes its batch
     /// on one blocking thread.
     pub compute_threads: Option<usize>,
+    /// The limits each leased point is checked against before it is computed (a point past one
+    /// is reported as failed with the reason, never run): a lease may come from a server whose
+    /// limits are not this worker's, and a point that cannot be computed must fail alone.
+    pub limits: Limits,
 }
 
 impl Default for PoolConfig {
     /// One loop per core, batches of 16, 60 s leases, 200 ms poll, no idle exit, name
-    /// "worker".
+    /// "worker", the default limits.
     fn default() -> Self {
         PoolConfig {
             workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
@@ -48,6 +53,7 @@ impl Default for PoolConfig {
             exit_when_idle: None,
             name: "worker".to_owned(),
             compute_threads: None,
+            limits: Limits::default(),
         }
     }
 }
@@ -267,9 +273,10 @@ async fn run_lease(
 ) {
     let lease = Arc::new(lease);
     let for_compute = lease.clone();
+    let limits = cfg.limits;
     let mut compute = tokio::task::spawn_blocking(move || {
         let t = std::time::Instant::now();
-        let outcomes = compute_lease_on(&for_compute, threads.as_deref());
+        let outcomes = compute_lease_within(&for_compute, threads.as_deref(), &limits);
         (outcomes, t.elapsed())
     });
     let every = renew_interval(cfg.lease_seconds);

@@ -42,6 +42,7 @@ fn config(workers: usize, batch_size: usize) -> PoolConfig {
         exit_when_idle: None,
         name: "test".into(),
         compute_threads: None,
+        ..PoolConfig::default()
     }
 }
 

@@ -350,12 +350,7 @@ impl<'q, 'a, const L: usize> Lanes<'q, 'a, L> {
         self.slots[i] = Some(Slot {
             index,
             period: 0,
-            poincare: Poincare {
-                x: Vec::with_capacity(rows),
-                xdot: Vec::with_capacity(rows),
-                y: Vec::with_capacity(rows),
-                ydot: Vec::with_capacity(rows),
-            },
+            poincare: Poincare::with_capacity(rows),
             lyap: p.lyapunov.map(|options| LaneLyap {
                 options,
                 running: false,

@@ -5,8 +5,9 @@
 use axum::extract::State;
 use axum::http::Method;
 use axum::Json;
-use rotorsweep_kernel::{power_spectrum, trajectory, Operator, PointParams, Status};
+use rotorsweep_kernel::{power_spectrum, trajectory, PointParams, Status};
 use rotorsweep_spec::output::params_json;
+use rotorsweep_spec::SpecError;
 use serde_json::{json, Value};
 
 use super::Route;
@@ -15,34 +16,12 @@ use crate::error::ApiError;
 use crate::extract::{JobPoint, Params};
 use crate::state::AppState;
 
-/// The most rows a trajectory answer may hold (a larger one needs a larger stride): about 10 MB
-/// of JSON.
-pub(crate) const MAX_TRAJECTORY_ROWS: u64 = 200_000;
 /// The largest `stride`.
 pub(crate) const MAX_STRIDE: u64 = 1_000_000;
 /// The default `max_order` of a spectrum (the paper reads peaks up to 1x; 3x shows harmonics).
 pub(crate) const DEFAULT_MAX_ORDER: f64 = 3.0;
 /// The largest `max_order`.
 pub(crate) const MAX_MAX_ORDER: f64 = 1000.0;
-/// The most work ([`detail_work`]) one on-demand recomputation may take: a few seconds. The
-/// paper's point is about 6e6, a full-memory GL point of the paper's numerics about 6e9.
-pub(crate) const MAX_DETAIL_WORK: f64 = 1e10;
-
-/// A rough count of the multiply-adds of recomputing `p`: steps times the operator's cost per
-/// step (a CFE filter of order n: a few n; GL: its memory, the whole history if unbounded),
-/// twice with the Lyapunov exponent (a second trajectory).
-pub(crate) fn detail_work(p: &PointParams) -> f64 {
-    let steps = p.numerics.total_steps() as f64;
-    let per_step = match p.numerics.operator {
-        Operator::CfeEuler { order } => 4.0 * order as f64 + 40.0,
-        Operator::Gl { memory } => {
-            let history = memory.map_or(steps / 2.0, |m| (m as f64).min(steps));
-            2.0 * history + 40.0
-        }
-    };
-    let trajectories = if p.lyapunov.is_some() { 2.0 } else { 1.0 };
-    steps * per_step * trajectories
-}
 
 pub(super) fn routes() -> Vec<Route> {
     vec![
@@ -68,38 +47,54 @@ async fn point_params(state: &AppState, id: i64, index: u64) -> Result<PointPara
             spec.point_count()
         )));
     }
-    let p = spec.point(index as usize);
-    if detail_work(&p) > MAX_DETAIL_WORK {
-        return Err(ApiError::BadRequest {
-            code: "too_expensive",
-            message: format!(
-                "point {index} of job {id} costs too much to recompute on demand \
-                 ({} steps of the {} operator)",
-                p.numerics.total_steps(),
-                match p.numerics.operator {
-                    Operator::CfeEuler { .. } => "cfe-euler",
-                    Operator::Gl { .. } => "gl",
-                }
-            ),
-            field: Some("numerics".into()),
-        });
-    }
-    Ok(p)
+    Ok(spec.point(index as usize))
 }
 
-/// Runs `f` on a blocking thread once a detail permit is free.
+/// A computation the limits refuse: `out_of_range` on `stride` when a larger stride would do,
+/// else `too_expensive` (the point itself costs too much to recompute on demand).
+fn refused(e: SpecError) -> ApiError {
+    match e.field.as_deref() {
+        Some("stride") => ApiError::out_of_range("stride", e.message),
+        _ => ApiError::BadRequest {
+            code: "too_expensive",
+            message: e.message,
+            field: e.field,
+        },
+    }
+}
+
+/// Runs `f` on a thread of its own once a detail permit is free.
+///
+/// The permit moves into that thread and is freed when the computation ends, not when the
+/// client goes away: a client that disconnects drops this future, but the computation (which
+/// the cost model bounded before it started) still holds its permit until it finishes, so that
+/// disconnecting and asking again cannot pile up computations. A plain thread rather than
+/// tokio's blocking pool: a runtime that shuts down waits for its blocking tasks, and shutdown
+/// must not wait for a computation past its grace period.
 async fn compute<T: Send + 'static>(
     state: &AppState,
     f: impl FnOnce() -> T + Send + 'static,
 ) -> Result<T, ApiError> {
-    let _permit = state
+    let permit = state
         .detail_permits()
-        .acquire()
+        .acquire_owned()
         .await
         .map_err(|_| ApiError::Unavailable("the server is shutting down".into()))?;
-    tokio::task::spawn_blocking(f)
-        .await
-        .map_err(|e| ApiError::Internal(anyhow::anyhow!("detail computation failed: {e}")))
+    let (tx, rx) = tokio::sync::oneshot::channel();
+    std::thread::Builder::new()
+        .name("rotorsweep-detail".into())
+        .spawn(move || {
+            let out = f();
+            drop(permit);
+            // The client may have gone: nobody to answer.
+            let _ = tx.send(out);
+        })
+        .map_err(|e| ApiError::Unavailable(format!("cannot start the computation: {e}")))?;
+    rx.await.map_err(|_| {
+        ApiError::Internal(anyhow::anyhow!(
+            "detail computation failed (its thread panicked)"
+        ))
+    })
 }
 
 fn status_str(status: Status) -> &'static str {
@@ -107,11 +102,6 @@ fn status_str(status: Status) -> &'static str {
         Status::Ok => "ok",
         Status::Diverged { .. } => "diverged",
     }
-}
-
-/// The kept window's step count.
-fn kept_steps(p: &PointParams) -> u64 {
-    p.numerics.keep as u64 * p.numerics.steps_per_period as u64
 }
 
 /// GET /api/v1/jobs/{id}/points/{index}/trajectory?stride=N: (T, X, X', Y, Y') at every N-th
@@ -124,17 +114,11 @@ async fn trajectory_of(
 ) -> Result<Json<Value>, ApiError> {
     let stride = params.int("stride", 1, 1, MAX_STRIDE)?;
     let p = point_params(&state, id, index).await?;
-    let rows = kept_steps(&p).div_ceil(stride);
-    if rows > MAX_TRAJECTORY_ROWS {
-        return Err(ApiError::out_of_range(
-            "stride",
-            format!(
-                "stride {stride} gives {rows} rows, more than {MAX_TRAJECTORY_ROWS}; \
-                 use a stride of at least {}",
-                kept_steps(&p).div_ceil(MAX_TRAJECTORY_ROWS)
-            ),
-        ));
-    }
+    // Rows, memory and work, before anything runs (the kernel's cost model).
+    state
+        .limits()
+        .check_trajectory(&p, stride)
+        .map_err(refused)?;
     let (tr, result) = compute(&state, move || trajectory(&p, stride as usize)).await?;
     Ok(Json(json!({
         "index": index,
@@ -170,6 +154,11 @@ async fn spectrum_of(
         ));
     }
     let per_period = (n / stride) as usize;
+    // FFT length, memory and work, before anything runs (the kernel's cost model).
+    state
+        .limits()
+        .check_spectrum(&p, stride)
+        .map_err(refused)?;
     let (spectrum, result) = compute(&state, move || {
         let (tr, result) = trajectory(&p, stride as usize);
         (power_spectrum(&tr.x, per_period, max_order), result)

@@ -61,13 +61,14 @@ async fn stored_job_json(state: &AppState, job: &JobInfo) -> Result<Value, ApiEr
     Ok(job_json(job, &spec))
 }
 
-/// POST /api/v1/jobs: validates the spec (400 with the field at fault) and queues every point.
+/// POST /api/v1/jobs: validates the spec against the ranges and every limit of the cost model
+/// (400 with the field at fault) and queues every point.
 async fn create(
     caller: Caller,
     State(state): State<AppState>,
     JsonText(body): JsonText,
 ) -> Result<Response, ApiError> {
-    let spec = JobSpec::parse_with_limit(&body, state.max_points())?;
+    let spec = JobSpec::parse_with_limits(&body, state.limits())?;
     let job = state.store().create_job(&caller.0, &spec).await?;
     tracing::info!(job = job.id, owner = %job.owner, points = job.progress.total, "job created");
     let location = format!("/api/v1/jobs/{}", job.id);

@@ -1,0 +1,275 @@
+//! The limits a point, a job and an on-demand computation are held to, checked against the
+//! kernel's cost model (`rotorsweep_kernel::cost`) before anything runs.
+//!
+//! One type, [`Limits`], holds every limit with documented defaults; `rotorsweep serve` sets
+//! them from its flags. A job spec is checked at submission ([`Limits::check_point`] on its
+//! numerics: every point of a job shares them, only the model varies, and the model does not
+//! change the cost), the worker checks each point again before computing it (a lease can come
+//! from a server with other limits), and the on-demand routes check [`Limits::check_trajectory`]
+//! and [`Limits::check_spectrum`]. Each refusal is a [`SpecError`] naming the field at fault
+//! and the limit, in the same shape as the range checks.
+
+use rotorsweep_kernel::cost::{point_cost, spectrum_cost, trajectory_cost, DetailCost, PointCost};
+use rotorsweep_kernel::{Operator, PointParams};
+
+use crate::error::{SpecError, SpecErrorKind};
+use crate::spec::DEFAULT_MAX_POINTS;
+
+/// The limits of the service (module documentation). Work is the cost model's unit (about one
+/// floating-point operation); bytes are peak heap bytes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Limits {
+    /// The most points one job may have. Default 1,000,000.
+    pub max_points: usize,
+    /// The most RK4 steps of one point's trajectory, `(discard + keep) * steps_per_period`.
+    /// Default 100,000,000.
+    pub max_steps_per_point: u64,
+    /// The most work of one point, every stage (integration, Lyapunov, classification).
+    /// Default 1e11 (a minute or two on one core; the paper's point is about 1.3e7, a
+    /// full-memory GL point of the paper's numerics about 2.3e10).
+    pub max_point_work: u64,
+    /// The most bytes one point may allocate while it computes. Default 64 MiB (a GL memory of
+    /// about a million steps with the Lyapunov exponent).
+    pub max_point_bytes: u64,
+    /// The most bytes of one point's stored result (its Poincare rows). Default 1 MiB (keep up
+    /// to about 32,000).
+    pub max_result_bytes: u64,
+    /// The most bytes of a whole job's stored results. Default 16 GiB.
+    pub max_job_result_bytes: u64,
+    /// The most work of one on-demand trajectory or spectrum (the point recomputed and its
+    /// rows). Default 1e10 (a few seconds).
+    pub max_detail_work: u64,
+    /// The most bytes of one on-demand trajectory or spectrum. Default 128 MiB.
+    pub max_detail_bytes: u64,
+    /// The most rows of one trajectory answer (a larger one needs a larger stride). Default
+    /// 200,000 (about 10 MB of JSON).
+    pub max_trajectory_rows: u64,
+}
+
+/// The default of [`Limits::max_steps_per_point`]: the paper's point takes 75,000 steps.
+pub const MAX_STEPS_PER_POINT: u64 = 100_000_000;
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_points: DEFAULT_MAX_POINTS,
+            max_steps_per_point: MAX_STEPS_PER_POINT,
+            max_point_work: 100_000_000_000,
+            max_point_bytes: 64 << 20,
+            max_result_bytes: 1 << 20,
+            max_job_result_bytes: 16 << 30,
+            max_detail_work: 10_000_000_000,
+            max_detail_bytes: 128 << 20,
+            max_trajectory_rows: 200_000,
+        }
+    }
+}
+
+fn too_costly(field: &str, message: String) -> SpecError {
+    // The kind of a range error: a limit is a range the numerics must stay in.
+    SpecError::new(SpecErrorKind::OutOfRange, Some(field), message)
+}
+
+/// The field that decides an operator's memory: GL's `memory`, CFE's `order`.
+fn operator_field(p: &PointParams) -> &'static str {
+    match p.numerics.operator {
+        Operator::Gl { .. } => "numerics.memory",
+        Operator::CfeEuler { .. } => "numerics.order",
+    }
+}
+
+impl Limits {
+    /// The limits with another point limit, the others the defaults.
+    pub fn with_max_points(max_points: usize) -> Limits {
+        Limits {
+            max_points,
+            ..Limits::default()
+        }
+    }
+
+    /// Checks one point's modelled cost; returns it, or the first limit it exceeds with the
+    /// field at fault.
+    pub fn check_point(&self, p: &PointParams) -> Result<PointCost, SpecError> {
+        let c = point_cost(p);
+        if c.steps > self.max_steps_per_point {
+            return Err(too_costly(
+                "numerics",
+                format!(
+                    "(discard + keep) * steps_per_period must be at most {}, got {}",
+                    self.max_steps_per_point,
+                    shown(c.steps)
+                ),
+            ));
+        }
+        if c.bytes() > self.max_point_bytes {
+            return Err(too_costly(
+                operator_field(p),
+                format!(
+                    "a point would allocate {} bytes, more than the limit of {} (the operators' \
+                     history of {} steps, both axes{})",
+                    shown(c.bytes()),
+                    self.max_point_bytes,
+                    shown(c.operator_len),
+                    if p.lyapunov.is_some() {
+                        ", both trajectories"
+                    } else {
+                        ""
+                    }
+                ),
+            ));
+        }
+        if c.result_bytes > self.max_result_bytes {
+            return Err(too_costly(
+                "numerics.keep",
+                format!(
+                    "a point's stored result would be {} bytes, more than the limit of {} \
+                     (32 bytes a kept period)",
+                    shown(c.result_bytes),
+                    self.max_result_bytes
+                ),
+            ));
+        }
+        if c.work() > self.max_point_work {
+            // Name what to change: the Lyapunov pass if the point fits without it, else the
+            // GL memory (full-memory GL is quadratic in the steps), else the step count.
+            let mut without = *p;
+            without.lyapunov = None;
+            let field = if p.lyapunov.is_some()
+                && point_cost(&without).work() <= self.max_point_work
+            {
+                "outputs.lyapunov"
+            } else if matches!(p.numerics.operator, Operator::Gl { .. }) {
+                "numerics.memory"
+            } else {
+                "numerics"
+            };
+            return Err(too_costly(
+                field,
+                format!(
+                    "a point would cost {} units of work, more than the limit of {} \
+                     ({} steps of the {} operator{}){}",
+                    shown(c.work()),
+                    self.max_point_work,
+                    shown(c.steps),
+                    match p.numerics.operator {
+                        Operator::CfeEuler { .. } => "cfe-euler",
+                        Operator::Gl { .. } => "gl",
+                    },
+                    if p.lyapunov.is_some() {
+                        ", with the Lyapunov pass"
+                    } else {
+                        ""
+                    },
+                    if field == "numerics.memory" {
+                        "; give a shorter memory length"
+                    } else {
+                        ""
+                    }
+                ),
+            ));
+        }
+        Ok(c)
+    }
+
+    /// Checks a job of `points` points whose every point costs `cost` (the stored results).
+    pub fn check_job(&self, points: u64, cost: &PointCost) -> Result<(), SpecError> {
+        let total = cost.result_bytes.saturating_mul(points);
+        if total > self.max_job_result_bytes {
+            return Err(too_costly(
+                "numerics.keep",
+                format!(
+                    "the job's stored results would be {} bytes ({points} points), more than \
+                     the limit of {}",
+                    shown(total),
+                    self.max_job_result_bytes
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn check_detail(&self, c: DetailCost, what: &str) -> Result<DetailCost, SpecError> {
+        if c.bytes() > self.max_detail_bytes {
+            return Err(too_costly(
+                "stride",
+                format!(
+                    "this {what} would allocate {} bytes ({} rows), more than the limit of {}; \
+                     use a larger stride",
+                    shown(c.bytes()),
+                    shown(c.rows),
+                    self.max_detail_bytes
+                ),
+            ));
+        }
+        if c.work() > self.max_detail_work {
+            return Err(too_costly(
+                "numerics",
+                format!(
+                    "this point costs too much to recompute on demand: {} units of work, more \
+                     than the limit of {} ({} steps)",
+                    shown(c.work()),
+                    self.max_detail_work,
+                    shown(c.point.steps)
+                ),
+            ));
+        }
+        Ok(c)
+    }
+
+    /// Checks an on-demand trajectory of `p` at `stride` (rows, memory, work).
+    pub fn check_trajectory(&self, p: &PointParams, stride: u64) -> Result<DetailCost, SpecError> {
+        let c = trajectory_cost(p, stride);
+        if c.rows > self.max_trajectory_rows {
+            let kept = (p.numerics.keep as u64).saturating_mul(p.numerics.steps_per_period as u64);
+            return Err(too_costly(
+                "stride",
+                format!(
+                    "stride {stride} gives {} rows, more than {}; use a stride of at least {}",
+                    shown(c.rows),
+                    self.max_trajectory_rows,
+                    kept.div_ceil(self.max_trajectory_rows.max(1))
+                ),
+            ));
+        }
+        self.check_detail(c, "trajectory")
+    }
+
+    /// Checks an on-demand spectrum of `p` at `stride` (FFT length, memory, work).
+    pub fn check_spectrum(&self, p: &PointParams, stride: u64) -> Result<DetailCost, SpecError> {
+        self.check_detail(spectrum_cost(p, stride), "spectrum")
+    }
+}
+
+/// A modelled number as text: "more than 2^64" where the model saturated.
+fn shown(v: u64) -> String {
+    if v == u64::MAX {
+        "more than 2^64".to_owned()
+    } else {
+        v.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_paper_point_passes_with_room() {
+        let p = PointParams::paper(0.5, 1.0);
+        let c = Limits::default().check_point(&p).unwrap();
+        assert!(c.work() * 1000 < Limits::default().max_point_work);
+    }
+
+    #[test]
+    fn gl_with_a_petabyte_memory_costs_what_its_run_holds() {
+        let mut p = PointParams::paper(0.5, 1.0);
+        p.numerics.operator = Operator::Gl {
+            memory: Some(1_000_000_000_000_000),
+        };
+        assert!(Limits::default().check_point(&p).is_ok());
+        p.numerics.keep = 2_000_000;
+        p.numerics.steps_per_period = 8;
+        let e = Limits::default().check_point(&p).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("numerics.memory"), "{e}");
+    }
+}
