@@ -79,7 +79,13 @@ fn hostile_requests_are_refused_or_bounded_and_the_server_survives() {
     let db = dir.path().join("hostile.db");
     let token = user_add(&db, "mallory", false);
     let grace = GRACE_SECONDS.to_string();
-    let mut s = Server::start_with(&db, 2, &["--shutdown-grace", &grace]);
+    // A lower on-demand work limit than the default, so that the point too costly to recompute
+    // is cheap for the workers (it is computed once like any other).
+    let mut s = Server::start_with(
+        &db,
+        2,
+        &["--shutdown-grace", &grace, "--max-detail-work", "300000000"],
+    );
     let pid = s.child.id();
 
     // The spec: GL with a petabyte of memory, tiny numerics, one point. It used to abort
@@ -99,11 +105,11 @@ fn hostile_requests_are_refused_or_bounded_and_the_server_survives() {
 
     // Specs whose modelled cost exceeds a limit: 400 naming the field and the limit.
     let refused = [
-        // Huge operator memory actually used: full-memory GL over 16 million steps.
+        // Huge operator memory actually used: a GL history of 10 million steps.
         (
             one_point(
                 json!({"operator": "gl", "memory": 1_000_000_000_000_000u64,
-                       "steps_per_period": 8, "discard": 0, "keep": 2_000_000}),
+                       "steps_per_period": 100_000, "discard": 0, "keep": 100}),
                 json!({}),
             ),
             "numerics.memory",
@@ -201,22 +207,20 @@ fn hostile_requests_are_refused_or_bounded_and_the_server_survives() {
     for (path, code, field) in [
         ("spectrum", "out_of_range", "stride"),
         ("trajectory", "out_of_range", "stride"),
-        ("spectrum?stride=10", "out_of_range", "stride"),
+        ("spectrum?stride=10", "too_expensive", "numerics"),
     ] {
         let (status, body) = s.get(&format!("/api/v1/jobs/{wide}/points/0/{path}"), &token);
         assert_eq!(status, 400, "{path}: {body}");
         assert_error(&body, code, Some(field));
     }
+    // 2,000,000 steps of about 250 units: past the server's 3e8.
     let costly = s.submit(
         &one_point(
-            json!({"operator": "gl", "memory": 5000, "steps_per_period": 1000,
-                   "discard": 0, "keep": 3000}),
+            json!({"steps_per_period": 500, "discard": 0, "keep": 4000}),
             json!({}),
         ),
         &token,
     );
-    // Its workers' computation is not what is tested here: cancel it.
-    let _ = s.call(Method::POST, &format!("/api/v1/jobs/{costly}/cancel"), &token);
     let (status, body) = s.get(
         &format!("/api/v1/jobs/{costly}/points/0/trajectory?stride=1000"),
         &token,
@@ -225,12 +229,12 @@ fn hostile_requests_are_refused_or_bounded_and_the_server_survives() {
     assert_error(&body, "too_expensive", Some("numerics"));
     assert_healthy(&mut s, pid, "costly detail");
 
-    // Clients that disconnect in the middle of an on-demand computation (a point of about a
-    // second): the computations finish within their bound and free their permits, so that a
-    // patient client is served afterwards.
+    // Clients that disconnect in the middle of an on-demand computation (500,000 steps, a few
+    // tenths of a second): the computations finish within their bound and free their permits,
+    // so that a patient client is served afterwards.
     let slow = s.submit(
         &one_point(
-            json!({"steps_per_period": 500, "discard": 0, "keep": 4000}),
+            json!({"steps_per_period": 500, "discard": 0, "keep": 1000}),
             json!({}),
         ),
         &token,
@@ -250,14 +254,22 @@ fn hostile_requests_are_refused_or_bounded_and_the_server_survives() {
     assert_healthy(&mut s, pid, "disconnecting clients");
     let (status, body) = s.get(&detail, &token);
     assert_eq!(status, 200, "{body}");
-    assert_eq!(body["t"].as_array().unwrap().len(), 20_000);
+    assert_eq!(body["t"].as_array().unwrap().len(), 5_000);
     assert_healthy(&mut s, pid, "after the disconnects");
 
-    // SIGTERM while on-demand computations run: the server exits within its grace period.
+    // SIGTERM while on-demand computations run (four of a second or so, two at a time): the
+    // server exits within its grace period.
+    let busy = s.submit(
+        &one_point(
+            json!({"steps_per_period": 500, "discard": 0, "keep": 1500}),
+            json!({}),
+        ),
+        &token,
+    );
     let base = s.base.clone();
     let runners: Vec<_> = (0..4)
         .map(|_| {
-            let url = format!("{base}{detail}");
+            let url = format!("{base}/api/v1/jobs/{busy}/points/0/spectrum?stride=10");
             let token = token.clone();
             std::thread::spawn(move || {
                 let _ = reqwest::blocking::Client::new()

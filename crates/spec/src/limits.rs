@@ -101,23 +101,6 @@ impl Limits {
                 ),
             ));
         }
-        if c.bytes() > self.max_point_bytes {
-            return Err(too_costly(
-                operator_field(p),
-                format!(
-                    "a point would allocate {} bytes, more than the limit of {} (the operators' \
-                     history of {} steps, both axes{})",
-                    shown(c.bytes()),
-                    self.max_point_bytes,
-                    shown(c.operator_len),
-                    if p.lyapunov.is_some() {
-                        ", both trajectories"
-                    } else {
-                        ""
-                    }
-                ),
-            ));
-        }
         if c.result_bytes > self.max_result_bytes {
             return Err(too_costly(
                 "numerics.keep",
@@ -126,6 +109,33 @@ impl Limits {
                      (32 bytes a kept period)",
                     shown(c.result_bytes),
                     self.max_result_bytes
+                ),
+            ));
+        }
+        if c.bytes() > self.max_point_bytes {
+            // Name the stage that holds most of it: the Poincare rows, or the operators.
+            let (field, what) = if c.rows_bytes > c.operator_bytes {
+                ("numerics.keep", format!("{} Poincare rows", shown(c.poincare_rows)))
+            } else {
+                (
+                    operator_field(p),
+                    format!(
+                        "the operators' history of {} steps, both axes{}",
+                        shown(c.operator_len),
+                        if p.lyapunov.is_some() {
+                            ", both trajectories"
+                        } else {
+                            ""
+                        }
+                    ),
+                )
+            };
+            return Err(too_costly(
+                field,
+                format!(
+                    "a point would allocate {} bytes, more than the limit of {} ({what})",
+                    shown(c.bytes()),
+                    self.max_point_bytes,
                 ),
             ));
         }
@@ -267,8 +277,9 @@ mod tests {
             memory: Some(1_000_000_000_000_000),
         };
         assert!(Limits::default().check_point(&p).is_ok());
-        p.numerics.keep = 2_000_000;
-        p.numerics.steps_per_period = 8;
+        p.numerics.discard = 0;
+        p.numerics.keep = 100;
+        p.numerics.steps_per_period = 100_000;
         let e = Limits::default().check_point(&p).unwrap_err();
         assert_eq!(e.field.as_deref(), Some("numerics.memory"), "{e}");
     }
