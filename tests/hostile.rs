@@ -356,7 +356,10 @@ fn serve_speaks_tls_with_the_given_certificate() {
         .use_rustls_tls()
         .build()
         .unwrap();
-    assert!(untrusting.get(format!("{}/healthz", s.base)).send().is_err());
+    assert!(untrusting
+        .get(format!("{}/healthz", s.base))
+        .send()
+        .is_err());
     let plain = s.base.replacen("https://", "http://", 1);
     let answer = reqwest::blocking::Client::builder()
         .timeout(Duration::from_secs(5))

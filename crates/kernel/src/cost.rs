@@ -229,7 +229,9 @@ pub fn point_cost(p: &PointParams) -> PointCost {
         .saturating_mul(4 * 8 * 2)
         .saturating_add(keep.saturating_mul(8))
         .saturating_add(window.saturating_mul(8));
-    let result_bytes = keep.saturating_mul(4 * 8).saturating_add(RESULT_FIXED_BYTES);
+    let result_bytes = keep
+        .saturating_mul(4 * 8)
+        .saturating_add(RESULT_FIXED_BYTES);
 
     PointCost {
         steps,
@@ -272,7 +274,10 @@ pub fn spectrum_cost(p: &PointParams, stride: u64) -> DetailCost {
     // through Bluestein's algorithm, a power-of-two FFT of at least twice the length. Model
     // that worst case: buffers of 2^ceil(log2(2 len)) complex numbers (16 bytes), four of them
     // (input, output, scratch, twiddles).
-    let fft = rows.saturating_mul(2).checked_next_power_of_two().unwrap_or(u64::MAX);
+    let fft = rows
+        .saturating_mul(2)
+        .checked_next_power_of_two()
+        .unwrap_or(u64::MAX);
     let log = u64::from(64 - fft.leading_zeros());
     let fft_work = fft.saturating_mul(log).saturating_mul(5);
     let fft_bytes = fft.saturating_mul(16 * 4);

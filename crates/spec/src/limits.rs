@@ -115,7 +115,10 @@ impl Limits {
         if c.bytes() > self.max_point_bytes {
             // Name the stage that holds most of it: the Poincare rows, or the operators.
             let (field, what) = if c.rows_bytes > c.operator_bytes {
-                ("numerics.keep", format!("{} Poincare rows", shown(c.poincare_rows)))
+                (
+                    "numerics.keep",
+                    format!("{} Poincare rows", shown(c.poincare_rows)),
+                )
             } else {
                 (
                     operator_field(p),
@@ -144,15 +147,14 @@ impl Limits {
             // GL memory (full-memory GL is quadratic in the steps), else the step count.
             let mut without = *p;
             without.lyapunov = None;
-            let field = if p.lyapunov.is_some()
-                && point_cost(&without).work() <= self.max_point_work
-            {
-                "outputs.lyapunov"
-            } else if matches!(p.numerics.operator, Operator::Gl { .. }) {
-                "numerics.memory"
-            } else {
-                "numerics"
-            };
+            let field =
+                if p.lyapunov.is_some() && point_cost(&without).work() <= self.max_point_work {
+                    "outputs.lyapunov"
+                } else if matches!(p.numerics.operator, Operator::Gl { .. }) {
+                    "numerics.memory"
+                } else {
+                    "numerics"
+                };
             return Err(too_costly(
                 field,
                 format!(

@@ -48,8 +48,11 @@ fn leaf() -> impl Strategy<Value = Value> {
 }
 
 fn object(keys: &'static [&'static str]) -> impl Strategy<Value = Value> {
-    prop::collection::vec((prop::sample::select(keys.to_vec()), leaf()), 0..keys.len() + 1)
-        .prop_map(|kv| Value::Object(kv.into_iter().map(|(k, v)| (k.to_owned(), v)).collect()))
+    prop::collection::vec(
+        (prop::sample::select(keys.to_vec()), leaf()),
+        0..keys.len() + 1,
+    )
+    .prop_map(|kv| Value::Object(kv.into_iter().map(|(k, v)| (k.to_owned(), v)).collect()))
 }
 
 fn axis() -> impl Strategy<Value = Value> {
@@ -69,7 +72,16 @@ fn axis() -> impl Strategy<Value = Value> {
 
 fn spec() -> impl Strategy<Value = Value> {
     (
-        object(&["alpha", "s", "beta", "zeta", "kappa", "G", "f", "damping_scale"]),
+        object(&[
+            "alpha",
+            "s",
+            "beta",
+            "zeta",
+            "kappa",
+            "G",
+            "f",
+            "damping_scale",
+        ]),
         object(&[
             "operator",
             "order",

@@ -10,8 +10,8 @@ use tokio::task::JoinHandle;
 use tokio::time::Instant;
 
 use crate::compute::compute_lease_within;
-use rotorsweep_spec::Limits;
 use crate::source::WorkSource;
+use rotorsweep_spec::Limits;
 
 /// How a pool of worker loops runs.
 #[derive(Clone, Debug, PartialEq)]

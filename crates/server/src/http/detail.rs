@@ -155,10 +155,7 @@ async fn spectrum_of(
     }
     let per_period = (n / stride) as usize;
     // FFT length, memory and work, before anything runs (the kernel's cost model).
-    state
-        .limits()
-        .check_spectrum(&p, stride)
-        .map_err(refused)?;
+    state.limits().check_spectrum(&p, stride).map_err(refused)?;
     let (spectrum, result) = compute(&state, move || {
         let (tr, result) = trajectory(&p, stride as usize);
         (power_spectrum(&tr.x, per_period, max_order), result)
