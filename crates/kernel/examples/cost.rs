@@ -45,7 +45,7 @@ fn cases() -> Vec<Case> {
             with(&|p| p.lyapunov = Some(LyapunovOptions::default())),
         ),
         case(
-            "cfe-40 N=1000 50+200",
+            "cfe-40 N=1000 50+200 (diverges at once)",
             with(&|p| {
                 p.numerics.operator = Operator::CfeEuler { order: 40 };
                 p.numerics.steps_per_period = 1000;
@@ -75,14 +75,14 @@ fn cases() -> Vec<Case> {
             }),
         ),
         case(
-            "gl memory 200000 N=500 0+800 + lyapunov",
+            "gl memory 10000 N=200 0+100 + lyapunov",
             with(&|p| {
                 p.numerics.operator = Operator::Gl {
-                    memory: Some(200_000),
+                    memory: Some(10_000),
                 };
                 p.numerics.discard = 0;
-                p.numerics.keep = 800;
-                p.numerics.steps_per_period = 500;
+                p.numerics.keep = 100;
+                p.numerics.steps_per_period = 200;
                 p.lyapunov = Some(LyapunovOptions::default());
             }),
         ),
@@ -168,7 +168,11 @@ fn main() {
         let secs: f64 = it.next().and_then(|v| v.parse().ok()).unwrap_or(f64::NAN);
         let peak: u64 = it.next().and_then(|v| v.parse().ok()).unwrap_or(0);
         let rate = work as f64 / secs;
-        rates.push(rate);
+        // Runs shorter than this are mostly process and timer noise (or a point that diverged
+        // at once, which the model bounds from above): not counted in the factor.
+        if secs >= 0.05 {
+            rates.push(rate);
+        }
         println!(
             "| {} | {:.2e} | {:.3} | {:.2e} | {:.2e} | {:.2e} | {:.2} |",
             case.name,
@@ -184,7 +188,7 @@ fn main() {
     let min = rates.iter().cloned().fold(f64::INFINITY, f64::min);
     println!();
     println!(
-        "work/s spans {:.2e} .. {:.2e}: the model ranks work within a factor of {:.1}",
+        "work/s over the runs of 50 ms or more spans {:.2e} .. {:.2e}: a factor of {:.1}",
         min,
         max,
         max / min

@@ -25,8 +25,9 @@ pub struct Limits {
     /// Default 100,000,000.
     pub max_steps_per_point: u64,
     /// The most work of one point, every stage (integration, Lyapunov, classification).
-    /// Default 1e11 (a minute or two on one core; the paper's point is about 1.3e7, a
-    /// full-memory GL point of the paper's numerics about 2.3e10).
+    /// Default 1e11 (4 to 9 minutes of one core on the scalar path, measured by the kernel's
+    /// `cost` example; the paper's point is about 1.9e7, a full-memory GL point of the paper's
+    /// numerics about 1.7e10).
     pub max_point_work: u64,
     /// The most bytes one point may allocate while it computes. Default 64 MiB (a GL memory of
     /// about a million steps with the Lyapunov exponent).
@@ -37,7 +38,7 @@ pub struct Limits {
     /// The most bytes of a whole job's stored results. Default 16 GiB.
     pub max_job_result_bytes: u64,
     /// The most work of one on-demand trajectory or spectrum (the point recomputed and its
-    /// rows). Default 1e10 (a few seconds).
+    /// rows). Default 1e10 (under a minute of one core).
     pub max_detail_work: u64,
     /// The most bytes of one on-demand trajectory or spectrum. Default 128 MiB.
     pub max_detail_bytes: u64,
