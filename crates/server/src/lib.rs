@@ -68,13 +68,14 @@ use axum::extract::DefaultBodyLimit;
 use axum::http::Method;
 use axum::Router;
 use tower_http::limit::RequestBodyLimitLayer;
-use tower_http::trace::{DefaultMakeSpan, DefaultOnResponse, TraceLayer};
+use tower_http::trace::{DefaultOnResponse, TraceLayer};
 use tracing::Level;
 
 pub use auth::{access_of, Access, Caller, CallerToken, RateLimit};
 pub use error::ApiError;
 pub use serve::{
-    serve, ServeConfig, DEFAULT_MAX_QUEUED_POINTS, DEFAULT_MAX_RUNNING_JOBS, DEFAULT_RATE_LIMIT,
+    serve, ServeConfig, TlsFiles, DEFAULT_MAX_QUEUED_POINTS, DEFAULT_MAX_RUNNING_JOBS,
+    DEFAULT_RATE_LIMIT,
 };
 pub use state::{AppState, ComputeStats, StatsFn};
 
@@ -105,12 +106,17 @@ pub fn router(state: AppState) -> Router {
             state: state.clone(),
             access: auth::access_of(&route.method, route.path),
         };
-        // The guard sits outside the body limits: a caller who may not call the route learns
-        // that (401/403/429) before anything of the body is read.
+        // Outermost, the guard: a caller who may not call the route learns that (401/403/429)
+        // before anything of the body is read or waits for the body budget. Inside it, the body
+        // budget: a large body waits for its share before it is read.
+        let limit = route.body_limit;
         let handler = route
             .handler
-            .layer::<_, Infallible>(DefaultBodyLimit::max(route.body_limit))
-            .layer::<_, Infallible>(RequestBodyLimitLayer::new(route.body_limit))
+            .layer::<_, Infallible>(DefaultBodyLimit::max(limit))
+            .layer::<_, Infallible>(RequestBodyLimitLayer::new(limit))
+            .layer::<_, Infallible>(axum::middleware::from_fn(move |req, next| {
+                extract::body_budget(limit, req, next)
+            }))
             .layer::<_, Infallible>(axum::middleware::from_fn_with_state(guard, auth::authorize));
         app = app.route(route.path, handler);
     }
@@ -121,7 +127,18 @@ pub fn router(state: AppState) -> Router {
         .layer(axum::middleware::from_fn(error::ensure_error_shape))
         .layer(
             TraceLayer::new_for_http()
-                .make_span_with(DefaultMakeSpan::new().level(Level::INFO))
+                .make_span_with(request_span)
                 .on_response(DefaultOnResponse::new().level(Level::DEBUG)),
         )
+}
+
+/// The span of a request: its method and path, never its query (the dashboard signs in with
+/// `?token=`, and a token must not reach the logs) nor its headers.
+fn request_span(request: &axum::http::Request<axum::body::Body>) -> tracing::Span {
+    tracing::info_span!(
+        "request",
+        method = %request.method(),
+        path = %request.uri().path(),
+        version = ?request.version(),
+    )
 }
