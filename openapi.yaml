@@ -1338,24 +1338,29 @@ components:
     NewToken:
       type: object
       additionalProperties: false
+      description: Every field may be absent or null (the default).
       properties:
         name:
           type: string
+          nullable: true
           minLength: 1
           maxLength: 64
           pattern: '^[A-Za-z0-9._-]+$'
           description: Unique per user (default `token-ID`).
         role:
           type: string
-          enum: [user, worker]
+          nullable: true
+          enum: [user, worker, null]
           default: user
         expires_in_seconds:
           type: integer
+          nullable: true
           minimum: 1
           maximum: 316224000
           description: Default never.
         user:
           type: string
+          nullable: true
           description: Whose token (admins only; default the caller).
 
     AuditEntry:

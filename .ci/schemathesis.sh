@@ -60,15 +60,22 @@ done
 echo "server: $URL (pid $PID)"
 
 status=0
-"$VENV/bin/schemathesis" --config-file .ci/schemathesis.toml run openapi.yaml \
-  --url "$URL" \
-  -H "Authorization: Bearer $TOKEN" \
-  --checks all \
-  --max-examples "$EXAMPLES" \
-  --workers 1 \
-  --request-timeout 30 \
-  --generation-database none \
-  --no-color || status=$?
+# Two passes: revokeToken last and alone, because a generated id may name the fuzzing token
+# itself, and every call after its revocation would be a 401 that exercises nothing.
+fuzz() {
+  "$VENV/bin/schemathesis" --config-file .ci/schemathesis.toml run openapi.yaml \
+    --url "$URL" \
+    -H "Authorization: Bearer $TOKEN" \
+    --checks all \
+    --max-examples "$EXAMPLES" \
+    --workers 1 \
+    --request-timeout 30 \
+    --generation-database none \
+    --no-color "$@" || status=$?
+}
+fuzz --exclude-operation-id revokeToken
+# No links lead to or from it alone, so no stateful phase.
+fuzz --include-operation-id revokeToken --phases examples,coverage,fuzzing
 
 # The server must have survived the run, and still stop cleanly.
 if ! kill -0 "$PID" 2>/dev/null; then

@@ -34,13 +34,19 @@ pub(crate) fn user_json(u: &UserInfo) -> Value {
     })
 }
 
-/// A JSON body of type `T`; one that does not fit is a 400 `invalid_json`.
+/// A JSON object body of type `T`; one that does not fit is a 400 `invalid_json`. The body
+/// must be an object: serde's derived structs would also take an array of the fields in order.
 pub(crate) fn parse_body<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ApiError> {
-    serde_json::from_str(text).map_err(|e| ApiError::BadRequest {
+    let invalid = |message: String| ApiError::BadRequest {
         code: "invalid_json",
-        message: e.to_string(),
+        message,
         field: None,
-    })
+    };
+    let value: Value = serde_json::from_str(text).map_err(|e| invalid(e.to_string()))?;
+    if !value.is_object() {
+        return Err(invalid("the body must be a JSON object".into()));
+    }
+    serde_json::from_value(value).map_err(|e| invalid(e.to_string()))
 }
 
 /// A name check as a 400 naming `field`.
