@@ -1,6 +1,6 @@
 //! The remote worker's side of the lease protocol (openapi.yaml, `/api/v1/leases`).
 //!
-//! [`HttpSource`] implements [`rotorsweep_worker::WorkSource`] over HTTP, so a worker started
+//! [`HttpSource`] implements [`rotorsweep_lease::WorkSource`] over HTTP, so a worker started
 //! by Slurm or Kubernetes runs exactly the loop that the server's in-process pool runs:
 //!
 //! ```no_run
@@ -27,20 +27,16 @@
 //! - `POST /api/v1/leases/{token}/release` with [`LeaseRef`] answers 204.
 #![deny(missing_docs)]
 
-mod wire;
-
-pub use wire::{
-    CompleteRequest, CompleteResponse, LeaseRef, LeaseRequest, LeaseResponse, RenewResponse,
-    ReportedPoint,
-};
-
 use std::sync::Arc;
 use std::time::Duration;
 
 use reqwest::StatusCode;
+use rotorsweep_lease::wire::{
+    CompleteRequest, CompleteResponse, LeaseRef, LeaseRequest, LeaseResponse, RenewResponse,
+    ReportedPoint,
+};
+use rotorsweep_lease::{BoxFuture, Lease, PointOutcome, SourceError, WorkSource};
 use rotorsweep_spec::JobSpec;
-use rotorsweep_store::{Lease, PointOutcome};
-use rotorsweep_worker::{BoxFuture, SourceError, WorkSource};
 
 /// A [`WorkSource`] that leases from a rotorsweep server over HTTP.
 #[derive(Clone, Debug)]

@@ -10,8 +10,8 @@
 use std::sync::Arc;
 use std::time::Duration;
 
-use rotorsweep_store::Store;
-use rotorsweep_worker::{spawn_pool, PoolConfig, PoolHandle, StoreSource};
+use rotorsweep_store::{Store, StoreSource};
+use rotorsweep_worker::{spawn_pool, PoolConfig, PoolHandle};
 
 use crate::state::{ComputeStats, StatsFn};
 

@@ -28,9 +28,8 @@
 //!
 //! A [`PointResult`] comes back from the store bitwise as it was computed: the Poincare arrays
 //! are little-endian f64 BLOBs, the scalars REAL columns ([`codec`]).
-//!
-//! CONTRACT (the server and worker crates are written against these signatures; keep them,
-//! add to them freely).
+//! - In process: [`StoreSource`] is the store as a `rotorsweep_lease::WorkSource`, the
+//!   source of the server's own worker pool.
 #![deny(missing_docs)]
 
 use std::collections::HashMap;
@@ -44,9 +43,13 @@ pub mod codec;
 mod db;
 mod jobs;
 mod queue;
+mod source;
 mod users;
 
 pub use codec::results_bitwise_eq;
+/// The lease vocabulary, defined below the store so that workers need not link it.
+pub use rotorsweep_lease::{Lease, PointOutcome};
+pub use source::StoreSource;
 pub use users::{token_hash, TOKEN_PREFIX};
 
 /// A store error.
@@ -210,33 +213,6 @@ pub enum StoredOutcome {
     Result(PointResult, std::time::Duration),
     /// Used up its retries; the last error message.
     Failed(String),
-}
-
-/// A batch of points of one job, leased to one worker. Completing or renewing it checks
-/// `token` (a fencing value, new at each lease).
-#[derive(Clone, Debug)]
-pub struct Lease {
-    /// The fencing token.
-    pub token: i64,
-    /// The job the points belong to.
-    pub job_id: i64,
-    /// The job's spec (parsed once, shared).
-    pub spec: Arc<JobSpec>,
-    /// The leased point indices, ascending.
-    pub indices: Vec<u64>,
-    /// Who holds it.
-    pub worker: String,
-}
-
-/// What a worker reports for one leased point.
-// Not boxed, as `StoredOutcome`.
-#[allow(clippy::large_enum_variant)]
-#[derive(Clone, Debug)]
-pub enum PointOutcome {
-    /// Computed (ok or diverged), with its compute time.
-    Computed(PointResult, std::time::Duration),
-    /// The computation failed (panic, error); retried up to `max_attempts`, then failed.
-    Error(String),
 }
 
 /// Queue-wide numbers for /metrics.

@@ -4,7 +4,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
 
 use rotorsweep_kernel::{compute_batch, compute_points_parallel, PointParams, PointResult};
-use rotorsweep_store::{Lease, PointOutcome};
+use rotorsweep_lease::{Lease, PointOutcome};
 
 /// The text of a panic payload.
 fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {

@@ -2,20 +2,22 @@
 //! kernel on a blocking thread, renew the lease while computing, report the outcomes in one
 //! call, repeat. The same loop serves the server's in-process workers and remote workers.
 //!
-//! - [`WorkSource`]: the lease protocol (lease, renew, complete, release) as the loop sees it,
-//!   object safe. [`StoreSource`] implements it over a local [`rotorsweep_store::Store`]; a
-//!   remote worker implements it over HTTP. The loop knows nothing of SQLite.
+//! - The loop takes its points from a [`rotorsweep_lease::WorkSource`] (the lease protocol:
+//!   lease, renew, complete, release), object safe. The store implements it in process
+//!   (`rotorsweep_store::StoreSource`), the remote crate over HTTP. The loop knows nothing of
+//!   SQLite.
 //! - [`spawn_pool`] starts [`PoolConfig::workers`] loops and returns a [`PoolHandle`]:
 //!   [`PoolHandle::shutdown`] (stop leasing, finish and report the batch in hand),
 //!   [`PoolHandle::wait`] (for loops that exit when idle), [`PoolHandle::stats`]
 //!   ([`PoolStats`], for /metrics).
 //! - [`compute_lease`]: computes one lease's points with `rotorsweep_kernel::compute_batch`,
-//!   turning a panic into that point's [`rotorsweep_store::PointOutcome::Error`].
+//!   turning a panic into that point's [`rotorsweep_lease::PointOutcome::Error`].
 //!
 //! ```no_run
 //! # async fn demo(store: rotorsweep_store::Store) {
 //! use std::sync::Arc;
-//! use rotorsweep_worker::{spawn_pool, PoolConfig, StoreSource};
+//! use rotorsweep_store::StoreSource;
+//! use rotorsweep_worker::{spawn_pool, PoolConfig};
 //!
 //! let source = Arc::new(StoreSource::new(store, 60));
 //! let pool = spawn_pool(source, PoolConfig { workers: 4, name: "local".into(), ..Default::default() });
@@ -30,8 +32,6 @@
 
 mod compute;
 mod pool;
-mod source;
 
 pub use compute::{compute_lease, compute_lease_on};
 pub use pool::{spawn_pool, PoolConfig, PoolHandle, PoolStats, StatsHandle, Stopper};
-pub use source::{BoxFuture, SourceError, StoreSource, WorkSource};

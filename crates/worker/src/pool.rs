@@ -4,13 +4,13 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-use rotorsweep_store::{Lease, PointOutcome};
+use rotorsweep_lease::{Lease, PointOutcome};
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
 use tokio::time::Instant;
 
 use crate::compute::compute_lease_on;
-use crate::source::WorkSource;
+use rotorsweep_lease::WorkSource;
 
 /// How a pool of worker loops runs.
 #[derive(Clone, Debug, PartialEq)]

@@ -4,11 +4,13 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use rotorsweep_kernel::compute_point;
+use rotorsweep_lease::WorkSource;
 use rotorsweep_spec::{Axis, AxisParam, JobSpec};
+use rotorsweep_store::StoreSource;
 use rotorsweep_store::{
     results_bitwise_eq, JobState, Lease, PointOutcome, Store, StoredOutcome, User,
 };
-use rotorsweep_worker::{compute_lease, spawn_pool, PoolConfig, StoreSource, WorkSource};
+use rotorsweep_worker::{compute_lease, spawn_pool, PoolConfig};
 
 async fn store() -> (tempfile::TempDir, Store, User) {
     let dir = tempfile::tempdir().unwrap();

@@ -1,6 +1,6 @@
 //! The lease protocol of remote workers (`rotorsweep worker`, crates/remote): lease a batch of
 //! points, renew it while computing, report the outcomes, or give the batch back. The bodies
-//! are `rotorsweep_remote`'s wire types, so the server and the worker cannot drift apart.
+//! are `rotorsweep_lease::wire`'s types, so the server and the worker cannot drift apart.
 //!
 //! Any authenticated user may run a worker. A remote worker's points are stored under the name
 //! `remote:{user}:{worker}`, so that no remote worker can be taken for one of the server's own
@@ -14,11 +14,11 @@ use axum::http::request::Parts;
 use axum::http::{Method, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
-use rotorsweep_remote::{
+use rotorsweep_lease::wire::{
     CompleteRequest, CompleteResponse, LeaseRef, LeaseRequest, LeaseResponse, RenewResponse,
 };
+use rotorsweep_lease::Lease;
 use rotorsweep_spec::JobSpec;
-use rotorsweep_store::Lease;
 use serde::de::DeserializeOwned;
 
 use super::Route;

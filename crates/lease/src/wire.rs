@@ -1,11 +1,13 @@
-//! The JSON bodies of the lease protocol, shared by the server and the remote worker.
+//! The JSON bodies of the lease protocol (openapi.yaml, `/api/v1/leases`), shared by the server
+//! and the remote worker.
 
 use std::time::Duration;
 
 use rotorsweep_spec::{output, JobSpec, SpecError};
-use rotorsweep_store::PointOutcome;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
+
+use crate::PointOutcome;
 
 /// `POST /api/v1/leases`: ask for a batch of points.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
