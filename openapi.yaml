@@ -473,13 +473,21 @@ paths:
   /api/v1/leases:
     post:
       operationId: leasePoints
+      x-access: lease
       summary: Remote workers - lease a batch of queued points (one job, chosen fairly between users)
       description: |
         The lease protocol of `rotorsweep worker` (any authenticated user may run one). The
         answer holds the job's spec, so the worker computes `spec.point(index)` for each leased
-        index, and a fencing token that renew, complete and release name. A lease not renewed
-        within its length returns to the queue (and counts as an attempt). The points are held
-        under the name `remote:USER:WORKER`. 204 when no point is queued.
+        index, and a lease token that renew, complete and release name: 64 hex digits from the
+        OS's random number generator (never a sequence number), new at each lease (fencing: a
+        lease that expired and whose points were leased again holds none of them). The lease
+        belongs to the API token that took it: for any other caller (another user, another
+        token of the same user) renew, complete and release answer 404 as for a lease that does
+        not exist, and change nothing; the server's own in-process leases belong to no HTTP
+        caller. A lease not renewed within its length returns to the queue (and counts as an
+        attempt). The points are held under the name `remote:USER:WORKER`. Within a user, jobs
+        of higher spec `priority` are leased first; between users, leasing is round robin.
+        204 when no point is queued.
       requestBody:
         required: true
         content:
@@ -511,7 +519,8 @@ paths:
       - $ref: '#/components/parameters/LeaseToken'
     post:
       operationId: renewLease
-      summary: Remote workers - extend a lease by the server's lease length
+      x-access: lease
+      summary: Remote workers - extend a lease by the length it was granted
       requestBody:
         required: true
         content:
@@ -520,7 +529,7 @@ paths:
               $ref: '#/components/schemas/LeaseRef'
       responses:
         '200':
-          description: Whether the lease still holds (false once it expired and was re-leased, was reported, or its job was deleted).
+          description: Whether the lease still holds a point (false once every point of it was reported). A lease that expired, was released or whose job was deleted is a 404.
           content:
             application/json:
               schema:
@@ -548,11 +557,22 @@ paths:
       - $ref: '#/components/parameters/LeaseToken'
     post:
       operationId: completeLease
+      x-access: lease
       summary: Remote workers - report the outcomes of leased points
       description: |
         Each point is either a `result` (the API's point object, floats written so that they
-        round-trip) or an `error` message (the point is retried, then failed). Only points whose
-        lease still holds are stored; `stored` says how many. The body may be up to 256 MiB.
+        round-trip) or an `error` message of at most 2000 characters (the point is retried,
+        then failed). The report must match its lease, or it is a 400 `report_mismatch` (the
+        field names the point at fault) and nothing of it is stored: the lease's job, exactly
+        the points the lease still holds, each once; an ok point has `keep` Poincare rows, a
+        diverged one at most `keep`; Poincare rows are finite; an ok point's `max_r` is finite
+        and within the divergence radius; `rub_fraction` is in 0..=1; `lle` is a finite number
+        exactly when the job asks for it and the point did not diverge. The lease is looked up
+        before the body is read, and the body may be at most 1 KiB + (16 KiB + 104 * keep
+        bytes) per leased point of compact JSON (and 256 MiB): a larger one is a 400
+        `report_too_large` without being parsed. A worker whose point's result would not fit
+        reports that point as an error instead. Once every point of the lease was reported, a
+        repeated report stores nothing (`stored` 0).
       requestBody:
         required: true
         content:
@@ -590,6 +610,7 @@ paths:
       - $ref: '#/components/parameters/LeaseToken'
     post:
       operationId: releaseLease
+      x-access: lease
       summary: Remote workers - give the lease's unreported points back to the queue
       requestBody:
         required: true
@@ -599,7 +620,7 @@ paths:
               $ref: '#/components/schemas/LeaseRef'
       responses:
         '204':
-          description: Released (also when the lease no longer held).
+          description: Released. The points go back to the queue with their attempt given back (a release is not a failed attempt); the lease ends, and its token names nothing afterwards.
         '400':
           $ref: '#/components/responses/BadRequest'
         '401':
@@ -626,9 +647,8 @@ components:
       in: path
       required: true
       description: |
-        The lease's fencing token (a decimal string; anything else is a 404). A token or job id
-        that names no lease is not an error: renew answers false, complete stores nothing,
-        release does nothing.
+        The lease's token (hex). A token that names no lease of the caller, or a body whose
+        `job_id` is not the lease's job, is a 404 and changes nothing.
       schema:
         type: string
     JobId:
@@ -950,6 +970,15 @@ components:
           $ref: '#/components/schemas/NumericsSpec'
         outputs:
           $ref: '#/components/schemas/OutputsSpec'
+        priority:
+          type: integer
+          minimum: -1000
+          maximum: 1000
+          default: 0
+          description: |
+            Leasing order among the jobs of one user, higher first (then the oldest job).
+            Between users leasing stays round robin, so a priority never takes another user's
+            turn.
         sweep:
           type: array
           minItems: 1

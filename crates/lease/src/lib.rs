@@ -15,11 +15,12 @@
 //! use rotorsweep_lease::{Lease, PointOutcome};
 //!
 //! let lease = Lease {
-//!     token: 7,
+//!     token: "5f0c".repeat(16),
 //!     job_id: 1,
 //!     spec: Arc::new(rotorsweep_spec::JobSpec::default()),
 //!     indices: vec![0, 1],
 //!     worker: "w-0".into(),
+//!     seconds: 60,
 //! };
 //! let report = [(0, PointOutcome::Error("out of memory".into()))];
 //! assert_eq!(lease.indices.len(), 2);
@@ -40,12 +41,14 @@ use tokio::sync::Notify;
 
 pub mod wire;
 
-/// A batch of points of one job, leased to one worker. Completing or renewing it checks
-/// `token` (a fencing value, new at each lease).
+/// A batch of points of one job, leased to one worker. Renewing, completing and releasing it
+/// name `token`, which is new at each lease: once a lease has expired and its points are leased
+/// again, the old token holds none of them (fencing).
 #[derive(Clone, Debug)]
 pub struct Lease {
-    /// The fencing token.
-    pub token: i64,
+    /// The lease token: at least 128 random bits (hex), never a sequence number, so that no
+    /// one can guess a lease they were not given.
+    pub token: String,
     /// The job the points belong to.
     pub job_id: i64,
     /// The job's spec (parsed once, shared).
@@ -54,6 +57,8 @@ pub struct Lease {
     pub indices: Vec<u64>,
     /// Who holds it.
     pub worker: String,
+    /// The length granted, seconds: each renewal extends the lease by it.
+    pub seconds: u64,
 }
 
 /// What a worker reports for one leased point.

@@ -7,7 +7,7 @@ use rotorsweep_spec::{output, JobSpec, SpecError};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use crate::PointOutcome;
+use crate::{Lease, PointOutcome};
 
 /// `POST /api/v1/leases`: ask for a batch of points.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -127,4 +127,168 @@ pub struct CompleteRequest {
 pub struct CompleteResponse {
     /// Points stored (those whose lease still held).
     pub stored: u64,
+}
+
+/// The largest report body a server accepts and a worker sends, bytes (compact JSON). A batch
+/// of points with long Poincare windows is far larger than a job spec (1,024 paper-sized
+/// points are about 8 MB).
+pub const MAX_REPORT_BYTES: usize = 256 * 1024 * 1024;
+
+/// The longest error message a report may carry for a point, characters.
+pub const MAX_ERROR_CHARS: usize = 2000;
+
+/// An upper bound of one reported point's compact JSON for `spec`, bytes: the Poincare arrays
+/// (4 * keep floats of at most 24 characters and a comma), plus the parameters, regime and
+/// scalars, or an error message of [`MAX_ERROR_CHARS`] with every character escaped.
+pub fn max_point_bytes(spec: &JobSpec) -> usize {
+    let keep = spec.point(0).numerics.keep;
+    16 * 1024 + keep.saturating_mul(4 * 26)
+}
+
+/// An upper bound of the compact JSON of a report of `points` points of `spec`: what the
+/// server reads at most for such a lease (a larger body is refused before it is parsed).
+pub fn max_report_bytes(spec: &JobSpec, points: usize) -> usize {
+    1024usize.saturating_add(points.saturating_mul(max_point_bytes(spec)))
+}
+
+/// Why a report does not match its lease (a 400 at the server; nothing of it is stored).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{message}")]
+pub struct ReportError {
+    /// The field at fault, as the API's error names it (`points[3].result.max_r`).
+    pub field: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+fn report_error(field: impl Into<String>, message: impl Into<String>) -> ReportError {
+    ReportError {
+        field: field.into(),
+        message: message.into(),
+    }
+}
+
+impl CompleteRequest {
+    /// The report's outcomes if it matches `lease`: its job, exactly the indices the lease
+    /// holds (each once), and for each computed point a result of the job's shape (ok: `keep`
+    /// Poincare rows; diverged: at most `keep`; an LLE exactly when the job asks for one and
+    /// the point did not diverge) whose numbers are finite and in range (`max_r` within the
+    /// divergence radius for an ok point, `rub_fraction` in 0..=1). A report from a hostile or
+    /// broken worker is refused whole rather than stored in part.
+    pub fn outcomes_for(&self, lease: &Lease) -> Result<Vec<(u64, PointOutcome)>, ReportError> {
+        if self.job_id != lease.job_id.to_string() {
+            return Err(report_error("job_id", "the lease is of another job"));
+        }
+        let mut reported: Vec<u64> = self.points.iter().map(|p| p.index).collect();
+        reported.sort_unstable();
+        if reported != lease.indices {
+            return Err(report_error(
+                "points",
+                format!(
+                    "a report gives each leased point once: the lease holds {} points, the \
+                     report gives {} that are not exactly those",
+                    lease.indices.len(),
+                    self.points.len()
+                ),
+            ));
+        }
+        self.points
+            .iter()
+            .enumerate()
+            .map(|(k, p)| {
+                let field = |f: &str| format!("points[{k}]{f}");
+                let outcome = p
+                    .outcome()
+                    .map_err(|e| report_error(field(".result"), e.message))?;
+                match &outcome {
+                    PointOutcome::Computed(r, _) => check_result(lease, p.index, r)
+                        .map_err(|(f, m)| report_error(field(&format!(".result.{f}")), m))?,
+                    PointOutcome::Error(m) if m.chars().count() > MAX_ERROR_CHARS => {
+                        return Err(report_error(
+                            field(".error"),
+                            format!("an error message has at most {MAX_ERROR_CHARS} characters"),
+                        ))
+                    }
+                    PointOutcome::Error(_) => {}
+                }
+                Ok((p.index, outcome))
+            })
+            .collect()
+    }
+}
+
+/// Whether `r` can be point `index` of the lease's job: (field, message) when not.
+fn check_result(
+    lease: &Lease,
+    index: u64,
+    r: &rotorsweep_kernel::PointResult,
+) -> Result<(), (&'static str, String)> {
+    use rotorsweep_kernel::Status;
+    let p = lease.spec.point(index as usize);
+    let keep = p.numerics.keep;
+    let rows = r.poincare.x.len();
+    let diverged = match r.status {
+        Status::Ok => {
+            if rows != keep {
+                return Err((
+                    "poincare",
+                    format!("an ok point has keep = {keep} Poincare rows, not {rows}"),
+                ));
+            }
+            false
+        }
+        Status::Diverged { period } => {
+            if rows > keep {
+                return Err((
+                    "poincare",
+                    format!("a diverged point has at most keep = {keep} rows, not {rows}"),
+                ));
+            }
+            if period >= p.numerics.discard.saturating_add(keep) {
+                return Err((
+                    "diverged_at_period",
+                    "past the last period of the job".to_owned(),
+                ));
+            }
+            true
+        }
+    };
+    let arrays = [
+        &r.poincare.x,
+        &r.poincare.xdot,
+        &r.poincare.y,
+        &r.poincare.ydot,
+    ];
+    if arrays.iter().any(|a| a.iter().any(|v| !v.is_finite())) {
+        return Err((
+            "poincare",
+            "Poincare rows hold finite numbers only".to_owned(),
+        ));
+    }
+    if !(0.0..=1.0).contains(&r.rub_fraction) {
+        return Err(("rub_fraction", "rub_fraction is in 0..=1".to_owned()));
+    }
+    if diverged {
+        if r.max_r.is_nan() || r.max_r < 0.0 {
+            return Err(("max_r", "max_r is a non-negative number".to_owned()));
+        }
+        if r.lle.is_some() {
+            return Err(("lle", "a diverged point has no LLE".to_owned()));
+        }
+    } else {
+        let radius = p.numerics.divergence_radius;
+        if !(r.max_r.is_finite() && (0.0..=radius).contains(&r.max_r)) {
+            return Err((
+                "max_r",
+                format!("an ok point's max_r is finite and in 0..={radius}"),
+            ));
+        }
+        match (p.lyapunov.is_some(), r.lle) {
+            (true, Some(l)) if l.is_finite() => {}
+            (true, _) => return Err(("lle", "the job asks for a finite LLE".to_owned())),
+            (false, Some(_)) => return Err(("lle", "the job asks for no LLE".to_owned())),
+            (false, None) => {}
+        }
+    }
+    Ok(())
 }

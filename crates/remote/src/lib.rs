@@ -32,8 +32,8 @@ use std::time::Duration;
 
 use reqwest::StatusCode;
 use rotorsweep_lease::wire::{
-    CompleteRequest, CompleteResponse, LeaseRef, LeaseRequest, LeaseResponse, RenewResponse,
-    ReportedPoint,
+    max_point_bytes, max_report_bytes, CompleteRequest, CompleteResponse, LeaseRef, LeaseRequest,
+    LeaseResponse, RenewResponse, ReportedPoint, MAX_REPORT_BYTES,
 };
 use rotorsweep_lease::{BoxFuture, Lease, PointOutcome, SourceError, WorkSource};
 use rotorsweep_spec::JobSpec;
@@ -67,11 +67,13 @@ impl HttpSource {
         format!("{}/api/v1/leases{path}", self.base)
     }
 
+    /// POSTs `body`; None when the server answers 404, which for a lease's routes means the
+    /// lease no longer exists (expired and requeued, released, or its job deleted).
     async fn post<B: serde::Serialize>(
         &self,
         path: &str,
         body: &B,
-    ) -> Result<reqwest::Response, SourceError> {
+    ) -> Result<Option<reqwest::Response>, SourceError> {
         let resp = self
             .client
             .post(self.url(path))
@@ -82,7 +84,10 @@ impl HttpSource {
             .map_err(|e| SourceError::other(format!("{}: {e}", self.base)))?;
         let status = resp.status();
         if status.is_success() {
-            return Ok(resp);
+            return Ok(Some(resp));
+        }
+        if status == StatusCode::NOT_FOUND {
+            return Ok(None);
         }
         let text = resp.text().await.unwrap_or_default();
         Err(SourceError::other(format!(
@@ -101,6 +106,57 @@ fn decode_err(e: impl std::fmt::Display) -> SourceError {
     SourceError::other(format!("unexpected answer from the server: {e}"))
 }
 
+/// The wire form of a lease's outcomes, each point's result replaced by an error when it would
+/// not fit the bound the server reads (`max_point_bytes`), and then the largest results until
+/// the report fits `MAX_REPORT_BYTES`: a point too large to report is failed (after its
+/// retries), not circulated forever while every report of its batch is refused.
+fn reportable(
+    spec: &rotorsweep_spec::JobSpec,
+    leased: usize,
+    outcomes: &[(u64, PointOutcome)],
+) -> Result<Vec<ReportedPoint>, SourceError> {
+    let per_point = max_point_bytes(spec);
+    let limit = max_report_bytes(spec, leased).min(MAX_REPORT_BYTES);
+    let mut sized = outcomes
+        .iter()
+        .map(|(index, outcome)| {
+            let p = ReportedPoint::new(spec, *index, outcome);
+            let len = serde_json::to_vec(&p).map_err(decode_err)?.len();
+            Ok((p, len))
+        })
+        .collect::<Result<Vec<_>, SourceError>>()?;
+    let too_large = |index: u64, len: usize| ReportedPoint {
+        index,
+        result: None,
+        error: Some(format!(
+            "result too large to report: {len} bytes of JSON (the server reads at most \
+             {per_point} a point and {limit} a report)"
+        )),
+        compute_ns: 0,
+    };
+    for (p, len) in sized.iter_mut() {
+        if *len > per_point {
+            *p = too_large(p.index, *len);
+            *len = 256;
+        }
+    }
+    let mut total: usize = 1024 + sized.iter().map(|(_, l)| l + 1).sum::<usize>();
+    while total > limit {
+        let Some((p, len)) = sized
+            .iter_mut()
+            .filter(|(p, _)| p.result.is_some())
+            .max_by_key(|(_, l)| *l)
+        else {
+            break;
+        };
+        total -= *len;
+        *p = too_large(p.index, *len);
+        *len = 256;
+        total += 256;
+    }
+    Ok(sized.into_iter().map(|(p, _)| p).collect())
+}
+
 impl WorkSource for HttpSource {
     fn lease<'a>(
         &'a self,
@@ -113,7 +169,10 @@ impl WorkSource for HttpSource {
                 max_points: max as u64,
                 lease_seconds: Some(self.lease_seconds),
             };
-            let resp = self.post("", &req).await?;
+            let resp = self
+                .post("", &req)
+                .await?
+                .ok_or_else(|| decode_err("404 for the lease route"))?;
             if resp.status() == StatusCode::NO_CONTENT {
                 return Ok(None);
             }
@@ -124,21 +183,29 @@ impl WorkSource for HttpSource {
                 usize::MAX,
             )
             .map_err(decode_err)?;
+            // The token goes into URL paths: anything but a plain token is not the server's.
+            if body.token.is_empty() || !body.token.chars().all(|c| c.is_ascii_alphanumeric()) {
+                return Err(decode_err("a lease token that is not alphanumeric"));
+            }
             Ok(Some(Lease {
-                token: body.token.parse().map_err(decode_err)?,
+                token: body.token,
                 job_id: body.job_id.parse().map_err(decode_err)?,
                 spec: Arc::new(spec),
                 indices: body.indices,
                 worker: worker.to_owned(),
+                seconds: body.lease_seconds,
             }))
         })
     }
 
     fn renew<'a>(&'a self, lease: &'a Lease) -> BoxFuture<'a, Result<bool, SourceError>> {
         Box::pin(async move {
-            let resp = self
+            let Some(resp) = self
                 .post(&format!("/{}/renew", lease.token), &job_ref(lease))
-                .await?;
+                .await?
+            else {
+                return Ok(false);
+            };
             let body: RenewResponse = resp.json().await.map_err(decode_err)?;
             Ok(body.renewed)
         })
@@ -150,10 +217,7 @@ impl WorkSource for HttpSource {
         outcomes: &'a [(u64, PointOutcome)],
     ) -> BoxFuture<'a, Result<usize, SourceError>> {
         Box::pin(async move {
-            let points = outcomes
-                .iter()
-                .map(|(index, outcome)| ReportedPoint::new(&lease.spec, *index, outcome))
-                .collect();
+            let points = reportable(&lease.spec, lease.indices.len(), outcomes)?;
             let req = CompleteRequest {
                 job_id: lease.job_id.to_string(),
                 points,
@@ -169,6 +233,10 @@ impl WorkSource for HttpSource {
                 .send()
                 .await
                 .map_err(|e| SourceError::other(format!("{}: {e}", self.base)))?;
+            if resp.status() == StatusCode::NOT_FOUND {
+                // The lease has ended: nothing of the report can be stored.
+                return Ok(0);
+            }
             if !resp.status().is_success() {
                 let status = resp.status();
                 let text = resp.text().await.unwrap_or_default();

@@ -32,7 +32,7 @@ impl Caller {
 }
 
 /// The token of an `Authorization` header value: `Bearer TOKEN`, the scheme case-insensitive.
-fn bearer_token(value: &str) -> Option<&str> {
+pub(crate) fn bearer_token(value: &str) -> Option<&str> {
     let (scheme, token) = value.trim().split_once(' ')?;
     let token = token.trim();
     (scheme.eq_ignore_ascii_case("bearer") && !token.is_empty()).then_some(token)

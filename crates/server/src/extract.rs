@@ -20,7 +20,7 @@ use crate::error::ApiError;
 pub struct JsonText(pub String);
 
 /// Whether a `Content-Type` value is JSON.
-fn is_json(content_type: &str) -> bool {
+pub(crate) fn is_json(content_type: &str) -> bool {
     let essence = content_type
         .split(';')
         .next()

@@ -94,9 +94,9 @@ impl LocalPool {
     }
 
     /// Stops leasing and waits up to `grace` for the loops to finish and report their batches.
-    /// Past it, the points still leased by this server's loops go back to the queue (counted
-    /// as an attempt, as an expiry would be) and the computations are left to die with the
-    /// process.
+    /// Past it, the points still leased by this server's loops go back to the queue with their
+    /// attempt given back (a deploy is not the point's fault) and the computations are left to
+    /// die with the process.
     pub(crate) async fn shutdown(self, grace: Duration) {
         let LocalPool {
             runtime,
@@ -108,7 +108,7 @@ impl LocalPool {
             .await
             .is_err()
         {
-            match store.release_workers(LOCAL_WORKERS).await {
+            match store.give_back_workers(LOCAL_WORKERS).await {
                 Ok(n) => tracing::warn!(
                     points = n,
                     "batches still computing after {grace:?}: returned to the queue"

@@ -42,7 +42,13 @@ struct Inner {
     /// Bounds trajectories and spectra computed at once, so that a burst of detail requests
     /// queues instead of taking every blocking thread (and all memory) at once.
     detail_permits: Arc<Semaphore>,
+    /// Bounds the report bodies read at once, in MiB of their lease's bound, so that memory
+    /// stays flat under many concurrent large reports (they queue instead).
+    report_budget: Arc<Semaphore>,
 }
+
+/// The report bodies the server holds at once, MiB (see `report_budget`).
+pub(crate) const REPORT_BUDGET_MIB: u32 = 512;
 
 impl std::fmt::Debug for AppState {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -65,6 +71,7 @@ impl AppState {
                 lease_seconds: 60,
                 stats: Arc::new(ComputeStats::default),
                 detail_permits: Arc::new(Semaphore::new(permits)),
+                report_budget: Arc::new(Semaphore::new(REPORT_BUDGET_MIB as usize)),
             }),
         }
     }
@@ -104,6 +111,11 @@ impl AppState {
     /// The pool's counters now.
     pub fn compute_stats(&self) -> ComputeStats {
         (self.inner.stats)()
+    }
+
+    /// The MiB permits of report bodies in memory.
+    pub(crate) fn report_budget(&self) -> &Semaphore {
+        &self.inner.report_budget
     }
 
     /// The permits for on-demand recomputation.

@@ -670,39 +670,42 @@ async fn lease_calls_are_fenced_and_validated() {
         .unwrap();
     assert_eq!(r.status(), StatusCode::NOT_FOUND);
 
-    // A report naming a point of no lease of this token stores nothing; a malformed result is a
-    // 400; a good one is stored once.
+    // A report must give exactly the lease's points (a point of no lease of this token, or only
+    // part of the lease, is a 400 and stores nothing); a malformed result is a 400; a good one
+    // is stored once.
     let parsed = rotorsweep_spec::JobSpec::parse(&cheap_spec(4).to_string()).unwrap();
     let good = |i: usize| {
         let p = parsed.point(i);
         rotorsweep_spec::output::point_json(i, &p, &compute_point(&p))
     };
-    let report =
-        |i: u64, result: Value| json!({"job_id": id, "points": [{"index": i, "result": result}]});
+    let report = |points: &[(u64, Value)]| {
+        json!({"job_id": id, "points": points.iter()
+            .map(|(i, result)| json!({"index": i, "result": result}))
+            .collect::<Vec<_>>()})
+    };
+    for (what, body) in [
+        ("a point of no lease", report(&[(0, good(0)), (3, good(3))])),
+        ("part of the lease", report(&[(0, good(0))])),
+        (
+            "a malformed result",
+            report(&[(0, json!({"index": 0})), (1, good(1))]),
+        ),
+    ] {
+        let r = post(format!("/api/v1/leases/{token}/complete"), body)
+            .await
+            .unwrap();
+        assert_eq!(r.status(), StatusCode::BAD_REQUEST, "{what}");
+    }
     let r = post(
         format!("/api/v1/leases/{token}/complete"),
-        report(3, good(3)),
+        report(&[(0, good(0)), (1, good(1))]),
     )
     .await
     .unwrap();
-    assert_eq!(r.json::<Value>().await.unwrap(), json!({"stored": 0}));
+    assert_eq!(r.json::<Value>().await.unwrap(), json!({"stored": 2}));
     let r = post(
         format!("/api/v1/leases/{token}/complete"),
-        report(0, json!({"index": 0})),
-    )
-    .await
-    .unwrap();
-    assert_eq!(r.status(), StatusCode::BAD_REQUEST);
-    let r = post(
-        format!("/api/v1/leases/{token}/complete"),
-        report(0, good(0)),
-    )
-    .await
-    .unwrap();
-    assert_eq!(r.json::<Value>().await.unwrap(), json!({"stored": 1}));
-    let r = post(
-        format!("/api/v1/leases/{token}/complete"),
-        report(0, good(0)),
+        report(&[(0, good(0)), (1, good(1))]),
     )
     .await
     .unwrap();
@@ -712,7 +715,8 @@ async fn lease_calls_are_fenced_and_validated() {
         "only once"
     );
 
-    // Release gives point 1 back; the next lease gets it.
+    // Release ends the lease (its token names nothing afterwards); the next lease gets the
+    // rest.
     let r = post(
         format!("/api/v1/leases/{token}/release"),
         json!({"job_id": id}),
@@ -721,13 +725,20 @@ async fn lease_calls_are_fenced_and_validated() {
     .unwrap();
     assert_eq!(r.status(), StatusCode::NO_CONTENT);
     let r = post(
+        format!("/api/v1/leases/{token}/renew"),
+        json!({"job_id": id}),
+    )
+    .await
+    .unwrap();
+    assert_eq!(r.status(), StatusCode::NOT_FOUND);
+    let r = post(
         "/api/v1/leases".into(),
         json!({"worker": "w", "max_points": 10}),
     )
     .await
     .unwrap();
     let lease: Value = r.json().await.unwrap();
-    assert_eq!(lease["indices"], json!([1, 2, 3]));
+    assert_eq!(lease["indices"], json!([2, 3]));
     let r = post(
         "/api/v1/leases".into(),
         json!({"worker": "w", "max_points": 10}),

@@ -67,6 +67,16 @@ fn axis_rule(p: AxisParam) -> &'static Rule {
 
 /// Checks every rule; the first broken one is the error.
 pub(crate) fn check(spec: &JobSpec, max_points: usize) -> Result<(), SpecError> {
+    if !crate::spec::PRIORITY_RANGE.contains(&spec.priority) {
+        return Err(out_of_range(
+            "priority",
+            format!(
+                "priority must be an integer in {}..={}",
+                crate::spec::PRIORITY_RANGE.start(),
+                crate::spec::PRIORITY_RANGE.end()
+            ),
+        ));
+    }
     check_model(spec)?;
     check_numerics(spec)?;
     check_sweep(spec, max_points)

@@ -69,5 +69,5 @@ pub use check::{MAX_GL_FULL_MEMORY_STEPS, MAX_STEPS_PER_POINT};
 pub use error::{SpecError, SpecErrorKind};
 pub use spec::{
     Axis, AxisParam, JobSpec, ModelSpec, NumericsSpec, OutputsSpec, PhysicalSpec, DEFAULT_ALPHA,
-    DEFAULT_MAX_POINTS, DEFAULT_S, MAX_ORDER,
+    DEFAULT_MAX_POINTS, DEFAULT_S, MAX_ORDER, PRIORITY_RANGE,
 };

@@ -330,6 +330,7 @@ pub fn preset(name: &str) -> Option<JobSpec> {
             lyapunov: single.then_some(true),
         },
         sweep: vec![axis],
+        priority: 0,
     })
 }
 

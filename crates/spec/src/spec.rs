@@ -168,6 +168,18 @@ pub struct JobSpec {
     /// One or two axes.
     #[serde(default)]
     pub sweep: Vec<Axis>,
+    /// Leasing order among the jobs of one user: higher first (default 0, within
+    /// [`PRIORITY_RANGE`]). Between users, leasing stays round robin, so a priority never lets
+    /// one user take another's turn.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub priority: i32,
+}
+
+/// The priorities a spec may give.
+pub const PRIORITY_RANGE: std::ops::RangeInclusive<i32> = -1000..=1000;
+
+fn is_zero(v: &i32) -> bool {
+    *v == 0
 }
 
 /// alpha when a spec gives none and does not sweep it.
@@ -457,6 +469,7 @@ impl JobSpec {
             } else {
                 self.sweep
             },
+            priority: self.priority,
         })
     }
 

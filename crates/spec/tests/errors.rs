@@ -460,3 +460,22 @@ fn a_point_that_would_run_for_hours_is_refused() {
         "sweep": [{"param": "s", "values": [1.0]}]}"#;
     assert!(JobSpec::parse(with_memory).is_ok());
 }
+
+#[test]
+fn priority_is_an_integer_in_its_range() {
+    let sweep = r#""sweep": [{"param": "s", "values": [1.0]}]"#;
+    let ok = rotorsweep_spec::JobSpec::parse(&format!(r#"{{"priority": -7, {sweep}}}"#)).unwrap();
+    assert_eq!(ok.priority, -7);
+    // Round-trips through the stored JSON, and the default is not written.
+    assert_eq!(rotorsweep_spec::JobSpec::parse(&ok.to_json()).unwrap(), ok);
+    let plain = rotorsweep_spec::JobSpec::parse(&format!("{{{sweep}}}")).unwrap();
+    assert_eq!(plain.priority, 0);
+    assert!(!plain.to_json().contains("priority"));
+    expect(
+        &format!(r#"{{"priority": 1001, {sweep}}}"#),
+        SpecErrorKind::OutOfRange,
+        Some("priority"),
+    );
+    let e = rotorsweep_spec::JobSpec::parse(&format!(r#"{{"priority": 1.5, {sweep}}}"#));
+    assert!(e.is_err());
+}

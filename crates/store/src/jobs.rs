@@ -182,14 +182,16 @@ impl Store {
         let json = spec.to_json();
         let mut tx = self.begin_write().await?;
         let id: i64 = sqlx::query_scalar(&format!(
-            "INSERT INTO jobs (owner_id, name, spec_json, total, queued, created_at, updated_at) \
-             VALUES (?, ?, ?, ?, ?, {NOW_SQL}, {NOW_SQL}) RETURNING id"
+            "INSERT INTO jobs (owner_id, name, spec_json, total, queued, created_at, updated_at, \
+               priority) \
+             VALUES (?, ?, ?, ?, ?, {NOW_SQL}, {NOW_SQL}, ?) RETURNING id"
         ))
         .bind(owner.id)
         .bind(spec.name.as_deref())
         .bind(&json)
         .bind(total)
         .bind(total)
+        .bind(spec.priority)
         .fetch_one(&mut *tx)
         .await
         .map_err(|e| match &e {

@@ -42,11 +42,12 @@ use sqlx::SqlitePool;
 pub mod codec;
 mod db;
 mod jobs;
-mod queue;
+pub mod queue;
 mod source;
 mod users;
 
 pub use codec::results_bitwise_eq;
+pub use queue::{remote_holder, LOCAL_HOLDER};
 /// The lease vocabulary, defined below the store so that workers need not link it.
 pub use rotorsweep_lease::{Lease, PointOutcome};
 pub use source::StoreSource;

@@ -1,15 +1,19 @@
 //! The queue: leasing, renewing, completing and releasing points.
 //!
-//! A point is claimed by setting its `lease_token` to a fresh value of the lease sequence;
-//! everything a lease holder does later (renew, complete, release) names that token in its
-//! `WHERE`, so once a lease has expired and the point has been leased again, the old holder's
-//! writes match no row. Attempts are counted when a point is leased; an error report or an
+//! A lease is a row of `leases`: a random token (what the holder names it by), the holder,
+//! the granted length, and `seq`, a fresh value of the lease sequence. A point is claimed by
+//! setting its `lease_token` to that `seq`; everything a lease holder does later (renew,
+//! complete, release) finds the `seq` by the token and names it in its `WHERE`, so once a lease
+//! has expired and the point has been leased again, the old holder's writes match no row.
+//! [`Store::lease_of`] finds a lease only for the holder that took it, so no one else can act
+//! on it at all. Attempts are counted when a point is leased; an error report or an
 //! expiry with attempts used up marks the point failed, so a point that crashes its workers
 //! cannot circulate forever.
 
 use std::collections::HashMap;
 use std::sync::Arc;
 
+use rand::RngCore;
 use sqlx::{Row, SqliteConnection};
 
 use crate::codec::{ResultColumns, StoredF64};
@@ -80,14 +84,62 @@ async fn requeue_expired_on(
     max_attempts: u32,
     now: i64,
 ) -> Result<u64, StoreError> {
-    end_leases_counted(
+    let n = end_leases_counted(
         conn,
         max_attempts,
         "lease_expires_at <= ?2",
         "lease expired",
         Param::Int(now),
     )
-    .await
+    .await?;
+    // Their points are back in the queue (or failed): the lease rows name nothing any more.
+    sqlx::query("DELETE FROM leases WHERE expires_at <= ?")
+        .bind(now)
+        .execute(&mut *conn)
+        .await?;
+    Ok(n)
+}
+
+/// The holder of the server's own (in-process) leases. Remote callers are `token:` and their
+/// API token's hash, so no HTTP caller is ever this holder.
+pub const LOCAL_HOLDER: &str = "local";
+
+/// The holder of the leases that a remote caller takes with the API token `api_token`: its
+/// hash, so that another token, even of the same user, is another holder.
+pub fn remote_holder(api_token: &str) -> String {
+    format!("token:{}", crate::token_hash(api_token))
+}
+
+/// A new lease token: 32 bytes from the OS RNG, hex (256 bits; the contract asks for 128).
+fn new_lease_token() -> String {
+    let mut bytes = [0u8; 32];
+    rand::rngs::OsRng.fill_bytes(&mut bytes);
+    hex::encode(bytes)
+}
+
+/// The fencing value (`seq`) of the lease named `token`, if it exists.
+async fn lease_seq(conn: &mut SqliteConnection, token: &str) -> Result<Option<i64>, StoreError> {
+    Ok(sqlx::query_scalar("SELECT seq FROM leases WHERE token = ?")
+        .bind(token)
+        .fetch_optional(&mut *conn)
+        .await?)
+}
+
+fn expiry(now: i64, lease_seconds: u64) -> i64 {
+    now.saturating_add(i64::try_from(lease_seconds.saturating_mul(1000)).unwrap_or(i64::MAX))
+}
+
+/// A LIKE pattern (with `ESCAPE '\\'`) matching the names that start with `prefix`: the
+/// prefix's own % and _ escaped.
+fn like_prefix(prefix: &str) -> String {
+    prefix
+        .chars()
+        .flat_map(|c| match c {
+            '%' | '_' | '\\' => vec!['\\', c],
+            c => vec![c],
+        })
+        .chain(std::iter::once('%'))
+        .collect()
 }
 
 fn index_i64(i: u64) -> Option<i64> {
@@ -96,14 +148,31 @@ fn index_i64(i: u64) -> Option<i64> {
 
 impl Store {
     /// Leases up to `max` queued points of one job, chosen round robin between users with
-    /// queued work (oldest job first within a user), for `lease_seconds`. None: no work.
+    /// queued work (within a user, the highest spec `priority` first, then the oldest job),
+    /// for `lease_seconds`. None: no work.
     ///
     /// In one write transaction: expired leases go back to the queue, the user whose last
     /// lease is oldest (among users with queued points in a job that is neither paused nor
-    /// cancelled) is picked, then that user's oldest such job, and its lowest queued indices
+    /// cancelled) is picked, then that user's first such job, and its lowest queued indices
     /// are claimed with a new fencing token.
+    ///
+    /// The lease belongs to [`LOCAL_HOLDER`] (the server's own workers); [`Store::lease_for`]
+    /// leases for another holder.
     pub async fn lease(
         &self,
+        worker: &str,
+        max: usize,
+        lease_seconds: u64,
+    ) -> Result<Option<Lease>, StoreError> {
+        self.lease_for(LOCAL_HOLDER, worker, max, lease_seconds)
+            .await
+    }
+
+    /// [`Store::lease`] for `holder`: only [`Store::lease_of`] with the same holder finds the
+    /// lease again.
+    pub async fn lease_for(
+        &self,
+        holder: &str,
         worker: &str,
         max: usize,
         lease_seconds: u64,
@@ -112,8 +181,7 @@ impl Store {
             return Ok(None);
         }
         let now = now_ms();
-        let expires = now
-            .saturating_add(i64::try_from(lease_seconds.saturating_mul(1000)).unwrap_or(i64::MAX));
+        let expires = expiry(now, lease_seconds);
         // Idle workers ask several times a second: answer "no work" from a read when there is
         // none (no runnable job with queued points, no expired lease), so that they do not take
         // the one write lock from the workers that are reporting results.
@@ -131,7 +199,7 @@ impl Store {
         let pick = sqlx::query(
             "SELECT j.id, j.owner_id FROM jobs j JOIN users u ON u.id = j.owner_id \
              WHERE j.flag IS NULL AND j.queued > 0 \
-             ORDER BY u.last_lease_seq, u.id, j.id LIMIT 1",
+             ORDER BY u.last_lease_seq, u.id, j.priority DESC, j.id LIMIT 1",
         )
         .fetch_optional(&mut *tx)
         .await?;
@@ -154,10 +222,24 @@ impl Store {
                 spec
             }
         };
-        let token: i64 = sqlx::query_scalar(
+        let seq: i64 = sqlx::query_scalar(
             "UPDATE lease_seq SET value = value + 1 WHERE id = 1 RETURNING value",
         )
         .fetch_one(&mut *tx)
+        .await?;
+        let token = new_lease_token();
+        sqlx::query(
+            "INSERT INTO leases (seq, token, job_id, holder, worker, seconds, expires_at) \
+             VALUES (?, ?, ?, ?, ?, ?, ?)",
+        )
+        .bind(seq)
+        .bind(&token)
+        .bind(job_id)
+        .bind(holder)
+        .bind(worker)
+        .bind(i64::try_from(lease_seconds).unwrap_or(i64::MAX))
+        .bind(expires)
+        .execute(&mut *tx)
         .await?;
         let claimed: Vec<i64> = sqlx::query_scalar(
             "UPDATE points SET state = 'running', lease_token = ?1, lease_expires_at = ?2, \
@@ -166,7 +248,7 @@ impl Store {
                WHERE job_id = ?4 AND state = 'queued' ORDER BY idx LIMIT ?5) \
              RETURNING idx",
         )
-        .bind(token)
+        .bind(seq)
         .bind(expires)
         .bind(worker)
         .bind(job_id)
@@ -185,12 +267,12 @@ impl Store {
         )
         .await?;
         sqlx::query("UPDATE jobs SET last_leased_at = ? WHERE id = ?")
-            .bind(token)
+            .bind(seq)
             .bind(job_id)
             .execute(&mut *tx)
             .await?;
         sqlx::query("UPDATE users SET last_lease_seq = ? WHERE id = ?")
-            .bind(token)
+            .bind(seq)
             .bind(owner_id)
             .execute(&mut *tx)
             .await?;
@@ -212,25 +294,75 @@ impl Store {
             spec,
             indices,
             worker: worker.to_owned(),
+            seconds: lease_seconds,
+        }))
+    }
+
+    /// The lease named `token` if `holder` took it and it has not ended (expired and
+    /// requeued, or released); None otherwise, whoever else holds it: to anyone but its
+    /// holder, a lease does not exist. Its indices are the points it still holds.
+    pub async fn lease_of(&self, token: &str, holder: &str) -> Result<Option<Lease>, StoreError> {
+        let row =
+            sqlx::query("SELECT seq, job_id, holder, worker, seconds FROM leases WHERE token = ?")
+                .bind(token)
+                .fetch_optional(self.read_pool())
+                .await?;
+        let Some(row) = row else {
+            return Ok(None);
+        };
+        let owner: String = row.try_get("holder")?;
+        if owner != holder {
+            return Ok(None);
+        }
+        let seq: i64 = row.try_get("seq")?;
+        let job_id: i64 = row.try_get("job_id")?;
+        let indices: Vec<i64> = sqlx::query_scalar(
+            "SELECT idx FROM points WHERE job_id = ? AND lease_token = ? AND state = 'running' \
+             ORDER BY idx",
+        )
+        .bind(job_id)
+        .bind(seq)
+        .fetch_all(self.read_pool())
+        .await?;
+        let spec = match self.job_spec(job_id).await {
+            Ok(spec) => spec,
+            // Deleted since: its lease rows went with it.
+            Err(StoreError::NotFound) => return Ok(None),
+            Err(e) => return Err(e),
+        };
+        Ok(Some(Lease {
+            token: token.to_owned(),
+            job_id,
+            spec,
+            indices: indices.into_iter().map(|i| i as u64).collect(),
+            worker: row.try_get("worker")?,
+            seconds: row.try_get::<i64, _>("seconds")?.max(0) as u64,
         }))
     }
 
     /// Extends a lease; false if the token no longer holds (expired and re-leased, or every
     /// point of it already reported).
     pub async fn renew(&self, lease: &Lease, lease_seconds: u64) -> Result<bool, StoreError> {
-        let expires = now_ms()
-            .saturating_add(i64::try_from(lease_seconds.saturating_mul(1000)).unwrap_or(i64::MAX));
+        let expires = expiry(now_ms(), lease_seconds);
         let mut tx = self.begin_write().await?;
+        let Some(seq) = lease_seq(&mut tx, &lease.token).await? else {
+            return Ok(false);
+        };
         let n = sqlx::query(
             "UPDATE points SET lease_expires_at = ? \
              WHERE job_id = ? AND lease_token = ? AND state = 'running'",
         )
         .bind(expires)
         .bind(lease.job_id)
-        .bind(lease.token)
+        .bind(seq)
         .execute(&mut *tx)
         .await?
         .rows_affected();
+        sqlx::query("UPDATE leases SET expires_at = MAX(expires_at, ?) WHERE seq = ?")
+            .bind(expires)
+            .bind(seq)
+            .execute(&mut *tx)
+            .await?;
         tx.commit().await?;
         Ok(n > 0)
     }
@@ -244,6 +376,9 @@ impl Store {
         outcomes: &[(u64, PointOutcome)],
     ) -> Result<usize, StoreError> {
         let mut tx = self.begin_write().await?;
+        let Some(seq) = lease_seq(&mut tx, &lease.token).await? else {
+            return Ok(0);
+        };
         let mut d = Delta::default();
         let mut stored = 0usize;
         for (index, outcome) in outcomes {
@@ -278,7 +413,7 @@ impl Store {
                     .bind(c.poincare)
                     .bind(lease.job_id)
                     .bind(idx)
-                    .bind(lease.token)
+                    .bind(seq)
                     .execute(&mut *tx)
                     .await?
                     .rows_affected();
@@ -300,7 +435,7 @@ impl Store {
                     .bind(message)
                     .bind(lease.job_id)
                     .bind(idx)
-                    .bind(lease.token)
+                    .bind(seq)
                     .fetch_optional(&mut *tx)
                     .await?;
                     if let Some(state) = state {
@@ -323,16 +458,24 @@ impl Store {
     /// Returns a lease's unfinished points to the queue (no attempt counted).
     pub async fn release(&self, lease: &Lease) -> Result<(), StoreError> {
         let mut tx = self.begin_write().await?;
+        let Some(seq) = lease_seq(&mut tx, &lease.token).await? else {
+            return Ok(());
+        };
         let n = sqlx::query(
             "UPDATE points SET state = 'queued', lease_token = NULL, lease_expires_at = NULL, \
                attempts = MAX(attempts - 1, 0) \
              WHERE job_id = ? AND lease_token = ? AND state = 'running'",
         )
         .bind(lease.job_id)
-        .bind(lease.token)
+        .bind(seq)
         .execute(&mut *tx)
         .await?
         .rows_affected() as i64;
+        // A released lease has ended: its token names nothing from now on.
+        sqlx::query("DELETE FROM leases WHERE seq = ?")
+            .bind(seq)
+            .execute(&mut *tx)
+            .await?;
         bump(
             &mut tx,
             lease.job_id,
@@ -361,20 +504,34 @@ impl Store {
         Ok(n)
     }
 
+    /// Returns to the queue every point leased by a worker whose name starts with `prefix`,
+    /// giving its attempt back as [`Store::release`] does: a graceful shutdown that outlasted
+    /// its grace period interrupted the computation, the point did nothing wrong. Returns how
+    /// many points.
+    pub async fn give_back_workers(&self, prefix: &str) -> Result<u64, StoreError> {
+        let mut tx = self.begin_write().await?;
+        let rows = sqlx::query(
+            "UPDATE points SET state = 'queued', lease_token = NULL, lease_expires_at = NULL, \
+               attempts = MAX(attempts - 1, 0) \
+             WHERE state = 'running' AND worker LIKE ? ESCAPE '\\' RETURNING job_id, state",
+        )
+        .bind(like_prefix(prefix))
+        .fetch_all(&mut *tx)
+        .await?;
+        let n = apply_ended(&mut tx, rows).await?;
+        tx.commit().await?;
+        if n > 0 {
+            self.signal_work();
+        }
+        Ok(n)
+    }
+
     /// Returns to the queue every point leased by a worker whose name starts with `prefix`
     /// (the server's in-process workers after a crash), without waiting for expiry. As with
     /// an expiry, the lease counted as an attempt (a point that crashes the server fails after
     /// the retry limit instead of crashing it forever).
     pub async fn release_workers(&self, prefix: &str) -> Result<u64, StoreError> {
-        // LIKE with the prefix's own % and _ escaped.
-        let pattern: String = prefix
-            .chars()
-            .flat_map(|c| match c {
-                '%' | '_' | '\\' => vec!['\\', c],
-                c => vec![c],
-            })
-            .chain(std::iter::once('%'))
-            .collect();
+        let pattern = like_prefix(prefix);
         let mut tx = self.begin_write().await?;
         let n = end_leases_counted(
             &mut tx,
@@ -391,11 +548,24 @@ impl Store {
         Ok(n)
     }
 
-    /// The points currently leased, as (job id, index, worker, token), for diagnosis.
-    pub async fn running_points(&self) -> Result<Vec<(i64, u64, String, i64)>, StoreError> {
+    /// When the lease named `token` expires (unix milliseconds), if it exists: for diagnosis
+    /// and for tests of renewal.
+    pub async fn lease_expires_at(&self, token: &str) -> Result<Option<i64>, StoreError> {
+        Ok(
+            sqlx::query_scalar("SELECT expires_at FROM leases WHERE token = ?")
+                .bind(token)
+                .fetch_optional(self.read_pool())
+                .await?,
+        )
+    }
+
+    /// The points currently leased, as (job id, index, worker, lease token), for diagnosis.
+    pub async fn running_points(&self) -> Result<Vec<(i64, u64, String, String)>, StoreError> {
         let rows = sqlx::query(
-            "SELECT job_id, idx, COALESCE(worker, '') AS worker, lease_token FROM points \
-             WHERE state = 'running' ORDER BY job_id, idx",
+            "SELECT p.job_id, p.idx, COALESCE(p.worker, '') AS worker, \
+               COALESCE(l.token, '') AS lease_token \
+             FROM points p LEFT JOIN leases l ON l.seq = p.lease_token \
+             WHERE p.state = 'running' ORDER BY p.job_id, p.idx",
         )
         .fetch_all(self.read_pool())
         .await?;

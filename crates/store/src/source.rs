@@ -57,7 +57,7 @@ impl WorkSource for StoreSource {
     }
 
     fn renew<'a>(&'a self, lease: &'a Lease) -> BoxFuture<'a, Result<bool, SourceError>> {
-        Box::pin(async move { Ok(self.store.renew(lease, self.lease_seconds).await?) })
+        Box::pin(async move { Ok(self.store.renew(lease, lease.seconds).await?) })
     }
 
     fn complete<'a>(

@@ -118,13 +118,24 @@ async fn open_is_idempotent_and_creates_directories() {
     assert!(path.exists());
     let (alice, _) = store.add_user("alice", true).await.unwrap();
     store.migrate().await.unwrap();
-    assert_eq!(store.applied_migrations().await.unwrap(), vec![1]);
+    // Every numbered file of migrations/, once each.
+    let mut files: Vec<i64> =
+        std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../../migrations"))
+            .unwrap()
+            .filter_map(|e| {
+                let name = e.unwrap().file_name().into_string().unwrap();
+                name.strip_suffix(".sql")?.split('_').next()?.parse().ok()
+            })
+            .collect();
+    files.sort_unstable();
+    assert_eq!(files[0], 1);
+    assert_eq!(store.applied_migrations().await.unwrap(), files);
     store.close().await;
     drop(store);
 
     let store = Store::open(&path).await.unwrap();
     store.migrate().await.unwrap();
-    assert_eq!(store.applied_migrations().await.unwrap(), vec![1]);
+    assert_eq!(store.applied_migrations().await.unwrap(), files);
     assert_eq!(store.user_by_name("alice").await.unwrap(), Some(alice));
     assert!(store.integrity_check().await.unwrap());
     // Two stores on one file (the CLI next to a running server) both work.

@@ -272,7 +272,8 @@ async fn run_lease(
         let outcomes = compute_lease_on(&for_compute, threads.as_deref());
         (outcomes, t.elapsed())
     });
-    let every = renew_interval(cfg.lease_seconds);
+    // Every third of the length the source granted (which may differ from what was asked).
+    let every = renew_interval(lease.seconds);
     let mut ticker = tokio::time::interval_at(Instant::now() + every, every);
     ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let mut held = true;

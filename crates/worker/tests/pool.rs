@@ -313,11 +313,12 @@ fn compute_lease_survives_a_spec_that_panics() {
         ..Default::default()
     };
     let lease = Lease {
-        token: 1,
+        token: "1".into(),
         job_id: 1,
         spec: Arc::new(spec),
         indices: vec![0, 1],
         worker: "w".into(),
+        seconds: 60,
     };
     let out = compute_lease(&lease);
     assert_eq!(out.len(), 2);

@@ -4,36 +4,41 @@
 //!
 //! Any authenticated user may run a worker. A remote worker's points are stored under the name
 //! `remote:{user}:{worker}`, so that no remote worker can be taken for one of the server's own
-//! (`local-N`), whose leases a restart returns to the queue at once. Every report is fenced by
-//! the lease token: a worker whose lease expired and was re-leased stores nothing.
+//! (`local-N`), whose leases a restart returns to the queue at once.
+//!
+//! A lease belongs to the API token that took it (`rotorsweep_store::remote_holder`): renew,
+//! complete and release look the path's token up for that holder first, and to anyone else
+//! (another user, another token of the same user) the lease does not exist (404) and nothing
+//! changes. The server's own leases have a holder no HTTP caller has. Every report is then
+//! fenced by the lease: a worker whose lease expired and was re-leased stores nothing.
 
-use std::sync::Arc;
-
+use axum::body::Body;
 use axum::extract::{FromRequestParts, Path, State};
+use axum::http::header::{AUTHORIZATION, CONTENT_TYPE};
 use axum::http::request::Parts;
-use axum::http::{Method, StatusCode};
+use axum::http::{HeaderMap, Method, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
+use futures_util::StreamExt;
 use rotorsweep_lease::wire::{
-    CompleteRequest, CompleteResponse, LeaseRef, LeaseRequest, LeaseResponse, RenewResponse,
+    max_report_bytes, CompleteRequest, CompleteResponse, LeaseRef, LeaseRequest, LeaseResponse,
+    RenewResponse, MAX_REPORT_BYTES,
 };
 use rotorsweep_lease::Lease;
-use rotorsweep_spec::JobSpec;
 use serde::de::DeserializeOwned;
 
 use super::Route;
-use crate::auth::Caller;
+use crate::auth::{bearer_token, Caller};
 use crate::error::ApiError;
-use crate::extract::{parse_decimal, JsonText};
-use crate::state::AppState;
+use crate::extract::{is_json, JsonText};
+use crate::state::{AppState, REPORT_BUDGET_MIB};
 
 /// The most points one lease may hold.
 pub(crate) const MAX_LEASE_POINTS: u64 = 1024;
 /// The lease lengths a worker may ask for, seconds.
 pub(crate) const LEASE_SECONDS: std::ops::RangeInclusive<u64> = 5..=3600;
-/// The body limit of a report: a batch of points with long Poincare windows is far larger than
-/// a job spec (1,024 paper-sized points are about 8 MB of JSON).
-pub(crate) const REPORT_BODY_LIMIT: usize = 256 * 1024 * 1024;
+/// The route's body limit of a report; each report is bounded by its own lease below it.
+pub(crate) const REPORT_BODY_LIMIT: usize = MAX_REPORT_BYTES;
 
 pub(super) fn routes() -> Vec<Route> {
     vec![
@@ -46,45 +51,62 @@ pub(super) fn routes() -> Vec<Route> {
 }
 
 /// A JSON body of a wire type; a body that does not fit it is a 400 `invalid_json`.
-fn parse<T: DeserializeOwned>(text: &str) -> Result<T, ApiError> {
-    serde_json::from_str(text).map_err(|e| ApiError::BadRequest {
+fn parse<T: DeserializeOwned>(text: &[u8]) -> Result<T, ApiError> {
+    serde_json::from_slice(text).map_err(|e| ApiError::BadRequest {
         code: "invalid_json",
         message: e.to_string(),
         field: None,
     })
 }
 
-/// The lease token from the path: a canonical decimal, or the lease does not exist (404).
-#[derive(Clone, Copy, Debug)]
-struct LeaseToken(i64);
+fn no_lease() -> ApiError {
+    ApiError::NotFound("no lease with that token".into())
+}
 
-impl<S: Send + Sync> FromRequestParts<S> for LeaseToken {
+/// The lease holder of the request: its API token's hash (the request is authenticated, so the
+/// header is there; without one, no lease is anyone's).
+fn holder(headers: &HeaderMap) -> Option<String> {
+    let token = headers
+        .get(AUTHORIZATION)
+        .and_then(|v| v.to_str().ok())
+        .and_then(bearer_token)?;
+    Some(rotorsweep_store::remote_holder(token))
+}
+
+/// The lease named by the path's token, if the caller took it: 404 otherwise, before any body
+/// is read.
+struct HeldLease(Lease);
+
+impl FromRequestParts<AppState> for HeldLease {
     type Rejection = ApiError;
 
-    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<LeaseToken, ApiError> {
-        Path::<String>::from_request_parts(parts, state)
+    async fn from_request_parts(
+        parts: &mut Parts,
+        state: &AppState,
+    ) -> Result<HeldLease, ApiError> {
+        let Path(token) = Path::<String>::from_request_parts(parts, state)
             .await
-            .ok()
-            .and_then(|Path(s)| parse_decimal(&s))
-            .and_then(|v| i64::try_from(v).ok())
-            .map(LeaseToken)
-            .ok_or_else(|| ApiError::NotFound("no lease with that token".into()))
+            .map_err(|_| no_lease())?;
+        // Lease tokens are hex; anything else names no lease (and is not looked up).
+        if token.is_empty() || token.len() > 128 || !token.chars().all(|c| c.is_ascii_hexdigit()) {
+            return Err(no_lease());
+        }
+        let holder = holder(&parts.headers).ok_or_else(no_lease)?;
+        match state.store().lease_of(&token, &holder).await? {
+            Some(lease) => Ok(HeldLease(lease)),
+            None => Err(no_lease()),
+        }
     }
 }
 
-/// The store's lease for (token, job), or None when the job id is not a job id (then no point
-/// holds the lease: renew answers false, complete stores nothing, release does nothing).
-/// Renewing, completing and releasing are fenced by the token and the job alone, so the lease
-/// need not be read back: its spec and indices are not used by those calls.
-fn lease_of(token: i64, job_id: &str) -> Option<Lease> {
-    let job_id = parse_decimal(job_id).and_then(|v| i64::try_from(v).ok())?;
-    Some(Lease {
-        token,
-        job_id,
-        spec: Arc::new(JobSpec::default()),
-        indices: Vec::new(),
-        worker: String::new(),
-    })
+/// The body's job id names the lease's job, or the lease does not exist for this call.
+fn check_job(lease: &Lease, body: &[u8]) -> Result<(), ApiError> {
+    let req: LeaseRef = parse(body)?;
+    if req.job_id == lease.job_id.to_string() {
+        Ok(())
+    } else {
+        Err(no_lease())
+    }
 }
 
 /// POST /api/v1/leases: up to `max_points` queued points of one job (chosen fairly between
@@ -92,9 +114,10 @@ fn lease_of(token: i64, job_id: &str) -> Option<Lease> {
 async fn lease(
     caller: Caller,
     State(state): State<AppState>,
+    headers: HeaderMap,
     JsonText(body): JsonText,
 ) -> Result<Response, ApiError> {
-    let req: LeaseRequest = parse(&body)?;
+    let req: LeaseRequest = parse(body.as_bytes())?;
     let worker = req.worker.as_str();
     if worker.is_empty() || worker.chars().count() > 200 {
         return Err(ApiError::out_of_range(
@@ -112,23 +135,24 @@ async fn lease(
         .lease_seconds
         .unwrap_or(state.lease_seconds())
         .clamp(*LEASE_SECONDS.start(), *LEASE_SECONDS.end());
-    let holder = format!("remote:{}:{worker}", caller.0.name);
+    let name = format!("remote:{}:{worker}", caller.0.name);
+    let holder = holder(&headers).ok_or(ApiError::Unauthorized)?;
     let granted = state
         .store()
-        .lease(&holder, req.max_points as usize, seconds)
+        .lease_for(&holder, &name, req.max_points as usize, seconds)
         .await?;
     let Some(lease) = granted else {
         return Ok(StatusCode::NO_CONTENT.into_response());
     };
     tracing::debug!(
-        worker = %holder,
+        worker = %name,
         job = lease.job_id,
         points = lease.indices.len(),
         "lease granted"
     );
     let spec = serde_json::to_value(&*lease.spec).map_err(|e| ApiError::Internal(e.into()))?;
     Ok(Json(LeaseResponse {
-        token: lease.token.to_string(),
+        token: lease.token,
         job_id: lease.job_id.to_string(),
         spec,
         indices: lease.indices,
@@ -137,63 +161,108 @@ async fn lease(
     .into_response())
 }
 
-/// POST /api/v1/leases/{token}/renew: `{"renewed": false}` once the lease no longer holds.
+/// POST /api/v1/leases/{token}/renew: extends the lease by the length it was granted;
+/// `{"renewed": false}` once it holds no point any more.
 async fn renew(
     _caller: Caller,
     State(state): State<AppState>,
-    LeaseToken(token): LeaseToken,
+    HeldLease(lease): HeldLease,
     JsonText(body): JsonText,
 ) -> Result<Json<RenewResponse>, ApiError> {
-    let req: LeaseRef = parse(&body)?;
-    let renewed = match lease_of(token, &req.job_id) {
-        Some(lease) => {
-            let seconds = state.lease_seconds().max(*LEASE_SECONDS.start());
-            state.store().renew(&lease, seconds).await?
-        }
-        None => false,
-    };
+    check_job(&lease, body.as_bytes())?;
+    let renewed = state.store().renew(&lease, lease.seconds).await?;
     Ok(Json(RenewResponse { renewed }))
 }
 
 /// POST /api/v1/leases/{token}/complete: stores the reported points whose lease still holds.
+///
+/// The lease is found (for this caller) before the body is read; the body is then read up to
+/// the bound its lease implies (`max_report_bytes`: a body far larger than its lease is a 400
+/// without being parsed), under a share of the report budget so that concurrent large reports
+/// queue instead of filling memory, and parsed off the async threads. A report that does not
+/// match its lease (`CompleteRequest::outcomes_for`) is a 400 and stores nothing.
 async fn complete(
     _caller: Caller,
     State(state): State<AppState>,
-    LeaseToken(token): LeaseToken,
-    JsonText(body): JsonText,
+    HeldLease(lease): HeldLease,
+    headers: HeaderMap,
+    body: Body,
 ) -> Result<Json<CompleteResponse>, ApiError> {
-    // Parsing a large report (and its floats) is CPU work: off the async threads.
-    let parsed = tokio::task::spawn_blocking(move || {
-        let req: CompleteRequest = parse(&body)?;
-        let outcomes = req
-            .points
-            .iter()
-            .map(|p| Ok((p.index, p.outcome()?)))
-            .collect::<Result<Vec<_>, ApiError>>()?;
-        Ok::<_, ApiError>((req.job_id, outcomes))
+    if lease.indices.is_empty() {
+        // Every point of it was reported already: a repeated report stores nothing.
+        return Ok(Json(CompleteResponse { stored: 0 }));
+    }
+    let json = headers
+        .get(CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(is_json);
+    if !json {
+        return Err(ApiError::UnsupportedMediaType);
+    }
+    let limit = max_report_bytes(&lease.spec, lease.indices.len().max(1)).min(MAX_REPORT_BYTES);
+    let mib = u32::try_from(limit.div_ceil(1 << 20))
+        .unwrap_or(u32::MAX)
+        .clamp(1, REPORT_BUDGET_MIB);
+    let _budget = state
+        .report_budget()
+        .acquire_many(mib)
+        .await
+        .map_err(|e| ApiError::Internal(e.into()))?;
+    let too_large = || ApiError::BadRequest {
+        code: "report_too_large",
+        message: format!(
+            "a report of this lease ({} points) has at most {limit} bytes",
+            lease.indices.len()
+        ),
+        field: None,
+    };
+    // A declared length past the bound is refused before a byte is read.
+    let declared = headers
+        .get(axum::http::header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse::<u64>().ok());
+    if declared.is_some_and(|n| n > limit as u64) {
+        return Err(too_large());
+    }
+    let mut bytes = Vec::with_capacity(declared.map_or(0, |n| n as usize));
+    let mut stream = body.into_data_stream();
+    while let Some(chunk) = stream.next().await {
+        let chunk = chunk.map_err(|e| ApiError::BadRequest {
+            code: "invalid_body",
+            message: format!("could not read the body: {e}"),
+            field: None,
+        })?;
+        if bytes.len() + chunk.len() > limit {
+            return Err(too_large());
+        }
+        bytes.extend_from_slice(&chunk);
+    }
+    let (lease, outcomes) = tokio::task::spawn_blocking(move || {
+        let req: CompleteRequest = parse(&bytes)?;
+        let outcomes = req.outcomes_for(&lease).map_err(|e| ApiError::BadRequest {
+            code: "report_mismatch",
+            message: e.message,
+            field: Some(e.field),
+        })?;
+        Ok::<_, ApiError>((lease, outcomes))
     })
     .await
-    .map_err(|e| ApiError::Internal(e.into()))?;
-    let (job_id, outcomes) = parsed?;
-    let stored = match lease_of(token, &job_id) {
-        Some(lease) => state.store().complete(&lease, &outcomes).await?,
-        None => 0,
-    };
+    .map_err(|e| ApiError::Internal(e.into()))??;
+    let stored = state.store().complete(&lease, &outcomes).await?;
     Ok(Json(CompleteResponse {
         stored: stored as u64,
     }))
 }
 
-/// POST /api/v1/leases/{token}/release: the lease's unreported points go back to the queue.
+/// POST /api/v1/leases/{token}/release: the lease's unreported points go back to the queue,
+/// their attempt given back (a release is not a failed attempt).
 async fn release(
     _caller: Caller,
     State(state): State<AppState>,
-    LeaseToken(token): LeaseToken,
+    HeldLease(lease): HeldLease,
     JsonText(body): JsonText,
 ) -> Result<StatusCode, ApiError> {
-    let req: LeaseRef = parse(&body)?;
-    if let Some(lease) = lease_of(token, &req.job_id) {
-        state.store().release(&lease).await?;
-    }
+    check_job(&lease, body.as_bytes())?;
+    state.store().release(&lease).await?;
     Ok(StatusCode::NO_CONTENT)
 }

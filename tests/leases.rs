@@ -1,0 +1,159 @@
+//! Leases no one else can touch, against the real `rotorsweep serve` (port 0, no in-process
+//! workers) over a real SQLite file: another user, or another token of the same user, cannot
+//! renew, complete or release a lease (404, nothing changes), nor the server's own leases; a
+//! report that does not match its lease is a 400 and stores nothing; the right report is
+//! stored bitwise as `rotorsweep sweep` computes it.
+
+mod common;
+
+use common::{assert_error, block_on, local_sweep, user_add, Server};
+use reqwest::Method;
+use serde_json::{json, Value};
+
+fn post(server: &Server, path: &str, token: &str, body: &Value) -> (u16, Value) {
+    let r = server
+        .req(Method::POST, path, Some(token))
+        .header("Content-Type", "application/json")
+        .body(body.to_string())
+        .send()
+        .unwrap();
+    let status = r.status().as_u16();
+    let text = r.text().unwrap();
+    (status, serde_json::from_str(&text).unwrap_or(Value::Null))
+}
+
+/// Every way of touching the lease `lease` (of job `job`) with `token`: each must be a 404.
+fn assert_untouchable(server: &Server, lease: &str, job: &str, token: &str, report: &Value) {
+    let job_ref = json!({"job_id": job});
+    for (route, body) in [
+        ("renew", &job_ref),
+        ("complete", report),
+        ("release", &job_ref),
+    ] {
+        let (status, body) = post(
+            server,
+            &format!("/api/v1/leases/{lease}/{route}"),
+            token,
+            body,
+        );
+        assert_eq!(status, 404, "{route} by another caller: {body}");
+        assert_error(&body, "not_found", None);
+    }
+}
+
+fn progress(server: &Server, job: &str, token: &str) -> Value {
+    server.job(job, token)["progress"].clone()
+}
+
+#[test]
+fn leases_belong_to_their_caller_and_reports_must_match_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("lab.db");
+    let alice = user_add(&db, "alice", false);
+    let bob = user_add(&db, "bob", false);
+    let alice_second = block_on(async {
+        let store = rotorsweep_store::Store::open(&db).await.unwrap();
+        let user = store.authenticate(&alice).await.unwrap().unwrap();
+        store.add_token(user.id).await.unwrap()
+    });
+    let server = Server::start(&db, 0);
+    let spec = json!({
+        "numerics": {"steps_per_period": 64, "discard": 2, "keep": 5},
+        "sweep": [{"param": "s", "values": [0.5, 0.9, 1.3, 1.7, 2.1, 2.5]}]
+    });
+    let job = server.submit(&spec, &alice);
+    let reference = local_sweep(dir.path(), &spec, "reference");
+
+    let (status, lease) = post(
+        &server,
+        "/api/v1/leases",
+        &alice,
+        &json!({"worker": "w", "max_points": 4}),
+    );
+    assert_eq!(status, 200, "{lease}");
+    let token = lease["token"].as_str().unwrap().to_owned();
+    assert!(token.len() >= 32, "{token}");
+    assert_eq!(lease["indices"], json!([0, 1, 2, 3]));
+    let report_of = |indices: &[usize]| {
+        json!({"job_id": job, "points": indices.iter().map(|&i| json!({
+            "index": i, "result": reference[i], "compute_ns": 1
+        })).collect::<Vec<_>>()})
+    };
+    let good = report_of(&[0, 1, 2, 3]);
+    let before = progress(&server, &job, &alice);
+    assert_eq!(before["running"], 4, "{before}");
+
+    // Another user, and another token of the same user: the lease does not exist for them.
+    assert_untouchable(&server, &token, &job, &bob, &good);
+    assert_untouchable(&server, &token, &job, &alice_second, &good);
+    assert_eq!(progress(&server, &job, &alice), before);
+
+    // The server's own (in-process) leases are no HTTP caller's.
+    let local = block_on(async {
+        let store = rotorsweep_store::Store::open(&db).await.unwrap();
+        store.lease("local-0", 1, 60).await.unwrap().unwrap()
+    });
+    assert_untouchable(&server, &local.token, &job, &alice, &report_of(&[4]));
+    let before = progress(&server, &job, &alice);
+    assert_eq!(before["running"], 5, "{before}");
+
+    // Reports that do not match the lease: 400, nothing stored.
+    let complete = format!("/api/v1/leases/{token}/complete");
+    let mut bad = Vec::new();
+    bad.push(("missing point", report_of(&[0, 1, 2])));
+    bad.push(("point of another lease", report_of(&[0, 1, 2, 4])));
+    bad.push(("a point twice", report_of(&[0, 1, 2, 2])));
+    let mut wrong_keep = good.clone();
+    for a in ["x", "xdot", "y", "ydot"] {
+        wrong_keep["points"][1]["result"]["poincare"][a]
+            .as_array_mut()
+            .unwrap()
+            .pop();
+    }
+    bad.push(("one Poincare row short", wrong_keep));
+    let mut nan = good.clone();
+    // A non-finite number is written as null.
+    nan["points"][2]["result"]["poincare"]["y"][0] = Value::Null;
+    bad.push(("NaN in an ok point", nan));
+    let mut huge = good.clone();
+    huge["points"][0]["result"]["max_r"] = json!(1e300);
+    bad.push(("max_r past the divergence radius", huge));
+    let mut other_job = good.clone();
+    other_job["job_id"] = json!("999");
+    bad.push(("another job", other_job));
+    for (what, body) in &bad {
+        let (status, answer) = post(&server, &complete, &alice, body);
+        assert_eq!(status, 400, "{what}: {answer}");
+    }
+    // A body far larger than its lease is refused without being parsed.
+    let padding = "x".repeat(8 << 20);
+    let (status, answer) = post(
+        &server,
+        &complete,
+        &alice,
+        &json!({"job_id": job, "points": [], "padding": padding}),
+    );
+    assert_eq!(status, 400, "{answer}");
+    assert_error(&answer, "report_too_large", None);
+    assert_eq!(progress(&server, &job, &alice), before);
+    let (_, page) = server.get(&format!("/api/v1/jobs/{job}/points"), &alice);
+    assert_eq!(
+        page["points"],
+        json!([]),
+        "nothing of a refused report is stored"
+    );
+
+    // The holder's own, matching report is stored, bitwise as computed locally.
+    let (status, answer) = post(&server, &complete, &alice, &good);
+    assert_eq!(status, 200, "{answer}");
+    assert_eq!(answer["stored"], 4);
+    let (_, page) = server.get(&format!("/api/v1/jobs/{job}/points"), &alice);
+    let stored = page["points"].as_array().unwrap();
+    assert_eq!(stored.len(), 4);
+    for p in stored {
+        let i = p["index"].as_u64().unwrap() as usize;
+        for field in ["poincare", "max_r", "rub_fraction", "regime", "status"] {
+            assert_eq!(p[field], reference[i][field], "point {i} {field}");
+        }
+    }
+}
