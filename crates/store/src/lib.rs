@@ -14,7 +14,10 @@
 //! - The queue: [`Store::lease`] hands out a [`Lease`] (a batch of points of one job, chosen
 //!   round robin between users, fenced by a new token), [`Store::complete`] stores
 //!   [`PointOutcome`]s if the lease still holds, [`Store::renew`], [`Store::release`],
-//!   [`Store::requeue_expired`], [`Store::release_workers`].
+//!   [`Store::requeue_expired`], [`Store::release_workers`], [`Store::give_back_workers`].
+//!   A lease's token is random and the lease belongs to its holder: [`Store::lease_for`]
+//!   leases for a remote caller ([`remote_holder`]), [`Store::lease_of`] finds a lease for
+//!   its holder only ([`LOCAL_HOLDER`] for the server's own workers).
 //!
 //! # Concurrency
 //!
@@ -42,7 +45,7 @@ use sqlx::SqlitePool;
 pub mod codec;
 mod db;
 mod jobs;
-pub mod queue;
+mod queue;
 mod source;
 mod users;
 
