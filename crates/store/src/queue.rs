@@ -559,6 +559,17 @@ impl Store {
         )
     }
 
+    /// The leases that have not ended by expiry or release, as (lease sequence number, job
+    /// id), in the order they were granted: for diagnosis, and for tests of the lease order.
+    pub async fn live_leases(&self) -> Result<Vec<(i64, i64)>, StoreError> {
+        let rows = sqlx::query("SELECT seq, job_id FROM leases ORDER BY seq")
+            .fetch_all(self.read_pool())
+            .await?;
+        rows.iter()
+            .map(|r| Ok((r.try_get("seq")?, r.try_get("job_id")?)))
+            .collect()
+    }
+
     /// The points currently leased, as (job id, index, worker, lease token), for diagnosis.
     pub async fn running_points(&self) -> Result<Vec<(i64, u64, String, String)>, StoreError> {
         let rows = sqlx::query(
