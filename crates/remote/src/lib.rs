@@ -1,6 +1,6 @@
 //! The remote worker's side of the lease protocol (openapi.yaml, `/api/v1/leases`).
 //!
-//! [`HttpSource`] implements [`rotorsweep_worker::WorkSource`] over HTTP, so a worker started
+//! [`HttpSource`] implements [`rotorsweep_lease::WorkSource`] over HTTP, so a worker started
 //! by Slurm or Kubernetes runs exactly the loop that the server's in-process pool runs:
 //!
 //! ```no_run
@@ -42,22 +42,20 @@
 #![deny(missing_docs)]
 
 mod retry;
-mod wire;
 
 pub use retry::{retryable_error, retryable_status, RetryPolicy};
-pub use wire::{
-    CompleteRequest, CompleteResponse, LeaseRef, LeaseRequest, LeaseResponse, RenewResponse,
-    ReportedPoint,
-};
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use reqwest::StatusCode;
+use rotorsweep_lease::wire::{
+    max_point_bytes, max_report_bytes, CompleteRequest, CompleteResponse, LeaseRef, LeaseRequest,
+    LeaseResponse, RenewResponse, ReportedPoint, MAX_REPORT_BYTES,
+};
+use rotorsweep_lease::{BoxFuture, Lease, PointOutcome, SourceError, WorkSource};
 use rotorsweep_spec::JobSpec;
-use rotorsweep_store::{Lease, PointOutcome};
-use rotorsweep_worker::{BoxFuture, SourceError, WorkSource};
 use tokio::sync::watch;
 
 /// How long one release may take while the worker stops: the points must be back in the queue
@@ -160,7 +158,9 @@ impl HttpSource {
             .bytes()
             .await
             .map_err(|e| Failure::transport(&self.base, e))?;
-        if status.is_success() {
+        // A 404 of a lease's route means the lease no longer exists (expired and requeued,
+        // released, or its job deleted): an answer, not a fault to retry.
+        if status.is_success() || status == StatusCode::NOT_FOUND {
             return Ok((status, bytes.to_vec()));
         }
         Err(Failure {
@@ -260,7 +260,7 @@ impl HttpSource {
             .lock()
             .expect("held leases lock")
             .leases
-            .remove(&lease.token.to_string());
+            .remove(&lease.token);
     }
 
     /// The budget of a renewal: it must not hold up the lease it renews for longer than the
@@ -282,6 +282,57 @@ fn decode_err(e: impl std::fmt::Display) -> SourceError {
     SourceError::other(format!("unexpected answer from the server: {e}"))
 }
 
+/// The wire form of a lease's outcomes, each point's result replaced by an error when it would
+/// not fit the bound the server reads (`max_point_bytes`), and then the largest results until
+/// the report fits `MAX_REPORT_BYTES`: a point too large to report is failed (after its
+/// retries), not circulated forever while every report of its batch is refused.
+fn reportable(
+    spec: &rotorsweep_spec::JobSpec,
+    leased: usize,
+    outcomes: &[(u64, PointOutcome)],
+) -> Result<Vec<ReportedPoint>, SourceError> {
+    let per_point = max_point_bytes(spec);
+    let limit = max_report_bytes(spec, leased).min(MAX_REPORT_BYTES);
+    let mut sized = outcomes
+        .iter()
+        .map(|(index, outcome)| {
+            let p = ReportedPoint::new(spec, *index, outcome);
+            let len = serde_json::to_vec(&p).map_err(decode_err)?.len();
+            Ok((p, len))
+        })
+        .collect::<Result<Vec<_>, SourceError>>()?;
+    let too_large = |index: u64, len: usize| ReportedPoint {
+        index,
+        result: None,
+        error: Some(format!(
+            "result too large to report: {len} bytes of JSON (the server reads at most \
+             {per_point} a point and {limit} a report)"
+        )),
+        compute_ns: 0,
+    };
+    for (p, len) in sized.iter_mut() {
+        if *len > per_point {
+            *p = too_large(p.index, *len);
+            *len = 256;
+        }
+    }
+    let mut total: usize = 1024 + sized.iter().map(|(_, l)| l + 1).sum::<usize>();
+    while total > limit {
+        let Some((p, len)) = sized
+            .iter_mut()
+            .filter(|(p, _)| p.result.is_some())
+            .max_by_key(|(_, l)| *l)
+        else {
+            break;
+        };
+        total -= *len;
+        *p = too_large(p.index, *len);
+        *len = 256;
+        total += 256;
+    }
+    Ok(sized.into_iter().map(|(p, _)| p).collect())
+}
+
 impl WorkSource for HttpSource {
     fn lease<'a>(
         &'a self,
@@ -298,7 +349,14 @@ impl WorkSource for HttpSource {
             if status == StatusCode::NO_CONTENT {
                 return Ok(None);
             }
+            if status == StatusCode::NOT_FOUND {
+                return Err(decode_err("404 for the lease route"));
+            }
             let body: LeaseResponse = serde_json::from_slice(&bytes).map_err(decode_err)?;
+            // The token goes into URL paths: anything but a plain token is not the server's.
+            if body.token.is_empty() || !body.token.chars().all(|c| c.is_ascii_alphanumeric()) {
+                return Err(decode_err("a lease token that is not alphanumeric"));
+            }
             let stopping = {
                 let mut held = self.held.lock().expect("held leases lock");
                 if !held.stopping {
@@ -317,24 +375,28 @@ impl WorkSource for HttpSource {
             )
             .map_err(decode_err)?;
             Ok(Some(Lease {
-                token: body.token.parse().map_err(decode_err)?,
+                token: body.token,
                 job_id: body.job_id.parse().map_err(decode_err)?,
                 spec: Arc::new(spec),
                 indices: body.indices,
                 worker: worker.to_owned(),
+                seconds: body.lease_seconds,
             }))
         })
     }
 
     fn renew<'a>(&'a self, lease: &'a Lease) -> BoxFuture<'a, Result<bool, SourceError>> {
         Box::pin(async move {
-            let (_, bytes) = self
+            let (status, bytes) = self
                 .post(
                     &format!("/{}/renew", lease.token),
                     &job_ref(lease),
                     self.renew_budget(),
                 )
                 .await?;
+            if status == StatusCode::NOT_FOUND {
+                return Ok(false);
+            }
             let body: RenewResponse = serde_json::from_slice(&bytes).map_err(decode_err)?;
             Ok(body.renewed)
         })
@@ -346,17 +408,14 @@ impl WorkSource for HttpSource {
         outcomes: &'a [(u64, PointOutcome)],
     ) -> BoxFuture<'a, Result<usize, SourceError>> {
         Box::pin(async move {
-            let points = outcomes
-                .iter()
-                .map(|(index, outcome)| ReportedPoint::new(&lease.spec, *index, outcome))
-                .collect();
+            let points = reportable(&lease.spec, lease.indices.len(), outcomes)?;
             let req = CompleteRequest {
                 job_id: lease.job_id.to_string(),
                 points,
             };
             // Retried for the whole budget: the lease (renewed until the compute ended) may
             // outlast a server restart, and then the report is still accepted.
-            let (_, bytes) = self
+            let (status, bytes) = self
                 .post(
                     &format!("/{}/complete", lease.token),
                     &req,
@@ -364,6 +423,10 @@ impl WorkSource for HttpSource {
                 )
                 .await?;
             self.forget(lease);
+            if status == StatusCode::NOT_FOUND {
+                // The lease has ended: nothing of the report can be stored.
+                return Ok(0);
+            }
             let body: CompleteResponse = serde_json::from_slice(&bytes).map_err(decode_err)?;
             Ok(body.stored as usize)
         })

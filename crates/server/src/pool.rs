@@ -10,8 +10,8 @@
 use std::sync::Arc;
 use std::time::Duration;
 
-use rotorsweep_store::Store;
-use rotorsweep_worker::{spawn_pool, PoolConfig, PoolHandle, StoreSource};
+use rotorsweep_store::{Store, StoreSource};
+use rotorsweep_worker::{spawn_pool, PoolConfig, PoolHandle};
 
 use crate::state::{ComputeStats, StatsFn};
 
@@ -97,9 +97,9 @@ impl LocalPool {
     }
 
     /// Stops leasing and waits up to `grace` for the loops to finish and report their batches.
-    /// Past it, the points still leased by this server's loops go back to the queue (counted
-    /// as an attempt, as an expiry would be) and the computations are left to die with the
-    /// process.
+    /// Past it, the points still leased by this server's loops go back to the queue with their
+    /// attempt given back (a deploy is not the point's fault) and the computations are left to
+    /// die with the process.
     pub(crate) async fn shutdown(self, grace: Duration) {
         let LocalPool {
             runtime,
@@ -111,7 +111,7 @@ impl LocalPool {
             .await
             .is_err()
         {
-            match store.release_workers(LOCAL_WORKERS).await {
+            match store.give_back_workers(LOCAL_WORKERS).await {
                 Ok(n) => tracing::warn!(
                     points = n,
                     "batches still computing after {grace:?}: returned to the queue"

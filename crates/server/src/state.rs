@@ -54,7 +54,13 @@ struct Inner {
     rate_limit: Option<RateLimit>,
     /// Verified tokens, rate buckets, last-use writes (shared by the clones of the state).
     auth: Arc<AuthCache>,
+    /// Bounds the report bodies read at once, in MiB of their lease's bound, so that memory
+    /// stays flat under many concurrent large reports (they queue instead).
+    report_budget: Arc<Semaphore>,
 }
+
+/// The report bodies the server holds at once, MiB (see `report_budget`).
+pub(crate) const REPORT_BUDGET_MIB: u32 = 512;
 
 impl std::fmt::Debug for AppState {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -81,6 +87,7 @@ impl AppState {
                 quota: Quota::default(),
                 rate_limit: None,
                 auth: Arc::new(AuthCache::default()),
+                report_budget: Arc::new(Semaphore::new(REPORT_BUDGET_MIB as usize)),
             }),
         }
     }
@@ -164,6 +171,11 @@ impl AppState {
     /// The pool's counters now.
     pub fn compute_stats(&self) -> ComputeStats {
         (self.inner.stats)()
+    }
+
+    /// The MiB permits of report bodies in memory.
+    pub(crate) fn report_budget(&self) -> &Semaphore {
+        &self.inner.report_budget
     }
 
     /// The permits for on-demand recomputation (owned, so that a computation carries its

@@ -73,5 +73,5 @@ pub use error::{SpecError, SpecErrorKind};
 pub use limits::{Limits, MAX_STEPS_PER_POINT};
 pub use spec::{
     Axis, AxisParam, JobSpec, ModelSpec, NumericsSpec, OutputsSpec, PhysicalSpec, DEFAULT_ALPHA,
-    DEFAULT_MAX_POINTS, DEFAULT_S, MAX_ORDER,
+    DEFAULT_MAX_POINTS, DEFAULT_S, MAX_ORDER, PRIORITY_RANGE,
 };

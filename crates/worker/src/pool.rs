@@ -4,13 +4,13 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-use rotorsweep_store::{Lease, PointOutcome};
+use rotorsweep_lease::{Lease, PointOutcome};
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
 use tokio::time::Instant;
 
 use crate::compute::compute_lease_within;
-use crate::source::WorkSource;
+use rotorsweep_lease::WorkSource;
 use rotorsweep_spec::Limits;
 
 /// How a pool of worker loops runs.
@@ -279,7 +279,8 @@ async fn run_lease(
         let outcomes = compute_lease_within(&for_compute, threads.as_deref(), &limits);
         (outcomes, t.elapsed())
     });
-    let every = renew_interval(cfg.lease_seconds);
+    // Every third of the length the source granted (which may differ from what was asked).
+    let every = renew_interval(lease.seconds);
     let mut ticker = tokio::time::interval_at(Instant::now() + every, every);
     ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let mut held = true;

@@ -4,11 +4,13 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use rotorsweep_kernel::compute_point;
+use rotorsweep_lease::WorkSource;
 use rotorsweep_spec::{Axis, AxisParam, JobSpec};
+use rotorsweep_store::StoreSource;
 use rotorsweep_store::{
     results_bitwise_eq, JobState, Lease, PointOutcome, Store, StoredOutcome, User,
 };
-use rotorsweep_worker::{compute_lease, spawn_pool, PoolConfig, StoreSource, WorkSource};
+use rotorsweep_worker::{compute_lease, spawn_pool, PoolConfig};
 
 async fn store() -> (tempfile::TempDir, Store, User) {
     let dir = tempfile::tempdir().unwrap();
@@ -312,11 +314,12 @@ fn compute_lease_survives_a_spec_that_panics() {
         ..Default::default()
     };
     let lease = Lease {
-        token: 1,
+        token: "1".into(),
         job_id: 1,
         spec: Arc::new(spec),
         indices: vec![0, 1],
         worker: "w".into(),
+        seconds: 60,
     };
     let out = compute_lease(&lease);
     assert_eq!(out.len(), 2);
