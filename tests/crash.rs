@@ -206,7 +206,9 @@ fn sigterm_while_a_point_computes_for_ever_still_exits_0_and_requeues_it() {
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("stuck.db");
     let token = user_add(&db, "alice", false);
-    let mut server = Server::start(&db, 1);
+    // The cost limit lifted, as a lab's admin may for a long run: the test needs a point that
+    // computes for hours, which the default limits refuse at submission.
+    let mut server = Server::start_with(&db, 1, &["--max-point-work", &u64::MAX.to_string()]);
     // 10^8 steps (the most a point may have) of a GL operator with a memory of 10^5 steps:
     // 10^13 multiply-adds, hours of computing.
     let spec = json!({
