@@ -12,13 +12,9 @@ use std::time::Duration;
 use anyhow::Context;
 use clap::Args;
 use rotorsweep_remote::{HttpSource, RetryPolicy};
-use rotorsweep_worker::{spawn_pool, PoolConfig};
+use rotorsweep_worker::{spawn_pool, PoolConfig, BATCH_PER_THREAD};
 
 use super::CliError;
-
-/// Points leased per compute thread: two rounds of AVX-512's 16 lanes, so that a lease is
-/// tens of milliseconds of work and its two small transactions cost little beside it.
-pub const BATCH_PER_THREAD: usize = 32;
 
 /// Flags of `rotorsweep worker`.
 #[derive(Args, Debug)]

@@ -11,7 +11,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use rotorsweep_store::{Store, StoreSource};
-use rotorsweep_worker::{spawn_pool, PoolConfig, PoolHandle};
+use rotorsweep_worker::{spawn_pool, PoolConfig, PoolHandle, BATCH_PER_THREAD};
 
 use crate::state::{ComputeStats, StatsFn};
 
@@ -21,9 +21,6 @@ pub(crate) const NAME: &str = "local";
 /// worker name that merely starts with "local" is taken for one of them; remote workers are
 /// stored as `remote:USER:NAME` anyway).
 pub(crate) const LOCAL_WORKERS: &str = "local-";
-/// Points per lease and compute thread: two rounds of AVX-512's 16 lanes, so that the lease and
-/// report transactions are small beside the computing, while the last lease of a job is short.
-pub(crate) const BATCH_PER_THREAD: usize = 32;
 /// Worker loops over the shared compute threads.
 pub(crate) const LOOPS: usize = 2;
 /// How long a shutdown waits for the batches in hand before it returns them to the queue.

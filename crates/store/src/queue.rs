@@ -186,7 +186,8 @@ impl Store {
         // none (no runnable job with queued points, no expired lease), so that they do not take
         // the one write lock from the workers that are reporting results.
         let maybe_work: bool = sqlx::query_scalar(
-            "SELECT EXISTS (SELECT 1 FROM jobs WHERE flag IS NULL AND queued > 0)                  OR EXISTS (SELECT 1 FROM points WHERE state = 'running' AND lease_expires_at < ?)",
+            "SELECT EXISTS (SELECT 1 FROM jobs WHERE flag IS NULL AND queued > 0) \
+               OR EXISTS (SELECT 1 FROM points WHERE state = 'running' AND lease_expires_at < ?)",
         )
         .bind(now)
         .fetch_one(self.read_pool())

@@ -34,4 +34,6 @@ mod compute;
 mod pool;
 
 pub use compute::{compute_lease, compute_lease_on, compute_lease_within};
-pub use pool::{spawn_pool, PoolConfig, PoolHandle, PoolStats, StatsHandle, Stopper};
+pub use pool::{
+    spawn_pool, PoolConfig, PoolHandle, PoolStats, StatsHandle, Stopper, BATCH_PER_THREAD,
+};

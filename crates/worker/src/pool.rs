@@ -13,6 +13,12 @@ use crate::compute::compute_lease_within;
 use rotorsweep_lease::WorkSource;
 use rotorsweep_spec::Limits;
 
+/// Points leased per compute thread: two rounds of AVX-512's 16 lanes, so that a lease is tens
+/// of milliseconds of work and its lease and report transactions cost little beside it, while
+/// the last lease of a job stays short. The in-process pool and the remote worker both size
+/// their leases with it.
+pub const BATCH_PER_THREAD: usize = 32;
+
 /// How a pool of worker loops runs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PoolConfig {
