@@ -33,6 +33,7 @@ fn a_small_job_is_not_starved_by_a_large_one() {
     let db = dir.path().join("lab.db");
     let alice = user_add(&db, "alice", false);
     let bob = user_add(&db, "bob", false);
+    // Server::start turns the per-token rate limit off: the test polls as fast as it can.
     let server = Server::start(&db, 0);
     let numerics = json!({"steps_per_period": 64, "discard": 2, "keep": 5});
     let big = server.submit(

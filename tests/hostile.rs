@@ -35,10 +35,19 @@ fn assert_healthy(s: &mut Server, pid: u32, case: &str) {
         s.log_text()
     );
     assert_eq!(s.child.id(), pid, "{case}");
+    // A client of its own without a connection pool: a keep-alive connection that an earlier
+    // case's refusal closed (a 413 answered before the body was read) would be reset on reuse,
+    // which says nothing about the server's health.
+    let probe = reqwest::blocking::Client::builder()
+        .pool_max_idle_per_host(0)
+        .timeout(Duration::from_secs(10))
+        .build()
+        .unwrap();
+    let url = format!("{}/healthz", s.base);
     let best = (0..10)
         .map(|_| {
             let t = Instant::now();
-            let r = s.req(Method::GET, "/healthz", None).send().unwrap();
+            let r = probe.get(&url).send().unwrap();
             assert_eq!(r.status().as_u16(), 200, "{case}");
             t.elapsed()
         })

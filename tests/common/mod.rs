@@ -70,6 +70,14 @@ impl Server {
             .arg(workers.to_string())
             .arg("--db")
             .arg(db)
+            // Tests poll as fast as they like; the per-token request budget is tested where it
+            // is asked for (a test that passes its own --rate-limit).
+            .args(
+                (!extra.contains(&"--rate-limit"))
+                    .then_some(["--rate-limit", "0"])
+                    .into_iter()
+                    .flatten(),
+            )
             .args(extra)
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
