@@ -173,7 +173,10 @@ paths:
         `rotorsweep_points_running`, `rotorsweep_points_done`, `rotorsweep_points_failed`;
         counters of this server's in-process workers: `rotorsweep_workers`,
         `rotorsweep_point_compute_seconds_total`, `rotorsweep_point_compute_count`,
-        `rotorsweep_batches_total`.
+        `rotorsweep_batches_total`; spot checks of remote results since start
+        (`serve --verify-fraction`): `rotorsweep_verification_checks_total` (results
+        recomputed and compared), `rotorsweep_verification_failures_total` (mismatches, each
+        of which disabled its token).
       security: []
       responses:
         '200':
@@ -1126,6 +1129,16 @@ paths:
         `report_too_large` without being parsed. A worker whose point's result would not fit
         reports that point as an error instead. Once every point of the lease was reported, a
         repeated report stores nothing (`stored` 0).
+
+        With `serve --verify-fraction F` (default 0), the server recomputes about a fraction F
+        of the reported results (chosen by a hash of job id and index, so the same points in
+        every run) before storing anything, and compares them bitwise. A mismatch is a 403
+        `verification_failed` and nothing of the report is stored; the calling token is
+        disabled (every later request with it is a 401, its listing's `state` is `disabled`),
+        every result it reported in that job is queued again, its leases end, an audit entry
+        `verification_failed` (actor: the token's user; detail: job, index, token id) is
+        written, and /metrics counts it (`rotorsweep_verification_failures_total`; every
+        comparison in `rotorsweep_verification_checks_total`).
       requestBody:
         required: true
         content:
@@ -1847,7 +1860,8 @@ components:
           type: string
         state:
           type: string
-          enum: [active, expired, revoked]
+          enum: [active, expired, revoked, disabled]
+          description: "`disabled`: the server disabled it after a result it reported failed verification (`serve --verify-fraction`)."
         created_at:
           type: string
         expires_at:

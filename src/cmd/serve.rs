@@ -92,6 +92,20 @@ pub struct ServeArgs {
     #[arg(long, default_value_t = rotorsweep_server::DEFAULT_RATE_LIMIT.burst,
           value_parser = clap::value_parser!(u32).range(1..))]
     rate_burst: u32,
+    /// The share (0 to 1) of the results remote workers report that the server recomputes and
+    /// compares bitwise; a mismatch disables the reporting token and queues its results again.
+    #[arg(long, default_value_t = 0.0, value_parser = parse_fraction)]
+    verify_fraction: f64,
+}
+
+/// A number in 0..=1 (NaN and infinities refused).
+fn parse_fraction(s: &str) -> Result<f64, String> {
+    let f: f64 = s.trim().parse().map_err(|e| format!("{s:?} is not a number: {e}"))?;
+    if (0.0..=1.0).contains(&f) {
+        Ok(f)
+    } else {
+        Err(format!("{s} is not in 0..=1"))
+    }
 }
 
 pub(crate) fn runtime() -> Result<tokio::runtime::Runtime, CliError> {
@@ -135,6 +149,7 @@ pub fn serve(args: ServeArgs) -> Result<(), CliError> {
             per_second: args.rate_limit,
             burst: args.rate_burst,
         }),
+        verify_fraction: args.verify_fraction,
     };
     let runtime = runtime()?;
     let served = runtime.block_on(rotorsweep_server::serve(cfg));

@@ -27,6 +27,10 @@ pub enum ApiError {
     /// non-lease route, a member on an admin route, someone else's token). The text says why.
     #[error("{0}")]
     Denied(String),
+    /// 403 `verification_failed`: a reported result differed from the server's recomputation
+    /// (`serve --verify-fraction`); the token that reported it is disabled from now on.
+    #[error("{0}")]
+    VerificationFailed(String),
     /// 429 `rate_limited`: the token's request budget is spent; `Retry-After` says when to
     /// come back.
     #[error("too many requests with this token: retry after {retry_after} s")]
@@ -101,7 +105,9 @@ impl ApiError {
     pub fn status(&self) -> StatusCode {
         match self {
             ApiError::Unauthorized => StatusCode::UNAUTHORIZED,
-            ApiError::Forbidden | ApiError::Denied(_) => StatusCode::FORBIDDEN,
+            ApiError::Forbidden | ApiError::Denied(_) | ApiError::VerificationFailed(_) => {
+                StatusCode::FORBIDDEN
+            }
             ApiError::RateLimited { .. } | ApiError::Quota(_) => StatusCode::TOO_MANY_REQUESTS,
             ApiError::NotFound(_) => StatusCode::NOT_FOUND,
             ApiError::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
@@ -119,6 +125,7 @@ impl ApiError {
         match self {
             ApiError::Unauthorized => "unauthorized",
             ApiError::Forbidden | ApiError::Denied(_) => "forbidden",
+            ApiError::VerificationFailed(_) => "verification_failed",
             ApiError::RateLimited { .. } => "rate_limited",
             ApiError::Quota(_) => "quota_exceeded",
             ApiError::NotFound(_) => "not_found",

@@ -61,6 +61,7 @@ mod http;
 mod pool;
 mod serve;
 mod state;
+mod verify;
 
 use std::convert::Infallible;
 
@@ -78,6 +79,7 @@ pub use serve::{
     DEFAULT_RATE_LIMIT,
 };
 pub use state::{AppState, ComputeStats, StatsFn};
+pub use verify::{chosen, first_mismatch, VerifyCounters};
 
 /// The largest request body accepted (1 MiB; a remote worker's report may be larger); larger
 /// ones get a 413 with the error shape. A job spec is a few hundred bytes; an explicit `values`

@@ -23,7 +23,7 @@ use crate::pool::{LocalPool, SHUTDOWN_GRACE};
 use crate::state::AppState;
 
 /// How `rotorsweep serve` runs.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ServeConfig {
     /// The SQLite file (created and migrated if new).
     pub db: PathBuf,
@@ -51,6 +51,9 @@ pub struct ServeConfig {
     pub quota: Quota,
     /// The per-token request rate limit (`--rate-limit`, `--rate-burst`; None: unlimited).
     pub rate_limit: Option<RateLimit>,
+    /// The share of remote workers' results recomputed and compared bitwise
+    /// (`--verify-fraction`, 0..=1; 0: none). A mismatch disables the reporting token.
+    pub verify_fraction: f64,
 }
 
 /// The default limit of points queued over one user's jobs: two jobs of the largest size.
@@ -68,7 +71,7 @@ impl Default for ServeConfig {
     /// API.md's defaults: ./rotorsweep.db, 127.0.0.1:8080, one worker per core, 60 s leases,
     /// [`Limits::default`] (1,000,000 points a job), a 15 s shutdown grace, text logs; no public
     /// reading, 2,000,000 queued points and 20 running jobs per user, 50 requests a second per
-    /// token (bursts of 100).
+    /// token (bursts of 100); no spot checks of remote results.
     fn default() -> Self {
         ServeConfig {
             db: PathBuf::from("rotorsweep.db"),
@@ -85,6 +88,7 @@ impl Default for ServeConfig {
                 max_running_jobs: Some(DEFAULT_MAX_RUNNING_JOBS),
             },
             rate_limit: Some(DEFAULT_RATE_LIMIT),
+            verify_fraction: 0.0,
         }
     }
 }
@@ -213,7 +217,8 @@ pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
         .with_lease_seconds(cfg.lease_seconds)
         .with_public_read(cfg.public_read)
         .with_quota(cfg.quota)
-        .with_rate_limit(cfg.rate_limit);
+        .with_rate_limit(cfg.rate_limit)
+        .with_verify_fraction(cfg.verify_fraction);
 
     let (stop_tx, stop_rx) = watch::channel(false);
     let reaper = tokio::spawn(reap_expired(

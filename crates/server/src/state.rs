@@ -8,6 +8,7 @@ use rotorsweep_spec::Limits;
 use rotorsweep_store::{Quota, Store};
 
 use crate::auth::{AuthCache, RateLimit};
+use crate::verify::VerifyCounters;
 use tokio::sync::Semaphore;
 
 /// Counters of the in-process worker pool, as /metrics reports them.
@@ -57,6 +58,10 @@ struct Inner {
     /// Bounds the report bodies read at once, in MiB of their lease's bound, so that memory
     /// stays flat under many concurrent large reports (they queue instead).
     report_budget: Arc<Semaphore>,
+    /// `serve --verify-fraction`: the share of remote results recomputed and compared (0: none).
+    verify_fraction: f64,
+    /// What the spot checks found since start (shared by the clones of the state).
+    verify: Arc<VerifyCounters>,
 }
 
 /// The report bodies the server holds at once, MiB (see `report_budget`).
@@ -88,6 +93,8 @@ impl AppState {
                 rate_limit: None,
                 auth: Arc::new(AuthCache::default()),
                 report_budget: Arc::new(Semaphore::new(REPORT_BUDGET_MIB as usize)),
+                verify_fraction: 0.0,
+                verify: Arc::new(VerifyCounters::default()),
             }),
         }
     }
@@ -127,6 +134,27 @@ impl AppState {
     /// The same state, with a per-token request rate limit (None: unlimited).
     pub fn with_rate_limit(self, limit: Option<RateLimit>) -> AppState {
         self.map(|i| i.rate_limit = limit)
+    }
+
+    /// The same state, recomputing about `fraction` (0..=1; values outside are clamped, NaN is
+    /// 0) of the results remote workers report, chosen by job and index (`crate::chosen`).
+    pub fn with_verify_fraction(self, fraction: f64) -> AppState {
+        let fraction = if fraction.is_nan() {
+            0.0
+        } else {
+            fraction.clamp(0.0, 1.0)
+        };
+        self.map(|i| i.verify_fraction = fraction)
+    }
+
+    /// The share of remote results that are recomputed.
+    pub fn verify_fraction(&self) -> f64 {
+        self.inner.verify_fraction
+    }
+
+    /// The spot-check counters.
+    pub fn verify_counters(&self) -> &VerifyCounters {
+        &self.inner.verify
     }
 
     /// Whether read routes answer without a token.

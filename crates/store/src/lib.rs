@@ -216,6 +216,9 @@ pub struct TokenInfo {
     pub last_used_at: Option<String>,
     /// RFC 3339 UTC, if revoked.
     pub revoked_at: Option<String>,
+    /// RFC 3339 UTC, if the server disabled it after a failed verification
+    /// ([`Store::reject_holder`]).
+    pub disabled_at: Option<String>,
 }
 
 /// A user as listings show it.

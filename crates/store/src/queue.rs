@@ -376,9 +376,17 @@ impl Store {
         outcomes: &[(u64, PointOutcome)],
     ) -> Result<usize, StoreError> {
         let mut tx = self.begin_write().await?;
-        let Some(seq) = lease_seq(&mut tx, &lease.token).await? else {
+        let row = sqlx::query("SELECT seq, holder FROM leases WHERE token = ?")
+            .bind(&lease.token)
+            .fetch_optional(&mut *tx)
+            .await?;
+        let Some(row) = row else {
             return Ok(0);
         };
+        let seq: i64 = row.try_get("seq")?;
+        // Who reported each result (0005), so that a holder caught cheating has its results
+        // found again ([`Store::reject_holder`]).
+        let holder: String = row.try_get("holder")?;
         let mut d = Delta::default();
         let mut stored = 0usize;
         // Each stored result takes the next value of the job's completion counter (0004), in
@@ -402,7 +410,7 @@ impl Store {
                            diverged_period = ?, regime_kind = ?, regime_period = ?, \
                            best_period = ?, best_residual = ?, stretching = ?, regime_lle = ?, \
                            lle = ?, max_r = ?, rub_fraction = ?, compute_ns = ?, \
-                           poincare_rows = ?, poincare = ?, result_seq = ? \
+                           poincare_rows = ?, poincare = ?, result_seq = ?, completed_by = ? \
                          WHERE job_id = ? AND idx = ? AND state = 'running' AND lease_token = ?",
                     )
                     .bind(c.status)
@@ -420,6 +428,7 @@ impl Store {
                     .bind(c.poincare_rows)
                     .bind(c.poincare)
                     .bind(result_seq + 1)
+                    .bind(&holder)
                     .bind(lease.job_id)
                     .bind(idx)
                     .bind(seq)
@@ -470,6 +479,72 @@ impl Store {
         }
         tx.commit().await?;
         Ok(stored)
+    }
+
+    /// Stops the remote lease holder `holder` (a [`remote_holder`]) after a result it reported
+    /// for job `job_id` failed verification, in one write transaction: its API token is
+    /// disabled (`tokens.disabled_at`; authentication refuses it from now on, and the auth
+    /// epoch moves so that no cache keeps it), every result it reported in that job is
+    /// removed and its point queued again, and every lease it still holds (in any job) ends,
+    /// its points queued with their attempt given back (the points did nothing wrong). The
+    /// job counters move with the points. Returns how many points were queued again.
+    pub async fn reject_holder(&self, job_id: i64, holder: &str) -> Result<u64, StoreError> {
+        let hash = holder.strip_prefix("token:").unwrap_or(holder);
+        let mut tx = self.begin_write().await?;
+        sqlx::query(&format!(
+            "UPDATE tokens SET disabled_at = COALESCE(disabled_at, {}) WHERE hash = ?",
+            crate::db::NOW_SQL
+        ))
+        .bind(hash)
+        .execute(&mut *tx)
+        .await?;
+        // Its results in this job: back to the queue, as if never computed. A result's seq
+        // goes with it (the recomputed one takes a new seq, so a diagram cursor sees it).
+        let redone = sqlx::query(
+            "UPDATE points SET state = 'queued', lease_token = NULL, lease_expires_at = NULL, \
+               error = NULL, status = NULL, diverged_period = NULL, \
+               regime_kind = NULL, regime_period = NULL, best_period = NULL, \
+               best_residual = NULL, stretching = NULL, regime_lle = NULL, lle = NULL, \
+               max_r = NULL, rub_fraction = NULL, compute_ns = NULL, poincare_rows = NULL, \
+               poincare = NULL, result_seq = NULL, completed_by = NULL, \
+               attempts = MAX(attempts - 1, 0) \
+             WHERE job_id = ? AND state = 'done' AND completed_by = ?",
+        )
+        .bind(job_id)
+        .bind(holder)
+        .execute(&mut *tx)
+        .await?
+        .rows_affected() as i64;
+        bump(
+            &mut tx,
+            job_id,
+            Delta {
+                queued: redone,
+                done: -redone,
+                ..Delta::default()
+            },
+        )
+        .await?;
+        // Its live leases: it can no longer report them, so they go back now rather than
+        // at expiry.
+        let rows = sqlx::query(
+            "UPDATE points SET state = 'queued', lease_token = NULL, lease_expires_at = NULL, \
+               attempts = MAX(attempts - 1, 0) \
+             WHERE state = 'running' AND lease_token IN (SELECT seq FROM leases WHERE holder = ?) \
+             RETURNING job_id, state",
+        )
+        .bind(holder)
+        .fetch_all(&mut *tx)
+        .await?;
+        let released = apply_ended(&mut tx, rows).await?;
+        sqlx::query("DELETE FROM leases WHERE holder = ?")
+            .bind(holder)
+            .execute(&mut *tx)
+            .await?;
+        tx.commit().await?;
+        self.bump_auth_epoch();
+        self.signal_work();
+        Ok(redone as u64 + released)
     }
 
     /// Returns a lease's unfinished points to the queue (no attempt counted).

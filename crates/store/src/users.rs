@@ -65,7 +65,8 @@ fn ms_to_text(col: &str) -> String {
 fn token_select() -> String {
     format!(
         "SELECT t.id, t.name, t.role, u.name AS user_name, t.user_id, t.created_at, \
-         t.expires_at, {} AS expires_text, {} AS last_used_text, t.revoked_at \
+         t.expires_at, {} AS expires_text, {} AS last_used_text, t.revoked_at, \
+         t.disabled_at \
          FROM tokens t JOIN users u ON u.id = t.user_id",
         ms_to_text("t.expires_at"),
         ms_to_text("t.last_used_at"),
@@ -87,6 +88,7 @@ fn token_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<TokenInfo, StoreError
         expired: expires_ms.is_some_and(|ms| ms <= now_ms()),
         last_used_at: row.try_get("last_used_text")?,
         revoked_at: row.try_get("revoked_at")?,
+        disabled_at: row.try_get("disabled_at")?,
     })
 }
 
@@ -249,13 +251,15 @@ impl Store {
         rows.iter().map(token_from_row).collect()
     }
 
-    /// The identity a token stands for: None when it names no token, or its token is revoked
-    /// or expired, or its user is disabled (all of them a 401 to the API).
+    /// The identity a token stands for: None when it names no token, or its token is revoked,
+    /// expired or disabled by a failed verification ([`Store::reject_holder`]), or its user is
+    /// disabled (all of them a 401 to the API).
     pub async fn authenticate_token(&self, token: &str) -> Result<Option<Identity>, StoreError> {
         let row = sqlx::query(
             "SELECT u.id, u.name, u.admin, t.id AS token_id, t.role, t.last_used_at, t.expires_at \
              FROM tokens t JOIN users u ON u.id = t.user_id \
-             WHERE t.hash = ? AND t.revoked_at IS NULL AND u.disabled_at IS NULL \
+             WHERE t.hash = ? AND t.revoked_at IS NULL AND t.disabled_at IS NULL \
+             AND u.disabled_at IS NULL \
              AND (t.expires_at IS NULL OR t.expires_at > ?)",
         )
         .bind(token_hash(token))

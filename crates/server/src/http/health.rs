@@ -97,6 +97,21 @@ async fn metrics(State(state): State<AppState>) -> Result<impl IntoResponse, Api
         "Batches the in-process workers computed since start.",
         c.batches,
     );
+    let v = state.verify_counters();
+    metric(
+        &mut out,
+        "rotorsweep_verification_checks_total",
+        "counter",
+        "Results of remote workers recomputed and compared bitwise since start (--verify-fraction).",
+        v.checks(),
+    );
+    metric(
+        &mut out,
+        "rotorsweep_verification_failures_total",
+        "counter",
+        "Recomputed results that differed from the reported ones since start (each disabled its token).",
+        v.failures(),
+    );
     Ok((
         [(
             header::CONTENT_TYPE,

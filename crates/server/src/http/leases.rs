@@ -11,6 +11,10 @@
 //! (another user, another token of the same user) the lease does not exist (404) and nothing
 //! changes. The server's own leases have a holder no HTTP caller has. Every report is then
 //! fenced by the lease: a worker whose lease expired and was re-leased stores nothing.
+//!
+//! With `serve --verify-fraction F`, a share F of the reported results is recomputed before
+//! anything is stored (crate::verify); a report with a result that differs is a 403
+//! `verification_failed`, and its token is disabled.
 
 use axum::body::Body;
 use axum::extract::{FromRequestParts, Path, State};
@@ -24,11 +28,13 @@ use rotorsweep_lease::wire::{
     max_report_bytes, CompleteRequest, CompleteResponse, LeaseRef, LeaseRequest, LeaseResponse,
     RenewResponse, MAX_REPORT_BYTES,
 };
-use rotorsweep_lease::Lease;
+use rotorsweep_lease::{Lease, PointOutcome};
+use rotorsweep_store::{AuditAction, Identity};
 use serde::de::DeserializeOwned;
 
 use super::Route;
-use crate::auth::{bearer_token, Caller};
+use crate::auth::{bearer_token, Caller, CallerToken};
+use crate::verify::first_mismatch;
 use crate::error::ApiError;
 use crate::extract::{is_json, JsonText};
 use crate::state::{AppState, REPORT_BUDGET_MIB};
@@ -182,7 +188,7 @@ async fn renew(
 /// queue instead of filling memory, and parsed off the async threads. A report that does not
 /// match its lease (`CompleteRequest::outcomes_for`) is a 400 and stores nothing.
 async fn complete(
-    _caller: Caller,
+    CallerToken(identity): CallerToken,
     State(state): State<AppState>,
     HeldLease(lease): HeldLease,
     headers: HeaderMap,
@@ -248,10 +254,71 @@ async fn complete(
     })
     .await
     .map_err(|e| ApiError::Internal(e.into()))??;
+    let (lease, outcomes) = spot_check(&state, &identity, &headers, lease, outcomes).await?;
     let stored = state.store().complete(&lease, &outcomes).await?;
     Ok(Json(CompleteResponse {
         stored: stored as u64,
     }))
+}
+
+/// `serve --verify-fraction`: recomputes the report's chosen points (crate::verify) on a
+/// blocking thread, before the store's writer is taken, and hands the report back when they
+/// agree. On a mismatch nothing of the report is stored: the token is disabled, its results
+/// in the job queued again, its leases ended, the failure counted and audited (actor: the
+/// token's user), and the answer is a 403 `verification_failed`.
+async fn spot_check(
+    state: &AppState,
+    identity: &Identity,
+    headers: &HeaderMap,
+    lease: Lease,
+    outcomes: Vec<(u64, PointOutcome)>,
+) -> Result<(Lease, Vec<(u64, PointOutcome)>), ApiError> {
+    let fraction = state.verify_fraction();
+    if fraction <= 0.0 {
+        return Ok((lease, outcomes));
+    }
+    let limits = *state.limits();
+    let (lease, outcomes, mismatch, compared) = tokio::task::spawn_blocking(move || {
+        let (mismatch, compared) = first_mismatch(&lease, &outcomes, fraction, &limits);
+        (lease, outcomes, mismatch, compared)
+    })
+    .await
+    .map_err(|e| ApiError::Internal(e.into()))?;
+    state
+        .verify_counters()
+        .add(compared, u64::from(mismatch.is_some()));
+    let Some(index) = mismatch else {
+        return Ok((lease, outcomes));
+    };
+    let holder = holder(headers).ok_or(ApiError::Unauthorized)?;
+    let requeued = state.store().reject_holder(lease.job_id, &holder).await?;
+    let detail = format!(
+        "job {}, index {index}, token {}: the reported result differs from the server's \
+         recomputation; {requeued} points queued again",
+        lease.job_id, identity.token_id
+    );
+    tracing::warn!(
+        job = lease.job_id,
+        index,
+        token = identity.token_id,
+        user = %identity.user.name,
+        requeued,
+        "verification failed: token disabled"
+    );
+    state
+        .store()
+        .record_audit(
+            Some(&identity.user),
+            AuditAction::VerificationFailed,
+            &format!("job {}", lease.job_id),
+            &detail,
+        )
+        .await?;
+    Err(ApiError::VerificationFailed(format!(
+        "the result of point {index} differs from the server's recomputation: this token is \
+         disabled and its results in job {} are queued again",
+        lease.job_id
+    )))
 }
 
 /// POST /api/v1/leases/{token}/release: the lease's unreported points go back to the queue,

@@ -32,6 +32,8 @@ pub(super) fn routes() -> Vec<Route> {
 pub(crate) fn token_json(t: &TokenInfo) -> Value {
     let state = if t.revoked_at.is_some() {
         "revoked"
+    } else if t.disabled_at.is_some() {
+        "disabled"
     } else if t.expired {
         "expired"
     } else {

@@ -1,0 +1,241 @@
+//! Spot checks of remote results (`serve --verify-fraction`), with the real server on port 0,
+//! a real SQLite file, a real `rotorsweep worker` process as the honest worker, and the test
+//! itself as a cheating client over the real lease routes: its altered result is caught, its
+//! token refused from then on, the event audited and counted in /metrics, and the job still
+//! finishes bitwise equal to `rotorsweep sweep`.
+
+mod common;
+
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+use common::{assert_error, local_sweep, user_add, Server, BIN};
+use reqwest::Method;
+use serde_json::{json, Value};
+
+fn spec() -> Value {
+    json!({
+        "name": "verified",
+        "model": {"alpha": 0.5},
+        "numerics": {"steps_per_period": 200, "discard": 20, "keep": 30},
+        "outputs": {"lyapunov": true},
+        "sweep": [{"param": "s", "start": 0.5, "stop": 1.28, "step": 0.02}]
+    })
+}
+
+/// A metric's value in /metrics text.
+fn metric(server: &Server, name: &str) -> f64 {
+    let text = server
+        .req(Method::GET, "/metrics", None)
+        .send()
+        .unwrap()
+        .text()
+        .unwrap();
+    text.lines()
+        .find_map(|l| l.strip_prefix(&format!("{name} ")))
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no {name} in /metrics:\n{text}"))
+}
+
+/// POST with a JSON body: status and body.
+fn post(server: &Server, path: &str, token: &str, body: &Value) -> (u16, Value) {
+    let r = server
+        .req(Method::POST, path, Some(token))
+        .json(body)
+        .send()
+        .unwrap();
+    let status = r.status().as_u16();
+    let text = r.text().unwrap();
+    (status, serde_json::from_str(&text).unwrap_or(Value::Null))
+}
+
+/// Leases up to `n` points with `token`: (lease token, indices).
+fn lease(server: &Server, token: &str, n: u64) -> (String, Vec<u64>) {
+    let (status, l) = post(
+        server,
+        "/api/v1/leases",
+        token,
+        &json!({"worker": "cheat", "max_points": n}),
+    );
+    assert_eq!(status, 200, "{l}");
+    let indices = l["indices"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i.as_u64().unwrap())
+        .collect();
+    (l["token"].as_str().unwrap().to_owned(), indices)
+}
+
+/// Reports `points` (the API's point objects) for a lease: status and body.
+fn report(server: &Server, token: &str, job: &str, lease: &str, points: &[Value]) -> (u16, Value) {
+    let points: Vec<Value> = points
+        .iter()
+        .map(|p| json!({"index": p["index"], "result": p, "compute_ns": 1}))
+        .collect();
+    post(
+        server,
+        &format!("/api/v1/leases/{lease}/complete"),
+        token,
+        &json!({"job_id": job, "points": points}),
+    )
+}
+
+fn honest_worker(server: &Server, token: &str) -> Child {
+    Command::new(BIN)
+        .args(["worker", "--threads", "1", "--batch", "8"])
+        .args(["--exit-when-idle", "2", "--name", "honest"])
+        .env("ROTORSWEEP_SERVER", &server.base)
+        .env("ROTORSWEEP_TOKEN", token)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the worker starts")
+}
+
+fn assert_bitwise(server: &Server, id: &str, token: &str, local: &[Value]) {
+    let remote = server.all_points(id, token, 50);
+    assert_eq!(remote.len(), local.len());
+    for (r, l) in remote.iter().zip(local) {
+        // serde_json's float_roundtrip: equal JSON numbers are equal bits.
+        assert_eq!(r, l, "point {}", r["index"]);
+    }
+}
+
+#[test]
+fn a_worker_reporting_a_flipped_bit_is_caught_disabled_and_its_points_recomputed() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("lab.db");
+    let admin = user_add(&db, "root", true);
+    let alice = user_add(&db, "alice", false);
+    let mallory = user_add(&db, "mallory", false);
+    let server = Server::start_with(&db, 0, &["--verify-fraction", "1"]);
+    let spec = spec();
+    let local = local_sweep(dir.path(), &spec, "local");
+    let total = local.len() as u64;
+    assert_eq!(total, 40);
+    let id = server.submit(&spec, &alice);
+    let (status, mine) = server.get("/api/v1/tokens", &mallory);
+    assert_eq!(status, 200, "{mine}");
+    let mallory_token_id = mine["tokens"][0]["id"].as_str().unwrap().to_owned();
+
+    // First an honest report: checked, agreed, stored.
+    let (first, indices) = lease(&server, &mallory, 5);
+    let honest: Vec<Value> = indices.iter().map(|&i| local[i as usize].clone()).collect();
+    let (status, body) = report(&server, &mallory, &id, &first, &honest);
+    assert_eq!(status, 200, "{body}");
+    assert_eq!(body["stored"], 5, "{body}");
+    assert_eq!(server.job(&id, &alice)["progress"]["done"], 5);
+    assert_eq!(metric(&server, "rotorsweep_verification_checks_total"), 5.0);
+
+    // Then real results with the last bit of one max_r flipped.
+    let (second, indices) = lease(&server, &mallory, 5);
+    let mut altered: Vec<Value> = indices.iter().map(|&i| local[i as usize].clone()).collect();
+    let bad = indices[0];
+    let max_r = altered[0]["max_r"].as_f64().unwrap();
+    let flipped = f64::from_bits(max_r.to_bits() ^ 1);
+    assert_ne!(flipped.to_bits(), max_r.to_bits());
+    altered[0]["max_r"] = json!(flipped);
+    let (status, body) = report(&server, &mallory, &id, &second, &altered);
+    assert_eq!(status, 403, "{body}");
+    assert_error(&body, "verification_failed", None);
+
+    // The token is refused at once, on every route.
+    let (status, body) = server.get("/api/v1/me", &mallory);
+    assert_eq!(status, 401, "{body}");
+    let (status, _) = post(
+        &server,
+        "/api/v1/leases",
+        &mallory,
+        &json!({"worker": "cheat", "max_points": 1}),
+    );
+    assert_eq!(status, 401);
+    // Nothing of the altered report was stored, the earlier honest-looking results of that
+    // token are queued again, and its lease gave its points back: all counters agree.
+    let job = server.job(&id, &alice);
+    assert_eq!(job["progress"]["done"], 0, "{job}");
+    assert_eq!(job["progress"]["running"], 0, "{job}");
+    assert_eq!(job["progress"]["queued"], total, "{job}");
+    let (status, page) = server.get(&format!("/api/v1/jobs/{id}/points"), &alice);
+    assert_eq!(status, 200);
+    assert_eq!(page["points"].as_array().unwrap().len(), 0, "{page}");
+    // The admin listing says the token is disabled.
+    let (status, all) = server.get("/api/v1/tokens?user=mallory", &admin);
+    assert_eq!(status, 200, "{all}");
+    assert_eq!(all["tokens"][0]["state"], "disabled", "{all}");
+
+    // Audited under the token's user, naming job, index and token.
+    let (status, audit) = server.get("/api/v1/audit?action=verification_failed", &admin);
+    assert_eq!(status, 200, "{audit}");
+    let entries = audit["entries"].as_array().unwrap();
+    assert_eq!(entries.len(), 1, "{audit}");
+    let e = &entries[0];
+    assert_eq!(e["actor"], "mallory", "{e}");
+    assert_eq!(e["target"], format!("job {id}"), "{e}");
+    let detail = e["detail"].as_str().unwrap();
+    assert!(detail.contains(&format!("job {id}")), "{detail}");
+    assert!(detail.contains(&format!("index {bad}")), "{detail}");
+    assert!(
+        detail.contains(&format!("token {mallory_token_id}")),
+        "{detail}"
+    );
+    assert_eq!(metric(&server, "rotorsweep_verification_failures_total"), 1.0);
+
+    // The honest worker recomputes everything, every result checked and agreeing.
+    let worker = honest_worker(&server, &alice);
+    let job = server.wait_done(&id, &alice, Duration::from_secs(180));
+    assert_eq!(job["progress"]["done"], total, "{job}");
+    assert_eq!(job["progress"]["failed"], 0, "{job}");
+    let out = worker.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "worker failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_bitwise(&server, &id, &alice, &local);
+    assert_eq!(metric(&server, "rotorsweep_verification_failures_total"), 1.0);
+    // 5 agreed, 1 differed (the first of the altered report), then every point again.
+    assert!(
+        metric(&server, "rotorsweep_verification_checks_total") >= (5 + 1 + total) as f64,
+        "{}",
+        metric(&server, "rotorsweep_verification_checks_total")
+    );
+    let (status, _) = server.get("/api/v1/me", &alice);
+    assert_eq!(status, 200, "the honest token stays valid");
+}
+
+#[test]
+fn verify_fraction_zero_recomputes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("lab.db");
+    let alice = user_add(&db, "alice", false);
+    let server = Server::start_with(&db, 0, &["--verify-fraction", "0"]);
+    let spec = spec();
+    let id = server.submit(&spec, &alice);
+    let worker = honest_worker(&server, &alice);
+    let job = server.wait_done(&id, &alice, Duration::from_secs(180));
+    assert_eq!(job["progress"]["done"], 40, "{job}");
+    assert!(worker.wait_with_output().unwrap().status.success());
+    assert_eq!(metric(&server, "rotorsweep_verification_checks_total"), 0.0);
+    assert_eq!(metric(&server, "rotorsweep_verification_failures_total"), 0.0);
+    let local = local_sweep(dir.path(), &spec, "local");
+    assert_bitwise(&server, &id, &alice, &local);
+}
+
+#[test]
+fn verify_fraction_outside_zero_to_one_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("lab.db");
+    for bad in ["1.5", "-0.1", "NaN", "lots"] {
+        let out = Command::new(BIN)
+            .args(["serve", "--workers", "0", "--bind", "127.0.0.1:0"])
+            .arg("--db")
+            .arg(&db)
+            .args(["--verify-fraction", bad])
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{bad} accepted");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("verify-fraction"), "{bad}: {err}");
+    }
+}
