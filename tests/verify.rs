@@ -231,7 +231,7 @@ fn verify_fraction_outside_zero_to_one_is_refused() {
             .args(["serve", "--workers", "0", "--bind", "127.0.0.1:0"])
             .arg("--db")
             .arg(&db)
-            .args(["--verify-fraction", bad])
+            .arg(format!("--verify-fraction={bad}"))
             .output()
             .unwrap();
         assert!(!out.status.success(), "{bad} accepted");
