@@ -179,7 +179,10 @@ fn a_worker_reporting_a_flipped_bit_is_caught_disabled_and_its_points_recomputed
         detail.contains(&format!("token {mallory_token_id}")),
         "{detail}"
     );
-    assert_eq!(metric(&server, "rotorsweep_verification_failures_total"), 1.0);
+    assert_eq!(
+        metric(&server, "rotorsweep_verification_failures_total"),
+        1.0
+    );
 
     // The honest worker recomputes everything, every result checked and agreeing.
     let worker = honest_worker(&server, &alice);
@@ -193,7 +196,10 @@ fn a_worker_reporting_a_flipped_bit_is_caught_disabled_and_its_points_recomputed
         String::from_utf8_lossy(&out.stderr)
     );
     assert_bitwise(&server, &id, &alice, &local);
-    assert_eq!(metric(&server, "rotorsweep_verification_failures_total"), 1.0);
+    assert_eq!(
+        metric(&server, "rotorsweep_verification_failures_total"),
+        1.0
+    );
     // 5 agreed, 1 differed (the first of the altered report), then every point again.
     assert!(
         metric(&server, "rotorsweep_verification_checks_total") >= (5 + 1 + total) as f64,
@@ -217,7 +223,10 @@ fn verify_fraction_zero_recomputes_nothing() {
     assert_eq!(job["progress"]["done"], 40, "{job}");
     assert!(worker.wait_with_output().unwrap().status.success());
     assert_eq!(metric(&server, "rotorsweep_verification_checks_total"), 0.0);
-    assert_eq!(metric(&server, "rotorsweep_verification_failures_total"), 0.0);
+    assert_eq!(
+        metric(&server, "rotorsweep_verification_failures_total"),
+        0.0
+    );
     let local = local_sweep(dir.path(), &spec, "local");
     assert_bitwise(&server, &id, &alice, &local);
 }

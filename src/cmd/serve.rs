@@ -100,7 +100,10 @@ pub struct ServeArgs {
 
 /// A number in 0..=1 (NaN and infinities refused).
 fn parse_fraction(s: &str) -> Result<f64, String> {
-    let f: f64 = s.trim().parse().map_err(|e| format!("{s:?} is not a number: {e}"))?;
+    let f: f64 = s
+        .trim()
+        .parse()
+        .map_err(|e| format!("{s:?} is not a number: {e}"))?;
     if (0.0..=1.0).contains(&f) {
         Ok(f)
     } else {

@@ -51,6 +51,8 @@
 //!   [`route_list`] reports.
 //! - `pool`: the in-process worker pool on a runtime of its own, so that a computation that
 //!   cannot finish never keeps the process from exiting.
+//! - `verify`: spot checks of remote results (`--verify-fraction`): [`chosen`] picks the points,
+//!   [`first_mismatch`] recomputes and compares them, [`VerifyCounters`] feed /metrics.
 //! - `serve`: [`ServeConfig`], [`serve`], logging setup, the lease reaper, graceful shutdown.
 #![deny(missing_docs)]
 

@@ -22,7 +22,9 @@
 //!   [`Store::requeue_expired`], [`Store::release_workers`], [`Store::give_back_workers`].
 //!   A lease's token is random and the lease belongs to its holder: [`Store::lease_for`]
 //!   leases for a remote caller ([`remote_holder`]), [`Store::lease_of`] finds a lease for
-//!   its holder only ([`LOCAL_HOLDER`] for the server's own workers).
+//!   its holder only ([`LOCAL_HOLDER`] for the server's own workers). Each stored result
+//!   keeps the holder that reported it; [`Store::reject_holder`] stops a holder caught
+//!   reporting a wrong result (its token disabled, its results in the job queued again).
 //!
 //! # Concurrency
 //!

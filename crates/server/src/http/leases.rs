@@ -34,10 +34,10 @@ use serde::de::DeserializeOwned;
 
 use super::Route;
 use crate::auth::{bearer_token, Caller, CallerToken};
-use crate::verify::first_mismatch;
 use crate::error::ApiError;
 use crate::extract::{is_json, JsonText};
 use crate::state::{AppState, REPORT_BUDGET_MIB};
+use crate::verify::first_mismatch;
 
 /// The most points one lease may hold.
 pub(crate) const MAX_LEASE_POINTS: u64 = 1024;
