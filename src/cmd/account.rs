@@ -362,19 +362,13 @@ pub fn token(cmd: TokenCommand) -> Result<(), CliError> {
                     .await
                     .map_err(|e| runtime_err(e, "cannot list the tokens"))?;
                 println!(
-                    "{:>4}  {:<16} {:<20} {:<6} {:<7} {:<25} {:<25} last used",
+                    "{:>4}  {:<16} {:<20} {:<6} {:<8} {:<25} {:<25} last used",
                     "id", "user", "name", "role", "state", "created", "expires"
                 );
                 for t in tokens {
-                    let state = if t.revoked_at.is_some() {
-                        "revoked"
-                    } else if t.expired {
-                        "expired"
-                    } else {
-                        "active"
-                    };
+                    let state = t.state();
                     println!(
-                        "{:>4}  {:<16} {:<20} {:<6} {:<7} {:<25} {:<25} {}",
+                        "{:>4}  {:<16} {:<20} {:<6} {:<8} {:<25} {:<25} {}",
                         t.id,
                         t.user,
                         t.name,

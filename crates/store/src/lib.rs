@@ -223,6 +223,22 @@ pub struct TokenInfo {
     pub disabled_at: Option<String>,
 }
 
+impl TokenInfo {
+    /// Its state as listings show it: `revoked`, `disabled` (by a failed verification),
+    /// `expired` or `active`, the first that applies.
+    pub fn state(&self) -> &'static str {
+        if self.revoked_at.is_some() {
+            "revoked"
+        } else if self.disabled_at.is_some() {
+            "disabled"
+        } else if self.expired {
+            "expired"
+        } else {
+            "active"
+        }
+    }
+}
+
 /// A user as listings show it.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct UserInfo {

@@ -30,15 +30,7 @@ pub(super) fn routes() -> Vec<Route> {
 
 /// The API form of a token.
 pub(crate) fn token_json(t: &TokenInfo) -> Value {
-    let state = if t.revoked_at.is_some() {
-        "revoked"
-    } else if t.disabled_at.is_some() {
-        "disabled"
-    } else if t.expired {
-        "expired"
-    } else {
-        "active"
-    };
+    let state = t.state();
     json!({
         "id": t.id.to_string(),
         "name": t.name,
