@@ -51,6 +51,8 @@
 //!   [`route_list`] reports.
 //! - `pool`: the in-process worker pool on a runtime of its own, so that a computation that
 //!   cannot finish never keeps the process from exiting.
+//! - `verify`: spot checks of remote results (`--verify-fraction`): [`chosen`] picks the points,
+//!   [`first_mismatch`] recomputes and compares them, [`VerifyCounters`] feed /metrics.
 //! - `serve`: [`ServeConfig`], [`serve`], logging setup, the lease reaper, graceful shutdown.
 #![deny(missing_docs)]
 
@@ -61,6 +63,7 @@ mod http;
 mod pool;
 mod serve;
 mod state;
+mod verify;
 
 use std::convert::Infallible;
 
@@ -78,6 +81,7 @@ pub use serve::{
     DEFAULT_RATE_LIMIT,
 };
 pub use state::{AppState, ComputeStats, StatsFn};
+pub use verify::{chosen, first_mismatch, VerifyCounters};
 
 /// The largest request body accepted (1 MiB; a remote worker's report may be larger); larger
 /// ones get a 413 with the error shape. A job spec is a few hundred bytes; an explicit `values`

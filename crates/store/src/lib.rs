@@ -22,7 +22,9 @@
 //!   [`Store::requeue_expired`], [`Store::release_workers`], [`Store::give_back_workers`].
 //!   A lease's token is random and the lease belongs to its holder: [`Store::lease_for`]
 //!   leases for a remote caller ([`remote_holder`]), [`Store::lease_of`] finds a lease for
-//!   its holder only ([`LOCAL_HOLDER`] for the server's own workers).
+//!   its holder only ([`LOCAL_HOLDER`] for the server's own workers). Each stored result
+//!   keeps the holder that reported it; [`Store::reject_holder`] stops a holder caught
+//!   reporting a wrong result (its token disabled, its results in the job queued again).
 //!
 //! # Concurrency
 //!
@@ -216,6 +218,25 @@ pub struct TokenInfo {
     pub last_used_at: Option<String>,
     /// RFC 3339 UTC, if revoked.
     pub revoked_at: Option<String>,
+    /// RFC 3339 UTC, if the server disabled it after a failed verification
+    /// ([`Store::reject_holder`]).
+    pub disabled_at: Option<String>,
+}
+
+impl TokenInfo {
+    /// Its state as listings show it: `revoked`, `disabled` (by a failed verification),
+    /// `expired` or `active`, the first that applies.
+    pub fn state(&self) -> &'static str {
+        if self.revoked_at.is_some() {
+            "revoked"
+        } else if self.disabled_at.is_some() {
+            "disabled"
+        } else if self.expired {
+            "expired"
+        } else {
+            "active"
+        }
+    }
 }
 
 /// A user as listings show it.
