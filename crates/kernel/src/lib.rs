@@ -61,4 +61,11 @@ pub use params::{
 };
 pub use point::{compute_point, trajectory, Poincare, PointResult, Status, Trajectory};
 pub use regime::{Regime, RegimeKind};
+
+/// The version of the kernel's results: part of the key of every cached point (the store's
+/// shared result cache reuses a stored result only when its key, this version included, is
+/// equal). Bump it in any change that can alter a result's bits for the same parameters (the
+/// integrator, the operator, the regime classification, the Lyapunov method, the fields of
+/// [`PointResult`]): results stored under the old version then stop being reused.
+pub const RESULT_VERSION: u32 = 1;
 pub use spectrum::{power_spectrum, Peak, Spectrum};

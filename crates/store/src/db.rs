@@ -80,6 +80,8 @@ impl Store {
                 specs: Mutex::new(HashMap::new()),
                 work: Arc::new(tokio::sync::Notify::new()),
                 auth_epoch: std::sync::atomic::AtomicU64::new(0),
+                cache_hits: std::sync::atomic::AtomicU64::new(0),
+                cache_misses: std::sync::atomic::AtomicU64::new(0),
             }),
             max_attempts: DEFAULT_MAX_ATTEMPTS,
         })
@@ -159,6 +161,22 @@ impl Store {
         self.inner
             .auth_epoch
             .load(std::sync::atomic::Ordering::Acquire)
+    }
+
+    /// Counts a created job's cache hits and misses.
+    pub(crate) fn count_cache(&self, hits: u64, misses: u64) {
+        use std::sync::atomic::Ordering::Relaxed;
+        self.inner.cache_hits.fetch_add(hits, Relaxed);
+        self.inner.cache_misses.fetch_add(misses, Relaxed);
+    }
+
+    /// Cache hits and misses counted since this store was opened.
+    pub(crate) fn cache_counts(&self) -> (u64, u64) {
+        use std::sync::atomic::Ordering::Relaxed;
+        (
+            self.inner.cache_hits.load(Relaxed),
+            self.inner.cache_misses.load(Relaxed),
+        )
     }
 
     pub(crate) fn bump_auth_epoch(&self) {

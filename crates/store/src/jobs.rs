@@ -7,10 +7,11 @@ use rotorsweep_spec::JobSpec;
 use sqlx::sqlite::SqliteRow;
 use sqlx::{Row, SqliteConnection};
 
+use crate::cache::cache_key;
 use crate::codec::{ResultColumns, StoredF64};
 use crate::db::{parse_spec, NOW_SQL};
 use crate::{
-    JobAction, JobFilter, JobInfo, JobState, Progress, QueueMetrics, Quota, QuotaExceeded,
+    JobAction, JobFilter, JobInfo, JobState, PointSource, Progress, QueueMetrics, Quota, QuotaExceeded,
     QuotaKind, Store, StoreError, StoredOutcome, StoredPoint, User, STREAM_PAGE,
 };
 
@@ -23,7 +24,7 @@ pub(crate) const STATE_SQL: &str = "(CASE WHEN j.flag IS NOT NULL THEN j.flag \
 fn job_select() -> String {
     format!(
         "SELECT j.id, j.name, u.name AS owner, j.owner_id, {STATE_SQL} AS state, j.total, j.done, \
-         j.failed, j.running, j.queued, j.created_at, j.updated_at, j.result_seq \
+         j.failed, j.running, j.queued, j.cached, j.created_at, j.updated_at, j.result_seq \
          FROM jobs j JOIN users u ON u.id = j.owner_id"
     )
 }
@@ -49,6 +50,7 @@ fn job_from_row(row: &SqliteRow) -> Result<JobInfo, StoreError> {
             running: count(row, "running")?,
             queued: count(row, "queued")?,
         },
+        cached: count(row, "cached")?,
         created_at: row.try_get("created_at")?,
         updated_at: row.try_get("updated_at")?,
         result_seq: count(row, "result_seq")?,
@@ -108,7 +110,18 @@ pub(crate) async fn bump(
 /// The columns of a stored point, in the order [`point_from_row`] reads them.
 const POINT_COLUMNS: &str = "idx, state, error, status, diverged_period, regime_kind, \
      regime_period, best_period, best_residual, stretching, regime_lle, lle, max_r, rub_fraction, \
-     compute_ns, poincare_rows, poincare";
+     compute_ns, poincare_rows, poincare, source_job, source_idx";
+
+/// Points per INSERT statement of a new job's points (two bound values each: well under
+/// SQLite's 32,766 variables).
+const INSERT_CHUNK: usize = 4096;
+
+/// Copies, into every point of job ?1 whose key equals a done point's, that point's result and
+/// where it came from. The origin is a computed point when there is one (the oldest job's),
+/// so that `source` names the job that computed it; the key's partial index makes each lookup
+/// one probe. A cached point's completion number is its index + 1 (unique in the job; the
+/// points computed later number on from the job's counter, set above them).
+const CACHE_FILL_SQL: &str = "UPDATE points AS p SET state = 'done', status = o.status,      diverged_period = o.diverged_period, regime_kind = o.regime_kind,      regime_period = o.regime_period, best_period = o.best_period,      best_residual = o.best_residual, stretching = o.stretching, regime_lle = o.regime_lle,      lle = o.lle, max_r = o.max_r, rub_fraction = o.rub_fraction, compute_ns = o.compute_ns,      poincare_rows = o.poincare_rows, poincare = o.poincare,      source_job = COALESCE(o.source_job, o.job_id), source_idx = COALESCE(o.source_idx, o.idx),      result_seq = p.idx + 1      FROM points AS o      WHERE p.job_id = ?1 AND o.rowid = (SELECT c.rowid FROM points AS c          WHERE c.cache_key = p.cache_key AND c.state = 'done' AND c.job_id <> ?1          ORDER BY c.source_job IS NOT NULL, c.job_id, c.idx LIMIT 1)";
 
 fn opt_f64(row: &SqliteRow, col: &str) -> Result<Option<f64>, StoreError> {
     Ok(row.try_get::<Option<StoredF64>, _>(col)?.map(|v| v.0))
@@ -160,7 +173,21 @@ fn point_from_row(row: &SqliteRow) -> Result<StoredPoint, StoreError> {
             )))
         }
     };
-    Ok(StoredPoint { index, outcome })
+    let source_job: Option<i64> = row.try_get("source_job")?;
+    let source_idx: Option<i64> = row.try_get("source_idx")?;
+    let source = match (source_job, source_idx) {
+        (Some(job), Some(idx)) => PointSource::Cached {
+            job,
+            index: u64::try_from(idx)
+                .map_err(|_| StoreError::Corrupt(format!("point {index}: source index {idx}")))?,
+        },
+        _ => PointSource::Computed,
+    };
+    Ok(StoredPoint {
+        index,
+        outcome,
+        source,
+    })
 }
 
 fn to_i64(v: u64) -> i64 {
@@ -193,6 +220,18 @@ impl Store {
     ) -> Result<JobInfo, StoreError> {
         let total = to_i64(spec.point_count() as u64);
         let json = spec.to_json();
+        // The keys are hashed before the write transaction, off the async threads: the writer
+        // is held only for the inserts.
+        let keys = {
+            let spec = spec.clone();
+            tokio::task::spawn_blocking(move || {
+                (0..spec.point_count())
+                    .map(|i| cache_key(&spec.point(i)))
+                    .collect::<Vec<_>>()
+            })
+            .await
+            .map_err(|e| StoreError::Corrupt(format!("hashing the points' keys: {e}")))?
+        };
         let mut tx = self.begin_write().await?;
         if quota.max_queued_points.is_some() || quota.max_running_jobs.is_some() {
             let row = sqlx::query(&format!(
@@ -245,20 +284,48 @@ impl Store {
             sqlx::Error::Database(d) if d.is_foreign_key_violation() => StoreError::NotFound,
             _ => StoreError::Database(e),
         })?;
-        sqlx::query(
-            "INSERT INTO points (job_id, idx) \
-             WITH RECURSIVE series(i) AS (SELECT 0 WHERE ?2 > 0 \
-                 UNION ALL SELECT i + 1 FROM series WHERE i + 1 < ?2) \
-             SELECT ?1, i FROM series",
-        )
-        .bind(id)
-        .bind(total)
-        .execute(&mut *tx)
-        .await?;
+        // Multi-row INSERTs of (index, key): one statement per INSERT_CHUNK points.
+        let job_sql = id.to_string();
+        for (c, chunk) in keys.chunks(INSERT_CHUNK).enumerate() {
+            let mut sql = String::with_capacity(40 + chunk.len() * (job_sql.len() + 10));
+            sql.push_str("INSERT INTO points (job_id, idx, cache_key) VALUES ");
+            for i in 0..chunk.len() {
+                if i > 0 {
+                    sql.push(',');
+                }
+                sql.push('(');
+                sql.push_str(&job_sql);
+                sql.push_str(",?,?)");
+            }
+            let mut q = sqlx::query(&sql).persistent(false);
+            for (i, key) in chunk.iter().enumerate() {
+                q = q.bind(to_i64((c * INSERT_CHUNK + i) as u64)).bind(&key[..]);
+            }
+            q.execute(&mut *tx).await?;
+        }
+        let hits = sqlx::query(CACHE_FILL_SQL)
+            .bind(id)
+            .execute(&mut *tx)
+            .await?
+            .rows_affected() as i64;
+        if hits > 0 {
+            sqlx::query(
+                "UPDATE jobs SET done = ?1, queued = queued - ?1, cached = ?1, \
+                 result_seq = (SELECT COALESCE(MAX(result_seq), 0) FROM points WHERE job_id = ?2) \
+                 WHERE id = ?2",
+            )
+            .bind(hits)
+            .bind(id)
+            .execute(&mut *tx)
+            .await?;
+        }
         let info = job_on(&mut tx, id).await?;
         tx.commit().await?;
+        self.count_cache(info.cached, info.progress.total - info.cached);
         self.cache_spec(id, Arc::new(spec.clone()));
-        self.signal_work();
+        if info.progress.queued > 0 {
+            self.signal_work();
+        }
         Ok(info)
     }
 
@@ -550,6 +617,8 @@ impl Store {
             running: count(&row, "running")?,
             done: count(&row, "done")?,
             failed: count(&row, "failed")?,
+            cache_hits: self.cache_counts().0,
+            cache_misses: self.cache_counts().1,
         })
     }
 }

@@ -48,6 +48,7 @@ use rotorsweep_spec::JobSpec;
 use sqlx::SqlitePool;
 
 mod audit;
+mod cache;
 pub mod codec;
 mod db;
 mod jobs;
@@ -56,6 +57,7 @@ mod source;
 mod users;
 
 pub use audit::SERVER_ACTOR;
+pub use cache::{cache_key, cache_key_with_version, CACHE_KEY_LEN};
 pub use codec::results_bitwise_eq;
 pub use queue::{remote_holder, LOCAL_HOLDER};
 /// The lease vocabulary, defined below the store so that workers need not link it.
@@ -423,6 +425,9 @@ pub struct JobInfo {
     pub state: JobState,
     /// The counts.
     pub progress: Progress,
+    /// Points stored from the shared result cache when the job was created (API.md
+    /// `progress.cached`; they count in `progress.done`).
+    pub cached: u64,
     /// RFC 3339 UTC creation time.
     pub created_at: String,
     /// RFC 3339 UTC time of the last change of state or progress.
@@ -464,6 +469,22 @@ pub struct StoredPoint {
     pub index: u64,
     /// The outcome.
     pub outcome: StoredOutcome,
+    /// Where the result came from.
+    pub source: PointSource,
+}
+
+/// Where a stored point's result came from (API.md point `source`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PointSource {
+    /// Computed for this job (or not finished with a result).
+    Computed,
+    /// Copied, when the job was created, from point `index` of job `job`, whose key was equal.
+    Cached {
+        /// The job it was copied from (which may since have been deleted).
+        job: i64,
+        /// The point index in that job.
+        index: u64,
+    },
 }
 
 /// What is stored for a point.
@@ -489,6 +510,11 @@ pub struct QueueMetrics {
     pub done: u64,
     /// Points failed.
     pub failed: u64,
+    /// Points that new jobs took from the shared result cache since this store was opened.
+    pub cache_hits: u64,
+    /// Points that new jobs found no cached result for (queued to compute) since this store
+    /// was opened.
+    pub cache_misses: u64,
 }
 
 /// The store: one writer connection, a pool of readers. Cheap to clone (clones share the
@@ -513,6 +539,9 @@ struct Inner {
     /// Bumped by every revocation and user disabling through this store, so that a cache of
     /// verified tokens above it ([`Store::auth_epoch`]) drops its entries at once.
     auth_epoch: std::sync::atomic::AtomicU64,
+    /// Cache hits and misses of the jobs created through this store (/metrics counters).
+    cache_hits: std::sync::atomic::AtomicU64,
+    cache_misses: std::sync::atomic::AtomicU64,
 }
 
 impl std::fmt::Debug for Inner {

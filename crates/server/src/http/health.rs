@@ -71,6 +71,20 @@ async fn metrics(State(state): State<AppState>) -> Result<impl IntoResponse, Api
     );
     metric(
         &mut out,
+        "rotorsweep_cache_hits_total",
+        "counter",
+        "Points new jobs took from the shared result cache since start.",
+        q.cache_hits,
+    );
+    metric(
+        &mut out,
+        "rotorsweep_cache_misses_total",
+        "counter",
+        "Points new jobs found no cached result for (queued to compute) since start.",
+        q.cache_misses,
+    );
+    metric(
+        &mut out,
         "rotorsweep_workers",
         "gauge",
         "In-process workers of this server.",

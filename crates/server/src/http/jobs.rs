@@ -48,6 +48,7 @@ pub(crate) fn job_json(job: &JobInfo, spec: &JobSpec) -> Value {
             "failed": p.failed,
             "running": p.running,
             "queued": p.queued,
+            "cached": job.cached,
         },
         "created_at": job.created_at,
         "updated_at": job.updated_at,

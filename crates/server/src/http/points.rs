@@ -13,7 +13,7 @@ use rotorsweep_spec::output::{
     csv_header, csv_row, failed_point_json, point_json, tidy_header, tidy_rows,
 };
 use rotorsweep_spec::JobSpec;
-use rotorsweep_store::{StoredOutcome, StoredPoint};
+use rotorsweep_store::{PointSource, StoredOutcome, StoredPoint};
 use serde_json::{json, Value};
 
 use super::jobs::{DEFAULT_LIMIT, MAX_LIMIT, MAX_OFFSET};
@@ -40,9 +40,23 @@ pub(super) fn routes() -> Vec<Route> {
 pub(crate) fn stored_point_json(spec: &JobSpec, point: &StoredPoint) -> Value {
     let index = point.index as usize;
     let params = spec.point(index);
-    match &point.outcome {
+    let mut v = match &point.outcome {
         StoredOutcome::Result(result, _) => point_json(index, &params, result),
         StoredOutcome::Failed(message) => failed_point_json(index, &params, message),
+    };
+    if let Value::Object(map) = &mut v {
+        map.insert("source".into(), source_json(point.source));
+    }
+    v
+}
+
+/// API.md point `source`: computed for this job, or copied from the shared result cache.
+fn source_json(source: PointSource) -> Value {
+    match source {
+        PointSource::Computed => json!({ "kind": "computed" }),
+        PointSource::Cached { job, index } => {
+            json!({ "kind": "cached", "job": job.to_string(), "index": index })
+        }
     }
 }
 
