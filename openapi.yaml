@@ -1914,7 +1914,7 @@ components:
     Progress:
       type: object
       additionalProperties: false
-      required: [total, done, failed, running, queued]
+      required: [total, done, failed, running, queued, cached]
       properties:
         total:
           type: integer
@@ -1922,7 +1922,7 @@ components:
         done:
           type: integer
           minimum: 0
-          description: Points with a result (ok or diverged).
+          description: Points with a result (ok or diverged), the cached ones included.
         failed:
           type: integer
           minimum: 0
@@ -2302,6 +2302,31 @@ components:
         index:
           type: integer
           minimum: 0
+        source:
+          description: |
+            Where the result came from (points served by the API; `rotorsweep sweep` does not
+            write it): computed for this job, or copied from point `index` of job `job` (which
+            may since have been deleted: the copy is this job's own) by the shared result cache.
+          oneOf:
+            - type: object
+              additionalProperties: false
+              required: [kind]
+              properties:
+                kind:
+                  type: string
+                  enum: [computed]
+            - type: object
+              additionalProperties: false
+              required: [kind, job, index]
+              properties:
+                kind:
+                  type: string
+                  enum: [cached]
+                job:
+                  type: string
+                index:
+                  type: integer
+                  minimum: 0
         params:
           $ref: '#/components/schemas/PointParams'
         status:

@@ -83,7 +83,10 @@ fn the_same_spec_is_computed_once_for_two_users_and_any_change_misses() {
     }
     let computed = metric(&server, "rotorsweep_point_compute_count");
     assert_eq!(computed, POINTS as f64);
-    assert_eq!(metric(&server, "rotorsweep_cache_misses_total"), POINTS as f64);
+    assert_eq!(
+        metric(&server, "rotorsweep_cache_misses_total"),
+        POINTS as f64
+    );
     assert_eq!(metric(&server, "rotorsweep_cache_hits_total"), 0.0);
 
     // Bob's job is done at creation, every point copied from Alice's.
@@ -102,7 +105,10 @@ fn the_same_spec_is_computed_once_for_two_users_and_any_change_misses() {
             "{p}"
         );
     }
-    assert_eq!(metric(&server, "rotorsweep_cache_hits_total"), POINTS as f64);
+    assert_eq!(
+        metric(&server, "rotorsweep_cache_hits_total"),
+        POINTS as f64
+    );
     assert_eq!(metric(&server, "rotorsweep_point_compute_count"), computed);
 
     // A change of a model parameter, a numerics field or the outputs misses every point.
@@ -130,7 +136,10 @@ fn the_same_spec_is_computed_once_for_two_users_and_any_change_misses() {
             computed + ((n + 1) * POINTS) as f64
         );
     }
-    assert_eq!(metric(&server, "rotorsweep_cache_hits_total"), POINTS as f64);
+    assert_eq!(
+        metric(&server, "rotorsweep_cache_hits_total"),
+        POINTS as f64
+    );
     assert_eq!(
         metric(&server, "rotorsweep_cache_misses_total"),
         (4 * POINTS) as f64

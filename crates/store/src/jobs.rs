@@ -7,12 +7,12 @@ use rotorsweep_spec::JobSpec;
 use sqlx::sqlite::SqliteRow;
 use sqlx::{Row, SqliteConnection};
 
-use crate::cache::cache_key;
+use crate::cache::{cache_key, CACHE_KEY_LEN};
 use crate::codec::{ResultColumns, StoredF64};
 use crate::db::{parse_spec, NOW_SQL};
 use crate::{
-    JobAction, JobFilter, JobInfo, JobState, PointSource, Progress, QueueMetrics, Quota, QuotaExceeded,
-    QuotaKind, Store, StoreError, StoredOutcome, StoredPoint, User, STREAM_PAGE,
+    JobAction, JobFilter, JobInfo, JobState, PointSource, Progress, QueueMetrics, Quota,
+    QuotaExceeded, QuotaKind, Store, StoreError, StoredOutcome, StoredPoint, User, STREAM_PAGE,
 };
 
 /// The derived job state, in SQL over a `jobs` row aliased `j`: the paused / cancelled flag
@@ -111,10 +111,6 @@ pub(crate) async fn bump(
 const POINT_COLUMNS: &str = "idx, state, error, status, diverged_period, regime_kind, \
      regime_period, best_period, best_residual, stretching, regime_lle, lle, max_r, rub_fraction, \
      compute_ns, poincare_rows, poincare, source_job, source_idx";
-
-/// Points per INSERT statement of a new job's points (two bound values each: well under
-/// SQLite's 32,766 variables).
-const INSERT_CHUNK: usize = 4096;
 
 /// Copies, into every point of job ?1 whose key equals a done point's, that point's result and
 /// where it came from. The origin is a computed point when there is one (the oldest job's),
@@ -225,9 +221,11 @@ impl Store {
         let keys = {
             let spec = spec.clone();
             tokio::task::spawn_blocking(move || {
-                (0..spec.point_count())
-                    .map(|i| cache_key(&spec.point(i)))
-                    .collect::<Vec<_>>()
+                let mut keys = Vec::with_capacity(spec.point_count() * CACHE_KEY_LEN);
+                for i in 0..spec.point_count() {
+                    keys.extend_from_slice(&cache_key(&spec.point(i)));
+                }
+                keys
             })
             .await
             .map_err(|e| StoreError::Corrupt(format!("hashing the points' keys: {e}")))?
@@ -284,25 +282,20 @@ impl Store {
             sqlx::Error::Database(d) if d.is_foreign_key_violation() => StoreError::NotFound,
             _ => StoreError::Database(e),
         })?;
-        // Multi-row INSERTs of (index, key): one statement per INSERT_CHUNK points.
-        let job_sql = id.to_string();
-        for (c, chunk) in keys.chunks(INSERT_CHUNK).enumerate() {
-            let mut sql = String::with_capacity(40 + chunk.len() * (job_sql.len() + 10));
-            sql.push_str("INSERT INTO points (job_id, idx, cache_key) VALUES ");
-            for i in 0..chunk.len() {
-                if i > 0 {
-                    sql.push(',');
-                }
-                sql.push('(');
-                sql.push_str(&job_sql);
-                sql.push_str(",?,?)");
-            }
-            let mut q = sqlx::query(&sql).persistent(false);
-            for (i, key) in chunk.iter().enumerate() {
-                q = q.bind(to_i64((c * INSERT_CHUNK + i) as u64)).bind(&key[..]);
-            }
-            q.execute(&mut *tx).await?;
-        }
+        // The points are generated inside SQLite (a recursive series), each key cut from one
+        // blob of them all: one statement and one bound value whatever the job's size.
+        sqlx::query(
+            "INSERT INTO points (job_id, idx, cache_key) \
+             WITH RECURSIVE series(i) AS (SELECT 0 WHERE ?2 > 0 \
+                 UNION ALL SELECT i + 1 FROM series WHERE i + 1 < ?2) \
+             SELECT ?1, i, substr(?3, i * ?4 + 1, ?4) FROM series",
+        )
+        .bind(id)
+        .bind(total)
+        .bind(&keys[..])
+        .bind(CACHE_KEY_LEN as i64)
+        .execute(&mut *tx)
+        .await?;
         let hits = sqlx::query(CACHE_FILL_SQL)
             .bind(id)
             .execute(&mut *tx)

@@ -677,8 +677,14 @@ async fn pause_resume_cancel() {
         ));
     }
 
-    // A done job can be neither paused, resumed nor cancelled.
-    let small = d.store.create_job(&alice, &spec(1)).await.unwrap();
+    // A done job can be neither paused, resumed nor cancelled. (With the Lyapunov exponent:
+    // spec(1)'s only point equals a done point of the job above, which the result cache
+    // would reuse, leaving nothing to lease.)
+    let small = d
+        .store
+        .create_job(&alice, &spec_with(1, r#""outputs": {"lyapunov": true},"#))
+        .await
+        .unwrap();
     let l = d.store.lease("w", 2, 60).await.unwrap().unwrap();
     d.store.complete(&l, &computed(&l)).await.unwrap();
     assert_eq!(d.store.job(small.id).await.unwrap().state, JobState::Done);
@@ -689,7 +695,12 @@ async fn pause_resume_cancel() {
         ));
     }
     // Pausing a queued job, cancelling a paused one.
-    let q = d.store.create_job(&alice, &spec(1)).await.unwrap();
+    // (Another model than the jobs above: spec(1) would be a cache hit, done at once.)
+    let q = d
+        .store
+        .create_job(&alice, &spec_with(1, r#""model": {"alpha": 0.7},"#))
+        .await
+        .unwrap();
     assert_eq!(
         d.store
             .change_job(q.id, JobAction::Pause)
