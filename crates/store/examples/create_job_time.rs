@@ -1,6 +1,5 @@
-//! Times the creation of a 250,000-point job, twice on the same database (the second one
-//! finds every point of the first in the shared result cache only if the first was computed;
-//! here it is not, so both are all-miss creations plus the lookups):
+//! Times the creation of a 250,000-point job, three times on the same database (none of its
+//! points is ever computed, so each creation hashes every key and finds no hit in the cache):
 //! `cargo run --release -p rotorsweep-store --example create_job_time`.
 
 use std::time::Instant;
