@@ -139,7 +139,11 @@ impl Server {
             .unwrap();
         assert_eq!(r.status().as_u16(), 201);
         let job: Value = r.json().unwrap();
-        assert_eq!(job["state"], "queued", "{job}");
+        // Queued, unless the shared result cache already served some points.
+        assert!(
+            job["state"] == "queued" || job["progress"]["cached"].as_u64() > Some(0),
+            "{job}"
+        );
         job["id"].as_str().expect("a string id").to_owned()
     }
 
