@@ -101,7 +101,9 @@ fn regime_json(r: &Regime) -> Value {
     })
 }
 
-/// The API point object of a computed point.
+/// The API point object of a computed point. Its `source` is `{"kind": "computed"}`: the server
+/// replaces it for a result copied from its shared cache, so that a point of a local sweep and
+/// the same point from the API are the same object.
 pub fn point_json(index: usize, p: &PointParams, r: &PointResult) -> Value {
     let (status, diverged_at) = match r.status {
         Status::Ok => ("ok", Value::Null),
@@ -122,6 +124,7 @@ pub fn point_json(index: usize, p: &PointParams, r: &PointResult) -> Value {
         "lle": opt_num(r.lle),
         "max_r": num(r.max_r),
         "rub_fraction": num(r.rub_fraction),
+        "source": {"kind": "computed"},
     })
 }
 
@@ -138,6 +141,7 @@ pub fn failed_point_json(index: usize, p: &PointParams, message: &str) -> Value 
         "lle": null,
         "max_r": null,
         "rub_fraction": null,
+        "source": {"kind": "computed"},
     })
 }
 
