@@ -355,8 +355,11 @@ async fn only_the_owner_or_an_admin_changes_a_job_and_the_state_decides_what_is_
         assert_eq!(status, StatusCode::CONFLICT, "{action}: {body}");
     }
 
-    // Cancel another one, then delete both.
-    let other = s.submit_ok(&cheap_spec(2), &s.alice).await;
+    // Cancel another one, then delete both. (Another alpha: the same points would come from
+    // the shared result cache, done at once, and a done job cannot be cancelled.)
+    let mut spec = cheap_spec(2);
+    spec["model"]["alpha"] = json!(0.6);
+    let other = s.submit_ok(&spec, &s.alice).await;
     let (status, job) = s
         .call(
             Method::POST,
