@@ -63,8 +63,19 @@ export function padded(min, max, frac = 0.04) {
   return [min - d, max + d];
 }
 
-/** The frame, ticks and labels around `area` for ranges xr = [x0, x1], yr = [y0, y1]. */
+/** The paper's symbols of the sweep parameters (the API names them in ASCII). */
+const SYMBOLS = { alpha: '\u03b1', beta: '\u03b2', zeta: '\u03b6' };
+
+/** A parameter's or variable's name as the paper writes it on an axis. */
+export function symbol(name) {
+  return SYMBOLS[name] ?? name;
+}
+
+/** The frame, ticks and labels around `area` for ranges xr = [x0, x1], yr = [y0, y1]; a label
+ * that names a sweep parameter is written as the paper's symbol. */
 export function drawAxes(ctx, area, xr, yr, xlabel, ylabel) {
+  xlabel = symbol(xlabel);
+  ylabel = symbol(ylabel);
   ctx.save();
   ctx.strokeStyle = AXIS;
   ctx.fillStyle = AXIS;
