@@ -77,18 +77,13 @@ impl Worker {
 
     /// Waits for the exit (panics after `timeout`).
     fn wait(&mut self, timeout: Duration) -> ExitStatus {
-        let start = Instant::now();
-        loop {
-            if let Some(status) = self.child.try_wait().unwrap() {
-                return status;
-            }
-            assert!(
-                start.elapsed() < timeout,
+        let log = self.log.clone();
+        common::wait_exit(&mut self.child, timeout, || {
+            format!(
                 "worker still running after {timeout:?}; log:\n{}",
-                self.log_text()
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
+                std::fs::read_to_string(&log).unwrap_or_default()
+            )
+        })
     }
 
     /// SIGTERM, and an exit with status 0.

@@ -202,18 +202,11 @@ impl Server {
             .status()
             .unwrap();
         assert!(status.success());
-        let start = Instant::now();
-        loop {
-            if let Some(status) = self.child.try_wait().unwrap() {
-                return status;
-            }
-            assert!(
-                start.elapsed() < timeout,
-                "still running {timeout:?} after SIGTERM; log:\n{}",
-                self.log_text()
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        let log = self.log.clone();
+        wait_exit(&mut self.child, timeout, || {
+            let text = std::fs::read_to_string(&log).unwrap_or_default();
+            format!("still running {timeout:?} after SIGTERM; log:\n{text}")
+        })
     }
 
     /// SIGKILL, no chance to clean up.
@@ -280,5 +273,17 @@ pub fn assert_error(body: &Value, code: &str, field: Option<&str>) {
     );
     if let Some(f) = field {
         assert_eq!(e["field"], f, "{body}");
+    }
+}
+
+/// Waits for `child` to exit; panics with `why()` once `timeout` has passed.
+pub fn wait_exit(child: &mut Child, timeout: Duration, why: impl Fn() -> String) -> ExitStatus {
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return status;
+        }
+        assert!(start.elapsed() < timeout, "{}", why());
+        std::thread::sleep(Duration::from_millis(20));
     }
 }
