@@ -35,21 +35,6 @@ fn post(server: &Server, spec: &Value, token: &str) -> Value {
     r.json().unwrap()
 }
 
-/// One sample of /metrics.
-fn metric(server: &Server, name: &str) -> f64 {
-    let text = server
-        .req(Method::GET, "/metrics", None)
-        .send()
-        .unwrap()
-        .text()
-        .unwrap();
-    text.lines()
-        .find_map(|l| l.strip_prefix(&format!("{name} ")))
-        .unwrap_or_else(|| panic!("no {name} in /metrics:\n{text}"))
-        .parse()
-        .unwrap()
-}
-
 /// The points without their `source` (the rest must be equal, bitwise: serde_json writes and
 /// reads an f64 exactly).
 fn results(points: &[Value]) -> Vec<Value> {
@@ -81,13 +66,13 @@ fn the_same_spec_is_computed_once_for_two_users_and_any_change_misses() {
     for p in &a_points {
         assert_eq!(p["source"], json!({"kind": "computed"}), "{p}");
     }
-    let computed = metric(&server, "rotorsweep_point_compute_count");
+    let computed = server.metric("rotorsweep_point_compute_count");
     assert_eq!(computed, POINTS as f64);
     assert_eq!(
-        metric(&server, "rotorsweep_cache_misses_total"),
+        server.metric("rotorsweep_cache_misses_total"),
         POINTS as f64
     );
-    assert_eq!(metric(&server, "rotorsweep_cache_hits_total"), 0.0);
+    assert_eq!(server.metric("rotorsweep_cache_hits_total"), 0.0);
 
     // Bob's job is done at creation, every point copied from Alice's.
     let b = post(&server, &spec(), &bob);
@@ -105,11 +90,8 @@ fn the_same_spec_is_computed_once_for_two_users_and_any_change_misses() {
             "{p}"
         );
     }
-    assert_eq!(
-        metric(&server, "rotorsweep_cache_hits_total"),
-        POINTS as f64
-    );
-    assert_eq!(metric(&server, "rotorsweep_point_compute_count"), computed);
+    assert_eq!(server.metric("rotorsweep_cache_hits_total"), POINTS as f64);
+    assert_eq!(server.metric("rotorsweep_point_compute_count"), computed);
 
     // A change of a model parameter, a numerics field or the outputs misses every point.
     let mut changed = Vec::new();
@@ -132,16 +114,13 @@ fn the_same_spec_is_computed_once_for_two_users_and_any_change_misses() {
             assert_eq!(p["source"], json!({"kind": "computed"}), "{p}");
         }
         assert_eq!(
-            metric(&server, "rotorsweep_point_compute_count"),
+            server.metric("rotorsweep_point_compute_count"),
             computed + ((n + 1) * POINTS) as f64
         );
     }
+    assert_eq!(server.metric("rotorsweep_cache_hits_total"), POINTS as f64);
     assert_eq!(
-        metric(&server, "rotorsweep_cache_hits_total"),
-        POINTS as f64
-    );
-    assert_eq!(
-        metric(&server, "rotorsweep_cache_misses_total"),
+        server.metric("rotorsweep_cache_misses_total"),
         (4 * POINTS) as f64
     );
 

@@ -23,20 +23,6 @@ fn spec() -> Value {
     })
 }
 
-/// A metric's value in /metrics text.
-fn metric(server: &Server, name: &str) -> f64 {
-    let text = server
-        .req(Method::GET, "/metrics", None)
-        .send()
-        .unwrap()
-        .text()
-        .unwrap();
-    text.lines()
-        .find_map(|l| l.strip_prefix(&format!("{name} ")))
-        .and_then(|v| v.trim().parse().ok())
-        .unwrap_or_else(|| panic!("no {name} in /metrics:\n{text}"))
-}
-
 /// POST with a JSON body: status and body.
 fn post(server: &Server, path: &str, token: &str, body: &Value) -> (u16, Value) {
     let r = server
@@ -126,7 +112,7 @@ fn a_worker_reporting_a_flipped_bit_is_caught_disabled_and_its_points_recomputed
     assert_eq!(status, 200, "{body}");
     assert_eq!(body["stored"], 5, "{body}");
     assert_eq!(server.job(&id, &alice)["progress"]["done"], 5);
-    assert_eq!(metric(&server, "rotorsweep_verification_checks_total"), 5.0);
+    assert_eq!(server.metric("rotorsweep_verification_checks_total"), 5.0);
 
     // Then real results with the last bit of one max_r flipped.
     let (second, indices) = lease(&server, &mallory, 5);
@@ -179,10 +165,7 @@ fn a_worker_reporting_a_flipped_bit_is_caught_disabled_and_its_points_recomputed
         detail.contains(&format!("token {mallory_token_id}")),
         "{detail}"
     );
-    assert_eq!(
-        metric(&server, "rotorsweep_verification_failures_total"),
-        1.0
-    );
+    assert_eq!(server.metric("rotorsweep_verification_failures_total"), 1.0);
 
     // The honest worker recomputes everything, every result checked and agreeing.
     let worker = honest_worker(&server, &alice);
@@ -196,15 +179,12 @@ fn a_worker_reporting_a_flipped_bit_is_caught_disabled_and_its_points_recomputed
         String::from_utf8_lossy(&out.stderr)
     );
     assert_bitwise(&server, &id, &alice, &local);
-    assert_eq!(
-        metric(&server, "rotorsweep_verification_failures_total"),
-        1.0
-    );
+    assert_eq!(server.metric("rotorsweep_verification_failures_total"), 1.0);
     // 5 agreed, 1 differed (the first of the altered report), then every point again.
     assert!(
-        metric(&server, "rotorsweep_verification_checks_total") >= (5 + 1 + total) as f64,
+        server.metric("rotorsweep_verification_checks_total") >= (5 + 1 + total) as f64,
         "{}",
-        metric(&server, "rotorsweep_verification_checks_total")
+        server.metric("rotorsweep_verification_checks_total")
     );
     let (status, _) = server.get("/api/v1/me", &alice);
     assert_eq!(status, 200, "the honest token stays valid");
@@ -222,11 +202,8 @@ fn verify_fraction_zero_recomputes_nothing() {
     let job = server.wait_done(&id, &alice, Duration::from_secs(180));
     assert_eq!(job["progress"]["done"], 40, "{job}");
     assert!(worker.wait_with_output().unwrap().status.success());
-    assert_eq!(metric(&server, "rotorsweep_verification_checks_total"), 0.0);
-    assert_eq!(
-        metric(&server, "rotorsweep_verification_failures_total"),
-        0.0
-    );
+    assert_eq!(server.metric("rotorsweep_verification_checks_total"), 0.0);
+    assert_eq!(server.metric("rotorsweep_verification_failures_total"), 0.0);
     let local = local_sweep(dir.path(), &spec, "local");
     assert_bitwise(&server, &id, &alice, &local);
 }

@@ -215,6 +215,20 @@ impl Server {
         self.child.wait().unwrap();
     }
 
+    /// A metric's value in the server's /metrics text (panics if it has none).
+    pub fn metric(&self, name: &str) -> f64 {
+        let text = self
+            .req(Method::GET, "/metrics", None)
+            .send()
+            .unwrap()
+            .text()
+            .unwrap();
+        text.lines()
+            .find_map(|l| l.strip_prefix(&format!("{name} ")))
+            .and_then(|v| v.trim().parse().ok())
+            .unwrap_or_else(|| panic!("no {name} in /metrics:\n{text}"))
+    }
+
     pub fn log_text(&self) -> String {
         std::fs::read_to_string(&self.log).unwrap_or_default()
     }
