@@ -56,7 +56,7 @@ pub use batch::{
     compute_points_parallel_with, Engine,
 };
 pub use params::{
-    DampingScale, LyapunovOptions, Model, Numerics, Operator, Physical, PointParams,
+    DampingScale, InitialState, LyapunovOptions, Model, Numerics, Operator, Physical, PointParams,
     DEFAULT_FRICTION,
 };
 pub use point::{compute_point, trajectory, Poincare, PointResult, Status, Trajectory};

@@ -101,6 +101,44 @@ pub struct Model {
     pub f: f64,
     /// Which damping scale multiplies D^alpha.
     pub damping: DampingScale,
+    /// The state (X, X', Y, Y') at T = 0; the fractional operators' histories are zero before
+    /// T = 0 (MODEL.md's convention), whatever the initial state.
+    pub initial: InitialState,
+}
+
+/// The initial state (X0, X'0, Y0, Y'0) of a point at T = 0, non-dimensional like the state.
+/// Rest ([`InitialState::REST`]) is the paper's, and the default.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct InitialState {
+    /// X0 = x(0) / delta.
+    pub x: f64,
+    /// X'0 = dX/dT at T = 0.
+    pub xdot: f64,
+    /// Y0 = y(0) / delta.
+    pub y: f64,
+    /// Y'0 = dY/dT at T = 0.
+    pub ydot: f64,
+}
+
+impl InitialState {
+    /// At rest at the origin: every component +0.0.
+    pub const REST: InitialState = InitialState {
+        x: 0.0,
+        xdot: 0.0,
+        y: 0.0,
+        ydot: 0.0,
+    };
+
+    /// (X, X', Y, Y') in the state's order.
+    pub fn as_array(&self) -> [f64; 4] {
+        [self.x, self.xdot, self.y, self.ydot]
+    }
+
+    /// True when every component is bitwise +0.0 (the paper's start; -0.0 is not rest, since
+    /// it can change a result's signed zeros).
+    pub fn is_rest(&self) -> bool {
+        self.as_array().iter().all(|v| v.to_bits() == 0)
+    }
 }
 
 impl Model {
@@ -116,6 +154,7 @@ impl Model {
             big_g: physical.big_g(),
             f: DEFAULT_FRICTION,
             damping: DampingScale::Paper,
+            initial: InitialState::REST,
         }
     }
 

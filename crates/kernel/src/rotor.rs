@@ -173,12 +173,12 @@ pub struct Rotor {
 }
 
 impl Rotor {
-    /// A rotor at rest at T = 0 with empty operator histories.
+    /// A rotor at the point's initial state at T = 0 with empty (zero) operator histories.
     pub fn new(p: &PointParams) -> Rotor {
         let h = p.numerics.h();
         let alpha = p.model.alpha;
         Rotor {
-            state: [0.0; 4],
+            state: p.model.initial.as_array(),
             k: 0,
             op_x: FractionalOperator::new(p.numerics.operator, alpha, h),
             op_y: FractionalOperator::new(p.numerics.operator, alpha, h),

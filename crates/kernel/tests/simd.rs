@@ -5,8 +5,8 @@
 
 use rotorsweep_kernel::{
     available_engines, compute_batch, compute_batch_with, compute_point, compute_points_parallel,
-    compute_points_parallel_with, DampingScale, Engine, LyapunovOptions, Numerics, Operator,
-    PointParams, PointResult, RegimeKind, Status,
+    compute_points_parallel_with, DampingScale, Engine, InitialState, LyapunovOptions, Numerics,
+    Operator, PointParams, PointResult, RegimeKind, Status,
 };
 
 /// splitmix64: a tiny seeded generator, so the parameter sets are the same on every run.
@@ -441,4 +441,53 @@ fn paper_numerics_points_bitwise() {
             );
         }
     }
+}
+
+/// Initial conditions other than rest (inside the clearance, in contact from the first step,
+/// moving, with Lyapunov on some): every engine loads them into its lanes exactly as the scalar
+/// path starts its rotor, and rest written out explicitly is the default point bit for bit.
+#[test]
+fn initial_conditions_bitwise_on_every_engine() {
+    let mut rng = Rng(0x5eed_1c00);
+    let mut points = random_batch(0x5eed_1c01, 70, true);
+    for (i, p) in points.iter_mut().enumerate() {
+        if i % 5 == 4 {
+            continue; // rest, mixed into the same batch
+        }
+        let r = rng.range(0.0, 1.6);
+        let phi = rng.range(0.0, std::f64::consts::TAU);
+        p.model.initial = InitialState {
+            x: r * phi.cos(),
+            xdot: rng.range(-1.0, 1.0),
+            y: r * phi.sin(),
+            ydot: rng.range(-1.0, 1.0),
+        };
+    }
+    for engine in available_engines() {
+        check_engine(engine, &points);
+    }
+    let rest = PointParams::paper(0.5, 2.1);
+    let mut explicit = rest;
+    explicit.model.initial = InitialState {
+        x: 0.0,
+        xdot: 0.0,
+        y: 0.0,
+        ydot: 0.0,
+    };
+    let mut short = [rest, explicit];
+    for p in short.iter_mut() {
+        p.numerics = short_numerics();
+    }
+    assert_bitwise(
+        &compute_point(&short[0]),
+        &compute_point(&short[1]),
+        "explicit rest",
+    );
+    // A start away from rest must change the trajectory (the initial state is really used).
+    let mut moved = short[0];
+    moved.model.initial.x = 0.5;
+    assert_ne!(
+        bits(&compute_point(&moved).poincare.x),
+        bits(&compute_point(&short[0]).poincare.x)
+    );
 }

@@ -18,8 +18,8 @@
 //! finite, and any non-finite number would be written as null (and then refused on reading).
 
 use rotorsweep_kernel::{
-    DampingScale, LyapunovOptions, Model, Numerics, Operator, Poincare, PointParams, PointResult,
-    Regime, RegimeKind, Status,
+    DampingScale, InitialState, LyapunovOptions, Model, Numerics, Operator, Poincare, PointParams,
+    PointResult, Regime, RegimeKind, Status,
 };
 use serde_json::{json, Map, Value};
 
@@ -352,6 +352,7 @@ pub fn point_params_from_json(v: &Value) -> Result<PointParams, SpecError> {
             big_g: f("G")?,
             f: f("f")?,
             damping,
+            initial: InitialState::REST,
         },
         numerics: Numerics {
             operator,

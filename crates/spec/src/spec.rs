@@ -1,7 +1,7 @@
 //! The job spec's serde form, validation and expansion.
 
 use rotorsweep_kernel::{
-    DampingScale, LyapunovOptions, Model, Numerics, Operator, Physical, PointParams,
+    DampingScale, InitialState, LyapunovOptions, Model, Numerics, Operator, Physical, PointParams,
     DEFAULT_FRICTION,
 };
 use serde::{Deserialize, Serialize};
@@ -373,6 +373,7 @@ impl ModelSpec {
                 },
                 _ => DampingScale::Paper,
             },
+            initial: InitialState::REST,
         }
     }
 

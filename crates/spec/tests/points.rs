@@ -1,7 +1,8 @@
 //! Grids, point order, defaults and presets.
 
 use rotorsweep_kernel::{
-    DampingScale, LyapunovOptions, Model, Numerics, Operator, Physical, DEFAULT_FRICTION,
+    DampingScale, InitialState, LyapunovOptions, Model, Numerics, Operator, Physical,
+    DEFAULT_FRICTION,
 };
 use rotorsweep_spec::{presets, AxisParam, JobSpec};
 
@@ -93,6 +94,7 @@ fn defaults_are_the_paper_values_derived_bitwise() {
         big_g: paper.big_g(),
         f: DEFAULT_FRICTION,
         damping: DampingScale::Paper,
+        initial: InitialState::REST,
     };
     for (got, want) in [
         (p.model.alpha, want.alpha),

@@ -39,6 +39,7 @@ pub fn cache_key_with_version(params: &PointParams, version: u32) -> [u8; CACHE_
         big_g,
         f,
         damping,
+        initial,
     } = model;
     for v in [alpha, s, beta, zeta, kappa, big_g, f] {
         h.update(v.to_bits().to_le_bytes());
@@ -48,6 +49,14 @@ pub fn cache_key_with_version(params: &PointParams, version: u32) -> [u8; CACHE_
         DampingScale::Dimensional { omega_n } => {
             h.update([1u8]);
             h.update(omega_n.to_bits().to_le_bytes());
+        }
+    }
+    // Rest adds nothing, so that the keys of results stored before initial conditions existed
+    // (all at rest) stay valid; any other start is tagged and encoded by its bits.
+    if !initial.is_rest() {
+        h.update([b'i']);
+        for v in initial.as_array() {
+            h.update(v.to_bits().to_le_bytes());
         }
     }
     let Numerics {
@@ -108,6 +117,8 @@ mod tests {
         each(&|p| p.model.beta += 1.0);
         each(&|p| p.model.zeta += 1e-3);
         each(&|p| p.model.kappa += 1.0);
+        each(&|p| p.model.initial.x = 0.5);
+        each(&|p| p.model.initial.ydot = -0.0);
         each(&|p| p.model.big_g += 1.0);
         each(&|p| p.model.f = 0.1);
         each(&|p| p.model.damping = DampingScale::Dimensional { omega_n: 1.0 });

@@ -326,10 +326,17 @@ impl<'q, 'a, const L: usize> Lanes<'q, 'a, L> {
         self.for_each_row(|r| r.0[i] = 0.0);
     }
 
-    /// Starts point `p` (caller's index `index`) in parked lane i, at rest with empty histories.
+    /// Starts point `p` (caller's index `index`) in parked lane i, at its initial state with
+    /// empty histories.
     fn load(&mut self, i: usize, index: usize, p: &PointParams) {
         debug_assert!(self.slots[i].is_none());
         self.park(i);
+        let [x0, _, y0, _] = p.model.initial.as_array();
+        for (row, v) in self.r.state.iter_mut().zip(p.model.initial.as_array()) {
+            row.0[i] = v;
+        }
+        // The step reads R^2 of the state it starts from; at rest it is the parked 0.0.
+        self.r2.0[i] = x0 * x0 + y0 * y0;
         let c = Coefficients::new(p);
         debug_assert_eq!(c.h.to_bits(), self.h.to_bits());
         for (k, v) in [c.beta, c.inv_s2, c.kappa_s2, c.grav, c.f, c.damp]
