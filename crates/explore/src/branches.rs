@@ -1,0 +1,119 @@
+//! Hysteresis: where the two branches of a continuation (the chain run up the axis and the one
+//! run down it, over the same values) end on different attractors.
+
+use rotorsweep_kernel::RegimeKind;
+
+use crate::identity::{same_attractor, Signature, Tolerance};
+
+/// The two branches at one axis value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BranchPair {
+    /// The axis value.
+    pub value: f64,
+    /// The up branch's regime there.
+    pub up: RegimeKind,
+    /// The down branch's regime there.
+    pub down: RegimeKind,
+}
+
+/// A maximal run of neighbouring axis values where the branches differ (regime, or the same
+/// regime on different Poincare sets: coexisting orbits of one kind).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BranchInterval {
+    /// The first differing value.
+    pub first: f64,
+    /// The last differing value.
+    pub last: f64,
+    /// Every value of the run, with both regimes.
+    pub pairs: Vec<BranchPair>,
+}
+
+impl BranchInterval {
+    /// Values of the run where the regimes are the same and only the Poincare sets differ.
+    pub fn same_regime_count(&self) -> usize {
+        self.pairs.iter().filter(|p| p.up == p.down).count()
+    }
+}
+
+/// The intervals where the branches differ. `values` ascending; `up[i]` and `down[i]` are the
+/// two branches' points at `values[i]` (None where a point failed: it ends a run and never
+/// starts one).
+pub fn branch_differences(
+    values: &[f64],
+    up: &[Option<Signature>],
+    down: &[Option<Signature>],
+    tol: &Tolerance,
+) -> Vec<BranchInterval> {
+    let mut out: Vec<BranchInterval> = Vec::new();
+    let mut open = false;
+    for ((v, u), d) in values.iter().zip(up).zip(down) {
+        let differ = match (u, d) {
+            (Some(u), Some(d)) if !same_attractor(u, d, tol) => Some(BranchPair {
+                value: *v,
+                up: u.kind(),
+                down: d.kind(),
+            }),
+            _ => None,
+        };
+        match (differ, open) {
+            (Some(pair), true) => {
+                let run = out.last_mut().expect("an open run exists");
+                run.last = pair.value;
+                run.pairs.push(pair);
+            }
+            (Some(pair), false) => {
+                out.push(BranchInterval {
+                    first: pair.value,
+                    last: pair.value,
+                    pairs: vec![pair],
+                });
+                open = true;
+            }
+            (None, _) => open = false,
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cycle(x: f64) -> Option<Signature> {
+        Some(Signature::new(
+            RegimeKind::Periodic(1),
+            vec![[x, 0.0, 0.0, 0.0]],
+        ))
+    }
+
+    #[test]
+    fn runs_of_differing_values() {
+        let values = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        let up = [
+            cycle(0.1),
+            cycle(0.9),
+            cycle(0.9),
+            cycle(0.5),
+            cycle(0.7),
+            None,
+        ];
+        let down = [
+            cycle(0.1),
+            cycle(0.2),
+            cycle(0.2),
+            cycle(0.5),
+            cycle(0.1),
+            cycle(0.3),
+        ];
+        let runs = branch_differences(&values, &up, &down, &Tolerance::default());
+        assert_eq!(runs.len(), 2);
+        assert_eq!(
+            (runs[0].first, runs[0].last, runs[0].pairs.len()),
+            (2.0, 3.0, 2)
+        );
+        assert_eq!(runs[0].same_regime_count(), 2);
+        assert_eq!((runs[1].first, runs[1].last), (5.0, 5.0));
+        let same = branch_differences(&values, &down, &down, &Tolerance::default());
+        assert!(same.is_empty());
+    }
+}

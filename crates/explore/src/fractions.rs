@@ -1,0 +1,332 @@
+//! Basin fractions along a parameter: at each value of the swept parameter the same K initial
+//! conditions are computed (the spec draws sample j's start from the seed and j only), grouped
+//! into attractors, and each attractor's share of the samples reported. Attractors are matched
+//! across neighbouring values by their basins: sample j's start is the same at every value, so
+//! an attractor continues the previous value's attractor that most of its samples went to
+//! (ties to the lower id). That is what lets an attractor keep its id while its orbit moves
+//! with the parameter, where a match by Poincare set alone would see a new attractor at every
+//! step. What cannot be matched is an event:
+//! - born: an attractor that continues none (its samples went to an attractor that another,
+//!   larger overlap continues, or to several);
+//! - merged: a previous attractor continued by none whose samples went mostly to an attractor
+//!   whose Poincare set covers its own (an attractor merging crisis);
+//! - vanished: continued by none otherwise (its basin was absorbed by `into`, if any sample
+//!   computed).
+
+use rotorsweep_kernel::RegimeKind;
+
+use crate::identity::{Attractors, Signature, Tolerance};
+
+/// One attractor at one value of the parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValueAttractor {
+    /// Its id, the same at every value it persists through (0-based, in order of birth).
+    pub id: usize,
+    /// Samples that went to it.
+    pub count: usize,
+    /// `count` over the samples computed at this value (failed samples are not counted).
+    pub share: f64,
+    /// Its regime here.
+    pub kind: RegimeKind,
+    /// The signature of its first sample here (its Poincare set).
+    pub representative: Signature,
+}
+
+/// The attractors at one value.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValueFractions {
+    /// The parameter's value.
+    pub value: f64,
+    /// Its attractors by id.
+    pub attractors: Vec<ValueAttractor>,
+    /// Samples that failed to compute here.
+    pub failed: usize,
+}
+
+/// What happened to an attractor between two values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EventKind {
+    /// It appears at this value.
+    Born,
+    /// It is gone at this value; its samples went mostly to `into`.
+    Vanished {
+        /// The attractor that took most of its basin, if any of its samples computed.
+        into: Option<usize>,
+    },
+    /// It is gone at this value, merged into `into`, whose Poincare set covers its own.
+    Merged {
+        /// The attractor it merged into.
+        into: usize,
+    },
+}
+
+/// An event at one value of the parameter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Event {
+    /// The first value at which it shows.
+    pub value: f64,
+    /// The attractor it concerns.
+    pub attractor: usize,
+    /// What happened.
+    pub kind: EventKind,
+}
+
+/// Basin fractions along a parameter, and the events between its values.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct BasinFractions {
+    /// One entry a value, in the order given.
+    pub values: Vec<ValueFractions>,
+    /// Births, merges and vanishings, in value order.
+    pub events: Vec<Event>,
+}
+
+/// The previous value: each sample's global attractor id, and its attractors' representatives.
+struct Previous {
+    ids: Vec<Option<usize>>,
+    reps: Vec<(usize, Signature)>,
+}
+
+/// The basin fractions of `values`: each item is a value and its samples' signatures, sample j
+/// at position j (None: failed), the same K at every value.
+pub fn basin_fractions(
+    values: impl IntoIterator<Item = (f64, Vec<Option<Signature>>)>,
+    tol: &Tolerance,
+) -> BasinFractions {
+    let mut out = BasinFractions::default();
+    let mut prev: Option<Previous> = None;
+    let mut next_id = 0usize;
+    for (value, samples) in values {
+        let mut groups = Attractors::new(*tol);
+        let local: Vec<Option<usize>> = samples
+            .iter()
+            .map(|s| s.clone().map(|s| groups.assign(s)))
+            .collect();
+        let n_local = groups.len();
+        let computed = local.iter().flatten().count();
+        // Local attractor -> global id.
+        let mut global: Vec<Option<usize>> = vec![None; n_local];
+        if let Some(Previous {
+            ids: prev_ids,
+            reps: prev_reps,
+        }) = &prev
+        {
+            // overlap[a][b]: samples now at local a that were at previous global b.
+            let mut claims: Vec<(usize, usize, usize)> = Vec::new(); // (overlap, local, prev id)
+            for a in 0..n_local {
+                let mut best: Option<(usize, usize)> = None; // (overlap, id)
+                for (b, _) in prev_reps {
+                    let overlap = local
+                        .iter()
+                        .zip(prev_ids)
+                        .filter(|(l, p)| **l == Some(a) && **p == Some(*b))
+                        .count();
+                    if overlap > 0
+                        && best.is_none_or(|(o, id)| overlap > o || (overlap == o && *b < id))
+                    {
+                        best = Some((overlap, *b));
+                    }
+                }
+                if let Some((o, b)) = best {
+                    claims.push((o, a, b));
+                }
+            }
+            // The largest overlap wins a contested id; ties to the lower local id.
+            claims.sort_by(|x, y| y.0.cmp(&x.0).then(x.1.cmp(&y.1)));
+            let mut taken: Vec<usize> = Vec::new();
+            for (_, a, b) in claims {
+                if !taken.contains(&b) {
+                    taken.push(b);
+                    global[a] = Some(b);
+                }
+            }
+            for g in global.iter_mut().filter(|g| g.is_none()) {
+                *g = Some(next_id);
+                out.events.push(Event {
+                    value,
+                    attractor: next_id,
+                    kind: EventKind::Born,
+                });
+                next_id += 1;
+            }
+            for (b, rep) in prev_reps.iter().filter(|(b, _)| !taken.contains(b)) {
+                // Where did its samples go?
+                let mut dest: Vec<(usize, usize)> = Vec::new(); // (count, local)
+                for a in 0..n_local {
+                    let c = local
+                        .iter()
+                        .zip(prev_ids)
+                        .filter(|(l, p)| **l == Some(a) && **p == Some(*b))
+                        .count();
+                    if c > 0 {
+                        dest.push((c, a));
+                    }
+                }
+                dest.sort_by(|x, y| y.0.cmp(&x.0).then(x.1.cmp(&y.1)));
+                let kind = match dest.first() {
+                    None => EventKind::Vanished { into: None },
+                    Some(&(_, a)) => {
+                        let into = global[a].expect("every local attractor has an id");
+                        let covering = groups.list()[a].representative.covers(rep, tol);
+                        if covering {
+                            EventKind::Merged { into }
+                        } else {
+                            EventKind::Vanished { into: Some(into) }
+                        }
+                    }
+                };
+                out.events.push(Event {
+                    value,
+                    attractor: *b,
+                    kind,
+                });
+            }
+        } else {
+            for g in global.iter_mut() {
+                *g = Some(next_id);
+                next_id += 1;
+            }
+        }
+        let global: Vec<usize> = global.into_iter().map(|g| g.expect("assigned")).collect();
+        let mut attractors: Vec<ValueAttractor> = groups
+            .list()
+            .iter()
+            .map(|a| ValueAttractor {
+                id: global[a.id],
+                count: a.count as usize,
+                share: a.count as f64 / computed as f64,
+                kind: a.representative.kind(),
+                representative: a.representative.clone(),
+            })
+            .collect();
+        attractors.sort_by_key(|a| a.id);
+        let ids: Vec<Option<usize>> = local.iter().map(|l| l.map(|a| global[a])).collect();
+        let reps = attractors
+            .iter()
+            .map(|a| (a.id, a.representative.clone()))
+            .collect();
+        out.values.push(ValueFractions {
+            value,
+            attractors,
+            failed: samples.len() - computed,
+        });
+        prev = Some(Previous { ids, reps });
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A period-1 signature at X = x.
+    fn at(x: f64) -> Option<Signature> {
+        Some(Signature::new(
+            RegimeKind::Periodic(1),
+            vec![[x, 0.0, 0.0, 0.0]],
+        ))
+    }
+
+    fn ids(v: &ValueFractions) -> Vec<(usize, usize)> {
+        v.attractors.iter().map(|a| (a.id, a.count)).collect()
+    }
+
+    #[test]
+    fn attractors_keep_their_id_while_their_orbit_moves() {
+        // Two coexisting cycles that drift with the parameter (X = 1 + v and X = -1 - v): a match
+        // by Poincare set would see new attractors at every value; the basins keep the ids.
+        let tol = Tolerance::default();
+        let samples = |v: f64| {
+            (0..10)
+                .map(|j| if j < 7 { at(1.0 + v) } else { at(-1.0 - v) })
+                .collect::<Vec<_>>()
+        };
+        let f = basin_fractions([0.0, 0.1, 0.2].map(|v| (v, samples(v))), &tol);
+        assert!(f.events.is_empty(), "{:?}", f.events);
+        for v in &f.values {
+            assert_eq!(ids(v), vec![(0, 7), (1, 3)]);
+            assert_eq!(v.attractors[0].share, 0.7);
+            let total: f64 = v.attractors.iter().map(|a| a.share).sum();
+            assert!((total - 1.0).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn births_vanishings_and_merges() {
+        let tol = Tolerance::default();
+        // value 0: one attractor; value 1: samples 6.. go to a new one (born); value 2: the new
+        // one is gone, its basin taken by the first (vanished into 0); value 3: a chaotic set
+        // covering two cycles appears for all samples... built below.
+        let v0: Vec<_> = (0..10).map(|_| at(1.0)).collect();
+        let v1: Vec<_> = (0..10)
+            .map(|j| if j < 6 { at(1.0) } else { at(5.0) })
+            .collect();
+        let v2: Vec<_> = (0..10).map(|_| at(1.0)).collect();
+        let f = basin_fractions([(0.0, v0), (1.0, v1), (2.0, v2)], &tol);
+        assert_eq!(ids(&f.values[1]), vec![(0, 6), (1, 4)]);
+        assert_eq!(
+            f.events,
+            vec![
+                Event {
+                    value: 1.0,
+                    attractor: 1,
+                    kind: EventKind::Born
+                },
+                Event {
+                    value: 2.0,
+                    attractor: 1,
+                    kind: EventKind::Vanished { into: Some(0) }
+                },
+            ]
+        );
+
+        // Two cycles merge into one quasi-periodic set whose section covers both.
+        let ring = |r: f64| {
+            let rows = (0..64)
+                .map(|k| {
+                    let t = std::f64::consts::TAU * k as f64 / 64.0;
+                    [r * t.cos(), r * t.sin(), 0.0, 0.0]
+                })
+                .collect();
+            Some(Signature::new(RegimeKind::QuasiPeriodic, rows))
+        };
+        let left = Some(Signature::new(
+            RegimeKind::QuasiPeriodic,
+            vec![[1.0, 0.0, 0.0, 0.0]; 3],
+        ));
+        let right = Some(Signature::new(
+            RegimeKind::QuasiPeriodic,
+            vec![[-1.0, 0.0, 0.0, 0.0]; 3],
+        ));
+        let before: Vec<_> = (0..8)
+            .map(|j| {
+                if j % 2 == 0 {
+                    left.clone()
+                } else {
+                    right.clone()
+                }
+            })
+            .collect();
+        let after: Vec<_> = (0..8).map(|_| ring(1.0)).collect();
+        let f = basin_fractions([(0.0, before), (1.0, after)], &tol);
+        assert_eq!(ids(&f.values[1]), vec![(0, 8)]);
+        assert_eq!(
+            f.events,
+            vec![Event {
+                value: 1.0,
+                attractor: 1,
+                kind: EventKind::Merged { into: 0 }
+            }]
+        );
+    }
+
+    #[test]
+    fn failed_samples_are_not_shares() {
+        let v: Vec<_> = (0..4)
+            .map(|j| if j == 0 { None } else { at(0.5) })
+            .collect();
+        let f = basin_fractions([(3.0, v)], &Tolerance::default());
+        assert_eq!(f.values[0].failed, 1);
+        assert_eq!(f.values[0].attractors[0].share, 1.0);
+        assert_eq!(f.values[0].attractors[0].count, 3);
+    }
+}

@@ -1,0 +1,42 @@
+//! What a sweep finds beyond its grid, computed from the points' results: which attractor a
+//! point went to, where the regime changes along an axis, where the two branches of a
+//! continuation differ (hysteresis), and how the basins of attraction share a parameter's
+//! samples (basin fractions, with the values where attractors are born, vanish or merge).
+//!
+//! Pure functions of [`PointResult`](rotorsweep_kernel::PointResult)s: no I/O, no threads, so the
+//! server, the command line and the reproduction report compute the same answers from the same
+//! results.
+//!
+//! - [`identity`]: a point's [`Signature`] (its regime and Poincare set), [`same_attractor`],
+//!   and [`Attractors`], the grouping of points into attractors.
+//! - [`boundary`]: regime [`Boundary`]s along one axis.
+//! - [`branches`]: the intervals where a continuation's up and down branches differ.
+//! - [`fractions`]: basin fractions along a parameter, attractors matched across its values.
+//!
+//! ```
+//! use rotorsweep_explore::{Attractors, Signature, Tolerance};
+//! use rotorsweep_kernel::{compute_point, PointParams};
+//!
+//! let mut p = PointParams::paper(0.5, 0.5);
+//! p.numerics.discard = 30;
+//! p.numerics.keep = 20;
+//! let a = compute_point(&p);
+//! p.model.initial.x = 0.3; // another start, the same low-speed orbit
+//! let b = compute_point(&p);
+//! let mut groups = Attractors::new(Tolerance::default());
+//! assert_eq!(groups.assign(Signature::of(&a)), groups.assign(Signature::of(&b)));
+//! assert_eq!(groups.len(), 1);
+//! ```
+#![deny(missing_docs)]
+
+pub mod boundary;
+pub mod branches;
+pub mod fractions;
+pub mod identity;
+
+pub use boundary::{boundaries, Boundary};
+pub use branches::{branch_differences, BranchInterval, BranchPair};
+pub use fractions::{
+    basin_fractions, BasinFractions, Event, EventKind, ValueAttractor, ValueFractions,
+};
+pub use identity::{same_attractor, Attractor, Attractors, Signature, Tolerance};
