@@ -6,6 +6,7 @@ use rotorsweep_kernel::PointParams;
 use crate::error::{SpecError, SpecErrorKind};
 use crate::limits::Limits;
 use crate::spec::{Axis, AxisParam, JobSpec, MAX_ORDER};
+use crate::sweeps::{MAX_BASIN_SAMPLES, MAX_REFINE_STEPS};
 
 /// A range rule: the predicate and the words that say what it allows ("in (0, 2)").
 struct Rule {
@@ -63,6 +64,7 @@ fn axis_rule(p: AxisParam) -> &'static Rule {
         AxisParam::Alpha => &ALPHA,
         AxisParam::S => &POSITIVE,
         AxisParam::Beta | AxisParam::Zeta | AxisParam::F => &NON_NEGATIVE,
+        AxisParam::X0 | AxisParam::Xdot0 | AxisParam::Y0 | AxisParam::Ydot0 => &ANY,
     }
 }
 
@@ -80,7 +82,7 @@ pub(crate) fn check(spec: &JobSpec, limits: &Limits) -> Result<(), SpecError> {
     }
     check_model(spec)?;
     check_numerics(spec)?;
-    check_sweep(spec, limits.max_points)?;
+    check_sweep(spec, limits)?;
     check_cost(spec, limits)
 }
 
@@ -120,6 +122,12 @@ fn check_model(spec: &JobSpec) -> Result<(), SpecError> {
     check_opt("model.kappa", m.kappa, &NON_NEGATIVE)?;
     check_opt("model.G", m.G, &ANY)?;
     check_opt("model.f", m.f, &NON_NEGATIVE)?;
+    if let Some(i) = &m.initial {
+        check_opt("model.initial.x", i.x, &ANY)?;
+        check_opt("model.initial.xdot", i.xdot, &ANY)?;
+        check_opt("model.initial.y", i.y, &ANY)?;
+        check_opt("model.initial.ydot", i.ydot, &ANY)?;
+    }
     if let Some(d) = &m.damping_scale {
         if d != "paper" && d != "dimensional" {
             return Err(out_of_range(
@@ -216,7 +224,8 @@ fn check_cost(spec: &JobSpec, limits: &Limits) -> Result<(), SpecError> {
     limits.check_job(spec.point_count() as u64, &cost)
 }
 
-fn check_sweep(spec: &JobSpec, max_points: usize) -> Result<(), SpecError> {
+fn check_sweep(spec: &JobSpec, limits: &Limits) -> Result<(), SpecError> {
+    let max_points = limits.max_points;
     if spec.sweep.is_empty() {
         return Err(SpecError::new(
             SpecErrorKind::Syntax,
@@ -242,6 +251,9 @@ fn check_sweep(spec: &JobSpec, max_points: usize) -> Result<(), SpecError> {
     for (i, axis) in spec.sweep.iter().enumerate() {
         check_axis(&format!("sweep[{i}]"), axis)?;
     }
+    check_continuation(spec, limits)?;
+    check_refine(spec)?;
+    check_basins(spec)?;
     let count = spec.point_count_u128();
     if count > max_points as u128 {
         let shown = if count == u128::MAX {
@@ -249,9 +261,15 @@ fn check_sweep(spec: &JobSpec, max_points: usize) -> Result<(), SpecError> {
         } else {
             count.to_string()
         };
+        // A basin job's count is the grid's times K; name K when the grid alone fits.
+        let field = if spec.basins.is_some() && spec.grid_count_u128() <= max_points as u128 {
+            "basins.samples"
+        } else {
+            "sweep"
+        };
         return Err(SpecError::new(
             SpecErrorKind::TooManyPoints,
-            Some("sweep"),
+            Some(field),
             format!("the sweep has {shown} points, more than the limit of {max_points} per job"),
         ));
     }
@@ -320,6 +338,176 @@ fn check_axis(path: &str, axis: &Axis) -> Result<(), SpecError> {
                     axis.param.name(),
                     rule.allowed,
                 ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Continuation: one axis, a model parameter's, in increasing order, chains within the limit,
+/// and numerics whose state a chain can carry.
+fn check_continuation(spec: &JobSpec, limits: &Limits) -> Result<(), SpecError> {
+    let mut axes = spec
+        .sweep
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| a.continuation.is_some());
+    let Some((i, axis)) = axes.next() else {
+        return Ok(());
+    };
+    if let Some((j, _)) = axes.next() {
+        return Err(out_of_range(
+            &format!("sweep[{j}].continuation"),
+            format!("at most one axis may have a continuation (sweep[{i}] has one)"),
+        ));
+    }
+    let field = format!("sweep[{i}].continuation");
+    if axis.param.is_initial() {
+        return Err(out_of_range(
+            &field,
+            format!(
+                "a continuation carries the state from point to point, so it cannot sweep the \
+                 initial condition {:?}",
+                axis.param.name()
+            ),
+        ));
+    }
+    if let Some(values) = &axis.values {
+        // Chains run in value order; an unsorted list would make a chain jump back and forth.
+        if let Some(k) = values.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(out_of_range(
+                &format!("sweep[{i}].values[{}]", k + 1),
+                format!(
+                    "a continuation axis's values must increase, got {} after {}",
+                    values[k + 1],
+                    values[k]
+                ),
+            ));
+        }
+    }
+    if spec.numerics.operator.as_deref() == Some("gl") && spec.numerics.memory.is_none() {
+        return Err(out_of_range(
+            "numerics.memory",
+            "continuation with full-memory GL carries every earlier point's history; give \
+             numerics.memory"
+                .into(),
+        ));
+    }
+    let len = axis.len() as u64;
+    if len > limits.max_chain_points {
+        return Err(out_of_range(
+            &field,
+            format!(
+                "a chain of {len} points is more than the limit of {} (a chain is one unit of \
+                 work)",
+                limits.max_chain_points
+            ),
+        ));
+    }
+    if spec.refine.is_some() {
+        return Err(out_of_range(
+            "refine",
+            format!("not with a continuation ({field})"),
+        ));
+    }
+    if spec.basins.is_some() {
+        return Err(out_of_range(
+            "basins",
+            format!("not with a continuation ({field})"),
+        ));
+    }
+    Ok(())
+}
+
+/// Refinement: a one-axis grid, a tolerance in (0, step] and a lattice of bounded fineness.
+fn check_refine(spec: &JobSpec) -> Result<(), SpecError> {
+    let Some(refine) = spec.refine else {
+        return Ok(());
+    };
+    if spec.sweep.len() != 1 {
+        return Err(out_of_range(
+            "refine",
+            format!("needs a one-axis sweep, got {} axes", spec.sweep.len()),
+        ));
+    }
+    if spec.basins.is_some() {
+        return Err(out_of_range("refine", "not with basins".into()));
+    }
+    let Some(step) = spec.sweep[0].step else {
+        return Err(out_of_range(
+            "refine",
+            "needs a grid axis (start, stop, step), not explicit values".into(),
+        ));
+    };
+    let t = refine.tolerance;
+    check_value("refine.tolerance", t, &POSITIVE)?;
+    if t > step {
+        return Err(out_of_range(
+            "refine.tolerance",
+            format!("must be at most the grid step ({step}), got {t}"),
+        ));
+    }
+    let m = spec.refine_steps().unwrap_or(u64::MAX);
+    if m > MAX_REFINE_STEPS {
+        return Err(out_of_range(
+            "refine.tolerance",
+            format!(
+                "gives {m} sub-steps per grid step, more than {MAX_REFINE_STEPS}; give a larger \
+                 tolerance"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Basins: K in range, a one-axis sweep over a model parameter, at least one finite range.
+fn check_basins(spec: &JobSpec) -> Result<(), SpecError> {
+    let Some(b) = &spec.basins else {
+        return Ok(());
+    };
+    if !(1..=MAX_BASIN_SAMPLES).contains(&b.samples) {
+        return Err(out_of_range(
+            "basins.samples",
+            format!("must be in 1..={MAX_BASIN_SAMPLES}, got {}", b.samples),
+        ));
+    }
+    if spec.sweep.len() != 1 {
+        return Err(out_of_range(
+            "basins",
+            format!("needs a one-axis sweep, got {} axes", spec.sweep.len()),
+        ));
+    }
+    let param = spec.sweep[0].param;
+    if param.is_initial() {
+        return Err(out_of_range(
+            "sweep[0].param",
+            format!(
+                "basins sample the initial conditions, so the axis must sweep a model parameter, \
+                 not {:?}",
+                param.name()
+            ),
+        ));
+    }
+    let ranges = b.ranges();
+    if ranges.iter().all(|(_, r)| r.is_none()) {
+        return Err(out_of_range(
+            "basins",
+            "give at least one range of x0, xdot0, y0, ydot0".into(),
+        ));
+    }
+    for (p, range) in ranges {
+        let Some([lo, hi]) = range else { continue };
+        let field = format!("basins.{}", p.name());
+        if !lo.is_finite() || !hi.is_finite() || !(hi - lo).is_finite() {
+            return Err(out_of_range(
+                &field,
+                format!("must be a finite range [lo, hi], got [{lo}, {hi}]"),
+            ));
+        }
+        if lo > hi {
+            return Err(out_of_range(
+                &field,
+                format!("must be [lo, hi] with lo <= hi, got [{lo}, {hi}]"),
             ));
         }
     }

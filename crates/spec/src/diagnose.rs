@@ -154,6 +154,9 @@ fn locate_spec(v: &Value, path: &str) -> Option<Fault> {
             ("numerics", locate_numerics),
             ("outputs", locate_outputs),
             ("sweep", locate_sweep),
+            ("priority", leaf::<i32>),
+            ("refine", |v, p| nullable(v, p, locate_refine)),
+            ("basins", |v, p| nullable(v, p, locate_basins)),
         ],
         leaf::<JobSpec>,
     )
@@ -174,8 +177,45 @@ fn locate_model(v: &Value, path: &str) -> Option<Fault> {
             ("G", f),
             ("f", f),
             ("damping_scale", leaf::<Option<String>>),
+            ("initial", |v, p| nullable(v, p, locate_initial)),
         ],
         leaf::<crate::spec::ModelSpec>,
+    )
+}
+
+fn locate_initial(v: &Value, path: &str) -> Option<Fault> {
+    let f = leaf::<Option<f64>>;
+    object(
+        v,
+        path,
+        &[("x", f), ("xdot", f), ("y", f), ("ydot", f)],
+        leaf::<crate::spec::InitialSpec>,
+    )
+}
+
+fn locate_refine(v: &Value, path: &str) -> Option<Fault> {
+    object(
+        v,
+        path,
+        &[("tolerance", leaf::<f64>)],
+        leaf::<crate::sweeps::Refine>,
+    )
+}
+
+fn locate_basins(v: &Value, path: &str) -> Option<Fault> {
+    let range = |v: &Value, p: &str| leaf::<Option<[f64; 2]>>(v, p);
+    object(
+        v,
+        path,
+        &[
+            ("samples", leaf::<u32>),
+            ("seed", leaf::<u64>),
+            ("x0", range),
+            ("xdot0", range),
+            ("y0", range),
+            ("ydot0", range),
+        ],
+        leaf::<crate::sweeps::Basins>,
     )
 }
 
@@ -245,12 +285,17 @@ fn locate_axis(v: &Value, path: &str) -> Option<Fault> {
             ("stop", f),
             ("step", f),
             ("values", |v, p| nullable(v, p, locate_values)),
+            (
+                "continuation",
+                leaf::<Option<crate::sweeps::Continuation>>,
+            ),
         ],
         |v, p| {
             if v.get("param").is_none() {
                 return Some((
                     join(p, "param"),
-                    "missing field `param` (one of \"s\", \"alpha\", \"beta\", \"zeta\", \"f\")"
+                    "missing field `param` (one of \"s\", \"alpha\", \"beta\", \"zeta\", \"f\", \
+                     \"x0\", \"xdot0\", \"y0\", \"ydot0\")"
                         .into(),
                 ));
             }

@@ -34,6 +34,10 @@
 //!   spec, unknown fields rejected, presets resolved
 //! - [`JobSpec::point_count`], [`JobSpec::point`] (index -> kernel `PointParams`, no allocation
 //!   of the whole grid), [`JobSpec::points`] (iterator over all), [`JobSpec::to_json`]
+//! - sweep kinds: [`JobSpec::continuation`], [`JobSpec::chain_count`], [`JobSpec::chain_of`],
+//!   [`JobSpec::chain`], [`JobSpec::branch`]; [`JobSpec::refine`], [`JobSpec::refine_midpoint`],
+//!   [`JobSpec::axis_position`], [`JobSpec::max_index`]; [`JobSpec::basins`],
+//!   [`JobSpec::sample_of`]; [`JobSpec::point_tag`] for the point objects
 //! - [`output::point_json`], [`output::failed_point_json`], [`output::params_json`],
 //!   [`output::point_result_from_json`], [`output::point_params_from_json`],
 //!   [`output::csv_header`], [`output::csv_row`]
@@ -52,6 +56,8 @@
 //!
 //! - `spec`: the serde types, preset resolution, defaults and point expansion.
 //! - `check`: the validation rules (ranges, axes, the point limit).
+//! - `sweeps`: the sweep kinds beyond the grid (continuation chains, the refinement lattice,
+//!   basin samples) and the numbering of their points.
 //! - [`Limits`]: every limit of a point, a job and an on-demand computation, checked against
 //!   the kernel's cost model (`rotorsweep_kernel::cost`).
 //! - `diagnose`: JSON -> spec with the path of the field at fault.
@@ -68,10 +74,14 @@ mod limits;
 pub mod output;
 pub mod presets;
 mod spec;
+mod sweeps;
 
 pub use error::{SpecError, SpecErrorKind};
-pub use limits::{Limits, MAX_STEPS_PER_POINT};
+pub use limits::{Limits, MAX_CHAIN_POINTS, MAX_STEPS_PER_POINT};
 pub use spec::{
-    Axis, AxisParam, JobSpec, ModelSpec, NumericsSpec, OutputsSpec, PhysicalSpec, DEFAULT_ALPHA,
-    DEFAULT_MAX_POINTS, DEFAULT_S, MAX_ORDER, PRIORITY_RANGE,
+    Axis, AxisParam, InitialSpec, JobSpec, ModelSpec, NumericsSpec, OutputsSpec, PhysicalSpec,
+    DEFAULT_ALPHA, DEFAULT_MAX_POINTS, DEFAULT_S, MAX_ORDER, PRIORITY_RANGE,
+};
+pub use sweeps::{
+    splitmix64, Basins, Branch, Continuation, Refine, MAX_BASIN_SAMPLES, MAX_REFINE_STEPS,
 };

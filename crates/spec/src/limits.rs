@@ -45,7 +45,14 @@ pub struct Limits {
     /// The most rows of one trajectory answer (a larger one needs a larger stride). Default
     /// 200,000 (about 10 MB of JSON).
     pub max_trajectory_rows: u64,
+    /// The most points of one continuation chain (the length of the continuation axis). A
+    /// chain is leased and computed in order as one unit of work, so this bounds the work of
+    /// one lease. Default 20,000 (a few hours of one core at the paper's numerics).
+    pub max_chain_points: u64,
 }
+
+/// The default of [`Limits::max_chain_points`].
+pub const MAX_CHAIN_POINTS: u64 = 20_000;
 
 /// The default of [`Limits::max_steps_per_point`]: the paper's point takes 75,000 steps.
 pub const MAX_STEPS_PER_POINT: u64 = 100_000_000;
@@ -62,6 +69,7 @@ impl Default for Limits {
             max_detail_work: 10_000_000_000,
             max_detail_bytes: 128 << 20,
             max_trajectory_rows: 200_000,
+            max_chain_points: MAX_CHAIN_POINTS,
         }
     }
 }

@@ -24,6 +24,7 @@ use rotorsweep_kernel::{
 use serde_json::{json, Map, Value};
 
 use crate::error::{SpecError, SpecErrorKind};
+use crate::sweeps::Branch;
 
 /// A float as JSON: null unless finite.
 fn num(v: f64) -> Value {
@@ -47,7 +48,9 @@ fn floats(v: &[f64]) -> Value {
 ///
 /// Beside the fields API.md names it holds `omega_n` (for the "dimensional" damping scale, else
 /// null), `divergence_radius` and `lyapunov` (null, or `{"d0", "renormalise_every"}`), so that
-/// [`point_params_from_json`] can rebuild the exact `PointParams`.
+/// [`point_params_from_json`] can rebuild the exact `PointParams`. A point that does not start
+/// at rest also has `"initial": {"x", "xdot", "y", "ydot"}` (left out at rest, so that the
+/// objects of every sweep from rest stay what they were).
 pub fn params_json(p: &PointParams) -> Value {
     let m = &p.model;
     let n = &p.numerics;
@@ -59,7 +62,7 @@ pub fn params_json(p: &PointParams) -> Value {
         Operator::CfeEuler { order } => ("cfe-euler", json!(order), Value::Null),
         Operator::Gl { memory } => ("gl", Value::Null, json!(memory)),
     };
-    json!({
+    let mut v = json!({
         "s": num(m.s),
         "alpha": num(m.alpha),
         "beta": num(m.beta),
@@ -80,7 +83,58 @@ pub fn params_json(p: &PointParams) -> Value {
             "d0": num(l.d0),
             "renormalise_every": l.renormalise_every,
         })),
-    })
+    });
+    if !m.initial.is_rest() {
+        let i = &m.initial;
+        v["initial"] = json!({
+            "x": num(i.x),
+            "xdot": num(i.xdot),
+            "y": num(i.y),
+            "ydot": num(i.ydot),
+        });
+    }
+    v
+}
+
+/// What sets a point of a continuation or basin job apart from the grid point it shares its
+/// parameters with ([`crate::JobSpec::point_tag`]). Both None for a plain sweep.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PointTag {
+    /// The continuation branch, written `"branch": "up" | "down"`.
+    pub branch: Option<Branch>,
+    /// The basin sample j, written `"sample": j`.
+    pub sample: Option<u32>,
+}
+
+impl PointTag {
+    fn apply(self, v: &mut Value) {
+        if let Some(b) = self.branch {
+            v["branch"] = json!(b.name());
+        }
+        if let Some(j) = self.sample {
+            v["sample"] = json!(j);
+        }
+    }
+}
+
+/// [`point_json`] with the point's tag: `"branch"` and `"sample"` only where the tag has them,
+/// so an untagged point is exactly [`point_json`]'s object.
+pub fn point_json_tagged(index: usize, p: &PointParams, r: &PointResult, tag: PointTag) -> Value {
+    let mut v = point_json(index, p, r);
+    tag.apply(&mut v);
+    v
+}
+
+/// [`failed_point_json`] with the point's tag (see [`point_json_tagged`]).
+pub fn failed_point_json_tagged(
+    index: usize,
+    p: &PointParams,
+    message: &str,
+    tag: PointTag,
+) -> Value {
+    let mut v = failed_point_json(index, p, message);
+    tag.apply(&mut v);
+    v
 }
 
 fn regime_json(r: &Regime) -> Value {
@@ -352,7 +406,20 @@ pub fn point_params_from_json(v: &Value) -> Result<PointParams, SpecError> {
             big_g: f("G")?,
             f: f("f")?,
             damping,
-            initial: InitialState::REST,
+            initial: match o.get("initial") {
+                None | Some(Value::Null) => InitialState::REST,
+                Some(i) => {
+                    let ip = "params.initial";
+                    let io = as_object(i, ip)?;
+                    let c = |key: &str| as_f64(get(io, ip, key)?, &join(ip, key));
+                    InitialState {
+                        x: c("x")?,
+                        xdot: c("xdot")?,
+                        y: c("y")?,
+                        ydot: c("ydot")?,
+                    }
+                }
+            },
         },
         numerics: Numerics {
             operator,
@@ -372,6 +439,41 @@ pub fn point_params_from_json(v: &Value) -> Result<PointParams, SpecError> {
 /// `x` and `y` are the Poincare X and Y samples, each joined with ';'.
 pub fn csv_header() -> &'static str {
     "index,status,s,alpha,beta,zeta,f,regime,period,lle,max_r,rub_fraction,x,y"
+}
+
+/// The CSV header line (no newline) of a job: [`csv_header`], then a `branch` column for a
+/// continuation job and a `sample` column for a basin job (in that order; a plain sweep's
+/// header is [`csv_header`] itself).
+pub fn csv_header_for(spec: &crate::JobSpec) -> String {
+    let mut h = csv_header().to_owned();
+    if spec.continuation().is_some() {
+        h.push_str(",branch");
+    }
+    if spec.basins().is_some() {
+        h.push_str(",sample");
+    }
+    h
+}
+
+/// [`csv_row`] with the cells of the point's tag appended, matching [`csv_header_for`] (the tag
+/// of a job's point has a branch exactly when the job is a continuation, a sample exactly when
+/// it is a basin job).
+pub fn csv_row_tagged(
+    index: usize,
+    p: &PointParams,
+    r: Option<&PointResult>,
+    tag: PointTag,
+) -> String {
+    let mut row = csv_row(index, p, r);
+    if let Some(b) = tag.branch {
+        row.push(',');
+        row.push_str(b.name());
+    }
+    if let Some(j) = tag.sample {
+        row.push(',');
+        row.push_str(&j.to_string());
+    }
+    row
 }
 
 /// A float as a CSV cell: Rust's `{}` (the shortest string that reads back to the same f64);

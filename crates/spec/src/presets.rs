@@ -331,6 +331,8 @@ pub fn preset(name: &str) -> Option<JobSpec> {
         },
         sweep: vec![axis],
         priority: 0,
+        refine: None,
+        basins: None,
     })
 }
 

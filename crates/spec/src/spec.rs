@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{SpecError, SpecErrorKind};
 use crate::limits::Limits;
+use crate::sweeps::{Basins, Continuation, Refine};
 
 /// The default limit on points per job (API.md: 1,000,000).
 pub const DEFAULT_MAX_POINTS: usize = 1_000_000;
@@ -72,6 +73,52 @@ pub struct ModelSpec {
     /// "paper" (default) or "dimensional".
     #[serde(skip_serializing_if = "Option::is_none")]
     pub damping_scale: Option<String>,
+    /// The initial conditions (X0, X'0, Y0, Y'0); each component left out is 0 (rest, the
+    /// paper's start). The fractional operators' history before T = 0 is zero whatever the
+    /// start (MODEL.md's convention).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub initial: Option<InitialSpec>,
+}
+
+/// API.md `model.initial`: the start of every point's trajectory, non-dimensional like the
+/// state (X = x / delta, T = omega_n t).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    /// X0, default 0.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub x: Option<f64>,
+    /// X'0, default 0.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub xdot: Option<f64>,
+    /// Y0, default 0.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub y: Option<f64>,
+    /// Y'0, default 0.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ydot: Option<f64>,
+}
+
+impl InitialSpec {
+    /// The initial state: each component given, else +0.0 (so that an empty object is rest,
+    /// bitwise).
+    pub fn resolve(&self) -> InitialState {
+        InitialState {
+            x: self.x.unwrap_or(0.0),
+            xdot: self.xdot.unwrap_or(0.0),
+            y: self.y.unwrap_or(0.0),
+            ydot: self.ydot.unwrap_or(0.0),
+        }
+    }
+
+    fn merged_over(self, base: InitialSpec) -> InitialSpec {
+        InitialSpec {
+            x: self.x.or(base.x),
+            xdot: self.xdot.or(base.xdot),
+            y: self.y.or(base.y),
+            ydot: self.ydot.or(base.ydot),
+        }
+    }
 }
 
 /// API.md `numerics`.
@@ -124,6 +171,14 @@ pub enum AxisParam {
     Zeta,
     /// Friction coefficient.
     F,
+    /// Initial displacement X0 (`model.initial.x`).
+    X0,
+    /// Initial velocity X'0 (`model.initial.xdot`).
+    Xdot0,
+    /// Initial displacement Y0 (`model.initial.y`).
+    Y0,
+    /// Initial velocity Y'0 (`model.initial.ydot`).
+    Ydot0,
 }
 
 /// One sweep axis: `start`/`stop`/`step` or explicit `values`.
@@ -144,6 +199,10 @@ pub struct Axis {
     /// Explicit values instead of a grid.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub values: Option<Vec<f64>>,
+    /// Continuation along this axis (at most one axis of a sweep): each point starts from the
+    /// final state of its neighbour instead of the model's initial conditions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub continuation: Option<Continuation>,
 }
 
 /// A job spec, API.md: the body of POST /api/v1/jobs and the file of `rotorsweep sweep --spec`.
@@ -174,6 +233,12 @@ pub struct JobSpec {
     /// one user take another's turn.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub priority: i32,
+    /// Adaptive refinement of the regime boundaries of a one-axis grid sweep.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refine: Option<Refine>,
+    /// Basin fractions along a one-axis sweep: K sampled initial conditions at every value.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub basins: Option<Basins>,
 }
 
 /// The priorities a spec may give.
@@ -200,7 +265,21 @@ fn axis_len_f64(start: f64, stop: f64, step: f64) -> f64 {
 }
 
 impl AxisParam {
-    /// The parameter's name as the spec writes it: "s", "alpha", "beta", "zeta", "f".
+    /// Every parameter, model parameters first, in the order of the enum.
+    pub const ALL: [AxisParam; 9] = [
+        AxisParam::S,
+        AxisParam::Alpha,
+        AxisParam::Beta,
+        AxisParam::Zeta,
+        AxisParam::F,
+        AxisParam::X0,
+        AxisParam::Xdot0,
+        AxisParam::Y0,
+        AxisParam::Ydot0,
+    ];
+
+    /// The parameter's name as the spec writes it: "s", "alpha", "beta", "zeta", "f", "x0",
+    /// "xdot0", "y0", "ydot0".
     pub fn name(self) -> &'static str {
         match self {
             AxisParam::S => "s",
@@ -208,11 +287,15 @@ impl AxisParam {
             AxisParam::Beta => "beta",
             AxisParam::Zeta => "zeta",
             AxisParam::F => "f",
+            AxisParam::X0 => "x0",
+            AxisParam::Xdot0 => "xdot0",
+            AxisParam::Y0 => "y0",
+            AxisParam::Ydot0 => "ydot0",
         }
     }
 
     /// The paper's symbol for the parameter, as figures label their axes: "s", "α", "β", "ζ",
-    /// "f".
+    /// "f", "X0", "X'0", "Y0", "Y'0".
     pub fn symbol(self) -> &'static str {
         match self {
             AxisParam::S => "s",
@@ -220,7 +303,20 @@ impl AxisParam {
             AxisParam::Beta => "β",
             AxisParam::Zeta => "ζ",
             AxisParam::F => "f",
+            AxisParam::X0 => "X0",
+            AxisParam::Xdot0 => "X'0",
+            AxisParam::Y0 => "Y0",
+            AxisParam::Ydot0 => "Y'0",
         }
+    }
+
+    /// True for the initial-condition axes (x0, xdot0, y0, ydot0), which set
+    /// `model.initial` rather than a parameter of the equations.
+    pub fn is_initial(self) -> bool {
+        matches!(
+            self,
+            AxisParam::X0 | AxisParam::Xdot0 | AxisParam::Y0 | AxisParam::Ydot0
+        )
     }
 
     /// This parameter's value in a model.
@@ -231,6 +327,10 @@ impl AxisParam {
             AxisParam::Beta => model.beta,
             AxisParam::Zeta => model.zeta,
             AxisParam::F => model.f,
+            AxisParam::X0 => model.initial.x,
+            AxisParam::Xdot0 => model.initial.xdot,
+            AxisParam::Y0 => model.initial.y,
+            AxisParam::Ydot0 => model.initial.ydot,
         }
     }
 
@@ -242,6 +342,10 @@ impl AxisParam {
             AxisParam::Beta => model.beta = value,
             AxisParam::Zeta => model.zeta = value,
             AxisParam::F => model.f = value,
+            AxisParam::X0 => model.initial.x = value,
+            AxisParam::Xdot0 => model.initial.xdot = value,
+            AxisParam::Y0 => model.initial.y = value,
+            AxisParam::Ydot0 => model.initial.ydot = value,
         }
     }
 }
@@ -255,6 +359,7 @@ impl Axis {
             stop: Some(stop),
             step: Some(step),
             values: None,
+            continuation: None,
         }
     }
 
@@ -266,6 +371,7 @@ impl Axis {
             stop: None,
             step: None,
             values: Some(values),
+            continuation: None,
         }
     }
 
@@ -373,12 +479,19 @@ impl ModelSpec {
                 },
                 _ => DampingScale::Paper,
             },
-            initial: InitialState::REST,
+            initial: self
+                .initial
+                .as_ref()
+                .map_or(InitialState::REST, InitialSpec::resolve),
         }
     }
 
     fn merged_over(self, base: ModelSpec) -> ModelSpec {
         let physical = match (self.physical, base.physical) {
+            (Some(u), Some(b)) => Some(u.merged_over(b)),
+            (u, b) => u.or(b),
+        };
+        let initial = match (self.initial, base.initial) {
             (Some(u), Some(b)) => Some(u.merged_over(b)),
             (u, b) => u.or(b),
         };
@@ -392,6 +505,7 @@ impl ModelSpec {
             G: self.G.or(base.G),
             f: self.f.or(base.f),
             damping_scale: self.damping_scale.or(base.damping_scale),
+            initial,
         }
     }
 }
@@ -506,18 +620,29 @@ impl JobSpec {
                 self.sweep
             },
             priority: self.priority,
+            refine: self.refine,
+            basins: self.basins,
         })
     }
 
-    /// The number of points as u128 (the product of the axes' lengths; never wraps).
-    pub(crate) fn point_count_u128(&self) -> u128 {
+    /// The number of grid points as u128 (the product of the axes' lengths; never wraps).
+    pub(crate) fn grid_count_u128(&self) -> u128 {
         self.sweep
             .iter()
             .try_fold(1u128, |acc, a| acc.checked_mul(a.len_u128()))
             .unwrap_or(u128::MAX)
     }
 
-    /// Number of points (product of the axes' lengths).
+    /// The number of points as u128: the grid's, twice for a continuation "both" (one per
+    /// branch), K times for basins (one per sample); never wraps.
+    pub(crate) fn point_count_u128(&self) -> u128 {
+        self.grid_count_u128()
+            .saturating_mul(u128::from(self.points_per_grid_point()))
+    }
+
+    /// Number of points of the job as submitted: the product of the axes' lengths, times 2
+    /// for a continuation "both", times `basins.samples` for basins. The points that
+    /// refinement adds later are not counted (see [`JobSpec::max_index`]).
     pub fn point_count(&self) -> usize {
         if self.sweep.is_empty() {
             return 0;
@@ -525,15 +650,18 @@ impl JobSpec {
         usize::try_from(self.point_count_u128()).unwrap_or(usize::MAX)
     }
 
-    /// Calls `visit(axis, i)` with the index along each axis of point `index` (row-major: the
-    /// first axis outermost, the last varying fastest), last axis first. Allocates nothing.
-    fn for_each_axis_index<'a>(&'a self, index: usize, mut visit: impl FnMut(&'a Axis, usize)) {
-        let count = self.point_count();
-        assert!(
-            index < count,
-            "point index {index} out of range (the spec has {count} points)"
-        );
-        let mut rest = index;
+    /// The number of grid points (the product of the axes' lengths).
+    pub fn grid_count(&self) -> usize {
+        if self.sweep.is_empty() {
+            return 0;
+        }
+        usize::try_from(self.grid_count_u128()).unwrap_or(usize::MAX)
+    }
+
+    /// Calls `visit(axis, i)` with the index along each axis of grid point `grid` (row-major:
+    /// the first axis outermost, the last varying fastest), last axis first. Allocates nothing.
+    fn for_each_axis_index<'a>(&'a self, grid: usize, mut visit: impl FnMut(&'a Axis, usize)) {
+        let mut rest = grid;
         for axis in self.sweep.iter().rev() {
             let n = axis.len();
             visit(axis, rest % n);
@@ -541,21 +669,43 @@ impl JobSpec {
         }
     }
 
-    /// The swept parameters' values at point `index`, one per axis, in axis order.
-    /// Panics if `index >= point_count()`.
+    /// Calls `visit(param, value)` for each swept parameter of point `index`, last axis
+    /// first. Panics if the index is not one of the spec's (see [`JobSpec::max_index`]).
+    fn for_each_axis_value(&self, index: usize, mut visit: impl FnMut(AxisParam, f64)) {
+        let limit = self.max_index();
+        assert!(
+            (index as u64) < limit,
+            "point index {index} out of range (the spec has {limit} points)"
+        );
+        if let Some(q) = self.refined_position(index as u64) {
+            let axis = &self.sweep[0];
+            visit(axis.param, self.lattice_value(q));
+            return;
+        }
+        let grid = self.grid_index(index);
+        self.for_each_axis_index(grid, |a, i| visit(a.param, a.value(i)));
+    }
+
+    /// The swept parameters' values at point `index`, one per axis, in axis order (for a
+    /// refined point, its lattice value; for a basin sample, the value it samples at).
+    /// Panics if `index >= max_index()`.
     pub fn axis_values(&self, index: usize) -> Vec<(AxisParam, f64)> {
         let mut out = Vec::with_capacity(self.sweep.len());
-        self.for_each_axis_index(index, |a, i| out.push((a.param, a.value(i))));
+        self.for_each_axis_value(index, |p, v| out.push((p, v)));
         out.reverse();
         out
     }
 
-    /// The parameters of point `index` (first axis outermost), computed directly.
-    /// Panics if `index >= point_count()`.
+    /// The parameters of point `index` (first axis outermost), computed directly: the model,
+    /// the swept values over it, and for a basin sample its sampled initial conditions.
+    /// Panics if `index >= max_index()`.
     pub fn point(&self, index: usize) -> PointParams {
         let mut model = self.model.resolve();
         // The axes sweep distinct parameters, so the order they are applied in does not matter.
-        self.for_each_axis_index(index, |a, i| a.param.apply(&mut model, a.value(i)));
+        self.for_each_axis_value(index, |p, v| p.apply(&mut model, v));
+        if let (Some(b), Some((_, j))) = (&self.basins, self.sample_of(index as u64)) {
+            model.initial = b.initial(model.initial, j);
+        }
         PointParams {
             model,
             numerics: self.numerics.resolve(),

@@ -1,0 +1,398 @@
+//! The sweep kinds beyond the fixed grid (issue 12): continuation, boundary refinement and
+//! basin fractions. Each is a numbering of points over the same grid; this module says which
+//! index is which point, which chain it belongs to, and where it sits on the refinement lattice.
+//!
+//! # Continuation
+//!
+//! `"continuation": "up" | "down" | "both"` on one axis. Each point starts from the final
+//! state of its neighbour along that axis, so the points of one value of the other axis form a
+//! chain computed in order. "up" and "down" number the grid's points as a plain sweep does;
+//! "both" numbers them twice, branch-major: indices `0..G` are the "up" branch in grid order,
+//! `G..2G` the "down" branch of the same grid points. Chains are numbered branch-major too:
+//! chain `b * O + o` is branch `b` (0 = the first branch) at value `o` of the other axis (O
+//! values; 1 for a one-axis sweep). An "up" chain runs along the continuation axis in
+//! ascending value order, a "down" chain in descending order.
+//!
+//! # Refinement
+//!
+//! `"refine": {"tolerance": T}` on a one-axis grid of n points and step h: the lattice has
+//! M = ceil(h / T) sub-steps per grid interval, positions q in `0 ..= (n-1) M`; position
+//! `i M` is grid point i (index i, its value computed by the grid's own formula, so bitwise
+//! the grid's), and a position `q = i M + r` with `0 < r < M` is index `n + i (M-1) + r - 1`.
+//! So the indices `0 .. n + (n-1)(M-1)` ([`JobSpec::max_index`]) are a bijection onto the
+//! lattice.
+//!
+//! # Basins
+//!
+//! `"basins": {"samples": K, "seed": S, "x0": [lo, hi], ...}` on a one-axis sweep over a model
+//! parameter: index `i K + j` is sample j at value i. Sample j's initial conditions are drawn
+//! from [`splitmix64`] keyed by (S, j) only, so that every value starts from the same K states
+//! (what lets attractors be matched from one value to the next).
+
+use rotorsweep_kernel::InitialState;
+use serde::{Deserialize, Serialize};
+
+use crate::spec::{AxisParam, JobSpec};
+
+/// The direction(s) of a continuation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Continuation {
+    /// Along the axis in ascending value order.
+    Up,
+    /// Along the axis in descending value order.
+    Down,
+    /// Both chains, each keeping its own results.
+    Both,
+}
+
+/// The branch of a continuation a point belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Branch {
+    /// The ascending chain.
+    Up,
+    /// The descending chain.
+    Down,
+}
+
+impl Branch {
+    /// "up" or "down", as the point object writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Branch::Up => "up",
+            Branch::Down => "down",
+        }
+    }
+}
+
+/// API.md `refine`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Refine {
+    /// The widest bracket a boundary is left in, in the axis's units; in (0, step].
+    pub tolerance: f64,
+}
+
+/// The most refinement sub-steps per grid interval (a tolerance finer than step / 2^20 would
+/// number more lattice points than bisection can sensibly reach).
+pub const MAX_REFINE_STEPS: u64 = 1 << 20;
+
+/// The most samples of a basin job per value.
+pub const MAX_BASIN_SAMPLES: u32 = 4096;
+
+/// API.md `basins`: K sampled starts at every value of the axis. A range left out keeps that
+/// component at the model's initial value.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Basins {
+    /// K, the samples per value, in 1..=4096.
+    pub samples: u32,
+    /// The seed of the samples (default 0).
+    #[serde(default)]
+    pub seed: u64,
+    /// The range [lo, hi] of X0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x0: Option<[f64; 2]>,
+    /// The range [lo, hi] of X'0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub xdot0: Option<[f64; 2]>,
+    /// The range [lo, hi] of Y0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y0: Option<[f64; 2]>,
+    /// The range [lo, hi] of Y'0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ydot0: Option<[f64; 2]>,
+}
+
+/// The increment of splitmix64's state (the golden ratio in 64 bits).
+const GOLDEN_GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// Output k (from 1) of the splitmix64 generator seeded with `seed` (Steele, Lea and Flood,
+/// 2014): the generator adds a constant to its state and mixes it, so the k-th output is the
+/// mix of `seed + k * gamma` and any output can be had without the ones before it. Small, fast
+/// and statistically sound for sampling starts; not for cryptography.
+pub fn splitmix64(seed: u64, k: u64) -> u64 {
+    let mut z = seed.wrapping_add(k.wrapping_mul(GOLDEN_GAMMA));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A uniform float in [0, 1) from the top 53 bits.
+fn unit(bits: u64) -> f64 {
+    (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+impl Basins {
+    /// The four ranges in the state's order (X0, X'0, Y0, Y'0), with the axis each belongs to.
+    pub fn ranges(&self) -> [(AxisParam, Option<[f64; 2]>); 4] {
+        [
+            (AxisParam::X0, self.x0),
+            (AxisParam::Xdot0, self.xdot0),
+            (AxisParam::Y0, self.y0),
+            (AxisParam::Ydot0, self.ydot0),
+        ]
+    }
+
+    /// Sample j's initial state: component d (in the state's order) is uniform in its range
+    /// from output `4 j + d + 1` of splitmix64 seeded with `seed` (four outputs per sample
+    /// whichever ranges are given, so adding a range does not move the others); a component
+    /// without a range keeps its value in `base`.
+    pub fn initial(&self, base: InitialState, j: u32) -> InitialState {
+        let mut out = base.as_array();
+        for (d, (_, range)) in self.ranges().iter().enumerate() {
+            if let Some([lo, hi]) = *range {
+                let u = unit(splitmix64(self.seed, 4 * u64::from(j) + d as u64 + 1));
+                // lo + (hi - lo) u can round past hi by an ulp; the range is closed.
+                out[d] = (lo + (hi - lo) * u).min(hi);
+            }
+        }
+        InitialState {
+            x: out[0],
+            xdot: out[1],
+            y: out[2],
+            ydot: out[3],
+        }
+    }
+}
+
+impl JobSpec {
+    /// How many points each grid point stands for: 2 for a continuation "both", K for basins,
+    /// else 1.
+    pub(crate) fn points_per_grid_point(&self) -> u64 {
+        if let Some(b) = &self.basins {
+            return u64::from(b.samples);
+        }
+        match self.continuation() {
+            Some((_, Continuation::Both)) => 2,
+            _ => 1,
+        }
+    }
+
+    /// The grid point of a point that is not a refined one.
+    pub(crate) fn grid_index(&self, index: usize) -> usize {
+        let k = self.points_per_grid_point() as usize;
+        if self.basins.is_some() {
+            index / k
+        } else {
+            index % self.grid_count().max(1)
+        }
+    }
+
+    /// The bound of the indices a job's points may have: [`JobSpec::point_count`], or for a
+    /// refinement job `n + (n-1)(M-1)` (every lattice position). Indices that come back from
+    /// workers are checked against it.
+    pub fn max_index(&self) -> u64 {
+        let n = self.point_count() as u64;
+        match self.refine_steps() {
+            Some(m) if n > 0 => n + (n - 1) * (m - 1),
+            _ => n,
+        }
+    }
+
+    // ---- continuation ----------------------------------------------------------------------
+
+    /// The continuation axis and its direction(s), if the sweep has one.
+    pub fn continuation(&self) -> Option<(usize, Continuation)> {
+        self.sweep
+            .iter()
+            .enumerate()
+            .find_map(|(i, a)| a.continuation.map(|c| (i, c)))
+    }
+
+    /// The branches of a continuation job in chain order: [Up], [Down] or [Up, Down].
+    fn branches(c: Continuation) -> &'static [Branch] {
+        match c {
+            Continuation::Up => &[Branch::Up],
+            Continuation::Down => &[Branch::Down],
+            Continuation::Both => &[Branch::Up, Branch::Down],
+        }
+    }
+
+    /// (continuation axis, its length L, the other axis's length O).
+    fn chain_shape(&self) -> Option<(usize, u64, u64, Continuation)> {
+        let (axis, c) = self.continuation()?;
+        let len = self.sweep[axis].len() as u64;
+        let other = (self.grid_count() as u64).checked_div(len)?;
+        Some((axis, len, other, c))
+    }
+
+    /// The number of chains: one per (value of the other axis, branch); 0 without
+    /// continuation.
+    pub fn chain_count(&self) -> u64 {
+        self.chain_shape()
+            .map_or(0, |(_, _, other, c)| other * Self::branches(c).len() as u64)
+    }
+
+    /// The branch of point `index` of a continuation job (None for other jobs and out-of-range
+    /// indices).
+    pub fn branch(&self, index: u64) -> Option<Branch> {
+        let (_, c) = self.continuation()?;
+        if index >= self.point_count() as u64 {
+            return None;
+        }
+        let b = index / self.grid_count() as u64;
+        Some(Self::branches(c)[b as usize])
+    }
+
+    /// The chain of point `index` and its position in the chain's computation order (None for
+    /// other jobs and out-of-range indices).
+    pub fn chain_of(&self, index: u64) -> Option<(u64, u64)> {
+        let (axis, len, other, c) = self.chain_shape()?;
+        if index >= self.point_count() as u64 {
+            return None;
+        }
+        let grid = len * other;
+        let (b, g) = (index / grid, index % grid);
+        // Row-major: the first axis outermost.
+        let (k, o) = if axis == 0 {
+            (g / other, g % other)
+        } else {
+            (g % len, g / len)
+        };
+        let position = match Self::branches(c)[b as usize] {
+            Branch::Up => k,
+            Branch::Down => len - 1 - k,
+        };
+        Some((b * other + o, position))
+    }
+
+    /// The indices of chain `chain` in computation order (empty for an unknown chain).
+    pub fn chain(&self, chain: u64) -> Vec<u64> {
+        let Some((axis, len, other, c)) = self.chain_shape() else {
+            return Vec::new();
+        };
+        let branches = Self::branches(c);
+        if chain >= other * branches.len() as u64 {
+            return Vec::new();
+        }
+        let (b, o) = (chain / other, chain % other);
+        let base = b * len * other;
+        (0..len)
+            .map(|position| {
+                let k = match branches[b as usize] {
+                    Branch::Up => position,
+                    Branch::Down => len - 1 - position,
+                };
+                base + if axis == 0 { k * other + o } else { o * len + k }
+            })
+            .collect()
+    }
+
+    // ---- refinement ------------------------------------------------------------------------
+
+    /// The refinement of the job, if any.
+    pub fn refine(&self) -> Option<Refine> {
+        self.refine
+    }
+
+    /// M, the lattice's sub-steps per grid interval: ceil(step / tolerance), with a relative
+    /// slack of 1e-12 so that a quotient that rounding puts a few ulps above an integer
+    /// (0.01 / 1e-4 = 100.00000000000001) gives that integer. None without refinement (or
+    /// before validation, for a spec without a grid step).
+    pub fn refine_steps(&self) -> Option<u64> {
+        let t = self.refine?.tolerance;
+        let step = self.sweep.first()?.step?;
+        let m = (step / t * (1.0 - 1e-12)).ceil();
+        (m.is_finite() && m >= 1.0).then(|| m.min(u64::MAX as f64) as u64)
+    }
+
+    /// The lattice position of a refined index (>= the grid's count), None for a grid point
+    /// or a job without refinement.
+    pub(crate) fn refined_position(&self, index: u64) -> Option<u64> {
+        let m = self.refine_steps()?;
+        let n = self.point_count() as u64;
+        if index < n || index >= self.max_index() {
+            return None;
+        }
+        let k = index - n;
+        let (i, r) = (k / (m - 1), k % (m - 1) + 1);
+        Some(i * m + r)
+    }
+
+    /// The axis value of lattice position `q`: the grid's value for a multiple of M (the grid's
+    /// own formula, so bitwise the grid point's value), else the grid value below plus r
+    /// sub-steps.
+    pub fn lattice_value(&self, q: u64) -> f64 {
+        let axis = &self.sweep[0];
+        let m = self.refine_steps().unwrap_or(1);
+        let (i, r) = (q / m, q % m);
+        let below = axis.value(i as usize);
+        if r == 0 {
+            below
+        } else {
+            let step = axis.step.expect("a refined axis is a grid");
+            below + r as f64 * step / m as f64
+        }
+    }
+
+    /// The index of lattice position `q` (the inverse of [`JobSpec::axis_position`]).
+    fn lattice_index(&self, q: u64, m: u64) -> u64 {
+        let n = self.point_count() as u64;
+        let (i, r) = (q / m, q % m);
+        if r == 0 {
+            i
+        } else {
+            n + i * (m - 1) + r - 1
+        }
+    }
+
+    /// The position of point `index` along the axis: its lattice position for a refinement
+    /// job, so that sorting by it puts grid and refined points in axis order; for other jobs
+    /// the index itself. Panics if `index >= max_index()`.
+    pub fn axis_position(&self, index: u64) -> u64 {
+        assert!(
+            index < self.max_index(),
+            "point index {index} out of range (the spec has {} points)",
+            self.max_index()
+        );
+        match (self.refine_steps(), self.refined_position(index)) {
+            (_, Some(q)) => q,
+            (Some(m), None) => index * m,
+            (None, None) => index,
+        }
+    }
+
+    /// The index of the lattice point that bisects the bracket between points `a` and `b`
+    /// (in either order): floor((qa + qb) / 2) of their lattice positions, or None when they
+    /// are at most one lattice step apart (the bracket is at most the tolerance: done), when
+    /// the job has no refinement, or when an index is out of range.
+    pub fn refine_midpoint(&self, a: u64, b: u64) -> Option<u64> {
+        let m = self.refine_steps()?;
+        if a >= self.max_index() || b >= self.max_index() {
+            return None;
+        }
+        let (qa, qb) = (self.axis_position(a), self.axis_position(b));
+        let (lo, hi) = (qa.min(qb), qa.max(qb));
+        (hi - lo >= 2).then(|| self.lattice_index(lo + (hi - lo) / 2, m))
+    }
+
+    // ---- basins ----------------------------------------------------------------------------
+
+    /// The basin sampling of the job, if any.
+    pub fn basins(&self) -> Option<&Basins> {
+        self.basins.as_ref()
+    }
+
+    /// The value (along the axis) and sample of point `index` of a basin job: `index = i K +
+    /// j`. None for other jobs and out-of-range indices.
+    pub fn sample_of(&self, index: u64) -> Option<(usize, u32)> {
+        let b = self.basins.as_ref()?;
+        if index >= self.point_count() as u64 {
+            return None;
+        }
+        let k = u64::from(b.samples);
+        Some(((index / k) as usize, (index % k) as u32))
+    }
+
+    /// What sets point `index` apart in its point object and CSV row: its branch in a
+    /// continuation job, its sample in a basin job (both None for a plain sweep, whose output
+    /// is then unchanged).
+    pub fn point_tag(&self, index: u64) -> crate::output::PointTag {
+        crate::output::PointTag {
+            branch: self.branch(index),
+            sample: self.sample_of(index).map(|(_, j)| j),
+        }
+    }
+}
