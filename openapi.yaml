@@ -2016,7 +2016,14 @@ components:
         `memory` only with gl; an axis gives start/stop/step or values, not both; stop >= start;
         every grid value in its parameter's range (alpha in (0, 2), s > 0, beta, zeta, f >= 0);
         the two axes sweep different parameters; the physical set's derived ratios are finite;
-        the points number at most the server's limit (400 `too_many_points`).
+        the points number at most the server's limit (400 `too_many_points`). Sweep kinds:
+        `continuation` on at most one axis, a model parameter's (not x0, xdot0, y0, ydot0),
+        explicit values increasing, not with full-memory GL (give `numerics.memory`), the chain
+        no longer than the server's `max_chain_points`, not with `refine` or `basins`;
+        `refine` on a one-axis grid (start/stop/step) with 0 < tolerance <= step and
+        step / tolerance <= 2^20; `basins` on a one-axis sweep over a model parameter, samples
+        in 1..=4096, at least one range, each [lo, hi] finite with lo <= hi, and the grid's
+        points times `samples` within the point limit.
       anyOf:
         - required: [sweep]
         - required: [preset]
@@ -2053,6 +2060,84 @@ components:
           maxItems: 2
           items:
             $ref: '#/components/schemas/Axis'
+        refine:
+          $ref: '#/components/schemas/Refine'
+        basins:
+          $ref: '#/components/schemas/Basins'
+
+    Refine:
+      type: object
+      nullable: true
+      additionalProperties: false
+      required: [tolerance]
+      description: |
+        Adaptive boundary refinement of a one-axis grid sweep: neighbours whose regimes differ
+        are bisected on a lattice of M = ceil(step / tolerance) sub-steps per grid step until
+        the bracket is one sub-step (at most the tolerance). Refined points get the indices
+        after the grid's: lattice position q = i M + r (0 < r < M) is index n + i (M-1) + r - 1.
+      properties:
+        tolerance:
+          type: number
+          minimum: 0
+          exclusiveMinimum: true
+
+    Basins:
+      type: object
+      nullable: true
+      additionalProperties: false
+      required: [samples]
+      description: |
+        Basin fractions along a one-axis sweep over a model parameter: at every value, the same
+        `samples` initial conditions, drawn uniformly in the ranges given by splitmix64 from
+        `seed` (sample j uses outputs 4j+1 ..= 4j+4); a component without a range keeps
+        `model.initial`'s value. Point index i * samples + j is sample j at value i.
+      properties:
+        samples:
+          type: integer
+          minimum: 1
+          maximum: 4096
+        seed:
+          type: integer
+          minimum: 0
+          default: 0
+        x0:
+          $ref: '#/components/schemas/Range'
+        xdot0:
+          $ref: '#/components/schemas/Range'
+        y0:
+          $ref: '#/components/schemas/Range'
+        ydot0:
+          $ref: '#/components/schemas/Range'
+
+    Range:
+      type: array
+      nullable: true
+      description: "[lo, hi], lo <= hi."
+      minItems: 2
+      maxItems: 2
+      items:
+        type: number
+
+    InitialSpec:
+      type: object
+      nullable: true
+      additionalProperties: false
+      description: |
+        The initial conditions (X0, X'0, Y0, Y'0), non-dimensional like the state; each left
+        out is 0 (rest). The fractional operators' history before T = 0 is zero.
+      properties:
+        x:
+          type: number
+          nullable: true
+        xdot:
+          type: number
+          nullable: true
+        y:
+          type: number
+          nullable: true
+        ydot:
+          type: number
+          nullable: true
 
     PhysicalSpec:
       type: object
@@ -2133,6 +2218,8 @@ components:
           type: string
           nullable: true
           enum: [paper, dimensional, null]
+        initial:
+          $ref: '#/components/schemas/InitialSpec'
 
     NumericsSpec:
       type: object
@@ -2194,7 +2281,7 @@ components:
       properties:
         param:
           type: string
-          enum: [s, alpha, beta, zeta, f]
+          enum: [s, alpha, beta, zeta, f, x0, xdot0, y0, ydot0]
         start:
           type: number
           nullable: true
@@ -2212,6 +2299,15 @@ components:
           minItems: 1
           items:
             type: number
+        continuation:
+          type: string
+          nullable: true
+          enum: [up, down, both, null]
+          description: |
+            Each point of this axis starts from its neighbour's final state. "up" and "down"
+            number the grid's points as a plain sweep; "both" twice, branch-major (indices
+            0..G the up branch, G..2G the down branch of the same grid points); point objects
+            then carry "branch".
 
     PointPage:
       type: object

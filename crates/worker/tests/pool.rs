@@ -310,6 +310,7 @@ fn compute_lease_survives_a_spec_that_panics() {
             stop: None,
             step: None,
             values: None,
+            continuation: None,
         }],
         ..Default::default()
     };
