@@ -285,10 +285,7 @@ fn locate_axis(v: &Value, path: &str) -> Option<Fault> {
             ("stop", f),
             ("step", f),
             ("values", |v, p| nullable(v, p, locate_values)),
-            (
-                "continuation",
-                leaf::<Option<crate::sweeps::Continuation>>,
-            ),
+            ("continuation", leaf::<Option<crate::sweeps::Continuation>>),
         ],
         |v, p| {
             if v.get("param").is_none() {

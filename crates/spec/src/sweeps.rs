@@ -275,7 +275,11 @@ impl JobSpec {
                     Branch::Up => position,
                     Branch::Down => len - 1 - position,
                 };
-                base + if axis == 0 { k * other + o } else { o * len + k }
+                base + if axis == 0 {
+                    k * other + o
+                } else {
+                    o * len + k
+                }
             })
             .collect()
     }

@@ -67,7 +67,14 @@ fn axis() -> impl Strategy<Value = Value> {
                 .prop_map(|(a, b, c)| json!({"start": a, "stop": b, "step": c})),
             prop::collection::vec(number(), 0..6).prop_map(|v| json!({ "values": v })),
         ],
-        prop::sample::select(vec![None, None, Some("up"), Some("down"), Some("both"), Some("x")]),
+        prop::sample::select(vec![
+            None,
+            None,
+            Some("up"),
+            Some("down"),
+            Some("both"),
+            Some("x"),
+        ]),
     )
         .prop_map(|(param, mut a, continuation)| {
             a["param"] = json!(param);
@@ -96,7 +103,10 @@ fn kinds() -> impl Strategy<Value = (Option<Value>, Option<Value>)> {
         number(),
         number(),
         prop::collection::vec(
-            (prop::sample::select(vec!["x0", "xdot0", "y0", "ydot0", "z0"]), range()),
+            (
+                prop::sample::select(vec!["x0", "xdot0", "y0", "ydot0", "z0"]),
+                range(),
+            ),
             0..3,
         ),
     )
@@ -140,37 +150,39 @@ fn spec() -> impl Strategy<Value = Value> {
         any::<u8>(),
         kinds(),
     )
-        .prop_map(|(mut model, initial, numerics, outputs, sweep, preset, noise, kinds)| {
-            let mut m = Map::new();
-            if let (Some(i), Some(o)) = (initial, model.as_object_mut()) {
-                o.insert("initial".into(), i);
-            }
-            m.insert("model".into(), model);
-            let (refine, basins) = kinds;
-            if let Some(r) = refine {
-                m.insert("refine".into(), r);
-            }
-            if let Some(b) = basins {
-                m.insert("basins".into(), b);
-            }
-            m.insert("numerics".into(), numerics);
-            m.insert("outputs".into(), outputs);
-            m.insert("sweep".into(), json!(sweep));
-            if let Some(p) = preset {
-                m.insert("preset".into(), json!(p));
-            }
-            // Now and then a field that does not exist, or a part of the wrong type.
-            match noise % 16 {
-                0 => {
-                    m.insert("unknown".into(), json!(1));
+        .prop_map(
+            |(mut model, initial, numerics, outputs, sweep, preset, noise, kinds)| {
+                let mut m = Map::new();
+                if let (Some(i), Some(o)) = (initial, model.as_object_mut()) {
+                    o.insert("initial".into(), i);
                 }
-                1 => {
-                    m.insert("numerics".into(), json!([1, 2]));
+                m.insert("model".into(), model);
+                let (refine, basins) = kinds;
+                if let Some(r) = refine {
+                    m.insert("refine".into(), r);
                 }
-                _ => {}
-            }
-            Value::Object(m)
-        })
+                if let Some(b) = basins {
+                    m.insert("basins".into(), b);
+                }
+                m.insert("numerics".into(), numerics);
+                m.insert("outputs".into(), outputs);
+                m.insert("sweep".into(), json!(sweep));
+                if let Some(p) = preset {
+                    m.insert("preset".into(), json!(p));
+                }
+                // Now and then a field that does not exist, or a part of the wrong type.
+                match noise % 16 {
+                    0 => {
+                        m.insert("unknown".into(), json!(1));
+                    }
+                    1 => {
+                        m.insert("numerics".into(), json!([1, 2]));
+                    }
+                    _ => {}
+                }
+                Value::Object(m)
+            },
+        )
 }
 
 /// A spec that is mostly valid, of one of the sweep kinds, so that many are accepted and their

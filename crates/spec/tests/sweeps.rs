@@ -21,7 +21,9 @@ fn field_of(json: &str) -> String {
     let e: SpecError = JobSpec::parse(json).expect_err(json);
     assert!(!e.message.contains('\n'), "one line: {e}");
     assert!(!e.message.contains("  "), "no run of spaces: {e:?}");
-    e.field.clone().unwrap_or_else(|| panic!("{json}: no field in {e}"))
+    e.field
+        .clone()
+        .unwrap_or_else(|| panic!("{json}: no field in {e}"))
 }
 
 fn round_trip(spec: &JobSpec) {
@@ -309,13 +311,16 @@ fn check_lattice(spec: &JobSpec, m: u64) {
         let v = spec.axis_values(index as usize)[0].1;
         assert_eq!(spec.point(index as usize).model.s, v);
         assert_eq!(spec.lattice_value(q as u64).to_bits(), v.to_bits());
-        if q as u64 % m == 0 {
+        if (q as u64).is_multiple_of(m) {
             assert_eq!(v.to_bits(), grid.value(q / m as usize).to_bits());
         }
         assert!(v > last, "position {q}: {v} after {last}");
         // Within a sub-step's rounding of the ideal lattice.
         let ideal = grid.start.unwrap() + q as f64 * grid.step.unwrap() / m as f64;
-        assert!((v - ideal).abs() <= 1e-12 * ideal.abs().max(1.0), "{v} vs {ideal}");
+        assert!(
+            (v - ideal).abs() <= 1e-12 * ideal.abs().max(1.0),
+            "{v} vs {ideal}"
+        );
         last = v;
     }
 }
@@ -428,7 +433,9 @@ fn basin_samples_share_their_starts_across_values() {
         assert_eq!((ic.y, ic.ydot), (0.5, 0.75));
     }
     assert_eq!(spec.sample_of(80), None);
-    let starts: BTreeSet<u64> = (0..16).map(|j| spec.point(j).model.initial.x.to_bits()).collect();
+    let starts: BTreeSet<u64> = (0..16)
+        .map(|j| spec.point(j).model.initial.x.to_bits())
+        .collect();
     assert_eq!(starts.len(), 16, "distinct starts");
     // Reproducible, and another seed gives other starts.
     assert_eq!(basins(42).point(7), spec.point(7));
@@ -467,10 +474,9 @@ fn every_bad_combination_names_its_field() {
             "sweep[0].values[1]",
         ),
         (
-            format!(
-                r#"{{"numerics": {{"operator": "gl"}},
-                     "sweep": [{{"param": "s", "values": [1.0], "continuation": "both"}}]}}"#
-            ),
+            r#"{"numerics": {"operator": "gl"},
+                "sweep": [{"param": "s", "values": [1.0], "continuation": "both"}]}"#
+                .into(),
             "numerics.memory",
         ),
         (
