@@ -247,6 +247,14 @@ pub fn point_cost(p: &PointParams) -> PointCost {
     }
 }
 
+/// The bytes a point of a continuation chain holds beyond [`point_cost`]'s: the state it starts
+/// from, the operators' copy of its histories (point_cost models a GL history as growing from
+/// empty, a chain's starts full), the final state it returns, and that state's encoding, each
+/// at most [`crate::state_bytes`].
+pub fn continuation_bytes(p: &PointParams) -> u64 {
+    u(crate::continuation::state_bytes(&p.numerics)).saturating_mul(4)
+}
+
 /// Rows of the kept window recorded every `stride` steps.
 fn detail_rows(p: &PointParams, stride: u64) -> u64 {
     let kept = u(p.numerics.keep).saturating_mul(u(p.numerics.steps_per_period));

@@ -34,6 +34,8 @@
 //! - `operator`: the CFE-Euler convergent (closed form) as an IIR filter, and Gruenwald-Letnikov.
 //! - `rotor`: the discrete state and one step (filters, then RK4 with the fractional term held).
 //! - `point`: one point's run, the Lyapunov exponent, the trajectory on demand.
+//! - `continuation`: a point started from its neighbour's final state ([`ContinuationState`],
+//!   [`compute_point_from`], [`compute_chain`]): the semantics and the state's encoding.
 //! - `regime`: period-p / quasi-periodic / chaotic / diverged, with the evidence.
 //! - `spectrum`: the power spectrum of X(T) and its peaks.
 //! - `batch`: many points at once, the interface the SIMD path sits behind ([`Engine`],
@@ -42,6 +44,7 @@
 #![deny(missing_docs)]
 
 mod batch;
+mod continuation;
 pub mod cost;
 pub mod operator;
 mod params;
@@ -54,6 +57,9 @@ pub mod spectrum;
 pub use batch::{
     available_engines, compute_batch, compute_batch_with, compute_points_parallel,
     compute_points_parallel_with, Engine,
+};
+pub use continuation::{
+    compute_chain, compute_point_from, state_bytes, ContinuationState, StateError, StateErrorKind,
 };
 pub use params::{
     DampingScale, InitialState, LyapunovOptions, Model, Numerics, Operator, Physical, PointParams,

@@ -287,4 +287,32 @@ impl FractionalOperator {
             FractionalOperator::Gl(g) => [&g.u_hist[..], &[]],
         }
     }
+
+    /// Replaces the operator's history with `u` and `d` (in [`Self::history`]'s layout), keeping
+    /// its coefficients: a continuation state carries the history, the new point's alpha the
+    /// coefficients. Returns false, changing nothing, when the lengths do not fit this operator
+    /// (a CFE filter of order n holds n of each; GL holds at most memory + 1 inputs and no
+    /// outputs).
+    pub(crate) fn restore_history(&mut self, u: &[f64], d: &[f64]) -> bool {
+        match self {
+            FractionalOperator::Cfe(f) => {
+                if u.len() != f.u_hist.len() || d.len() != f.d_hist.len() {
+                    return false;
+                }
+                f.u_hist.copy_from_slice(u);
+                f.d_hist.copy_from_slice(d);
+            }
+            FractionalOperator::Gl(g) => {
+                let cap = g.memory.map_or(usize::MAX, |m| m.saturating_add(1));
+                if u.len() > cap || !d.is_empty() {
+                    return false;
+                }
+                // The weights stay as built: `push` extends them (the same recursion, so the
+                // same bits) as soon as the history is longer than they are.
+                g.u_hist.clear();
+                g.u_hist.extend_from_slice(u);
+            }
+        }
+        true
+    }
 }

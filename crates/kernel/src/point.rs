@@ -93,15 +93,20 @@ pub(crate) struct Run {
     pub kept_steps: usize,
 }
 
-/// Runs one point, calling `observe(k, state)` with the state at T_k for every step k of the
-/// kept window (before that step is taken).
-pub(crate) fn run(p: &PointParams, mut observe: impl FnMut(usize, &[f64; 4])) -> Run {
+/// Runs one point from `rotor` (its state at T_0 = 0, step counter 0: [`Rotor::new`] for the
+/// point's initial conditions, or a continuation state), calling `observe(k, state)` with the
+/// state at T_k for every step k of the kept window (before that step is taken). Returns the
+/// raw outcome and the rotor as the run left it (after the last step taken).
+pub(crate) fn run(
+    p: &PointParams,
+    mut rotor: Rotor,
+    mut observe: impl FnMut(usize, &[f64; 4]),
+) -> (Run, Rotor) {
     let c = Coefficients::new(p);
     let n = p.numerics.steps_per_period;
     let table = ForcingTable::new(n);
     let total = p.numerics.total_steps();
     let first_kept = p.numerics.discard * n;
-    let mut rotor = Rotor::new(p);
     let mut poincare = Poincare::with_capacity(p.numerics.keep);
     let mut max_r2: f64 = 0.0;
     let mut rub_steps = 0usize;
@@ -138,14 +143,15 @@ pub(crate) fn run(p: &PointParams, mut observe: impl FnMut(usize, &[f64; 4])) ->
         (Status::Ok, Some(l)) => l.exponent(),
         _ => None,
     };
-    Run {
+    let run = Run {
         status,
         poincare,
         lle,
         max_r2,
         rub_steps,
         kept_steps,
-    }
+    };
+    (run, rotor)
 }
 
 /// Benettin's two-trajectory estimate of the largest Lyapunov exponent over the kept window, on
@@ -221,7 +227,7 @@ impl Lyapunov {
 
 /// Computes one point with the scalar reference path.
 pub fn compute_point(p: &PointParams) -> PointResult {
-    let run = run(p, |_, _| {});
+    let (run, _) = run(p, Rotor::new(p), |_, _| {});
     finish(run)
 }
 
@@ -264,7 +270,7 @@ pub fn trajectory(p: &PointParams, stride: usize) -> (Trajectory, PointResult) {
     let h = p.numerics.h();
     let first = p.numerics.discard * p.numerics.steps_per_period;
     let mut tr = Trajectory::default();
-    let run = run(p, |k, s| {
+    let (run, _) = run(p, Rotor::new(p), |k, s| {
         if (k - first).is_multiple_of(stride) {
             tr.t.push(k as f64 * h);
             tr.x.push(s[0]);
