@@ -246,7 +246,7 @@ impl ContinuationState {
         for h in &mut histories {
             let count = r.usize("a history's length")?;
             // Check the claim against what is there before allocating for it.
-            let bytes = r.take(count.checked_mul(8).unwrap_or(usize::MAX))?;
+            let bytes = r.take(count.saturating_mul(8))?;
             *h = bytes
                 .chunks_exact(8)
                 .map(|c| f64::from_bits(u64::from_le_bytes(c.try_into().unwrap_or([0; 8]))))
