@@ -3,15 +3,17 @@
 //! continuation differ (hysteresis), and how the basins of attraction share a parameter's
 //! samples (basin fractions, with the values where attractors are born, vanish or merge).
 //!
-//! Pure functions of [`PointResult`](rotorsweep_kernel::PointResult)s: no I/O, no threads, so the
-//! server, the command line and the reproduction report compute the same answers from the same
-//! results.
+//! Pure functions of [`PointResult`](rotorsweep_kernel::PointResult)s (no I/O), so the server,
+//! the command line and the reproduction report compute the same answers from the same
+//! results; [`local`] computes a job with rayon.
 //!
 //! - [`identity`]: a point's [`Signature`] (its regime and Poincare set), [`same_attractor`],
 //!   and [`Attractors`], the grouping of points into attractors.
 //! - [`boundary`]: regime [`Boundary`]s along one axis.
 //! - [`branches`]: the intervals where a continuation's up and down branches differ.
 //! - [`fractions`]: basin fractions along a parameter, attractors matched across its values.
+//! - [`local`]: a whole job computed on this machine (chains, basin samples, refinement
+//!   rounds), and the refinement rule the store shares.
 //!
 //! ```
 //! use rotorsweep_explore::{Attractors, Signature, Tolerance};
@@ -33,6 +35,7 @@ pub mod boundary;
 pub mod branches;
 pub mod fractions;
 pub mod identity;
+pub mod local;
 
 pub use boundary::{boundaries, Boundary};
 pub use branches::{branch_differences, BranchInterval, BranchPair};

@@ -1,0 +1,105 @@
+//! A whole job computed on this machine, every sweep kind included: the grid (or the basin
+//! samples) in parallel, continuation chains in parallel and each in order, then refinement
+//! rounds until no bracket is wider than the tolerance. `rotorsweep sweep` and the reproduction
+//! report run jobs through it; the server's store applies the same [`refinement_round`] to its
+//! stored results, so a job gives the same points and results either way.
+//!
+//! Parallelism is rayon's: run it inside a pool (`pool.install(|| local::run(&spec))`) to choose
+//! the threads. Results never depend on the thread count (the kernel's determinism).
+
+use rayon::prelude::*;
+use rotorsweep_kernel::{
+    compute_chain, compute_points_parallel, PointParams, PointResult, RegimeKind, StateError,
+};
+use rotorsweep_spec::JobSpec;
+
+/// One computed point of a job: its index (grid, chain or refined) and result.
+pub type IndexedResult = (u64, PointResult);
+
+/// Computes every point of `spec`, refinement included; sorted by index.
+pub fn run(spec: &JobSpec) -> Result<Vec<IndexedResult>, StateError> {
+    run_with_progress(spec, |_| {})
+}
+
+/// [`run`], calling `progress(points computed so far)` after each stage (the grid, each
+/// chain, each refinement round).
+pub fn run_with_progress(
+    spec: &JobSpec,
+    progress: impl Fn(usize) + Sync,
+) -> Result<Vec<IndexedResult>, StateError> {
+    let mut done: Vec<IndexedResult> = if spec.continuation().is_some() {
+        let counter = std::sync::atomic::AtomicUsize::new(0);
+        let chains: Vec<Vec<IndexedResult>> = (0..spec.chain_count())
+            .into_par_iter()
+            .map(|c| {
+                let indices = spec.chain(c);
+                let params: Vec<PointParams> =
+                    indices.iter().map(|&i| spec.point(i as usize)).collect();
+                let results = compute_chain(&params, None)?;
+                let n = counter.fetch_add(indices.len(), std::sync::atomic::Ordering::Relaxed);
+                progress(n + indices.len());
+                Ok(indices
+                    .into_iter()
+                    .zip(results.into_iter().map(|(r, _)| r))
+                    .collect())
+            })
+            .collect::<Result<_, StateError>>()?;
+        chains.into_iter().flatten().collect()
+    } else {
+        let indices: Vec<u64> = (0..spec.point_count() as u64).collect();
+        let results = compute_indices(spec, &indices);
+        progress(results.len());
+        results
+    };
+    if spec.refine().is_some() {
+        loop {
+            let kinds: Vec<(u64, RegimeKind)> =
+                done.iter().map(|(i, r)| (*i, r.regime.kind)).collect();
+            let new = refinement_round(spec, kinds);
+            if new.is_empty() {
+                break;
+            }
+            done.extend(compute_indices(spec, &new));
+            progress(done.len());
+        }
+    }
+    done.sort_by_key(|(i, _)| *i);
+    Ok(done)
+}
+
+fn compute_indices(spec: &JobSpec, indices: &[u64]) -> Vec<IndexedResult> {
+    let params: Vec<PointParams> = indices.iter().map(|&i| spec.point(i as usize)).collect();
+    indices
+        .iter()
+        .copied()
+        .zip(compute_points_parallel(&params))
+        .collect()
+}
+
+/// One round of boundary refinement of a `refine` job: `points` are its computed points
+/// (index, regime; failed points left out, so that their neighbours bracket across them), in
+/// any order. Returns the indices to compute next, ascending: for each pair of neighbours in
+/// axis order whose regimes differ, the lattice point between them, unless the bracket is
+/// already one lattice step (at most the tolerance) or that point is already computed.
+///
+/// The final set of points does not depend on how rounds are cut (the store runs a round
+/// whenever a job has nothing queued, the local runner after each batch): the only point ever
+/// inserted between two neighbours is their midpoint, so the set grows towards one fixed point
+/// whatever the order.
+pub fn refinement_round(spec: &JobSpec, mut points: Vec<(u64, RegimeKind)>) -> Vec<u64> {
+    if spec.refine().is_none() {
+        return Vec::new();
+    }
+    points.sort_by_key(|(i, _)| spec.axis_position(*i));
+    let mut have: Vec<u64> = points.iter().map(|(i, _)| *i).collect();
+    have.sort_unstable();
+    let mut new: Vec<u64> = points
+        .windows(2)
+        .filter(|w| w[0].1 != w[1].1)
+        .filter_map(|w| spec.refine_midpoint(w[0].0, w[1].0))
+        .filter(|m| have.binary_search(m).is_err())
+        .collect();
+    new.sort_unstable();
+    new.dedup();
+    new
+}
