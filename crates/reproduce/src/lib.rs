@@ -5,10 +5,11 @@
 //! mode, threads) and writes `figures/figNN.png` for every figure of the paper and a
 //! `REPRODUCTION.md` that shows, figure by figure, our picture, the regimes our classification
 //! finds along each sweep with their boundaries, the regimes the paper states, and our largest
-//! Lyapunov exponents beside the paper's. Unless a selection is given it adds four studies: the
+//! Lyapunov exponents beside the paper's. Unless a selection is given it adds five studies: the
 //! friction coefficient f (which the paper never states), the damping scale of eq. 12, the CFE
-//! operator against Gruenwald-Letnikov and other CFE orders, and the time step (fig. 1 against
-//! fig. 2). Every conclusion in the report is a sentence generated from the numbers beside it.
+//! operator against Gruenwald-Letnikov and other CFE orders, the time step (fig. 1 against
+//! fig. 2), and the paper's other possible readings (zeta = 0.06 and beta = 0.3 of figs. 22-26
+//! as every figure's, and the intervals it implies without bounding them). Every conclusion in the report is a sentence generated from the numbers beside it.
 //!
 //! ```no_run
 //! use rotorsweep_reproduce::{run, ReproduceOptions};
@@ -30,8 +31,9 @@
 //! - `paper`: the paper's figures, and the regimes and LLE values it states, as data.
 //! - `run`: the presets' points (paper resolution or quick), computed in parallel.
 //! - `regimes`: a sweep as runs of equal regime, and our points against a statement.
-//! - `studies`: one module each for f, the damping scale, the operator and the time step, owning
-//!   its computation, figure, point count, conclusions and report section.
+//! - `studies`: one module each for f, the damping scale, the operator, the time step and the
+//!   paper's other readings, owning its computation, figure, point count, conclusions and report
+//!   section.
 //! - `figures`: the PNG figures, drawn by `rotorsweep-plot`.
 //! - `report`: the REPRODUCTION.md writer; `markdown`: its tables and number formats.
 //! - `server`: the presets computed as jobs on a rotorsweep server (`--server`).
@@ -316,6 +318,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<Summary, ReproduceError> {
             &pool,
             settings,
             &sweeps,
+            &singles,
             &fig_dir,
             &mut files,
             &mut points,
@@ -354,11 +357,13 @@ pub fn run(opts: &ReproduceOptions) -> Result<Summary, ReproduceError> {
     })
 }
 
-/// The four studies, on the computed figures (fig. 1 and fig. 2 must be among them).
+/// The five studies, on the computed figures (fig. 1 and fig. 2 must be among them).
+#[allow(clippy::too_many_arguments)]
 fn run_studies(
     pool: &rayon::ThreadPool,
     settings: Settings,
     sweeps: &[SweepFigure],
+    singles: &[SingleFigure],
     fig_dir: &Path,
     files: &mut Vec<PathBuf>,
     points: &mut usize,
@@ -404,11 +409,18 @@ fn run_studies(
     *points += time_step.points;
     stages.push(("study: time step".into(), t.elapsed().as_secs_f64()));
 
+    let t = Instant::now();
+    let (readings, path) = studies::readings::run(pool, sweeps, singles, fig_dir)?;
+    *points += readings.points;
+    files.push(path);
+    end_stage(stages, "study: other readings", "readings study", t);
+
     Ok(Studies {
         f,
         damping,
         operator,
         time_step,
+        readings,
         cfe: studies::cfe_numbers(),
     })
 }

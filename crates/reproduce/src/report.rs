@@ -18,7 +18,7 @@ use crate::regimes::Block;
 use crate::run::{Single, Sweep};
 use crate::studies::{
     self, cfe_conclusions, describe_counts, operator_label, CfeNumbers, DampingStudy, Evaluation,
-    FStudy, OperatorStudy, TimeStepStudy,
+    FStudy, OperatorStudy, ReadingsStudy, TimeStepStudy,
 };
 
 /// A computed bifurcation diagram with what the report says about it.
@@ -80,6 +80,8 @@ pub struct Studies {
     pub operator: OperatorStudy,
     /// Time step.
     pub time_step: TimeStepStudy,
+    /// The paper's other possible readings.
+    pub readings: ReadingsStudy,
     /// The CFE operator's numbers.
     pub cfe: Vec<CfeNumbers>,
 }
@@ -555,6 +557,7 @@ impl Report<'_> {
                     .chain(st.damping.conclusions().iter().skip(1).take(1))
                     .chain(st.operator.conclusions().iter().take(1))
                     .chain(st.time_step.conclusions().iter().take(1))
+                    .chain(st.readings.conclusions().iter().take(1))
             {
                 let _ = writeln!(o, "- {s}");
             }
@@ -756,6 +759,7 @@ impl Report<'_> {
         st.damping.section(o);
         st.operator.section(o);
         st.time_step.section(o);
+        st.readings.section(o);
     }
 }
 

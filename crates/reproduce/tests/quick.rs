@@ -84,6 +84,7 @@ fn quick_reproduction_writes_every_figure_and_fills_every_table() {
         "study-friction.png",
         "study-damping.png",
         "study-operator.png",
+        "study-readings.png",
     ] {
         assert_png(&dir.path().join("figures").join(study));
     }
@@ -124,6 +125,8 @@ fn quick_reproduction_writes_every_figure_and_fills_every_table() {
         "### The damping scale of eq. 12",
         "### CFE-Euler order 10 against Gruenwald-Letnikov and other orders",
         "### The time step: fig. 1 against fig. 2",
+        "### The paper's other possible readings",
+        "**The intervals the paper implies.**",
     ] {
         assert!(md.contains(heading), "missing {heading}");
     }

@@ -1,7 +1,8 @@
 //! The studies of the paper's missing or questionable inputs, each computed by the kernel, one
 //! module each: `friction` (the coefficient f), `damping` (the scale of eq. 12), `operator`
-//! (CFE-Euler against Gruenwald-Letnikov and other CFE orders) and `time_step` (fig. 1 against
-//! fig. 2). Each owns its computation, its figure, its point count, the conclusions it writes
+//! (CFE-Euler against Gruenwald-Letnikov and other CFE orders), `time_step` (fig. 1 against
+//! fig. 2) and `readings` (the paper's other possible readings: zeta and beta of figs. 22-26
+//! everywhere, and the intervals it implies without bounding). Each owns its computation, its figure, its point count, the conclusions it writes
 //! as sentences built from its own numbers, and its section of the report. This module holds
 //! what they share: a sweep against the paper's statements, distances between diagrams.
 
@@ -277,6 +278,7 @@ pub(crate) fn join_or(items: &[String]) -> String {
 pub mod damping;
 pub mod friction;
 pub mod operator;
+pub mod readings;
 pub mod time_step;
 
 pub use damping::DampingStudy;
@@ -285,6 +287,7 @@ pub use operator::{
     cfe_conclusions, cfe_numbers, operator_label, CfeNumbers, OperatorRow, OperatorStudy,
     CFE_ORDERS, OPERATOR_STUDY_STEP, QUICK_GL_MEMORY,
 };
+pub use readings::{Reading, ReadingsStudy};
 pub use time_step::TimeStepStudy;
 
 #[cfg(test)]
