@@ -283,7 +283,7 @@ pub struct ReadingsStudy {
     pub points: usize,
 }
 
-/// The figure of a preset's axis (its own parameter).
+/// The parameter that preset `preset` itself varies (its axis).
 fn own_axis(preset: &str) -> Result<AxisParam, ReproduceError> {
     preset_spec(preset)?
         .sweep
