@@ -26,11 +26,11 @@ use crate::run::preset_spec;
 
 use super::*;
 
-/// The diagrams this study recomputes under the alternate reading. Fig. 2 is fig. 1 at another
-/// time step (the time-step study's subject) and figs. 22 and 26 already use zeta = 0.06 and
-/// beta = 0.3 (or sweep zeta), so they are not re-read.
+/// The diagrams this study recomputes under the alternate reading: every diagram of figs. 1-21
+/// and 27-29 (fig. 2 is fig. 1 at N = 300; figs. 22 and 26 already use zeta = 0.06 and beta =
+/// 0.3, or sweep zeta, so they are not re-read).
 pub const READING_DIAGRAMS: &[&str] = &[
-    "fig1", "fig3", "fig12a", "fig12b", "fig12c", "fig27a", "fig27b", "fig27c", "fig27d",
+    "fig1", "fig2", "fig3", "fig12a", "fig12b", "fig12c", "fig27a", "fig27b", "fig27c", "fig27d",
 ];
 
 /// The single-point figures this study recomputes under the alternate reading (figs. 23-25 set
