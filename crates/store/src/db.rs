@@ -193,35 +193,4 @@ impl Store {
     pub(crate) fn read_pool(&self) -> &sqlx::SqlitePool {
         &self.inner.read
     }
-
-    pub(crate) fn cached_spec(&self, job_id: i64) -> Option<Arc<rotorsweep_spec::JobSpec>> {
-        self.inner
-            .specs
-            .lock()
-            .expect("spec cache lock")
-            .get(&job_id)
-            .cloned()
-    }
-
-    pub(crate) fn cache_spec(&self, job_id: i64, spec: Arc<rotorsweep_spec::JobSpec>) {
-        self.inner
-            .specs
-            .lock()
-            .expect("spec cache lock")
-            .insert(job_id, spec);
-    }
-
-    pub(crate) fn forget_spec(&self, job_id: i64) {
-        self.inner
-            .specs
-            .lock()
-            .expect("spec cache lock")
-            .remove(&job_id);
-    }
-}
-
-/// Parses a stored spec (validated when it was stored, so no point limit applies now).
-pub(crate) fn parse_spec(json: &str) -> Result<rotorsweep_spec::JobSpec, StoreError> {
-    rotorsweep_spec::JobSpec::parse_with_limit(json, usize::MAX)
-        .map_err(|e| StoreError::Corrupt(format!("stored spec: {e}")))
 }

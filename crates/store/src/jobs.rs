@@ -8,11 +8,12 @@ use sqlx::sqlite::SqliteRow;
 use sqlx::{Row, SqliteConnection};
 
 use crate::cache::{cache_key, CACHE_KEY_LEN};
-use crate::codec::{ResultColumns, StoredF64};
-use crate::db::{parse_spec, NOW_SQL};
+use crate::db::NOW_SQL;
+use crate::ledger::{self, Transition};
+use crate::points::{point_columns, point_from_row, set_result_from, PointState};
 use crate::{
-    JobAction, JobFilter, JobInfo, JobState, PointSource, Progress, QueueMetrics, Quota,
-    QuotaExceeded, QuotaKind, Store, StoreError, StoredOutcome, StoredPoint, User, STREAM_PAGE,
+    JobAction, JobFilter, JobInfo, JobState, Progress, QueueMetrics, Quota, QuotaExceeded,
+    QuotaKind, Store, StoreError, StoredPoint, User, STREAM_PAGE,
 };
 
 /// The derived job state, in SQL over a `jobs` row aliased `j`: the paused / cancelled flag
@@ -69,121 +70,22 @@ pub(crate) async fn job_on(conn: &mut SqliteConnection, id: i64) -> Result<JobIn
     }
 }
 
-/// Changes of a job's counters, applied with its `updated_at`.
-#[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct Delta {
-    pub queued: i64,
-    pub running: i64,
-    pub done: i64,
-    pub failed: i64,
-}
-
-impl Delta {
-    pub(crate) fn is_zero(&self) -> bool {
-        self.queued == 0 && self.running == 0 && self.done == 0 && self.failed == 0
-    }
-}
-
-/// Applies `d` to the job's counters (inside the transaction that changed the points).
-pub(crate) async fn bump(
-    conn: &mut SqliteConnection,
-    job_id: i64,
-    d: Delta,
-) -> Result<(), StoreError> {
-    if d.is_zero() {
-        return Ok(());
-    }
-    sqlx::query(&format!(
-        "UPDATE jobs SET queued = queued + ?, running = running + ?, done = done + ?, \
-         failed = failed + ?, updated_at = {NOW_SQL} WHERE id = ?"
-    ))
-    .bind(d.queued)
-    .bind(d.running)
-    .bind(d.done)
-    .bind(d.failed)
-    .bind(job_id)
-    .execute(conn)
-    .await?;
-    Ok(())
-}
-
-/// The columns of a stored point, in the order [`point_from_row`] reads them.
-const POINT_COLUMNS: &str = "idx, state, error, status, diverged_period, regime_kind, \
-     regime_period, best_period, best_residual, stretching, regime_lle, lle, max_r, rub_fraction, \
-     compute_ns, poincare_rows, poincare, source_job, source_idx";
-
-/// Copies, into every point of job ?1 whose key equals a done point's, that point's result and
-/// where it came from. The origin is a computed point when there is one (the oldest job's),
+/// The statement that copies, into every point of job ?1 whose key equals a done point's,
+/// that point's result and where it came from. The origin is a computed point when there is one (the oldest job's),
 /// so that `source` names the job that computed it; the key's partial index makes each lookup
 /// one probe. A cached point's completion number is its index + 1 (unique in the job; the
 /// points computed later number on from the job's counter, set above them).
-const CACHE_FILL_SQL: &str = "UPDATE points AS p SET state = 'done', status = o.status,      diverged_period = o.diverged_period, regime_kind = o.regime_kind,      regime_period = o.regime_period, best_period = o.best_period,      best_residual = o.best_residual, stretching = o.stretching, regime_lle = o.regime_lle,      lle = o.lle, max_r = o.max_r, rub_fraction = o.rub_fraction, compute_ns = o.compute_ns,      poincare_rows = o.poincare_rows, poincare = o.poincare,      source_job = COALESCE(o.source_job, o.job_id), source_idx = COALESCE(o.source_idx, o.idx),      result_seq = p.idx + 1      FROM points AS o      WHERE p.job_id = ?1 AND o.rowid = (SELECT c.rowid FROM points AS c          WHERE c.cache_key = p.cache_key AND c.state = 'done' AND c.job_id <> ?1          ORDER BY c.source_job IS NOT NULL, c.job_id, c.idx LIMIT 1)";
-
-fn opt_f64(row: &SqliteRow, col: &str) -> Result<Option<f64>, StoreError> {
-    Ok(row.try_get::<Option<StoredF64>, _>(col)?.map(|v| v.0))
-}
-
-fn req_f64(row: &SqliteRow, col: &str, index: u64) -> Result<f64, StoreError> {
-    opt_f64(row, col)?.ok_or_else(|| StoreError::Corrupt(format!("point {index}: no {col}")))
-}
-
-fn point_from_row(row: &SqliteRow) -> Result<StoredPoint, StoreError> {
-    let idx: i64 = row.try_get("idx")?;
-    let index =
-        u64::try_from(idx).map_err(|_| StoreError::Corrupt(format!("point index {idx}")))?;
-    let state: String = row.try_get("state")?;
-    let outcome = match state.as_str() {
-        "failed" => StoredOutcome::Failed(
-            row.try_get::<Option<String>, _>("error")?
-                .unwrap_or_default(),
-        ),
-        "done" => {
-            let status: Option<String> = row.try_get("status")?;
-            let kind: Option<String> = row.try_get("regime_kind")?;
-            let cols = ResultColumns {
-                status: ResultColumns::static_status(status.as_deref().unwrap_or("")),
-                diverged_period: row.try_get("diverged_period")?,
-                regime_kind: ResultColumns::static_kind(kind.as_deref().unwrap_or("")),
-                regime_period: row.try_get("regime_period")?,
-                best_period: row.try_get("best_period")?,
-                best_residual: opt_f64(row, "best_residual")?,
-                stretching: opt_f64(row, "stretching")?,
-                regime_lle: opt_f64(row, "regime_lle")?,
-                lle: opt_f64(row, "lle")?,
-                max_r: req_f64(row, "max_r", index)?,
-                rub_fraction: req_f64(row, "rub_fraction", index)?,
-                compute_ns: row.try_get::<Option<i64>, _>("compute_ns")?.unwrap_or(0),
-                poincare_rows: row.try_get::<Option<i64>, _>("poincare_rows")?.unwrap_or(0),
-                poincare: row
-                    .try_get::<Option<Vec<u8>>, _>("poincare")?
-                    .unwrap_or_default(),
-            };
-            let (r, t) = cols
-                .into_result()
-                .map_err(|e| StoreError::Corrupt(format!("point {index}: {}", e.0)))?;
-            StoredOutcome::Result(r, t)
-        }
-        other => {
-            return Err(StoreError::Corrupt(format!(
-                "point {index} read as finished in state {other:?}"
-            )))
-        }
-    };
-    let source_job: Option<i64> = row.try_get("source_job")?;
-    let source_idx: Option<i64> = row.try_get("source_idx")?;
-    let source = match (source_job, source_idx) {
-        (Some(job), Some(idx)) => PointSource::Cached {
-            job,
-            index: u64::try_from(idx)
-                .map_err(|_| StoreError::Corrupt(format!("point {index}: source index {idx}")))?,
-        },
-        _ => PointSource::Computed,
-    };
-    Ok(StoredPoint {
-        index,
-        outcome,
-        source,
-    })
+fn cache_fill_sql() -> String {
+    format!(
+        "UPDATE points AS p SET state = 'done', {}, \
+         source_job = COALESCE(o.source_job, o.job_id), source_idx = COALESCE(o.source_idx, o.idx), \
+         result_seq = p.idx + 1 \
+         FROM points AS o \
+         WHERE p.job_id = ?1 AND o.rowid = (SELECT c.rowid FROM points AS c \
+             WHERE c.cache_key = p.cache_key AND c.state = 'done' AND c.job_id <> ?1 \
+             ORDER BY c.source_job IS NOT NULL, c.job_id, c.idx LIMIT 1)",
+        set_result_from("o")
+    )
 }
 
 fn to_i64(v: u64) -> i64 {
@@ -296,22 +198,12 @@ impl Store {
         .bind(CACHE_KEY_LEN as i64)
         .execute(&mut *tx)
         .await?;
-        let hits = sqlx::query(CACHE_FILL_SQL)
+        let hits = sqlx::query(&cache_fill_sql())
             .bind(id)
             .execute(&mut *tx)
             .await?
             .rows_affected() as i64;
-        if hits > 0 {
-            sqlx::query(
-                "UPDATE jobs SET done = ?1, queued = queued - ?1, cached = ?1, \
-                 result_seq = (SELECT COALESCE(MAX(result_seq), 0) FROM points WHERE job_id = ?2) \
-                 WHERE id = ?2",
-            )
-            .bind(hits)
-            .bind(id)
-            .execute(&mut *tx)
-            .await?;
-        }
+        ledger::record_cached_at_creation(&mut tx, id, hits).await?;
         let info = job_on(&mut tx, id).await?;
         tx.commit().await?;
         self.count_cache(info.cached, info.progress.total - info.cached);
@@ -326,29 +218,6 @@ impl Store {
     pub async fn job(&self, id: i64) -> Result<JobInfo, StoreError> {
         let mut conn = self.read_pool().acquire().await?;
         job_on(&mut conn, id).await
-    }
-
-    /// The job's spec (parsed once, then cached).
-    pub async fn job_spec(&self, id: i64) -> Result<Arc<JobSpec>, StoreError> {
-        if let Some(spec) = self.cached_spec(id) {
-            return Ok(spec);
-        }
-        let json: Option<String> = sqlx::query_scalar("SELECT spec_json FROM jobs WHERE id = ?")
-            .bind(id)
-            .fetch_optional(self.read_pool())
-            .await?;
-        let spec = Arc::new(parse_spec(&json.ok_or(StoreError::NotFound)?)?);
-        self.cache_spec(id, spec.clone());
-        Ok(spec)
-    }
-
-    /// The stored JSON text of the job's spec.
-    pub async fn job_spec_json(&self, id: i64) -> Result<String, StoreError> {
-        let json: Option<String> = sqlx::query_scalar("SELECT spec_json FROM jobs WHERE id = ?")
-            .bind(id)
-            .fetch_optional(self.read_pool())
-            .await?;
-        json.ok_or(StoreError::NotFound)
     }
 
     /// Newest first.
@@ -420,16 +289,7 @@ impl Store {
         .execute(&mut *tx)
         .await?
         .rows_affected() as i64;
-        bump(
-            &mut tx,
-            id,
-            Delta {
-                queued: n,
-                failed: -n,
-                ..Delta::default()
-            },
-        )
-        .await?;
+        ledger::record(&mut tx, id, Transition::Retry, n).await?;
         let info = job_on(&mut tx, id).await?;
         tx.commit().await?;
         self.signal_work();
@@ -465,8 +325,9 @@ impl Store {
         job_exists(&mut conn, job_id).await?;
         // One more than asked: whether a finished point lies beyond the page.
         let rows = sqlx::query(&format!(
-            "SELECT {POINT_COLUMNS} FROM points \
-             WHERE job_id = ? AND idx >= ? AND state IN ('done', 'failed') ORDER BY idx LIMIT ?"
+            "SELECT {columns} FROM points \
+             WHERE job_id = ? AND idx >= ? AND state IN ('done', 'failed') ORDER BY idx LIMIT ?",
+            columns = point_columns()
         ))
         .bind(job_id)
         .bind(to_i64(offset))
@@ -500,8 +361,9 @@ impl Store {
         let mut conn = self.read_pool().acquire().await?;
         job_exists(&mut conn, job_id).await?;
         let rows = sqlx::query(&format!(
-            "SELECT result_seq, {POINT_COLUMNS} FROM points \
-             WHERE job_id = ? AND result_seq > ? ORDER BY result_seq LIMIT ?"
+            "SELECT result_seq, {columns} FROM points \
+             WHERE job_id = ? AND result_seq > ? ORDER BY result_seq LIMIT ?",
+            columns = point_columns()
         ))
         .bind(job_id)
         .bind(to_i64(after))
@@ -525,8 +387,9 @@ impl Store {
             return Ok(None);
         };
         let row = sqlx::query(&format!(
-            "SELECT {POINT_COLUMNS} FROM points \
-             WHERE job_id = ? AND idx = ? AND state IN ('done', 'failed')"
+            "SELECT {columns} FROM points \
+             WHERE job_id = ? AND idx = ? AND state IN ('done', 'failed')",
+            columns = point_columns()
         ))
         .bind(job_id)
         .bind(idx)
@@ -571,14 +434,12 @@ impl Store {
                 .await?;
         let mut p = Progress::default();
         for row in rows {
-            let state: String = row.try_get("state")?;
             let n = count(&row, "n")?;
-            match state.as_str() {
-                "queued" => p.queued = n,
-                "running" => p.running = n,
-                "done" => p.done = n,
-                "failed" => p.failed = n,
-                other => return Err(StoreError::Corrupt(format!("point state {other:?}"))),
+            match PointState::from_row(&row)? {
+                PointState::Queued => p.queued = n,
+                PointState::Running => p.running = n,
+                PointState::Done => p.done = n,
+                PointState::Failed => p.failed = n,
             }
         }
         p.total = p.queued + p.running + p.done + p.failed;

@@ -25,6 +25,8 @@
 //!   its holder only ([`LOCAL_HOLDER`] for the server's own workers). Each stored result
 //!   keeps the holder that reported it; [`Store::reject_holder`] stops a holder caught
 //!   reporting a wrong result (its token disabled, its results in the job queued again).
+//! - In process: [`StoreSource`] is the store as a `rotorsweep_lease::WorkSource`, the
+//!   source of the server's own worker pool.
 //!
 //! # Concurrency
 //!
@@ -38,14 +40,22 @@
 //!
 //! A [`PointResult`] comes back from the store bitwise as it was computed: the Poincare arrays
 //! are little-endian f64 BLOBs, the scalars REAL columns ([`codec`]).
-//! - In process: [`StoreSource`] is the store as a `rotorsweep_lease::WorkSource`, the
-//!   source of the server's own worker pool.
+//!
+//! # Layout
+//!
+//! - `db`: opening the file, the pools, migrations; `specs`: the stored specs and their cache.
+//! - `users`, `audit`: accounts, tokens and the audit log.
+//! - `jobs`: creating, reading and changing jobs, reading their results.
+//! - `queue`: leasing, renewing, completing and releasing points (fenced by the lease).
+//! - `points`: point states ([`PointState`]), the result columns and the decoding of a row
+//!   into a [`StoredPoint`]; [`codec`]: the bitwise form of a result's values.
+//! - `ledger`: the job counters, moved by one transition per change of the points' states.
+//! - `cache`: the result cache's key; `source`: [`StoreSource`].
 #![deny(missing_docs)]
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
-use rotorsweep_kernel::PointResult;
 use rotorsweep_spec::JobSpec;
 use sqlx::SqlitePool;
 
@@ -54,13 +64,17 @@ mod cache;
 pub mod codec;
 mod db;
 mod jobs;
+mod ledger;
+mod points;
 mod queue;
 mod source;
+mod specs;
 mod users;
 
 pub use audit::SERVER_ACTOR;
 pub use cache::{cache_key, cache_key_with_version, CACHE_KEY_LEN};
 pub use codec::results_bitwise_eq;
+pub use points::{PointSource, PointState, StoredOutcome, StoredPoint};
 pub use queue::{remote_holder, LOCAL_HOLDER};
 /// The lease vocabulary, defined below the store so that workers need not link it.
 pub use rotorsweep_lease::{Lease, PointOutcome};
@@ -481,43 +495,6 @@ pub struct JobFilter {
     pub limit: Option<u64>,
     /// Skip this many (newest first).
     pub offset: Option<u64>,
-}
-
-/// A stored point: its index and, if it has one, its outcome.
-#[derive(Clone, Debug, PartialEq)]
-pub struct StoredPoint {
-    /// Point index within the job.
-    pub index: u64,
-    /// The outcome.
-    pub outcome: StoredOutcome,
-    /// Where the result came from.
-    pub source: PointSource,
-}
-
-/// Where a stored point's result came from (API.md point `source`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PointSource {
-    /// Computed for this job (or not finished with a result).
-    Computed,
-    /// Copied, when the job was created, from point `index` of job `job`, whose key was equal.
-    Cached {
-        /// The job it was copied from (which may since have been deleted).
-        job: i64,
-        /// The point index in that job.
-        index: u64,
-    },
-}
-
-/// What is stored for a point.
-// Not boxed: the size is a few words next to the Poincare vectors it owns, and the variant
-// shapes are the contract the server matches on.
-#[allow(clippy::large_enum_variant)]
-#[derive(Clone, Debug, PartialEq)]
-pub enum StoredOutcome {
-    /// A result (ok or diverged), bitwise as computed, with the compute time.
-    Result(PointResult, std::time::Duration),
-    /// Used up its retries; the last error message.
-    Failed(String),
 }
 
 /// Queue-wide numbers for /metrics.

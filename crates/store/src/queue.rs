@@ -10,41 +10,14 @@
 //! expiry with attempts used up marks the point failed, so a point that crashes its workers
 //! cannot circulate forever.
 
-use std::collections::HashMap;
-use std::sync::Arc;
-
 use rand::RngCore;
 use sqlx::{Row, SqliteConnection};
 
-use crate::codec::{ResultColumns, StoredF64};
-use crate::db::{now_ms, parse_spec};
-use crate::jobs::{bump, Delta};
+use crate::codec::ResultColumns;
+use crate::db::now_ms;
+use crate::ledger::{self, Ledger, Transition};
+use crate::points::{bind_result, clear_result, set_result_params, PointState};
 use crate::{Lease, PointOutcome, Store, StoreError};
-
-/// Applies the end of a lease to the points that `RETURNING job_id, state` reported: each was
-/// running and is now queued or failed.
-async fn apply_ended(
-    conn: &mut SqliteConnection,
-    rows: Vec<sqlx::sqlite::SqliteRow>,
-) -> Result<u64, StoreError> {
-    let mut by_job: HashMap<i64, Delta> = HashMap::new();
-    let n = rows.len() as u64;
-    for row in rows {
-        let job: i64 = row.try_get("job_id")?;
-        let state: String = row.try_get("state")?;
-        let d = by_job.entry(job).or_default();
-        d.running -= 1;
-        if state == "failed" {
-            d.failed += 1;
-        } else {
-            d.queued += 1;
-        }
-    }
-    for (job, d) in by_job {
-        bump(conn, job, d).await?;
-    }
-    Ok(n)
-}
 
 /// The one parameter (`?2`) of an [`end_leases_counted`] condition.
 enum Param {
@@ -76,7 +49,7 @@ async fn end_leases_counted(
         Param::Text(v) => q.bind(v),
     };
     let rows = q.fetch_all(&mut *conn).await?;
-    apply_ended(conn, rows).await
+    ledger::record_ended(conn, &rows).await
 }
 
 async fn requeue_expired_on(
@@ -211,18 +184,7 @@ impl Store {
         let job_id: i64 = pick.try_get("id")?;
         let owner_id: i64 = pick.try_get("owner_id")?;
         // The spec before claiming: a spec that cannot be read leases nothing.
-        let spec = match self.cached_spec(job_id) {
-            Some(spec) => spec,
-            None => {
-                let json: String = sqlx::query_scalar("SELECT spec_json FROM jobs WHERE id = ?")
-                    .bind(job_id)
-                    .fetch_one(&mut *tx)
-                    .await?;
-                let spec = Arc::new(parse_spec(&json)?);
-                self.cache_spec(job_id, spec.clone());
-                spec
-            }
-        };
+        let spec = self.spec_on(&mut tx, job_id).await?;
         let seq: i64 = sqlx::query_scalar(
             "UPDATE lease_seq SET value = value + 1 WHERE id = 1 RETURNING value",
         )
@@ -256,17 +218,7 @@ impl Store {
         .bind(i64::try_from(max).unwrap_or(i64::MAX))
         .fetch_all(&mut *tx)
         .await?;
-        let n = claimed.len() as i64;
-        bump(
-            &mut tx,
-            job_id,
-            Delta {
-                queued: -n,
-                running: n,
-                ..Delta::default()
-            },
-        )
-        .await?;
+        ledger::record(&mut tx, job_id, Transition::Lease, claimed.len() as i64).await?;
         sqlx::query("UPDATE jobs SET last_leased_at = ? WHERE id = ?")
             .bind(seq)
             .bind(job_id)
@@ -388,7 +340,7 @@ impl Store {
         // Who reported each result (0005), so that a holder caught cheating has its results
         // found again ([`Store::reject_holder`]).
         let holder: String = row.try_get("holder")?;
-        let mut d = Delta::default();
+        let mut moved = Ledger::default();
         let mut stored = 0usize;
         // Each stored result takes the next value of the job's completion counter (0004), in
         // this transaction, so that the order of seqs is the order results became readable.
@@ -405,42 +357,26 @@ impl Store {
             match outcome {
                 PointOutcome::Computed(result, elapsed) => {
                     let c = ResultColumns::from_result(result, *elapsed);
-                    let n = sqlx::query(
+                    let sql = format!(
                         "UPDATE points SET state = 'done', lease_token = NULL, \
-                           lease_expires_at = NULL, error = NULL, status = ?, \
-                           diverged_period = ?, regime_kind = ?, regime_period = ?, \
-                           best_period = ?, best_residual = ?, stretching = ?, regime_lle = ?, \
-                           lle = ?, max_r = ?, rub_fraction = ?, compute_ns = ?, \
-                           poincare_rows = ?, poincare = ?, result_seq = ?, completed_by = ? \
+                           lease_expires_at = NULL, error = NULL, {}, result_seq = ?, \
+                           completed_by = ? \
                          WHERE job_id = ? AND idx = ? AND state = 'running' AND lease_token = ?",
-                    )
-                    .bind(c.status)
-                    .bind(c.diverged_period)
-                    .bind(c.regime_kind)
-                    .bind(c.regime_period)
-                    .bind(c.best_period)
-                    .bind(c.best_residual.map(StoredF64))
-                    .bind(c.stretching.map(StoredF64))
-                    .bind(c.regime_lle.map(StoredF64))
-                    .bind(c.lle.map(StoredF64))
-                    .bind(StoredF64(c.max_r))
-                    .bind(StoredF64(c.rub_fraction))
-                    .bind(c.compute_ns)
-                    .bind(c.poincare_rows)
-                    .bind(c.poincare)
-                    .bind(result_seq + 1)
-                    .bind(&holder)
-                    .bind(lease.job_id)
-                    .bind(idx)
-                    .bind(seq)
-                    .execute(&mut *tx)
-                    .await?
-                    .rows_affected();
+                        set_result_params()
+                    );
+                    let n = bind_result(sqlx::query(&sql), c)
+                        .bind(result_seq + 1)
+                        .bind(&holder)
+                        .bind(lease.job_id)
+                        .bind(idx)
+                        .bind(seq)
+                        .execute(&mut *tx)
+                        .await?
+                        .rows_affected();
                     if n > 0 {
                         stored += 1;
                         result_seq += 1;
-                        d.running -= 1;
-                        d.done += 1;
+                        moved.record(lease.job_id, Transition::Complete, 1);
                     }
                 }
                 PointOutcome::Error(message) => {
@@ -460,17 +396,14 @@ impl Store {
                     .await?;
                     if let Some(state) = state {
                         stored += 1;
-                        d.running -= 1;
-                        if state == "failed" {
-                            d.failed += 1;
-                        } else {
-                            d.queued += 1;
-                        }
+                        let to = PointState::parse(&state)
+                            .ok_or_else(|| StoreError::Corrupt(format!("point state {state:?}")))?;
+                        moved.record(lease.job_id, Transition::ending_in(to)?, 1);
                     }
                 }
             }
         }
-        bump(&mut tx, lease.job_id, d).await?;
+        moved.write(&mut tx).await?;
         if result_seq != first_seq {
             sqlx::query("UPDATE jobs SET result_seq = ? WHERE id = ?")
                 .bind(result_seq)
@@ -501,31 +434,19 @@ impl Store {
         .await?;
         // Its results in this job: back to the queue, as if never computed. A result's seq
         // goes with it (the recomputed one takes a new seq, so a diagram cursor sees it).
-        let redone = sqlx::query(
+        let redone = sqlx::query(&format!(
             "UPDATE points SET state = 'queued', lease_token = NULL, lease_expires_at = NULL, \
-               error = NULL, status = NULL, diverged_period = NULL, \
-               regime_kind = NULL, regime_period = NULL, best_period = NULL, \
-               best_residual = NULL, stretching = NULL, regime_lle = NULL, lle = NULL, \
-               max_r = NULL, rub_fraction = NULL, compute_ns = NULL, poincare_rows = NULL, \
-               poincare = NULL, result_seq = NULL, completed_by = NULL, \
+               error = NULL, {}, result_seq = NULL, completed_by = NULL, \
                attempts = MAX(attempts - 1, 0) \
              WHERE job_id = ? AND state = 'done' AND completed_by = ?",
-        )
+            clear_result()
+        ))
         .bind(job_id)
         .bind(holder)
         .execute(&mut *tx)
         .await?
         .rows_affected() as i64;
-        bump(
-            &mut tx,
-            job_id,
-            Delta {
-                queued: redone,
-                done: -redone,
-                ..Delta::default()
-            },
-        )
-        .await?;
+        ledger::record(&mut tx, job_id, Transition::Reject, redone).await?;
         // Its live leases: it can no longer report them, so they go back now rather than
         // at expiry.
         let rows = sqlx::query(
@@ -537,7 +458,7 @@ impl Store {
         .bind(holder)
         .fetch_all(&mut *tx)
         .await?;
-        let released = apply_ended(&mut tx, rows).await?;
+        let released = ledger::record_ended(&mut tx, &rows).await?;
         sqlx::query("DELETE FROM leases WHERE holder = ?")
             .bind(holder)
             .execute(&mut *tx)
@@ -569,16 +490,7 @@ impl Store {
             .bind(seq)
             .execute(&mut *tx)
             .await?;
-        bump(
-            &mut tx,
-            lease.job_id,
-            Delta {
-                queued: n,
-                running: -n,
-                ..Delta::default()
-            },
-        )
-        .await?;
+        ledger::record(&mut tx, lease.job_id, Transition::Requeue, n).await?;
         tx.commit().await?;
         self.signal_work();
         Ok(())
@@ -611,7 +523,7 @@ impl Store {
         .bind(like_prefix(prefix))
         .fetch_all(&mut *tx)
         .await?;
-        let n = apply_ended(&mut tx, rows).await?;
+        let n = ledger::record_ended(&mut tx, &rows).await?;
         tx.commit().await?;
         if n > 0 {
             self.signal_work();

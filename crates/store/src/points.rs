@@ -1,0 +1,312 @@
+//! Points as stored: their states, the result columns, and the decoding of a row into a
+//! [`StoredPoint`].
+//!
+//! The result columns are listed once, in [`RESULT_COLUMNS`]: the statement that stores a
+//! result, the one that copies a cached result, the one that removes a rejected result and the
+//! one that reads a point all build their column lists from it, so a column added for a new
+//! kind of result is added here and nowhere else. Their values go through
+//! [`ResultColumns`] ([`crate::codec`]: bitwise floats, the Poincare BLOB).
+
+use sqlx::query::Query;
+use sqlx::sqlite::{SqliteArguments, SqliteRow};
+use sqlx::{Row, Sqlite};
+
+use rotorsweep_kernel::PointResult;
+
+use crate::codec::{ResultColumns, StoredF64};
+use crate::StoreError;
+
+/// A point's place in the queue (the `points.state` column).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum PointState {
+    /// Waiting for a lease.
+    Queued,
+    /// Under a lease.
+    Running,
+    /// A result is stored (ok or diverged).
+    Done,
+    /// Its retries are used up; the last error message is stored.
+    Failed,
+}
+
+impl PointState {
+    /// Every state, in the order of migration 0001's `CHECK` list.
+    pub const ALL: [PointState; 4] = [
+        PointState::Queued,
+        PointState::Running,
+        PointState::Done,
+        PointState::Failed,
+    ];
+
+    /// The stored form: "queued", "running", "done", "failed".
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            PointState::Queued => "queued",
+            PointState::Running => "running",
+            PointState::Done => "done",
+            PointState::Failed => "failed",
+        }
+    }
+
+    /// Parses [`PointState::as_str`]'s form.
+    pub fn parse(s: &str) -> Option<PointState> {
+        PointState::ALL.into_iter().find(|p| p.as_str() == s)
+    }
+
+    /// The `state` column of `row`, as a state (an unknown one is [`StoreError::Corrupt`]).
+    pub(crate) fn from_row(row: &SqliteRow) -> Result<PointState, StoreError> {
+        let state: String = row.try_get("state")?;
+        PointState::parse(&state)
+            .ok_or_else(|| StoreError::Corrupt(format!("point state {state:?}")))
+    }
+}
+
+/// A stored point: its index and, if it has one, its outcome.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StoredPoint {
+    /// Point index within the job.
+    pub index: u64,
+    /// The outcome.
+    pub outcome: StoredOutcome,
+    /// Where the result came from.
+    pub source: PointSource,
+}
+
+/// Where a stored point's result came from (API.md point `source`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PointSource {
+    /// Computed for this job (or not finished with a result).
+    Computed,
+    /// Copied, when the job was created, from point `index` of job `job`, whose key was equal.
+    Cached {
+        /// The job it was copied from (which may since have been deleted).
+        job: i64,
+        /// The point index in that job.
+        index: u64,
+    },
+}
+
+/// What is stored for a finished point.
+// Not boxed: the size is a few words next to the Poincare vectors that the result owns, and
+// callers match on the two variants directly.
+#[allow(clippy::large_enum_variant)]
+#[derive(Clone, Debug, PartialEq)]
+pub enum StoredOutcome {
+    /// A result (ok or diverged), bitwise as computed, with the compute time.
+    Result(PointResult, std::time::Duration),
+    /// Used up its retries; the last error message.
+    Failed(String),
+}
+
+/// The columns of a point that hold its result, in the order of [`ResultColumns`]'s fields
+/// and of [`bind_result`].
+pub(crate) const RESULT_COLUMNS: [&str; 14] = [
+    "status",
+    "diverged_period",
+    "regime_kind",
+    "regime_period",
+    "best_period",
+    "best_residual",
+    "stretching",
+    "regime_lle",
+    "lle",
+    "max_r",
+    "rub_fraction",
+    "compute_ns",
+    "poincare_rows",
+    "poincare",
+];
+
+/// `column = <value of column>` for every result column, comma-separated.
+fn assignments(value: impl Fn(&str) -> String) -> String {
+    RESULT_COLUMNS
+        .iter()
+        .map(|c| format!("{c} = {}", value(c)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// `status = ?, diverged_period = ?, ...`: the result columns set from parameters, bound by
+/// [`bind_result`].
+pub(crate) fn set_result_params() -> String {
+    assignments(|_| "?".to_owned())
+}
+
+/// `status = o.status, ...`: the result columns copied from the row aliased `from`.
+pub(crate) fn set_result_from(from: &str) -> String {
+    assignments(|c| format!("{from}.{c}"))
+}
+
+/// `status = NULL, ...`: the result columns cleared.
+pub(crate) fn clear_result() -> String {
+    assignments(|_| "NULL".to_owned())
+}
+
+/// The columns [`point_from_row`] reads, for a `SELECT`.
+pub(crate) fn point_columns() -> String {
+    format!(
+        "idx, state, error, {}, source_job, source_idx",
+        RESULT_COLUMNS.join(", ")
+    )
+}
+
+/// Binds a result's columns in the order of [`set_result_params`].
+pub(crate) fn bind_result<'q>(
+    q: Query<'q, Sqlite, SqliteArguments<'q>>,
+    c: ResultColumns,
+) -> Query<'q, Sqlite, SqliteArguments<'q>> {
+    q.bind(c.status)
+        .bind(c.diverged_period)
+        .bind(c.regime_kind)
+        .bind(c.regime_period)
+        .bind(c.best_period)
+        .bind(c.best_residual.map(StoredF64))
+        .bind(c.stretching.map(StoredF64))
+        .bind(c.regime_lle.map(StoredF64))
+        .bind(c.lle.map(StoredF64))
+        .bind(StoredF64(c.max_r))
+        .bind(StoredF64(c.rub_fraction))
+        .bind(c.compute_ns)
+        .bind(c.poincare_rows)
+        .bind(c.poincare)
+}
+
+fn opt_f64(row: &SqliteRow, col: &str) -> Result<Option<f64>, StoreError> {
+    Ok(row.try_get::<Option<StoredF64>, _>(col)?.map(|v| v.0))
+}
+
+fn req_f64(row: &SqliteRow, col: &str, index: u64) -> Result<f64, StoreError> {
+    opt_f64(row, col)?.ok_or_else(|| StoreError::Corrupt(format!("point {index}: no {col}")))
+}
+
+/// The result of the done point `index` in `row`, and its compute time.
+fn result_from_row(
+    row: &SqliteRow,
+    index: u64,
+) -> Result<(PointResult, std::time::Duration), StoreError> {
+    let status: Option<String> = row.try_get("status")?;
+    let kind: Option<String> = row.try_get("regime_kind")?;
+    let cols = ResultColumns {
+        status: ResultColumns::static_status(status.as_deref().unwrap_or("")),
+        diverged_period: row.try_get("diverged_period")?,
+        regime_kind: ResultColumns::static_kind(kind.as_deref().unwrap_or("")),
+        regime_period: row.try_get("regime_period")?,
+        best_period: row.try_get("best_period")?,
+        best_residual: opt_f64(row, "best_residual")?,
+        stretching: opt_f64(row, "stretching")?,
+        regime_lle: opt_f64(row, "regime_lle")?,
+        lle: opt_f64(row, "lle")?,
+        max_r: req_f64(row, "max_r", index)?,
+        rub_fraction: req_f64(row, "rub_fraction", index)?,
+        compute_ns: row.try_get::<Option<i64>, _>("compute_ns")?.unwrap_or(0),
+        poincare_rows: row.try_get::<Option<i64>, _>("poincare_rows")?.unwrap_or(0),
+        poincare: row
+            .try_get::<Option<Vec<u8>>, _>("poincare")?
+            .unwrap_or_default(),
+    };
+    cols.into_result()
+        .map_err(|e| StoreError::Corrupt(format!("point {index}: {}", e.0)))
+}
+
+/// A finished point read with [`point_columns`].
+pub(crate) fn point_from_row(row: &SqliteRow) -> Result<StoredPoint, StoreError> {
+    let idx: i64 = row.try_get("idx")?;
+    let index =
+        u64::try_from(idx).map_err(|_| StoreError::Corrupt(format!("point index {idx}")))?;
+    let outcome = match PointState::from_row(row)? {
+        PointState::Failed => StoredOutcome::Failed(
+            row.try_get::<Option<String>, _>("error")?
+                .unwrap_or_default(),
+        ),
+        PointState::Done => {
+            let (r, t) = result_from_row(row, index)?;
+            StoredOutcome::Result(r, t)
+        }
+        other => {
+            return Err(StoreError::Corrupt(format!(
+                "point {index} read as finished in state {:?}",
+                other.as_str()
+            )))
+        }
+    };
+    let source_job: Option<i64> = row.try_get("source_job")?;
+    let source_idx: Option<i64> = row.try_get("source_idx")?;
+    let source = match (source_job, source_idx) {
+        (Some(job), Some(idx)) => PointSource::Cached {
+            job,
+            index: u64::try_from(idx)
+                .map_err(|_| StoreError::Corrupt(format!("point {index}: source index {idx}")))?,
+        },
+        _ => PointSource::Computed,
+    };
+    Ok(StoredPoint {
+        index,
+        outcome,
+        source,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const INIT: &str = include_str!("../../../migrations/0001_init.sql");
+
+    /// The quoted names in the `CHECK (column IN (...))` of `column` in migration 0001.
+    fn check_list(column: &str) -> Vec<String> {
+        let open = format!("CHECK ({column} IN (");
+        let start = INIT.find(&open).expect("the CHECK of the column") + open.len();
+        let end = start + INIT[start..].find(')').expect("the end of the list");
+        INIT[start..end]
+            .split(',')
+            .map(|s| s.trim().trim_matches('\'').to_owned())
+            .collect()
+    }
+
+    #[test]
+    fn point_states_are_the_migrations_check_list() {
+        let names: Vec<String> = PointState::ALL
+            .iter()
+            .map(|s| s.as_str().to_owned())
+            .collect();
+        assert_eq!(names, check_list("state"));
+        for s in PointState::ALL {
+            assert_eq!(PointState::parse(s.as_str()), Some(s));
+        }
+        assert_eq!(PointState::parse("Done"), None);
+    }
+
+    #[test]
+    fn result_columns_are_columns_of_the_points_table() {
+        let table = &INIT[INIT.find("CREATE TABLE points").expect("the points table")..];
+        let table = &table[..table.find(");").expect("its end")];
+        let declared: Vec<&str> = table
+            .lines()
+            .skip(1)
+            .filter_map(|l| l.split_whitespace().next())
+            .map(|w| w.trim_end_matches(','))
+            .collect();
+        for c in RESULT_COLUMNS {
+            assert!(declared.contains(&c), "{c} is not declared: {declared:?}");
+        }
+    }
+
+    #[test]
+    fn the_statements_name_each_result_column_once() {
+        for sql in [
+            set_result_params(),
+            set_result_from("o"),
+            clear_result(),
+            point_columns(),
+        ] {
+            for c in RESULT_COLUMNS {
+                let n = sql
+                    .split(|ch: char| !(ch.is_alphanumeric() || ch == '_'))
+                    .filter(|w| *w == c)
+                    .count();
+                let want = if sql.contains("o.") { 2 } else { 1 };
+                assert_eq!(n, want, "{c} in {sql}");
+            }
+        }
+    }
+}
