@@ -73,6 +73,11 @@ async fn requeue_expired_on(
     Ok(n)
 }
 
+/// Back to the queue with the attempt given back (the point did nothing wrong: released,
+/// given back at shutdown, or its holder rejected), as SQL assignments over `points`.
+const GIVE_BACK: &str = "state = 'queued', lease_token = NULL, lease_expires_at = NULL, \
+     attempts = MAX(attempts - 1, 0)";
+
 /// The holder of the server's own (in-process) leases. Remote callers are `token:` and their
 /// API token's hash, so no HTTP caller is ever this holder.
 pub const LOCAL_HOLDER: &str = "local";
@@ -435,9 +440,8 @@ impl Store {
         // Its results in this job: back to the queue, as if never computed. A result's seq
         // goes with it (the recomputed one takes a new seq, so a diagram cursor sees it).
         let redone = sqlx::query(&format!(
-            "UPDATE points SET state = 'queued', lease_token = NULL, lease_expires_at = NULL, \
-               error = NULL, {}, result_seq = NULL, completed_by = NULL, \
-               attempts = MAX(attempts - 1, 0) \
+            "UPDATE points SET {GIVE_BACK}, error = NULL, {}, result_seq = NULL, \
+               completed_by = NULL \
              WHERE job_id = ? AND state = 'done' AND completed_by = ?",
             clear_result()
         ))
@@ -449,12 +453,11 @@ impl Store {
         ledger::record(&mut tx, job_id, Transition::Reject, redone).await?;
         // Its live leases: it can no longer report them, so they go back now rather than
         // at expiry.
-        let rows = sqlx::query(
-            "UPDATE points SET state = 'queued', lease_token = NULL, lease_expires_at = NULL, \
-               attempts = MAX(attempts - 1, 0) \
+        let rows = sqlx::query(&format!(
+            "UPDATE points SET {GIVE_BACK} \
              WHERE state = 'running' AND lease_token IN (SELECT seq FROM leases WHERE holder = ?) \
-             RETURNING job_id, state",
-        )
+             RETURNING job_id, state"
+        ))
         .bind(holder)
         .fetch_all(&mut *tx)
         .await?;
@@ -475,11 +478,10 @@ impl Store {
         let Some(seq) = lease_seq(&mut tx, &lease.token).await? else {
             return Ok(());
         };
-        let n = sqlx::query(
-            "UPDATE points SET state = 'queued', lease_token = NULL, lease_expires_at = NULL, \
-               attempts = MAX(attempts - 1, 0) \
-             WHERE job_id = ? AND lease_token = ? AND state = 'running'",
-        )
+        let n = sqlx::query(&format!(
+            "UPDATE points SET {GIVE_BACK} \
+             WHERE job_id = ? AND lease_token = ? AND state = 'running'"
+        ))
         .bind(lease.job_id)
         .bind(seq)
         .execute(&mut *tx)
@@ -515,11 +517,10 @@ impl Store {
     /// many points.
     pub async fn give_back_workers(&self, prefix: &str) -> Result<u64, StoreError> {
         let mut tx = self.begin_write().await?;
-        let rows = sqlx::query(
-            "UPDATE points SET state = 'queued', lease_token = NULL, lease_expires_at = NULL, \
-               attempts = MAX(attempts - 1, 0) \
-             WHERE state = 'running' AND worker LIKE ? ESCAPE '\\' RETURNING job_id, state",
-        )
+        let rows = sqlx::query(&format!(
+            "UPDATE points SET {GIVE_BACK} \
+             WHERE state = 'running' AND worker LIKE ? ESCAPE '\\' RETURNING job_id, state"
+        ))
         .bind(like_prefix(prefix))
         .fetch_all(&mut *tx)
         .await?;
