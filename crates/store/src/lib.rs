@@ -38,7 +38,7 @@
 //!
 //! # Bitwise results
 //!
-//! A [`PointResult`] comes back from the store bitwise as it was computed: the Poincare arrays
+//! A [`PointResult`](rotorsweep_kernel::PointResult) comes back from the store bitwise as it was computed: the Poincare arrays
 //! are little-endian f64 BLOBs, the scalars REAL columns ([`codec`]).
 //!
 //! # Layout
