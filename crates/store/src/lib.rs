@@ -38,8 +38,9 @@
 //!
 //! # Bitwise results
 //!
-//! A [`PointResult`](rotorsweep_kernel::PointResult) comes back from the store bitwise as it was computed: the Poincare arrays
-//! are little-endian f64 BLOBs, the scalars REAL columns ([`codec`]).
+//! A [`PointResult`](rotorsweep_kernel::PointResult) comes back from the store bitwise as it
+//! was computed: the Poincare arrays are little-endian f64 BLOBs, the scalars REAL columns
+//! ([`codec`]).
 //!
 //! # Layout
 //!

@@ -5,20 +5,10 @@
 use std::time::Duration;
 
 use rotorsweep_kernel::compute_point;
-use rotorsweep_spec::JobSpec;
 use rotorsweep_store::{remote_holder, Lease, PointOutcome, Progress, Store};
 
-fn spec(n: usize) -> JobSpec {
-    let values: Vec<String> = (0..n)
-        .map(|i| format!("{}", 0.5 + 1.5 * i as f64 / n as f64))
-        .collect();
-    JobSpec::parse(&format!(
-        r#"{{"numerics": {{"discard": 2, "keep": 5, "steps_per_period": 64}},
-            "sweep": [{{"param": "s", "values": [{}]}}]}}"#,
-        values.join(", ")
-    ))
-    .unwrap()
-}
+mod common;
+use common::spec;
 
 fn computed(lease: &Lease, index: u64) -> (u64, PointOutcome) {
     let r = compute_point(&lease.spec.point(index as usize));
