@@ -62,6 +62,10 @@ pub struct ServeArgs {
     /// The most rows of one trajectory answer.
     #[arg(long, default_value_t = Limits::default().max_trajectory_rows)]
     max_trajectory_rows: u64,
+    /// The most points of one continuation chain (a chain is computed in order, one unit of
+    /// work).
+    #[arg(long, default_value_t = Limits::default().max_chain_points)]
+    max_chain_points: u64,
     /// Serve HTTPS with this PEM certificate chain (with --tls-key); else plain HTTP, for
     /// loopback or behind a TLS reverse proxy.
     #[arg(long, requires = "tls_key", env = "ROTORSWEEP_TLS_CERT")]
@@ -136,6 +140,7 @@ pub fn serve(args: ServeArgs) -> Result<(), CliError> {
             max_detail_work: args.max_detail_work,
             max_detail_bytes: args.max_detail_bytes,
             max_trajectory_rows: args.max_trajectory_rows,
+            max_chain_points: args.max_chain_points,
         },
         shutdown_grace: Duration::from_secs(args.shutdown_grace),
         tls: match (args.tls_cert, args.tls_key) {
