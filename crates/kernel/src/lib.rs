@@ -33,7 +33,11 @@
 //! - `params`: the physical set, the non-dimensional model, the numerics.
 //! - `operator`: the CFE-Euler convergent (closed form) as an IIR filter, and Gruenwald-Letnikov.
 //! - `rotor`: the discrete state and one step (filters, then RK4 with the fractional term held).
+//! - `poincare`: the Poincare samples a run records and how it ended ([`Poincare`],
+//!   [`Status`]), the vocabulary `point`, `regime` and `simd` share.
 //! - `point`: one point's run, the Lyapunov exponent, the trajectory on demand.
+//! - `benettin`: Benettin's accumulator (sum of logs, renormalisations, failure, exponent), one
+//!   for the scalar and the SIMD paths.
 //! - `regime`: period-p / quasi-periodic / chaotic / diverged, with the evidence.
 //! - `spectrum`: the power spectrum of X(T) and its peaks.
 //! - `batch`: many points at once, the interface the SIMD path sits behind ([`Engine`],
@@ -42,9 +46,11 @@
 #![deny(missing_docs)]
 
 mod batch;
+mod benettin;
 pub mod cost;
 pub mod operator;
 mod params;
+mod poincare;
 mod point;
 pub mod regime;
 pub mod rotor;
@@ -59,7 +65,8 @@ pub use params::{
     DampingScale, InitialState, LyapunovOptions, Model, Numerics, Operator, Physical, PointParams,
     DEFAULT_FRICTION,
 };
-pub use point::{compute_point, trajectory, Poincare, PointResult, Status, Trajectory};
+pub use poincare::{Poincare, Status};
+pub use point::{compute_point, trajectory, PointResult, Trajectory};
 pub use regime::{Regime, RegimeKind};
 
 /// The version of the kernel's results: part of the key of every cached point (the store's

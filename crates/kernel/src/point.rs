@@ -1,70 +1,10 @@
 //! One point: run the discrete system of MODEL.md section 4 and report section 5's results.
 
+use crate::benettin::Benettin;
 use crate::params::{LyapunovOptions, PointParams};
+use crate::poincare::{Poincare, Status};
 use crate::regime::{classify, Regime};
 use crate::rotor::{Coefficients, ForcingTable, Rotor};
-
-/// Whether a point ran to the end.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Status {
-    /// Ran all (discard + keep) periods inside the divergence bound.
-    Ok,
-    /// The state became non-finite or left the divergence radius during this period (0-based).
-    Diverged {
-        /// The forcing period (k / N) of the step that diverged.
-        period: usize,
-    },
-}
-
-/// Poincare samples (X, X', Y, Y') at T = 2 pi m, one row per kept period, in order.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Poincare {
-    /// X samples.
-    pub x: Vec<f64>,
-    /// X' samples.
-    pub xdot: Vec<f64>,
-    /// Y samples.
-    pub y: Vec<f64>,
-    /// Y' samples.
-    pub ydot: Vec<f64>,
-}
-
-impl Poincare {
-    /// Empty, with room for `rows` rows reserved up to a few thousand (more grow as they come,
-    /// so a spec's `keep` never decides a large allocation up front).
-    pub fn with_capacity(rows: usize) -> Poincare {
-        let rows = rows.min(4096);
-        Poincare {
-            x: Vec::with_capacity(rows),
-            xdot: Vec::with_capacity(rows),
-            y: Vec::with_capacity(rows),
-            ydot: Vec::with_capacity(rows),
-        }
-    }
-
-    /// Number of rows.
-    pub fn len(&self) -> usize {
-        self.x.len()
-    }
-
-    /// True when no row was recorded.
-    pub fn is_empty(&self) -> bool {
-        self.x.is_empty()
-    }
-
-    /// Appends a row.
-    pub fn push(&mut self, s: &[f64; 4]) {
-        self.x.push(s[0]);
-        self.xdot.push(s[1]);
-        self.y.push(s[2]);
-        self.ydot.push(s[3]);
-    }
-
-    /// Row i as (X, X', Y, Y').
-    pub fn row(&self, i: usize) -> [f64; 4] {
-        [self.x[i], self.xdot[i], self.y[i], self.ydot[i]]
-    }
-}
 
 /// What one point reports (MODEL.md section 5).
 #[derive(Clone, Debug, PartialEq)]
@@ -149,23 +89,19 @@ pub(crate) fn run(p: &PointParams, mut observe: impl FnMut(usize, &[f64; 4])) ->
 }
 
 /// Benettin's two-trajectory estimate of the largest Lyapunov exponent over the kept window, on
-/// the whole discrete state (MODEL.md section 5).
+/// the whole discrete state (MODEL.md section 5): the perturbed trajectory beside the
+/// [`Benettin`] accumulator the SIMD lanes share.
 struct Lyapunov {
-    options: LyapunovOptions,
+    benettin: Benettin,
+    /// Started at the first kept step; stepped after the reference.
     perturbed: Option<Rotor>,
-    sum_log: f64,
-    renormalisations: usize,
-    failed: bool,
 }
 
 impl Lyapunov {
     fn new(options: LyapunovOptions) -> Lyapunov {
         Lyapunov {
-            options,
+            benettin: Benettin::new(options),
             perturbed: None,
-            sum_log: 0.0,
-            renormalisations: 0,
-            failed: false,
         }
     }
 
@@ -173,7 +109,7 @@ impl Lyapunov {
     /// displaced by d0 in X.
     fn start(&mut self, reference: &Rotor) {
         let mut p = reference.clone();
-        p.state[0] += self.options.d0;
+        p.state[0] += self.benettin.d0();
         self.perturbed = Some(p);
     }
 
@@ -190,32 +126,20 @@ impl Lyapunov {
         let Some(p) = self.perturbed.as_mut() else {
             return;
         };
-        if self.failed {
+        if self.benettin.failed() {
             return;
         }
         p.step(c, table, n);
         let since = reference.k - first_kept;
-        if since.is_multiple_of(self.options.renormalise_every * n) {
-            let d = p.distance(reference);
-            if !d.is_finite() || d == 0.0 {
-                self.failed = true;
-                return;
+        if since.is_multiple_of(n) && self.benettin.due(since / n) {
+            if let Some(factor) = self.benettin.renormalise(p.distance(reference)) {
+                p.rescale_towards(reference, factor);
             }
-            self.sum_log += (d / self.options.d0).ln();
-            self.renormalisations += 1;
-            p.rescale_towards(reference, self.options.d0 / d);
         }
     }
 
     fn exponent(&self) -> Option<f64> {
-        if self.failed || self.renormalisations == 0 {
-            return None;
-        }
-        let t = self.renormalisations as f64
-            * self.options.renormalise_every as f64
-            * 2.0
-            * std::f64::consts::PI;
-        Some(self.sum_log / t)
+        self.benettin.exponent()
     }
 }
 

@@ -29,7 +29,7 @@
 //!      last `MAX_STRETCH_ROWS` rows only (the most settled ones): its cost is bounded whatever
 //!      `keep` is, and a point with at most that many rows is classified as before.
 
-use crate::point::{Poincare, Status};
+use crate::poincare::{Poincare, Status};
 
 /// Relative tolerance of the period test.
 pub const PERIOD_TOLERANCE: f64 = 1e-5;

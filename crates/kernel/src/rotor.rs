@@ -85,6 +85,11 @@ impl ForcingTable {
 /// The contact test is R^2 >= 1, which needs no square root; at R = 1 the force (R - 1)/R is zero
 /// either way. Out of contact the force is an explicit +0.0 added like any other, so that a path
 /// that skips the square root produces the same bits, signed zeros included.
+///
+/// The minus sign of the contact force sits on kappa / s^2 rather than on each component: IEEE
+/// multiplication is sign-symmetric (-(a b) and (-a) b are the same bits, zeros and infinities
+/// included), so this is exact, and a vector path can negate kappa / s^2 once per call instead of
+/// twice per RK4 stage.
 #[inline(always)]
 pub fn acceleration(
     c: &Coefficients,
@@ -98,8 +103,8 @@ pub fn acceleration(
     let r2 = x * x + y * y;
     let (fx, fy) = if r2 >= 1.0 {
         let r = r2.sqrt();
-        let g = (r - 1.0) / r * c.kappa_s2;
-        (-(g * (x - c.f * y)), -(g * (c.f * x + y)))
+        let g = (r - 1.0) / r * -c.kappa_s2;
+        (g * (x - c.f * y), g * (c.f * x + y))
     } else {
         (0.0, 0.0)
     };

@@ -16,17 +16,24 @@
 //! - `portable`: `wide::f64x4`, compiled for the target's baseline (SSE2 on x86-64, NEON on
 //!   aarch64);
 //! - `x86`: AVX2 (`__m256d`) and AVX-512F (`__m512d`) intrinsics, the only `unsafe` code;
-//! - `lanes`: the lane engine itself (lane refill, divergence, Poincare, Lyapunov), generic over
-//!   the vector type.
+//! - `queue`: the work queue (which points share lanes, which engine takes which point, lane
+//!   refill and narrowing);
+//! - `step`: the vector step over a period (filters, RK4, divergence test), generic over the
+//!   vector type and compiled with and without the Lyapunov trajectory;
+//! - `lanes`: the lane bookkeeping between steps (slots, Poincare rows, divergence, Lyapunov
+//!   renormalisation, finished points) and the engine's driver loop.
 
 use std::ops::{Add, Div, Mul, Sub};
 
 mod lanes;
 mod portable;
+mod queue;
+mod step;
 #[cfg(target_arch = "x86_64")]
 mod x86;
 
-pub(crate) use lanes::{simd_key, Queue, Stats};
+pub(crate) use lanes::Stats;
+pub(crate) use queue::{simd_key, Queue};
 
 use crate::point::PointResult;
 

@@ -3,8 +3,8 @@
 
 use wide::{f64x4, CmpGe, CmpGt, CmpLe, CmpLt};
 
-use super::lanes::{self, Queue, Stats};
-use super::{Multi, Native};
+use super::lanes;
+use super::{Multi, Native, Queue, Stats};
 use crate::point::PointResult;
 
 /// One `wide::f64x4`.

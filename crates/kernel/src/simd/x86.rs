@@ -17,8 +17,8 @@
 
 use std::arch::x86_64::*;
 
-use super::lanes::{self, Queue, Stats};
-use super::{Multi, Native};
+use super::lanes;
+use super::{Multi, Native, Queue, Stats};
 use crate::point::PointResult;
 
 /// One AVX `__m256d` (4 lanes).
