@@ -270,3 +270,51 @@ fn advance_with<S: Simd, const L: usize, const LYAPUNOV: bool>(
     lanes.head = head;
     (phase, diverged)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::portable::Wide4;
+    use super::super::{Multi, Native};
+
+    /// The contact force puts its minus sign on kappa / s^2 (`neg_kappa_s2`) instead of on each
+    /// component: exact only because -(a b) and a (-b) have the same bits for every a, b (signed
+    /// zeros, subnormals, infinities included). Pinned here on the vector operations the step
+    /// uses, against the scalar form of `rotor::acceleration` before the change.
+    #[test]
+    fn negating_the_stiffness_once_gives_the_bits_of_negating_the_force() {
+        type V = Multi<Wide4, 1>;
+        let specials = [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE / 3.0,
+            -f64::MIN_POSITIVE / 7.0,
+            1.0,
+            -1.0,
+            11.607142857142858,
+            f64::MAX,
+            -f64::INFINITY,
+            f64::INFINITY,
+        ];
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut values: Vec<f64> = specials.to_vec();
+        for _ in 0..2000 {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            let v = f64::from_bits(seed);
+            if !v.is_nan() {
+                values.push(v);
+            }
+        }
+        // (a, k, m): -((a k) m), the old sign on the force, against (a (-k)) m.
+        for t in values.windows(3) {
+            let (a, k, m) = (t[0], t[1], t[2]);
+            let before = -(a * k * m);
+            let mut got = [0.0; 4];
+            (V::splat(a) * V::splat(k).neg() * V::splat(m)).store(&mut got);
+            if !before.is_nan() {
+                assert_eq!(got[0].to_bits(), before.to_bits(), "{a:e} {k:e} {m:e}");
+            }
+        }
+    }
+}
