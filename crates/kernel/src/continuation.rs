@@ -54,7 +54,8 @@
 //! before it allocates, so a hostile length claim costs nothing, and rejects trailing bytes.
 
 use crate::params::{Numerics, Operator, PointParams};
-use crate::point::{finish, run, PointResult, Status};
+use crate::poincare::Status;
+use crate::point::{finish, run, PointResult};
 use crate::rotor::Rotor;
 
 /// The first bytes of every encoded state.
