@@ -2,8 +2,11 @@
 //!
 //! Points are computed in blocks (the kernel spreads a block over the threads and keeps its SIMD
 //! lanes full, refilling the lanes of points that diverge) and written out in index order as
-//! each block finishes, so memory stays flat for large sweeps and the progress bar moves. The output file is written under a temporary name and renamed at the end:
-//! a failed or interrupted run leaves no partial file behind.
+//! each block finishes, so memory stays flat for large sweeps and the progress bar moves.
+//! Continuation chains and refinement rounds go through `rotorsweep_explore::local`, which
+//! computes chains in parallel (each in order) and refines until every bracket is within the
+//! tolerance. The output file is written under a temporary name and renamed at the end: a failed
+//! or interrupted run leaves no partial file behind.
 
 use std::fs::File;
 use std::io::{BufWriter, IsTerminal, Write};
@@ -12,6 +15,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
+use rotorsweep_explore::local;
 use rotorsweep_kernel::{compute_points_parallel, PointParams, PointResult};
 use rotorsweep_spec::{output, presets, JobSpec};
 
@@ -86,7 +90,7 @@ struct Sink {
 }
 
 impl Sink {
-    fn new(path: Option<&Path>) -> Result<Sink, CliError> {
+    fn new(path: Option<&Path>, spec: &JobSpec) -> Result<Sink, CliError> {
         let Some(path) = path else {
             return Ok(Sink {
                 format: None,
@@ -120,7 +124,7 @@ impl Sink {
         let mut out: Box<dyn Write> = Box::new(BufWriter::new(file));
         match format {
             Format::Json => out.write_all(b"{\"points\": [")?,
-            Format::Csv => writeln!(out, "{}", output::csv_header())?,
+            Format::Csv => writeln!(out, "{}", output::csv_header_for(spec))?,
         }
         Ok(Sink {
             format: Some(format),
@@ -130,15 +134,27 @@ impl Sink {
         })
     }
 
-    fn write(&mut self, index: usize, p: &PointParams, r: &PointResult) -> anyhow::Result<()> {
+    /// Writes one point; `tag` is its branch or basin sample (empty for other jobs, whose
+    /// output stays what it always was).
+    fn write(
+        &mut self,
+        index: usize,
+        p: &PointParams,
+        r: &PointResult,
+        tag: output::PointTag,
+    ) -> anyhow::Result<()> {
         match self.format {
             Some(Format::Json) => {
                 if !self.first {
                     self.out.write_all(b",\n")?;
                 }
-                serde_json::to_writer(&mut self.out, &output::point_json(index, p, r))?;
+                serde_json::to_writer(&mut self.out, &output::point_json_tagged(index, p, r, tag))?;
             }
-            Some(Format::Csv) => writeln!(self.out, "{}", output::csv_row(index, p, Some(r)))?,
+            Some(Format::Csv) => writeln!(
+                self.out,
+                "{}",
+                output::csv_row_tagged(index, p, Some(r), tag)
+            )?,
             None => {
                 if self.first {
                     writeln!(
@@ -196,7 +212,7 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
     if args.threads == Some(0) {
         return Err(CliError::Input("--threads must be at least 1".into()));
     }
-    let mut sink = Sink::new(args.out.as_deref())?;
+    let mut sink = Sink::new(args.out.as_deref(), &spec)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
         .build()
@@ -215,16 +231,31 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
     } else {
         ProgressBar::hidden()
     };
-    let mut start = 0;
-    while start < total {
-        let end = (start + BLOCK).min(total);
-        let params: Vec<PointParams> = (start..end).map(|i| spec.point(i)).collect();
-        let results: Vec<PointResult> = pool.install(|| compute_points_parallel(&params));
-        bar.inc(params.len() as u64);
-        for (offset, (p, r)) in params.iter().zip(&results).enumerate() {
-            sink.write(start + offset, p, r)?;
+    if spec.continuation().is_some() || spec.refine().is_some() {
+        // Chains (each point starts from its neighbour's final state) and refinement rounds
+        // (points added where the regime changes) are not blocks of independent points: the
+        // local runner computes them whole, the same way the server's workers do.
+        let results = pool
+            .install(|| local::run_with_progress(&spec, |n| bar.set_position(n as u64)))
+            .map_err(|e| CliError::Input(format!("continuation state: {e}")))?;
+        bar.set_length(results.len() as u64);
+        for (index, r) in &results {
+            let i = *index as usize;
+            sink.write(i, &spec.point(i), r, spec.point_tag(*index))?;
         }
-        start = end;
+    } else {
+        let mut start = 0;
+        while start < total {
+            let end = (start + BLOCK).min(total);
+            let params: Vec<PointParams> = (start..end).map(|i| spec.point(i)).collect();
+            let results: Vec<PointResult> = pool.install(|| compute_points_parallel(&params));
+            bar.inc(params.len() as u64);
+            for (offset, (p, r)) in params.iter().zip(&results).enumerate() {
+                let i = start + offset;
+                sink.write(i, p, r, spec.point_tag(i as u64))?;
+            }
+            start = end;
+        }
     }
     bar.finish_and_clear();
     sink.finish()?;
