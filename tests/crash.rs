@@ -45,9 +45,10 @@ impl Rng {
 /// Points of the crash job: enough for three kills mid-run when each kill can interrupt
 /// [`IN_FLIGHT`] points.
 const POINTS: u64 = 1000;
-/// Points a server with 2 compute threads has leased at once: two loops, each a lease of 32 per
-/// thread (crates/server/src/pool.rs).
-const IN_FLIGHT: u64 = 128;
+/// Points a server has leased at once, at most: its one loop holds three leases (reporting,
+/// computing, prefetched; crates/worker's pipeline), each at most a sixteenth of the job
+/// (rotorsweep_worker::JOB_SHARE).
+const IN_FLIGHT: u64 = 3 * POINTS.div_ceil(16);
 
 fn crash_spec() -> Value {
     let values: Vec<f64> = (0..POINTS).map(|i| 0.1 + 0.004 * i as f64).collect();

@@ -12,7 +12,7 @@ use std::time::Duration;
 use anyhow::Context;
 use clap::Args;
 use rotorsweep_remote::{HttpSource, RetryPolicy};
-use rotorsweep_worker::{spawn_pool, PoolConfig, BATCH_PER_THREAD};
+use rotorsweep_worker::{spawn_pool, PoolConfig, LEASE_TARGET, MAX_LEASE_POINTS};
 
 use super::CliError;
 
@@ -31,7 +31,8 @@ pub struct WorkerArgs {
     /// Exit once the server has had no work for this many seconds (default: run until killed).
     #[arg(long)]
     exit_when_idle: Option<u64>,
-    /// Points per lease (default: 32 per compute thread).
+    /// Points per lease, every lease (default: sized to about 2 s of work, measured per job,
+    /// from one point per compute thread up to 1024).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
     batch: Option<u64>,
     /// Lease length to ask for, seconds (renewed every third of it while computing).
@@ -88,14 +89,13 @@ pub fn run(args: WorkerArgs) -> Result<(), CliError> {
         let threads = args
             .threads
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-        // Two loops over one pool of compute threads: while one loop reports and leases, the
-        // other's batch keeps every thread busy.
+        // One loop over one pool of compute threads: it leases the next batch and reports the
+        // last one while the threads compute.
         let cfg = PoolConfig {
-            workers: 2,
+            workers: 1,
             compute_threads: Some(threads),
-            batch_size: args
-                .batch
-                .map_or(BATCH_PER_THREAD * threads, |b| b as usize),
+            batch_size: args.batch.map_or(MAX_LEASE_POINTS, |b| b as usize),
+            lease_target: args.batch.is_none().then_some(LEASE_TARGET),
             lease_seconds: args.lease_seconds,
             poll_interval: Duration::from_millis(500),
             exit_when_idle: args.exit_when_idle.map(Duration::from_secs),
@@ -103,9 +103,16 @@ pub fn run(args: WorkerArgs) -> Result<(), CliError> {
             // A point past the default limits fails alone instead of exhausting this machine.
             limits: rotorsweep_spec::Limits::default(),
         };
+        let sizing = match cfg.lease_target {
+            Some(t) => format!(
+                "leases of about {t:?} of work (at most {} points)",
+                cfg.batch_size
+            ),
+            None => format!("leases of {} points", cfg.batch_size),
+        };
         eprintln!(
-            "rotorsweep worker {}: {threads} compute threads, leases of {} points from {}",
-            cfg.name, cfg.batch_size, args.server
+            "rotorsweep worker {}: {threads} compute threads, {sizing} from {}",
+            cfg.name, args.server
         );
         let pool = spawn_pool(source.clone(), cfg);
         let stats = pool.stats_handle();

@@ -11,7 +11,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use rotorsweep_store::{Store, StoreSource};
-use rotorsweep_worker::{spawn_pool, PoolConfig, PoolHandle, BATCH_PER_THREAD};
+use rotorsweep_worker::{spawn_pool, PoolConfig, PoolHandle, LEASE_TARGET, MAX_LEASE_POINTS};
 
 use crate::state::{ComputeStats, StatsFn};
 
@@ -21,8 +21,9 @@ pub(crate) const NAME: &str = "local";
 /// worker name that merely starts with "local" is taken for one of them; remote workers are
 /// stored as `remote:USER:NAME` anyway).
 pub(crate) const LOCAL_WORKERS: &str = "local-";
-/// Worker loops over the shared compute threads.
-pub(crate) const LOOPS: usize = 2;
+/// Worker loops over the shared compute threads: one, which leases the next batch and reports
+/// the last one while the threads compute (crates/worker's pipeline).
+pub(crate) const LOOPS: usize = 1;
 /// How long a shutdown waits for the batches in hand before it returns them to the queue.
 pub(crate) const SHUTDOWN_GRACE: Duration = Duration::from_secs(15);
 
@@ -36,9 +37,9 @@ pub(crate) struct LocalPool {
 }
 
 impl LocalPool {
-    /// Starts the in-process workers: `workers` compute threads (0: none) fed by two loops
-    /// leasing from `store` for `lease_seconds` at a time, each point checked against `limits`
-    /// before it is computed.
+    /// Starts the in-process workers: `workers` compute threads (0: none) fed by one loop
+    /// leasing from `store` for `lease_seconds` at a time, each lease sized to about
+    /// [`LEASE_TARGET`] of work, each point checked against `limits` before it is computed.
     pub(crate) fn start(
         store: &Store,
         workers: usize,
@@ -58,11 +59,12 @@ impl LocalPool {
             spawn_pool(
                 source,
                 PoolConfig {
-                    // Two loops share `workers` compute threads: while one reports its batch and
-                    // leases the next, the other's batch keeps every thread busy.
+                    // One loop over `workers` compute threads: it prefetches the next lease
+                    // and reports the last one while the threads compute.
                     workers: if workers == 0 { 0 } else { LOOPS },
                     compute_threads: Some(workers),
-                    batch_size: BATCH_PER_THREAD * workers.max(1),
+                    batch_size: MAX_LEASE_POINTS,
+                    lease_target: Some(LEASE_TARGET),
                     lease_seconds,
                     limits,
                     name: NAME.to_owned(),

@@ -1,6 +1,10 @@
 //! The rotorsweep worker loop (ARCHITECTURE.md): lease a batch of points, compute it with the
 //! kernel on a blocking thread, renew the lease while computing, report the outcomes in one
 //! call, repeat. The same loop serves the server's in-process workers and remote workers.
+//! It is a pipeline: while a batch computes, the loop leases the next one (at most one
+//! prefetched) and reports the previous one (at most one report in flight), so the compute
+//! threads never wait on the source; with [`PoolConfig::lease_target`] each lease is sized to
+//! hold about that much work, measured per job ([`LeaseSizer`]).
 //!
 //! - The loop takes its points from a [`rotorsweep_lease::WorkSource`] (the lease protocol:
 //!   lease, renew, complete, release), object safe. The store implements it in process
@@ -27,13 +31,17 @@
 //! ```
 //!
 //! Compute never runs on the async runtime's threads: each batch goes to
-//! `tokio::task::spawn_blocking`, while the loop's task renews the lease.
+//! `tokio::task::spawn_blocking`, while the loop's task renews, prefetches and reports.
 #![deny(missing_docs)]
 
 mod compute;
+mod pipeline;
 mod pool;
+mod sizer;
 
 pub use compute::{compute_lease, compute_lease_on, compute_lease_within};
 pub use pool::{
-    spawn_pool, PoolConfig, PoolHandle, PoolStats, StatsHandle, Stopper, BATCH_PER_THREAD,
+    spawn_pool, PoolConfig, PoolHandle, PoolStats, StatsHandle, Stopper, LEASE_TARGET,
+    MAX_LEASE_POINTS,
 };
+pub use sizer::{LeaseSizer, JOB_SHARE};

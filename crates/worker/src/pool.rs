@@ -1,32 +1,41 @@
-//! The worker loop and a pool of them.
+//! A pool of worker loops: its configuration, its handle and its counters. The loop itself
+//! is crate::pipeline.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-use rotorsweep_lease::{Lease, PointOutcome};
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
-use tokio::time::Instant;
 
-use crate::compute::compute_lease_within;
 use rotorsweep_lease::WorkSource;
 use rotorsweep_spec::Limits;
 
-/// Points leased per compute thread: two rounds of AVX-512's 16 lanes, so that a lease is tens
-/// of milliseconds of work and its lease and report transactions cost little beside it, while
-/// the last lease of a job stays short. The in-process pool and the remote worker both size
-/// their leases with it.
-pub const BATCH_PER_THREAD: usize = 32;
+/// The work an adaptively sized lease holds ([`PoolConfig::lease_target`]): long next to a
+/// lease's fixed costs (two store transactions; two round trips for a remote worker, a few
+/// milliseconds), short enough that the last lease of a job, or the work a lost worker takes
+/// with it, is seconds.
+pub const LEASE_TARGET: Duration = Duration::from_secs(2);
+
+/// The most points a lease may hold: what the lease route grants at most (openapi.yaml,
+/// `max_points`), and so the bound of an adaptive lease for every worker.
+pub const MAX_LEASE_POINTS: usize = 1024;
 
 /// How a pool of worker loops runs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PoolConfig {
-    /// Concurrent worker loops (each computes one batch at a time on a blocking thread).
+    /// Concurrent worker loops. Each computes one batch at a time, and meanwhile holds at most
+    /// one more lease prefetched and reports its previous batch: at most three leases per
+    /// loop. One loop keeps a pool of compute threads busy ([`PoolConfig::compute_threads`]).
     /// 0 starts none.
     pub workers: usize,
-    /// Points per lease.
+    /// Points per lease: every lease asks for this many, or with
+    /// [`PoolConfig::lease_target`] at most this many.
     pub batch_size: usize,
+    /// `Some(t)`: size each lease to about `t` of work, measured per job (crate::sizer):
+    /// from one point per compute thread (the first lease of a job) up to `batch_size`.
+    /// `None`: every lease asks for `batch_size`.
+    pub lease_target: Option<Duration>,
     /// The lease length the source grants; the loop renews every third of it while computing.
     pub lease_seconds: u64,
     /// Sleep between lease attempts when there is no work (or the source failed).
@@ -37,9 +46,9 @@ pub struct PoolConfig {
     /// Loop i leases as `{name}-{i}`.
     pub name: String,
     /// `Some(n)`: the loops share a pool of n compute threads, and each batch is spread over
-    /// all of them; two loops then keep the threads busy while one of them reports and leases
-    /// (the server and the remote worker run this way). `None`: each loop computes its batch
-    /// on one blocking thread.
+    /// all of them (the server and the remote worker run one loop this way: it leases the next
+    /// batch and reports the last one while the threads compute). `None`: each loop computes
+    /// its batch on one blocking thread.
     pub compute_threads: Option<usize>,
     /// The limits each leased point is checked against before it is computed (a point past one
     /// is reported as failed with the reason, never run): a lease may come from a server whose
@@ -48,12 +57,13 @@ pub struct PoolConfig {
 }
 
 impl Default for PoolConfig {
-    /// One loop per core, batches of 16, 60 s leases, 200 ms poll, no idle exit, name
-    /// "worker", the default limits.
+    /// One loop per core, batches of 16 (not adaptive), 60 s leases, 200 ms poll, no idle
+    /// exit, name "worker", the default limits.
     fn default() -> Self {
         PoolConfig {
             workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
             batch_size: 16,
+            lease_target: None,
             lease_seconds: 60,
             poll_interval: Duration::from_millis(200),
             exit_when_idle: None,
@@ -77,10 +87,10 @@ pub struct PoolStats {
 }
 
 #[derive(Debug, Default)]
-struct Counters {
-    points: AtomicU64,
-    compute_ns: AtomicU64,
-    batches: AtomicU64,
+pub(crate) struct Counters {
+    pub(crate) points: AtomicU64,
+    pub(crate) compute_ns: AtomicU64,
+    pub(crate) batches: AtomicU64,
 }
 
 impl Counters {
@@ -152,8 +162,9 @@ impl PoolHandle {
         Stopper(self.stop.clone())
     }
 
-    /// Stops taking leases; each loop finishes the batch in hand and reports it (or releases
-    /// it if the report fails); returns when every loop has ended.
+    /// Stops taking leases; each loop releases its prefetched lease at once, finishes the
+    /// batch in hand and reports it (or releases it if the report fails); returns when every
+    /// loop has ended and its reports are in.
     pub async fn shutdown(self) {
         self.stop();
         self.join().await;
@@ -191,7 +202,7 @@ pub fn spawn_pool(source: Arc<dyn WorkSource>, cfg: PoolConfig) -> PoolHandle {
     let tasks = (0..cfg.workers)
         .map(|i| {
             let name = format!("{}-{i}", cfg.name);
-            tokio::spawn(worker_loop(
+            tokio::spawn(crate::pipeline::run(
                 source.clone(),
                 name,
                 cfg.clone(),
@@ -208,146 +219,3 @@ pub fn spawn_pool(source: Arc<dyn WorkSource>, cfg: PoolConfig) -> PoolHandle {
     }
 }
 
-/// Renew a third of the way through a lease (never more often than every 50 ms).
-fn renew_interval(lease_seconds: u64) -> Duration {
-    Duration::from_millis(lease_seconds.saturating_mul(1000) / 3).max(Duration::from_millis(50))
-}
-
-async fn worker_loop(
-    source: Arc<dyn WorkSource>,
-    name: String,
-    cfg: Arc<PoolConfig>,
-    threads: Option<Arc<rayon::ThreadPool>>,
-    mut stop: watch::Receiver<bool>,
-    counters: Arc<Counters>,
-) {
-    tracing::debug!(worker = %name, "worker loop started");
-    let mut idle_since: Option<Instant> = None;
-    let signal = source.work_signal();
-    loop {
-        if *stop.borrow() {
-            break;
-        }
-        // Registered before the lease attempt, so that work arriving between an empty lease
-        // and the wait below still wakes this loop.
-        let woken = signal.as_ref().map(|n| n.notified());
-        tokio::pin!(woken);
-        if let Some(w) = woken.as_mut().as_pin_mut() {
-            w.enable();
-        }
-        match source.lease(&name, cfg.batch_size.max(1)).await {
-            Ok(Some(lease)) => {
-                idle_since = None;
-                run_lease(&*source, &name, lease, &cfg, threads.clone(), &counters).await;
-                continue;
-            }
-            Ok(None) => {}
-            Err(e) => tracing::warn!(worker = %name, error = %e, "lease failed"),
-        }
-        let since = *idle_since.get_or_insert_with(Instant::now);
-        if let Some(limit) = cfg.exit_when_idle {
-            if since.elapsed() >= limit {
-                tracing::info!(worker = %name, "no work for {limit:?}: exiting");
-                break;
-            }
-        }
-        tokio::select! {
-            _ = tokio::time::sleep(cfg.poll_interval) => {}
-            Some(()) = async { match woken.as_mut().as_pin_mut() {
-                Some(w) => { w.await; Some(()) }
-                None => None,
-            } } => {}
-            changed = stop.changed() => {
-                // Err: the handle was dropped, which stops the pool too.
-                if changed.is_err() {
-                    break;
-                }
-            }
-        }
-    }
-    tracing::debug!(worker = %name, "worker loop ended");
-}
-
-/// Computes one lease on a blocking thread, renewing it meanwhile, and reports it.
-async fn run_lease(
-    source: &dyn WorkSource,
-    name: &str,
-    lease: Lease,
-    cfg: &PoolConfig,
-    threads: Option<Arc<rayon::ThreadPool>>,
-    counters: &Counters,
-) {
-    let lease = Arc::new(lease);
-    let for_compute = lease.clone();
-    let limits = cfg.limits;
-    let mut compute = tokio::task::spawn_blocking(move || {
-        let t = std::time::Instant::now();
-        let outcomes = compute_lease_within(&for_compute, threads.as_deref(), &limits);
-        (outcomes, t.elapsed())
-    });
-    // Every third of the length the source granted (which may differ from what was asked).
-    let every = renew_interval(lease.seconds);
-    let mut ticker = tokio::time::interval_at(Instant::now() + every, every);
-    ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
-    let mut held = true;
-    let computed = loop {
-        tokio::select! {
-            r = &mut compute => break r,
-            _ = ticker.tick(), if held => match source.renew(&lease).await {
-                Ok(true) => {}
-                Ok(false) => {
-                    held = false;
-                    tracing::warn!(worker = %name, job = lease.job_id, token = lease.token,
-                        "lease lost while computing; its report will be ignored");
-                }
-                Err(e) => tracing::warn!(worker = %name, error = %e, "renew failed"),
-            },
-        }
-    };
-    let outcomes = match computed {
-        Ok((outcomes, elapsed)) => {
-            let ok = outcomes
-                .iter()
-                .filter(|(_, o)| matches!(o, PointOutcome::Computed(..)))
-                .count() as u64;
-            counters.points.fetch_add(ok, Ordering::Relaxed);
-            counters.batches.fetch_add(1, Ordering::Relaxed);
-            counters.compute_ns.fetch_add(
-                u64::try_from(elapsed.as_nanos()).unwrap_or(u64::MAX),
-                Ordering::Relaxed,
-            );
-            outcomes
-        }
-        Err(e) => {
-            // compute_lease catches panics per point, so this is the runtime shutting down.
-            tracing::error!(worker = %name, error = %e, "compute task failed; releasing");
-            release(source, name, &lease).await;
-            return;
-        }
-    };
-    // A few tries with growing pauses, then give the points back.
-    let mut pause = cfg.poll_interval.max(Duration::from_millis(50));
-    for attempt in 1..=3 {
-        match source.complete(&lease, &outcomes).await {
-            Ok(stored) => {
-                if stored < outcomes.len() {
-                    tracing::info!(worker = %name, job = lease.job_id, stored,
-                        reported = outcomes.len(), "part of the report was not accepted (lease lost)");
-                }
-                return;
-            }
-            Err(e) => {
-                tracing::warn!(worker = %name, attempt, error = %e, "report failed");
-                tokio::time::sleep(pause).await;
-                pause *= 2;
-            }
-        }
-    }
-    release(source, name, &lease).await;
-}
-
-async fn release(source: &dyn WorkSource, name: &str, lease: &Lease) {
-    if let Err(e) = source.release(lease).await {
-        tracing::warn!(worker = %name, error = %e, "release failed; the lease will expire");
-    }
-}
