@@ -45,3 +45,30 @@ wait_done() {
     sleep 0.1
   done
 }
+
+# cpu_ticks PID: the process's user + system CPU time so far, in clock ticks (/proc/PID/stat
+# fields 14 and 15; the command name in field 2 may hold spaces, so count after its ')').
+cpu_ticks() {
+  sed 's/^.*) //' "/proc/$1/stat" | awk '{print $12 + $13}'
+}
+CLK_TCK="$(getconf CLK_TCK)"
+
+# machine_load: what else ran on the machine, printed with every figure (the lead reruns the
+# final numbers on a quiet machine).
+machine_load() { echo "machine: $(nproc) cores; uptime:$(uptime | sed 's/.*up[^,]*,//')"; }
+
+# fresh_db NAME: a new database with a user `bench`; sets DB and TOKEN. Every timed job runs
+# on a database of its own: the shared result cache would serve a spec submitted twice.
+fresh_db() {
+  DB="$TMP/$1.db"
+  rm -f "$DB" "$DB-wal" "$DB-shm"
+  TOKEN="$("$BIN" user add bench --db "$DB" | tail -n 1)"
+}
+
+# build_examples: the release load generators of crates/remote/examples (sets EXAMPLES).
+build_examples() {
+  if [ -z "${EXAMPLES:-}" ]; then
+    cargo build --release -q -p rotorsweep-remote --examples
+    EXAMPLES=target/release/examples
+  fi
+}

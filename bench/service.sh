@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Service benchmark (not a test). Prints, in one run:
 #   1. the fig. 1 sweep (preset fig1, 1,467 points) through the server vs `rotorsweep sweep
-#      --preset fig1`, on the same cores, and their ratio (medians of RUNS=5 alternating runs);
+#      --preset fig1`, on the same cores, and their ratio (medians of RUNS=5 alternating runs;
+#      each server run on a fresh database, since the result cache would serve a repeat);
 #   2. GET /api/v1/jobs/{id} latency (p50, p99) with 100 concurrent pollers (wrk) while a
 #      fig. 1 sweep runs;
 #   3. the server's peak RSS (VmHWM) while it streams the CSV of a 250,000-point job, in a
@@ -25,22 +26,22 @@ command -v curl >/dev/null 2>&1 || apt-get install -y -qq curl
 
 # shellcheck source=bench/common.sh
 source bench/common.sh
-DB="$TMP/bench.db"
-TOKEN="$("$BIN" user add bench --db "$DB" | tail -n 1)"
 echo "binary: $BIN; cores used: $THREADS of $(nproc)"
+machine_load
 
 # 1. fig. 1 locally and through the server, alternating, RUNS times each; medians.
 #    "through the server" is the job's own span, created_at -> updated_at of its last result
 #    (no client polling in it); the client's submit-to-done (curl polling every 10 ms) is shown
 #    beside it.
 RUNS="${RUNS:-5}"
-start_server "$DB" "$THREADS"
 locals=(); servers=(); clients=()
-for _ in $(seq 1 "$RUNS"); do
+for run in $(seq 1 "$RUNS"); do
   t0="$(now)"
   "$BIN" sweep --preset fig1 --threads "$THREADS" --out "$TMP/fig1.json" 2>/dev/null
   t1="$(now)"
   locals+=("$(python3 -c "print($t1 - $t0)")")
+  fresh_db "fig1-$run"
+  start_server "$DB" "$THREADS"
   t0="$(now)"
   JOB="$(curl -sf -H "Authorization: Bearer $TOKEN" -H 'Content-Type: application/json' \
     "$URL/api/v1/jobs" -d '{"preset": "fig1"}' | sed -n 's/.*"id":"\([0-9]*\)".*/\1/p')"
@@ -54,6 +55,7 @@ from datetime import datetime
 j = json.load(sys.stdin)
 t = lambda s: datetime.fromisoformat(s.replace("Z", "+00:00")).timestamp()
 print(t(j["updated_at"]) - t(j["created_at"]))')")
+  stop_server
 done
 python3 - "${locals[*]}" "${servers[*]}" "${clients[*]}" <<'PY'
 import statistics, sys
@@ -67,6 +69,8 @@ print("  runs: local " + " ".join(f"{x:.2f}" for x in loc) + "; server " +
 PY
 
 # 2. Latency of GET /api/v1/jobs/{id} with 100 pollers while another fig. 1 sweep runs.
+fresh_db latency
+start_server "$DB" "$THREADS"
 JOB2="$(submit '{"preset": "fig1", "name": "under load"}')"
 wrk -t 2 -c 100 -d "${WRK_SECONDS}s" --latency -H "Authorization: Bearer $TOKEN" \
   "$URL/api/v1/jobs/$JOB2" >"$TMP/wrk.txt"
@@ -83,8 +87,8 @@ wait_done "$JOB2"
 stop_server
 
 # 3. Peak RSS while streaming the CSV of a 250,000-point job (500 x 500 grid, tiny numerics).
-DB3="$TMP/big.db"
-TOKEN="$("$BIN" user add bench --db "$DB3" | tail -n 1)"
+fresh_db big
+DB3="$DB"
 start_server "$DB3" "$THREADS"
 t0="$(now)"
 JOB3="$(submit '{"name": "250k", "numerics": {"steps_per_period": 8, "discard": 0, "keep": 1},

@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# Coordinator capacity (not a test): how many worker cores one server can keep fed.
+#
+# One `rotorsweep serve --workers 0` on loopback; a load generator
+# (crates/remote/examples/loadgen.rs) runs WORKERS=256 simulated remote workers for SECONDS,
+# each leasing BATCH points, computing them with the kernel and reporting them over the real
+# lease routes. The job's numerics are tiny to compute (8 RK4 steps a period, no discard) but
+# keep KEEP=100 Poincare rows, so every report is as large as one at paper numerics and the
+# server parses, checks and stores what it would for a real worker. Prints leases/s, points
+# stored/s, p50/p99 of the lease and complete calls, the CPU used by the server and the load
+# generator (they share the machine), and then the arithmetic:
+#
+#   seconds per paper point per core = `rotorsweep sweep --preset fig1 --threads 1` / 1,467
+#   cores fed = points stored per second x seconds per paper point per core
+#
+# (a paper point is 75,000 RK4 steps; `cargo run --release -p rotorsweep-kernel --example perf`
+# gives the same figure as ns per point-step). Goal: at least 10,000 cores. Medians of RUNS
+# runs (each on a fresh database).
+#
+# Usage: bash bench/capacity.sh
+# Env:   BIN      the rotorsweep binary (default target/release/rotorsweep, built if absent)
+#        WORKERS  simulated workers (default 256); BATCH points a lease (default 16)
+#        SECONDS_RUN  length of each run (default 10); RUNS (default 3); KEEP (default 100)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+if [ -z "${BIN:-}" ]; then
+  cargo build --release -q -p rotorsweep
+  BIN=target/release/rotorsweep
+fi
+command -v curl >/dev/null 2>&1 || apt-get install -y -qq curl
+# shellcheck source=bench/common.sh
+source bench/common.sh
+build_examples
+WORKERS="${WORKERS:-256}"
+BATCH="${BATCH:-16}"
+SECONDS_RUN="${SECONDS_RUN:-10}"
+RUNS="${RUNS:-3}"
+KEEP="${KEEP:-100}"
+echo "binary: $BIN; $WORKERS simulated workers, leases of $BATCH points, keep $KEEP, ${SECONDS_RUN} s a run"
+machine_load
+
+# Seconds per paper point per core: fig. 1 on one thread, the median of three.
+per_point="$(for _ in 1 2 3; do
+  t0="$(now)"; "$BIN" sweep --preset fig1 --threads 1 --out "$TMP/fig1.json" 2>/dev/null; t1="$(now)"
+  python3 -c "print(($t1 - $t0) / 1467)"
+done | sort -g | sed -n 2p)"
+
+lines=()
+for run in $(seq 1 "$RUNS"); do
+  fresh_db "capacity-$run"
+  start_server "$DB" 0
+  # 500 x 500 points: more than a run uses up (loadgen's `empty` counts leases that found
+  # none; if it is not 0, the run ran dry and its rate is a lower bound).
+  submit "{\"name\": \"capacity\", \"numerics\": {\"steps_per_period\": 8, \"discard\": 0, \"keep\": $KEEP},
+    \"sweep\": [{\"param\": \"s\", \"start\": 0.1, \"stop\": 5.095, \"step\": 0.01},
+                {\"param\": \"alpha\", \"start\": 0.1, \"stop\": 1.8965, \"step\": 0.0036}]}" >/dev/null
+  s0="$(cpu_ticks "$PID")"
+  line="$("$EXAMPLES/loadgen" --server "$URL" --token "$TOKEN" --workers "$WORKERS" \
+    --batch "$BATCH" --seconds "$SECONDS_RUN" 2>>"$TMP/loadgen.log")"
+  s1="$(cpu_ticks "$PID")"
+  line="$line server_cpu_s=$(python3 -c "print(f'{($s1 - $s0) / $CLK_TCK:.2f}')")"
+  echo "  run $run: $line"
+  lines+=("$line")
+  stop_server
+  # A run stores up to gigabytes of results: gone before the next one.
+  rm -f "$DB" "$DB-wal" "$DB-shm"
+done
+python3 - "$per_point" "${lines[@]}" <<'PY'
+import statistics, sys
+per_point = float(sys.argv[1])
+runs = [dict(kv.split("=") for kv in line.split()) for line in sys.argv[2:]]
+med = lambda k: statistics.median(float(r[k]) for r in runs)
+stored = med("points_stored_per_s")
+print(f"capacity, medians of {len(runs)} runs: {med('leases_per_s'):.0f} leases/s, "
+      f"{stored:.0f} points stored/s; lease p50 {med('lease_p50_ms'):.2f} ms, p99 "
+      f"{med('lease_p99_ms'):.2f} ms; complete p50 {med('complete_p50_ms'):.2f} ms, p99 "
+      f"{med('complete_p99_ms'):.2f} ms; server CPU {med('server_cpu_s'):.1f} s and load "
+      f"generator CPU {med('loadgen_cpu_s'):.1f} s per {med('seconds'):.1f} s run; errors "
+      f"{med('errors'):.0f}")
+print(f"a paper point costs {per_point * 1e3:.2f} ms of one core (fig. 1 on one thread / 1467)")
+print(f"cores fed = {stored:.0f} points/s x {per_point:.5f} s per point per core = "
+      f"{stored * per_point:,.0f} cores (goal >= 10,000)")
+PY
