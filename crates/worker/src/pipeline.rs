@@ -66,11 +66,14 @@ impl Loop {
     }
 }
 
+/// A lease's outcomes, one per leased index.
+type Outcomes = Vec<(u64, PointOutcome)>;
+
 /// A computed batch and the lease prefetched meanwhile.
 struct Batch {
     /// The lease and its outcomes; None when the computation did not end (the lease was
     /// released).
-    computed: Option<(Arc<Lease>, Vec<(u64, PointOutcome)>)>,
+    computed: Option<(Arc<Lease>, Outcomes)>,
     /// The next lease, if one was prefetched (and the loop is not stopping).
     next: Option<Lease>,
 }
@@ -335,7 +338,7 @@ async fn report(
     source: Arc<dyn WorkSource>,
     name: String,
     lease: Arc<Lease>,
-    outcomes: Vec<(u64, PointOutcome)>,
+    outcomes: Outcomes,
     poll_interval: Duration,
 ) {
     let mut pause = poll_interval.max(Duration::from_millis(50));
