@@ -32,7 +32,12 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 
 /// Latency of one request from its due time, ms; Err(true) for a non-2xx, Err(false) for a
 /// transport error.
-async fn one(client: reqwest::Client, url: String, token: String, due: Instant) -> Result<f64, bool> {
+async fn one(
+    client: reqwest::Client,
+    url: String,
+    token: String,
+    due: Instant,
+) -> Result<f64, bool> {
     let resp = client
         .get(&url)
         .bearer_auth(&token)
@@ -71,7 +76,12 @@ async fn main() {
     for i in 0..n {
         let due = start + Duration::from_secs_f64(i as f64 / rate);
         tokio::time::sleep_until(due.into()).await;
-        tasks.push(tokio::spawn(one(client.clone(), url.clone(), token.clone(), due)));
+        tasks.push(tokio::spawn(one(
+            client.clone(),
+            url.clone(),
+            token.clone(),
+            due,
+        )));
     }
     let sent_over = start.elapsed().as_secs_f64();
     let (mut ms, mut non_2xx, mut errors) = (Vec::with_capacity(n as usize), 0u64, 0u64);

@@ -60,6 +60,7 @@ mod auth;
 mod error;
 mod extract;
 mod http;
+mod job_reads;
 mod pool;
 mod serve;
 mod state;

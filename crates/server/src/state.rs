@@ -8,6 +8,7 @@ use rotorsweep_spec::Limits;
 use rotorsweep_store::{Quota, Store};
 
 use crate::auth::{AuthCache, RateLimit};
+use crate::job_reads::JobReads;
 use crate::verify::VerifyCounters;
 use tokio::sync::Semaphore;
 
@@ -62,6 +63,9 @@ struct Inner {
     verify_fraction: f64,
     /// What the spot checks found since start (shared by the clones of the state).
     verify: Arc<VerifyCounters>,
+    /// The kept answers of the polling route (shared with the in-process pool, which marks
+    /// them stale as it leases and reports).
+    job_reads: Arc<JobReads>,
 }
 
 /// The report bodies the server holds at once, MiB (see `report_budget`).
@@ -95,6 +99,7 @@ impl AppState {
                 report_budget: Arc::new(Semaphore::new(REPORT_BUDGET_MIB as usize)),
                 verify_fraction: 0.0,
                 verify: Arc::new(VerifyCounters::default()),
+                job_reads: Arc::new(JobReads::default()),
             }),
         }
     }
@@ -174,6 +179,16 @@ impl AppState {
 
     pub(crate) fn auth_cache(&self) -> &AuthCache {
         &self.inner.auth
+    }
+
+    /// The polling route's cache (crate::job_reads).
+    pub(crate) fn job_reads(&self) -> &Arc<JobReads> {
+        &self.inner.job_reads
+    }
+
+    /// The same state sharing `reads` (with the in-process pool).
+    pub(crate) fn with_job_reads(self, reads: Arc<JobReads>) -> AppState {
+        self.map(|i| i.job_reads = reads)
     }
 
     /// The store.

@@ -53,10 +53,9 @@ impl Loop {
         if let Some(s) = self.sizer.as_mut() {
             // A stored spec expands; one from elsewhere that panics counts as one point (its
             // points fail in compute_lease_within anyway).
-            let job_points = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                lease.spec.point_count()
-            }))
-            .unwrap_or(1);
+            let job_points =
+                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| lease.spec.point_count()))
+                    .unwrap_or(1);
             s.granted(lease.job_id, lease.indices.len(), job_points);
         }
     }

@@ -218,4 +218,3 @@ pub fn spawn_pool(source: Arc<dyn WorkSource>, cfg: PoolConfig) -> PoolHandle {
         counters,
     }
 }
-

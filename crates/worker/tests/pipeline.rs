@@ -147,7 +147,10 @@ async fn wait_done(store: &Store, job: i64, limit: Duration) {
         if info.state == JobState::Done {
             return;
         }
-        assert!(t.elapsed() < limit, "job {job} not done after {limit:?}: {info:?}");
+        assert!(
+            t.elapsed() < limit,
+            "job {job} not done after {limit:?}: {info:?}"
+        );
         tokio::time::sleep(Duration::from_millis(10)).await;
     }
 }
@@ -169,7 +172,12 @@ async fn check_job(store: &Store, job: i64, n: u64) {
             "point {}",
             p.index
         );
-        assert_eq!(store.point_attempts(job, p.index).await.unwrap(), Some(1), "point {} of job {job}", p.index);
+        assert_eq!(
+            store.point_attempts(job, p.index).await.unwrap(),
+            Some(1),
+            "point {} of job {job}",
+            p.index
+        );
     }
 }
 
