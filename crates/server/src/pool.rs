@@ -10,11 +10,9 @@
 use std::sync::Arc;
 use std::time::Duration;
 
-use rotorsweep_lease::{BoxFuture, Lease, PointOutcome, SourceError, WorkSource};
 use rotorsweep_store::{Store, StoreSource};
 use rotorsweep_worker::{spawn_pool, PoolConfig, PoolHandle, LEASE_TARGET, MAX_LEASE_POINTS};
 
-use crate::job_reads::JobReads;
 use crate::state::{ComputeStats, StatsFn};
 
 /// The loops' name prefix: loop i is `local-{i}`.
@@ -47,7 +45,6 @@ impl LocalPool {
         workers: usize,
         lease_seconds: u64,
         limits: rotorsweep_spec::Limits,
-        job_reads: Arc<JobReads>,
     ) -> std::io::Result<LocalPool> {
         // One thread drives the loops (they only wait: on the store, on their batch); the
         // computation itself runs on the runtime's blocking threads.
@@ -56,10 +53,7 @@ impl LocalPool {
             .thread_name("rotorsweep-pool")
             .enable_all()
             .build()?;
-        let source = Arc::new(Marking {
-            inner: StoreSource::new(store.clone(), lease_seconds),
-            job_reads,
-        });
+        let source = Arc::new(StoreSource::new(store.clone(), lease_seconds));
         let handle = {
             let _in_pool_runtime = runtime.enter();
             spawn_pool(
@@ -130,50 +124,5 @@ impl LocalPool {
         }
         // Does not wait for the blocking threads (dropping the runtime would).
         runtime.shutdown_background();
-    }
-}
-
-/// The store as the pool's source, marking the polling route's kept answers stale whenever a
-/// lease changes a job (crate::job_reads): leasing moves points to running, a report to done,
-/// a release back to queued.
-struct Marking {
-    inner: StoreSource,
-    job_reads: Arc<JobReads>,
-}
-
-impl Marking {
-    fn changed<T>(&self, r: T) -> T {
-        self.job_reads.changed();
-        r
-    }
-}
-
-impl WorkSource for Marking {
-    fn lease<'a>(
-        &'a self,
-        worker: &'a str,
-        max: usize,
-    ) -> BoxFuture<'a, Result<Option<Lease>, SourceError>> {
-        Box::pin(async move { self.changed(self.inner.lease(worker, max).await) })
-    }
-
-    fn renew<'a>(&'a self, lease: &'a Lease) -> BoxFuture<'a, Result<bool, SourceError>> {
-        self.inner.renew(lease)
-    }
-
-    fn complete<'a>(
-        &'a self,
-        lease: &'a Lease,
-        outcomes: &'a [(u64, PointOutcome)],
-    ) -> BoxFuture<'a, Result<usize, SourceError>> {
-        Box::pin(async move { self.changed(self.inner.complete(lease, outcomes).await) })
-    }
-
-    fn release<'a>(&'a self, lease: &'a Lease) -> BoxFuture<'a, Result<(), SourceError>> {
-        Box::pin(async move { self.changed(self.inner.release(lease).await) })
-    }
-
-    fn work_signal(&self) -> Option<Arc<tokio::sync::Notify>> {
-        self.inner.work_signal()
     }
 }

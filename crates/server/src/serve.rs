@@ -10,7 +10,6 @@
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
-use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::Context;
@@ -209,18 +208,11 @@ pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
         );
     }
 
-    let job_reads = Arc::new(crate::job_reads::JobReads::default());
-    let pool = LocalPool::start(
-        &store,
-        cfg.workers,
-        cfg.lease_seconds,
-        cfg.limits,
-        job_reads.clone(),
-    )
-    .context("starting the worker pool's runtime")?;
+    let pool = LocalPool::start(&store, cfg.workers, cfg.lease_seconds, cfg.limits)
+        .context("starting the worker pool's runtime")?;
     let stats = pool.stats_fn();
     let state = AppState::new(store.clone(), cfg.limits.max_points)
-        .with_job_reads(job_reads)
+        .with_job_reads(crate::job_reads::JobReads::of_database(&cfg.db))
         .with_limits(cfg.limits)
         .with_stats(stats)
         .with_lease_seconds(cfg.lease_seconds)

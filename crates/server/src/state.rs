@@ -63,8 +63,8 @@ struct Inner {
     verify_fraction: f64,
     /// What the spot checks found since start (shared by the clones of the state).
     verify: Arc<VerifyCounters>,
-    /// The kept answers of the polling route (shared with the in-process pool, which marks
-    /// them stale as it leases and reports).
+    /// The kept answers of the polling route (none kept unless the state was given the
+    /// database's file, `with_job_reads`).
     job_reads: Arc<JobReads>,
 }
 
@@ -186,8 +186,9 @@ impl AppState {
         &self.inner.job_reads
     }
 
-    /// The same state sharing `reads` (with the in-process pool).
-    pub(crate) fn with_job_reads(self, reads: Arc<JobReads>) -> AppState {
+    /// The same state with `reads` as the polling route's cache.
+    pub(crate) fn with_job_reads(self, reads: JobReads) -> AppState {
+        let reads = Arc::new(reads);
         self.map(|i| i.job_reads = reads)
     }
 

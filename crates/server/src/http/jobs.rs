@@ -133,20 +133,20 @@ async fn list(State(state): State<AppState>, params: Params) -> Result<Json<Valu
 
 /// GET /api/v1/jobs/{id}.
 ///
-/// Served from crate::job_reads while no job has changed through this server (at most
-/// `job_reads::MAX_AGE` old): a poll then costs no database read.
+/// Served from crate::job_reads while the database has not changed since the body was read:
+/// a poll then costs no database read.
 async fn read(State(state): State<AppState>, JobId(id): JobId) -> Result<Response, ApiError> {
     let reads = state.job_reads();
     let body = match reads.get(id) {
         Some(body) => body,
         None => {
-            let generation = reads.generation();
+            let version = reads.version();
             let job = state.store().job(id).await?;
             let value = stored_job_json(&state, &job).await?;
             let body = axum::body::Bytes::from(
                 serde_json::to_vec(&value).map_err(|e| ApiError::Internal(e.into()))?,
             );
-            reads.keep(id, generation, body.clone());
+            reads.keep(id, version, body.clone());
             body
         }
     };
@@ -167,9 +167,7 @@ async fn act(
     action: JobAction,
 ) -> Result<Json<Value>, ApiError> {
     changeable(&state, &caller, id).await?;
-    let changed = state.store().change_job(id, action).await;
-    state.job_reads().changed();
-    let job = changed?;
+    let job = state.store().change_job(id, action).await?;
     tracing::info!(job = id, ?action, by = %caller.0.name, "job changed");
     let audited = match action {
         JobAction::Pause => AuditAction::Pause,
@@ -214,9 +212,7 @@ async fn retry(
     JobId(id): JobId,
 ) -> Result<Json<Value>, ApiError> {
     changeable(&state, &caller, id).await?;
-    let retried = state.store().retry_failed(id).await;
-    state.job_reads().changed();
-    let job = retried?;
+    let job = state.store().retry_failed(id).await?;
     tracing::info!(job = id, by = %caller.0.name, "failed points re-queued");
     super::audit::record(
         &state,
@@ -236,9 +232,7 @@ async fn delete(
     JobId(id): JobId,
 ) -> Result<StatusCode, ApiError> {
     let job = changeable(&state, &caller, id).await?;
-    let deleted = state.store().delete_job(id).await;
-    state.job_reads().changed();
-    deleted?;
+    state.store().delete_job(id).await?;
     tracing::info!(job = id, by = %caller.0.name, "job deleted");
     super::audit::record(
         &state,

@@ -146,10 +146,7 @@ async fn lease(
     let granted = state
         .store()
         .lease_for(&holder, &name, req.max_points as usize, seconds)
-        .await;
-    // A lease moves points from queued to running (and may requeue expired ones).
-    state.job_reads().changed();
-    let granted = granted?;
+        .await?;
     let Some(lease) = granted else {
         return Ok(StatusCode::NO_CONTENT.into_response());
     };
@@ -258,9 +255,7 @@ async fn complete(
     .await
     .map_err(|e| ApiError::Internal(e.into()))??;
     let (lease, outcomes) = spot_check(&state, &identity, &headers, lease, outcomes).await?;
-    let stored = state.store().complete(&lease, &outcomes).await;
-    state.job_reads().changed();
-    let stored = stored?;
+    let stored = state.store().complete(&lease, &outcomes).await?;
     Ok(Json(CompleteResponse {
         stored: stored as u64,
     }))
@@ -335,8 +330,6 @@ async fn release(
     JsonText(body): JsonText,
 ) -> Result<StatusCode, ApiError> {
     check_job(&lease, body.as_bytes())?;
-    let released = state.store().release(&lease).await;
-    state.job_reads().changed();
-    released?;
+    state.store().release(&lease).await?;
     Ok(StatusCode::NO_CONTENT)
 }
