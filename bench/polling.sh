@@ -67,9 +67,10 @@ python3 - "$RUNS" "${open_busy[@]}" "${closed_busy[@]}" "${open_idle[@]}" "${clo
 import statistics, sys
 n = int(sys.argv[1]); a = sys.argv[2:]
 ob, cb, oi, ci, h = (a[i * n:(i + 1) * n] for i in range(5))
-kv = lambda runs, k: statistics.median(float(dict(x.split("=") for x in r.split())[k]) for r in runs)
+kv = lambda runs, k: statistics.median(
+    float(dict(x.split("=") for x in r.split())[k].removesuffix("/s")) for r in runs)
 num = lambda runs: statistics.median(float(x) for x in runs)
-print(f"GET /api/v1/jobs/{{id}} during a sweep on every core: open loop at {kv(ob, 'rate'):.0f}/s "
+print(f"GET /api/v1/jobs/{{id}} during a sweep on every core: open loop at {kv(ob, 'rate'):.0f} req/s "
       f"p50 {kv(ob, 'p50_ms'):.2f} ms, p99 {kv(ob, 'p99_ms'):.2f} ms (goal < 10), max "
       f"{kv(ob, 'max_ms'):.1f} ms; closed loop (wrk, 100 connections) {num(cb):,.0f} req/s")
 print(f"the same with the job paused: open loop p50 {kv(oi, 'p50_ms'):.2f} ms, p99 "

@@ -94,7 +94,7 @@ async fn main() {
     }
     ms.sort_by(f64::total_cmp);
     println!(
-        "sent={n} answered={} non_2xx={non_2xx} errors={errors} rate={:.0}/s p50_ms={:.2} \
+        "sent={n} answered={} non_2xx={non_2xx} errors={errors} rate={:.0} p50_ms={:.2} \
          p90_ms={:.2} p99_ms={:.2} p999_ms={:.2} max_ms={:.2}",
         ms.len(),
         n as f64 / sent_over,
