@@ -932,6 +932,155 @@ paths:
         '503':
           $ref: '#/components/responses/Unavailable'
 
+  /api/v1/jobs/{id}/attractors:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      operationId: getAttractors
+      x-access: read
+      summary: Every finished point's attractor (a two-axis sweep over initial conditions gives the basin map)
+      description: |
+        Points are grouped into attractors in index order: a point joins the first attractor
+        whose representative (its first point) has the same regime and the same Poincare set
+        within a tolerance (Hausdorff distance 1e-3 of the orbit's scale for cycles, a tenth of
+        the set's diameter for quasi-periodic and chaotic sets; all diverged points are one).
+        `points[i]` is point i's attractor id, null while it is not done or if it failed.
+        The job's finished points are read in index order from the database page by page and
+        summarised as the job stands (a running job too). 409 `too_many_points` for a job that
+        numbers more than 250,000 points (its index bound, refined points included).
+      responses:
+        '200':
+          description: The summary.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Attractors'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Unsuitable'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
+        '500':
+          $ref: '#/components/responses/InternalError'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+  /api/v1/jobs/{id}/basins:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      operationId: getBasins
+      x-access: read
+      summary: Basin fractions per value of a basins job, and the births, vanishings and merges
+      description: |
+        At each value of the axis the job's K samples (the same K starts at every value) are
+        grouped into attractors; each attractor's `share` is its count over the samples
+        computed at that value (failed and pending ones are not counted). Attractors keep their
+        id from value to value by their basins (the previous value's attractor most of their
+        samples went to); `events` lists where one is born, vanishes (its basin taken `into`
+        another) or merges into one whose Poincare set covers its own. 409
+        `not_a_basins_job` for a job without `basins`.
+        The job's finished points are read in index order from the database page by page and
+        summarised as the job stands (a running job too). 409 `too_many_points` for a job that
+        numbers more than 250,000 points (its index bound, refined points included).
+      responses:
+        '200':
+          description: The summary.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/BasinFractions'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Unsuitable'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
+        '500':
+          $ref: '#/components/responses/InternalError'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+  /api/v1/jobs/{id}/boundaries:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      operationId: getBoundaries
+      x-access: read
+      summary: The regime boundaries of a one-axis job, in axis order
+      description: |
+        The finished points in axis order (a `refine` job's refined points included, failed
+        points left out so that their neighbours bracket across them): each change of regime
+        between neighbours is a boundary in [lo, hi]. A continuation "both" job's boundaries
+        are per branch (`branch`). 409 `not_one_axis` for a two-axis or basins job.
+        The job's finished points are read in index order from the database page by page and
+        summarised as the job stands (a running job too). 409 `too_many_points` for a job that
+        numbers more than 250,000 points (its index bound, refined points included).
+      responses:
+        '200':
+          description: The summary.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Boundaries'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Unsuitable'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
+        '500':
+          $ref: '#/components/responses/InternalError'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+  /api/v1/jobs/{id}/branches:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      operationId: getBranches
+      x-access: read
+      summary: The two branches of a continuation both job per value, and where they differ (hysteresis)
+      description: |
+        `pairs`: every grid point once with the regimes its up and down branches ended on
+        (null while not done) and whether they went to the same attractor. `intervals`: the
+        maximal runs of neighbouring values (along the continuation axis, per value `other` of
+        the other axis) where the branches differ in regime or Poincare set. 409
+        `not_a_continuation_both_job` for any other job.
+        The job's finished points are read in index order from the database page by page and
+        summarised as the job stands (a running job too). 409 `too_many_points` for a job that
+        numbers more than 250,000 points (its index bound, refined points included).
+      responses:
+        '200':
+          description: The summary.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Branches'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Unsuitable'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
+        '500':
+          $ref: '#/components/responses/InternalError'
+        '503':
+          $ref: '#/components/responses/Unavailable'
   /api/v1/jobs/{id}/points/{index}/figure.png:
     parameters:
       - $ref: '#/components/parameters/JobId'
@@ -1635,6 +1784,12 @@ components:
         application/json:
           schema:
             $ref: '#/components/schemas/Error'
+    Unsuitable:
+      description: The analysis does not apply to this job (code `not_a_basins_job`, `not_a_continuation_both_job`, `not_one_axis`) or the job is too large for it (`too_many_points`).
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
     NotReady:
       description: Nothing finished to draw yet (the job has no finished point, or the point has not finished or failed).
       content:
@@ -1689,6 +1844,117 @@ components:
             $ref: '#/components/schemas/Error'
 
   schemas:
+    Attractors:
+      type: object
+      required: [attractors, points]
+      properties:
+        attractors:
+          type: array
+          items:
+            type: object
+            required: [id, regime, count, poincare]
+            properties:
+              id: {type: integer, description: 0-based in order of discovery (index order).}
+              regime: {type: string, description: 'A regime label: period-p, quasi-periodic, chaotic, diverged.'}
+              count: {type: integer}
+              poincare: {type: array, items: {type: array, items: {type: number}, minItems: 4, maxItems: 4}, description: "The representative's Poincare set, (X, X', Y, Y') rows: a cycle's p rows, else the last 64."}
+        points:
+          type: array
+          description: Point i's attractor id; null while not done, or failed.
+          items: {type: integer, nullable: true}
+    BasinFractions:
+      type: object
+      required: [param, samples, values, events]
+      properties:
+        param: {type: string}
+        samples: {type: integer, description: K, the samples per value.}
+        values:
+          type: array
+          items:
+            type: object
+            required: [value, attractors, failed, pending]
+            properties:
+              value: {type: number}
+              failed: {type: integer, description: Samples that failed to compute.}
+              pending: {type: integer, description: Samples not finished yet.}
+              attractors:
+                type: array
+                items:
+                  type: object
+                  required: [id, share, count, regime, poincare]
+                  properties:
+                    id: {type: integer, description: The same id at every value it persists through.}
+                    share: {type: number}
+                    count: {type: integer}
+                    regime: {type: string}
+                    poincare: {type: array, items: {type: array, items: {type: number}, minItems: 4, maxItems: 4}, description: "The representative's Poincare set, (X, X', Y, Y') rows: a cycle's p rows, else the last 64."}
+        events:
+          type: array
+          items:
+            type: object
+            required: [value, attractor, kind, into]
+            properties:
+              value: {type: number}
+              attractor: {type: integer}
+              kind: {type: string, enum: [born, vanished, merged]}
+              into: {type: integer, nullable: true}
+    Boundaries:
+      type: object
+      required: [param, points, boundaries]
+      properties:
+        param: {type: string}
+        points: {type: integer, description: The finished points with a result that were put in axis order.}
+        boundaries:
+          type: array
+          items:
+            type: object
+            required: [from, to, lo, hi]
+            properties:
+              from: {type: string}
+              to: {type: string}
+              lo: {type: number}
+              hi: {type: number}
+              branch: {type: string, enum: [up, down], description: Only for a continuation both job.}
+    Branches:
+      type: object
+      required: [param, other, pairs, intervals]
+      properties:
+        param: {type: string, description: The continuation axis.}
+        other:
+          type: object
+          nullable: true
+          description: The other axis of a two-axis sweep (null for one axis).
+          properties:
+            param: {type: string}
+        pairs:
+          type: array
+          items:
+            type: object
+            required: [value, other, up, down, same]
+            properties:
+              value: {type: number}
+              other: {type: number, nullable: true}
+              up: {type: string, nullable: true}
+              down: {type: string, nullable: true}
+              same: {type: boolean, nullable: true}
+        intervals:
+          type: array
+          items:
+            type: object
+            required: [first, last, other, same_regime, pairs]
+            properties:
+              first: {type: number}
+              last: {type: number}
+              other: {type: number, nullable: true}
+              same_regime: {type: integer, description: Values of the run where only the Poincare sets differ.}
+              pairs:
+                type: array
+                items:
+                  type: object
+                  properties:
+                    value: {type: number}
+                    up: {type: string}
+                    down: {type: string}
     LeaseRequest:
       type: object
       additionalProperties: false

@@ -12,6 +12,8 @@
 //! - [`boundary`]: regime [`Boundary`]s along one axis.
 //! - [`branches`]: the intervals where a continuation's up and down branches differ.
 //! - [`fractions`]: basin fractions along a parameter, attractors matched across its values.
+//! - [`summary`]: the JSON answers of the analyses (the server's routes and `rotorsweep sweep
+//!   --summary` write the same), built from a job's points in index order.
 //! - [`local`]: a whole job computed on this machine (chains, basin samples, refinement
 //!   rounds), and the refinement rule the store shares.
 //!
@@ -36,6 +38,7 @@ pub mod branches;
 pub mod fractions;
 pub mod identity;
 pub mod local;
+pub mod summary;
 
 pub use boundary::{boundaries, Boundary};
 pub use branches::{branch_differences, BranchInterval, BranchPair};
@@ -43,3 +46,7 @@ pub use fractions::{
     basin_fractions, BasinFractions, Event, EventKind, ValueAttractor, ValueFractions,
 };
 pub use identity::{same_attractor, Attractor, Attractors, Signature, Tolerance};
+pub use summary::{
+    summary_for, AttractorMap, BasinSummary, BoundarySummary, BranchSummary, DynSummary, Summary,
+    SummaryError, MAX_SUMMARY_POINTS,
+};

@@ -50,6 +50,15 @@ pub enum ApiError {
     /// 409: the job's state does not allow the change.
     #[error("{0}")]
     Conflict(String),
+    /// 409 with its own code: the job is of a kind (or size) the analysis does not apply to,
+    /// e.g. `not_a_basins_job`.
+    #[error("{message}")]
+    Unsuitable {
+        /// The machine-readable code.
+        code: &'static str,
+        /// What is wrong.
+        message: String,
+    },
     /// 400: the job spec is invalid (syntax, unknown field, range, too many points, preset).
     #[error("{0}")]
     Spec(SpecError),
@@ -111,7 +120,7 @@ impl ApiError {
             ApiError::RateLimited { .. } | ApiError::Quota(_) => StatusCode::TOO_MANY_REQUESTS,
             ApiError::NotFound(_) => StatusCode::NOT_FOUND,
             ApiError::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
-            ApiError::Conflict(_) => StatusCode::CONFLICT,
+            ApiError::Conflict(_) | ApiError::Unsuitable { .. } => StatusCode::CONFLICT,
             ApiError::Spec(_) | ApiError::BadRequest { .. } => StatusCode::BAD_REQUEST,
             ApiError::PayloadTooLarge => StatusCode::PAYLOAD_TOO_LARGE,
             ApiError::UnsupportedMediaType => StatusCode::UNSUPPORTED_MEDIA_TYPE,
@@ -131,6 +140,7 @@ impl ApiError {
             ApiError::NotFound(_) => "not_found",
             ApiError::MethodNotAllowed => "method_not_allowed",
             ApiError::Conflict(_) => "conflict",
+            ApiError::Unsuitable { code, .. } => code,
             ApiError::Spec(e) => e.code(),
             ApiError::BadRequest { code, .. } => code,
             ApiError::PayloadTooLarge => "payload_too_large",

@@ -8,6 +8,7 @@ use axum::routing::{on, MethodFilter, MethodRouter};
 
 use crate::state::AppState;
 
+mod analysis;
 mod audit;
 mod dashboard;
 mod detail;
@@ -69,6 +70,7 @@ pub(crate) fn routes() -> Vec<Route> {
     all.extend(results::routes());
     all.extend(detail::routes());
     all.extend(figures::routes());
+    all.extend(analysis::routes());
     all.extend(leases::routes());
     all.extend(users::routes());
     all.extend(tokens::routes());

@@ -10,7 +10,7 @@ use axum::http::{header, Method};
 use axum::response::{IntoResponse, Response};
 use futures_util::stream;
 use rotorsweep_spec::output::{
-    csv_header, csv_row, failed_point_json, point_json, tidy_header, tidy_rows,
+    csv_header, csv_row, failed_point_json_tagged, point_json_tagged, tidy_header, tidy_rows,
 };
 use rotorsweep_spec::JobSpec;
 use rotorsweep_store::{PointSource, StoredOutcome, StoredPoint};
@@ -40,9 +40,11 @@ pub(super) fn routes() -> Vec<Route> {
 pub(crate) fn stored_point_json(spec: &JobSpec, point: &StoredPoint) -> Value {
     let index = point.index as usize;
     let params = spec.point(index);
+    // A continuation point's branch, a basin point's sample (nothing for a plain sweep).
+    let tag = spec.point_tag(point.index);
     let mut v = match &point.outcome {
-        StoredOutcome::Result(result, _) => point_json(index, &params, result),
-        StoredOutcome::Failed(message) => failed_point_json(index, &params, message),
+        StoredOutcome::Result(result, _) => point_json_tagged(index, &params, result, tag),
+        StoredOutcome::Failed(message) => failed_point_json_tagged(index, &params, message, tag),
     };
     if let Value::Object(map) = &mut v {
         map.insert("source".into(), source_json(point.source));
