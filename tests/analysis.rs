@@ -172,6 +172,7 @@ fn boundaries_follow_the_points_regimes_and_branches_list_every_value_once() {
         .filter(|w| w[0].1 != w[1].1)
         .map(|w| json!({"from": w[0].1, "to": w[1].1, "lo": w[0].0, "hi": w[1].0}))
         .collect();
+    assert!(!expected.is_empty(), "the range crosses a regime change: {seq:?}");
     assert_eq!(b["boundaries"], Value::Array(expected), "{b}");
     assert_eq!(b["points"], points.len());
     assert_eq!(b["param"], "s");

@@ -136,6 +136,8 @@ pub fn serve(args: ServeArgs) -> Result<(), CliError> {
             max_detail_work: args.max_detail_work,
             max_detail_bytes: args.max_detail_bytes,
             max_trajectory_rows: args.max_trajectory_rows,
+            // Not a flag yet (the lease protocol for chains is another change's).
+            max_chain_points: rotorsweep_spec::MAX_CHAIN_POINTS,
         },
         shutdown_grace: Duration::from_secs(args.shutdown_grace),
         tls: match (args.tls_cert, args.tls_key) {
