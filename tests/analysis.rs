@@ -86,20 +86,23 @@ fn a_basin_map_at_low_speed_has_one_attractor_taking_every_point() {
     assert_eq!(r.status().as_u16(), 401);
 }
 
-/// A basins job at two single-attractor speeds, computed by `workers` remote worker processes;
-/// its /basins answer.
+/// A basins job at two single-attractor speeds.
+fn basins_spec() -> Value {
+    json!({
+        "model": {"alpha": 0.5},
+        "numerics": numerics(),
+        "basins": {"samples": 6, "seed": 7, "x0": [-0.6, 0.6], "y0": [-0.6, 0.6]},
+        "sweep": [{"param": "s", "values": [0.4, 0.5]}]
+    })
+}
+
+/// The basins job computed by `workers` remote worker processes; its /basins answer.
 fn basins_on(workers: usize) -> Value {
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("lab.db");
     let token = user_add(&db, "alice", false);
     let server = Server::start(&db, 0);
-    let spec = json!({
-        "model": {"alpha": 0.5},
-        "numerics": numerics(),
-        "basins": {"samples": 6, "seed": 7, "x0": [-0.6, 0.6], "y0": [-0.6, 0.6]},
-        "sweep": [{"param": "s", "values": [0.4, 0.5]}]
-    });
-    let id = server.submit(&spec, &token);
+    let id = server.submit(&basins_spec(), &token);
     let children = start_workers(&server, &token, workers);
     server.wait_done(&id, &token, Duration::from_secs(180));
     for mut c in children {
@@ -134,6 +137,24 @@ fn basin_fractions_are_one_at_a_single_attractor_and_the_same_on_one_and_three_w
     // Bitwise results on any number of workers: the whole answer is the same.
     let three = basins_on(3);
     assert_eq!(one, three);
+
+    // `rotorsweep sweep --summary` writes the route's answer for the same spec.
+    let dir = tempfile::tempdir().unwrap();
+    let spec_path = dir.path().join("basins.json");
+    std::fs::write(&spec_path, basins_spec().to_string()).unwrap();
+    let summary = dir.path().join("summary.json");
+    let o = Command::new(BIN)
+        .args(["sweep", "--threads", "2", "--spec"])
+        .arg(&spec_path)
+        .arg("--out")
+        .arg(dir.path().join("points.json"))
+        .arg("--summary")
+        .arg(&summary)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let local: Value = serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert_eq!(local, one);
 }
 
 #[test]

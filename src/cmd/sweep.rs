@@ -13,6 +13,7 @@ use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use rotorsweep_kernel::{compute_points_parallel, PointParams, PointResult};
+use rotorsweep_explore::{summary_for, DynSummary};
 use rotorsweep_spec::{output, presets, JobSpec};
 
 use super::{fmt_num, CliError};
@@ -37,6 +38,11 @@ pub struct SweepArgs {
     /// Write the points to this file: `.json` gives {"points": [...]}, `.csv` a table.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Also write the job's summary as JSON, exactly as the server's analysis route answers:
+    /// basin fractions (a `basins` job), branches (a continuation "both"), boundaries (any
+    /// other one-axis job), attractors (a two-axis job, e.g. a basin map over X0 and Y0).
+    #[arg(long)]
+    summary: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -196,6 +202,7 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
     if args.threads == Some(0) {
         return Err(CliError::Input("--threads must be at least 1".into()));
     }
+    let mut summary = summary_start(&spec, args.summary.as_deref())?;
     let mut sink = Sink::new(args.out.as_deref())?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
@@ -223,10 +230,46 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
         bar.inc(params.len() as u64);
         for (offset, (p, r)) in params.iter().zip(&results).enumerate() {
             sink.write(start + offset, p, r)?;
+            if let Some(s) = summary.as_mut() {
+                s.add((start + offset) as u64, Some(r));
+            }
         }
         start = end;
     }
     bar.finish_and_clear();
     sink.finish()?;
+    summary_finish(summary, args.summary.as_deref())?;
+    Ok(())
+}
+
+/// The summary `--summary` asks for (fed every point in index order), checked before any
+/// point is computed.
+fn summary_start(
+    spec: &JobSpec,
+    path: Option<&Path>,
+) -> Result<Option<Box<dyn DynSummary>>, CliError> {
+    let Some(path) = path else { return Ok(None) };
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+    if dir.is_some_and(|d| !d.is_dir()) {
+        return Err(CliError::Input(format!(
+            "--summary {}: its directory does not exist",
+            path.display()
+        )));
+    }
+    summary_for(spec)
+        .map(Some)
+        .map_err(|e| CliError::Input(format!("--summary: {e}")))
+}
+
+/// Writes the summary's JSON (the server's route's answer) to `path`, through a temporary
+/// file, so that a failed write leaves no partial file.
+fn summary_finish(summary: Option<Box<dyn DynSummary>>, path: Option<&Path>) -> anyhow::Result<()> {
+    let (Some(summary), Some(path)) = (summary, path) else {
+        return Ok(());
+    };
+    let bytes = serde_json::to_vec(&summary.finish_boxed())?;
+    let temp = path.with_extension(format!("partial-{}", std::process::id()));
+    std::fs::write(&temp, bytes).with_context(|| format!("cannot write {}", temp.display()))?;
+    std::fs::rename(&temp, path).with_context(|| format!("cannot move into {}", path.display()))?;
     Ok(())
 }
