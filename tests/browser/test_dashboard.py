@@ -71,6 +71,20 @@ WHITE = 0xFFFFFF
 UNFINISHED = 0xEEEEEE
 
 
+# Counts the pixels of a canvas's plot area that are exactly the colour `rgb` (0xRRGGBB).
+COLOUR_JS = """([sel, rgb]) => {
+  const c = document.querySelector(sel);
+  if (!c || !c.dataset.plot) return -1;
+  const [l, t, w, h] = c.dataset.plot.split(',').map(Number);
+  const dpr = c.width / c.clientWidth;
+  const d = c.getContext('2d').getImageData(Math.round(l * dpr), Math.round(t * dpr), Math.floor(w * dpr), Math.floor(h * dpr)).data;
+  let n = 0;
+  for (let i = 0; i < d.length; i += 4) if (((d[i] << 16) | (d[i + 1] << 8) | d[i + 2]) === rgb) n++;
+  return n;
+}"""
+UP, DOWN = 0x1F5FBF, 0xE08214
+
+
 def api(path, token, body=None, method=None):
     req = urllib.request.Request(BASE + path, method=method or ("POST" if body else "GET"))
     req.add_header("Authorization", "Bearer " + token)
@@ -260,6 +274,44 @@ def main():
         print(f"two-axis maps: regime {nr} pixels, LLE {nl} pixels")
         assert nr > 1000 and nl > 1000
         shot(bob, "map.png")
+
+        # Beyond the grid: a continuation "both" job draws its branches in two colours with a
+        # legend entry each; a basin map over (X0, Y0) and a basins job draw from /attractors
+        # and /basins.
+        small = {"steps_per_period": 200, "discard": 20, "keep": 30}
+        cid = api("/api/v1/jobs", ALICE, {
+            "name": "both ways", "model": {"alpha": 0.5}, "numerics": small,
+            "sweep": [{"param": "s", "start": 0.5, "stop": 1.5, "step": 0.05, "continuation": "both"}]})["id"]
+        mid = api("/api/v1/jobs", ALICE, {
+            "name": "basin map", "model": {"alpha": 0.5, "s": 0.5}, "numerics": small,
+            "sweep": [{"param": "x0", "start": -0.6, "stop": 0.6, "step": 0.2},
+                      {"param": "y0", "start": -0.6, "stop": 0.6, "step": 0.2}]})["id"]
+        bid = api("/api/v1/jobs", ALICE, {
+            "name": "basins", "model": {"alpha": 0.5}, "numerics": small,
+            "basins": {"samples": 8, "seed": 3, "x0": [-0.6, 0.6], "y0": [-0.6, 0.6]},
+            "sweep": [{"param": "s", "values": [0.4, 0.5, 0.6]}]})["id"]
+        for j in (cid, mid, bid):
+            wait_until(lambda: api(f"/api/v1/jobs/{j}", ALICE)["state"] == "done", 120, f"job {j} to finish")
+        bob.goto(f"{BASE}/jobs/{cid}")
+        bob.wait_for_selector("main[data-complete='1']", timeout=60_000)
+        nu, nd = (bob.evaluate(COLOUR_JS, [xs, c]) for c in (UP, DOWN))
+        print(f"continuation: up {nu} pixels, down {nd} pixels")
+        assert nu > 20 and nd > 20, (nu, nd)
+        assert bob.query_selector('#d-legend [data-key="up"]') and bob.query_selector('#d-legend [data-key="down"]')
+        shot(bob, "continuation.png")
+        bob.goto(f"{BASE}/jobs/{mid}")
+        bob.wait_for_selector("main[data-complete='1']", timeout=60_000)
+        bob.wait_for_selector("#a-map[data-cells='49']", timeout=30_000)
+        na = count(bob, "#a-map")
+        print(f"basin map: {na} pixels, {bob.get_attribute('#a-map', 'data-attractors')} attractor(s)")
+        assert na > 1000
+        assert "attractor 0: period-1" in bob.inner_text("#a-legend")
+        shot(bob, "basin-map.png")
+        bob.goto(f"{BASE}/jobs/{bid}")
+        bob.wait_for_selector("main[data-complete='1']", timeout=60_000)
+        bob.wait_for_selector("#b-chart[data-bars='3']", timeout=30_000)
+        assert count(bob, "#b-chart") > 1000
+        shot(bob, "basins.png")
         # Sign-out forgets the token.
         bob.click("#signout")
         bob.wait_for_selector("#signin")

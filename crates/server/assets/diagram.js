@@ -24,9 +24,23 @@ const PANELS = [
   { key: 'y', label: 'Y' },
 ];
 
-/** Flat, growable storage of the points and their samples. */
+// A continuation "both" job's two branches, drawn in a colour each instead of by regime.
+const BRANCH = {
+  up: { colour: '#1f5fbf', label: 'up branch (ascending)', order: -2 },
+  down: { colour: '#e08214', label: 'down branch (descending)', order: -1 },
+};
+const keyColour = (k) => (BRANCH[k] ? BRANCH[k].colour : regimeColour(k));
+const keyLabel = (k) => (BRANCH[k] ? BRANCH[k].label : regimeLabel(k));
+const keyOrder = (k) => (BRANCH[k] ? BRANCH[k].order : regimeOrder(k));
+
+/**
+ * Flat, growable storage of the points and their samples. `branchGrid`: for a continuation
+ * "both" job its grid's point count G (indices below G are the up branch, the others the down
+ * branch: the spec's numbering), so that a point's key is its branch; else its regime.
+ */
 class Store {
-  constructor() {
+  constructor(branchGrid = 0) {
+    this.branchGrid = branchGrid;
     this.n = 0;
     this.m = 0;
     this.param = new Float64Array(1024);
@@ -81,7 +95,8 @@ class Store {
     for (const p of points) {
       this.param[i] = p.p1;
       this.index[i] = p.index;
-      const id = this.idOf(regimeKey(p.regime, p.period));
+      const key = this.branchGrid ? (p.index < this.branchGrid ? 'up' : 'down') : regimeKey(p.regime, p.period);
+      const id = this.idOf(key);
       this.key[i] = id;
       this.counts[id]++;
       this.diverged[i] = p.regime === REGIME.DIVERGED ? 1 : 0;
@@ -137,7 +152,7 @@ export class Diagram {
   constructor(root, axis, onPick) {
     this.axis = axis;
     this.onPick = onPick;
-    this.data = new Store();
+    this.data = new Store(axis.branchGrid || 0);
     this.black = false;
     this.view = { x: null, x_y: null, y_y: null };
     this.frame = 0;
@@ -259,7 +274,7 @@ export class Diagram {
     const d = this.data;
     const step = this.stride(this.xRange());
     const lut = new Uint32Array(d.keys.length);
-    d.keys.forEach((k, i) => (lut[i] = this.black ? BLACK : rgbaWord(regimeColour(k))));
+    d.keys.forEach((k, i) => (lut[i] = this.black ? BLACK : rgbaWord(keyColour(k))));
     for (const panel of this.panels) {
       const { ctx, dpr, width, height } = fitCanvas(panel.canvas);
       this.dpr = dpr;
@@ -324,7 +339,7 @@ export class Diagram {
     const d = this.data;
     const entries = d.keys
       .map((k, i) => [k, d.counts[i]])
-      .sort((a, b) => regimeOrder(a[0]) - regimeOrder(b[0]));
+      .sort((a, b) => keyOrder(a[0]) - keyOrder(b[0]));
     const sig = JSON.stringify([entries, this.black]);
     if (sig === this.legendSig) return;
     this.legendSig = sig;
@@ -333,8 +348,9 @@ export class Diagram {
         const s = document.createElement('span');
         s.className = 'entry';
         const sw = document.createElement('i');
-        sw.style.background = this.black ? '#000' : regimeColour(k);
-        s.append(sw, `${regimeLabel(k)} (${n})`);
+        sw.style.background = this.black ? '#000' : keyColour(k);
+        s.dataset.key = k;
+        s.append(sw, `${keyLabel(k)} (${n})`);
         if (k === 'diverged') s.title = 'diverged points are also marked under the axis';
         return s;
       }),

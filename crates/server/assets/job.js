@@ -2,6 +2,7 @@
 // diagram (one axis) or the maps (two axes), fed incrementally from results.bin.
 
 import { api, download, parseResults } from './api.js';
+import { AttractorMap, BasinChart, isBasinMap } from './analysis.js';
 import { Diagram } from './diagram.js';
 import { duration, progressBar, Rates } from './list.js';
 import { RegimeMaps } from './map.js';
@@ -10,6 +11,8 @@ const POLL_MS = 1000;
 // Results per results.bin request: the server's largest page, so that a 250,000-point job
 // arrives in 13 requests.
 const PAGE = 20000;
+// The least time between two refreshes of an analysis view of a running job.
+const EXTRA_MS = 5000;
 
 /** The values of a spec axis, as the server computes them (start + i * step). */
 export function axisValues(axis) {
@@ -53,6 +56,9 @@ export function showJob(main, ctx, id) {
   let stopped = false;
   let timer = null;
   let plot = null;
+  // An analysis view beside the plot (basin map, basin fractions), refreshed with new results.
+  let extra = null;
+  let extraAt = 0;
   let cursor = 0;
   let fetching = false;
   let job = null;
@@ -106,7 +112,11 @@ export function showJob(main, ctx, id) {
         if (v < lo) lo = v;
         if (v > hi) hi = v;
       }
-      plot = new Diagram(root, { param: s.sweep[0].param, range: [lo, hi] }, pick);
+      // A continuation "both" numbers its grid twice: indices below G are the up branch.
+      const both = s.sweep[0].continuation === 'both';
+      const branchGrid = both ? axisValues(s.sweep[0]).length : 0;
+      plot = new Diagram(root, { param: s.sweep[0].param, range: [lo, hi], branchGrid }, pick);
+      if (s.basins) extra = new BasinChart(root, id, s.sweep[0].param);
     } else {
       plot = new RegimeMaps(
         root,
@@ -114,6 +124,9 @@ export function showJob(main, ctx, id) {
         !!(s.outputs && s.outputs.lyapunov),
         pick,
       );
+      if (isBasinMap(s)) {
+        extra = new AttractorMap(root, id, s.sweep.map((a) => ({ param: a.param, values: axisValues(a) })));
+      }
     }
   }
 
@@ -196,6 +209,13 @@ export function showJob(main, ctx, id) {
       }
     } finally {
       fetching = false;
+    }
+    // The analysis reads the whole job on the server: at most every EXTRA_MS while it runs,
+    // and once more when it has settled.
+    const done = !['queued', 'running'].includes(job.state) && cursor >= job.result_seq;
+    if (extra && (done || Date.now() - extraAt > EXTRA_MS)) {
+      extraAt = Date.now();
+      await extra.refresh();
     }
     const settled = !['queued', 'running'].includes(job.state) && cursor >= job.result_seq;
     if (settled && !complete) {

@@ -33,6 +33,11 @@ const ASSETS: &[(&str, &str, &str)] = &[
     ("diagram.js", JS, include_str!("../../assets/diagram.js")),
     ("map.js", JS, include_str!("../../assets/map.js")),
     (
+        "analysis.js",
+        JS,
+        include_str!("../../assets/analysis.js"),
+    ),
+    (
         "inspector.js",
         JS,
         include_str!("../../assets/inspector.js"),

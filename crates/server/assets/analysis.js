@@ -1,0 +1,213 @@
+// Views of the analysis routes (the same JSON a curl user gets): a two-axis sweep over
+// initial conditions as a basin map coloured by attractor (/attractors), and a basins job's
+// shares per value as a stacked chart (/basins). Each refreshes when the job page has new
+// results, one request at a time.
+
+import { api } from './api.js';
+import { BACKGROUND, fitCanvas, fmt, plotArea } from './plot.js';
+
+/** Attractor k's colour: distinct hues for the first ten, then a repeat (ids are small). */
+const ATTRACTOR_COLOURS = [
+  '#1f77b4', '#ff7f0e', '#2ca02c', '#d62728', '#9467bd', '#8c564b', '#e377c2', '#7f7f7f',
+  '#bcbd22', '#17becf',
+];
+export const attractorColour = (id) => ATTRACTOR_COLOURS[id % ATTRACTOR_COLOURS.length];
+
+const INITIAL = ['x0', 'xdot0', 'y0', 'ydot0'];
+
+/** Whether a spec's two axes are both initial conditions (a basin map). */
+export function isBasinMap(spec) {
+  return spec.sweep.length === 2 && spec.sweep.every((a) => INITIAL.includes(a.param));
+}
+
+function legend(el, entries) {
+  el.replaceChildren(
+    ...entries.map(([colour, text]) => {
+      const s = document.createElement('span');
+      s.className = 'entry';
+      const sw = document.createElement('i');
+      sw.style.background = colour;
+      s.append(sw, text);
+      return s;
+    }),
+  );
+}
+
+/** Fetches `path` into `show`, never two at a time, once more if asked while in flight. */
+class Refresher {
+  constructor(path, show) {
+    this.path = path;
+    this.show = show;
+    this.busy = false;
+    this.again = false;
+  }
+
+  async refresh() {
+    if (this.busy) {
+      this.again = true;
+      return;
+    }
+    this.busy = true;
+    try {
+      do {
+        this.again = false;
+        this.show(await api(this.path));
+      } while (this.again);
+    } catch (e) {
+      this.show(null, e);
+    } finally {
+      this.busy = false;
+    }
+  }
+}
+
+/** The basin map: one cell per start (first axis along x), coloured by attractor id. */
+export class AttractorMap {
+  constructor(root, id, axes) {
+    this.axes = axes;
+    const section = document.createElement('section');
+    section.innerHTML = `<h2>Basin map: attractor of each start</h2>
+      <div class="legend" id="a-legend"></div>
+      <canvas class="map" id="a-map"></canvas>
+      <p class="error" id="a-error"></p>`;
+    root.append(section);
+    this.legend = section.querySelector('#a-legend');
+    this.canvas = section.querySelector('#a-map');
+    this.error = section.querySelector('#a-error');
+    this.data = null;
+    this.source = new Refresher(`/api/v1/jobs/${id}/attractors`, (d, e) => this.show(d, e));
+  }
+
+  refresh() {
+    return this.source.refresh();
+  }
+
+  show(d, e) {
+    if (!d) {
+      this.error.textContent = `attractors: ${e.message}`;
+      return;
+    }
+    this.error.textContent = '';
+    this.data = d;
+    legend(
+      this.legend,
+      d.attractors.map((a) => [attractorColour(a.id), `attractor ${a.id}: ${a.regime} (${a.count})`]),
+    );
+    this.draw();
+  }
+
+  draw() {
+    const d = this.data;
+    if (!d) return;
+    const { ctx, width, height } = fitCanvas(this.canvas);
+    const area = plotArea(width, height);
+    ctx.fillStyle = BACKGROUND;
+    ctx.fillRect(0, 0, width, height);
+    const [a1, a2] = this.axes;
+    const n1 = a1.values.length, n2 = a2.values.length;
+    const cw = area.width / n1, ch = area.height / n2;
+    let drawn = 0;
+    for (let i = 0; i < n1; i++) {
+      for (let j = 0; j < n2; j++) {
+        const id = d.points[i * n2 + j];
+        if (id === null || id === undefined) continue;
+        ctx.fillStyle = attractorColour(id);
+        // The second axis upwards, as the regime map draws it.
+        ctx.fillRect(area.left + i * cw, area.top + (n2 - 1 - j) * ch, Math.ceil(cw), Math.ceil(ch));
+        drawn++;
+      }
+    }
+    ctx.fillStyle = '#333';
+    ctx.font = '12px system-ui, sans-serif';
+    ctx.fillText(`${a1.param} ${fmt(a1.values[0])} … ${fmt(a1.values[n1 - 1])}`, area.left, area.top + area.height + 16);
+    ctx.save();
+    ctx.translate(area.left - 8, area.top + area.height);
+    ctx.rotate(-Math.PI / 2);
+    ctx.fillText(`${a2.param} ${fmt(a2.values[0])} … ${fmt(a2.values[n2 - 1])}`, 0, 0);
+    ctx.restore();
+    this.canvas.dataset.plot = [area.left, area.top, area.width, area.height].join(',');
+    this.canvas.dataset.cells = drawn;
+    this.canvas.dataset.attractors = d.attractors.length;
+  }
+}
+
+/** A basins job's shares: one stacked bar per value, a colour per attractor id. */
+export class BasinChart {
+  constructor(root, id, param) {
+    this.param = param;
+    const section = document.createElement('section');
+    section.innerHTML = `<h2>Basin fractions</h2>
+      <div class="legend" id="b-legend"></div>
+      <canvas class="map" id="b-chart"></canvas>
+      <ul class="muted" id="b-events"></ul>
+      <p class="error" id="b-error"></p>`;
+    root.append(section);
+    this.legend = section.querySelector('#b-legend');
+    this.canvas = section.querySelector('#b-chart');
+    this.events = section.querySelector('#b-events');
+    this.error = section.querySelector('#b-error');
+    this.data = null;
+    this.source = new Refresher(`/api/v1/jobs/${id}/basins`, (d, e) => this.show(d, e));
+  }
+
+  refresh() {
+    return this.source.refresh();
+  }
+
+  show(d, e) {
+    if (!d) {
+      this.error.textContent = `basins: ${e.message}`;
+      return;
+    }
+    this.error.textContent = '';
+    this.data = d;
+    const seen = new Map();
+    for (const v of d.values) for (const a of v.attractors) if (!seen.has(a.id)) seen.set(a.id, a.regime);
+    legend(
+      this.legend,
+      [...seen].sort((x, y) => x[0] - y[0]).map(([k, regime]) => [attractorColour(k), `attractor ${k}: ${regime}`]),
+    );
+    this.events.replaceChildren(
+      ...d.events.map((ev) =>
+        Object.assign(document.createElement('li'), {
+          textContent:
+            `${this.param} = ${fmt(ev.value)}: attractor ${ev.attractor} ${ev.kind}` +
+            (ev.into === null ? '' : ` into ${ev.into}`),
+        }),
+      ),
+    );
+    this.draw();
+  }
+
+  draw() {
+    const d = this.data;
+    if (!d) return;
+    const { ctx, width, height } = fitCanvas(this.canvas);
+    const area = plotArea(width, height);
+    ctx.fillStyle = BACKGROUND;
+    ctx.fillRect(0, 0, width, height);
+    const n = d.values.length;
+    const bw = area.width / Math.max(n, 1);
+    let bars = 0;
+    d.values.forEach((v, i) => {
+      let y = area.top + area.height;
+      for (const a of v.attractors) {
+        const h = a.share * area.height;
+        ctx.fillStyle = attractorColour(a.id);
+        ctx.fillRect(area.left + i * bw, y - h, Math.max(1, bw - 1), h);
+        y -= h;
+      }
+      if (v.attractors.length) bars++;
+    });
+    ctx.strokeStyle = '#333';
+    ctx.strokeRect(area.left, area.top, area.width, area.height);
+    ctx.fillStyle = '#333';
+    ctx.font = '12px system-ui, sans-serif';
+    if (n) {
+      ctx.fillText(`${this.param} ${fmt(d.values[0].value)} … ${fmt(d.values[n - 1].value)}`, area.left, area.top + area.height + 16);
+    }
+    ctx.fillText('share 0 … 1', 4, area.top + 10);
+    this.canvas.dataset.plot = [area.left, area.top, area.width, area.height].join(',');
+    this.canvas.dataset.bars = bars;
+  }
+}
