@@ -129,10 +129,16 @@ fn basin_fractions_are_one_at_a_single_attractor_and_the_same_on_one_and_three_w
         assert_eq!(a.len(), 1, "{one}");
         assert_eq!(a[0]["share"], 1.0);
         assert_eq!(a[0]["count"], 6);
-        assert_eq!((v["failed"].as_u64(), v["pending"].as_u64()), (Some(0), Some(0)));
+        assert_eq!(
+            (v["failed"].as_u64(), v["pending"].as_u64()),
+            (Some(0), Some(0))
+        );
     }
     // The attractor persists: one id, no event.
-    assert_eq!(values[0]["attractors"][0]["id"], values[1]["attractors"][0]["id"]);
+    assert_eq!(
+        values[0]["attractors"][0]["id"],
+        values[1]["attractors"][0]["id"]
+    );
     assert_eq!(one["events"], json!([]));
     // Bitwise results on any number of workers: the whole answer is the same.
     let three = basins_on(3);
@@ -193,7 +199,10 @@ fn boundaries_follow_the_points_regimes_and_branches_list_every_value_once() {
         .filter(|w| w[0].1 != w[1].1)
         .map(|w| json!({"from": w[0].1, "to": w[1].1, "lo": w[0].0, "hi": w[1].0}))
         .collect();
-    assert!(!expected.is_empty(), "the range crosses a regime change: {seq:?}");
+    assert!(
+        !expected.is_empty(),
+        "the range crosses a regime change: {seq:?}"
+    );
     assert_eq!(b["boundaries"], Value::Array(expected), "{b}");
     assert_eq!(b["points"], points.len());
     assert_eq!(b["param"], "s");

@@ -12,8 +12,8 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use rotorsweep_kernel::{compute_points_parallel, PointParams, PointResult};
 use rotorsweep_explore::{summary_for, DynSummary};
+use rotorsweep_kernel::{compute_points_parallel, PointParams, PointResult};
 use rotorsweep_spec::{output, presets, JobSpec};
 
 use super::{fmt_num, CliError};

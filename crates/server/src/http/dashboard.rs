@@ -32,11 +32,7 @@ const ASSETS: &[(&str, &str, &str)] = &[
     ("job.js", JS, include_str!("../../assets/job.js")),
     ("diagram.js", JS, include_str!("../../assets/diagram.js")),
     ("map.js", JS, include_str!("../../assets/map.js")),
-    (
-        "analysis.js",
-        JS,
-        include_str!("../../assets/analysis.js"),
-    ),
+    ("analysis.js", JS, include_str!("../../assets/analysis.js")),
     (
         "inspector.js",
         JS,
