@@ -1,0 +1,96 @@
+//! The analyses' JSON answers on points the kernel computes: which jobs each applies to (the
+//! codes the server's 409s carry), and that each answer agrees with the analysis function it
+//! wraps, fed the same points another way.
+
+use rotorsweep_explore::{
+    boundaries, AttractorMap, BasinSummary, BoundarySummary, BranchSummary, Summary,
+    MAX_SUMMARY_POINTS,
+};
+use rotorsweep_kernel::{compute_point, RegimeKind, Status};
+use rotorsweep_spec::JobSpec;
+use serde_json::json;
+
+fn spec(v: serde_json::Value) -> JobSpec {
+    JobSpec::parse(&v.to_string()).unwrap()
+}
+
+#[test]
+fn each_summary_refuses_the_jobs_it_does_not_apply_to() {
+    let plain = spec(json!({"sweep": [{"param": "s", "values": [0.5, 0.6]}]}));
+    assert_eq!(
+        BasinSummary::new(&plain).err().unwrap().code,
+        "not_a_basins_job"
+    );
+    assert_eq!(
+        BranchSummary::new(&plain).err().unwrap().code,
+        "not_a_continuation_both_job"
+    );
+    let map = spec(json!({"sweep": [{"param": "x0", "values": [0.0, 0.1]},
+                                    {"param": "y0", "values": [0.0, 0.1]}]}));
+    assert_eq!(
+        BoundarySummary::new(&map).err().unwrap().code,
+        "not_one_axis"
+    );
+    assert!(AttractorMap::new(&map).is_ok());
+    // One point above the limit.
+    let n = MAX_SUMMARY_POINTS + 1;
+    let big = json!({"sweep": [{"param": "s", "start": 1.0, "stop": 1.0 + (n - 1) as f64 * 1e-6, "step": 1e-6}]});
+    let big = JobSpec::parse_with_limit(&big.to_string(), 10_000_000).unwrap();
+    assert_eq!(big.max_index(), n);
+    assert_eq!(
+        AttractorMap::new(&big).err().unwrap().code,
+        "too_many_points"
+    );
+}
+
+#[test]
+fn boundaries_and_attractors_answer_what_the_points_say() {
+    let job = spec(json!({
+        "model": {"alpha": 0.5},
+        "numerics": {"steps_per_period": 200, "discard": 20, "keep": 30},
+        "sweep": [{"param": "s", "start": 0.9, "stop": 1.6, "step": 0.1}]
+    }));
+    let results: Vec<_> = (0..job.point_count())
+        .map(|i| compute_point(&job.point(i)))
+        .collect();
+    let mut b = BoundarySummary::new(&job).unwrap();
+    let mut a = AttractorMap::new(&job).unwrap();
+    for (i, r) in results.iter().enumerate() {
+        b.add(i as u64, Some(r));
+        a.add(i as u64, Some(r));
+    }
+    // The reference: the boundaries function on (value, regime) in index order.
+    let kinds: Vec<(f64, RegimeKind)> = results
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let k = match r.status {
+                Status::Diverged { .. } => RegimeKind::Diverged,
+                Status::Ok => r.regime.kind,
+            };
+            (job.point(i).model.s, k)
+        })
+        .collect();
+    let expected: Vec<_> = boundaries(&kinds)
+        .iter()
+        .map(|x| json!({"from": x.from.label(), "to": x.to.label(), "lo": x.lo, "hi": x.hi}))
+        .collect();
+    let got = b.finish();
+    assert_eq!(got["boundaries"], json!(expected));
+    assert_eq!(got["points"], results.len());
+    let map = a.finish();
+    let ids = map["points"].as_array().unwrap();
+    assert_eq!(ids.len(), results.len());
+    // Points of one attractor have one regime: the representative's.
+    for (i, id) in ids.iter().enumerate() {
+        let att = &map["attractors"][id.as_u64().unwrap() as usize];
+        assert_eq!(att["regime"], kinds[i].1.label());
+    }
+    let total: u64 = map["attractors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x["count"].as_u64().unwrap())
+        .sum();
+    assert_eq!(total, results.len() as u64);
+}
