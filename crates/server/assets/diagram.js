@@ -49,6 +49,10 @@ class Store {
     this.start = new Uint32Array(1024);
     this.rows = new Uint32Array(1024);
     this.diverged = new Uint8Array(1024);
+    // Pixel columns a point is drawn right of its place: 1 for a down-branch point, so that
+    // where the two branches coincide (most of a sweep) both colours show side by side
+    // instead of the later one hiding the other.
+    this.dodge = new Uint8Array(1024);
     this.xs = new Float32Array(65536);
     this.ys = new Float32Array(65536);
     this.keys = [];
@@ -84,7 +88,7 @@ class Store {
   add(points) {
     const from = this.n;
     const n = this.n + points.length;
-    for (const f of ['param', 'index', 'key', 'start', 'rows', 'diverged']) {
+    for (const f of ['param', 'index', 'key', 'start', 'rows', 'diverged', 'dodge']) {
       this[f] = Store.grow(this[f], n);
     }
     let m = this.m;
@@ -97,6 +101,7 @@ class Store {
       this.index[i] = p.index;
       const key = this.branchGrid ? (p.index < this.branchGrid ? 'up' : 'down') : regimeKey(p.regime, p.period);
       const id = this.idOf(key);
+      this.dodge[i] = key === 'down' ? 1 : 0;
       this.key[i] = id;
       this.counts[id]++;
       this.diverged[i] = p.regime === REGIME.DIVERGED ? 1 : 0;
@@ -130,9 +135,9 @@ class Store {
  * (the image as little-endian RGBA words), in pixel column (param - x0) * sx.
  */
 function drawSamples(words, W, H, d, vals, lut, x0, sx, y1, sy, from, step) {
-  const param = d.param, start = d.start, rows = d.rows, keyOf = d.key, n = d.n;
+  const param = d.param, start = d.start, rows = d.rows, keyOf = d.key, dodge = d.dodge, n = d.n;
   for (let i = from; i < n; i += step) {
-    const fx = (param[i] - x0) * sx;
+    const fx = (param[i] - x0) * sx + dodge[i];
     if (!(fx >= 0 && fx < W)) continue;
     const px = fx | 0;
     const c = lut[keyOf[i]];
