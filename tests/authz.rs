@@ -314,6 +314,14 @@ fn cell(lab: &Lab, method: &Method, path: &str, who: &str, n: usize) -> Cell {
                 ok: Some(204),
             }
         }
+        // The finished job is a plain sweep: an allowed caller passes authorization and meets
+        // the analysis's kind check (409 not_a_basins_job / not_a_continuation_both_job).
+        ("GET", p) if p.ends_with("/basins") || p.ends_with("/branches") => Cell {
+            path: with_id(&lab.done_job),
+            body: None,
+            job: Some(lab.done_job.clone()),
+            ok: Some(409),
+        },
         ("GET", p) if p.starts_with("/api/v1/jobs") => Cell {
             path: with_id(&lab.done_job),
             body: None,
