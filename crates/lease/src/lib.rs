@@ -19,6 +19,7 @@
 //!     job_id: 1,
 //!     spec: Arc::new(rotorsweep_spec::JobSpec::default()),
 //!     indices: vec![0, 1],
+//!     segments: Vec::new(),
 //!     worker: "w-0".into(),
 //!     seconds: 60,
 //! };
@@ -55,10 +56,26 @@ pub struct Lease {
     pub spec: Arc<JobSpec>,
     /// The leased point indices, ascending.
     pub indices: Vec<u64>,
+    /// For a continuation job, the chain segments the indices make up (each in computation
+    /// order, with its start state); empty for other jobs. Set when the lease is granted; a
+    /// lease found again by its token ([`Lease`] of the store's `lease_of`) has none.
+    pub segments: Vec<Segment>,
     /// Who holds it.
     pub worker: String,
     /// The length granted, seconds: each renewal extends the lease by it.
     pub seconds: u64,
+}
+
+/// A run of consecutive points of one continuation chain, computed in order as one unit: the
+/// first starts from `start`, each next one from its predecessor's final state.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Segment {
+    /// The points in computation order.
+    pub indices: Vec<u64>,
+    /// The kernel's `ContinuationState` bytes the first point starts from: the stored end
+    /// state of the chain's previous point. None: the point's own initial conditions (the
+    /// chain's first point, or the one after a diverged or failed point).
+    pub start: Option<Arc<[u8]>>,
 }
 
 /// What a worker reports for one leased point.
@@ -68,6 +85,9 @@ pub struct Lease {
 pub enum PointOutcome {
     /// Computed (ok or diverged), with its compute time.
     Computed(PointResult, std::time::Duration),
+    /// A point of a continuation segment computed, with the state it ended in (the kernel's
+    /// `ContinuationState` bytes; None if it diverged): where the chain's next point starts.
+    Continued(PointResult, std::time::Duration, Option<Vec<u8>>),
     /// The computation failed (panic, error); retried up to the store's attempt limit, then
     /// failed.
     Error(String),

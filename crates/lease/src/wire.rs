@@ -1,13 +1,14 @@
 //! The JSON bodies of the lease protocol (openapi.yaml, `/api/v1/leases`), shared by the server
 //! and the remote worker.
 
+use std::sync::Arc;
 use std::time::Duration;
 
 use rotorsweep_spec::{output, JobSpec, SpecError};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use crate::{Lease, PointOutcome};
+use crate::{Lease, PointOutcome, Segment};
 
 /// `POST /api/v1/leases`: ask for a batch of points.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -35,6 +36,49 @@ pub struct LeaseResponse {
     pub indices: Vec<u64>,
     /// How long the lease lasts unless renewed, seconds.
     pub lease_seconds: u64,
+    /// For a continuation job: the chain segments the indices make up, each in computation
+    /// order with its start state. Absent for other jobs.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub segments: Vec<WireSegment>,
+}
+
+/// One chain segment of a lease on the wire ([`Segment`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WireSegment {
+    /// The points in computation order.
+    pub indices: Vec<u64>,
+    /// The start state (the kernel's `ContinuationState` bytes, hex); absent: the first
+    /// point's own initial conditions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<String>,
+}
+
+impl WireSegment {
+    /// The wire form of a lease's segments.
+    pub fn of(segments: &[Segment]) -> Vec<WireSegment> {
+        segments
+            .iter()
+            .map(|s| WireSegment {
+                indices: s.indices.clone(),
+                start: s.start.as_deref().map(hex::encode),
+            })
+            .collect()
+    }
+
+    /// Back to a segment (the remote worker's side); a start that is not hex is an error.
+    pub fn segment(&self) -> Result<Segment, String> {
+        let start = match &self.start {
+            None => None,
+            Some(h) => Some(Arc::from(
+                hex::decode(h).map_err(|e| format!("segment start state is not hex: {e}"))?,
+            )),
+        };
+        Ok(Segment {
+            indices: self.indices.clone(),
+            start,
+        })
+    }
 }
 
 /// Names the job of a lease (renew, release).
@@ -67,37 +111,61 @@ pub struct ReportedPoint {
     /// Compute time, nanoseconds.
     #[serde(default)]
     pub compute_ns: u64,
+    /// The state a continuation point ended in (hex of the kernel's `ContinuationState`
+    /// bytes): required for an ok point of a continuation job, absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end_state: Option<String>,
 }
 
 impl ReportedPoint {
     /// The wire form of a worker's outcome for point `index` of `spec`.
     pub fn new(spec: &JobSpec, index: u64, outcome: &PointOutcome) -> ReportedPoint {
+        let computed = |r, t: &Duration, end: Option<&Vec<u8>>| ReportedPoint {
+            index,
+            result: Some(output::point_json(
+                index as usize,
+                &spec.point(index as usize),
+                r,
+            )),
+            error: None,
+            compute_ns: t.as_nanos() as u64,
+            end_state: end.map(hex::encode),
+        };
         match outcome {
-            PointOutcome::Computed(r, t) => ReportedPoint {
-                index,
-                result: Some(output::point_json(
-                    index as usize,
-                    &spec.point(index as usize),
-                    r,
-                )),
-                error: None,
-                compute_ns: t.as_nanos() as u64,
-            },
+            PointOutcome::Computed(r, t) => computed(r, t, None),
+            PointOutcome::Continued(r, t, end) => computed(r, t, end.as_ref()),
             PointOutcome::Error(m) => ReportedPoint {
                 index,
                 result: None,
                 error: Some(m.clone()),
                 compute_ns: 0,
+                end_state: None,
             },
         }
     }
 
     /// Back to the worker's outcome (the server's side).
     pub fn outcome(&self) -> Result<PointOutcome, SpecError> {
+        let syntax = |field, message: String| {
+            SpecError::new(rotorsweep_spec::SpecErrorKind::Syntax, Some(field), message)
+        };
         match (&self.result, &self.error) {
-            (Some(v), None) => Ok(PointOutcome::Computed(
-                output::point_result_from_json(v)?,
-                Duration::from_nanos(self.compute_ns),
+            (Some(v), None) => {
+                let r = output::point_result_from_json(v)?;
+                let t = Duration::from_nanos(self.compute_ns);
+                match &self.end_state {
+                    None => Ok(PointOutcome::Computed(r, t)),
+                    Some(h) => {
+                        let end = hex::decode(h).map_err(|e| {
+                            syntax("end_state", format!("end_state is not hex: {e}"))
+                        })?;
+                        Ok(PointOutcome::Continued(r, t, Some(end)))
+                    }
+                }
+            }
+            (None, Some(_)) if self.end_state.is_some() => Err(syntax(
+                "end_state",
+                format!("point {}: a failed point has no end_state", self.index),
             )),
             (None, Some(m)) => Ok(PointOutcome::Error(m.clone())),
             _ => Err(SpecError::new(
@@ -141,8 +209,13 @@ pub const MAX_ERROR_CHARS: usize = 2000;
 /// (4 * keep floats of at most 24 characters and a comma), plus the parameters, regime and
 /// scalars, or an error message of [`MAX_ERROR_CHARS`] with every character escaped.
 pub fn max_point_bytes(spec: &JobSpec) -> usize {
-    let keep = spec.point(0).numerics.keep;
-    16 * 1024 + keep.saturating_mul(4 * 26)
+    let numerics = spec.point(0).numerics;
+    // A continuation point's end state, hex: two characters a byte.
+    let end_state = match spec.continuation() {
+        Some(_) => rotorsweep_kernel::state_bytes(&numerics).saturating_mul(2),
+        None => 0,
+    };
+    (16 * 1024 + numerics.keep.saturating_mul(4 * 26)).saturating_add(end_state)
 }
 
 /// An upper bound of the compact JSON of a report of `points` points of `spec`: what the
@@ -197,12 +270,20 @@ impl CompleteRequest {
             .enumerate()
             .map(|(k, p)| {
                 let field = |f: &str| format!("points[{k}]{f}");
-                let outcome = p
-                    .outcome()
-                    .map_err(|e| report_error(field(".result"), e.message))?;
+                let outcome = p.outcome().map_err(|e| {
+                    let at = match e.field.as_deref() {
+                        Some("end_state") => ".end_state",
+                        _ => ".result",
+                    };
+                    report_error(field(at), e.message)
+                })?;
                 match &outcome {
-                    PointOutcome::Computed(r, _) => check_result(lease, p.index, r)
-                        .map_err(|(f, m)| report_error(field(&format!(".result.{f}")), m))?,
+                    PointOutcome::Computed(r, _) | PointOutcome::Continued(r, _, _) => {
+                        check_result(lease, p.index, r)
+                            .map_err(|(f, m)| report_error(field(&format!(".result.{f}")), m))?;
+                        check_end_state(lease, p.index, &outcome)
+                            .map_err(|m| report_error(field(".end_state"), m))?;
+                    }
                     PointOutcome::Error(m) if m.chars().count() > MAX_ERROR_CHARS => {
                         return Err(report_error(
                             field(".error"),
@@ -214,6 +295,40 @@ impl CompleteRequest {
                 Ok((p.index, outcome))
             })
             .collect()
+    }
+}
+
+/// Whether a computed point's end state fits the lease's job: a continuation job's ok point
+/// ends in a state of at most `state_bytes` of its numerics that decodes; a diverged one, and
+/// every point of another job, in none.
+fn check_end_state(lease: &Lease, index: u64, outcome: &PointOutcome) -> Result<(), String> {
+    let (r, end) = match outcome {
+        PointOutcome::Computed(r, _) => (r, None),
+        PointOutcome::Continued(r, _, end) => (r, end.as_deref()),
+        PointOutcome::Error(_) => return Ok(()),
+    };
+    let chained = lease.spec.continuation().is_some();
+    let ok = matches!(r.status, rotorsweep_kernel::Status::Ok);
+    match end {
+        None if chained && ok => {
+            Err("an ok point of a continuation job reports its end_state".to_owned())
+        }
+        None => Ok(()),
+        Some(_) if !chained => Err("only a continuation job's points have an end_state".to_owned()),
+        Some(_) if !ok => Err("a diverged point has no end_state".to_owned()),
+        Some(bytes) => {
+            let numerics = lease.spec.point(index as usize).numerics;
+            let most = rotorsweep_kernel::state_bytes(&numerics);
+            if bytes.len() > most {
+                return Err(format!(
+                    "an end_state of this job's numerics has at most {most} bytes, not {}",
+                    bytes.len()
+                ));
+            }
+            rotorsweep_kernel::ContinuationState::from_bytes(bytes)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        }
     }
 }
 

@@ -309,6 +309,7 @@ fn reportable(
              {per_point} a point and {limit} a report)"
         )),
         compute_ns: 0,
+        end_state: None,
     };
     for (p, len) in sized.iter_mut() {
         if *len > per_point {
@@ -374,7 +375,20 @@ impl WorkSource for HttpSource {
                 usize::MAX,
             )
             .map_err(decode_err)?;
+            // A start state that is not hex fails at the worker, for its segment's points
+            // (never here: the lease is held, and its report says what was wrong).
+            let segments = body
+                .segments
+                .iter()
+                .map(|s| {
+                    s.segment().unwrap_or_else(|_| rotorsweep_lease::Segment {
+                        indices: s.indices.clone(),
+                        start: Some(Arc::from(&b"not hex"[..])),
+                    })
+                })
+                .collect();
             Ok(Some(Lease {
+                segments,
                 token: body.token,
                 job_id: body.job_id.parse().map_err(decode_err)?,
                 spec: Arc::new(spec),

@@ -120,14 +120,24 @@ impl Store {
         let json = spec.to_json();
         // The keys are hashed before the write transaction, off the async threads: the writer
         // is held only for the inserts.
-        let keys = {
+        // A continuation point's result depends on its chain, not on its parameters alone:
+        // it has no key (NULL), so it is neither served from the cache nor a cache entry.
+        // Instead each has its chain and position, as JSON [[chain, position], ...].
+        let chained = spec.continuation().is_some();
+        let (keys, chains) = {
             let spec = spec.clone();
             tokio::task::spawn_blocking(move || {
+                if chained {
+                    let chains: Vec<(u64, u64)> = (0..spec.point_count() as u64)
+                        .map(|i| spec.chain_of(i).expect("a continuation job's point has a chain"))
+                        .collect();
+                    return (None, Some(serde_json::to_string(&chains).expect("numbers")));
+                }
                 let mut keys = Vec::with_capacity(spec.point_count() * CACHE_KEY_LEN);
                 for i in 0..spec.point_count() {
                     keys.extend_from_slice(&cache_key(&spec.point(i)));
                 }
-                keys
+                (Some(keys), None)
             })
             .await
             .map_err(|e| StoreError::Corrupt(format!("hashing the points' keys: {e}")))?
@@ -194,10 +204,22 @@ impl Store {
         )
         .bind(id)
         .bind(total)
-        .bind(&keys[..])
+        .bind(keys.as_deref())
         .bind(CACHE_KEY_LEN as i64)
         .execute(&mut *tx)
         .await?;
+        if let Some(chains) = &chains {
+            // json_each's key of an array element is its position: the point's index.
+            sqlx::query(
+                "UPDATE points AS p SET chain = json_extract(c.value, '$[0]'), \
+                   chain_pos = json_extract(c.value, '$[1]') \
+                 FROM json_each(?2) AS c WHERE p.job_id = ?1 AND p.idx = c.key",
+            )
+            .bind(id)
+            .bind(chains)
+            .execute(&mut *tx)
+            .await?;
+        }
         let hits = sqlx::query(&cache_fill_sql())
             .bind(id)
             .execute(&mut *tx)

@@ -10,7 +10,10 @@
 //! expiry with attempts used up marks the point failed, so a point that crashes its workers
 //! cannot circulate forever.
 
+use std::sync::Arc;
+
 use rand::RngCore;
+use rotorsweep_lease::Segment;
 use sqlx::{Row, SqliteConnection};
 
 use crate::codec::ResultColumns;
@@ -120,6 +123,67 @@ fn like_prefix(prefix: &str) -> String {
         .collect()
 }
 
+/// The chain segments of job `job_id` that can be leased now, at most `max` points in all: for
+/// each chain with no running point, its queued points in chain order from its first queued
+/// position (a run of consecutive positions), with the start state that position's
+/// predecessor stored. Chains in order of their number, so that leases are deterministic in
+/// what they hand out (results are deterministic anyway: each point starts from its
+/// predecessor's stored state, whoever computes it).
+async fn leasable_segments(
+    conn: &mut SqliteConnection,
+    job_id: i64,
+    max: usize,
+) -> Result<Vec<Segment>, StoreError> {
+    let rows = sqlx::query(
+        "SELECT idx, chain, chain_pos FROM points \
+         WHERE job_id = ?1 AND state = 'queued' AND chain IS NOT NULL \
+           AND chain NOT IN (SELECT chain FROM points \
+             WHERE job_id = ?1 AND state = 'running' AND chain IS NOT NULL) \
+         ORDER BY chain, chain_pos LIMIT ?2",
+    )
+    .bind(job_id)
+    .bind(i64::try_from(max).unwrap_or(i64::MAX))
+    .fetch_all(&mut *conn)
+    .await?;
+    // (chain, first position, indices)
+    let mut runs: Vec<(i64, i64, Vec<u64>)> = Vec::new();
+    let mut last: Option<(i64, i64)> = None;
+    for row in &rows {
+        let idx: i64 = row.try_get("idx")?;
+        let chain: i64 = row.try_get("chain")?;
+        let pos: i64 = row.try_get("chain_pos")?;
+        match (last, runs.last_mut()) {
+            (Some((c, p)), Some(run)) if c == chain && p + 1 == pos => run.2.push(idx as u64),
+            // A gap: the chain's later queued points wait for the points between.
+            (Some((c, _)), _) if c == chain => continue,
+            _ => runs.push((chain, pos, vec![idx as u64])),
+        }
+        last = Some((chain, pos));
+    }
+    let mut segments = Vec::with_capacity(runs.len());
+    for (chain, first, indices) in runs {
+        let start = if first == 0 {
+            None
+        } else {
+            // The predecessor is done (its end state; NULL if it diverged) or failed (NULL:
+            // a failed point breaks its chain, the next starts from its initial conditions,
+            // as the kernel does after a diverged point).
+            let end: Option<Option<Vec<u8>>> = sqlx::query_scalar(
+                "SELECT end_state FROM points \
+                 WHERE job_id = ? AND chain = ? AND chain_pos = ? AND state = 'done'",
+            )
+            .bind(job_id)
+            .bind(chain)
+            .bind(first - 1)
+            .fetch_optional(&mut *conn)
+            .await?;
+            end.flatten().map(Arc::<[u8]>::from)
+        };
+        segments.push(Segment { indices, start });
+    }
+    Ok(segments)
+}
+
 fn index_i64(i: u64) -> Option<i64> {
     i64::try_from(i).ok()
 }
@@ -175,21 +239,36 @@ impl Store {
         }
         let mut tx = self.begin_write().await?;
         requeue_expired_on(&mut tx, self.max_attempts, now).await?;
-        let pick = sqlx::query(
+        // Candidates in lease order; a continuation job whose chains are all running has
+        // queued points but nothing to lease, and is passed over for the next.
+        let picks = sqlx::query(
             "SELECT j.id, j.owner_id FROM jobs j JOIN users u ON u.id = j.owner_id \
              WHERE j.flag IS NULL AND j.queued > 0 \
-             ORDER BY u.last_lease_seq, u.id, j.priority DESC, j.id LIMIT 1",
+             ORDER BY u.last_lease_seq, u.id, j.priority DESC, j.id LIMIT 64",
         )
-        .fetch_optional(&mut *tx)
+        .fetch_all(&mut *tx)
         .await?;
-        let Some(pick) = pick else {
+        let mut chosen = None;
+        for pick in &picks {
+            let job_id: i64 = pick.try_get("id")?;
+            // The spec before claiming: a spec that cannot be read leases nothing.
+            let spec = self.spec_on(&mut tx, job_id).await?;
+            if spec.continuation().is_none() {
+                chosen = Some((pick, spec, None));
+                break;
+            }
+            let segments = leasable_segments(&mut tx, job_id, max).await?;
+            if !segments.is_empty() {
+                chosen = Some((pick, spec, Some(segments)));
+                break;
+            }
+        }
+        let Some((pick, spec, segments)) = chosen else {
             tx.commit().await?;
             return Ok(None);
         };
         let job_id: i64 = pick.try_get("id")?;
         let owner_id: i64 = pick.try_get("owner_id")?;
-        // The spec before claiming: a spec that cannot be read leases nothing.
-        let spec = self.spec_on(&mut tx, job_id).await?;
         let seq: i64 = sqlx::query_scalar(
             "UPDATE lease_seq SET value = value + 1 WHERE id = 1 RETURNING value",
         )
@@ -209,20 +288,43 @@ impl Store {
         .bind(expires)
         .execute(&mut *tx)
         .await?;
-        let claimed: Vec<i64> = sqlx::query_scalar(
-            "UPDATE points SET state = 'running', lease_token = ?1, lease_expires_at = ?2, \
-               worker = ?3, attempts = attempts + 1 \
-             WHERE job_id = ?4 AND idx IN (SELECT idx FROM points \
-               WHERE job_id = ?4 AND state = 'queued' ORDER BY idx LIMIT ?5) \
-             RETURNING idx",
-        )
-        .bind(seq)
-        .bind(expires)
-        .bind(worker)
-        .bind(job_id)
-        .bind(i64::try_from(max).unwrap_or(i64::MAX))
-        .fetch_all(&mut *tx)
-        .await?;
+        let claimed: Vec<i64> = match &segments {
+            None => {
+                sqlx::query_scalar(
+                    "UPDATE points SET state = 'running', lease_token = ?1, \
+                       lease_expires_at = ?2, worker = ?3, attempts = attempts + 1 \
+                     WHERE job_id = ?4 AND idx IN (SELECT idx FROM points \
+                       WHERE job_id = ?4 AND state = 'queued' ORDER BY idx LIMIT ?5) \
+                     RETURNING idx",
+                )
+                .bind(seq)
+                .bind(expires)
+                .bind(worker)
+                .bind(job_id)
+                .bind(i64::try_from(max).unwrap_or(i64::MAX))
+                .fetch_all(&mut *tx)
+                .await?
+            }
+            Some(segments) => {
+                let wanted: Vec<u64> = segments.iter().flat_map(|s| s.indices.clone()).collect();
+                let list = serde_json::to_string(&wanted)
+                    .map_err(|e| StoreError::Corrupt(format!("segment list: {e}")))?;
+                sqlx::query_scalar(
+                    "UPDATE points SET state = 'running', lease_token = ?1, \
+                       lease_expires_at = ?2, worker = ?3, attempts = attempts + 1 \
+                     WHERE job_id = ?4 AND state = 'queued' \
+                       AND idx IN (SELECT value FROM json_each(?5)) \
+                     RETURNING idx",
+                )
+                .bind(seq)
+                .bind(expires)
+                .bind(worker)
+                .bind(job_id)
+                .bind(list)
+                .fetch_all(&mut *tx)
+                .await?
+            }
+        };
         ledger::record(&mut tx, job_id, Transition::Lease, claimed.len() as i64).await?;
         sqlx::query("UPDATE jobs SET last_leased_at = ? WHERE id = ?")
             .bind(seq)
@@ -251,6 +353,7 @@ impl Store {
             job_id,
             spec,
             indices,
+            segments: segments.unwrap_or_default(),
             worker: worker.to_owned(),
             seconds: lease_seconds,
         }))
@@ -293,6 +396,7 @@ impl Store {
             job_id,
             spec,
             indices: indices.into_iter().map(|i| i as u64).collect(),
+            segments: Vec::new(),
             worker: row.try_get("worker")?,
             seconds: row.try_get::<i64, _>("seconds")?.max(0) as u64,
         }))
@@ -355,23 +459,54 @@ impl Store {
             .await?
             .unwrap_or(0);
         let first_seq = result_seq;
-        for (index, outcome) in outcomes {
+        // A continuation job's points are stored in chain order, and a point that goes back
+        // to the queue (an error with attempts left) gives back the rest of its chain in this
+        // report: they were computed from a state the chain does not have yet, and a chain's
+        // stored points are always a prefix (done or failed) followed by queued ones.
+        let mut ordered: Vec<&(u64, PointOutcome)> = outcomes.iter().collect();
+        let chain_of = |i: u64| lease.spec.chain_of(i);
+        if lease.spec.continuation().is_some() {
+            ordered.sort_by_key(|(i, _)| (chain_of(*i), *i));
+        }
+        let mut broken: std::collections::HashSet<u64> = std::collections::HashSet::new();
+        let mut given_back = 0i64;
+        for (index, outcome) in ordered {
             let Some(idx) = index_i64(*index) else {
                 continue;
             };
+            let chain = chain_of(*index).map(|(c, _)| c);
+            if chain.is_some_and(|c| broken.contains(&c)) {
+                given_back += sqlx::query(&format!(
+                    "UPDATE points SET {GIVE_BACK} \
+                     WHERE job_id = ? AND idx = ? AND state = 'running' AND lease_token = ?"
+                ))
+                .bind(lease.job_id)
+                .bind(idx)
+                .bind(seq)
+                .execute(&mut *tx)
+                .await?
+                .rows_affected() as i64;
+                continue;
+            }
             match outcome {
-                PointOutcome::Computed(result, elapsed) => {
+                PointOutcome::Computed(result, elapsed)
+                | PointOutcome::Continued(result, elapsed, _) => {
+                    let end_state = match outcome {
+                        PointOutcome::Continued(_, _, end) => end.as_deref(),
+                        _ => None,
+                    };
                     let c = ResultColumns::from_result(result, *elapsed);
                     let sql = format!(
                         "UPDATE points SET state = 'done', lease_token = NULL, \
                            lease_expires_at = NULL, error = NULL, {}, result_seq = ?, \
-                           completed_by = ? \
+                           completed_by = ?, end_state = ? \
                          WHERE job_id = ? AND idx = ? AND state = 'running' AND lease_token = ?",
                         set_result_params()
                     );
                     let n = bind_result(sqlx::query(&sql), c)
                         .bind(result_seq + 1)
                         .bind(&holder)
+                        .bind(end_state)
                         .bind(lease.job_id)
                         .bind(idx)
                         .bind(seq)
@@ -401,6 +536,9 @@ impl Store {
                     .await?;
                     if let Some(state) = state {
                         stored += 1;
+                        if let (Some(c), "queued") = (chain, state.as_str()) {
+                            broken.insert(c);
+                        }
                         let to = PointState::parse(&state)
                             .ok_or_else(|| StoreError::Corrupt(format!("point state {state:?}")))?;
                         moved.record(lease.job_id, Transition::ending_in(to)?, 1);
@@ -409,6 +547,7 @@ impl Store {
             }
         }
         moved.write(&mut tx).await?;
+        ledger::record(&mut tx, lease.job_id, Transition::Requeue, given_back).await?;
         if result_seq != first_seq {
             sqlx::query("UPDATE jobs SET result_seq = ? WHERE id = ?")
                 .bind(result_seq)
@@ -441,7 +580,7 @@ impl Store {
         // goes with it (the recomputed one takes a new seq, so a diagram cursor sees it).
         let redone = sqlx::query(&format!(
             "UPDATE points SET {GIVE_BACK}, error = NULL, {}, result_seq = NULL, \
-               completed_by = NULL \
+               completed_by = NULL, end_state = NULL \
              WHERE job_id = ? AND state = 'done' AND completed_by = ?",
             clear_result()
         ))

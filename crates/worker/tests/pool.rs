@@ -319,6 +319,7 @@ fn compute_lease_survives_a_spec_that_panics() {
         job_id: 1,
         spec: Arc::new(spec),
         indices: vec![0, 1],
+        segments: Vec::new(),
         worker: "w".into(),
         seconds: 60,
     };

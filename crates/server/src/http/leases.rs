@@ -161,6 +161,7 @@ async fn lease(
         token: lease.token,
         job_id: lease.job_id.to_string(),
         spec,
+        segments: rotorsweep_lease::wire::WireSegment::of(&lease.segments),
         indices: lease.indices,
         lease_seconds: seconds,
     })
