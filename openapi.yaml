@@ -1729,6 +1729,25 @@ components:
             minimum: 0
         lease_seconds:
           type: integer
+        segments:
+          description: >-
+            For a continuation job: the chain segments the indices make up, each in
+            computation order with its start state (hex of the kernel's ContinuationState
+            bytes; absent: the first point's own initial conditions). Absent for other jobs.
+          type: array
+          items:
+            type: object
+            additionalProperties: false
+            required: [indices]
+            properties:
+              indices:
+                type: array
+                items:
+                  type: integer
+                  minimum: 0
+              start:
+                type: string
+                pattern: '^([0-9a-f]{2})*$'
 
     LeaseRef:
       type: object
@@ -1770,6 +1789,13 @@ components:
                 type: integer
                 minimum: 0
                 maximum: 18446744073709551615
+              end_state:
+                type: string
+                pattern: '^([0-9a-f]{2})*$'
+                description: >-
+                  The state a point of a continuation job ended in (hex of the kernel's
+                  ContinuationState bytes, at most state_bytes of the job's numerics): required
+                  for an ok point of a continuation job, absent otherwise.
 
     Error:
       type: object

@@ -70,9 +70,11 @@ impl WireSegment {
     pub fn segment(&self) -> Result<Segment, String> {
         let start = match &self.start {
             None => None,
-            Some(h) => Some(Arc::from(
-                hex::decode(h).map_err(|e| format!("segment start state is not hex: {e}"))?,
-            )),
+            Some(h) => {
+                Some(Arc::from(hex::decode(h).map_err(|e| {
+                    format!("segment start state is not hex: {e}")
+                })?))
+            }
         };
         Ok(Segment {
             indices: self.indices.clone(),

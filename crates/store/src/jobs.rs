@@ -129,7 +129,10 @@ impl Store {
             tokio::task::spawn_blocking(move || {
                 if chained {
                     let chains: Vec<(u64, u64)> = (0..spec.point_count() as u64)
-                        .map(|i| spec.chain_of(i).expect("a continuation job's point has a chain"))
+                        .map(|i| {
+                            spec.chain_of(i)
+                                .expect("a continuation job's point has a chain")
+                        })
                         .collect();
                     return (None, Some(serde_json::to_string(&chains).expect("numbers")));
                 }

@@ -4,12 +4,12 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
 
+use rayon::prelude::*;
 use rotorsweep_kernel::{
     compute_batch, compute_chain, compute_points_parallel, ContinuationState, PointParams,
     PointResult,
 };
 use rotorsweep_lease::{Lease, PointOutcome, Segment};
-use rayon::prelude::*;
 use rotorsweep_spec::Limits;
 
 /// The text of a panic payload.
