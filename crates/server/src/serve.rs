@@ -212,6 +212,7 @@ pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
         .context("starting the worker pool's runtime")?;
     let stats = pool.stats_fn();
     let state = AppState::new(store.clone(), cfg.limits.max_points)
+        .with_job_reads(crate::job_reads::JobReads::of_database(&cfg.db))
         .with_limits(cfg.limits)
         .with_stats(stats)
         .with_lease_seconds(cfg.lease_seconds)

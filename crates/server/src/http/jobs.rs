@@ -132,9 +132,25 @@ async fn list(State(state): State<AppState>, params: Params) -> Result<Json<Valu
 }
 
 /// GET /api/v1/jobs/{id}.
-async fn read(State(state): State<AppState>, JobId(id): JobId) -> Result<Json<Value>, ApiError> {
-    let job = state.store().job(id).await?;
-    Ok(Json(stored_job_json(&state, &job).await?))
+///
+/// Served from crate::job_reads while the database has not changed since the body was read:
+/// a poll then costs no database read.
+async fn read(State(state): State<AppState>, JobId(id): JobId) -> Result<Response, ApiError> {
+    let reads = state.job_reads();
+    let body = match reads.get(id) {
+        Some(body) => body,
+        None => {
+            let version = reads.version();
+            let job = state.store().job(id).await?;
+            let value = stored_job_json(&state, &job).await?;
+            let body = axum::body::Bytes::from(
+                serde_json::to_vec(&value).map_err(|e| ApiError::Internal(e.into()))?,
+            );
+            reads.keep(id, version, body.clone());
+            body
+        }
+    };
+    Ok(([(header::CONTENT_TYPE, "application/json")], body).into_response())
 }
 
 /// The job after checking that the caller may change it (404, then 403).
