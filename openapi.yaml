@@ -754,6 +754,8 @@ paths:
           $ref: '#/components/responses/Forbidden'
         '429':
           $ref: '#/components/responses/TooManyRequests'
+        '409':
+          $ref: '#/components/responses/Unsuitable'
         '500':
           $ref: '#/components/responses/InternalError'
         '503':
@@ -803,6 +805,8 @@ paths:
           $ref: '#/components/responses/Forbidden'
         '429':
           $ref: '#/components/responses/TooManyRequests'
+        '409':
+          $ref: '#/components/responses/Unsuitable'
         '500':
           $ref: '#/components/responses/InternalError'
         '503':
@@ -1785,7 +1789,7 @@ components:
           schema:
             $ref: '#/components/schemas/Error'
     Unsuitable:
-      description: The analysis does not apply to this job (code `not_a_basins_job`, `not_a_continuation_both_job`, `not_one_axis`) or the job is too large for it (`too_many_points`).
+      description: The analysis does not apply to this job (code `not_a_basins_job`, `not_a_continuation_both_job`, `not_one_axis`), the job is too large for it (`too_many_points`), or the point is part of a continuation chain, whose on-demand detail is not recomputed yet (`continuation_detail`).
       content:
         application/json:
           schema:

@@ -50,6 +50,18 @@ pub(super) async fn point_params(
             spec.point_count()
         )));
     }
+    // A chain point starts from its neighbour's final state, which these routes do not
+    // recompute (the kernel has no trajectory from a state yet): refuse rather than draw the
+    // point's trajectory from rest, which is another orbit.
+    if spec.continuation().is_some() {
+        return Err(ApiError::Unsuitable {
+            code: "continuation_detail",
+            message: format!(
+                "point {index} of job {id} is part of a continuation chain: its trajectory, \
+                 spectrum and figure are not recomputed on demand yet"
+            ),
+        });
+    }
     Ok(spec.point(index as usize))
 }
 
