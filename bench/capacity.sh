@@ -24,11 +24,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-if [ -z "${BIN:-}" ]; then
-  cargo build --release -q -p rotorsweep
-  BIN=target/release/rotorsweep
-fi
-command -v curl >/dev/null 2>&1 || apt-get install -y -qq curl
 # shellcheck source=bench/common.sh
 source bench/common.sh
 build_examples

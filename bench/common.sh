@@ -1,6 +1,13 @@
-# Helpers of the bench scripts (sourced, not run): a temporary folder, a `rotorsweep serve` on a
-# free port, job submission and polling. Needs BIN (the binary) and, for submit and wait_done,
-# TOKEN.
+# Helpers of the bench scripts (sourced, not run): the binary (BIN, built in release unless
+# given), a temporary folder, a `rotorsweep serve` on a free port, job submission and polling.
+# submit and wait_done need TOKEN.
+
+# The release binary unless BIN names one, and curl.
+if [ -z "${BIN:-}" ]; then
+  cargo build --release -q -p rotorsweep
+  BIN=target/release/rotorsweep
+fi
+command -v curl >/dev/null 2>&1 || apt-get install -y -qq curl
 
 TMP="$(mktemp -d)"
 PID=""

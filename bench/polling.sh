@@ -15,12 +15,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-if [ -z "${BIN:-}" ]; then
-  cargo build --release -q -p rotorsweep
-  BIN=target/release/rotorsweep
-fi
 command -v wrk >/dev/null 2>&1 || { apt-get install -y -qq wrk >/dev/null 2>&1 || { apt-get update -qq && apt-get install -y -qq wrk; }; }
-command -v curl >/dev/null 2>&1 || apt-get install -y -qq curl
 # shellcheck source=bench/common.sh
 source bench/common.sh
 build_examples
