@@ -106,6 +106,12 @@ async fn lease_seq(conn: &mut SqliteConnection, token: &str) -> Result<Option<i6
         .await?)
 }
 
+/// The points a lease (`?2`, its `seq`) of job `?1` still holds, in index order: read on every
+/// report and renew of a remote worker, so it must come from points_lease alone (0008 put
+/// `idx` in it; the plan is checked in this module's tests).
+const LEASE_POINTS: &str = "SELECT idx FROM points \
+     WHERE job_id = ?1 AND lease_token = ?2 AND state = 'running' ORDER BY idx";
+
 fn expiry(now: i64, lease_seconds: u64) -> i64 {
     now.saturating_add(i64::try_from(lease_seconds.saturating_mul(1000)).unwrap_or(i64::MAX))
 }
@@ -377,14 +383,11 @@ impl Store {
         }
         let seq: i64 = row.try_get("seq")?;
         let job_id: i64 = row.try_get("job_id")?;
-        let indices: Vec<i64> = sqlx::query_scalar(
-            "SELECT idx FROM points WHERE job_id = ? AND lease_token = ? AND state = 'running' \
-             ORDER BY idx",
-        )
-        .bind(job_id)
-        .bind(seq)
-        .fetch_all(self.read_pool())
-        .await?;
+        let indices: Vec<i64> = sqlx::query_scalar(LEASE_POINTS)
+            .bind(job_id)
+            .bind(seq)
+            .fetch_all(self.read_pool())
+            .await?;
         let spec = match self.job_spec(job_id).await {
             Ok(spec) => spec,
             // Deleted since: its lease rows went with it.
@@ -735,5 +738,60 @@ impl Store {
                 ))
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod plans {
+    use super::*;
+
+    /// SQLite's plan of `sql` with `job` and `seq` bound as `?1`, `?2`: one line per step.
+    async fn plan(store: &Store, sql: &str, job: i64, seq: i64) -> Vec<String> {
+        let rows = sqlx::query(&format!("EXPLAIN QUERY PLAN {sql}"))
+            .bind(job)
+            .bind(seq)
+            .fetch_all(store.read_pool())
+            .await
+            .unwrap();
+        rows.iter().map(|r| r.get("detail")).collect()
+    }
+
+    fn spec(n: usize) -> rotorsweep_spec::JobSpec {
+        rotorsweep_spec::JobSpec::parse(&format!(
+            r#"{{"numerics": {{"discard": 1, "keep": 2, "steps_per_period": 16}},
+                "sweep": [{{"param": "s", "start": 0.5, "step": 0.001, "stop": {stop}}}]}}"#,
+            stop = 0.5 + 0.001 * (n as f64 - 1.0)
+        ))
+        .unwrap()
+    }
+
+    /// The planner once read a lease's points by walking the whole job in primary-key order
+    /// (0.3 s a report on a 250,000-point job): the plan must search points_lease on both
+    /// terms and take the order from it (no sort step), without reading the rows.
+    #[tokio::test]
+    async fn a_lease_lists_its_points_from_its_index() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(&dir.path().join("db.sqlite")).await.unwrap();
+        let (alice, _) = store.add_user("alice", false).await.unwrap();
+        let job = store.create_job(&alice, &spec(5_000)).await.unwrap().id;
+        let lease = store.lease("w", 16, 60).await.unwrap().unwrap();
+        let seq: i64 = sqlx::query_scalar("SELECT seq FROM leases WHERE token = ?")
+            .bind(&lease.token)
+            .fetch_one(store.read_pool())
+            .await
+            .unwrap();
+        let steps = plan(&store, LEASE_POINTS, job, seq).await;
+        assert_eq!(
+            steps,
+            ["SEARCH points USING COVERING INDEX points_lease (job_id=? AND lease_token=?)"],
+            "{steps:?}"
+        );
+        // And the statement finds what the lease holds.
+        let found = store
+            .lease_of(&lease.token, LOCAL_HOLDER)
+            .await
+            .unwrap()
+            .unwrap();
+        assert_eq!(found.indices, lease.indices);
     }
 }
