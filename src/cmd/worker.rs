@@ -94,6 +94,9 @@ pub fn run(args: WorkerArgs) -> Result<(), CliError> {
         let cfg = PoolConfig {
             workers: 1,
             compute_threads: Some(threads),
+            // Nothing here serves requests: the compute threads keep their priority (a user
+            // wanting a gentler worker runs it under `nice`).
+            compute_nice: 0,
             batch_size: args.batch.map_or(MAX_LEASE_POINTS, |b| b as usize),
             lease_target: args.batch.is_none().then_some(LEASE_TARGET),
             lease_seconds: args.lease_seconds,

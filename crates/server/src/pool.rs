@@ -24,6 +24,11 @@ pub(crate) const LOCAL_WORKERS: &str = "local-";
 /// Worker loops over the shared compute threads: one, which leases the next batch and reports
 /// the last one while the threads compute (crates/worker's pipeline).
 pub(crate) const LOOPS: usize = 1;
+/// The compute threads' nice value: the HTTP handlers and the database threads share the cores
+/// with them, and a request that waits a scheduler slice behind the kernel is a polling
+/// latency of milliseconds (issue 11's p99). At nice 10 a woken request thread has about nine
+/// times the compute threads' weight; the kernel loses only what the requests use.
+pub(crate) const COMPUTE_NICE: i32 = 10;
 /// How long a shutdown waits for the batches in hand before it returns them to the queue.
 pub(crate) const SHUTDOWN_GRACE: Duration = Duration::from_secs(15);
 
@@ -63,6 +68,7 @@ impl LocalPool {
                     // and reports the last one while the threads compute.
                     workers: if workers == 0 { 0 } else { LOOPS },
                     compute_threads: Some(workers),
+                    compute_nice: COMPUTE_NICE,
                     batch_size: MAX_LEASE_POINTS,
                     lease_target: Some(LEASE_TARGET),
                     lease_seconds,

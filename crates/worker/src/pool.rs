@@ -50,6 +50,11 @@ pub struct PoolConfig {
     /// batch and reports the last one while the threads compute). `None`: each loop computes
     /// its batch on one blocking thread.
     pub compute_threads: Option<usize>,
+    /// The nice value the compute threads of [`PoolConfig::compute_threads`] give themselves
+    /// (Linux, where it is a per-thread attribute; 0 leaves them as they are). The server sets
+    /// it so that its HTTP and database threads, which wake for a fraction of a millisecond
+    /// per request, run at once instead of queueing behind cores full of kernel work.
+    pub compute_nice: i32,
     /// The limits each leased point is checked against before it is computed (a point past one
     /// is reported as failed with the reason, never run): a lease may come from a server whose
     /// limits are not this worker's, and a point that cannot be computed must fail alone.
@@ -69,6 +74,7 @@ impl Default for PoolConfig {
             exit_when_idle: None,
             name: "worker".to_owned(),
             compute_threads: None,
+            compute_nice: 0,
             limits: Limits::default(),
         }
     }
@@ -184,16 +190,38 @@ impl PoolHandle {
     }
 }
 
+/// Gives the calling thread the nice value `nice` (nothing for 0). A failure is logged and
+/// ignored: a priority is a preference, never a reason not to compute.
+fn lower_priority(nice: i32) {
+    if nice == 0 {
+        return;
+    }
+    #[cfg(target_os = "linux")]
+    {
+        // SAFETY: both calls only read their integer arguments. Under Linux's threads the nice
+        // value belongs to each thread, and PRIO_PROCESS with a thread id sets that thread's.
+        let rc = unsafe {
+            let tid = libc::gettid();
+            libc::setpriority(libc::PRIO_PROCESS, tid as libc::id_t, nice)
+        };
+        if rc != 0 {
+            tracing::debug!(nice, error = %std::io::Error::last_os_error(), "setpriority failed");
+        }
+    }
+}
+
 /// Starts `cfg.workers` worker loops on the current tokio runtime, leasing from `source`.
 /// Loop i is named `{cfg.name}-{i}`.
 pub fn spawn_pool(source: Arc<dyn WorkSource>, cfg: PoolConfig) -> PoolHandle {
     let (stop, stop_rx) = watch::channel(false);
     let counters = Arc::new(Counters::default());
+    let nice = cfg.compute_nice;
     let threads = cfg.compute_threads.filter(|_| cfg.workers > 0).map(|n| {
         Arc::new(
             rayon::ThreadPoolBuilder::new()
                 .num_threads(n.max(1))
                 .thread_name(|i| format!("rotorsweep-compute-{i}"))
+                .start_handler(move |_| lower_priority(nice))
                 .build()
                 .expect("the compute threads start"),
         )

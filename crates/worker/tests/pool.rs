@@ -113,13 +113,37 @@ async fn loops_sharing_compute_threads_compute_a_job_bitwise() {
         source,
         PoolConfig {
             compute_threads: Some(3),
+            compute_nice: 7,
             ..config(2, 7)
         },
     );
     wait_done(&store, job.id, Duration::from_secs(60)).await;
+    // The compute threads run at the nice value asked for (this is the only test of this
+    // binary with compute threads, so every rotorsweep-compute thread is this pool's).
+    let nice = compute_thread_nice();
+    assert_eq!(nice, [7, 7, 7], "nice values of the compute threads");
     pool.shutdown().await;
     assert_eq!(store.job(job.id).await.unwrap().progress.done, 40);
     assert_eq!(check_results(&store, job.id).await, 40);
+}
+
+/// The nice values of this process's threads named rotorsweep-compute-* (the kernel keeps 15
+/// bytes of a thread's name), from /proc: field 19 of each thread's stat.
+fn compute_thread_nice() -> Vec<i64> {
+    let mut nice = Vec::new();
+    for task in std::fs::read_dir("/proc/self/task").unwrap() {
+        let dir = task.unwrap().path();
+        let comm = std::fs::read_to_string(dir.join("comm")).unwrap_or_default();
+        if !comm.starts_with("rotorsweep-comp") {
+            continue;
+        }
+        let stat = std::fs::read_to_string(dir.join("stat")).unwrap();
+        // After the name's closing parenthesis: field 3 (state) onwards, so nice (19) is the
+        // 17th.
+        let rest = &stat[stat.rfind(')').unwrap() + 2..];
+        nice.push(rest.split(' ').nth(16).unwrap().parse().unwrap());
+    }
+    nice
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
