@@ -222,12 +222,13 @@ fn as_object<'a>(v: &'a Value, path: &str) -> Result<&'a Map<String, Value>, Spe
     v.as_object().ok_or_else(|| bad(path, "expected an object"))
 }
 
+const NOT_A_NUMBER: &str = "expected a finite number";
+
 fn as_f64(v: &Value, path: &str) -> Result<f64, SpecError> {
     // serde_json keeps integers that were written without a fraction as integers; as_f64 converts
     // them exactly for every value a finite f64 written by ryu can take (ryu always writes ".0"
     // or an exponent, so this path is for hand-written input).
-    v.as_f64()
-        .ok_or_else(|| bad(path, "expected a finite number"))
+    v.as_f64().ok_or_else(|| bad(path, NOT_A_NUMBER))
 }
 
 fn opt_f64(v: &Value, path: &str) -> Result<Option<f64>, SpecError> {
@@ -258,10 +259,15 @@ fn as_str<'a>(v: &'a Value, path: &str) -> Result<&'a str, SpecError> {
 
 fn float_array(v: &Value, path: &str) -> Result<Vec<f64>, SpecError> {
     let items = v.as_array().ok_or_else(|| bad(path, "expected an array"))?;
+    // The element's path is written only for the error: a report holds thousands of floats,
+    // and formatting a path for each was most of the server's cost of reading one.
     items
         .iter()
         .enumerate()
-        .map(|(i, x)| as_f64(x, &format!("{path}[{i}]")))
+        .map(|(i, x)| {
+            x.as_f64()
+                .ok_or_else(|| bad(&format!("{path}[{i}]"), NOT_A_NUMBER))
+        })
         .collect()
 }
 

@@ -471,6 +471,14 @@ impl Store {
         if lease.spec.continuation().is_some() {
             ordered.sort_by_key(|(i, _)| (chain_of(*i), *i));
         }
+        // Built once a report, not once a point (it is the same text every time).
+        let store_result = format!(
+            "UPDATE points SET state = 'done', lease_token = NULL, \
+               lease_expires_at = NULL, error = NULL, {}, result_seq = ?, \
+               completed_by = ?, end_state = ? \
+             WHERE job_id = ? AND idx = ? AND state = 'running' AND lease_token = ?",
+            set_result_params()
+        );
         let mut broken: std::collections::HashSet<u64> = std::collections::HashSet::new();
         let mut given_back = 0i64;
         for (index, outcome) in ordered {
@@ -499,14 +507,7 @@ impl Store {
                         _ => None,
                     };
                     let c = ResultColumns::from_result(result, *elapsed);
-                    let sql = format!(
-                        "UPDATE points SET state = 'done', lease_token = NULL, \
-                           lease_expires_at = NULL, error = NULL, {}, result_seq = ?, \
-                           completed_by = ?, end_state = ? \
-                         WHERE job_id = ? AND idx = ? AND state = 'running' AND lease_token = ?",
-                        set_result_params()
-                    );
-                    let n = bind_result(sqlx::query(&sql), c)
+                    let n = bind_result(sqlx::query(&store_result), c)
                         .bind(result_seq + 1)
                         .bind(&holder)
                         .bind(end_state)
