@@ -6,6 +6,7 @@ mod common;
 
 use std::time::Duration;
 
+use common::chain::{continuation_matters, reference, same_results};
 use common::{local_sweep, user_add, Server};
 use rotorsweep_kernel::{compute_point, compute_point_from};
 use rotorsweep_spec::{output, JobSpec};
@@ -20,28 +21,6 @@ fn chain_spec() -> Value {
     })
 }
 
-/// The point objects of every point, computed chain by chain in order with the kernel: each
-/// from its predecessor's final state, the first from rest.
-fn reference(spec: &JobSpec) -> Vec<Value> {
-    let mut out = vec![Value::Null; spec.point_count()];
-    for c in 0..spec.chain_count() {
-        let mut state = None;
-        for i in spec.chain(c) {
-            let p = spec.point(i as usize);
-            let (r, end) = compute_point_from(&p, state.as_ref()).expect("own numerics");
-            out[i as usize] = output::point_json(i as usize, &p, &r);
-            state = end;
-        }
-    }
-    out
-}
-
-fn same_results(a: &Value, b: &Value) -> bool {
-    ["poincare", "regime", "max_r", "rub_fraction", "status"]
-        .iter()
-        .all(|k| a[k] == b[k])
-}
-
 #[test]
 fn a_continuation_job_equals_the_chain_computed_one_by_one_and_the_cli() {
     let dir = tempfile::tempdir().unwrap();
@@ -52,16 +31,11 @@ fn a_continuation_job_equals_the_chain_computed_one_by_one_and_the_cli() {
     )
     .unwrap();
     let reference = reference(&spec);
-    // The chains follow attractors: some point differs from its computation from rest (else
-    // the test could not tell a chain from independent points).
-    let differs = (0..spec.point_count()).any(|i| {
-        let p = spec.point(i);
-        !same_results(
-            &output::point_json(i, &p, &compute_point(&p)),
-            &reference[i],
-        )
-    });
-    assert!(differs, "pick a spec where continuation changes a point");
+    // The chains follow attractors: some point differs from its computation from rest.
+    assert!(
+        continuation_matters(&spec, &reference),
+        "pick a spec where continuation changes a point"
+    );
     let local = local_sweep(dir.path(), &spec_json, "local");
     for (i, r) in reference.iter().enumerate() {
         assert!(same_results(&local[i], r), "CLI point {i}");

@@ -9,11 +9,11 @@
 mod common;
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus, Stdio};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
-use common::{block_on, local_sweep, user_add, Server, BIN};
+use common::worker::{wait_for, Worker};
+use common::{block_on, local_sweep, user_add, Server};
 use rotorsweep_store::Store;
 use serde_json::{json, Value};
 
@@ -37,102 +37,6 @@ fn slow_spec() -> Value {
     })
 }
 const SLOW_POINTS: u64 = 25;
-
-/// A `rotorsweep worker` process; its stderr goes to a file (a full pipe cannot block it).
-/// Dropping it kills the process.
-struct Worker {
-    child: Child,
-    log: PathBuf,
-}
-
-impl Worker {
-    fn start(dir: &Path, server: &Server, token: &str, name: &str, extra: &[&str]) -> Worker {
-        let log = dir.join(format!("{name}.log"));
-        let child = Command::new(BIN)
-            .args(["worker", "--threads", "1", "--name", name])
-            .args(extra)
-            .env("ROTORSWEEP_SERVER", &server.base)
-            .env("ROTORSWEEP_TOKEN", token)
-            .env("RUST_LOG", "info")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(std::fs::File::create(&log).unwrap())
-            .spawn()
-            .expect("the worker starts");
-        Worker { child, log }
-    }
-
-    fn signal(&self, sig: &str) {
-        let status = Command::new("kill")
-            .args([&format!("-{sig}"), &self.child.id().to_string()])
-            .status()
-            .unwrap();
-        assert!(status.success(), "kill -{sig}");
-    }
-
-    fn kill9(&mut self) {
-        self.child.kill().unwrap();
-        self.child.wait().unwrap();
-    }
-
-    /// Waits for the exit (panics after `timeout`).
-    fn wait(&mut self, timeout: Duration) -> ExitStatus {
-        let log = self.log.clone();
-        common::wait_exit(&mut self.child, timeout, || {
-            format!(
-                "worker still running after {timeout:?}; log:\n{}",
-                std::fs::read_to_string(&log).unwrap_or_default()
-            )
-        })
-    }
-
-    /// SIGTERM, and an exit with status 0.
-    fn stop(&mut self) {
-        self.signal("TERM");
-        let status = self.wait(Duration::from_secs(30));
-        assert!(status.success(), "{status:?}; log:\n{}", self.log_text());
-    }
-
-    fn log_text(&self) -> String {
-        std::fs::read_to_string(&self.log).unwrap_or_default()
-    }
-
-    /// The count of its summary line, "rotorsweep worker: N points computed in ...".
-    fn points_computed(&self) -> u64 {
-        let log = self.log_text();
-        log.lines()
-            .filter(|l| l.contains("points computed"))
-            .find_map(|l| l.strip_prefix("rotorsweep worker: "))
-            .and_then(|l| l.split_whitespace().next())
-            .and_then(|n| n.parse().ok())
-            .unwrap_or_else(|| panic!("no summary line: {log}"))
-    }
-}
-
-impl Drop for Worker {
-    fn drop(&mut self) {
-        if let Ok(None) = self.child.try_wait() {
-            // A stopped process cannot die until continued.
-            let _ = Command::new("kill")
-                .args(["-CONT", &self.child.id().to_string()])
-                .status();
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-    }
-}
-
-/// Polls `f` every 10 ms until it gives Some (panics with `what` after `timeout`).
-fn wait_for<T>(timeout: Duration, what: &str, mut f: impl FnMut() -> Option<T>) -> T {
-    let start = Instant::now();
-    loop {
-        if let Some(v) = f() {
-            return v;
-        }
-        assert!(start.elapsed() < timeout, "{what}: not after {timeout:?}");
-        std::thread::sleep(Duration::from_millis(10));
-    }
-}
 
 fn progress(server: &Server, id: &str, token: &str, key: &str) -> u64 {
     server.job(id, token)["progress"][key].as_u64().unwrap()

@@ -2,6 +2,9 @@
 //! a temporary directory, users made with the real `rotorsweep user add`, real HTTP.
 #![allow(dead_code)]
 
+pub mod chain;
+pub mod worker;
+
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};

@@ -9,7 +9,8 @@
 //! reporting token is disabled, every result it reported in that job is queued again, its
 //! leases end (`Store::reject_holder`), the failure is counted in /metrics and written to the
 //! audit log. The in-process workers' results are not checked: they are the server's own
-//! computation.
+//! computation. Nor are a continuation job's points: each starts from the state its chain
+//! handed it, which a recomputation of the point alone does not have.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -73,7 +74,12 @@ pub fn first_mismatch(
     let picked: Vec<u64> = outcomes
         .iter()
         .filter(|(i, o)| {
-            matches!(o, PointOutcome::Computed(..)) && chosen(lease.job_id, *i, fraction)
+            // A chain point's result depends on the state its chain handed it, which this
+            // recomputation (from the point's initial conditions) does not have; a diverged
+            // chain point arrives as `Computed` (no end state), so the spec decides.
+            matches!(o, PointOutcome::Computed(..))
+                && lease.spec.chain_of(*i).is_none()
+                && chosen(lease.job_id, *i, fraction)
         })
         .map(|(i, _)| *i)
         .collect();
@@ -106,6 +112,58 @@ pub fn first_mismatch(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A lease of `spec`'s first `n` points as the server finds it by its token (no segments).
+    fn lease_of(spec: &str, n: u64) -> Lease {
+        Lease {
+            token: "t".into(),
+            job_id: 1,
+            spec: std::sync::Arc::new(rotorsweep_spec::JobSpec::parse(spec).unwrap()),
+            indices: (0..n).collect(),
+            segments: Vec::new(),
+            worker: "remote:w".into(),
+            seconds: 60,
+        }
+    }
+
+    /// Each point reported with its neighbour's result from rest: wrong for every point.
+    fn shifted(lease: &Lease) -> Vec<(u64, PointOutcome)> {
+        lease
+            .indices
+            .iter()
+            .map(|&i| {
+                let r = rotorsweep_kernel::compute_point(&lease.spec.point(i as usize + 1));
+                (i, PointOutcome::Computed(r, std::time::Duration::ZERO))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn chain_points_are_never_recomputed_from_rest() {
+        let numerics = r#""numerics": {"discard": 2, "keep": 4, "steps_per_period": 32}"#;
+        let grid = lease_of(
+            &format!(
+                r#"{{{numerics}, "sweep": [{{"param": "s", "start": 1, "stop": 2, "step": 0.25}}]}}"#
+            ),
+            4,
+        );
+        // The same wrong report is caught on a grid job ...
+        let (bad, compared) = first_mismatch(&grid, &shifted(&grid), 1.0, &Limits::default());
+        assert_eq!((bad, compared), (Some(0), 1));
+        // ... and not looked at on a continuation job (a diverged chain point comes as
+        // `Computed`, without an end state, as these do).
+        let chained = lease_of(
+            &format!(
+                r#"{{{numerics}, "sweep": [{{"param": "s", "start": 1, "stop": 2, "step": 0.25,
+                    "continuation": "up"}}]}}"#
+            ),
+            4,
+        );
+        assert_eq!(
+            first_mismatch(&chained, &shifted(&chained), 1.0, &Limits::default()),
+            (None, 0)
+        );
+    }
 
     #[test]
     fn fraction_one_checks_every_point_and_zero_none() {

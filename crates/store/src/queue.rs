@@ -81,6 +81,16 @@ async fn requeue_expired_on(
 const GIVE_BACK: &str = "state = 'queued', lease_token = NULL, lease_expires_at = NULL, \
      attempts = MAX(attempts - 1, 0)";
 
+/// SQL: whether a point of `points` is at or after a chain position named in the parameter
+/// `param`, a JSON array of [chain, position] pairs ([`Store::reject_holder`]'s chain tails).
+fn in_tail(param: &str) -> String {
+    format!(
+        "chain IS NOT NULL AND EXISTS (SELECT 1 FROM json_each({param}) AS t \
+         WHERE json_extract(t.value, '$[0]') = points.chain \
+           AND points.chain_pos >= json_extract(t.value, '$[1]'))"
+    )
+}
+
 /// The holder of the server's own (in-process) leases. Remote callers are `token:` and their
 /// API token's hash, so no HTTP caller is ever this holder.
 pub const LOCAL_HOLDER: &str = "local";
@@ -564,8 +574,11 @@ impl Store {
     /// disabled (`tokens.disabled_at`; authentication refuses it from now on, and the auth
     /// epoch moves so that no cache keeps it), every result it reported in that job is
     /// removed and its point queued again, and every lease it still holds (in any job) ends,
-    /// its points queued with their attempt given back (the points did nothing wrong). The
-    /// job counters move with the points. Returns how many points were queued again.
+    /// its points queued with their attempt given back (the points did nothing wrong). In a
+    /// continuation job the rest of each chain it reported in goes back with it: every point
+    /// after its first rejected one, whoever computed it (done, running or failed), started
+    /// from a state the rejected point handed on. The job counters move with the points.
+    /// Returns how many points were queued again.
     pub async fn reject_holder(&self, job_id: i64, holder: &str) -> Result<u64, StoreError> {
         let hash = holder.strip_prefix("token:").unwrap_or(holder);
         let mut tx = self.begin_write().await?;
@@ -576,20 +589,61 @@ impl Store {
         .bind(hash)
         .execute(&mut *tx)
         .await?;
-        // Its results in this job: back to the queue, as if never computed. A result's seq
-        // goes with it (the recomputed one takes a new seq, so a diagram cursor sees it).
+        // The chain tails its results began, as JSON [[chain, first position], ...] ([] in a
+        // job without continuation), found before its results are removed below.
+        let tails: String = sqlx::query_scalar(
+            "SELECT COALESCE(json_group_array(json_array(chain, first)), '[]') FROM \
+               (SELECT chain, MIN(chain_pos) AS first FROM points \
+                WHERE job_id = ? AND state = 'done' AND completed_by = ? AND chain IS NOT NULL \
+                GROUP BY chain)",
+        )
+        .bind(job_id)
+        .bind(holder)
+        .fetch_one(&mut *tx)
+        .await?;
+        // Its results in this job, and the later results of those chains: back to the queue,
+        // as if never computed. A result's seq goes with it (the recomputed one takes a new
+        // seq, so a diagram cursor sees it).
         let redone = sqlx::query(&format!(
             "UPDATE points SET {GIVE_BACK}, error = NULL, {}, result_seq = NULL, \
                completed_by = NULL, end_state = NULL \
-             WHERE job_id = ? AND state = 'done' AND completed_by = ?",
-            clear_result()
+             WHERE job_id = ?1 AND state = 'done' AND (completed_by = ?2 OR {})",
+            clear_result(),
+            in_tail("?3")
         ))
         .bind(job_id)
         .bind(holder)
+        .bind(&tails)
         .execute(&mut *tx)
         .await?
         .rows_affected() as i64;
         ledger::record(&mut tx, job_id, Transition::Reject, redone).await?;
+        // Later chain points under someone else's lease are being computed from the rejected
+        // state: they go back too (the lease then fences that holder's report out), with the
+        // attempt given back, since that holder did nothing wrong.
+        let rows = sqlx::query(&format!(
+            "UPDATE points SET {GIVE_BACK} \
+             WHERE job_id = ?1 AND state = 'running' AND {} RETURNING job_id, state",
+            in_tail("?2")
+        ))
+        .bind(job_id)
+        .bind(&tails)
+        .fetch_all(&mut *tx)
+        .await?;
+        let tail_running = ledger::record_ended(&mut tx, &rows).await?;
+        // A later chain point that failed may have failed of the state it started from: it
+        // gets its attempts back, as a retry would give them.
+        let tail_failed = sqlx::query(&format!(
+            "UPDATE points SET state = 'queued', attempts = 0, error = NULL \
+             WHERE job_id = ?1 AND state = 'failed' AND {}",
+            in_tail("?2")
+        ))
+        .bind(job_id)
+        .bind(&tails)
+        .execute(&mut *tx)
+        .await?
+        .rows_affected() as i64;
+        ledger::record(&mut tx, job_id, Transition::Retry, tail_failed).await?;
         // Its live leases: it can no longer report them, so they go back now rather than
         // at expiry.
         let rows = sqlx::query(&format!(
@@ -608,7 +662,7 @@ impl Store {
         tx.commit().await?;
         self.bump_auth_epoch();
         self.signal_work();
-        Ok(redone as u64 + released)
+        Ok(redone as u64 + tail_running + tail_failed as u64 + released)
     }
 
     /// Returns a lease's unfinished points to the queue (no attempt counted).

@@ -260,9 +260,10 @@ async fn compute(lp: &mut Loop, lease: Lease, stop: &mut watch::Receiver<bool>) 
     }
     match computed {
         Ok((outcomes, elapsed)) => {
+            // A chain point's result counts as any other's: only errors are no work done.
             let ok = outcomes
                 .iter()
-                .filter(|(_, o)| matches!(o, PointOutcome::Computed(..)))
+                .filter(|(_, o)| !matches!(o, PointOutcome::Error(..)))
                 .count() as u64;
             let c = &lp.counters;
             c.points.fetch_add(ok, Ordering::Relaxed);

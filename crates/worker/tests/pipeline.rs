@@ -327,3 +327,41 @@ async fn stopping_returns_the_prefetched_lease_at_once() {
     }
     assert_eq!(source.max_held(), 2);
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn lease_size_grows_for_a_fast_continuation_job_and_its_points_are_counted() {
+    let (_dir, store, alice) = store().await;
+    // Two chains (up and down) of fast points: each lease is a segment of one or two chains,
+    // computed in order, and the sizer measures them like any batch.
+    let spec = JobSpec::parse(&format!(
+        r#"{{"numerics": {TINY},
+             "sweep": [{{"param": "s", "start": 0.6, "step": 0.0004, "stop": 1.3996,
+                         "continuation": "both"}}]}}"#
+    ))
+    .unwrap();
+    let n = spec.point_count();
+    assert_eq!((spec.chain_count(), n), (2, 4000));
+    let job = store.create_job(&alice, &spec).await.unwrap();
+    let source = Recording::new(&store);
+    let pool = spawn_pool(source.clone(), adaptive(Duration::from_millis(10)));
+    wait_done(&store, job.id, Duration::from_secs(120)).await;
+    let stats = pool.stats_handle();
+    pool.shutdown().await;
+
+    let sizes: Vec<usize> = source.granted().iter().map(|g| g.1).collect();
+    assert_eq!(sizes[0], 2, "{sizes:?}");
+    // As for a grid job of such points: the leases grow, up to the job's share.
+    let largest = *sizes.iter().max().unwrap();
+    assert!(largest >= 8 * sizes[0].max(16), "{sizes:?}");
+    assert!(largest <= n.div_ceil(JOB_SHARE), "{sizes:?}");
+    let info = store.job(job.id).await.unwrap();
+    assert_eq!((info.progress.done, info.progress.failed), (n as u64, 0));
+    assert_eq!(store.recount(job.id).await.unwrap(), info.progress);
+    // Every chain point computed counts as computed (the throughput the pool reports).
+    let leased: usize = sizes.iter().sum();
+    assert_eq!(
+        leased, n,
+        "no lease was lost, so each point was computed once"
+    );
+    assert_eq!(stats.get().points_computed, n as u64);
+}
