@@ -306,6 +306,19 @@ impl Store {
         if info.progress.failed == 0 {
             return Err(StoreError::Conflict("no failed point to retry".into()));
         }
+        // A failed point broke its chain: the points after it started from the initial
+        // conditions (crates/kernel's chain rule). Retried, it may succeed, and then they must
+        // start from its end state instead, as in a run where it never failed: they go back to
+        // the queue too, from the first failed position of each chain on.
+        let tails: String = sqlx::query_scalar(
+            "SELECT COALESCE(json_group_array(json_array(chain, first + 1)), '[]') FROM \
+               (SELECT chain, MIN(chain_pos) AS first FROM points \
+                WHERE job_id = ? AND state = 'failed' AND chain IS NOT NULL GROUP BY chain)",
+        )
+        .bind(id)
+        .fetch_one(&mut *tx)
+        .await?;
+        crate::queue::requeue_chain_tails(&mut tx, id, &tails).await?;
         let n = sqlx::query(
             "UPDATE points SET state = 'queued', attempts = 0, error = NULL \
              WHERE job_id = ? AND state = 'failed'",

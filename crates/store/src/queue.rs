@@ -91,6 +91,55 @@ fn in_tail(param: &str) -> String {
     )
 }
 
+/// Sends every point of `points` at or after the chain positions `tails` (JSON [[chain,
+/// position], ...], see [`in_tail`]) back to the queue, as if never computed: they were, or
+/// are being, computed from a state the chain no longer has (a rejected result, a failed point
+/// retried). Done ones lose their result (Reject); running ones go back with the attempt given
+/// back, their holder having done nothing wrong (its report is then fenced out); failed ones
+/// get their attempts back, as a retry gives them, since they may have failed of their start.
+/// Returns how many points moved.
+pub(crate) async fn requeue_chain_tails(
+    conn: &mut SqliteConnection,
+    job_id: i64,
+    tails: &str,
+) -> Result<u64, StoreError> {
+    let done = sqlx::query(&format!(
+        "UPDATE points SET {GIVE_BACK}, error = NULL, {}, result_seq = NULL, \
+           completed_by = NULL, end_state = NULL \
+         WHERE job_id = ?1 AND state = 'done' AND {}",
+        clear_result(),
+        in_tail("?2")
+    ))
+    .bind(job_id)
+    .bind(tails)
+    .execute(&mut *conn)
+    .await?
+    .rows_affected() as i64;
+    ledger::record(conn, job_id, Transition::Reject, done).await?;
+    let rows = sqlx::query(&format!(
+        "UPDATE points SET {GIVE_BACK} \
+         WHERE job_id = ?1 AND state = 'running' AND {} RETURNING job_id, state",
+        in_tail("?2")
+    ))
+    .bind(job_id)
+    .bind(tails)
+    .fetch_all(&mut *conn)
+    .await?;
+    let running = ledger::record_ended(conn, &rows).await?;
+    let failed = sqlx::query(&format!(
+        "UPDATE points SET state = 'queued', attempts = 0, error = NULL \
+         WHERE job_id = ?1 AND state = 'failed' AND {}",
+        in_tail("?2")
+    ))
+    .bind(job_id)
+    .bind(tails)
+    .execute(&mut *conn)
+    .await?
+    .rows_affected() as i64;
+    ledger::record(conn, job_id, Transition::Retry, failed).await?;
+    Ok(done as u64 + running + failed as u64)
+}
+
 /// The holder of the server's own (in-process) leases. Remote callers are `token:` and their
 /// API token's hash, so no HTTP caller is ever this holder.
 pub const LOCAL_HOLDER: &str = "local";
@@ -605,49 +654,22 @@ impl Store {
         .bind(holder)
         .fetch_one(&mut *tx)
         .await?;
-        // Its results in this job, and the later results of those chains: back to the queue,
-        // as if never computed. A result's seq goes with it (the recomputed one takes a new
-        // seq, so a diagram cursor sees it).
+        // The later points of those chains, whoever computed them, and its own results in
+        // this job: back to the queue, as if never computed. A result's seq goes with it (the
+        // recomputed one takes a new seq, so a diagram cursor sees it).
+        let tail = requeue_chain_tails(&mut tx, job_id, &tails).await?;
         let redone = sqlx::query(&format!(
             "UPDATE points SET {GIVE_BACK}, error = NULL, {}, result_seq = NULL, \
                completed_by = NULL, end_state = NULL \
-             WHERE job_id = ?1 AND state = 'done' AND (completed_by = ?2 OR {})",
+             WHERE job_id = ?1 AND state = 'done' AND completed_by = ?2",
             clear_result(),
-            in_tail("?3")
         ))
         .bind(job_id)
         .bind(holder)
-        .bind(&tails)
         .execute(&mut *tx)
         .await?
         .rows_affected() as i64;
         ledger::record(&mut tx, job_id, Transition::Reject, redone).await?;
-        // Later chain points under someone else's lease are being computed from the rejected
-        // state: they go back too (the lease then fences that holder's report out), with the
-        // attempt given back, since that holder did nothing wrong.
-        let rows = sqlx::query(&format!(
-            "UPDATE points SET {GIVE_BACK} \
-             WHERE job_id = ?1 AND state = 'running' AND {} RETURNING job_id, state",
-            in_tail("?2")
-        ))
-        .bind(job_id)
-        .bind(&tails)
-        .fetch_all(&mut *tx)
-        .await?;
-        let tail_running = ledger::record_ended(&mut tx, &rows).await?;
-        // A later chain point that failed may have failed of the state it started from: it
-        // gets its attempts back, as a retry would give them.
-        let tail_failed = sqlx::query(&format!(
-            "UPDATE points SET state = 'queued', attempts = 0, error = NULL \
-             WHERE job_id = ?1 AND state = 'failed' AND {}",
-            in_tail("?2")
-        ))
-        .bind(job_id)
-        .bind(&tails)
-        .execute(&mut *tx)
-        .await?
-        .rows_affected() as i64;
-        ledger::record(&mut tx, job_id, Transition::Retry, tail_failed).await?;
         // Its live leases: it can no longer report them, so they go back now rather than
         // at expiry.
         let rows = sqlx::query(&format!(
@@ -666,7 +688,7 @@ impl Store {
         tx.commit().await?;
         self.bump_auth_epoch();
         self.signal_work();
-        Ok(redone as u64 + tail_running + tail_failed as u64 + released)
+        Ok(redone as u64 + tail + released)
     }
 
     /// Returns a lease's unfinished points to the queue (no attempt counted).

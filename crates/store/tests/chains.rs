@@ -291,3 +291,40 @@ async fn a_point_failing_mid_segment_gives_back_the_rest_and_resumes_from_its_pr
     assert_eq!(store.point_attempts(job.id, 3).await.unwrap(), Some(2));
     assert_eq!(store.point_attempts(job.id, 4).await.unwrap(), Some(1));
 }
+
+#[tokio::test]
+async fn retrying_a_failed_chain_point_recomputes_the_points_after_it_from_its_state() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut store = Store::open(&dir.path().join("f.db")).await.unwrap();
+    store.set_max_attempts(1);
+    let alice = store.add_user("alice", false).await.unwrap().0;
+    let job = store.create_job(&alice, &six_up()).await.unwrap();
+    let after_1 = first_two(&store).await;
+    // Point 2 fails for good; 3..5 then start from the initial conditions (the chain rule
+    // after a point with no end state), as a worker computes them.
+    let b = store.lease("w", 8, 60).await.unwrap().unwrap();
+    assert_eq!(b.segments[0].indices, [2, 3, 4, 5]);
+    let mut outcomes = vec![(2, PointOutcome::Error("a worker fault".into()))];
+    let mut last: Option<Vec<u8>> = None;
+    for i in 3..6 {
+        let (o, end) = computed(&b.spec, i, last.as_deref());
+        outcomes.push((i, o));
+        last = end;
+    }
+    assert_eq!(store.complete(&b, &outcomes).await.unwrap(), 4);
+    let p = store.job(job.id).await.unwrap().progress;
+    assert_eq!((p.done, p.failed, p.queued), (5, 1, 0));
+
+    // Retried, point 2 may succeed: 3..5 must then follow from its state, so they go back
+    // with it, and the chain resumes at 2 from the state point 1 stored.
+    let p = store.retry_failed(job.id).await.unwrap().progress;
+    assert_eq!((p.done, p.running, p.queued, p.failed), (2, 0, 4, 0));
+    assert_eq!(p, store.recount(job.id).await.unwrap());
+    assert_eq!(
+        done_points(&store, job.id, 6).await,
+        [true, true, false, false, false, false]
+    );
+    let c = store.lease("w", 8, 60).await.unwrap().unwrap();
+    assert_eq!(c.segments[0].indices, [2, 3, 4, 5]);
+    assert_eq!(c.segments[0].start, after_1.map(Arc::<[u8]>::from));
+}
