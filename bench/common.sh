@@ -43,13 +43,14 @@ submit() {
     "$URL/api/v1/jobs" -d "$1" | python3 -c 'import json,sys; print(json.load(sys.stdin)["id"])'
 }
 
-# wait_done ID: polls every 100 ms until the job is done.
+# wait_done ID: polls every POLL_SECONDS (default 0.25) until the job is done. The poller
+# shares the cores with what is measured (a curl process a poll), so it polls as a person
+# watching would, and without a Python process per poll; the timed spans come from the job's
+# own timestamps, not from the poll.
 wait_done() {
-  while :; do
-    state="$(curl -sf -H "Authorization: Bearer $TOKEN" "$URL/api/v1/jobs/$1" \
-      | python3 -c 'import json,sys; print(json.load(sys.stdin)["state"])')"
-    [ "$state" = done ] && return 0
-    sleep 0.1
+  until curl -sf -H "Authorization: Bearer $TOKEN" "$URL/api/v1/jobs/$1" \
+      | grep -q '"state":"done"'; do
+    sleep "${POLL_SECONDS:-0.25}"
   done
 }
 

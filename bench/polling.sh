@@ -26,9 +26,9 @@ RUNS="${RUNS:-3}"
 echo "binary: $BIN; $THREADS compute threads; open loop at $RATE/s for ${SECONDS_RUN} s"
 machine_load
 
-# A sweep long enough to outlast both measurements: fig. 1's axis at a finer step (5,868
-# points, about 4x fig. 1).
-SWEEP='{"name": "polled", "model": {"alpha": 0.5}, "sweep": [{"param": "s", "start": 0.1, "stop": 4.5, "step": 0.00075}]}'
+# A sweep long enough to outlast both measurements (2 x SECONDS_RUN and a second): fig. 1's
+# axis at a 30x finer step, 44,001 points, about 30 fig. 1s (~28 s on 2 idle cores).
+SWEEP='{"name": "polled", "model": {"alpha": 0.5}, "sweep": [{"param": "s", "start": 0.1, "stop": 4.5, "step": 0.0001}]}'
 
 wrk_rps() { # URL: closed-loop requests per second
   wrk -t 2 -c 100 -d "${SECONDS_RUN}s" -H "Authorization: Bearer $TOKEN" "$1" \

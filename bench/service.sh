@@ -26,8 +26,10 @@ machine_load
 
 # 1. fig. 1 locally and through the server, alternating, RUNS times each; medians.
 #    "through the server" is the job's own span, created_at -> updated_at of its last result
-#    (no client polling in it); the client's submit-to-done (curl polling every 10 ms) is shown
-#    beside it.
+#    (no client polling in it); the client's submit-to-done (curl polling every POLL_SECONDS,
+#    0.25 s, so up to that much late) is shown beside it. A poller every 10 ms, as this
+#    script once had, forks 100 curl processes a second on the cores being measured and
+#    slowed the server's run by a third.
 RUNS="${RUNS:-5}"
 locals=(); servers=(); clients=()
 for run in $(seq 1 "$RUNS"); do
@@ -40,8 +42,7 @@ for run in $(seq 1 "$RUNS"); do
   t0="$(now)"
   JOB="$(curl -sf -H "Authorization: Bearer $TOKEN" -H 'Content-Type: application/json' \
     "$URL/api/v1/jobs" -d '{"preset": "fig1"}' | sed -n 's/.*"id":"\([0-9]*\)".*/\1/p')"
-  until curl -sf -H "Authorization: Bearer $TOKEN" "$URL/api/v1/jobs/$JOB" \
-      | grep -q '"state":"done"'; do sleep 0.01; done
+  wait_done "$JOB"
   t1="$(now)"
   clients+=("$(python3 -c "print($t1 - $t0)")")
   servers+=("$(curl -sf -H "Authorization: Bearer $TOKEN" "$URL/api/v1/jobs/$JOB" | python3 -c '
@@ -52,13 +53,14 @@ t = lambda s: datetime.fromisoformat(s.replace("Z", "+00:00")).timestamp()
 print(t(j["updated_at"]) - t(j["created_at"]))')")
   stop_server
 done
-python3 - "${locals[*]}" "${servers[*]}" "${clients[*]}" <<'PY'
-import statistics, sys
+POLL="${POLL_SECONDS:-0.25}" python3 - "${locals[*]}" "${servers[*]}" "${clients[*]}" <<'PY'
+import os, statistics, sys
+POLL = os.environ["POLL"]
 loc, srv, cli = ([float(x) for x in a.split()] for a in sys.argv[1:4])
 ml, ms, mc = (statistics.median(v) for v in (loc, srv, cli))
 print(f"fig1 (1467 points), medians of {len(loc)} alternating runs: local sweep {ml:.2f} s, "
       f"through the server {ms:.2f} s (job created -> last result; {mc:.2f} s submit to done "
-      f"seen by a client polling every 10 ms); ratio {ms / ml:.2f} ({mc / ml:.2f} client-side)")
+      f"seen by a client polling every {POLL} s); ratio {ms / ml:.2f} ({mc / ml:.2f} client-side)")
 print("  runs: local " + " ".join(f"{x:.2f}" for x in loc) + "; server " +
       " ".join(f"{x:.2f}" for x in srv) + "; client " + " ".join(f"{x:.2f}" for x in cli))
 PY
