@@ -170,6 +170,36 @@ pub fn same_attractor(a: &Signature, b: &Signature, tol: &Tolerance) -> bool {
     hausdorff(&a.rows, &b.rows) <= bound(a.kind, &a.rows, &b.rows, tol)
 }
 
+/// How far apart two points' Poincare sets are, beside the distance within which
+/// [`same_attractor`] calls them one: the evidence behind a match or a mismatch, so that a
+/// report can say how near two branches came to differing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SetDistance {
+    /// The Hausdorff distance between the two sets in (X, X', Y, Y').
+    pub hausdorff: f64,
+    /// The largest distance at which they are one attractor (module docs).
+    pub bound: f64,
+}
+
+impl SetDistance {
+    /// `hausdorff / bound`: at most 1 for one attractor.
+    pub fn ratio(&self) -> f64 {
+        self.hausdorff / self.bound
+    }
+}
+
+/// The distance [`same_attractor`] decides on, for two signatures of the same bounded regime
+/// (None when the regimes differ or both diverged: there is no set distance to weigh).
+pub fn set_distance(a: &Signature, b: &Signature, tol: &Tolerance) -> Option<SetDistance> {
+    if a.kind != b.kind || a.kind == RegimeKind::Diverged {
+        return None;
+    }
+    Some(SetDistance {
+        hausdorff: hausdorff(&a.rows, &b.rows),
+        bound: bound(a.kind, &a.rows, &b.rows, tol),
+    })
+}
+
 /// One attractor of a grouping: the signature of its first point (its representative) and how
 /// many points went to it.
 #[derive(Clone, Debug, PartialEq)]
@@ -233,5 +263,25 @@ impl Attractors {
     /// True before any point.
     pub fn is_empty(&self) -> bool {
         self.list.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn set_distance_decides_as_same_attractor_does() {
+        let tol = Tolerance::default();
+        let p1 = |x: f64| Signature::new(RegimeKind::Periodic(1), vec![[x, 0.0, 0.0, 0.0]]);
+        let near = set_distance(&p1(1.0), &p1(1.0005), &tol).unwrap();
+        assert!((near.hausdorff - 0.0005).abs() < 1e-12 && near.bound == 1e-3 * 1.0005);
+        assert!(near.ratio() <= 1.0 && same_attractor(&p1(1.0), &p1(1.0005), &tol));
+        let far = set_distance(&p1(1.0), &p1(1.1), &tol).unwrap();
+        assert!(far.ratio() > 1.0 && !same_attractor(&p1(1.0), &p1(1.1), &tol));
+        let chaos = Signature::new(RegimeKind::Chaotic, vec![[1.0, 0.0, 0.0, 0.0]]);
+        assert_eq!(set_distance(&p1(1.0), &chaos, &tol), None);
+        let gone = Signature::new(RegimeKind::Diverged, Vec::new());
+        assert_eq!(set_distance(&gone, &gone, &tol), None);
     }
 }

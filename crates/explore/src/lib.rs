@@ -45,7 +45,9 @@ pub use branches::{branch_differences, BranchInterval, BranchPair};
 pub use fractions::{
     basin_fractions, BasinFractions, Event, EventKind, ValueAttractor, ValueFractions,
 };
-pub use identity::{same_attractor, Attractor, Attractors, Signature, Tolerance};
+pub use identity::{
+    same_attractor, set_distance, Attractor, Attractors, SetDistance, Signature, Tolerance,
+};
 pub use summary::{
     summary_for, AttractorMap, BasinSummary, BoundarySummary, BranchSummary, DynSummary, Summary,
     SummaryError, MAX_SUMMARY_POINTS,

@@ -6,6 +6,8 @@
 //!   or black as the paper prints it; [`Stack`] puts several sweeps' X panels under each other.
 //! - [`RegimeMap`]: a two-axis sweep as one cell per point coloured by regime, and beside it the
 //!   heat map of the largest Lyapunov exponent when the points have one.
+//! - [`BranchDiagram`] and [`BasinMap`]: attractors rather than regimes, the two branches of a
+//!   continuation overlaid in two colours and a basin map coloured by attractor.
 //! - [`PointFigure`]: one point's panels: the orbit X-Y, the phase plane X-X', the Poincare map
 //!   and the power spectrum of X.
 //!
@@ -44,8 +46,10 @@
 //! - `diagram`: bifurcation diagrams and stacks of them.
 //! - `map`: regime maps and LLE heat maps.
 //! - `point`: a point's panels.
+//! - `attractor`: continuation branches and basin maps.
 #![deny(missing_docs)]
 
+mod attractor;
 mod diagram;
 mod font;
 mod map;
@@ -58,6 +62,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use rotorsweep_kernel::{PointResult, RegimeKind, Status};
 
+pub use attractor::{attractor_color, BasinMap, BranchDiagram, BRANCH_COLORS};
 pub use diagram::{Coloring, Diagram, Stack, Vars};
 pub use font::init_fonts;
 pub use map::RegimeMap;

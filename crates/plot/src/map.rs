@@ -26,7 +26,7 @@ pub struct RegimeMap<'a, S: PointSource> {
 /// Each value's cell along an axis: from the midpoint to its lower neighbour to the midpoint
 /// to its upper one (in sorted order, so that listed values need not be sorted), half a
 /// neighbour's distance past the ends, a unit wide for a single value.
-fn cells(values: &[f64]) -> Vec<(f64, f64)> {
+pub(crate) fn cells(values: &[f64]) -> Vec<(f64, f64)> {
     let mut order: Vec<usize> = (0..values.len()).collect();
     order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
     let mut out = vec![(0.0, 0.0); values.len()];
@@ -45,7 +45,7 @@ fn cells(values: &[f64]) -> Vec<(f64, f64)> {
     out
 }
 
-fn extent(cells: &[(f64, f64)]) -> (f64, f64) {
+pub(crate) fn extent(cells: &[(f64, f64)]) -> (f64, f64) {
     let mut e = Extent::default();
     for &(lo, hi) in cells {
         e.add(lo);

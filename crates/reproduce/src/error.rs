@@ -40,6 +40,10 @@ pub enum ReproduceError {
         /// What went wrong.
         source: rotorsweep_plot::PlotError,
     },
+    /// A continuation chain refused the state it was handed (never for the chains the
+    /// studies build: every point of a chain has its neighbour's numerics).
+    #[error("continuation: {0}")]
+    Continuation(#[from] rotorsweep_kernel::StateError),
     /// The thread pool could not be built.
     #[error("thread pool: {0}")]
     ThreadPool(String),

@@ -5,11 +5,13 @@
 //! mode, threads) and writes `figures/figNN.png` for every figure of the paper and a
 //! `REPRODUCTION.md` that shows, figure by figure, our picture, the regimes our classification
 //! finds along each sweep with their boundaries, the regimes the paper states, and our largest
-//! Lyapunov exponents beside the paper's. Unless a selection is given it adds five studies: the
+//! Lyapunov exponents beside the paper's. Unless a selection is given it adds seven studies: the
 //! friction coefficient f (which the paper never states), the damping scale of eq. 12, the CFE
 //! operator against Gruenwald-Letnikov and other CFE orders, the time step (fig. 1 against
-//! fig. 2), and the paper's other possible readings (zeta = 0.06 and beta = 0.3 of figs. 22-26
-//! as every figure's, and the intervals it implies without bounding them). Every conclusion in the report is a sentence generated from the numbers beside it.
+//! fig. 2), the paper's other possible readings (zeta = 0.06 and beta = 0.3 of figs. 22-26
+//! as every figure's, and the intervals it implies without bounding them), a search for
+//! hysteresis (the diagrams over s continued up and down, with a basin map), and boundary
+//! refinement checked against a uniform sweep. Every conclusion in the report is a sentence generated from the numbers beside it.
 //!
 //! ```no_run
 //! use rotorsweep_reproduce::{run, ReproduceOptions};
@@ -31,8 +33,8 @@
 //! - `paper`: the paper's figures, and the regimes and LLE values it states, as data.
 //! - `run`: the presets' points (paper resolution or quick), computed in parallel.
 //! - `regimes`: a sweep as runs of equal regime, and our points against a statement.
-//! - `studies`: one module each for f, the damping scale, the operator, the time step and the
-//!   paper's other readings, owning its computation, figure, point count, conclusions and report
+//! - `studies`: one module each for f, the damping scale, the operator, the time step, the
+//!   paper's other readings, hysteresis and refinement, owning its computation, figure, point count, conclusions and report
 //!   section.
 //! - `figures`: the PNG figures, drawn by `rotorsweep-plot`.
 //! - `report`: the REPRODUCTION.md writer; `markdown`: its tables and number formats.
@@ -357,7 +359,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<Summary, ReproduceError> {
     })
 }
 
-/// The five studies, on the computed figures (fig. 1 and fig. 2 must be among them).
+/// The studies, on the computed figures (fig. 1 and fig. 2 must be among them).
 #[allow(clippy::too_many_arguments)]
 fn run_studies(
     pool: &rayon::ThreadPool,
@@ -415,12 +417,25 @@ fn run_studies(
     files.push(path);
     end_stage(stages, "study: other readings", "readings study", t);
 
+    let t = Instant::now();
+    let (hysteresis, paths) = studies::hysteresis::run(pool, settings, fig_dir)?;
+    *points += hysteresis.points;
+    files.extend(paths);
+    end_stage(stages, "study: hysteresis", "hysteresis study", t);
+
+    let t = Instant::now();
+    let refinement = studies::refinement::run(pool, settings)?;
+    *points += refinement.points();
+    end_stage(stages, "study: refinement", "refinement study", t);
+
     Ok(Studies {
         f,
         damping,
         operator,
         time_step,
         readings,
+        hysteresis,
+        refinement,
         cfe: studies::cfe_numbers(),
     })
 }

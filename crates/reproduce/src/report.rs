@@ -18,7 +18,7 @@ use crate::regimes::Block;
 use crate::run::{Single, Sweep};
 use crate::studies::{
     self, cfe_conclusions, describe_counts, operator_label, CfeNumbers, DampingStudy, Evaluation,
-    FStudy, OperatorStudy, ReadingsStudy, TimeStepStudy,
+    FStudy, HysteresisStudy, OperatorStudy, ReadingsStudy, RefinementStudy, TimeStepStudy,
 };
 
 /// A computed bifurcation diagram with what the report says about it.
@@ -82,6 +82,10 @@ pub struct Studies {
     pub time_step: TimeStepStudy,
     /// The paper's other possible readings.
     pub readings: ReadingsStudy,
+    /// Hysteresis: the diagrams over s continued up and down, and a basin map.
+    pub hysteresis: HysteresisStudy,
+    /// Boundary refinement against a uniform sweep.
+    pub refinement: RefinementStudy,
     /// The CFE operator's numbers.
     pub cfe: Vec<CfeNumbers>,
 }
@@ -558,6 +562,8 @@ impl Report<'_> {
                     .chain(st.operator.conclusions().iter().take(1))
                     .chain(st.time_step.conclusions().iter().take(1))
                     .chain(st.readings.conclusions().iter().take(1))
+                    .chain(st.hysteresis.conclusions().iter().take(1))
+                    .chain(st.refinement.conclusions().iter().take(1))
             {
                 let _ = writeln!(o, "- {s}");
             }
@@ -760,6 +766,8 @@ impl Report<'_> {
         st.operator.section(o);
         st.time_step.section(o);
         st.readings.section(o);
+        st.hysteresis.section(o);
+        st.refinement.section(o);
     }
 }
 

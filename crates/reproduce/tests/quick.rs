@@ -85,6 +85,10 @@ fn quick_reproduction_writes_every_figure_and_fills_every_table() {
         "study-damping.png",
         "study-operator.png",
         "study-readings.png",
+        "study-hysteresis-fig1.png",
+        "study-hysteresis-fig3.png",
+        "study-hysteresis-fig26.png",
+        "study-basins.png",
     ] {
         assert_png(&dir.path().join("figures").join(study));
     }
@@ -127,6 +131,9 @@ fn quick_reproduction_writes_every_figure_and_fills_every_table() {
         "### The time step: fig. 1 against fig. 2",
         "### The paper's other possible readings",
         "**The intervals the paper implies.**",
+        "### Hysteresis: the diagrams continued up and down in s",
+        "**Basin map at s = ",
+        "### Boundary refinement against a uniform sweep",
     ] {
         assert!(md.contains(heading), "missing {heading}");
     }

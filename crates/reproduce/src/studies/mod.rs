@@ -2,7 +2,9 @@
 //! module each: `friction` (the coefficient f), `damping` (the scale of eq. 12), `operator`
 //! (CFE-Euler against Gruenwald-Letnikov and other CFE orders), `time_step` (fig. 1 against
 //! fig. 2) and `readings` (the paper's other possible readings: zeta and beta of figs. 22-26
-//! everywhere, and the intervals it implies without bounding). Each owns its computation, its figure, its point count, the conclusions it writes
+//! everywhere, and the intervals it implies without bounding), `hysteresis` (the diagrams over
+//! s continued up and down, and a basin map) and `refinement` (boundary refinement against a
+//! uniform sweep). Each owns its computation, its figure, its point count, the conclusions it writes
 //! as sentences built from its own numbers, and its section of the report. This module holds
 //! what they share: a sweep against the paper's statements, distances between diagrams.
 
@@ -277,17 +279,21 @@ pub(crate) fn join_or(items: &[String]) -> String {
 
 pub mod damping;
 pub mod friction;
+pub mod hysteresis;
 pub mod operator;
 pub mod readings;
+pub mod refinement;
 pub mod time_step;
 
 pub use damping::DampingStudy;
 pub use friction::{FRow, FStudy, F_STUDY_STEP, F_VALUES};
+pub use hysteresis::{BasinStudy, BranchSweep, HysteresisStudy};
 pub use operator::{
     cfe_conclusions, cfe_numbers, operator_label, CfeNumbers, OperatorRow, OperatorStudy,
     CFE_ORDERS, OPERATOR_STUDY_STEP, QUICK_GL_MEMORY,
 };
 pub use readings::{Reading, ReadingsStudy};
+pub use refinement::{RefineRange, RefinementStudy};
 pub use time_step::TimeStepStudy;
 
 #[cfg(test)]
