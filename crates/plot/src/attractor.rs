@@ -84,7 +84,10 @@ impl BranchDiagram<'_> {
             0.5
         };
         chart.draw_series(self.marked.iter().map(|&(a, b)| {
-            Rectangle::new([(a - half, y0), (b + half, y1)], RGBColor(235, 235, 235).filled())
+            Rectangle::new(
+                [(a - half, y0), (b + half, y1)],
+                RGBColor(235, 235, 235).filled(),
+            )
         }))?;
         // The first branch is drawn larger, so that where the branches coincide both colours
         // show: the second's marks inside the first's.
@@ -113,9 +116,9 @@ impl BranchDiagram<'_> {
                         .map(|p| Circle::new(p, size, color.filled())),
                 )?
             };
-            series
-                .label(*label)
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled()));
+            series.label(*label).legend(move |(x, y)| {
+                Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled())
+            });
             let diverged: Vec<f64> = self
                 .xs
                 .iter()
@@ -208,7 +211,9 @@ impl Figure for BasinMap<'_> {
             chart
                 .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
                 .label(label.as_str())
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled()));
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled())
+                });
         }
         chart
             .configure_series_labels()

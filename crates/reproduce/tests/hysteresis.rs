@@ -43,21 +43,19 @@ fn branch_comparison_of_chains_up_and_down_is_the_direct_comparison_of_their_res
         // The first up point starts from rest: the plain point.
         assert_eq!(s.up[0], compute_point(&s.params[0]));
 
-        let differ: Vec<bool> = s
-            .up
-            .iter()
-            .zip(&s.down)
-            .map(|(u, d)| !same_attractor(&Signature::of(u), &Signature::of(d), &tol))
-            .collect();
-        let in_intervals: Vec<bool> = s
-            .xs
-            .iter()
-            .map(|x| {
-                s.intervals
-                    .iter()
-                    .any(|iv| iv.pairs.iter().any(|p| p.value == *x))
-            })
-            .collect();
+        let differ: Vec<bool> =
+            s.up.iter()
+                .zip(&s.down)
+                .map(|(u, d)| !same_attractor(&Signature::of(u), &Signature::of(d), &tol))
+                .collect();
+        let in_intervals: Vec<bool> =
+            s.xs.iter()
+                .map(|x| {
+                    s.intervals
+                        .iter()
+                        .any(|iv| iv.pairs.iter().any(|p| p.value == *x))
+                })
+                .collect();
         assert_eq!(in_intervals, differ, "{}", s.preset);
         assert_eq!(s.same + s.differing(), s.xs.len());
         // Each interval is a maximal run of neighbouring differing values.
@@ -101,7 +99,7 @@ fn the_hysteresis_section_is_written_from_computed_numbers() {
     study.section(&mut md);
     assert!(md.contains("### Hysteresis: the diagrams continued up and down in s"));
     assert!(md.contains("**Conclusions.**"));
-    assert!(md.contains(&format!("**Basin map at s = ")));
+    assert!(md.contains("**Basin map at s = "));
     for s in &study.sweeps {
         let row = format!(
             "| [Fig. {}](#{}) | {} | {} | {} | {} | {} |",
@@ -115,7 +113,11 @@ fn the_hysteresis_section_is_written_from_computed_numbers() {
         );
         assert!(md.contains(&row), "missing {row}\n{md}");
     }
-    let starts = format!("the {} starts of the basin map go to {} attractor", b.results.len(), b.attractors.len());
+    let starts = format!(
+        "the {} starts of the basin map go to {} attractor",
+        b.results.len(),
+        b.attractors.len()
+    );
     assert!(md.contains(&starts), "{starts}\n{md}");
     if std::env::var_os("SHOW_HYSTERESIS").is_some() {
         eprintln!("{md}");
@@ -149,14 +151,21 @@ fn refined_brackets_are_brackets_of_the_uniform_sweep_on_a_small_range() {
     assert_eq!(uniform, brackets);
     assert!(!study.refined.is_empty(), "the quick range has boundaries");
     for b in &study.refined {
-        assert!(brackets.contains(&(b.lo, b.hi)), "{b:?} is no uniform bracket");
+        assert!(
+            brackets.contains(&(b.lo, b.hi)),
+            "{b:?} is no uniform bracket"
+        );
     }
     let missed: Vec<(f64, f64)> = brackets
         .iter()
         .filter(|u| !study.refined.iter().any(|b| (b.lo, b.hi) == **u))
         .copied()
         .collect();
-    let listed: Vec<(f64, f64)> = study.missed.iter().map(|m| (m.bracket.lo, m.bracket.hi)).collect();
+    let listed: Vec<(f64, f64)> = study
+        .missed
+        .iter()
+        .map(|m| (m.bracket.lo, m.bracket.hi))
+        .collect();
     assert_eq!(listed, missed);
     assert!(study.not_uniform.is_empty() && study.wide == 0 && study.result_mismatches == 0);
     assert_eq!(study.uniform_points, lattice.len());

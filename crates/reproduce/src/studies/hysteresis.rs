@@ -172,6 +172,17 @@ pub fn with_cycle(p: &BranchPair) -> bool {
     matches!(p.up, RegimeKind::Periodic(_)) || matches!(p.down, RegimeKind::Periodic(_))
 }
 
+/// True when both branches of a differing pair are periodic: two coexisting cycles (another
+/// period, or the same period on another cycle), the firmest kind of difference.
+pub fn two_cycles(p: &BranchPair) -> bool {
+    matches!(p.up, RegimeKind::Periodic(_)) && matches!(p.down, RegimeKind::Periodic(_))
+}
+
+/// The values of an interval where both branches are on cycles ([`two_cycles`]).
+pub fn two_cycle_count(iv: &BranchInterval) -> usize {
+    iv.pairs.iter().filter(|p| two_cycles(p)).count()
+}
+
 /// The values of an interval where a branch is on a cycle ([`with_cycle`]).
 pub fn cycle_count(iv: &BranchInterval) -> usize {
     iv.pairs.iter().filter(|p| with_cycle(p)).count()
@@ -276,14 +287,16 @@ impl BasinStudy {
     }
 }
 
-/// Where the basin map goes: inside the interval with the most values where a branch is on a
-/// cycle (the firmest coexistence, [`with_cycle`]; on a tie the longer, then the first), at
-/// the middle such value; without any, the middle of the longest interval; without an
-/// interval, the value closest to differing. Returns (diagram, grid index, why); None only
-/// for diagrams without values.
+/// Where the basin map goes: inside the interval with the most values where both branches are
+/// on cycles ([`two_cycles`]), then with the most where one is ([`with_cycle`]), then the
+/// longest (the first on a tie), at the middle of its firmest values; without an interval, at
+/// the value closest to differing. A map where the branches are two cycles has a few basins
+/// with clear edges; one at a chaotic branch splits into as many "attractors" as the grouping's
+/// heuristic cannot join. Returns (diagram, grid index, why); None only for diagrams without
+/// values.
 pub fn basin_site(sweeps: &[BranchSweep]) -> Option<(usize, usize, BasinChoice)> {
     let mut best: Option<(usize, &BranchInterval)> = None;
-    let rank = |iv: &BranchInterval| (cycle_count(iv), iv.pairs.len());
+    let rank = |iv: &BranchInterval| (two_cycle_count(iv), cycle_count(iv), iv.pairs.len());
     for (d, s) in sweeps.iter().enumerate() {
         for iv in &s.intervals {
             if best.is_none_or(|(_, b)| rank(iv) > rank(b)) {
@@ -292,12 +305,15 @@ pub fn basin_site(sweeps: &[BranchSweep]) -> Option<(usize, usize, BasinChoice)>
         }
     }
     if let Some((d, iv)) = best {
-        let cycles: Vec<&BranchPair> = iv.pairs.iter().filter(|p| with_cycle(p)).collect();
-        let value = if cycles.is_empty() {
-            iv.pairs[iv.pairs.len() / 2].value
+        let firm: fn(&BranchPair) -> bool = if two_cycle_count(iv) > 0 {
+            two_cycles
+        } else if cycle_count(iv) > 0 {
+            with_cycle
         } else {
-            cycles[cycles.len() / 2].value
+            |_| true
         };
+        let chosen: Vec<&BranchPair> = iv.pairs.iter().filter(|p| firm(p)).collect();
+        let value = chosen[chosen.len() / 2].value;
         let index = sweeps[d].xs.iter().position(|x| *x == value)?;
         return Some((
             d,
@@ -465,11 +481,7 @@ pub fn run(
     }
     if let Some(b) = &study.basins {
         let path = fig_dir.join(BASIN_FILE);
-        let labels: Vec<String> = b
-            .attractors
-            .iter()
-            .map(|a| attractor_label(b, a))
-            .collect();
+        let labels: Vec<String> = b.attractors.iter().map(|a| attractor_label(b, a)).collect();
         let ids: Vec<Option<usize>> = b.ids.iter().map(|&i| Some(i)).collect();
         let mut figure = BasinMap {
             title: format!(
@@ -578,8 +590,14 @@ impl HysteresisStudy {
             let firm = if cycles == 0 {
                 "at none of them is a branch on a cycle, so each may be one quasi-periodic or chaotic set sampled twice (or a point at the chaos threshold classified twice) rather than two coexisting attractors".to_owned()
             } else {
+                let two: usize = self
+                    .sweeps
+                    .iter()
+                    .flat_map(|s| &s.intervals)
+                    .map(two_cycle_count)
+                    .sum();
                 format!(
-                    "at {cycles} of them a branch is on a cycle that the other is not on, a firm sign of coexisting motions; at the other {} both branches are quasi-periodic, chaotic or diverged, where two samples of one set can also differ",
+                    "at {cycles} of them a branch is on a cycle that the other is not on ({two} with both branches on cycles: two coexisting cycles), a firm sign of coexisting motions; at the other {} both branches are quasi-periodic, chaotic or diverged, where two samples of one set can also differ",
                     differing - cycles
                 )
             };
@@ -682,7 +700,10 @@ impl HysteresisStudy {
 
     /// This study's section of the report.
     pub fn section(&self, o: &mut String) {
-        let _ = writeln!(o, "### Hysteresis: the diagrams continued up and down in s\n");
+        let _ = writeln!(
+            o,
+            "### Hysteresis: the diagrams continued up and down in s\n"
+        );
         let _ = writeln!(
             o,
             "Each diagram over s is recomputed as two continuation chains on its own grid and \
@@ -746,6 +767,7 @@ impl HysteresisStudy {
                         figure_label(s.preset),
                         format!("{} .. {}", fmt_x(iv.first), fmt_x(iv.last)),
                         iv.pairs.len().to_string(),
+                        two_cycle_count(iv).to_string(),
                         cycle_count(iv).to_string(),
                         iv.same_regime_count().to_string(),
                         pair_counts(iv),
@@ -762,6 +784,7 @@ impl HysteresisStudy {
                     "diagram",
                     "s",
                     "values",
+                    "both on cycles",
                     "with a branch on a cycle",
                     "same regime, other set",
                     "regimes (up / down) and values",

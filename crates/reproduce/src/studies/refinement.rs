@@ -62,7 +62,12 @@ pub const QUICK_RANGE: RefineRange = RefineRange {
 pub fn refine_spec(settings: Settings, range: RefineRange) -> Result<JobSpec, ReproduceError> {
     let mut spec = preset_spec("fig1")?;
     spec.preset = None;
-    spec.sweep = vec![Axis::grid(AxisParam::S, range.start, range.stop, range.step)];
+    spec.sweep = vec![Axis::grid(
+        AxisParam::S,
+        range.start,
+        range.stop,
+        range.step,
+    )];
     spec.refine = Some(Refine {
         tolerance: range.tolerance,
     });
@@ -133,7 +138,10 @@ impl RefinementStudy {
 
 /// Two brackets are the same when their ends and regimes are bitwise the same.
 fn same_bracket(a: &Boundary, b: &Boundary) -> bool {
-    a.from == b.from && a.to == b.to && a.lo.to_bits() == b.lo.to_bits() && a.hi.to_bits() == b.hi.to_bits()
+    a.from == b.from
+        && a.to == b.to
+        && a.lo.to_bits() == b.lo.to_bits()
+        && a.hi.to_bits() == b.hi.to_bits()
 }
 
 /// (s, regime) of `points` (index, result) in axis order.
@@ -171,7 +179,8 @@ pub fn refinement_study(
     let t = Instant::now();
     let indices: Vec<u64> = (0..spec.max_index()).collect();
     let params: Vec<PointParams> = indices.iter().map(|&i| spec.point(i as usize)).collect();
-    let uniform: Vec<(u64, PointResult)> = indices.into_iter().zip(compute(pool, &params)).collect();
+    let uniform: Vec<(u64, PointResult)> =
+        indices.into_iter().zip(compute(pool, &params)).collect();
     let uniform_seconds = t.elapsed().as_secs_f64();
 
     // `uniform` is in index order and holds every index, so a refined point's twin is at its
@@ -331,7 +340,13 @@ impl RefinementStudy {
             ],
         ];
         o.push_str(&table(
-            &["sweep", "points", "of the uniform points", "boundaries", "wall time (s)"],
+            &[
+                "sweep",
+                "points",
+                "of the uniform points",
+                "boundaries",
+                "wall time (s)",
+            ],
             &rows,
         ));
         o.push('\n');
