@@ -206,7 +206,16 @@ impl Figure for BasinMap<'_> {
                 attractor_color(id).filled(),
             ))
         }))?;
-        for (id, label) in self.labels.iter().enumerate() {
+        // One legend entry per colour of the palette; the attractors past it share grey.
+        let more = self.labels.len().saturating_sub(PALETTE.len());
+        let extra = (more > 0).then(|| format!("{more} more attractors"));
+        let entries = self
+            .labels
+            .iter()
+            .take(PALETTE.len())
+            .enumerate()
+            .chain(extra.iter().map(|l| (PALETTE.len(), l)));
+        for (id, label) in entries {
             let color = attractor_color(id);
             chart
                 .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
