@@ -40,7 +40,7 @@ pub struct RefineRange {
 }
 
 /// Fig. 1's grid (s = 0.1 .. 4.5 step 0.003) refined to 1e-4: 30 lattice steps a grid
-/// interval, 44,011 lattice points.
+/// interval, 43,981 lattice points (1,467 grid points).
 pub const FIG1_RANGE: RefineRange = RefineRange {
     start: 0.1,
     stop: 4.5,
