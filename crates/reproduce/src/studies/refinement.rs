@@ -252,6 +252,28 @@ pub fn run(pool: &ThreadPool, settings: Settings) -> Result<RefinementStudy, Rep
     refinement_study(pool, settings, range)
 }
 
+/// True for a bracket between quasi-periodic and chaotic points: the LLE crossing the chaos
+/// threshold, which in a chaotic region flickers from one lattice point to the next.
+fn is_flicker(b: &Boundary) -> bool {
+    let np = |k: RegimeKind| matches!(k, RegimeKind::QuasiPeriodic | RegimeKind::Chaotic);
+    np(b.from) && np(b.to)
+}
+
+/// True when a bracket has a periodic regime on one side.
+fn with_cycle(b: &Boundary) -> bool {
+    matches!(b.from, RegimeKind::Periodic(_)) || matches!(b.to, RegimeKind::Periodic(_))
+}
+
+/// "chaotic / quasi-periodic": a bracket's two regimes, in a fixed order whichever way it runs.
+fn pair_label(b: &Boundary) -> String {
+    let (a, z) = (b.from.label(), b.to.label());
+    if a <= z {
+        format!("{a} / {z}")
+    } else {
+        format!("{z} / {a}")
+    }
+}
+
 /// Rows of missed brackets the report lists before it only counts the rest.
 pub const MISSED_ROWS: usize = 40;
 
@@ -296,8 +318,18 @@ impl RefinementStudy {
                 .iter()
                 .filter(|m| m.around.0 .1 == m.around.1 .1)
                 .count();
+            let flicker = self
+                .missed
+                .iter()
+                .filter(|m| is_flicker(&m.bracket))
+                .count();
+            let cycles = self
+                .missed
+                .iter()
+                .filter(|m| with_cycle(&m.bracket))
+                .count();
             out.push(format!(
-                "It missed {} of the uniform sweep's {} boundaries ({:.1}%); {returning} of them lie between refined neighbours of the same regime (a change that returns within one bracket, which no bisection of regime changes can see).",
+                "It missed {} of the uniform sweep's {} boundaries ({:.1}%), {returning} of them between refined neighbours of the same regime (a change that returns within one bracket, which no bisection of regime changes can see): {flicker} are changes between quasi-periodic and chaotic points (the LLE crossing the chaos threshold back and forth between neighbouring lattice points inside a chaotic region), {cycles} have a cycle on one side.",
                 self.missed.len(),
                 self.uniform.len(),
                 100.0 * self.missed.len() as f64 / self.uniform.len().max(1) as f64
@@ -351,39 +383,74 @@ impl RefinementStudy {
         ));
         o.push('\n');
         if !self.missed.is_empty() {
+            // By regime pair: how many missed brackets, in how many refined brackets.
+            let mut pairs: Vec<(String, usize, Vec<u64>)> = Vec::new();
+            for m in &self.missed {
+                let key = pair_label(&m.bracket);
+                let at = m.around.0 .0.to_bits();
+                match pairs.iter_mut().find(|(k, _, _)| *k == key) {
+                    Some((_, n, within)) => {
+                        *n += 1;
+                        if !within.contains(&at) {
+                            within.push(at);
+                        }
+                    }
+                    None => pairs.push((key, 1, vec![at])),
+                }
+            }
+            pairs.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
             let _ = writeln!(
                 o,
-                "The uniform brackets the refinement missed{}, with the refined points around each:\n",
-                if self.missed.len() > MISSED_ROWS {
-                    format!(" (the first {MISSED_ROWS} of {})", self.missed.len())
-                } else {
-                    String::new()
-                }
+                "The uniform brackets the refinement missed, by their regimes:\n"
             );
-            let rows: Vec<Vec<String>> = self
-                .missed
+            let rows: Vec<Vec<String>> = pairs
                 .iter()
-                .take(MISSED_ROWS)
-                .map(|m| {
-                    let ((a, ka), (b, kb)) = m.around;
-                    vec![
-                        format!("{} .. {}", fmt_x(m.bracket.lo), fmt_x(m.bracket.hi)),
-                        format!("{} -> {}", m.bracket.from.label(), m.bracket.to.label()),
-                        format!(
-                            "{} at s = {}, {} at s = {}",
-                            ka.label(),
-                            fmt_x(a),
-                            kb.label(),
-                            fmt_x(b)
-                        ),
-                    ]
-                })
+                .map(|(k, n, within)| vec![k.clone(), n.to_string(), within.len().to_string()])
                 .collect();
             o.push_str(&table(
-                &["uniform bracket (s)", "regimes", "refined neighbours"],
+                &["regimes", "missed brackets", "inside refined brackets"],
                 &rows,
             ));
             o.push('\n');
+            let firm: Vec<&Missed> = self
+                .missed
+                .iter()
+                .filter(|m| with_cycle(&m.bracket))
+                .collect();
+            if !firm.is_empty() {
+                let _ = writeln!(
+                    o,
+                    "The missed brackets with a cycle on one side{}, with the refined points around each:\n",
+                    if firm.len() > MISSED_ROWS {
+                        format!(" (the first {MISSED_ROWS} of {})", firm.len())
+                    } else {
+                        String::new()
+                    }
+                );
+                let rows: Vec<Vec<String>> = firm
+                    .iter()
+                    .take(MISSED_ROWS)
+                    .map(|m| {
+                        let ((a, ka), (b, kb)) = m.around;
+                        vec![
+                            format!("{} .. {}", fmt_x(m.bracket.lo), fmt_x(m.bracket.hi)),
+                            format!("{} -> {}", m.bracket.from.label(), m.bracket.to.label()),
+                            format!(
+                                "{} at s = {}, {} at s = {}",
+                                ka.label(),
+                                fmt_x(a),
+                                kb.label(),
+                                fmt_x(b)
+                            ),
+                        ]
+                    })
+                    .collect();
+                o.push_str(&table(
+                    &["uniform bracket (s)", "regimes", "refined neighbours"],
+                    &rows,
+                ));
+                o.push('\n');
+            }
         }
         conclusions(o, &self.conclusions());
     }
