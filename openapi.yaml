@@ -2229,6 +2229,9 @@ components:
         total:
           type: integer
           minimum: 0
+          description: |
+            All points of the job; a `refine` job's total grows as the server inserts its
+            refinement rounds.
         done:
           type: integer
           minimum: 0
@@ -2275,6 +2278,18 @@ components:
         spec:
           type: object
           description: The job's spec in canonical form (preset, if any, resolved).
+        refinement:
+          type: object
+          additionalProperties: false
+          required: [cut_by_quota]
+          description: A `refine` job's refinement (absent for other jobs).
+          properties:
+            cut_by_quota:
+              type: boolean
+              description: |
+                A round was left out because it would have passed the owner's queued-points
+                limit (serve --max-queued-points, as it was when the job was submitted): the
+                job is done with some brackets wider than the tolerance.
 
     Me:
       type: object
@@ -2371,6 +2386,11 @@ components:
         are bisected on a lattice of M = ceil(step / tolerance) sub-steps per grid step until
         the bracket is one sub-step (at most the tolerance). Refined points get the indices
         after the grid's: lattice position q = i M + r (0 < r < M) is index n + i (M-1) + r - 1.
+        The server refines: when a job's points are all finished it inserts the next round of
+        midpoints as queued points of the job (progress.total grows), computed by the same
+        workers, until a round adds nothing; the points equal `rotorsweep sweep`'s. Each round
+        counts against the owner's queued-points limit; a round that would pass it is left
+        out and the job ends with `refinement.cut_by_quota`.
       properties:
         tolerance:
           type: number

@@ -136,6 +136,19 @@ fn to_usize(v: i64, what: &str) -> Result<usize, CodecError> {
     usize::try_from(v).map_err(|_| CodecError(format!("negative {what}: {v}")))
 }
 
+/// The regime kind stored as the `regime_kind` and `regime_period` columns (the inverse of
+/// [`ResultColumns::from_result`]'s); the refinement rounds read it without the rest of a
+/// result.
+pub(crate) fn regime_kind_of(kind: &str, period: Option<i64>) -> Result<RegimeKind, CodecError> {
+    Ok(match (kind, period) {
+        ("periodic", Some(p)) => RegimeKind::Periodic(to_usize(p, "period")?),
+        ("quasi-periodic", _) => RegimeKind::QuasiPeriodic,
+        ("chaotic", _) => RegimeKind::Chaotic,
+        ("diverged", _) => RegimeKind::Diverged,
+        (k, p) => return Err(CodecError(format!("regime {k:?} with period {p:?}"))),
+    })
+}
+
 impl ResultColumns {
     /// The columns of a result computed in `elapsed`.
     pub fn from_result(r: &PointResult, elapsed: std::time::Duration) -> ResultColumns {
@@ -176,13 +189,7 @@ impl ResultColumns {
             },
             (s, p) => return Err(CodecError(format!("status {s:?} with period {p:?}"))),
         };
-        let kind = match (self.regime_kind, self.regime_period) {
-            ("periodic", Some(p)) => RegimeKind::Periodic(to_usize(p, "period")?),
-            ("quasi-periodic", _) => RegimeKind::QuasiPeriodic,
-            ("chaotic", _) => RegimeKind::Chaotic,
-            ("diverged", _) => RegimeKind::Diverged,
-            (k, p) => return Err(CodecError(format!("regime {k:?} with period {p:?}"))),
-        };
+        let kind = regime_kind_of(self.regime_kind, self.regime_period)?;
         let best_period = match (self.best_period, self.best_residual) {
             (Some(p), Some(r)) => Some((to_usize(p, "best period")?, r)),
             (Some(p), None) => Some((to_usize(p, "best period")?, f64::NAN)),

@@ -22,10 +22,16 @@ pub(crate) const STATE_SQL: &str = "(CASE WHEN j.flag IS NOT NULL THEN j.flag \
      WHEN j.queued + j.running = 0 THEN 'done' \
      WHEN j.done + j.failed + j.running > 0 THEN 'running' ELSE 'queued' END)";
 
+/// The points an owner has queued over its jobs that can still run (not cancelled), in SQL
+/// over `jobs` rows aliased `j`: what the queued-points quota limits.
+pub(crate) const OWNER_QUEUED_SQL: &str =
+    "COALESCE(SUM(CASE WHEN j.flag IS NULL OR j.flag = 'paused' THEN j.queued ELSE 0 END), 0)";
+
 fn job_select() -> String {
     format!(
         "SELECT j.id, j.name, u.name AS owner, j.owner_id, {STATE_SQL} AS state, j.total, j.done, \
-         j.failed, j.running, j.queued, j.cached, j.created_at, j.updated_at, j.result_seq \
+         j.failed, j.running, j.queued, j.cached, j.created_at, j.updated_at, j.result_seq, \
+         j.refine_cut \
          FROM jobs j JOIN users u ON u.id = j.owner_id"
     )
 }
@@ -55,6 +61,7 @@ fn job_from_row(row: &SqliteRow) -> Result<JobInfo, StoreError> {
         created_at: row.try_get("created_at")?,
         updated_at: row.try_get("updated_at")?,
         result_seq: count(row, "result_seq")?,
+        refinement_cut: row.try_get::<i64, _>("refine_cut")? != 0,
     })
 }
 
@@ -148,9 +155,7 @@ impl Store {
         let mut tx = self.begin_write().await?;
         if quota.max_queued_points.is_some() || quota.max_running_jobs.is_some() {
             let row = sqlx::query(&format!(
-                "SELECT COALESCE(SUM(CASE WHEN j.flag IS NULL OR j.flag = 'paused' \
-                 THEN j.queued ELSE 0 END), 0) AS queued, \
-                 COALESCE(SUM(CASE WHEN {STATE_SQL} IN ('queued', 'running', 'paused') \
+                "SELECT {OWNER_QUEUED_SQL} AS queued, COALESCE(SUM(CASE WHEN {STATE_SQL} IN ('queued', 'running', 'paused') \
                  THEN 1 ELSE 0 END), 0) AS open FROM jobs j WHERE j.owner_id = ?"
             ))
             .bind(owner.id)
@@ -182,8 +187,8 @@ impl Store {
         }
         let id: i64 = sqlx::query_scalar(&format!(
             "INSERT INTO jobs (owner_id, name, spec_json, total, queued, created_at, updated_at, \
-               priority) \
-             VALUES (?, ?, ?, ?, ?, {NOW_SQL}, {NOW_SQL}, ?) RETURNING id"
+               priority, refine_quota) \
+             VALUES (?, ?, ?, ?, ?, {NOW_SQL}, {NOW_SQL}, ?, ?) RETURNING id"
         ))
         .bind(owner.id)
         .bind(spec.name.as_deref())
@@ -191,6 +196,8 @@ impl Store {
         .bind(total)
         .bind(total)
         .bind(spec.priority)
+        // The limit later refinement rounds count against (crate::refine).
+        .bind(quota.max_queued_points.map(to_i64))
         .fetch_one(&mut *tx)
         .await
         .map_err(|e| match &e {
@@ -229,6 +236,8 @@ impl Store {
             .await?
             .rows_affected() as i64;
         ledger::record_cached_at_creation(&mut tx, id, hits).await?;
+        // A refine job whose grid came whole from the cache starts with its first round.
+        self.refine_at_rest(&mut tx, id).await?;
         let info = job_on(&mut tx, id).await?;
         tx.commit().await?;
         self.count_cache(info.cached, info.progress.total - info.cached);

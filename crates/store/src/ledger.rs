@@ -2,7 +2,9 @@
 //! so that reading a job never counts its points. Every statement that moves points between
 //! states records the move here, in the same transaction, as a [`Transition`] and a count;
 //! the one rule (the old state's counter goes down, the new one's up) is written once, in
-//! [`Delta::shift`]. [`crate::Store::recount`] counts the points themselves, to check it.
+//! [`Delta::shift`]. Points are also added to a job after its creation (a refinement round,
+//! [`Ledger::record_added`]): they enter queued and the job's total grows with them.
+//! [`crate::Store::recount`] counts the points themselves, to check it.
 
 use std::collections::BTreeMap;
 
@@ -61,6 +63,8 @@ impl Transition {
 /// Changes of one job's counters.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 struct Delta {
+    /// Points added to the job (a refinement round); they start queued.
+    total: i64,
     queued: i64,
     running: i64,
     done: i64,
@@ -101,6 +105,13 @@ impl Ledger {
         self.by_job.entry(job_id).or_default().shift(from, to, n);
     }
 
+    /// Records that `n` new points of `job_id` were inserted, queued (a refinement round).
+    pub(crate) fn record_added(&mut self, job_id: i64, n: i64) {
+        let d = self.by_job.entry(job_id).or_default();
+        d.total += n;
+        d.queued += n;
+    }
+
     /// Records the points that an `UPDATE ... RETURNING job_id, state` moved out of running,
     /// each by the state it went to; returns how many.
     pub(crate) fn record_ended(&mut self, rows: &[SqliteRow]) -> Result<u64, StoreError> {
@@ -121,9 +132,10 @@ impl Ledger {
                 continue;
             }
             sqlx::query(&format!(
-                "UPDATE jobs SET queued = queued + ?, running = running + ?, done = done + ?, \
-                 failed = failed + ?, updated_at = {NOW_SQL} WHERE id = ?"
+                "UPDATE jobs SET total = total + ?, queued = queued + ?, running = running + ?, \
+                 done = done + ?, failed = failed + ?, updated_at = {NOW_SQL} WHERE id = ?"
             ))
+            .bind(d.total)
             .bind(d.queued)
             .bind(d.running)
             .bind(d.done)
@@ -201,6 +213,7 @@ mod tests {
             ledger.record(7, t, 3);
             let d = ledger.by_job[&7];
             assert_eq!(d.queued + d.running + d.done + d.failed, 0, "{t:?}");
+            assert_eq!(d.total, 0, "{t:?}");
             let (from, to) = t.states();
             assert_ne!(from, to, "{t:?}");
             let mut want = Delta::default();
@@ -220,6 +233,18 @@ mod tests {
         ledger.record(2, Transition::Lease, 1);
         assert!(ledger.by_job[&1].is_zero());
         assert!(ledger.by_job[&2].is_zero());
+    }
+
+    #[test]
+    fn added_points_raise_the_total_and_the_queue_alike() {
+        let mut ledger = Ledger::default();
+        ledger.record_added(3, 5);
+        ledger.record(3, Transition::Lease, 2);
+        let d = ledger.by_job[&3];
+        assert_eq!(d.total, 5);
+        // What the counters gained is what the total gained, wherever the points went.
+        assert_eq!(d.queued + d.running + d.done + d.failed, d.total);
+        assert_eq!((d.queued, d.running), (3, 2));
     }
 
     #[test]

@@ -51,6 +51,8 @@
 //! - `points`: point states ([`PointState`]), the result columns and the decoding of a row
 //!   into a [`StoredPoint`]; [`codec`]: the bitwise form of a result's values.
 //! - `ledger`: the job counters, moved by one transition per change of the points' states.
+//! - `refine`: the refinement rounds of `refine` jobs, inserted by the transaction that leaves
+//!   such a job with nothing queued or running.
 //! - `cache`: the result cache's key; `source`: [`StoreSource`].
 #![deny(missing_docs)]
 
@@ -68,6 +70,7 @@ mod jobs;
 mod ledger;
 mod points;
 mod queue;
+mod refine;
 mod source;
 mod specs;
 mod users;
@@ -471,6 +474,10 @@ pub struct JobInfo {
     /// The completion number of the job's latest stored result (0: none yet); see
     /// [`Store::results_since`].
     pub result_seq: u64,
+    /// Whether a refinement round was left out because it would have passed the owner's
+    /// queued-points limit (`refine` jobs only): the job is done with brackets coarser than
+    /// its tolerance.
+    pub refinement_cut: bool,
 }
 
 /// Changes of a job's state that its owner (or an admin) may ask for.

@@ -29,10 +29,11 @@ enum Param {
 }
 
 /// Ends leases matched by `condition` (SQL over `points` with one parameter `?2`), counting
-/// them as attempts: back to the queue, or failed when the attempts are used up.
+/// them as attempts: back to the queue, or failed when the attempts are used up. A refine job
+/// whose last points failed this way gets its next round ([`crate::refine`]).
 async fn end_leases_counted(
+    store: &Store,
     conn: &mut SqliteConnection,
-    max_attempts: u32,
     condition: &str,
     reason: &str,
     param: Param,
@@ -46,23 +47,30 @@ async fn end_leases_counted(
            lease_token = NULL, lease_expires_at = NULL \
          WHERE state = 'running' AND {condition} RETURNING job_id, state"
     );
-    let q = sqlx::query(&sql).bind(i64::from(max_attempts));
+    let q = sqlx::query(&sql).bind(i64::from(store.max_attempts));
     let q = match param {
         Param::Int(v) => q.bind(v),
         Param::Text(v) => q.bind(v),
     };
     let rows = q.fetch_all(&mut *conn).await?;
-    ledger::record_ended(conn, &rows).await
+    let n = ledger::record_ended(conn, &rows).await?;
+    let failed_jobs = rows
+        .iter()
+        .filter(|r| r.try_get::<String, _>("state").is_ok_and(|s| s == "failed"))
+        .map(|r| r.try_get::<i64, _>("job_id"))
+        .collect::<Result<Vec<_>, _>>()?;
+    store.refine_jobs_at_rest(conn, failed_jobs).await?;
+    Ok(n)
 }
 
 async fn requeue_expired_on(
+    store: &Store,
     conn: &mut SqliteConnection,
-    max_attempts: u32,
     now: i64,
 ) -> Result<u64, StoreError> {
     let n = end_leases_counted(
+        store,
         conn,
-        max_attempts,
         "lease_expires_at <= ?2",
         "lease expired",
         Param::Int(now),
@@ -238,7 +246,7 @@ impl Store {
             return Ok(None);
         }
         let mut tx = self.begin_write().await?;
-        requeue_expired_on(&mut tx, self.max_attempts, now).await?;
+        requeue_expired_on(self, &mut tx, now).await?;
         // Candidates in lease order; a continuation job whose chains are all running has
         // queued points but nothing to lease, and is passed over for the next.
         let picks = sqlx::query(
@@ -555,7 +563,13 @@ impl Store {
                 .execute(&mut *tx)
                 .await?;
         }
+        // The completion that leaves a refine job at rest inserts its next round, in this
+        // transaction: a crash cannot lose the round between the two.
+        let added = self.refine_at_rest(&mut tx, lease.job_id).await?;
         tx.commit().await?;
+        if added > 0 {
+            self.signal_work();
+        }
         Ok(stored)
     }
 
@@ -642,7 +656,7 @@ impl Store {
     /// expired on attempt N"). [`Store::lease`] does this itself first.
     pub async fn requeue_expired(&self) -> Result<u64, StoreError> {
         let mut tx = self.begin_write().await?;
-        let n = requeue_expired_on(&mut tx, self.max_attempts, now_ms()).await?;
+        let n = requeue_expired_on(self, &mut tx, now_ms()).await?;
         tx.commit().await?;
         if n > 0 {
             self.signal_work();
@@ -679,8 +693,8 @@ impl Store {
         let pattern = like_prefix(prefix);
         let mut tx = self.begin_write().await?;
         let n = end_leases_counted(
+            self,
             &mut tx,
-            self.max_attempts,
             "worker LIKE ?2 ESCAPE '\\'",
             "worker lost",
             Param::Text(pattern),

@@ -109,3 +109,49 @@ async fn every_transition_moves_the_counters_as_a_recount_does() {
     assert_eq!(again.cached, 1);
     assert_eq!(q_r_d_f(progress(&store, again.id).await), (7, 0, 1, 0));
 }
+
+/// A refine job over s with a regime change or more at these numerics (checked below against
+/// the local runner, which must refine it too).
+fn refine_spec() -> rotorsweep_spec::JobSpec {
+    rotorsweep_spec::JobSpec::parse(
+        r#"{"numerics": {"discard": 20, "keep": 16, "steps_per_period": 64},
+            "sweep": [{"param": "s", "start": 0.5, "stop": 3.0, "step": 0.25}],
+            "refine": {"tolerance": 0.02}}"#,
+    )
+    .unwrap()
+}
+
+#[tokio::test]
+async fn refinement_rounds_grow_the_total_and_queue_as_a_recount_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&dir.path().join("db.sqlite")).await.unwrap();
+    let (alice, _) = store.add_user("alice", false).await.unwrap();
+    let spec = refine_spec();
+    let grid = spec.point_count() as u64;
+    let job = store.create_job(&alice, &spec).await.unwrap().id;
+    assert_eq!(progress(&store, job).await.total, grid);
+    let mut totals = vec![grid];
+    // Small leases, so that a round is reported in several completions and only the last
+    // one of each inserts the next round.
+    while let Some(lease) = store.lease("w", 3, 60).await.unwrap() {
+        let outcomes: Vec<_> = lease.indices.iter().map(|&i| computed(&lease, i)).collect();
+        store.complete(&lease, &outcomes).await.unwrap();
+        let p = progress(&store, job).await;
+        assert_eq!(p.running, 0);
+        assert_eq!(p.total, p.queued + p.done);
+        if p.total != *totals.last().unwrap() {
+            // A round is inserted only when the previous one is all done.
+            assert_eq!(p.done, *totals.last().unwrap(), "{p:?}");
+            totals.push(p.total);
+        }
+    }
+    let local = rotorsweep_explore::local::run(&spec).unwrap();
+    assert!(local.len() as u64 > grid, "the spec refines nothing");
+    assert!(totals.len() > 2, "more than one round: {totals:?}");
+    let p = progress(&store, job).await;
+    assert_eq!((p.total, p.done, p.queued), (local.len() as u64, p.total, 0));
+    let info = store.job(job).await.unwrap();
+    assert_eq!(info.state, rotorsweep_store::JobState::Done);
+    assert!(!info.refinement_cut);
+    println!("rounds: totals {totals:?}");
+}

@@ -39,8 +39,10 @@ fn point_params(lease: &Lease, i: u64, limits: &Limits) -> Result<PointParams, S
     let spec = &lease.spec;
     // A stored spec was validated, but a lease can come from elsewhere: expansion panics are
     // the points' errors too.
-    let count = catch_unwind(AssertUnwindSafe(|| spec.point_count()))
+    // max_index: a refine job's rounds add lattice points beyond the grid's count.
+    let count = catch_unwind(AssertUnwindSafe(|| spec.max_index()))
         .map_err(|p| format!("panicked expanding the spec: {}", panic_message(&*p)))?;
+    let count = usize::try_from(count).unwrap_or(usize::MAX);
     let index = usize::try_from(i)
         .ok()
         .filter(|&i| i < count)

@@ -37,7 +37,7 @@ pub(super) fn routes() -> Vec<Route> {
 /// The job object of the API: the store's job with its spec.
 pub(crate) fn job_json(job: &JobInfo, spec: &JobSpec) -> Value {
     let p = &job.progress;
-    json!({
+    let mut v = json!({
         "id": job.id.to_string(),
         "name": job.name,
         "owner": job.owner,
@@ -56,7 +56,13 @@ pub(crate) fn job_json(job: &JobInfo, spec: &JobSpec) -> Value {
         // equal to it has everything.
         "result_seq": job.result_seq,
         "spec": serde_json::to_value(spec).unwrap_or(Value::Null),
-    })
+    });
+    // A refine job's rounds grow progress.total as the server inserts them; `cut_by_quota`
+    // says a round was left out because it would have passed the owner's queued-points limit.
+    if spec.refine().is_some() {
+        v["refinement"] = json!({ "cut_by_quota": job.refinement_cut });
+    }
+    v
 }
 
 /// The job object of a stored job, reading its spec.

@@ -96,10 +96,11 @@ async fn one(
     JobPoint(id, index): JobPoint,
 ) -> Result<axum::Json<Value>, ApiError> {
     let spec = state.store().job_spec(id).await?;
-    if index >= spec.point_count() as u64 {
+    // max_index: a refine job's refined points number on past the grid's.
+    if index >= spec.max_index() {
         return Err(ApiError::NotFound(format!(
             "job {id} has {} points; there is no point {index}",
-            spec.point_count()
+            spec.max_index()
         )));
     }
     match state.store().point(id, index).await? {

@@ -1,0 +1,186 @@
+//! Refinement rounds run by the store: a refine job computed through leases ends with the
+//! points and results of the local runner (`rotorsweep_explore::local::run`, the independent
+//! reference), whatever the lease sizes; a failed point and an expired lease end a round as a
+//! completion does; the owner's queued-points limit cuts refinement instead of passing it.
+
+use std::time::Duration;
+
+use rotorsweep_kernel::compute_point;
+use rotorsweep_spec::JobSpec;
+use rotorsweep_store::{
+    results_bitwise_eq, JobState, Lease, PointOutcome, Quota, Store, StoredOutcome,
+};
+
+fn refine_spec() -> JobSpec {
+    JobSpec::parse(
+        r#"{"numerics": {"discard": 20, "keep": 16, "steps_per_period": 64},
+            "sweep": [{"param": "s", "start": 0.5, "stop": 3.0, "step": 0.25}],
+            "refine": {"tolerance": 0.02}}"#,
+    )
+    .unwrap()
+}
+
+fn computed(lease: &Lease, index: u64) -> (u64, PointOutcome) {
+    let r = compute_point(&lease.spec.point(index as usize));
+    (index, PointOutcome::Computed(r, Duration::from_micros(1)))
+}
+
+async fn open() -> (tempfile::TempDir, Store, rotorsweep_store::User) {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&dir.path().join("db.sqlite")).await.unwrap();
+    let (alice, _) = store.add_user("alice", false).await.unwrap();
+    (dir, store, alice)
+}
+
+/// Computes every leasable point in leases of `batch`.
+async fn drain(store: &Store, batch: usize) {
+    while let Some(lease) = store.lease("w", batch, 60).await.unwrap() {
+        let outcomes: Vec<_> = lease.indices.iter().map(|&i| computed(&lease, i)).collect();
+        store.complete(&lease, &outcomes).await.unwrap();
+    }
+}
+
+async fn stored(store: &Store, job: i64) -> Vec<(u64, StoredOutcome)> {
+    let (points, next) = store.points(job, 0, 100_000).await.unwrap();
+    assert!(next.is_none());
+    points.into_iter().map(|p| (p.index, p.outcome)).collect()
+}
+
+#[tokio::test]
+async fn a_refine_job_through_the_store_equals_the_local_runner_bitwise() {
+    let spec = refine_spec();
+    let local = rotorsweep_explore::local::run(&spec).unwrap();
+    assert!(local.len() > spec.point_count(), "the spec refines nothing");
+    for batch in [1, 4, 1000] {
+        let (_dir, store, alice) = open().await;
+        let job = store.create_job(&alice, &spec).await.unwrap().id;
+        drain(&store, batch).await;
+        let points = stored(&store, job).await;
+        assert_eq!(points.len(), local.len(), "batch {batch}");
+        for ((i, outcome), (j, want)) in points.iter().zip(&local) {
+            assert_eq!(i, j, "batch {batch}");
+            match outcome {
+                StoredOutcome::Result(r, _) => assert!(results_bitwise_eq(r, want), "point {i}"),
+                StoredOutcome::Failed(m) => panic!("point {i} failed: {m}"),
+            }
+        }
+        let info = store.job(job).await.unwrap();
+        assert_eq!(info.state, JobState::Done);
+        assert_eq!(info.progress.total, local.len() as u64);
+        assert_eq!(info.progress, store.recount(job).await.unwrap());
+    }
+}
+
+#[tokio::test]
+async fn a_round_ends_when_its_last_point_fails_or_its_lease_expires() {
+    let spec = refine_spec();
+    let grid = spec.point_count() as u64;
+    // Failed by an error report on its last attempt.
+    let (_dir, mut store, alice) = open().await;
+    store.set_max_attempts(1);
+    let job = store.create_job(&alice, &spec).await.unwrap().id;
+    let lease = store.lease("w", 1000, 60).await.unwrap().unwrap();
+    let last = *lease.indices.last().unwrap();
+    let mut outcomes: Vec<_> = lease
+        .indices
+        .iter()
+        .filter(|&&i| i != last)
+        .map(|&i| computed(&lease, i))
+        .collect();
+    outcomes.push((last, PointOutcome::Error("boom".into())));
+    store.complete(&lease, &outcomes).await.unwrap();
+    let p = store.job(job).await.unwrap().progress;
+    assert_eq!(p.failed, 1);
+    assert!(p.total > grid && p.queued == p.total - grid, "{p:?}");
+    assert_eq!(p, store.recount(job).await.unwrap());
+
+    // Failed by an expiry (the lease swept by `requeue_expired`).
+    let (_dir2, mut store, alice) = open().await;
+    store.set_max_attempts(1);
+    let job = store.create_job(&alice, &spec).await.unwrap().id;
+    let lease = store.lease("w", grid as usize - 1, 60).await.unwrap().unwrap();
+    let outcomes: Vec<_> = lease.indices.iter().map(|&i| computed(&lease, i)).collect();
+    store.complete(&lease, &outcomes).await.unwrap();
+    assert_eq!(store.job(job).await.unwrap().progress.total, grid);
+    store.lease("w", 1, 0).await.unwrap().unwrap();
+    assert_eq!(store.requeue_expired().await.unwrap(), 1);
+    let p = store.job(job).await.unwrap().progress;
+    assert_eq!(p.failed, 1);
+    assert!(p.total > grid, "{p:?}");
+    assert_eq!(p, store.recount(job).await.unwrap());
+    // The rest runs to the end; the failed point is bracketed across and never inserted again.
+    drain(&store, 8).await;
+    let info = store.job(job).await.unwrap();
+    assert_eq!(info.state, JobState::Done);
+    assert_eq!(info.progress, store.recount(job).await.unwrap());
+}
+
+#[tokio::test]
+async fn the_queued_points_quota_cuts_refinement_instead_of_passing_it() {
+    let spec = refine_spec();
+    let grid = spec.point_count();
+    let local = rotorsweep_explore::local::run(&spec).unwrap().len() as u64;
+    // The limit is on points queued at once over the owner's jobs (as at submission): the
+    // refine job's grid is leased (running points are not queued), then another job of the
+    // same owner fills the queue to the limit, so the first round has no room.
+    let limit = 20;
+    let quota = Quota {
+        max_queued_points: Some(limit),
+        max_running_jobs: None,
+    };
+    let (_dir, store, alice) = open().await;
+    let job = store
+        .create_job_within(&alice, &spec, &quota)
+        .await
+        .unwrap()
+        .id;
+    let lease = store.lease("w", 1000, 60).await.unwrap().unwrap();
+    assert_eq!((lease.job_id, lease.indices.len()), (job, grid));
+    let values: Vec<String> = (0..limit).map(|i| format!("{}", 0.5 + 0.01 * i as f64)).collect();
+    let filler = JobSpec::parse(&format!(
+        r#"{{"numerics": {{"discard": 2, "keep": 5, "steps_per_period": 64}},
+            "sweep": [{{"param": "s", "values": [{}]}}]}}"#,
+        values.join(", ")
+    ))
+    .unwrap();
+    let filler = store
+        .create_job_within(&alice, &filler, &quota)
+        .await
+        .unwrap()
+        .id;
+    let outcomes: Vec<_> = lease.indices.iter().map(|&i| computed(&lease, i)).collect();
+    store.complete(&lease, &outcomes).await.unwrap();
+    let info = store.job(job).await.unwrap();
+    assert_eq!(info.state, JobState::Done);
+    assert!(info.refinement_cut);
+    assert_eq!(info.progress.total, grid as u64);
+    assert_eq!(info.progress, store.recount(job).await.unwrap());
+    assert_eq!(store.job(filler).await.unwrap().progress.queued, limit);
+
+    // Without a limit the same spec refines to the end and is not marked.
+    let job = store.create_job(&alice, &spec).await.unwrap().id;
+    drain(&store, 1000).await;
+    let info = store.job(job).await.unwrap();
+    assert!(!info.refinement_cut);
+    assert_eq!(info.progress.total, local);
+}
+
+#[tokio::test]
+async fn a_refine_job_whose_grid_is_cached_starts_with_its_first_round() {
+    let spec = refine_spec();
+    let plain = JobSpec::parse(
+        r#"{"numerics": {"discard": 20, "keep": 16, "steps_per_period": 64},
+            "sweep": [{"param": "s", "start": 0.5, "stop": 3.0, "step": 0.25}]}"#,
+    )
+    .unwrap();
+    let (_dir, store, alice) = open().await;
+    store.create_job(&alice, &plain).await.unwrap();
+    drain(&store, 1000).await;
+    let info = store.create_job(&alice, &spec).await.unwrap();
+    assert_eq!(info.cached, spec.point_count() as u64);
+    assert!(info.progress.queued > 0, "{:?}", info.progress);
+    assert_eq!(info.progress, store.recount(info.id).await.unwrap());
+    drain(&store, 1000).await;
+    let local = rotorsweep_explore::local::run(&spec).unwrap();
+    assert_eq!(stored(&store, info.id).await.len(), local.len());
+}
