@@ -20,24 +20,31 @@ use serde_json::{json, Value};
 
 const TOLERANCE: f64 = 0.125 / 16.0;
 
-fn model_and_numerics(sweep: Value) -> Value {
-    json!({
-        "model": {"alpha": 0.5},
-        "numerics": {"steps_per_period": 100, "discard": 20, "keep": 16},
-        "sweep": [sweep]
-    })
+/// Short numerics: milliseconds a point.
+fn short() -> Value {
+    json!({"steps_per_period": 100, "discard": 20, "keep": 16})
+}
+
+fn model_and_numerics(numerics: Value, sweep: Value) -> Value {
+    json!({"model": {"alpha": 0.5}, "numerics": numerics, "sweep": [sweep]})
 }
 
 /// A refine job over s in [0.5, 3.5], where these short runs change regime several times.
-fn refine_spec() -> Value {
-    let mut spec = model_and_numerics(json!({"param": "s", "start": 0.5, "stop": 3.5, "step": 0.125}));
+fn refine_spec_with(numerics: Value) -> Value {
+    let grid = json!({"param": "s", "start": 0.5, "stop": 3.5, "step": 0.125});
+    let mut spec = model_and_numerics(numerics, grid);
     spec["refine"] = json!({ "tolerance": TOLERANCE });
     spec
 }
 
+fn refine_spec() -> Value {
+    refine_spec_with(short())
+}
+
 /// The same range as a plain grid at the lattice spacing.
 fn uniform_spec() -> Value {
-    model_and_numerics(json!({"param": "s", "start": 0.5, "stop": 3.5, "step": TOLERANCE}))
+    let lattice = json!({"param": "s", "start": 0.5, "stop": 3.5, "step": TOLERANCE});
+    model_and_numerics(short(), lattice)
 }
 
 /// `rotorsweep sweep --spec SPEC --out NAME.json --summary NAME.summary.json`: the points and
@@ -72,8 +79,8 @@ struct Reference {
     boundaries: Value,
 }
 
-fn reference(dir: &Path) -> Reference {
-    let (points, boundaries) = cli(dir, &refine_spec(), "refine");
+fn reference(dir: &Path, spec: &Value) -> Reference {
+    let (points, boundaries) = cli(dir, spec, "refine");
     Reference { points, boundaries }
 }
 
@@ -92,14 +99,19 @@ fn assert_same_points(server: &Server, id: &str, token: &str, want: &[Value]) {
     let served = server.all_points(id, token, 41);
     assert_eq!(served.len(), want.len(), "point count");
     for (s, w) in served.iter().zip(want) {
-        assert_eq!(computed(s), computed(w), "point {} differs from the CLI's", w["index"]);
+        assert_eq!(
+            computed(s),
+            computed(w),
+            "point {} differs from the CLI's",
+            w["index"]
+        );
     }
 }
 
 #[test]
 fn refinement_through_the_server_equals_the_cli_and_brackets_the_uniform_sweep() {
     let dir = tempfile::tempdir().unwrap();
-    let reference = reference(dir.path());
+    let reference = reference(dir.path(), &refine_spec());
     let grid = 25;
     let (uniform, uniform_summary) = cli(dir.path(), &uniform_spec(), "uniform");
     assert_eq!(uniform.len(), 24 * 16 + 1);
@@ -179,7 +191,7 @@ fn start_workers(server: &Server, token: &str, n: usize) -> Vec<Child> {
 #[test]
 fn two_remote_workers_refine_to_the_same_points() {
     let dir = tempfile::tempdir().unwrap();
-    let reference = reference(dir.path());
+    let reference = reference(dir.path(), &refine_spec());
     let db = dir.path().join("lab.db");
     let token = user_add(&db, "ada", false);
     let server = Server::start(&db, 0);
@@ -208,17 +220,22 @@ fn progress(db: &Path, id: &str) -> (rotorsweep_store::Progress, rotorsweep_stor
 #[test]
 fn a_server_killed_mid_refinement_resumes_its_rounds() {
     let dir = tempfile::tempdir().unwrap();
-    let reference = reference(dir.path());
+    // Longer runs, so that the one worker is caught mid-round.
+    let spec = refine_spec_with(json!({"steps_per_period": 400, "discard": 150, "keep": 50}));
+    let reference = reference(dir.path(), &spec);
     let grid = 25u64;
     let db = dir.path().join("lab.db");
     let token = user_add(&db, "ada", false);
     let mut server = Server::start(&db, 1);
-    let id = server.submit(&refine_spec(), &token);
+    let id = server.submit(&spec, &token);
     // Kill once a round has been inserted and before the job is done.
     let start = Instant::now();
     loop {
         let job = server.job(&id, &token);
-        assert_ne!(job["state"], "done", "finished before the kill; make it longer: {job}");
+        assert_ne!(
+            job["state"], "done",
+            "finished before the kill; make it longer: {job}"
+        );
         if job["progress"]["total"].as_u64().unwrap() > grid {
             break;
         }

@@ -149,7 +149,10 @@ async fn refinement_rounds_grow_the_total_and_queue_as_a_recount_does() {
     assert!(local.len() as u64 > grid, "the spec refines nothing");
     assert!(totals.len() > 2, "more than one round: {totals:?}");
     let p = progress(&store, job).await;
-    assert_eq!((p.total, p.done, p.queued), (local.len() as u64, p.total, 0));
+    assert_eq!(
+        (p.total, p.done, p.queued),
+        (local.len() as u64, p.total, 0)
+    );
     let info = store.job(job).await.unwrap();
     assert_eq!(info.state, rotorsweep_store::JobState::Done);
     assert!(!info.refinement_cut);

@@ -98,7 +98,11 @@ async fn a_round_ends_when_its_last_point_fails_or_its_lease_expires() {
     let (_dir2, mut store, alice) = open().await;
     store.set_max_attempts(1);
     let job = store.create_job(&alice, &spec).await.unwrap().id;
-    let lease = store.lease("w", grid as usize - 1, 60).await.unwrap().unwrap();
+    let lease = store
+        .lease("w", grid as usize - 1, 60)
+        .await
+        .unwrap()
+        .unwrap();
     let outcomes: Vec<_> = lease.indices.iter().map(|&i| computed(&lease, i)).collect();
     store.complete(&lease, &outcomes).await.unwrap();
     assert_eq!(store.job(job).await.unwrap().progress.total, grid);
@@ -136,7 +140,9 @@ async fn the_queued_points_quota_cuts_refinement_instead_of_passing_it() {
         .id;
     let lease = store.lease("w", 1000, 60).await.unwrap().unwrap();
     assert_eq!((lease.job_id, lease.indices.len()), (job, grid));
-    let values: Vec<String> = (0..limit).map(|i| format!("{}", 0.5 + 0.01 * i as f64)).collect();
+    let values: Vec<String> = (0..limit)
+        .map(|i| format!("{}", 0.5 + 0.01 * i as f64))
+        .collect();
     let filler = JobSpec::parse(&format!(
         r#"{{"numerics": {{"discard": 2, "keep": 5, "steps_per_period": 64}},
             "sweep": [{{"param": "s", "values": [{}]}}]}}"#,
