@@ -21,6 +21,9 @@
 //! - computes the Lyapunov exponent, if asked, within the point as from rest (the perturbed
 //!   trajectory starts at the point's kept window).
 //!
+//! [`crate::trajectory_from`] recomputes such a point's trajectory on demand from the same
+//! state, step for step the run of [`compute_point_from`].
+//!
 //! A state fits only a point with the same operator (kind, CFE order, GL memory) and the same N
 //! (steps per period); any other point refuses it with a [`StateError`] instead of running.
 //!
@@ -122,7 +125,7 @@ impl ContinuationState {
 
     /// The rotor a point `p` starts from in this state (step 0, `p`'s coefficients), or why the
     /// state does not fit `p`.
-    fn rotor_for(&self, p: &PointParams) -> Result<Rotor, StateError> {
+    pub(crate) fn rotor_for(&self, p: &PointParams) -> Result<Rotor, StateError> {
         let want = &p.numerics;
         if self.operator != want.operator || self.steps_per_period != want.steps_per_period {
             return Err(StateError::new(

@@ -35,7 +35,8 @@
 //! - `rotor`: the discrete state and one step (filters, then RK4 with the fractional term held).
 //! - `poincare`: the Poincare samples a run records and how it ended ([`Poincare`],
 //!   [`Status`]), the vocabulary `point`, `regime` and `simd` share.
-//! - `point`: one point's run, the Lyapunov exponent, the trajectory on demand.
+//! - `point`: one point's run, the Lyapunov exponent, the trajectory on demand (from rest, or
+//!   from a continuation state: [`trajectory_from`]).
 //! - `benettin`: Benettin's accumulator (sum of logs, renormalisations, failure, exponent), one
 //!   for the scalar and the SIMD paths.
 //! - `continuation`: a point started from its neighbour's final state ([`ContinuationState`],
@@ -72,7 +73,7 @@ pub use params::{
     DEFAULT_FRICTION,
 };
 pub use poincare::{Poincare, Status};
-pub use point::{compute_point, trajectory, PointResult, Trajectory};
+pub use point::{compute_point, trajectory, trajectory_from, PointResult, Trajectory};
 pub use regime::{Regime, RegimeKind};
 
 /// The version of the kernel's results: part of the key of every cached point (the store's

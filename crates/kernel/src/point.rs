@@ -1,6 +1,7 @@
 //! One point: run the discrete system of MODEL.md section 4 and report section 5's results.
 
 use crate::benettin::Benettin;
+use crate::continuation::{ContinuationState, StateError};
 use crate::params::{LyapunovOptions, PointParams};
 use crate::poincare::{Poincare, Status};
 use crate::regime::{classify, Regime};
@@ -190,11 +191,34 @@ pub struct Trajectory {
 /// Recomputes a point and returns its trajectory over the kept window, every `stride`-th step
 /// (stride 1: all N keep rows), with the point's result.
 pub fn trajectory(p: &PointParams, stride: usize) -> (Trajectory, PointResult) {
+    sampled(p, Rotor::new(p), stride)
+}
+
+/// [`trajectory`] of a point started from `start` (None: exactly [`trajectory`]), the on-demand
+/// detail of a continuation chain's point. The run is [`crate::compute_point_from`]'s, step for
+/// step, so the result (its Poincare rows included) is bitwise that function's, and the rows
+/// at the period starts are those Poincare rows. A state of other numerics than `p`'s is
+/// refused as [`crate::compute_point_from`] refuses it.
+pub fn trajectory_from(
+    p: &PointParams,
+    stride: usize,
+    start: Option<&ContinuationState>,
+) -> Result<(Trajectory, PointResult), StateError> {
+    let rotor = match start {
+        Some(s) => s.rotor_for(p)?,
+        None => Rotor::new(p),
+    };
+    Ok(sampled(p, rotor, stride))
+}
+
+/// Runs `p` from `rotor` and keeps every `stride`-th row of the kept window. The step counter
+/// restarts at 0 for a continuation state too, so T = k h whatever the start.
+fn sampled(p: &PointParams, rotor: Rotor, stride: usize) -> (Trajectory, PointResult) {
     let stride = stride.max(1);
     let h = p.numerics.h();
     let first = p.numerics.discard * p.numerics.steps_per_period;
     let mut tr = Trajectory::default();
-    let (run, _) = run(p, Rotor::new(p), |k, s| {
+    let (run, _) = run(p, rotor, |k, s| {
         if (k - first).is_multiple_of(stride) {
             tr.t.push(k as f64 * h);
             tr.x.push(s[0]);

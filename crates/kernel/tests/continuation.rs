@@ -3,8 +3,9 @@
 //! encoding round-trips and refuses garbage without panicking.
 
 use rotorsweep_kernel::{
-    compute_chain, compute_point, compute_point_from, state_bytes, ContinuationState, InitialState,
-    LyapunovOptions, Operator, PointParams, PointResult, StateErrorKind, Status,
+    compute_chain, compute_point, compute_point_from, state_bytes, trajectory, trajectory_from,
+    ContinuationState, InitialState, LyapunovOptions, Operator, PointParams, PointResult,
+    StateErrorKind, Status, Trajectory,
 };
 
 /// A small seeded generator (xorshift64*), so that the random cases are the same every run.
@@ -431,5 +432,101 @@ fn decoding_refuses_truncated_extended_and_random_bytes_without_panicking() {
         if let Ok(s) = ContinuationState::from_bytes(&bytes) {
             assert_eq!(s.to_bytes(), bytes);
         }
+    }
+}
+
+/// The rows of a trajectory at the period starts of its kept window (stride must divide N):
+/// what the Poincare section samples.
+fn section(tr: &Trajectory, p: &PointParams, stride: usize) -> [Vec<u64>; 4] {
+    let per_period = p.numerics.steps_per_period / stride;
+    let at = |v: &[f64]| bits(&v.iter().copied().step_by(per_period).collect::<Vec<_>>());
+    [at(&tr.x), at(&tr.xdot), at(&tr.y), at(&tr.ydot)]
+}
+
+#[test]
+fn trajectory_from_no_state_is_trajectory() {
+    for operator in [
+        Operator::CfeEuler { order: 10 },
+        Operator::Gl { memory: Some(300) },
+    ] {
+        let p = short(0.5, 1.68, operator, 3, 4);
+        for stride in [1, 7, 100] {
+            let (tr, r) = trajectory(&p, stride);
+            let (tr_from, r_from) = trajectory_from(&p, stride, None).expect("no state");
+            assert_eq!(
+                bits(&tr.t),
+                bits(&tr_from.t),
+                "{operator:?} stride {stride}"
+            );
+            assert_eq!(
+                bits(&tr.x),
+                bits(&tr_from.x),
+                "{operator:?} stride {stride}"
+            );
+            assert_eq!(bits(&tr.xdot), bits(&tr_from.xdot));
+            assert_eq!(bits(&tr.y), bits(&tr_from.y));
+            assert_eq!(bits(&tr.ydot), bits(&tr_from.ydot));
+            assert_same(&r, &r_from, &format!("{operator:?} stride {stride}"));
+        }
+    }
+}
+
+#[test]
+fn a_chain_points_trajectory_from_its_predecessors_state_samples_its_poincare_rows() {
+    for operator in [
+        Operator::CfeEuler { order: 10 },
+        Operator::Gl { memory: Some(400) },
+    ] {
+        let points = chain_along_s(operator);
+        let chain = compute_chain(&points, None).expect("one numerics");
+        for i in 1..points.len() {
+            let p = &points[i];
+            let start = chain[i - 1].1.as_ref();
+            assert!(start.is_some(), "{operator:?}: point {} diverged", i - 1);
+            for stride in [1, 4, 25] {
+                let (tr, r) = trajectory_from(p, stride, start).expect("fits");
+                // The section the trajectory's rows give is the chain point's Poincare set,
+                // bit for bit: the same run, not another orbit.
+                let want = &chain[i].0.poincare;
+                let [x, xdot, y, ydot] = section(&tr, p, stride);
+                let what = format!("{operator:?} point {i} stride {stride}");
+                assert_eq!(x, bits(&want.x), "{what}: X");
+                assert_eq!(xdot, bits(&want.xdot), "{what}: X'");
+                assert_eq!(y, bits(&want.y), "{what}: Y");
+                assert_eq!(ydot, bits(&want.ydot), "{what}: Y'");
+                assert_same(&r, &chain[i].0, &what);
+                // T restarts at 0 with the point: the kept window starts at discard periods.
+                let t0 =
+                    p.numerics.discard as f64 * p.numerics.steps_per_period as f64 * p.numerics.h();
+                assert_eq!(tr.t[0].to_bits(), t0.to_bits(), "{what}: T");
+            }
+            // From rest the trajectory is another orbit (else the comparison above could not
+            // tell a continued point from a restarted one).
+            let (rest, _) = trajectory(p, 1);
+            assert_ne!(section(&rest, p, 1)[0], bits(&chain[i].0.poincare.x));
+        }
+    }
+}
+
+#[test]
+fn trajectory_from_refuses_a_state_of_other_numerics() {
+    let cfe10 = Operator::CfeEuler { order: 10 };
+    let from_cfe = end_state(&short(0.5, 1.3, cfe10, 2, 2));
+    let from_gl = end_state(&short(0.5, 1.3, Operator::Gl { memory: Some(300) }, 2, 2));
+    let mut other_n = short(0.5, 1.3, cfe10, 2, 2);
+    other_n.numerics.steps_per_period = 200;
+    let refusals = [
+        (
+            &from_cfe,
+            short(0.5, 1.3, Operator::CfeEuler { order: 8 }, 2, 2),
+        ),
+        (&from_gl, short(0.5, 1.3, cfe10, 2, 2)),
+        (&from_cfe, other_n),
+    ];
+    for (state, p) in refusals {
+        let want = compute_point_from(&p, Some(state)).expect_err("other numerics");
+        let e = trajectory_from(&p, 1, Some(state)).expect_err("other numerics");
+        assert_eq!(e, want, "the same refusal as compute_point_from");
+        assert_eq!(e.kind(), StateErrorKind::Mismatch, "{e}");
     }
 }
