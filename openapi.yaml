@@ -728,7 +728,11 @@ paths:
       summary: The point's phase trajectory over the kept window, recomputed
       description: |
         (T, X, X', Y, Y') at every `stride`-th step of the kept window (of the steps reached, if
-        the point diverged). Any point of the job can be asked for, finished or not. Checked
+        the point diverged). Any point of the job can be asked for, finished or not, except a
+        point of a continuation chain whose predecessor has not finished (409
+        `predecessor_pending`): such a point is recomputed from its predecessor's stored end
+        state (from its initial conditions when it is the first of its chain or its predecessor
+        diverged or failed), so that the rows at the period starts are its Poincare set. Checked
         against the cost model before it runs: 400 `out_of_range` with field `stride` when the
         answer would hold more than 200,000 rows (`--max-trajectory-rows`) or allocate more than
         128 MiB (`--max-detail-bytes`), and 400 `too_expensive` with field `numerics` when the
@@ -755,7 +759,7 @@ paths:
         '429':
           $ref: '#/components/responses/TooManyRequests'
         '409':
-          $ref: '#/components/responses/Unsuitable'
+          $ref: '#/components/responses/PredecessorPending'
         '500':
           $ref: '#/components/responses/InternalError'
         '503':
@@ -806,7 +810,7 @@ paths:
         '429':
           $ref: '#/components/responses/TooManyRequests'
         '409':
-          $ref: '#/components/responses/Unsuitable'
+          $ref: '#/components/responses/PredecessorPending'
         '500':
           $ref: '#/components/responses/InternalError'
         '503':
@@ -1099,7 +1103,8 @@ paths:
         with its strongest peaks labelled: the paper's single-point figures for any point, from
         its trajectory recomputed on demand (as `trajectory` and `spectrum`; the same cost cap:
         400 with field `numerics` when the point is too costly). 400 names `width` or `height`
-        outside 200..=4096; 409 when the point has not finished, or failed.
+        outside 200..=4096; 409 when the point has not finished, or failed, or is a continuation
+        chain's point whose predecessor has not finished (`predecessor_pending`).
       parameters:
         - $ref: '#/components/parameters/Width'
         - $ref: '#/components/parameters/Height'
@@ -1142,7 +1147,8 @@ paths:
         with its strongest peaks labelled: the paper's single-point figures for any point, from
         its trajectory recomputed on demand (as `trajectory` and `spectrum`; the same cost cap:
         400 with field `numerics` when the point is too costly). 400 names `width` or `height`
-        outside 200..=4096; 409 when the point has not finished, or failed.
+        outside 200..=4096; 409 when the point has not finished, or failed, or is a continuation
+        chain's point whose predecessor has not finished (`predecessor_pending`).
       parameters:
         - $ref: '#/components/parameters/Width'
         - $ref: '#/components/parameters/Height'
@@ -1789,13 +1795,19 @@ components:
           schema:
             $ref: '#/components/schemas/Error'
     Unsuitable:
-      description: The analysis does not apply to this job (code `not_a_basins_job`, `not_a_continuation_both_job`, `not_one_axis`), the job is too large for it (`too_many_points`), or the point is part of a continuation chain, whose on-demand detail is not recomputed yet (`continuation_detail`).
+      description: The analysis does not apply to this job (code `not_a_basins_job`, `not_a_continuation_both_job`, `not_one_axis`) or the job is too large for it (`too_many_points`).
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+    PredecessorPending:
+      description: The point belongs to a continuation chain and starts from the end state of its predecessor in the chain, which has not finished yet (code `predecessor_pending`), so its run cannot be recomputed. Code `conflict` when the stored start state is refused (the point itself then failed).
       content:
         application/json:
           schema:
             $ref: '#/components/schemas/Error'
     NotReady:
-      description: Nothing finished to draw yet (the job has no finished point, or the point has not finished or failed).
+      description: Nothing finished to draw yet (the job has no finished point, or the point has not finished or failed), or the point belongs to a continuation chain whose predecessor has not finished (code `predecessor_pending`, see PredecessorPending).
       content:
         application/json:
           schema:

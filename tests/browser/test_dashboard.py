@@ -4,7 +4,8 @@ in-process workers (started by .ci/browser.sh, which passes the URL and two user
 It signs in with ?token=, watches a job's progress change in the list, counts the diagram's
 drawn pixels twice while the job runs (the count must grow) and once finished (both panels),
 zooms (the axis range must change), clicks a drawn sample (the inspector's four panels must
-be drawn), checks that another user sees no owner actions, draws a two-axis job's maps, and
+be drawn), checks that another user sees no owner actions, draws a two-axis job's maps, a
+continuation's two branches (two-pixel dots, both colours) and a chain point's inspector, and
 checks the 401 message and sign-out. Any console error, page error, failed request or HTTP
 error answer fails the run. Screenshots go to $OUT (target/browser).
 
@@ -83,6 +84,20 @@ COLOUR_JS = """([sel, rgb]) => {
   return n;
 }"""
 UP, DOWN = 0x1F5FBF, 0xE08214
+
+# Counts the pixels of a canvas's plot area of the colour `rgb` whose left and right
+# neighbours are both of another colour.
+LONE_JS = """([sel, rgb]) => {
+  const c = document.querySelector(sel);
+  const [l, t, w, h] = c.dataset.plot.split(',').map(Number);
+  const dpr = c.width / c.clientWidth;
+  const W = Math.floor(w * dpr), H = Math.floor(h * dpr);
+  const d = c.getContext('2d').getImageData(Math.round(l * dpr), Math.round(t * dpr), W, H).data;
+  const is = (x, y) => x >= 0 && x < W && ((d[4 * (y * W + x)] << 16) | (d[4 * (y * W + x) + 1] << 8) | d[4 * (y * W + x) + 2]) === rgb;
+  let n = 0;
+  for (let y = 0; y < H; y++) for (let x = 0; x < W; x++) if (is(x, y) && !is(x - 1, y) && !is(x + 1, y)) n++;
+  return n;
+}"""
 
 
 def api(path, token, body=None, method=None):
@@ -298,7 +313,29 @@ def main():
         print(f"continuation: up {nu} pixels, down {nd} pixels")
         assert nu > 20 and nd > 20, (nu, nd)
         assert bob.query_selector('#d-legend [data-key="up"]') and bob.query_selector('#d-legend [data-key="down"]')
+        # Each branch is drawn in dots two pixels wide: no pixel of either colour stands alone
+        # in its row (a one-pixel column would be too thin to tell blue from orange).
+        lone = [bob.evaluate(LONE_JS, [xs, c]) for c in (UP, DOWN)]
+        print(f"continuation: lone pixels up {lone[0]}, down {lone[1]}")
+        assert lone == [0, 0], lone
         shot(bob, "continuation.png")
+        # A chain point in the middle of a branch: the inspector draws its trajectory (recomputed
+        # from its predecessor's end state), not an error.
+        bob.mouse.move(0, 0)
+        at = bob.evaluate(FIND_JS, xs)
+        assert at, "a drawn continuation pixel to click"
+        bob.mouse.click(at[0], at[1])
+        bob.wait_for_url(f"**/jobs/{cid}/points/*")
+        picked = int(bob.url.rsplit("/", 1)[1])
+        grid = 21
+        assert picked % grid not in (0, grid - 1), f"point {picked} is the end of a chain"
+        bob.wait_for_selector("main[data-complete='1']", timeout=60_000)
+        assert bob.inner_text("#i-error").strip() == "", bob.inner_text("#i-error")
+        for panel in ["orbit", "phase", "poincare", "spectrum"]:
+            n = count(bob, f'canvas[data-panel="{panel}"]')
+            print(f"chain point {picked} inspector {panel}: {n} pixels")
+            assert n > 50, panel
+        shot(bob, "continuation-point.png")
         bob.goto(f"{BASE}/jobs/{mid}")
         bob.wait_for_selector("main[data-complete='1']", timeout=60_000)
         bob.wait_for_selector("#a-map[data-cells='49']", timeout=30_000)

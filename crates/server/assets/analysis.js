@@ -61,21 +61,28 @@ class Refresher {
   }
 }
 
-/** The basin map: one cell per start (first axis along x), coloured by attractor id. */
-export class AttractorMap {
-  constructor(root, id, axes) {
-    this.axes = axes;
+/**
+ * What the basin map and the basin chart share: a section with a heading, a legend, a canvas
+ * and an error line (ids `${prefix}-legend`, `${prefix}-${canvasId}`, `${prefix}-error`, and
+ * whatever `extra` adds), fed by one route through a Refresher. A subclass turns the route's
+ * JSON into its legend entries (`entries`) and its picture (`paint`).
+ */
+class AnalysisView {
+  constructor(root, { prefix, title, canvasId, extra = '', path, what }) {
     const section = document.createElement('section');
-    section.innerHTML = `<h2>Basin map: attractor of each start</h2>
-      <div class="legend" id="a-legend"></div>
-      <canvas class="map" id="a-map"></canvas>
-      <p class="error" id="a-error"></p>`;
+    section.innerHTML = `<h2>${title}</h2>
+      <div class="legend" id="${prefix}-legend"></div>
+      <canvas class="map" id="${prefix}-${canvasId}"></canvas>
+      ${extra}
+      <p class="error" id="${prefix}-error"></p>`;
     root.append(section);
-    this.legend = section.querySelector('#a-legend');
-    this.canvas = section.querySelector('#a-map');
-    this.error = section.querySelector('#a-error');
+    this.section = section;
+    this.legend = section.querySelector(`#${prefix}-legend`);
+    this.canvas = section.querySelector(`#${prefix}-${canvasId}`);
+    this.error = section.querySelector(`#${prefix}-error`);
+    this.what = what;
     this.data = null;
-    this.source = new Refresher(`/api/v1/jobs/${id}/attractors`, (d, e) => this.show(d, e));
+    this.source = new Refresher(path, (d, e) => this.show(d, e));
   }
 
   refresh() {
@@ -84,18 +91,16 @@ export class AttractorMap {
 
   show(d, e) {
     if (!d) {
-      this.error.textContent = `attractors: ${e.message}`;
+      this.error.textContent = `${this.what}: ${e.message}`;
       return;
     }
     this.error.textContent = '';
     this.data = d;
-    legend(
-      this.legend,
-      d.attractors.map((a) => [attractorColour(a.id), `attractor ${a.id}: ${a.regime} (${a.count})`]),
-    );
+    legend(this.legend, this.entries(d));
     this.draw();
   }
 
+  /** Draws the last data: the background, the subclass's `paint`, the plot area's bounds. */
   draw() {
     const d = this.data;
     if (!d) return;
@@ -103,6 +108,29 @@ export class AttractorMap {
     const area = plotArea(width, height);
     ctx.fillStyle = BACKGROUND;
     ctx.fillRect(0, 0, width, height);
+    this.paint(ctx, area, d);
+    this.canvas.dataset.plot = [area.left, area.top, area.width, area.height].join(',');
+  }
+}
+
+/** The basin map: one cell per start (first axis along x), coloured by attractor id. */
+export class AttractorMap extends AnalysisView {
+  constructor(root, id, axes) {
+    super(root, {
+      prefix: 'a',
+      title: 'Basin map: attractor of each start',
+      canvasId: 'map',
+      path: `/api/v1/jobs/${id}/attractors`,
+      what: 'attractors',
+    });
+    this.axes = axes;
+  }
+
+  entries(d) {
+    return d.attractors.map((a) => [attractorColour(a.id), `attractor ${a.id}: ${a.regime} (${a.count})`]);
+  }
+
+  paint(ctx, area, d) {
     const [a1, a2] = this.axes;
     const n1 = a1.values.length, n2 = a2.values.length;
     const cw = area.width / n1, ch = area.height / n2;
@@ -125,48 +153,27 @@ export class AttractorMap {
     ctx.rotate(-Math.PI / 2);
     ctx.fillText(`${a2.param} ${fmt(a2.values[0])} … ${fmt(a2.values[n2 - 1])}`, 0, 0);
     ctx.restore();
-    this.canvas.dataset.plot = [area.left, area.top, area.width, area.height].join(',');
     this.canvas.dataset.cells = drawn;
     this.canvas.dataset.attractors = d.attractors.length;
   }
 }
 
 /** A basins job's shares: one stacked bar per value, a colour per attractor id. */
-export class BasinChart {
+export class BasinChart extends AnalysisView {
   constructor(root, id, param) {
+    super(root, {
+      prefix: 'b',
+      title: 'Basin fractions',
+      canvasId: 'chart',
+      extra: '<ul class="muted" id="b-events"></ul>',
+      path: `/api/v1/jobs/${id}/basins`,
+      what: 'basins',
+    });
     this.param = param;
-    const section = document.createElement('section');
-    section.innerHTML = `<h2>Basin fractions</h2>
-      <div class="legend" id="b-legend"></div>
-      <canvas class="map" id="b-chart"></canvas>
-      <ul class="muted" id="b-events"></ul>
-      <p class="error" id="b-error"></p>`;
-    root.append(section);
-    this.legend = section.querySelector('#b-legend');
-    this.canvas = section.querySelector('#b-chart');
-    this.events = section.querySelector('#b-events');
-    this.error = section.querySelector('#b-error');
-    this.data = null;
-    this.source = new Refresher(`/api/v1/jobs/${id}/basins`, (d, e) => this.show(d, e));
+    this.events = this.section.querySelector('#b-events');
   }
 
-  refresh() {
-    return this.source.refresh();
-  }
-
-  show(d, e) {
-    if (!d) {
-      this.error.textContent = `basins: ${e.message}`;
-      return;
-    }
-    this.error.textContent = '';
-    this.data = d;
-    const seen = new Map();
-    for (const v of d.values) for (const a of v.attractors) if (!seen.has(a.id)) seen.set(a.id, a.regime);
-    legend(
-      this.legend,
-      [...seen].sort((x, y) => x[0] - y[0]).map(([k, regime]) => [attractorColour(k), `attractor ${k}: ${regime}`]),
-    );
+  entries(d) {
     this.events.replaceChildren(
       ...d.events.map((ev) =>
         Object.assign(document.createElement('li'), {
@@ -176,16 +183,12 @@ export class BasinChart {
         }),
       ),
     );
-    this.draw();
+    const seen = new Map();
+    for (const v of d.values) for (const a of v.attractors) if (!seen.has(a.id)) seen.set(a.id, a.regime);
+    return [...seen].sort((x, y) => x[0] - y[0]).map(([k, regime]) => [attractorColour(k), `attractor ${k}: ${regime}`]);
   }
 
-  draw() {
-    const d = this.data;
-    if (!d) return;
-    const { ctx, width, height } = fitCanvas(this.canvas);
-    const area = plotArea(width, height);
-    ctx.fillStyle = BACKGROUND;
-    ctx.fillRect(0, 0, width, height);
+  paint(ctx, area, d) {
     const n = d.values.length;
     const bw = area.width / Math.max(n, 1);
     let bars = 0;
@@ -207,7 +210,6 @@ export class BasinChart {
       ctx.fillText(`${this.param} ${fmt(d.values[0].value)} … ${fmt(d.values[n - 1].value)}`, area.left, area.top + area.height + 16);
     }
     ctx.fillText('share 0 … 1', 4, area.top + 10);
-    this.canvas.dataset.plot = [area.left, area.top, area.width, area.height].join(',');
     this.canvas.dataset.bars = bars;
   }
 }

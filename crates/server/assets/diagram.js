@@ -24,11 +24,15 @@ const PANELS = [
   { key: 'y', label: 'Y' },
 ];
 
-// A continuation "both" job's two branches, drawn in a colour each instead of by regime.
+// A continuation "both" job's two branches, drawn in a colour each instead of by regime, as
+// dots BRANCH_DOT pixels square (one pixel is too thin to tell blue from orange), the up
+// branch's just left of its parameter and the down branch's just right of it, so that where
+// the branches coincide (most of a sweep) both show side by side. The legend says so.
 const BRANCH = {
-  up: { colour: '#1f5fbf', label: 'up branch (ascending)', order: -2 },
-  down: { colour: '#e08214', label: 'down branch (descending)', order: -1 },
+  up: { colour: '#1f5fbf', label: 'up branch (ascending, dots left)', order: -2, side: -1 },
+  down: { colour: '#e08214', label: 'down branch (descending, dots right)', order: -1, side: 1 },
 };
+const BRANCH_DOT = 2;
 const keyColour = (k) => (BRANCH[k] ? BRANCH[k].colour : regimeColour(k));
 const keyLabel = (k) => (BRANCH[k] ? BRANCH[k].label : regimeLabel(k));
 const keyOrder = (k) => (BRANCH[k] ? BRANCH[k].order : regimeOrder(k));
@@ -49,10 +53,9 @@ class Store {
     this.start = new Uint32Array(1024);
     this.rows = new Uint32Array(1024);
     this.diverged = new Uint8Array(1024);
-    // Pixel columns a point is drawn right of its place: 1 for a down-branch point, so that
-    // where the two branches coincide (most of a sweep) both colours show side by side
-    // instead of the later one hiding the other.
-    this.dodge = new Uint8Array(1024);
+    // The side of its place a branch point's dot is drawn on (BRANCH's `side`: -1 left,
+    // 1 right); 0 for a point drawn by regime (one pixel at its place).
+    this.dodge = new Int8Array(1024);
     this.xs = new Float32Array(65536);
     this.ys = new Float32Array(65536);
     this.keys = [];
@@ -101,7 +104,7 @@ class Store {
       this.index[i] = p.index;
       const key = this.branchGrid ? (p.index < this.branchGrid ? 'up' : 'down') : regimeKey(p.regime, p.period);
       const id = this.idOf(key);
-      this.dodge[i] = key === 'down' ? 1 : 0;
+      this.dodge[i] = BRANCH[key] ? BRANCH[key].side : 0;
       this.key[i] = id;
       this.counts[id]++;
       this.diverged[i] = p.regime === REGIME.DIVERGED ? 1 : 0;
@@ -134,17 +137,30 @@ class Store {
  * from + step, ..., each sample is one multiply-add, one compare and one store into `words`
  * (the image as little-endian RGBA words), in pixel column (param - x0) * sx.
  */
-function drawSamples(words, W, H, d, vals, lut, x0, sx, y1, sy, from, step) {
+function drawSamples(words, W, H, d, vals, lut, x0, sx, y1, sy, from, step, dot) {
   const param = d.param, start = d.start, rows = d.rows, keyOf = d.key, dodge = d.dodge, n = d.n;
   for (let i = from; i < n; i += step) {
-    const fx = (param[i] - x0) * sx + dodge[i];
+    const fx = (param[i] - x0) * sx;
     if (!(fx >= 0 && fx < W)) continue;
-    const px = fx | 0;
     const c = lut[keyOf[i]];
     const e = start[i] + rows[i];
+    if (dodge[i] === 0) {
+      const px = fx | 0;
+      for (let k = start[i]; k < e; k++) {
+        const fy = (y1 - vals[k]) * sy;
+        if (fy >= 0 && fy < H) words[(fy | 0) * W + px] = c;
+      }
+      continue;
+    }
+    // A branch point: a dot x dot square on its side of the column (left: ending at it;
+    // right: starting just after it), clipped to the plot.
+    const left = (fx | 0) + (dodge[i] > 0 ? 1 : 1 - dot);
+    const c0 = Math.max(0, left), c1 = Math.min(W, left + dot);
     for (let k = start[i]; k < e; k++) {
       const fy = (y1 - vals[k]) * sy;
-      if (fy >= 0 && fy < H) words[(fy | 0) * W + px] = c;
+      if (!(fy >= 0 && fy < H)) continue;
+      const r1 = Math.min(H, (fy | 0) + dot);
+      for (let r = fy | 0; r < r1; r++) words.fill(c, r * W + c0, r * W + c1);
     }
   }
 }
@@ -300,7 +316,8 @@ export class Diagram {
         from = 0;
       }
       const vals = panel.key === 'x' ? d.xs : d.ys;
-      drawSamples(panel.words, W, H, d, vals, lut, xr[0], W / (xr[1] - xr[0]), yr[1], H / (yr[1] - yr[0]), from, step);
+      const dot = BRANCH_DOT * Math.max(1, Math.round(dpr));
+      drawSamples(panel.words, W, H, d, vals, lut, xr[0], W / (xr[1] - xr[0]), yr[1], H / (yr[1] - yr[0]), from, step, dot);
       ctx.fillStyle = BACKGROUND;
       ctx.fillRect(0, 0, width, height);
       ctx.putImageData(panel.image, Math.round(area.left * dpr), Math.round(area.top * dpr));

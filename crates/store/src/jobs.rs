@@ -482,6 +482,25 @@ impl Store {
         Ok(v.map(|v| u32::try_from(v).unwrap_or(u32::MAX)))
     }
 
+    /// A point's queue state and the continuation state it ended in (`end_state`: the bytes a
+    /// done, not diverged chain point stored; None for every other point), or None if the job
+    /// has no such point. What the on-demand detail of the next point of its chain starts from.
+    pub async fn point_end_state(
+        &self,
+        job_id: i64,
+        index: u64,
+    ) -> Result<Option<(PointState, Option<Vec<u8>>)>, StoreError> {
+        let mut conn = self.read_pool().acquire().await?;
+        job_exists(&mut conn, job_id).await?;
+        let row = sqlx::query("SELECT state, end_state FROM points WHERE job_id = ? AND idx = ?")
+            .bind(job_id)
+            .bind(to_i64(index))
+            .fetch_optional(&mut *conn)
+            .await?;
+        row.map(|row| Ok((PointState::from_row(&row)?, row.try_get("end_state")?)))
+            .transpose()
+    }
+
     /// Queue-wide numbers for /metrics (from the job counters).
     pub async fn metrics(&self) -> Result<QueueMetrics, StoreError> {
         let row = sqlx::query(

@@ -1,13 +1,18 @@
 //! Per-point detail recomputed on demand (ARCHITECTURE.md: a point costs milliseconds, so
 //! trajectories and spectra are not stored): the phase trajectory over the kept window and the
 //! power spectrum of X(T). The kernel runs on tokio's blocking threads, never on the async ones.
+//! A continuation chain's point is recomputed from the state its run started in ([`detail_point`]).
 
 use axum::extract::State;
 use axum::http::Method;
 use axum::Json;
-use rotorsweep_kernel::{power_spectrum, trajectory, PointParams, Status};
+use rotorsweep_kernel::{
+    power_spectrum, trajectory_from, ContinuationState, PointParams, PointResult, Status,
+    Trajectory,
+};
 use rotorsweep_spec::output::params_json;
 use rotorsweep_spec::SpecError;
+use rotorsweep_store::PointState;
 use serde_json::{json, Value};
 
 use super::Route;
@@ -37,12 +42,40 @@ pub(super) fn routes() -> Vec<Route> {
     ]
 }
 
-/// The parameters of point `index` of job `id` (404 for either).
-pub(super) async fn point_params(
+/// A point to recompute on demand: its parameters and the state its run starts from.
+pub(super) struct DetailPoint {
+    /// The point's parameters, as the spec expands them.
+    pub(super) params: PointParams,
+    /// None: the point's own initial conditions with zero histories (every point of a job
+    /// without continuation, the first point of a chain, and a chain point whose predecessor
+    /// diverged or failed); else its chain predecessor's stored end state.
+    pub(super) start: Option<ContinuationState>,
+}
+
+impl DetailPoint {
+    /// The trajectory and result of the point's run ([`trajectory_from`]): bitwise the run
+    /// that computed the stored result.
+    pub(super) fn trajectory(&self, stride: usize) -> Result<(Trajectory, PointResult), ApiError> {
+        trajectory_from(&self.params, stride, self.start.as_ref()).map_err(|e| {
+            // The worker refused the same state, so the point itself failed: nothing to show.
+            ApiError::Conflict(format!(
+                "the point's start state (its chain predecessor's end state) is refused: {e}"
+            ))
+        })
+    }
+}
+
+/// Point `index` of job `id` as its run started (404 for either). A continuation chain's
+/// point starts where the worker started it (the store's queue, `leasable_segments`): from
+/// its predecessor's stored end state, or from its own initial conditions after a predecessor
+/// that diverged or failed; while the predecessor has not finished, the start is not known,
+/// and the answer is 409 `predecessor_pending` rather than an orbit from rest, which would be
+/// another orbit.
+pub(super) async fn detail_point(
     state: &AppState,
     id: i64,
     index: u64,
-) -> Result<PointParams, ApiError> {
+) -> Result<DetailPoint, ApiError> {
     let spec = state.store().job_spec(id).await?;
     if index >= spec.point_count() as u64 {
         return Err(ApiError::NotFound(format!(
@@ -50,19 +83,45 @@ pub(super) async fn point_params(
             spec.point_count()
         )));
     }
-    // A chain point starts from its neighbour's final state, which these routes do not
-    // recompute (the kernel has no trajectory from a state yet): refuse rather than draw the
-    // point's trajectory from rest, which is another orbit.
-    if spec.continuation().is_some() {
-        return Err(ApiError::Unsuitable {
-            code: "continuation_detail",
+    let params = spec.point(index as usize);
+    let start = match spec.chain_of(index) {
+        Some((chain, position)) if position > 0 => {
+            let predecessor = spec.chain(chain)[position as usize - 1];
+            chain_start(state, id, index, predecessor).await?
+        }
+        _ => None,
+    };
+    Ok(DetailPoint { params, start })
+}
+
+/// The start state of point `index`, whose chain predecessor is `predecessor`.
+async fn chain_start(
+    state: &AppState,
+    id: i64,
+    index: u64,
+    predecessor: u64,
+) -> Result<Option<ContinuationState>, ApiError> {
+    let stored = state.store().point_end_state(id, predecessor).await?;
+    match stored {
+        Some((PointState::Done, Some(bytes))) => ContinuationState::from_bytes(&bytes)
+            .map(Some)
+            .map_err(|e| {
+                ApiError::Conflict(format!(
+                    "point {predecessor} of job {id} stored an end state that does not \
+                     decode ({e}): point {index} cannot start from it"
+                ))
+            }),
+        // Diverged (a done point without an end state) or failed: the chain starts again
+        // from the point's own initial conditions, as the kernel's compute_chain does.
+        Some((PointState::Done, None)) | Some((PointState::Failed, _)) => Ok(None),
+        Some((PointState::Queued | PointState::Running, _)) | None => Err(ApiError::Unsuitable {
+            code: "predecessor_pending",
             message: format!(
-                "point {index} of job {id} is part of a continuation chain: its trajectory, \
-                 spectrum and figure are not recomputed on demand yet"
+                "point {index} of job {id} continues from point {predecessor}, which has \
+                     not finished yet: its start state is not known"
             ),
-        });
+        }),
     }
-    Ok(spec.point(index as usize))
 }
 
 /// A computation the limits refuse: `out_of_range` on `stride` when a larger stride would do,
@@ -127,13 +186,14 @@ async fn trajectory_of(
     params: Params,
 ) -> Result<Json<Value>, ApiError> {
     let stride = params.int("stride", 1, 1, MAX_STRIDE)?;
-    let p = point_params(&state, id, index).await?;
+    let point = detail_point(&state, id, index).await?;
+    let p = point.params.clone();
     // Rows, memory and work, before anything runs (the kernel's cost model).
     state
         .limits()
         .check_trajectory(&p, stride)
         .map_err(refused)?;
-    let (tr, result) = compute(&state, move || trajectory(&p, stride as usize)).await?;
+    let (tr, result) = compute(&state, move || point.trajectory(stride as usize)).await??;
     Ok(Json(json!({
         "index": index,
         "stride": stride,
@@ -158,7 +218,8 @@ async fn spectrum_of(
 ) -> Result<Json<Value>, ApiError> {
     let max_order = params.number("max_order", DEFAULT_MAX_ORDER, 0.0, MAX_MAX_ORDER)?;
     let stride = params.int("stride", 1, 1, MAX_STRIDE)?;
-    let p = point_params(&state, id, index).await?;
+    let point = detail_point(&state, id, index).await?;
+    let p = point.params.clone();
     let n = p.numerics.steps_per_period as u64;
     if !n.is_multiple_of(stride) {
         return Err(ApiError::out_of_range(
@@ -170,10 +231,10 @@ async fn spectrum_of(
     // FFT length, memory and work, before anything runs (the kernel's cost model).
     state.limits().check_spectrum(&p, stride).map_err(refused)?;
     let (spectrum, result) = compute(&state, move || {
-        let (tr, result) = trajectory(&p, stride as usize);
-        (power_spectrum(&tr.x, per_period, max_order), result)
+        let (tr, result) = point.trajectory(stride as usize)?;
+        Ok::<_, ApiError>((power_spectrum(&tr.x, per_period, max_order), result))
     })
-    .await?;
+    .await??;
     let peaks: Vec<Value> = spectrum
         .peaks
         .iter()

@@ -15,7 +15,7 @@
 use axum::extract::State;
 use axum::http::{header, Method};
 use axum::response::{IntoResponse, Response};
-use rotorsweep_kernel::{power_spectrum, trajectory, PointParams};
+use rotorsweep_kernel::{power_spectrum, PointParams};
 use rotorsweep_plot::{
     render, Coloring, Diagram, Format, Panel, PlotError, PointFigure, PointSource, RegimeMap,
     Sample, Vars, SPECTRUM_MAX_ORDER,
@@ -24,7 +24,7 @@ use rotorsweep_spec::JobSpec;
 use rotorsweep_store::{Store, StoredOutcome};
 use tokio::runtime::Handle;
 
-use super::detail::{compute, point_params};
+use super::detail::{compute, detail_point};
 use super::Route;
 use crate::error::ApiError;
 use crate::extract::{JobId, JobPoint, Params};
@@ -231,7 +231,8 @@ async fn point_figure(
     format: Format,
 ) -> Result<Response, ApiError> {
     let size = size(&params, (1000, 900))?;
-    let p = point_params(&state, id, index).await?;
+    let point = detail_point(&state, id, index).await?;
+    let p = point.params.clone();
     match state.store().point(id, index).await? {
         Some(point) => {
             if let StoredOutcome::Failed(message) = point.outcome {
@@ -256,7 +257,7 @@ async fn point_figure(
     })?;
     let title = spec_title(&state, id, index).await?;
     let bytes = compute(&state, move || {
-        let (tr, result) = trajectory(&p, stride as usize);
+        let (tr, result) = point.trajectory(stride as usize)?;
         let per_period = p.numerics.steps_per_period / stride as usize;
         let spectrum = power_spectrum(&tr.x, per_period, SPECTRUM_MAX_ORDER);
         let mut figure = PointFigure {
@@ -268,10 +269,9 @@ async fn point_figure(
             panels: Panel::ALL.to_vec(),
             size,
         };
-        render(&mut figure, format)
+        render(&mut figure, format).map_err(plot_failed)
     })
-    .await?
-    .map_err(plot_failed)?;
+    .await??;
     Ok(figure_response(bytes, format))
 }
 
