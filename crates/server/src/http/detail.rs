@@ -187,7 +187,7 @@ async fn trajectory_of(
 ) -> Result<Json<Value>, ApiError> {
     let stride = params.int("stride", 1, 1, MAX_STRIDE)?;
     let point = detail_point(&state, id, index).await?;
-    let p = point.params.clone();
+    let p = point.params;
     // Rows, memory and work, before anything runs (the kernel's cost model).
     state
         .limits()
@@ -219,7 +219,7 @@ async fn spectrum_of(
     let max_order = params.number("max_order", DEFAULT_MAX_ORDER, 0.0, MAX_MAX_ORDER)?;
     let stride = params.int("stride", 1, 1, MAX_STRIDE)?;
     let point = detail_point(&state, id, index).await?;
-    let p = point.params.clone();
+    let p = point.params;
     let n = p.numerics.steps_per_period as u64;
     if !n.is_multiple_of(stride) {
         return Err(ApiError::out_of_range(

@@ -232,7 +232,7 @@ async fn point_figure(
 ) -> Result<Response, ApiError> {
     let size = size(&params, (1000, 900))?;
     let point = detail_point(&state, id, index).await?;
-    let p = point.params.clone();
+    let p = point.params;
     match state.store().point(id, index).await? {
         Some(point) => {
             if let StoredOutcome::Failed(message) = point.outcome {
