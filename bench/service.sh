@@ -27,9 +27,8 @@ machine_load
 # 1. fig. 1 locally and through the server, alternating, RUNS times each; medians.
 #    "through the server" is the job's own span, created_at -> updated_at of its last result
 #    (no client polling in it); the client's submit-to-done (curl polling every POLL_SECONDS,
-#    0.25 s, so up to that much late) is shown beside it. A poller every 10 ms, as this
-#    script once had, forks 100 curl processes a second on the cores being measured and
-#    slowed the server's run by a third.
+#    0.25 s, so up to that much late) is shown beside it. (A poller every 10 ms, as this
+#    script once had, forks 100 curl processes a second on the very cores being measured.)
 RUNS="${RUNS:-5}"
 locals=(); servers=(); clients=()
 for run in $(seq 1 "$RUNS"); do

@@ -77,9 +77,14 @@ pub(super) async fn detail_point(
     index: u64,
 ) -> Result<DetailPoint, ApiError> {
     let spec = state.store().job_spec(id).await?;
-    if index >= spec.point_count() as u64 {
+    // A refine job's points number on past the grid's (max_index), but only those its rounds
+    // inserted are points of the job.
+    let refined = index >= spec.point_count() as u64
+        && index < spec.max_index()
+        && state.store().point_end_state(id, index).await?.is_some();
+    if index >= spec.point_count() as u64 && !refined {
         return Err(ApiError::NotFound(format!(
-            "job {id} has {} points; there is no point {index}",
+            "job {id} has {} grid points and no refined point {index}",
             spec.point_count()
         )));
     }
