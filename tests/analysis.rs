@@ -5,10 +5,10 @@
 
 mod common;
 
-use std::process::{Child, Command, Stdio};
+use std::process::Child;
 use std::time::Duration;
 
-use common::{assert_error, user_add, Server, BIN};
+use common::{assert_error, user_add, Server};
 use serde_json::{json, Value};
 
 /// Short runs: the low-speed orbit settles well within them.
@@ -17,19 +17,7 @@ fn numerics() -> Value {
 }
 
 fn start_workers(server: &Server, token: &str, n: usize) -> Vec<Child> {
-    (0..n)
-        .map(|k| {
-            Command::new(BIN)
-                .args(["worker", "--threads", "1", "--batch", "1"])
-                .args(["--exit-when-idle", "2", "--name", &format!("w{k}")])
-                .env("ROTORSWEEP_SERVER", &server.base)
-                .env("ROTORSWEEP_TOKEN", token)
-                .stdout(Stdio::null())
-                .stderr(Stdio::null())
-                .spawn()
-                .expect("the worker starts")
-        })
-        .collect()
+    common::worker::spawn_quiet(server, token, n, 1, 2, "w")
 }
 
 #[test]
@@ -146,20 +134,7 @@ fn basin_fractions_are_one_at_a_single_attractor_and_the_same_on_one_and_three_w
 
     // `rotorsweep sweep --summary` writes the route's answer for the same spec.
     let dir = tempfile::tempdir().unwrap();
-    let spec_path = dir.path().join("basins.json");
-    std::fs::write(&spec_path, basins_spec().to_string()).unwrap();
-    let summary = dir.path().join("summary.json");
-    let o = Command::new(BIN)
-        .args(["sweep", "--threads", "2", "--spec"])
-        .arg(&spec_path)
-        .arg("--out")
-        .arg(dir.path().join("points.json"))
-        .arg("--summary")
-        .arg(&summary)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let local: Value = serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let (_, local) = common::local_sweep_with_summary(dir.path(), &basins_spec(), "basins");
     assert_eq!(local, one);
 }
 

@@ -12,10 +12,10 @@ mod common;
 
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::Child;
 use std::time::{Duration, Instant};
 
-use common::{user_add, Server, BIN};
+use common::{user_add, Server};
 use serde_json::{json, Value};
 
 const TOLERANCE: f64 = 0.125 / 16.0;
@@ -50,27 +50,7 @@ fn uniform_spec() -> Value {
 /// `rotorsweep sweep --spec SPEC --out NAME.json --summary NAME.summary.json`: the points and
 /// the summary.
 fn cli(dir: &Path, spec: &Value, name: &str) -> (Vec<Value>, Value) {
-    let spec_path = dir.join(format!("{name}.spec.json"));
-    std::fs::write(&spec_path, spec.to_string()).unwrap();
-    let out = dir.join(format!("{name}.json"));
-    let summary = dir.join(format!("{name}.summary.json"));
-    let o = Command::new(BIN)
-        .args(["sweep", "--threads", "2", "--spec"])
-        .arg(&spec_path)
-        .arg("--out")
-        .arg(&out)
-        .arg("--summary")
-        .arg(&summary)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "sweep failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let points: Value = serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
-    let summary: Value = serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
-    (points["points"].as_array().unwrap().clone(), summary)
+    common::local_sweep_with_summary(dir, spec, name)
 }
 
 /// What the CLI computes for the refine spec and the uniform sweep, once per test.
@@ -173,19 +153,7 @@ fn refinement_through_the_server_equals_the_cli_and_brackets_the_uniform_sweep()
 }
 
 fn start_workers(server: &Server, token: &str, n: usize) -> Vec<Child> {
-    (0..n)
-        .map(|k| {
-            Command::new(BIN)
-                .args(["worker", "--threads", "1", "--batch", "3"])
-                .args(["--exit-when-idle", "3", "--name", &format!("r{k}")])
-                .env("ROTORSWEEP_SERVER", &server.base)
-                .env("ROTORSWEEP_TOKEN", token)
-                .stdout(Stdio::null())
-                .stderr(Stdio::null())
-                .spawn()
-                .expect("the worker starts")
-        })
-        .collect()
+    common::worker::spawn_quiet(server, token, n, 3, 3, "r")
 }
 
 #[test]

@@ -248,23 +248,39 @@ impl Drop for Server {
 
 /// Runs `rotorsweep sweep --spec SPEC --out DIR/NAME.json` and returns its points by index.
 pub fn local_sweep(dir: &Path, spec: &Value, name: &str) -> Vec<Value> {
+    run_sweep(dir, spec, name, false).0
+}
+
+/// [`local_sweep`] with `--summary DIR/NAME.summary.json` (the analysis routes' JSON): the points
+/// and the summary.
+pub fn local_sweep_with_summary(dir: &Path, spec: &Value, name: &str) -> (Vec<Value>, Value) {
+    let (points, summary) = run_sweep(dir, spec, name, true);
+    (points, summary.expect("a summary was asked for"))
+}
+
+fn run_sweep(dir: &Path, spec: &Value, name: &str, summary: bool) -> (Vec<Value>, Option<Value>) {
     let spec_path = dir.join(format!("{name}.spec.json"));
     std::fs::write(&spec_path, spec.to_string()).unwrap();
     let out = dir.join(format!("{name}.json"));
-    let o = Command::new(BIN)
-        .args(["sweep", "--threads", "2", "--spec"])
+    let summary_path = dir.join(format!("{name}.summary.json"));
+    let mut cmd = Command::new(BIN);
+    cmd.args(["sweep", "--threads", "2", "--spec"])
         .arg(&spec_path)
         .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+        .arg(&out);
+    if summary {
+        cmd.arg("--summary").arg(&summary_path);
+    }
+    let o = cmd.output().unwrap();
     assert!(
         o.status.success(),
         "sweep failed: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let v: Value = serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
-    v["points"].as_array().unwrap().clone()
+    let read =
+        |p: &Path| -> Value { serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap() };
+    let points = read(&out)["points"].as_array().unwrap().clone();
+    (points, summary.then(|| read(&summary_path)))
 }
 
 /// Runs `f` on a fresh current-thread runtime (for reading the database with the store).

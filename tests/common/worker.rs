@@ -102,3 +102,30 @@ pub fn wait_for<T>(timeout: Duration, what: &str, mut f: impl FnMut() -> Option<
         std::thread::sleep(Duration::from_millis(10));
     }
 }
+
+/// `n` quiet `rotorsweep worker` processes named `{prefix}{k}`: one thread each, leases of
+/// `batch` points, each exiting once it has found no work for `idle_seconds`; their output is
+/// dropped (wait on them to know they are done).
+pub fn spawn_quiet(
+    server: &Server,
+    token: &str,
+    n: usize,
+    batch: u32,
+    idle_seconds: u32,
+    prefix: &str,
+) -> Vec<Child> {
+    (0..n)
+        .map(|k| {
+            Command::new(BIN)
+                .args(["worker", "--threads", "1", "--batch", &batch.to_string()])
+                .args(["--exit-when-idle", &idle_seconds.to_string()])
+                .args(["--name", &format!("{prefix}{k}")])
+                .env("ROTORSWEEP_SERVER", &server.base)
+                .env("ROTORSWEEP_TOKEN", token)
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .expect("the worker starts")
+        })
+        .collect()
+}
