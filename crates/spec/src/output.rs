@@ -260,7 +260,7 @@ fn as_str<'a>(v: &'a Value, path: &str) -> Result<&'a str, SpecError> {
 fn float_array(v: &Value, path: &str) -> Result<Vec<f64>, SpecError> {
     let items = v.as_array().ok_or_else(|| bad(path, "expected an array"))?;
     // The element's path is written only for the error: a report holds thousands of floats,
-    // and formatting a path for each was most of the server's cost of reading one.
+    // and formatting a path for each showed in the server's profile of reading reports.
     items
         .iter()
         .enumerate()
