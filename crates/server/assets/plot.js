@@ -71,6 +71,28 @@ export function symbol(name) {
   return SYMBOLS[name] ?? name;
 }
 
+/** The y ticks [value, label] that drawAxes writes for the range yr on a plot area `height`
+ * tall. */
+function yTicks(yr, height) {
+  return ticks(yr[0], yr[1], Math.max(2, Math.floor(height / 50))).map((t) => [
+    t,
+    fmt(t, yr[1] - yr[0]),
+  ]);
+}
+
+/** MARGIN, with the left side widened to hold the y tick labels of the range yr on a canvas
+ * `height` tall (a narrow range far from zero, like a Poincare set, needs many digits: cut
+ * off at the fixed margin they read as other numbers). */
+export function marginFor(ctx, height, yr) {
+  ctx.save();
+  ctx.font = FONT;
+  const labels = yTicks(yr, Math.max(1, height - MARGIN.top - MARGIN.bottom));
+  const widest = Math.max(0, ...labels.map(([, label]) => ctx.measureText(label).width));
+  ctx.restore();
+  // The labels end 7 px before the frame; the rotated axis name takes the 22 px at the edge.
+  return { ...MARGIN, left: Math.max(MARGIN.left, Math.ceil(widest) + 7 + 22) };
+}
+
 /** The frame, ticks and labels around `area` for ranges xr = [x0, x1], yr = [y0, y1]; a label
  * that names a sweep parameter is written as the paper's symbol. */
 export function drawAxes(ctx, area, xr, yr, xlabel, ylabel) {
@@ -96,13 +118,13 @@ export function drawAxes(ctx, area, xr, yr, xlabel, ylabel) {
   ctx.textAlign = 'right';
   ctx.textBaseline = 'middle';
   const sy = area.height / (yr[1] - yr[0]);
-  for (const t of ticks(yr[0], yr[1], Math.max(2, Math.floor(area.height / 50)))) {
+  for (const [t, label] of yTicks(yr, area.height)) {
     const y = area.top + area.height - (t - yr[0]) * sy;
     ctx.beginPath();
     ctx.moveTo(area.left - 5, y);
     ctx.lineTo(area.left, y);
     ctx.stroke();
-    ctx.fillText(fmt(t, yr[1] - yr[0]), area.left - 7, y);
+    ctx.fillText(label, area.left - 7, y);
   }
   ctx.textAlign = 'center';
   ctx.textBaseline = 'bottom';
@@ -134,9 +156,9 @@ export function plotXY(canvas, xs, ys, opts = {}) {
   const { ctx, width, height } = fitCanvas(canvas);
   ctx.fillStyle = BACKGROUND;
   ctx.fillRect(0, 0, width, height);
-  const area = plotArea(width, height);
   const xr = opts.xrange || padded(...extent(xs));
   const yr = opts.yrange || padded(...extent(ys));
+  const area = plotArea(width, height, marginFor(ctx, height, yr));
   const sx = area.width / (xr[1] - xr[0]);
   const sy = area.height / (yr[1] - yr[0]);
   const X = (v) => area.left + (v - xr[0]) * sx;
