@@ -16,6 +16,9 @@
 //! the complete calls (milliseconds), errors, and the CPU seconds this process used (it shares
 //! the machine with the server on loopback, so the script reports both).
 
+mod common;
+use common::{arg, quantile};
+
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -32,19 +35,6 @@ struct Seen {
     stored: u64,
     empty: u64,
     errors: u64,
-}
-
-fn arg(args: &[String], name: &str) -> Option<String> {
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1).cloned())
-}
-
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
 }
 
 /// This process's user + system CPU seconds (Linux).

@@ -15,20 +15,10 @@
 //! Prints one line of `key=value` figures: requests sent, answered, non-2xx, errors, the rate
 //! achieved, and the p50, p90, p99, p99.9 and max latency in milliseconds.
 
+mod common;
+use common::{arg, quantile};
+
 use std::time::{Duration, Instant};
-
-fn arg(args: &[String], name: &str) -> Option<String> {
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1).cloned())
-}
-
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
-}
 
 /// Latency of one request from its due time, ms; Err(true) for a non-2xx, Err(false) for a
 /// transport error.
