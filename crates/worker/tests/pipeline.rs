@@ -3,13 +3,16 @@
 //! is the store's own (a wrapper around `StoreSource` only writes down what the store granted
 //! and when each lease ended).
 
+mod common;
+use common::{store, wait_done};
+
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use rotorsweep_kernel::compute_point;
 use rotorsweep_lease::{BoxFuture, Lease, PointOutcome, SourceError, WorkSource};
 use rotorsweep_spec::JobSpec;
-use rotorsweep_store::{results_bitwise_eq, JobState, Store, StoreSource, StoredOutcome, User};
+use rotorsweep_store::{results_bitwise_eq, Store, StoreSource, StoredOutcome};
 use rotorsweep_worker::{spawn_pool, PoolConfig, JOB_SHARE};
 
 /// What the store granted, in order, and how many leases were held at once.
@@ -97,13 +100,6 @@ impl WorkSource for Recording {
     }
 }
 
-async fn store() -> (tempfile::TempDir, Store, User) {
-    let dir = tempfile::tempdir().unwrap();
-    let store = Store::open(&dir.path().join("p.db")).await.unwrap();
-    let (user, _) = store.add_user("alice", false).await.unwrap();
-    (dir, store, user)
-}
-
 /// `n` points over s from `start` with the given numerics and outputs JSON (jobs of one test
 /// start apart, so that the result cache serves none of their points).
 fn spec(start: f64, n: usize, numerics: &str, outputs: &str) -> JobSpec {
@@ -137,21 +133,6 @@ fn adaptive(target: Duration) -> PoolConfig {
         poll_interval: Duration::from_millis(20),
         name: "pipe".into(),
         ..PoolConfig::default()
-    }
-}
-
-async fn wait_done(store: &Store, job: i64, limit: Duration) {
-    let t = Instant::now();
-    loop {
-        let info = store.job(job).await.unwrap();
-        if info.state == JobState::Done {
-            return;
-        }
-        assert!(
-            t.elapsed() < limit,
-            "job {job} not done after {limit:?}: {info:?}"
-        );
-        tokio::time::sleep(Duration::from_millis(10)).await;
     }
 }
 

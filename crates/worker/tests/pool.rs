@@ -1,5 +1,8 @@
 //! The worker pool against a real store on a SQLite file.
 
+mod common;
+use common::{store, wait_done};
+
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -7,17 +10,8 @@ use rotorsweep_kernel::compute_point;
 use rotorsweep_lease::WorkSource;
 use rotorsweep_spec::{Axis, AxisParam, JobSpec};
 use rotorsweep_store::StoreSource;
-use rotorsweep_store::{
-    results_bitwise_eq, JobState, Lease, PointOutcome, Store, StoredOutcome, User,
-};
+use rotorsweep_store::{results_bitwise_eq, JobState, Lease, PointOutcome, Store, StoredOutcome};
 use rotorsweep_worker::{compute_lease, spawn_pool, PoolConfig};
-
-async fn store() -> (tempfile::TempDir, Store, User) {
-    let dir = tempfile::tempdir().unwrap();
-    let store = Store::open(&dir.path().join("w.db")).await.unwrap();
-    let (user, _) = store.add_user("alice", false).await.unwrap();
-    (dir, store, user)
-}
 
 /// `n` points over s with the given numerics JSON.
 fn spec(n: usize, numerics: &str) -> JobSpec {
@@ -45,21 +39,6 @@ fn config(workers: usize, batch_size: usize) -> PoolConfig {
         name: "test".into(),
         compute_threads: None,
         ..PoolConfig::default()
-    }
-}
-
-async fn wait_done(store: &Store, job: i64, limit: Duration) {
-    let t = Instant::now();
-    loop {
-        let info = store.job(job).await.unwrap();
-        if info.state == JobState::Done {
-            return;
-        }
-        assert!(
-            t.elapsed() < limit,
-            "job not done after {limit:?}: {info:?}"
-        );
-        tokio::time::sleep(Duration::from_millis(20)).await;
     }
 }
 
