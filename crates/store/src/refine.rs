@@ -63,6 +63,17 @@ impl Store {
         conn: &mut SqliteConnection,
         job_id: i64,
     ) -> Result<u64, StoreError> {
+        // The spec first: it is almost always in memory, and most jobs do not refine, so the
+        // completions of every other job (the store's hot path) read nothing more here.
+        let spec = match self.spec_on(conn, job_id).await {
+            Ok(spec) => spec,
+            // A deleted job has no rounds.
+            Err(StoreError::NotFound) => return Ok(0),
+            Err(e) => return Err(e),
+        };
+        if spec.refine().is_none() {
+            return Ok(0);
+        }
         let row = sqlx::query(
             "SELECT queued, running, flag, owner_id, refine_quota FROM jobs WHERE id = ?",
         )
@@ -77,10 +88,6 @@ impl Store {
         let running: i64 = row.try_get("running")?;
         let flag: Option<String> = row.try_get("flag")?;
         if queued + running > 0 || flag.as_deref() == Some("cancelled") {
-            return Ok(0);
-        }
-        let spec = self.spec_on(conn, job_id).await?;
-        if spec.refine().is_none() {
             return Ok(0);
         }
         let rows = sqlx::query(
