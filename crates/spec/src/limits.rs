@@ -96,6 +96,23 @@ impl Limits {
         }
     }
 
+    /// No limit at all: for a spec validated once against the limits in force when it was
+    /// stored, which a later, stricter configuration must not make unreadable.
+    pub fn unlimited() -> Limits {
+        Limits {
+            max_points: usize::MAX,
+            max_steps_per_point: u64::MAX,
+            max_point_work: u64::MAX,
+            max_point_bytes: u64::MAX,
+            max_result_bytes: u64::MAX,
+            max_job_result_bytes: u64::MAX,
+            max_detail_work: u64::MAX,
+            max_detail_bytes: u64::MAX,
+            max_trajectory_rows: u64::MAX,
+            max_chain_points: u64::MAX,
+        }
+    }
+
     /// Checks one point's modelled cost; returns it, or the first limit it exceeds with the
     /// field at fault.
     pub fn check_point(&self, p: &PointParams) -> Result<PointCost, SpecError> {

@@ -237,7 +237,10 @@ impl Store {
             .rows_affected() as i64;
         ledger::record_cached_at_creation(&mut tx, id, hits).await?;
         // A refine job whose grid came whole from the cache starts with its first round.
-        self.refine_at_rest(&mut tx, id).await?;
+        // (The spec is cached only once committed, so the test is on the one in hand.)
+        if spec.refine().is_some() {
+            self.refine_at_rest(&mut tx, id).await?;
+        }
         let info = job_on(&mut tx, id).await?;
         tx.commit().await?;
         self.count_cache(info.cached, info.progress.total - info.cached);

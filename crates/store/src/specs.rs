@@ -4,7 +4,7 @@
 
 use std::sync::Arc;
 
-use rotorsweep_spec::JobSpec;
+use rotorsweep_spec::{JobSpec, Limits};
 use sqlx::SqliteConnection;
 
 use crate::{Store, StoreError};
@@ -18,9 +18,10 @@ async fn spec_json_on(conn: &mut SqliteConnection, id: i64) -> Result<String, St
     json.ok_or(StoreError::NotFound)
 }
 
-/// Parses a stored spec (validated when it was stored, so no point limit applies now).
+/// Parses a stored spec. It was validated against the limits in force when it was stored (an
+/// admin may have raised them, as `serve --max-point-work` does), so no limit applies now.
 fn parse_spec(json: &str) -> Result<JobSpec, StoreError> {
-    JobSpec::parse_with_limit(json, usize::MAX)
+    JobSpec::parse_with_limits(json, &Limits::unlimited())
         .map_err(|e| StoreError::Corrupt(format!("stored spec: {e}")))
 }
 

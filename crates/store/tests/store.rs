@@ -337,6 +337,35 @@ async fn job_lifecycle_lease_complete_progress() {
 }
 
 #[tokio::test]
+async fn a_spec_stored_under_raised_limits_reads_back_after_a_restart() {
+    // An admin may lift the cost limits (`serve --max-point-work`); the stored spec must stay
+    // readable by a store that holds nothing in memory, and by the job's own creation (a spec
+    // re-validated against the defaults there failed as "corrupt": a 500).
+    let json = r#"{"numerics": {"operator": "gl", "memory": 100000, "steps_per_period": 100000,
+                   "discard": 0, "keep": 1000},
+                   "sweep": [{"param": "s", "values": [1.0, 1.5]}]}"#;
+    assert!(
+        JobSpec::parse(json).is_err(),
+        "the default limits refuse it"
+    );
+    let raised = rotorsweep_spec::Limits {
+        max_point_work: u64::MAX,
+        ..rotorsweep_spec::Limits::default()
+    };
+    let s = JobSpec::parse_with_limits(json, &raised).unwrap();
+    let d = db().await;
+    let alice = user(&d.store, "alice").await;
+    let job = d.store.create_job(&alice, &s).await.unwrap();
+    assert_eq!(job.progress.queued, 2);
+    d.store.close().await;
+    let store = Store::open(&d.path).await.unwrap();
+    assert_eq!(*store.job_spec(job.id).await.unwrap(), s);
+    let lease = store.lease("w", 2, 60).await.unwrap().unwrap();
+    assert_eq!(lease.indices.len(), 2);
+    store.close().await;
+}
+
+#[tokio::test]
 async fn results_round_trip_bitwise_through_sqlite() {
     let d = db().await;
     let alice = user(&d.store, "alice").await;
