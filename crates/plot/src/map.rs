@@ -6,7 +6,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::style::{draw_legend, large_chart, regime_class, Extent, CLASSES};
+use crate::style::{axis, draw_legend, large_chart, regime_class, Extent, CLASSES};
 use crate::{pass, DrawResult, Figure, Format, PointSource};
 
 /// A regime map (and LLE heat map) of a two-axis sweep.
@@ -133,7 +133,7 @@ where
         .margin_top(28)
         .x_label_area_size(40)
         .y_label_area_size(64)
-        .build_cartesian_2d(0.0..1.0, -m..m)?;
+        .build_cartesian_2d(0.0..1.0, axis(-m, m))?;
     chart
         .configure_mesh()
         .disable_x_mesh()

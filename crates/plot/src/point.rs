@@ -7,7 +7,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use rotorsweep_kernel::{Poincare, Spectrum, Trajectory};
 
-use crate::style::range_of;
+use crate::style::{axis, range_of};
 use crate::{DrawResult, Figure, Format};
 
 /// The spectrum is drawn up to this multiple of the rotation frequency (its harmonics up to 3x
@@ -86,6 +86,13 @@ impl Figure for PointFigure<'_> {
     }
 }
 
+/// `v` as drawn on the axis `lo..hi` (a [`range_of`] of the same values): itself, or the
+/// nearer end for a value the axis leaves out (an infinity, or past the axis limit, which
+/// plotters would map to a pixel coordinate beyond `i32`); None for a NaN.
+fn on(v: f64, lo: f64, hi: f64) -> Option<f64> {
+    (!v.is_nan()).then(|| v.clamp(lo, hi))
+}
+
 /// The chart of one panel: caption, axes and their labels, in the panels' common style.
 fn panel_chart<'a, DB: DrawingBackend + 'a>(
     area: &'a DrawingArea<DB, Shift>,
@@ -105,7 +112,7 @@ where
         .margin(8)
         .x_label_area_size(36)
         .y_label_area_size(56)
-        .build_cartesian_2d(x, y)?;
+        .build_cartesian_2d(axis(x.start, x.end), axis(y.start, y.end))?;
     chart
         .configure_mesh()
         .x_desc(xdesc)
@@ -143,7 +150,7 @@ impl PointFigure<'_> {
             tr.x.iter()
                 .zip(&tr.y)
                 .step_by(stride)
-                .map(|(&x, &y)| (x, y)),
+                .filter_map(|(&x, &y)| Some((on(x, x0, x1)?, on(y, y0, y1)?))),
             BLUE,
         ))?;
         Ok(())
@@ -162,7 +169,7 @@ impl PointFigure<'_> {
             tr.x.iter()
                 .zip(&tr.xdot)
                 .step_by(stride)
-                .map(|(&x, &v)| (x, v)),
+                .filter_map(|(&x, &v)| Some((on(x, x0, x1)?, on(v, y0, y1)?))),
             BLUE,
         ))?;
         Ok(())
@@ -185,7 +192,8 @@ impl PointFigure<'_> {
         chart.draw_series(
             pc.x.iter()
                 .zip(&pc.y)
-                .map(|(&x, &y)| Circle::new((x, y), 3, RED.filled())),
+                .filter_map(|(&x, &y)| Some((on(x, px0, px1)?, on(y, py0, py1)?)))
+                .map(|p| Circle::new(p, 3, RED.filled())),
         )?;
         Ok(())
     }

@@ -88,16 +88,56 @@ impl RegimeClass {
     }
 }
 
-/// The range of a set of values with 5% padding (a unit range around a single value).
+/// The largest magnitude an axis reaches: values past it are drawn at the edge. Twice it is
+/// still finite, so every width below is.
+const AXIS_LIMIT: f64 = 1e300;
+
+/// The smallest width of an axis relative to its magnitude. plotters' tick search
+/// (`compute_f64_key_points`) divides its step by ten until enough ticks fit; on an axis whose
+/// width is near the spacing of the doubles at its ends (a set of values 1e15 wide by one
+/// unit, or two values 1e-16 apart at 1.0) the ticks it counts stop growing, the step reaches
+/// zero and the search never ends: a rendering thread spinning for ever (found by the API fuzz
+/// run). At 1e-9 of the magnitude the step it needs stays thousands of spacings wide.
+const AXIS_RELATIVE_WIDTH: f64 = 1e-9;
+
+/// An axis range plotters draws in bounded time, from any `lo` and `hi`: finite, ordered,
+/// within [`AXIS_LIMIT`], and at least [`AXIS_RELATIVE_WIDTH`] of its magnitude wide (a
+/// narrower one is widened about its middle). Every chart of this crate is built on one.
+pub(crate) fn axis(lo: f64, hi: f64) -> std::ops::Range<f64> {
+    if lo.is_nan() || hi.is_nan() {
+        return -1.0..1.0;
+    }
+    let (lo, hi) = (
+        lo.min(hi).clamp(-AXIS_LIMIT, AXIS_LIMIT),
+        lo.max(hi).clamp(-AXIS_LIMIT, AXIS_LIMIT),
+    );
+    let least = AXIS_RELATIVE_WIDTH * lo.abs().max(hi.abs());
+    if hi - lo >= least {
+        return lo..hi;
+    }
+    let mid = lo + (hi - lo) / 2.0;
+    (mid - least / 2.0)..(mid + least / 2.0)
+}
+
+/// The range of a set of values with 5% padding (a unit range around a single value, or one
+/// a millionth of its magnitude for a value past half a million), made an [`axis`].
 pub(crate) fn padded(lo: f64, hi: f64) -> (f64, f64) {
     if !lo.is_finite() || !hi.is_finite() {
         return (-1.0, 1.0);
     }
-    if hi - lo < 1e-9 {
-        return (lo - 0.5, hi + 0.5);
-    }
-    let pad = 0.05 * (hi - lo);
-    (lo - pad, hi + pad)
+    let (lo, hi) = (
+        lo.clamp(-AXIS_LIMIT, AXIS_LIMIT),
+        hi.clamp(-AXIS_LIMIT, AXIS_LIMIT),
+    );
+    let (lo, hi) = if hi - lo < 1e-9 {
+        let half = 0.5f64.max(1e-6 * lo.abs().max(hi.abs()));
+        (lo - half, hi + half)
+    } else {
+        let pad = 0.05 * (hi - lo);
+        (lo - pad, hi + pad)
+    };
+    let r = axis(lo, hi);
+    (r.start, r.end)
 }
 
 /// The padded range of the finite values.
@@ -185,7 +225,7 @@ where
         .margin(8)
         .x_label_area_size(40)
         .y_label_area_size(64)
-        .build_cartesian_2d(x, y)?;
+        .build_cartesian_2d(axis(x.start, x.end), axis(y.start, y.end))?;
     chart
         .configure_mesh()
         .x_desc(xdesc)

@@ -150,3 +150,57 @@ fn regime_map_and_point_figure_render_with_their_axes() {
         assert!(t.iter().any(|s| s == name), "{name} not in {t:?}");
     }
 }
+
+/// Renders a point figure of constant-ish values `v` (every panel), on a thread; true if it
+/// finished within `limit` (a hang is what this guards against, not a speed).
+fn renders_within(v: Vec<f64>, limit: std::time::Duration) -> bool {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let n = v.len();
+        let tr = rotorsweep_kernel::Trajectory {
+            t: (0..n).map(|i| i as f64).collect(),
+            x: v.clone(),
+            xdot: v.clone(),
+            y: v.clone(),
+            ydot: v.clone(),
+        };
+        let poincare = rotorsweep_kernel::Poincare {
+            x: v.clone(),
+            xdot: v.clone(),
+            y: v.clone(),
+            ydot: v,
+        };
+        let spectrum = power_spectrum(&tr.x, 4, SPECTRUM_MAX_ORDER);
+        let mut figure = PointFigure {
+            title: "extreme".into(),
+            trajectory: &tr,
+            poincare: &poincare,
+            spectrum: &spectrum,
+            max_order: SPECTRUM_MAX_ORDER,
+            panels: Panel::ALL.to_vec(),
+            size: (640, 640),
+        };
+        let _ = tx.send(render(&mut figure, Format::Png).is_ok());
+    });
+    matches!(rx.recv_timeout(limit), Ok(true))
+}
+
+#[test]
+fn values_at_the_edge_of_double_precision_render_and_do_not_spin() {
+    // Each of these made plotters' tick search loop for ever before the axes were made safe
+    // (crate::style::axis): a spread of one unit at 5e15, two neighbouring doubles, a range
+    // wider than the largest double, and values near the smallest normal ones.
+    let ulp = f64::EPSILON;
+    for v in [
+        vec![5e15, 5e15 + 1.0, 5e15 + 2.0, 5e15],
+        vec![1.0, 1.0 + ulp, 1.0, 1.0 + 2.0 * ulp],
+        vec![-1.7e308, 1.7e308, 0.0, 1.0],
+        vec![1e-300, 2e-300, 3e-300, 1e-300],
+        vec![123.456, 123.456 + 1e-13, 123.456, 123.456 + 3e-13],
+    ] {
+        assert!(
+            renders_within(v.clone(), std::time::Duration::from_secs(120)),
+            "{v:?} did not render"
+        );
+    }
+}
