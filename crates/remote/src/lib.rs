@@ -370,9 +370,12 @@ impl WorkSource for HttpSource {
                 self.release_now(&body.token, &body.job_id).await;
                 return Ok(None);
             }
-            let spec = JobSpec::validate(
+            // Validated by the server against its limits, which its admin may have raised
+            // past the defaults: none apply here (the worker's own limits apply when it
+            // computes, point by point).
+            let spec = JobSpec::validate_with(
                 serde_json::from_value(body.spec).map_err(decode_err)?,
-                usize::MAX,
+                &rotorsweep_spec::Limits::unlimited(),
             )
             .map_err(decode_err)?;
             // A start state that is not hex fails at the worker, for its segment's points
