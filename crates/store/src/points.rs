@@ -126,15 +126,47 @@ fn assignments(value: impl Fn(&str) -> String) -> String {
         .join(", ")
 }
 
-/// `status = ?, diverged_period = ?, ...`: the result columns set from parameters, bound by
-/// [`bind_result`].
-pub(crate) fn set_result_params() -> String {
-    assignments(|_| "?".to_owned())
-}
-
 /// `status = o.status, ...`: the result columns copied from the row aliased `from`.
 pub(crate) fn set_result_from(from: &str) -> String {
     assignments(|c| format!("{from}.{c}"))
+}
+
+/// The most results one [`store_results_sql`] statement stores: 17 parameters a row, far
+/// inside SQLite's 32,766, and a few hundred rows already make the statement's own cost (sqlx's
+/// hand-off to its connection thread, the parse of a cached statement) small next to the rows.
+pub(crate) const STORE_CHUNK: usize = 256;
+
+/// One statement that stores `rows` results of one lease: the `done` transition of
+/// [`crate::queue`]'s report, fenced by the lease's `seq`, for many points at once (a statement
+/// a point cost about twice the row writes themselves; issue 11's server share).
+///
+/// Parameters, in order (the order of their `?` in the text): for each row its `idx`,
+/// `result_seq`, `end_state` and the result columns ([`bind_stored_row`]); then
+/// `completed_by`, `job_id` and the lease's `seq`.
+pub(crate) fn store_results_sql(rows: usize) -> String {
+    let row = format!("({})", vec!["?"; 3 + RESULT_COLUMNS.len()].join(", "));
+    format!(
+        "WITH v(idx, result_seq, end_state, {}) AS (VALUES {}) \
+         UPDATE points SET state = 'done', lease_token = NULL, lease_expires_at = NULL, \
+           error = NULL, {}, result_seq = v.result_seq, completed_by = ?, \
+           end_state = v.end_state \
+         FROM v WHERE points.job_id = ? AND points.idx = v.idx AND points.state = 'running' \
+           AND points.lease_token = ?",
+        RESULT_COLUMNS.join(", "),
+        vec![row; rows].join(", "),
+        set_result_from("v"),
+    )
+}
+
+/// Binds one row of [`store_results_sql`].
+pub(crate) fn bind_stored_row<'q>(
+    q: Query<'q, Sqlite, SqliteArguments<'q>>,
+    idx: i64,
+    result_seq: i64,
+    end_state: Option<&'q [u8]>,
+    c: ResultColumns,
+) -> Query<'q, Sqlite, SqliteArguments<'q>> {
+    bind_result(q.bind(idx).bind(result_seq).bind(end_state), c)
 }
 
 /// `status = NULL, ...`: the result columns cleared.
@@ -150,7 +182,7 @@ pub(crate) fn point_columns() -> String {
     )
 }
 
-/// Binds a result's columns in the order of [`set_result_params`].
+/// Binds a result's columns in the order of [`RESULT_COLUMNS`].
 pub(crate) fn bind_result<'q>(
     q: Query<'q, Sqlite, SqliteArguments<'q>>,
     c: ResultColumns,
@@ -293,12 +325,7 @@ mod tests {
 
     #[test]
     fn the_statements_name_each_result_column_once() {
-        for sql in [
-            set_result_params(),
-            set_result_from("o"),
-            clear_result(),
-            point_columns(),
-        ] {
+        for sql in [set_result_from("o"), clear_result(), point_columns()] {
             for c in RESULT_COLUMNS {
                 let n = sql
                     .split(|ch: char| !(ch.is_alphanumeric() || ch == '_'))
@@ -307,6 +334,23 @@ mod tests {
                 let want = if sql.contains("o.") { 2 } else { 1 };
                 assert_eq!(n, want, "{c} in {sql}");
             }
+        }
+    }
+
+    #[test]
+    fn the_batched_store_names_each_column_in_its_three_places_and_binds_every_row() {
+        for rows in [1, 7, STORE_CHUNK] {
+            let sql = store_results_sql(rows);
+            for c in RESULT_COLUMNS {
+                let n = sql
+                    .split(|ch: char| !(ch.is_alphanumeric() || ch == '_'))
+                    .filter(|w| *w == c)
+                    .count();
+                // In the CTE's column list, as the target of SET and as v's column.
+                assert_eq!(n, 3, "{c} in {sql}");
+            }
+            let params = sql.matches('?').count();
+            assert_eq!(params, rows * (3 + RESULT_COLUMNS.len()) + 3, "{sql}");
         }
     }
 }

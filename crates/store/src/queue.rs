@@ -10,6 +10,7 @@
 //! expiry with attempts used up marks the point failed, so a point that crashes its workers
 //! cannot circulate forever.
 
+use std::collections::HashSet;
 use std::sync::Arc;
 
 use rand::RngCore;
@@ -19,7 +20,7 @@ use sqlx::{Row, SqliteConnection};
 use crate::codec::ResultColumns;
 use crate::db::now_ms;
 use crate::ledger::{self, Ledger, Transition};
-use crate::points::{bind_result, clear_result, set_result_params, PointState};
+use crate::points::{bind_stored_row, clear_result, store_results_sql, PointState, STORE_CHUNK};
 use crate::{Lease, PointOutcome, Store, StoreError};
 
 /// The one parameter (`?2`) of an [`end_leases_counted`] condition.
@@ -259,6 +260,44 @@ async fn leasable_segments(
 
 fn index_i64(i: u64) -> Option<i64> {
     i64::try_from(i).ok()
+}
+
+/// Stores results of points the lease `seq` holds (checked by the caller in this
+/// transaction), a few hundred rows a statement. The chunks are of power-of-two sizes, so
+/// that a handful of statement texts serve every report and stay prepared in sqlx's cache.
+async fn store_results(
+    conn: &mut SqliteConnection,
+    job_id: i64,
+    seq: i64,
+    holder: &str,
+    results: Vec<(i64, i64, Option<&[u8]>, ResultColumns)>,
+) -> Result<(), StoreError> {
+    let mut rest = results.into_iter();
+    let mut left = rest.len();
+    while left > 0 {
+        let rows = STORE_CHUNK.min(1 << left.ilog2());
+        let sql = store_results_sql(rows);
+        let mut q = sqlx::query(&sql);
+        for (idx, result_seq, end_state, c) in rest.by_ref().take(rows) {
+            q = bind_stored_row(q, idx, result_seq, end_state, c);
+        }
+        let n = q
+            .bind(holder)
+            .bind(job_id)
+            .bind(seq)
+            .execute(&mut *conn)
+            .await?
+            .rows_affected();
+        if n != rows as u64 {
+            // Every row was seen held in this transaction: a miss is a broken invariant, and
+            // the error rolls the whole report back.
+            return Err(StoreError::Corrupt(format!(
+                "stored {n} of {rows} results held by lease {seq} of job {job_id}"
+            )));
+        }
+        left -= rows;
+    }
+    Ok(())
 }
 
 impl Store {
@@ -538,15 +577,20 @@ impl Store {
         if lease.spec.continuation().is_some() {
             ordered.sort_by_key(|(i, _)| (chain_of(*i), *i));
         }
-        // Built once a report, not once a point (it is the same text every time).
-        let store_result = format!(
-            "UPDATE points SET state = 'done', lease_token = NULL, \
-               lease_expires_at = NULL, error = NULL, {}, result_seq = ?, \
-               completed_by = ?, end_state = ? \
-             WHERE job_id = ? AND idx = ? AND state = 'running' AND lease_token = ?",
-            set_result_params()
-        );
-        let mut broken: std::collections::HashSet<u64> = std::collections::HashSet::new();
+        // The points this lease still holds: a result is stored only for one of them, and
+        // once (a report naming an index twice stores the first).
+        let mut held: HashSet<i64> = sqlx::query_scalar(
+            "SELECT idx FROM points WHERE job_id = ? AND lease_token = ? AND state = 'running'",
+        )
+        .bind(lease.job_id)
+        .bind(seq)
+        .fetch_all(&mut *tx)
+        .await?
+        .into_iter()
+        .collect();
+        // The results to store, with their seqs in report order; written together below.
+        let mut results: Vec<(i64, i64, Option<&[u8]>, ResultColumns)> = Vec::new();
+        let mut broken: HashSet<u64> = HashSet::new();
         let mut given_back = 0i64;
         for (index, outcome) in ordered {
             let Some(idx) = index_i64(*index) else {
@@ -564,31 +608,27 @@ impl Store {
                 .execute(&mut *tx)
                 .await?
                 .rows_affected() as i64;
+                held.remove(&idx);
                 continue;
             }
             match outcome {
                 PointOutcome::Computed(result, elapsed)
                 | PointOutcome::Continued(result, elapsed, _) => {
+                    if !held.remove(&idx) {
+                        continue;
+                    }
                     let end_state = match outcome {
                         PointOutcome::Continued(_, _, end) => end.as_deref(),
                         _ => None,
                     };
-                    let c = ResultColumns::from_result(result, *elapsed);
-                    let n = bind_result(sqlx::query(&store_result), c)
-                        .bind(result_seq + 1)
-                        .bind(&holder)
-                        .bind(end_state)
-                        .bind(lease.job_id)
-                        .bind(idx)
-                        .bind(seq)
-                        .execute(&mut *tx)
-                        .await?
-                        .rows_affected();
-                    if n > 0 {
-                        stored += 1;
-                        result_seq += 1;
-                        moved.record(lease.job_id, Transition::Complete, 1);
-                    }
+                    result_seq += 1;
+                    results.push((
+                        idx,
+                        result_seq,
+                        end_state,
+                        ResultColumns::from_result(result, *elapsed),
+                    ));
+                    moved.record(lease.job_id, Transition::Complete, 1);
                 }
                 PointOutcome::Error(message) => {
                     let state: Option<String> = sqlx::query_scalar(
@@ -605,6 +645,7 @@ impl Store {
                     .bind(seq)
                     .fetch_optional(&mut *tx)
                     .await?;
+                    held.remove(&idx);
                     if let Some(state) = state {
                         stored += 1;
                         if let (Some(c), "queued") = (chain, state.as_str()) {
@@ -617,6 +658,8 @@ impl Store {
                 }
             }
         }
+        stored += results.len();
+        store_results(&mut tx, lease.job_id, seq, &holder, results).await?;
         moved.write(&mut tx).await?;
         ledger::record(&mut tx, lease.job_id, Transition::Requeue, given_back).await?;
         if result_seq != first_seq {
