@@ -1991,6 +1991,15 @@ components:
           minimum: 0
           maximum: 18446744073709551615
           description: The lease length asked for; clamped to 5..=3600 (default the server's).
+        wait_seconds:
+          type: integer
+          nullable: true
+          minimum: 0
+          maximum: 18446744073709551615
+          description: >-
+            When nothing is queued, hold the request until work arrives or this many seconds
+            pass (a long poll), then answer 204; clamped to the server's --max-lease-wait (at
+            most 30). Default 0: answer at once.
 
     LeaseResponse:
       type: object

@@ -157,3 +157,105 @@ fn leases_belong_to_their_caller_and_reports_must_match_them() {
         }
     }
 }
+
+/// The cheap job the long-poll tests submit.
+fn small_job() -> Value {
+    json!({"numerics": {"discard": 2, "keep": 4, "steps_per_period": 32},
+           "sweep": [{"param": "s", "values": [1.0, 1.5, 2.0]}]})
+}
+
+#[test]
+fn a_long_polling_lease_request_answers_when_work_arrives_and_waits_out_its_time_otherwise() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("poll.db");
+    let alice = user_add(&db, "alice", false);
+    // A server holding polls at most 3 s (--max-lease-wait), so that the clamping shows.
+    let server = std::sync::Arc::new(Server::start_with(&db, 0, &["--max-lease-wait", "3"]));
+    let ask = |wait: u64| json!({"worker": "poller", "max_points": 8, "wait_seconds": wait});
+
+    // Nothing queued: a 1 s wait answers 204 after it (and no earlier), a plain one at once.
+    let t = std::time::Instant::now();
+    let (status, _) = post(&server, "/api/v1/leases", &alice, &ask(1));
+    assert_eq!(status, 204);
+    assert!(
+        t.elapsed() >= std::time::Duration::from_millis(900),
+        "{:?}",
+        t.elapsed()
+    );
+    let t = std::time::Instant::now();
+    let (status, _) = post(
+        &server,
+        "/api/v1/leases",
+        &alice,
+        &json!({"worker": "w", "max_points": 8}),
+    );
+    assert_eq!(status, 204);
+    assert!(
+        t.elapsed() < std::time::Duration::from_millis(900),
+        "{:?}",
+        t.elapsed()
+    );
+
+    // A job submitted while a poll waits: the poll answers with its points at once.
+    let poll = {
+        let (server, alice) = (server.clone(), alice.clone());
+        std::thread::spawn(move || {
+            let t = std::time::Instant::now();
+            let answer = post(&server, "/api/v1/leases", &alice, &ask(25));
+            (answer, t.elapsed())
+        })
+    };
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    let job = server.submit(&small_job(), &alice);
+    let ((status, lease), took) = poll.join().unwrap();
+    assert_eq!(status, 200, "{lease}");
+    assert_eq!(lease["job_id"], job.as_str());
+    assert_eq!(lease["indices"], json!([0, 1, 2]));
+    assert!(took >= std::time::Duration::from_millis(600), "{took:?}");
+    assert!(
+        took < std::time::Duration::from_secs(10),
+        "answered only after {took:?}"
+    );
+    // Nothing queued again: a wait past the server's limit is clamped to it, not refused.
+    let t = std::time::Instant::now();
+    let (status, body) = post(
+        &server,
+        "/api/v1/leases",
+        &alice,
+        &json!({"worker": "w", "max_points": 1, "wait_seconds": u64::MAX}),
+    );
+    assert_eq!(status, 204, "{body}");
+    let took = t.elapsed();
+    assert!(took >= std::time::Duration::from_millis(2900), "{took:?}");
+    assert!(took < std::time::Duration::from_secs(10), "{took:?}");
+}
+
+#[test]
+fn a_server_stopping_ends_its_long_polls_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("stop.db");
+    let alice = user_add(&db, "alice", false);
+    let mut server = Server::start(&db, 0);
+    let base = server.base.clone();
+    let poll = std::thread::spawn(move || {
+        let r = reqwest::blocking::Client::new()
+            .post(format!("{base}/api/v1/leases"))
+            .bearer_auth(&alice)
+            .header("Content-Type", "application/json")
+            .body(json!({"worker": "poller", "max_points": 8, "wait_seconds": 30}).to_string())
+            .timeout(std::time::Duration::from_secs(60))
+            .send();
+        r.map(|r| r.status().as_u16())
+    });
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let t = std::time::Instant::now();
+    let status = server.terminate(std::time::Duration::from_secs(20));
+    assert_eq!(status.code(), Some(0), "log:\n{}", server.log_text());
+    // Not held up by the poll (the shutdown grace is 15 s; the poll would last 30).
+    assert!(
+        t.elapsed() < std::time::Duration::from_secs(5),
+        "{:?}",
+        t.elapsed()
+    );
+    assert_eq!(poll.join().unwrap().ok(), Some(204));
+}

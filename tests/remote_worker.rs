@@ -83,3 +83,36 @@ fn two_worker_processes_finish_a_job_bitwise_and_exit_when_idle() {
         assert_eq!(r, l, "point {}", r["index"]);
     }
 }
+
+#[test]
+fn an_idle_worker_long_polls_takes_a_new_job_at_once_and_stops_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("idle.db");
+    let token = user_add(&db, "alice", false);
+    let server = Server::start(&db, 0);
+    // The default --lease-wait (20 s): the worker waits inside one request.
+    let mut worker = common::worker::Worker::start(dir.path(), &server, &token, "idle", &[]);
+    std::thread::sleep(Duration::from_millis(1500));
+    let spec = json!({"numerics": {"discard": 2, "keep": 4, "steps_per_period": 32},
+                      "sweep": [{"param": "s", "values": [1.0, 1.5, 2.0, 2.5]}]});
+    let submitted = Instant::now();
+    let id = server.submit(&spec, &token);
+    server.wait_done(&id, &token, Duration::from_secs(60));
+    // Woken by the job, not by the end of its 20 s wait.
+    assert!(
+        submitted.elapsed() < Duration::from_secs(8),
+        "{:?}; log:\n{}",
+        submitted.elapsed(),
+        worker.log_text()
+    );
+    // Idle again, inside a long poll: SIGTERM ends it within a second or two, not 20.
+    std::thread::sleep(Duration::from_millis(1000));
+    let stopping = Instant::now();
+    worker.stop();
+    assert!(
+        stopping.elapsed() < Duration::from_secs(3),
+        "{:?}",
+        stopping.elapsed()
+    );
+    assert_eq!(worker.points_computed(), 4, "{}", worker.log_text());
+}

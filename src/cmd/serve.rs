@@ -35,6 +35,11 @@ pub struct ServeArgs {
     /// Lease length in seconds.
     #[arg(long, default_value_t = 60, value_parser = clap::value_parser!(u64).range(1..))]
     lease_seconds: u64,
+    /// The longest a remote worker's lease request waits for work when nothing is queued
+    /// (its `wait_seconds`, a long poll), seconds; 0: every request answers at once.
+    #[arg(long, default_value_t = rotorsweep_server::MAX_LEASE_WAIT_SECONDS,
+          value_parser = clap::value_parser!(u64).range(0..=rotorsweep_server::MAX_LEASE_WAIT_SECONDS))]
+    max_lease_wait: u64,
     /// The most points one job may have.
     #[arg(long, default_value_t = rotorsweep_spec::DEFAULT_MAX_POINTS)]
     max_points: usize,
@@ -130,6 +135,7 @@ pub fn serve(args: ServeArgs) -> Result<(), CliError> {
         bind: args.bind,
         workers: args.workers.unwrap_or(defaults.workers),
         lease_seconds: args.lease_seconds,
+        max_lease_wait: args.max_lease_wait,
         limits: Limits {
             max_points: args.max_points,
             max_steps_per_point: args.max_steps_per_point,

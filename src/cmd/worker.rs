@@ -42,6 +42,10 @@ pub struct WorkerArgs {
     /// seconds per call, with exponential backoff and jitter, before counting it as no work.
     #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u64).range(0..=86400))]
     retry_seconds: u64,
+    /// While idle, ask the server to hold each lease request up to this many seconds until
+    /// work arrives (a long poll: a new job starts at once; 0: ask twice a second instead).
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u64).range(0..=30))]
+    lease_wait: u64,
     /// The worker's name in the server's records (default: host name and process id).
     #[arg(long, env = "ROTORSWEEP_WORKER_NAME")]
     name: Option<String>,
@@ -84,7 +88,12 @@ pub fn run(args: WorkerArgs) -> Result<(), CliError> {
         let source = Arc::new(
             HttpSource::new(&args.server, &args.token, args.lease_seconds)
                 .map_err(|e| CliError::Runtime(anyhow::anyhow!("{e}")))?
-                .with_retry(retry),
+                .with_retry(retry)
+                // Never past --exit-when-idle, which would otherwise wait out a whole poll.
+                .with_lease_wait(
+                    args.exit_when_idle
+                        .map_or(args.lease_wait, |idle| idle.min(args.lease_wait)),
+                ),
         );
         let threads = args
             .threads

@@ -125,6 +125,18 @@ pub trait WorkSource: Send + Sync {
         max: usize,
     ) -> BoxFuture<'a, Result<Option<Lease>, SourceError>>;
 
+    /// [`WorkSource::lease`] for a loop with nothing to do: the source may hold the call until
+    /// work arrives or a wait of its own choosing ends (a remote server long-polls), so that
+    /// an idle worker learns of new work at once without asking again and again. The loop may
+    /// drop this call when it is told to stop (it holds nothing yet). By default, a plain lease.
+    fn lease_waiting<'a>(
+        &'a self,
+        worker: &'a str,
+        max: usize,
+    ) -> BoxFuture<'a, Result<Option<Lease>, SourceError>> {
+        self.lease(worker, max)
+    }
+
     /// Extends the lease; false when it no longer holds (expired and taken by someone else, or
     /// its job deleted): the loop stops renewing, and its report will store nothing.
     fn renew<'a>(&'a self, lease: &'a Lease) -> BoxFuture<'a, Result<bool, SourceError>>;

@@ -21,7 +21,16 @@ pub struct LeaseRequest {
     /// Lease length asked for, seconds (the server clamps it to 5..=3600; default: its own).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lease_seconds: Option<u64>,
+    /// When nothing is queued, wait up to this many seconds for work before answering 204
+    /// (clamped to the server's `--max-lease-wait`, at most [`MAX_LEASE_WAIT_SECONDS`];
+    /// default 0, answer at once).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wait_seconds: Option<u64>,
 }
+
+/// The longest wait a lease request may ask for, seconds: long enough that an idle worker
+/// asks a few times a minute, short enough for proxies' idle timeouts.
+pub const MAX_LEASE_WAIT_SECONDS: u64 = 30;
 
 /// A granted lease.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

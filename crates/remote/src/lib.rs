@@ -70,6 +70,8 @@ pub struct HttpSource {
     base: String,
     token: String,
     lease_seconds: u64,
+    /// How long an idle lease call asks the server to wait for work, seconds (0: no wait).
+    lease_wait: u64,
     retry: RetryPolicy,
     held: Arc<Mutex<Held>>,
     /// Set once by [`HttpSource::release_held`]; cuts every backoff wait short.
@@ -115,10 +117,20 @@ impl HttpSource {
             base: base.trim_end_matches('/').to_owned(),
             token: token.to_owned(),
             lease_seconds,
+            lease_wait: 0,
             retry: RetryPolicy::default(),
             held: Arc::default(),
             stopping: Arc::new(watch::channel(false).0),
         })
+    }
+
+    /// The same source with idle lease calls that ask the server to wait up to `seconds` for
+    /// work (a long poll; at most `MAX_LEASE_WAIT_SECONDS`): an idle worker then starts on a
+    /// new job the moment it is submitted, and asks a few times a minute instead of twice a
+    /// second.
+    pub fn with_lease_wait(mut self, seconds: u64) -> HttpSource {
+        self.lease_wait = seconds.min(rotorsweep_lease::wire::MAX_LEASE_WAIT_SECONDS);
+        self
     }
 
     /// The same source with another retry policy.
@@ -334,71 +346,101 @@ fn reportable(
     Ok(sized.into_iter().map(|(p, _)| p).collect())
 }
 
+impl HttpSource {
+    /// One lease call; `wait_seconds`: how long the server may hold it when nothing is queued.
+    async fn lease_with(
+        &self,
+        worker: &str,
+        max: usize,
+        wait_seconds: Option<u64>,
+    ) -> Result<Option<Lease>, SourceError> {
+        let req = LeaseRequest {
+            worker: worker.to_owned(),
+            max_points: max as u64,
+            lease_seconds: Some(self.lease_seconds),
+            wait_seconds,
+        };
+        let (status, bytes) = self.post("", &req, self.retry.budget).await?;
+        if status == StatusCode::NO_CONTENT {
+            return Ok(None);
+        }
+        if status == StatusCode::NOT_FOUND {
+            return Err(decode_err("404 for the lease route"));
+        }
+        let body: LeaseResponse = serde_json::from_slice(&bytes).map_err(decode_err)?;
+        // The token goes into URL paths: anything but a plain token is not the server's.
+        if body.token.is_empty() || !body.token.chars().all(|c| c.is_ascii_alphanumeric()) {
+            return Err(decode_err("a lease token that is not alphanumeric"));
+        }
+        let stopping = {
+            let mut held = self.held.lock().expect("held leases lock");
+            if !held.stopping {
+                held.leases.insert(body.token.clone(), body.job_id.clone());
+            }
+            held.stopping
+        };
+        if stopping {
+            // Granted while the worker stops: nobody will compute it.
+            self.release_now(&body.token, &body.job_id).await;
+            return Ok(None);
+        }
+        // Validated by the server against its limits, which its admin may have raised
+        // past the defaults: none apply here (the worker's own limits apply when it
+        // computes, point by point).
+        let spec = JobSpec::validate_with(
+            serde_json::from_value(body.spec).map_err(decode_err)?,
+            &rotorsweep_spec::Limits::unlimited(),
+        )
+        .map_err(decode_err)?;
+        // A start state that is not hex fails at the worker, for its segment's points
+        // (never here: the lease is held, and its report says what was wrong).
+        let segments = body
+            .segments
+            .iter()
+            .map(|s| {
+                s.segment().unwrap_or_else(|_| rotorsweep_lease::Segment {
+                    indices: s.indices.clone(),
+                    start: Some(Arc::from(&b"not hex"[..])),
+                })
+            })
+            .collect();
+        Ok(Some(Lease {
+            segments,
+            token: body.token,
+            job_id: body.job_id.parse().map_err(decode_err)?,
+            spec: Arc::new(spec),
+            indices: body.indices,
+            worker: worker.to_owned(),
+            seconds: body.lease_seconds,
+        }))
+    }
+}
+
 impl WorkSource for HttpSource {
     fn lease<'a>(
         &'a self,
         worker: &'a str,
         max: usize,
     ) -> BoxFuture<'a, Result<Option<Lease>, SourceError>> {
+        Box::pin(self.lease_with(worker, max, None))
+    }
+
+    fn lease_waiting<'a>(
+        &'a self,
+        worker: &'a str,
+        max: usize,
+    ) -> BoxFuture<'a, Result<Option<Lease>, SourceError>> {
         Box::pin(async move {
-            let req = LeaseRequest {
-                worker: worker.to_owned(),
-                max_points: max as u64,
-                lease_seconds: Some(self.lease_seconds),
-            };
-            let (status, bytes) = self.post("", &req, self.retry.budget).await?;
-            if status == StatusCode::NO_CONTENT {
-                return Ok(None);
+            if self.lease_wait == 0 {
+                return self.lease_with(worker, max, None).await;
             }
-            if status == StatusCode::NOT_FOUND {
-                return Err(decode_err("404 for the lease route"));
+            // A stop cuts the wait short: the call is dropped (the worker holds nothing yet;
+            // a lease the server grants in that very moment comes back when it expires).
+            let mut stopping = self.stopping.subscribe();
+            tokio::select! {
+                r = self.lease_with(worker, max, Some(self.lease_wait)) => r,
+                _ = stopping.wait_for(|s| *s) => Ok(None),
             }
-            let body: LeaseResponse = serde_json::from_slice(&bytes).map_err(decode_err)?;
-            // The token goes into URL paths: anything but a plain token is not the server's.
-            if body.token.is_empty() || !body.token.chars().all(|c| c.is_ascii_alphanumeric()) {
-                return Err(decode_err("a lease token that is not alphanumeric"));
-            }
-            let stopping = {
-                let mut held = self.held.lock().expect("held leases lock");
-                if !held.stopping {
-                    held.leases.insert(body.token.clone(), body.job_id.clone());
-                }
-                held.stopping
-            };
-            if stopping {
-                // Granted while the worker stops: nobody will compute it.
-                self.release_now(&body.token, &body.job_id).await;
-                return Ok(None);
-            }
-            // Validated by the server against its limits, which its admin may have raised
-            // past the defaults: none apply here (the worker's own limits apply when it
-            // computes, point by point).
-            let spec = JobSpec::validate_with(
-                serde_json::from_value(body.spec).map_err(decode_err)?,
-                &rotorsweep_spec::Limits::unlimited(),
-            )
-            .map_err(decode_err)?;
-            // A start state that is not hex fails at the worker, for its segment's points
-            // (never here: the lease is held, and its report says what was wrong).
-            let segments = body
-                .segments
-                .iter()
-                .map(|s| {
-                    s.segment().unwrap_or_else(|_| rotorsweep_lease::Segment {
-                        indices: s.indices.clone(),
-                        start: Some(Arc::from(&b"not hex"[..])),
-                    })
-                })
-                .collect();
-            Ok(Some(Lease {
-                segments,
-                token: body.token,
-                job_id: body.job_id.parse().map_err(decode_err)?,
-                spec: Arc::new(spec),
-                indices: body.indices,
-                worker: worker.to_owned(),
-                seconds: body.lease_seconds,
-            }))
         })
     }
 

@@ -77,6 +77,8 @@ use tracing::Level;
 
 pub use auth::{access_of, Access, Caller, CallerToken, RateLimit};
 pub use error::ApiError;
+/// The longest wait a long-polling lease request may ask for (`serve --max-lease-wait`).
+pub use rotorsweep_lease::wire::MAX_LEASE_WAIT_SECONDS;
 pub use serve::{
     serve, ServeConfig, TlsFiles, DEFAULT_MAX_QUEUED_POINTS, DEFAULT_MAX_RUNNING_JOBS,
     DEFAULT_RATE_LIMIT,

@@ -34,6 +34,8 @@ pub struct ServeConfig {
     /// Lease length in seconds; a worker renews while it computes, and an expired lease returns
     /// to the queue.
     pub lease_seconds: u64,
+    /// The longest wait of a long-polling lease request, seconds (`--max-lease-wait`).
+    pub max_lease_wait: u64,
     /// Every limit of a job, a point and an on-demand computation (`--max-points` and the other
     /// `--max-*` flags; a spec past one gets a 400 naming the field and the limit).
     pub limits: Limits,
@@ -78,6 +80,7 @@ impl Default for ServeConfig {
             bind: SocketAddr::from(([127, 0, 0, 1], 8080)),
             workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
             lease_seconds: 60,
+            max_lease_wait: rotorsweep_lease::wire::MAX_LEASE_WAIT_SECONDS,
             limits: Limits::default(),
             shutdown_grace: SHUTDOWN_GRACE,
             tls: None,
@@ -216,12 +219,13 @@ pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
         .with_limits(cfg.limits)
         .with_stats(stats)
         .with_lease_seconds(cfg.lease_seconds)
+        .with_max_lease_wait(cfg.max_lease_wait)
         .with_public_read(cfg.public_read)
         .with_quota(cfg.quota)
         .with_rate_limit(cfg.rate_limit)
         .with_verify_fraction(cfg.verify_fraction);
-
     let (stop_tx, stop_rx) = watch::channel(false);
+    let state = state.with_shutdown(stop_rx.clone());
     let reaper = tokio::spawn(reap_expired(
         store.clone(),
         reaper_period(cfg.lease_seconds),

@@ -10,7 +10,7 @@ use rotorsweep_store::{Quota, Store};
 use crate::auth::{AuthCache, RateLimit};
 use crate::job_reads::JobReads;
 use crate::verify::VerifyCounters;
-use tokio::sync::Semaphore;
+use tokio::sync::{watch, Semaphore};
 
 /// Counters of the in-process worker pool, as /metrics reports them.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -43,6 +43,8 @@ struct Inner {
     limits: Limits,
     /// The default lease length for remote workers (`--lease-seconds`).
     lease_seconds: u64,
+    /// The longest wait of a long-polling lease request, seconds (`--max-lease-wait`).
+    max_lease_wait: u64,
     /// The pool's counters for /metrics.
     stats: StatsFn,
     /// Bounds trajectories and spectra computed at once, so that a burst of detail requests
@@ -66,6 +68,9 @@ struct Inner {
     /// The kept answers of the polling route (none kept unless the state was given the
     /// database's file, `with_job_reads`).
     job_reads: Arc<JobReads>,
+    /// Turns true when the server stops (`with_shutdown`); a long-polling lease request ends
+    /// then, so that it does not hold the graceful shutdown up. None: never.
+    shutdown: Option<watch::Receiver<bool>>,
 }
 
 /// The report bodies the server holds at once, MiB (see `report_budget`).
@@ -90,6 +95,7 @@ impl AppState {
                 store,
                 limits: Limits::with_max_points(max_points),
                 lease_seconds: 60,
+                max_lease_wait: rotorsweep_lease::wire::MAX_LEASE_WAIT_SECONDS,
                 stats: Arc::new(ComputeStats::default),
                 detail_permits: Arc::new(Semaphore::new(permits)),
                 public_read: false,
@@ -100,6 +106,7 @@ impl AppState {
                 verify_fraction: 0.0,
                 verify: Arc::new(VerifyCounters::default()),
                 job_reads: Arc::new(JobReads::default()),
+                shutdown: None,
             }),
         }
     }
@@ -108,6 +115,34 @@ impl AppState {
     fn map(mut self, f: impl FnOnce(&mut Inner)) -> AppState {
         f(Arc::make_mut(&mut self.inner));
         self
+    }
+
+    /// The same state, holding a long-polling lease request at most `seconds` (a request
+    /// asking for longer is clamped).
+    pub fn with_max_lease_wait(self, seconds: u64) -> AppState {
+        self.map(|i| i.max_lease_wait = seconds)
+    }
+
+    /// The longest wait of a long-polling lease request, seconds.
+    pub fn max_lease_wait(&self) -> u64 {
+        self.inner.max_lease_wait
+    }
+
+    /// The same state, ending its long polls when `stop` turns true (the server's shutdown).
+    pub fn with_shutdown(self, stop: watch::Receiver<bool>) -> AppState {
+        self.map(|i| i.shutdown = Some(stop))
+    }
+
+    /// Resolves once the server is stopping; never without [`AppState::with_shutdown`].
+    pub(crate) async fn stopping(&self) {
+        match self.inner.shutdown.clone() {
+            Some(mut stop) => {
+                if stop.wait_for(|s| *s).await.is_err() {
+                    std::future::pending::<()>().await;
+                }
+            }
+            None => std::future::pending::<()>().await,
+        }
     }
 
     /// The same state with every limit of `limits` (its `max_points` included).

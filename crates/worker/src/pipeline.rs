@@ -123,7 +123,8 @@ pub(crate) async fn run(
                 if let Some(w) = woken.as_mut().as_pin_mut() {
                     w.enable();
                 }
-                match lp.source.lease(&lp.name, lp.next_size()).await {
+                // Idle: the source may hold this call until work arrives (a long poll).
+                match lp.source.lease_waiting(&lp.name, lp.next_size()).await {
                     Ok(Some(lease)) => {
                         lp.granted(&lease);
                         lease

@@ -16,6 +16,8 @@
 //! anything is stored (crate::verify); a report with a result that differs is a 403
 //! `verification_failed`, and its token is disabled.
 
+use std::time::Duration;
+
 use axum::body::Body;
 use axum::extract::{FromRequestParts, Path, State};
 use axum::http::header::{AUTHORIZATION, CONTENT_TYPE};
@@ -26,7 +28,7 @@ use axum::Json;
 use futures_util::StreamExt;
 use rotorsweep_lease::wire::{
     max_report_bytes, CompleteRequest, CompleteResponse, LeaseRef, LeaseRequest, LeaseResponse,
-    RenewResponse, MAX_REPORT_BYTES,
+    RenewResponse, MAX_LEASE_WAIT_SECONDS, MAX_REPORT_BYTES,
 };
 use rotorsweep_lease::{Lease, PointOutcome};
 use rotorsweep_store::{AuditAction, Identity};
@@ -43,6 +45,8 @@ use crate::verify::first_mismatch;
 pub(crate) const MAX_LEASE_POINTS: u64 = rotorsweep_worker::MAX_LEASE_POINTS as u64;
 /// The lease lengths a worker may ask for, seconds.
 pub(crate) const LEASE_SECONDS: std::ops::RangeInclusive<u64> = 5..=3600;
+/// How often a long-polling lease request tries again without a signal.
+const LEASE_WAIT_RECHECK: Duration = Duration::from_secs(1);
 /// The route's body limit of a report; each report is bounded by its own lease below it.
 pub(crate) const REPORT_BODY_LIMIT: usize = MAX_REPORT_BYTES;
 
@@ -116,7 +120,9 @@ fn check_job(lease: &Lease, body: &[u8]) -> Result<(), ApiError> {
 }
 
 /// POST /api/v1/leases: up to `max_points` queued points of one job (chosen fairly between
-/// users), 200 with the lease; 204 when nothing is queued.
+/// users), 200 with the lease; 204 when nothing is queued, at once or, with `wait_seconds`,
+/// once that long has passed with no work (a long poll, ended early by new work or by the
+/// server's shutdown).
 async fn lease(
     caller: Caller,
     State(state): State<AppState>,
@@ -141,12 +147,39 @@ async fn lease(
         .lease_seconds
         .unwrap_or(state.lease_seconds())
         .clamp(*LEASE_SECONDS.start(), *LEASE_SECONDS.end());
+    // Clamped, as the lease length is: a worker built for another server's limit still works.
+    let wait = req
+        .wait_seconds
+        .unwrap_or(0)
+        .min(state.max_lease_wait())
+        .min(MAX_LEASE_WAIT_SECONDS);
     let name = format!("remote:{}:{worker}", caller.0.name);
     let holder = holder(&headers).ok_or(ApiError::Unauthorized)?;
-    let granted = state
-        .store()
-        .lease_for(&holder, &name, req.max_points as usize, seconds)
-        .await?;
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(wait);
+    let signal = state.store().work_signal();
+    let granted = loop {
+        // Registered before the attempt, so that work arriving between an empty attempt and
+        // the wait below still ends the wait.
+        let woken = signal.notified();
+        tokio::pin!(woken);
+        woken.as_mut().enable();
+        let granted = state
+            .store()
+            .lease_for(&holder, &name, req.max_points as usize, seconds)
+            .await?;
+        let now = tokio::time::Instant::now();
+        if granted.is_some() || now >= deadline {
+            break granted;
+        }
+        // The store signals new work in this process (a job created, resumed or retried,
+        // points released or requeued); the recheck catches leases that expire meanwhile,
+        // which a lease attempt requeues itself.
+        tokio::select! {
+            () = &mut woken => {}
+            () = tokio::time::sleep_until(deadline.min(now + LEASE_WAIT_RECHECK)) => {}
+            () = state.stopping() => break None,
+        }
+    };
     let Some(lease) = granted else {
         return Ok(StatusCode::NO_CONTENT.into_response());
     };
