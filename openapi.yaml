@@ -2068,10 +2068,11 @@ components:
                 minimum: 0
                 maximum: 18446744073709551615
               result:
-                description: The point object of a computed point (null or absent otherwise).
+                description: >-
+                  The point object of a computed point (null or absent otherwise), the form of
+                  the Point schema; without its `poincare` when `poincare_bytes` gives the rows.
+                type: object
                 nullable: true
-                allOf:
-                  - $ref: '#/components/schemas/Point'
               error:
                 type: string
                 nullable: true
@@ -2087,6 +2088,14 @@ components:
                   The state a point of a continuation job ended in (hex of the kernel's
                   ContinuationState bytes, at most state_bytes of the job's numerics): required
                   for an ok point of a continuation job, absent otherwise.
+              poincare_bytes:
+                type: string
+                pattern: '^([0-9a-f]{64})*$'
+                description: >-
+                  The Poincare rows of a computed point as bytes, in place of the result's
+                  `poincare`: hex of x, xdot, y and ydot one after the other, each a
+                  little-endian 8-byte float (32 bytes a row). Bitwise, and far cheaper to
+                  parse than decimal floats; `rotorsweep worker` sends this form.
 
     Error:
       type: object

@@ -126,21 +126,63 @@ pub struct ReportedPoint {
     /// bytes): required for an ok point of a continuation job, absent otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub end_state: Option<String>,
+    /// The Poincare rows of a computed point as bytes (hex of x, xdot, y and ydot one after
+    /// the other, each little-endian f64: [`poincare_bytes`]), when `result` leaves its
+    /// `poincare` out. Parsing 400 decimal floats a point was a fifth of the server's time
+    /// (issue 11's profile); the bytes are also bitwise by construction. A report may give
+    /// the rows either way.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub poincare_bytes: Option<String>,
+}
+
+/// The bytes of [`ReportedPoint::poincare_bytes`]: x, xdot, y, ydot, each little-endian f64.
+pub fn poincare_bytes(p: &rotorsweep_kernel::Poincare) -> Vec<u8> {
+    [&p.x, &p.xdot, &p.y, &p.ydot]
+        .iter()
+        .flat_map(|a| a.iter().flat_map(|v| v.to_le_bytes()))
+        .collect()
+}
+
+/// The rows of [`poincare_bytes`]' bytes; an error unless they are four equal arrays of f64.
+pub fn poincare_from_bytes(b: &[u8]) -> Result<rotorsweep_kernel::Poincare, String> {
+    if b.len() % 32 != 0 {
+        return Err(format!(
+            "{} bytes are not four equal arrays of 8-byte floats",
+            b.len()
+        ));
+    }
+    let n = b.len() / 32;
+    let array = |k: usize| -> Vec<f64> {
+        b[k * 8 * n..(k + 1) * 8 * n]
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect()
+    };
+    Ok(rotorsweep_kernel::Poincare {
+        x: array(0),
+        xdot: array(1),
+        y: array(2),
+        ydot: array(3),
+    })
 }
 
 impl ReportedPoint {
     /// The wire form of a worker's outcome for point `index` of `spec`.
     pub fn new(spec: &JobSpec, index: u64, outcome: &PointOutcome) -> ReportedPoint {
-        let computed = |r, t: &Duration, end: Option<&Vec<u8>>| ReportedPoint {
-            index,
-            result: Some(output::point_json(
-                index as usize,
-                &spec.point(index as usize),
-                r,
-            )),
-            error: None,
-            compute_ns: t.as_nanos() as u64,
-            end_state: end.map(hex::encode),
+        let computed = |r: &rotorsweep_kernel::PointResult, t: &Duration, end: Option<&Vec<u8>>| {
+            let mut result = output::point_json(index as usize, &spec.point(index as usize), r);
+            // The rows go as bytes (the field's doc says why).
+            if let Some(o) = result.as_object_mut() {
+                o.remove("poincare");
+            }
+            ReportedPoint {
+                index,
+                result: Some(result),
+                error: None,
+                compute_ns: t.as_nanos() as u64,
+                end_state: end.map(hex::encode),
+                poincare_bytes: Some(hex::encode(poincare_bytes(&r.poincare))),
+            }
         };
         match outcome {
             PointOutcome::Computed(r, t) => computed(r, t, None),
@@ -151,6 +193,7 @@ impl ReportedPoint {
                 error: Some(m.clone()),
                 compute_ns: 0,
                 end_state: None,
+                poincare_bytes: None,
             },
         }
     }
@@ -162,7 +205,18 @@ impl ReportedPoint {
         };
         match (&self.result, &self.error) {
             (Some(v), None) => {
-                let r = output::point_result_from_json(v)?;
+                let r = match &self.poincare_bytes {
+                    None => output::point_result_from_json(v)?,
+                    Some(h) => {
+                        let rows = hex::decode(h)
+                            .map_err(|e| format!("not hex: {e}"))
+                            .and_then(|b| poincare_from_bytes(&b))
+                            .map_err(|m| {
+                                syntax("poincare_bytes", format!("poincare_bytes: {m}"))
+                            })?;
+                        output::point_result_with_poincare(v, rows)?
+                    }
+                };
                 let t = Duration::from_nanos(self.compute_ns);
                 match &self.end_state {
                     None => Ok(PointOutcome::Computed(r, t)),
@@ -174,6 +228,10 @@ impl ReportedPoint {
                     }
                 }
             }
+            (None, Some(_)) if self.poincare_bytes.is_some() => Err(syntax(
+                "poincare_bytes",
+                format!("point {}: a failed point has no poincare_bytes", self.index),
+            )),
             (None, Some(_)) if self.end_state.is_some() => Err(syntax(
                 "end_state",
                 format!("point {}: a failed point has no end_state", self.index),

@@ -322,6 +322,7 @@ fn reportable(
         )),
         compute_ns: 0,
         end_state: None,
+        poincare_bytes: None,
     };
     for (p, len) in sized.iter_mut() {
         if *len > per_point {

@@ -275,6 +275,16 @@ fn float_array(v: &Value, path: &str) -> Result<Vec<f64>, SpecError> {
 /// every float bitwise). Remote workers post their results in this form. A failed point, or an
 /// object of another shape, is an error (kind Syntax) naming the field at fault.
 pub fn point_result_from_json(v: &Value) -> Result<PointResult, SpecError> {
+    point_result_from_parts(v, None)
+}
+
+/// [`point_result_from_json`] for an object whose Poincare rows came apart from it (a remote
+/// worker's report carries them as bytes, `rotorsweep_lease::wire`): `v` has no `poincare`.
+pub fn point_result_with_poincare(v: &Value, poincare: Poincare) -> Result<PointResult, SpecError> {
+    point_result_from_parts(v, Some(poincare))
+}
+
+fn point_result_from_parts(v: &Value, given: Option<Poincare>) -> Result<PointResult, SpecError> {
     let o = as_object(v, "")?;
     let status = match as_str(get(o, "", "status")?, "status")? {
         "ok" => Status::Ok,
@@ -289,12 +299,25 @@ pub fn point_result_from_json(v: &Value) -> Result<PointResult, SpecError> {
             ))
         }
     };
-    let pc = as_object(get(o, "", "poincare")?, "poincare")?;
-    let poincare = Poincare {
-        x: float_array(get(pc, "poincare", "x")?, "poincare.x")?,
-        xdot: float_array(get(pc, "poincare", "xdot")?, "poincare.xdot")?,
-        y: float_array(get(pc, "poincare", "y")?, "poincare.y")?,
-        ydot: float_array(get(pc, "poincare", "ydot")?, "poincare.ydot")?,
+    let poincare = match given {
+        Some(poincare) => {
+            if o.contains_key("poincare") {
+                return Err(bad(
+                    "poincare",
+                    "the Poincare rows are given apart: the object has no poincare",
+                ));
+            }
+            poincare
+        }
+        None => {
+            let pc = as_object(get(o, "", "poincare")?, "poincare")?;
+            Poincare {
+                x: float_array(get(pc, "poincare", "x")?, "poincare.x")?,
+                xdot: float_array(get(pc, "poincare", "xdot")?, "poincare.xdot")?,
+                y: float_array(get(pc, "poincare", "y")?, "poincare.y")?,
+                ydot: float_array(get(pc, "poincare", "ydot")?, "poincare.ydot")?,
+            }
+        }
     };
     let n = poincare.x.len();
     if poincare.xdot.len() != n || poincare.y.len() != n || poincare.ydot.len() != n {
