@@ -145,7 +145,7 @@ pub fn poincare_bytes(p: &rotorsweep_kernel::Poincare) -> Vec<u8> {
 
 /// The rows of [`poincare_bytes`]' bytes; an error unless they are four equal arrays of f64.
 pub fn poincare_from_bytes(b: &[u8]) -> Result<rotorsweep_kernel::Poincare, String> {
-    if b.len() % 32 != 0 {
+    if !b.len().is_multiple_of(32) {
         return Err(format!(
             "{} bytes are not four equal arrays of 8-byte floats",
             b.len()
