@@ -135,6 +135,47 @@ pub struct ReportedPoint {
     pub poincare_bytes: Option<String>,
 }
 
+/// The value of each hex digit (lower or upper case); 0xff for any other byte.
+const HEX_DIGITS: [u8; 256] = {
+    let mut t = [0xffu8; 256];
+    let mut i = 0;
+    while i < 10 {
+        t[b'0' as usize + i] = i as u8;
+        i += 1;
+    }
+    let mut i = 0;
+    while i < 6 {
+        t[b'a' as usize + i] = 10 + i as u8;
+        t[b'A' as usize + i] = 10 + i as u8;
+        i += 1;
+    }
+    t
+};
+
+/// Decodes hex text. The `hex` crate's decoder, an iterator with an error check a byte, was a
+/// fifth of the server's time on reports of Poincare bytes; a table lookup a digit is not.
+pub fn bytes_from_hex(text: &str) -> Result<Vec<u8>, String> {
+    let digits = text.as_bytes();
+    if !digits.len().is_multiple_of(2) {
+        return Err(format!(
+            "not hex: an odd number of digits ({})",
+            digits.len()
+        ));
+    }
+    let mut out = Vec::with_capacity(digits.len() / 2);
+    for (k, pair) in digits.chunks_exact(2).enumerate() {
+        let (hi, lo) = (HEX_DIGITS[pair[0] as usize], HEX_DIGITS[pair[1] as usize]);
+        if (hi | lo) == 0xff {
+            return Err(format!(
+                "not hex: a character that is not a digit at {}",
+                2 * k
+            ));
+        }
+        out.push(hi << 4 | lo);
+    }
+    Ok(out)
+}
+
 /// The bytes of [`ReportedPoint::poincare_bytes`]: x, xdot, y, ydot, each little-endian f64.
 pub fn poincare_bytes(p: &rotorsweep_kernel::Poincare) -> Vec<u8> {
     [&p.x, &p.xdot, &p.y, &p.ydot]
@@ -208,8 +249,7 @@ impl ReportedPoint {
                 let r = match &self.poincare_bytes {
                     None => output::point_result_from_json(v)?,
                     Some(h) => {
-                        let rows = hex::decode(h)
-                            .map_err(|e| format!("not hex: {e}"))
+                        let rows = bytes_from_hex(h)
                             .and_then(|b| poincare_from_bytes(&b))
                             .map_err(|m| {
                                 syntax("poincare_bytes", format!("poincare_bytes: {m}"))

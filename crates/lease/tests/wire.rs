@@ -6,7 +6,7 @@
 use std::time::Duration;
 
 use rotorsweep_kernel::{compute_point, Poincare, PointResult};
-use rotorsweep_lease::wire::{poincare_bytes, poincare_from_bytes, ReportedPoint};
+use rotorsweep_lease::wire::{bytes_from_hex, poincare_bytes, poincare_from_bytes, ReportedPoint};
 use rotorsweep_lease::PointOutcome;
 use rotorsweep_spec::{output, JobSpec};
 
@@ -108,4 +108,17 @@ fn malformed_rows_are_errors_naming_the_field() {
         ..ok
     };
     assert_eq!(field(failed).as_deref(), Some("poincare_bytes"));
+}
+
+#[test]
+fn the_hex_decoder_agrees_with_the_hex_crate() {
+    let bytes: Vec<u8> = (0..=255u8).chain((0..=255u8).rev()).collect();
+    let lower = hex::encode(&bytes);
+    assert_eq!(bytes_from_hex(&lower).unwrap(), bytes);
+    assert_eq!(bytes_from_hex(&lower.to_uppercase()).unwrap(), bytes);
+    assert_eq!(bytes_from_hex("").unwrap(), Vec::<u8>::new());
+    for bad in ["0", "0g", "g0", "12 4", "é0"] {
+        assert!(bytes_from_hex(bad).is_err(), "{bad:?}");
+        assert!(hex::decode(bad).is_err(), "{bad:?}");
+    }
 }
