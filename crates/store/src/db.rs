@@ -16,6 +16,12 @@ pub(crate) const BUSY_TIMEOUT: Duration = Duration::from_secs(5);
 /// Reader connections.
 const READERS: u32 = 4;
 
+/// The page size of a new database (one that exists keeps its own). A stored result is about
+/// 3.3 KB at paper numerics, most of a 4 KB page: at 16 KB SQLite's share of a report's cost
+/// fell by a tenth (remote server CPU share 10.9% -> 10.2%, bench/remote.sh on 7,334 points;
+/// 64 KB gave 9.8%, at four times the write of every small update).
+const PAGE_BYTES: u32 = 16384;
+
 /// The current time as RFC 3339 UTC text with milliseconds, in SQL.
 pub(crate) const NOW_SQL: &str = "strftime('%Y-%m-%dT%H:%M:%fZ', 'now')";
 
@@ -64,6 +70,7 @@ impl Store {
             .max_lifetime(None)
             .connect_with(
                 base.clone()
+                    .page_size(PAGE_BYTES)
                     .create_if_missing(true)
                     .journal_mode(SqliteJournalMode::Wal),
             )
