@@ -48,6 +48,9 @@ pub struct Diagram<'a, S: PointSource> {
     /// The swept parameter's value of every point, by index (the x range is theirs, so a
     /// diagram of a running job keeps its axes as points arrive).
     pub xs: &'a [f64],
+    /// The parameter value of a point whose index is past `xs` (a refinement job's points
+    /// between grid values, whose indices run past the grid's); None: such points are not drawn.
+    pub x_beyond: Option<&'a dyn Fn(usize) -> f64>,
     /// The panels.
     pub vars: Vars,
     /// The colours.
@@ -227,6 +230,7 @@ fn panel<DB: DrawingBackend, S: PointSource + ?Sized>(
     area: &DrawingArea<DB, Shift>,
     spec: &PanelSpec<'_>,
     xs: &[f64],
+    beyond: Option<&dyn Fn(usize) -> f64>,
     sv: &Survey,
     source: &mut S,
 ) -> DrawResult
@@ -255,8 +259,10 @@ where
     let mut diverged: Vec<f64> = Vec::new();
     let mut failure: Option<Box<dyn std::error::Error>> = None;
     pass(source, &mut |s| {
-        let Some(&x) = xs.get(s.index) else {
-            return;
+        let x = match (xs.get(s.index), beyond) {
+            (Some(&x), _) => x,
+            (None, Some(f)) => f(s.index),
+            (None, None) => return,
         };
         if !s.bounded {
             diverged.push(x);
@@ -378,7 +384,7 @@ impl<S: PointSource> Figure for Diagram<'_, S> {
                 legend,
                 format,
             };
-            panel(area, &spec, self.xs, &sv, &mut self.source)?;
+            panel(area, &spec, self.xs, self.x_beyond, &sv, &mut self.source)?;
         }
         Ok(())
     }
@@ -422,7 +428,7 @@ impl Figure for Stack<'_> {
                 legend: None,
                 format,
             };
-            panel(area, &spec, xs, &sv, &mut source)?;
+            panel(area, &spec, xs, None, &sv, &mut source)?;
         }
         Ok(())
     }

@@ -29,6 +29,7 @@
 //!     title: "one point".into(),
 //!     param: "s".into(),
 //!     xs: &[0.5],
+//!     x_beyond: None,
 //!     vars: Vars::Both,
 //!     coloring: Coloring::Regime,
 //!     size: (600, 500),

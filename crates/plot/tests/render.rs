@@ -56,6 +56,7 @@ fn diagram_png_has_the_asked_size_and_regime_colours_and_black_has_none() {
         title: "test".into(),
         param: "s".into(),
         xs: &xs,
+        x_beyond: None,
         vars: Vars::Both,
         coloring: Coloring::Regime,
         size: (700, 500),
@@ -82,6 +83,7 @@ fn svg_of_many_samples_is_runs_of_pixels_not_one_element_per_sample() {
         title: "many".into(),
         param: "α".into(),
         xs: &xs,
+        x_beyond: None,
         vars: Vars::X,
         coloring: Coloring::Regime,
         size: (600, 400),
@@ -203,4 +205,33 @@ fn values_at_the_edge_of_double_precision_render_and_do_not_spin() {
             "{v:?} did not render"
         );
     }
+}
+
+#[test]
+fn points_past_the_grid_are_drawn_where_x_beyond_puts_them() {
+    // A refinement job's shape: the grid's xs, and points whose indices run past them.
+    let (xs, results) = sweep(12, 20);
+    let grid = &xs[..6];
+    let between = |i: usize| grid[0] + (grid[5] - grid[0]) * (i as f64 - 5.5) / 7.0;
+    let mut figure = Diagram {
+        title: "refined".into(),
+        param: "s".into(),
+        xs: grid,
+        x_beyond: None,
+        vars: Vars::X,
+        coloring: Coloring::Black,
+        size: (600, 400),
+        source: Results(&results),
+    };
+    let black = |px: &[[u8; 3]]| px.iter().filter(|p| **p == [0, 0, 0]).count();
+    let (_, _, grid_only) = decode(&render(&mut figure, Format::Png).unwrap());
+    figure.x_beyond = Some(&between);
+    let (_, _, with_refined) = decode(&render(&mut figure, Format::Png).unwrap());
+    // The six points past the grid add their samples (the axes and text are the same).
+    assert!(
+        black(&with_refined) > black(&grid_only) + 50,
+        "{} vs {}",
+        black(&with_refined),
+        black(&grid_only)
+    );
 }

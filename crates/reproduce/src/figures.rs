@@ -29,6 +29,7 @@ pub fn bifurcation(
         title: title.to_owned(),
         param: xlabel.to_owned(),
         xs: &sweep.xs,
+        x_beyond: None,
         vars: Vars::Both,
         coloring: Coloring::Black,
         size: (1200, 900),

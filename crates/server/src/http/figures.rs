@@ -193,13 +193,14 @@ async fn diagram(
             axes => {
                 // One axis (a validated spec has one or two): the point's parameter by index.
                 let param = axes.first().map(|a| a.param);
-                let xs: Vec<f64> = (0..spec.point_count())
-                    .map(|i| param.map_or(i as f64, |p| p.value(&spec.point(i).model)))
-                    .collect();
+                let x_of = |i: usize| param.map_or(i as f64, |p| p.value(&spec.point(i).model));
+                let xs: Vec<f64> = (0..spec.point_count()).map(x_of).collect();
                 let mut figure = Diagram {
                     title,
                     param: param.map_or("index", |p| p.symbol()).to_owned(),
                     xs: &xs,
+                    // A refinement job's points between grid values number past the grid's.
+                    x_beyond: Some(&x_of),
                     vars,
                     coloring,
                     size,
