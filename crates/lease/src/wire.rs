@@ -211,11 +211,9 @@ impl ReportedPoint {
     /// The wire form of a worker's outcome for point `index` of `spec`.
     pub fn new(spec: &JobSpec, index: u64, outcome: &PointOutcome) -> ReportedPoint {
         let computed = |r: &rotorsweep_kernel::PointResult, t: &Duration, end: Option<&Vec<u8>>| {
-            let mut result = output::point_json(index as usize, &spec.point(index as usize), r);
             // The rows go as bytes (the field's doc says why).
-            if let Some(o) = result.as_object_mut() {
-                o.remove("poincare");
-            }
+            let result =
+                output::point_json_without_poincare(index as usize, &spec.point(index as usize), r);
             ReportedPoint {
                 index,
                 result: Some(result),

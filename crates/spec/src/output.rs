@@ -159,6 +159,19 @@ fn regime_json(r: &Regime) -> Value {
 /// replaces it for a result copied from its shared cache, so that a point of a local sweep and
 /// the same point from the API are the same object.
 pub fn point_json(index: usize, p: &PointParams, r: &PointResult) -> Value {
+    let mut v = point_json_without_poincare(index, p, r);
+    v["poincare"] = json!({
+        "x": floats(&r.poincare.x),
+        "xdot": floats(&r.poincare.xdot),
+        "y": floats(&r.poincare.y),
+        "ydot": floats(&r.poincare.ydot),
+    });
+    v
+}
+
+/// [`point_json`] without its `poincare`: the form a remote worker reports, its rows going
+/// apart as bytes ([`point_result_with_poincare`] reads it back).
+pub fn point_json_without_poincare(index: usize, p: &PointParams, r: &PointResult) -> Value {
     let (status, diverged_at) = match r.status {
         Status::Ok => ("ok", Value::Null),
         Status::Diverged { period } => ("diverged", json!(period)),
@@ -168,12 +181,6 @@ pub fn point_json(index: usize, p: &PointParams, r: &PointResult) -> Value {
         "params": params_json(p),
         "status": status,
         "diverged_at_period": diverged_at,
-        "poincare": {
-            "x": floats(&r.poincare.x),
-            "xdot": floats(&r.poincare.xdot),
-            "y": floats(&r.poincare.y),
-            "ydot": floats(&r.poincare.ydot),
-        },
         "regime": regime_json(&r.regime),
         "lle": opt_num(r.lle),
         "max_r": num(r.max_r),

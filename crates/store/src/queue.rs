@@ -176,7 +176,8 @@ async fn lease_seq(conn: &mut SqliteConnection, token: &str) -> Result<Option<i6
 
 /// The points a lease (`?2`, its `seq`) of job `?1` still holds, in index order: read on every
 /// report and renew of a remote worker, so it must come from points_lease alone (0008 put
-/// `idx` in it; the plan is checked in this module's tests).
+/// `idx` in it; the plan is checked in this module's tests). A report stores results only
+/// for these.
 const LEASE_POINTS: &str = "SELECT idx FROM points \
      WHERE job_id = ?1 AND lease_token = ?2 AND state = 'running' ORDER BY idx";
 
@@ -579,15 +580,13 @@ impl Store {
         }
         // The points this lease still holds: a result is stored only for one of them, and
         // once (a report naming an index twice stores the first).
-        let mut held: HashSet<i64> = sqlx::query_scalar(
-            "SELECT idx FROM points WHERE job_id = ? AND lease_token = ? AND state = 'running'",
-        )
-        .bind(lease.job_id)
-        .bind(seq)
-        .fetch_all(&mut *tx)
-        .await?
-        .into_iter()
-        .collect();
+        let mut held: HashSet<i64> = sqlx::query_scalar(LEASE_POINTS)
+            .bind(lease.job_id)
+            .bind(seq)
+            .fetch_all(&mut *tx)
+            .await?
+            .into_iter()
+            .collect();
         // The results to store, with their seqs in report order; written together below.
         let mut results: Vec<(i64, i64, Option<&[u8]>, ResultColumns)> = Vec::new();
         let mut broken: HashSet<u64> = HashSet::new();
