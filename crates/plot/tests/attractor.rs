@@ -2,20 +2,11 @@
 //! both colours (the first drawn under the second, larger), and a basin map paints each cell in
 //! its attractor's colour.
 
+mod common;
+
+use common::decode;
 use rotorsweep_kernel::{compute_point, PointParams, PointResult};
 use rotorsweep_plot::{attractor_color, render, BasinMap, BranchDiagram, Format, BRANCH_COLORS};
-
-fn decode(png_bytes: &[u8]) -> (u32, u32, Vec<[u8; 3]>) {
-    let decoder = png::Decoder::new(std::io::Cursor::new(png_bytes));
-    let mut reader = decoder.read_info().unwrap();
-    let mut buf = vec![0; reader.output_buffer_size()];
-    let info = reader.next_frame(&mut buf).unwrap();
-    let px = buf[..info.buffer_size()]
-        .chunks(3)
-        .map(|c| [c[0], c[1], c[2]])
-        .collect();
-    (info.width, info.height, px)
-}
 
 fn count(px: &[[u8; 3]], c: plotters::style::RGBColor) -> usize {
     px.iter().filter(|p| **p == [c.0, c.1, c.2]).count()

@@ -2,6 +2,9 @@
 //! regime colours, SVGs parse and name their axes, and an SVG of many samples stays a bounded
 //! number of elements (runs of pixels, not one element per sample).
 
+mod common;
+
+use common::decode;
 use rotorsweep_kernel::{compute_point, power_spectrum, trajectory, PointParams, PointResult};
 use rotorsweep_plot::{
     render, Coloring, Diagram, Format, Panel, PointFigure, RegimeMap, Results, Vars,
@@ -22,18 +25,6 @@ fn sweep(n: usize, keep: usize) -> (Vec<f64>, Vec<PointResult>) {
         })
         .collect();
     (xs, results)
-}
-
-fn decode(png_bytes: &[u8]) -> (u32, u32, Vec<[u8; 3]>) {
-    let decoder = png::Decoder::new(std::io::Cursor::new(png_bytes));
-    let mut reader = decoder.read_info().unwrap();
-    let mut buf = vec![0; reader.output_buffer_size()];
-    let info = reader.next_frame(&mut buf).unwrap();
-    let px = buf[..info.buffer_size()]
-        .chunks(3)
-        .map(|c| [c[0], c[1], c[2]])
-        .collect();
-    (info.width, info.height, px)
 }
 
 fn coloured(px: &[[u8; 3]]) -> usize {
