@@ -1588,6 +1588,56 @@ paths:
         '500':
           $ref: '#/components/responses/InternalError'
 
+  /api/v1/tokens/{id}/pool:
+    parameters:
+      - $ref: '#/components/parameters/TokenId'
+    put:
+      operationId: setTokenPool
+      x-access: admin
+      summary: Make a worker token a pool token (it leases every user's jobs), or not
+      description: |
+        Who computes whose points is the lab's decision: by default a token leases only its
+        own user's jobs. A pool token serves every user's jobs; the results it reports for
+        other users' jobs are spot-checked at `serve --verify-fraction` (default 0.05) by a
+        choice no client can predict, and shared through the result cache only once verified.
+        Only a worker token can be a pool token (409 otherwise).
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              required: [pool]
+              properties:
+                pool:
+                  type: boolean
+      responses:
+        '200':
+          description: The token's listing after the change.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Token'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Conflict'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
   /api/v1/audit:
     get:
       operationId: listAudit
@@ -1595,7 +1645,8 @@ paths:
       summary: The audit log, newest first (admins)
       description: |
         Who did what: submit, pause, resume, cancel, retry, delete, token_create,
-        token_revoke, user_add, user_disable, user_enable, verification_failed. `actor` is the
+        token_revoke, user_add, user_disable, user_enable, verification_failed, errors_refused,
+        token_pool. `actor` is the
         user's name, `server` for the server itself, `cli:LOGIN` for the command line.
       parameters:
         - name: actor
@@ -1609,7 +1660,8 @@ paths:
           schema:
             type: string
             enum: [submit, pause, resume, cancel, retry, delete, token_create, token_revoke,
-                   user_add, user_disable, user_enable, verification_failed]
+                   user_add, user_disable, user_enable, verification_failed, errors_refused,
+                   token_pool]
         - name: target
           in: query
           required: false
@@ -2141,7 +2193,7 @@ components:
     User:
       type: object
       additionalProperties: false
-      required: [id, name, role, created_at, disabled_at]
+      required: [id, name, role, created_at, disabled_at, caught_at]
       properties:
         id:
           type: string
@@ -2155,6 +2207,13 @@ components:
         disabled_at:
           type: string
           nullable: true
+        caught_at:
+          type: string
+          nullable: true
+          description: |
+            When a result one of the user's workers reported failed a spot check: the user's
+            worker tokens were disabled, their unverified results queued again everywhere, and
+            no token of theirs leases until an admin enables the user (`POST .../enable`).
 
     NewUser:
       type: object
@@ -2172,7 +2231,7 @@ components:
 
     Token:
       type: object
-      required: [id, name, role, user, state, created_at, expires_at, last_used_at, revoked_at]
+      required: [id, name, role, pool, user, state, created_at, expires_at, last_used_at, revoked_at]
       properties:
         id:
           type: string
@@ -2182,6 +2241,11 @@ components:
           type: string
           enum: [user, worker]
           description: "`user`: the user's own rights; `worker`: the lease routes only."
+        pool:
+          type: boolean
+          description: |
+            A pool worker token (granted by an admin, `PUT /api/v1/tokens/{id}/pool`): leases
+            the points of every user's jobs. Any other token leases only its own user's jobs.
         user:
           type: string
         state:
@@ -2783,6 +2847,30 @@ components:
                 index:
                   type: integer
                   minimum: 0
+        computed_by:
+          description: |
+            Who computed the result (or reported the failure), for points served by the API:
+            the worker as it leased the point (`local-N` for the server's own workers,
+            `remote:{user}:{worker}` for a remote one), the user it acted for (null for the
+            server's own), and how far the result is trusted: `local` (the server computed it),
+            `verified` (a remote result the server recomputed and found bitwise equal), `owner`
+            (reported by the job owner's own worker, unchecked), `pool` (reported by a pool
+            worker for another user's job, unchecked), `unknown` (stored before provenance was
+            recorded). A cached copy names its origin's. Null for a point stored before
+            workers were recorded.
+          nullable: true
+          type: object
+          additionalProperties: false
+          required: [worker, user, trust]
+          properties:
+            worker:
+              type: string
+            user:
+              type: string
+              nullable: true
+            trust:
+              type: string
+              enum: [local, verified, owner, pool, unknown]
         params:
           $ref: '#/components/schemas/PointParams'
         status:

@@ -65,11 +65,12 @@ fn operations() -> Vec<(Method, String, String)> {
 }
 
 /// The identities of the matrix.
-const IDENTITIES: [&str; 10] = [
+const IDENTITIES: [&str; 11] = [
     "owner",
     "member",
     "admin",
     "worker",
+    "pool",
     "none",
     "wrong",
     "revoked",
@@ -94,7 +95,7 @@ fn expected(access: &str, who: &str) -> Expect {
         "public" => Allowed,
         _ if bad.contains(&who) => Status(401),
         "read" => match who {
-            "worker" => Status(403),
+            "worker" | "pool" => Status(403),
             _ => Allowed,
         },
         "lease" => match who {
@@ -102,7 +103,7 @@ fn expected(access: &str, who: &str) -> Expect {
             _ => Allowed,
         },
         _ if who == "public_reader" => Status(401),
-        _ if who == "worker" => Status(403),
+        _ if who == "worker" || who == "pool" => Status(403),
         "member" => Allowed,
         "owner" => match who {
             "member" => Status(403),
@@ -169,6 +170,14 @@ fn lab() -> Lab {
         "token", "create", "--user", "alice", "--worker", "--name", "w", "--db", &dbs,
     ]);
     tokens.insert("worker", last_line(&worker));
+    // A pool worker token (every user's jobs), granted on the server's database, of a user
+    // of its own (the matrix disables dave).
+    user_add(&db, "erin", false);
+    let pool = run(&[
+        "token", "create", "--user", "erin", "--pool", "--name", "p", "--db", &dbs,
+    ]);
+    assert!(pool.contains("pool"), "{pool}");
+    tokens.insert("pool", last_line(&pool));
     let revoked = run(&[
         "token", "create", "--user", "alice", "--name", "gone", "--db", &dbs,
     ]);

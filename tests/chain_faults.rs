@@ -183,9 +183,11 @@ fn three_remote_workers_compute_a_continuation_job_bitwise_as_the_chains_one_by_
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("chains.db");
     let token = user_add(&db, "alice", false);
-    // Every result a remote worker reports is open to the spot check; a chain point must never
-    // be recomputed from rest (it would differ, and an honest worker would be rejected).
-    let server = Server::start_with(&db, 0, &["--verify-fraction", "1"]);
+    // Every result the owner's workers report is spot-checked: a chain point is recomputed
+    // from the state its chain handed it (from rest it would differ, and an honest worker
+    // would be rejected).
+    let admin = user_add(&db, "root", true);
+    let server = Server::start_with(&db, 0, &["--verify-own-fraction", "1"]);
     let id = server.submit(&spec, &token);
     let idle = [&WORKER_ARGS[..], &["--exit-when-idle", "2"]].concat();
     let mut workers: Vec<Worker> = (0..3)
@@ -213,8 +215,9 @@ fn three_remote_workers_compute_a_continuation_job_bitwise_as_the_chains_one_by_
             r.worker
         );
     }
-    assert_eq!(server.metric("rotorsweep_verification_failures_total"), 0.0);
-    assert_eq!(server.metric("rotorsweep_verification_checks_total"), 0.0);
+    let m = |name| server.metric_as(name, Some(&admin));
+    assert_eq!(m("rotorsweep_verification_failures_total"), 0.0);
+    assert!(m("rotorsweep_verification_checks_total") >= POINTS as f64);
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! Spot checks of remote results (`serve --verify-fraction`), with the real server on port 0,
 //! a real SQLite file, a real `rotorsweep worker` process as the honest worker, and the test
-//! itself as a cheating client over the real lease routes: its altered result is caught, its
-//! token refused from then on, the event audited and counted in /metrics, and the job still
+//! itself as a cheating pool worker over the real lease routes: its altered result is caught,
+//! its token refused from then on, the event audited and counted in /metrics, and the job still
 //! finishes bitwise equal to `rotorsweep sweep`.
 
 mod common;
@@ -94,16 +94,39 @@ fn a_worker_reporting_a_flipped_bit_is_caught_disabled_and_its_points_recomputed
     let db = dir.path().join("lab.db");
     let admin = user_add(&db, "root", true);
     let alice = user_add(&db, "alice", false);
-    let mallory = user_add(&db, "mallory", false);
+    let mallory_user = user_add(&db, "mallory", false);
+    // Mallory's pool worker token: it serves every user's jobs (the admin's grant).
+    let out = Command::new(BIN)
+        .args([
+            "token", "create", "--user", "mallory", "--pool", "--name", "pool", "--db",
+        ])
+        .arg(&db)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = String::from_utf8(out.stdout).unwrap();
+    let mallory = out.lines().last().unwrap().trim().to_owned();
     let server = Server::start_with(&db, 0, &["--verify-fraction", "1"]);
     let spec = spec();
     let local = local_sweep(dir.path(), &spec, "local");
     let total = local.len() as u64;
     assert_eq!(total, 40);
     let id = server.submit(&spec, &alice);
-    let (status, mine) = server.get("/api/v1/tokens", &mallory);
+    let (status, mine) = server.get("/api/v1/tokens", &mallory_user);
     assert_eq!(status, 200, "{mine}");
-    let mallory_token_id = mine["tokens"][0]["id"].as_str().unwrap().to_owned();
+    let mallory_token_id = mine["tokens"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["pool"] == true)
+        .unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_owned();
 
     // First an honest report: checked, agreed, stored.
     let (first, indices) = lease(&server, &mallory, 5);
@@ -112,7 +135,10 @@ fn a_worker_reporting_a_flipped_bit_is_caught_disabled_and_its_points_recomputed
     assert_eq!(status, 200, "{body}");
     assert_eq!(body["stored"], 5, "{body}");
     assert_eq!(server.job(&id, &alice)["progress"]["done"], 5);
-    assert_eq!(server.metric("rotorsweep_verification_checks_total"), 5.0);
+    assert_eq!(
+        server.metric_as("rotorsweep_verification_checks_total", Some(&admin)),
+        5.0
+    );
 
     // Then real results with the last bit of one max_r flipped.
     let (second, indices) = lease(&server, &mallory, 5);
@@ -126,9 +152,16 @@ fn a_worker_reporting_a_flipped_bit_is_caught_disabled_and_its_points_recomputed
     assert_eq!(status, 403, "{body}");
     assert_error(&body, "verification_failed", None);
 
-    // The token is refused at once, on every route.
+    // The token is refused at once, on every route; her user token stays, but leases nothing.
     let (status, body) = server.get("/api/v1/me", &mallory);
     assert_eq!(status, 401, "{body}");
+    let (status, body) = post(
+        &server,
+        "/api/v1/leases",
+        &mallory_user,
+        &json!({"worker": "cheat", "max_points": 1}),
+    );
+    assert_eq!(status, 403, "{body}");
     let (status, _) = post(
         &server,
         "/api/v1/leases",
@@ -136,19 +169,29 @@ fn a_worker_reporting_a_flipped_bit_is_caught_disabled_and_its_points_recomputed
         &json!({"worker": "cheat", "max_points": 1}),
     );
     assert_eq!(status, 401);
-    // Nothing of the altered report was stored, the earlier honest-looking results of that
-    // token are queued again, and its lease gave its points back: all counters agree.
+    // Nothing of the altered report was stored and its lease gave its points back; the five
+    // earlier results were each recomputed and found equal, so they stay (verified): all
+    // counters agree.
     let job = server.job(&id, &alice);
-    assert_eq!(job["progress"]["done"], 0, "{job}");
+    assert_eq!(job["progress"]["done"], 5, "{job}");
     assert_eq!(job["progress"]["running"], 0, "{job}");
-    assert_eq!(job["progress"]["queued"], total, "{job}");
-    let (status, page) = server.get(&format!("/api/v1/jobs/{id}/points"), &alice);
-    assert_eq!(status, 200);
-    assert_eq!(page["points"].as_array().unwrap().len(), 0, "{page}");
+    assert_eq!(job["progress"]["queued"], total - 5, "{job}");
+    let served = server.all_points_as_served(&id, &alice, 50);
+    assert_eq!(served.len(), 5);
+    for p in &served {
+        assert_eq!(p["computed_by"]["trust"], "verified", "{p}");
+        assert_eq!(p["computed_by"]["user"], "mallory", "{p}");
+    }
     // The admin listing says the token is disabled.
     let (status, all) = server.get("/api/v1/tokens?user=mallory", &admin);
     assert_eq!(status, 200, "{all}");
-    assert_eq!(all["tokens"][0]["state"], "disabled", "{all}");
+    let states: Vec<&str> = all["tokens"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t["state"].as_str().unwrap())
+        .collect();
+    assert_eq!(states, ["active", "disabled"], "{all}");
 
     // Audited under the token's user, naming job, index and token.
     let (status, audit) = server.get("/api/v1/audit?action=verification_failed", &admin);
@@ -165,9 +208,13 @@ fn a_worker_reporting_a_flipped_bit_is_caught_disabled_and_its_points_recomputed
         detail.contains(&format!("token {mallory_token_id}")),
         "{detail}"
     );
-    assert_eq!(server.metric("rotorsweep_verification_failures_total"), 1.0);
+    assert_eq!(
+        server.metric_as("rotorsweep_verification_failures_total", Some(&admin)),
+        1.0
+    );
 
     // The honest worker recomputes everything, every result checked and agreeing.
+    // (Alice's own worker: its results are checked at --verify-own-fraction, default 0.)
     let worker = honest_worker(&server, &alice);
     let job = server.wait_done(&id, &alice, Duration::from_secs(180));
     assert_eq!(job["progress"]["done"], total, "{job}");
@@ -179,33 +226,55 @@ fn a_worker_reporting_a_flipped_bit_is_caught_disabled_and_its_points_recomputed
         String::from_utf8_lossy(&out.stderr)
     );
     assert_bitwise(&server, &id, &alice, &local);
-    assert_eq!(server.metric("rotorsweep_verification_failures_total"), 1.0);
-    // 5 agreed, 1 differed (the first of the altered report), then every point again.
-    assert!(
-        server.metric("rotorsweep_verification_checks_total") >= (5 + 1 + total) as f64,
-        "{}",
-        server.metric("rotorsweep_verification_checks_total")
+    assert_eq!(
+        server.metric_as("rotorsweep_verification_failures_total", Some(&admin)),
+        1.0
+    );
+    // 5 agreed, 1 differed (the first of the altered report); the owner's own worker is not
+    // checked by default.
+    assert_eq!(
+        server.metric_as("rotorsweep_verification_checks_total", Some(&admin)),
+        (5 + 1) as f64
     );
     let (status, _) = server.get("/api/v1/me", &alice);
     assert_eq!(status, 200, "the honest token stays valid");
 }
 
 #[test]
-fn verify_fraction_zero_recomputes_nothing() {
+fn the_own_fraction_checks_an_owners_worker_none_or_all() {
     let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("lab.db");
-    let alice = user_add(&db, "alice", false);
-    let server = Server::start_with(&db, 0, &["--verify-fraction", "0"]);
     let spec = spec();
-    let id = server.submit(&spec, &alice);
-    let worker = honest_worker(&server, &alice);
-    let job = server.wait_done(&id, &alice, Duration::from_secs(180));
-    assert_eq!(job["progress"]["done"], 40, "{job}");
-    assert!(worker.wait_with_output().unwrap().status.success());
-    assert_eq!(server.metric("rotorsweep_verification_checks_total"), 0.0);
-    assert_eq!(server.metric("rotorsweep_verification_failures_total"), 0.0);
     let local = local_sweep(dir.path(), &spec, "local");
-    assert_bitwise(&server, &id, &alice, &local);
+    // Alice's own worker on her own job: checked at --verify-own-fraction (0: never, 1: all).
+    // A database each, so that the second job is computed, not taken from the cache.
+    for (own, checks) in [("0", 0.0), ("1", 40.0)] {
+        let db = dir.path().join(format!("lab-{own}.db"));
+        let admin = user_add(&db, "root", true);
+        let alice = user_add(&db, "alice", false);
+        let server = Server::start_with(
+            &db,
+            0,
+            &["--verify-fraction", "0", "--verify-own-fraction", own],
+        );
+        let id = server.submit(&spec, &alice);
+        let worker = honest_worker(&server, &alice);
+        let job = server.wait_done(&id, &alice, Duration::from_secs(180));
+        assert_eq!(job["progress"]["done"], 40, "{job}");
+        assert!(worker.wait_with_output().unwrap().status.success());
+        let m = |name| server.metric_as(name, Some(&admin));
+        assert_eq!(
+            m("rotorsweep_verification_checks_total"),
+            checks,
+            "own {own}"
+        );
+        assert_eq!(m("rotorsweep_verification_failures_total"), 0.0);
+        assert_bitwise(&server, &id, &alice, &local);
+        let trust = if own == "1" { "verified" } else { "owner" };
+        for p in server.all_points_as_served(&id, &alice, 50) {
+            assert_eq!(p["computed_by"]["trust"], trust, "{p}");
+            assert_eq!(p["computed_by"]["user"], "alice", "{p}");
+        }
+    }
 }
 
 #[test]

@@ -79,9 +79,15 @@ pub struct TokenCreateArgs {
     /// A name for it, unique per user (default token-ID).
     #[arg(long)]
     name: Option<String>,
-    /// A worker token: only the lease routes (for `rotorsweep worker`, Slurm, Kubernetes).
+    /// A worker token: only the lease routes (for `rotorsweep worker`, Slurm, Kubernetes). It
+    /// leases only its own user's jobs, unless `--pool`.
     #[arg(long)]
     worker: bool,
+    /// A pool worker token (implies `--worker`): leases the points of every user's jobs, its
+    /// results for others spot-checked at `serve --verify-fraction`. The lab's decision: only
+    /// whoever runs this command on the server's database grants it.
+    #[arg(long)]
+    pool: bool,
     /// Expires after this long: a number with s, m, h or d (`30d`, `12h`); default never.
     #[arg(long, value_parser = parse_duration)]
     expires_in: Option<u64>,
@@ -308,7 +314,7 @@ pub fn token(cmd: TokenCommand) -> Result<(), CliError> {
                     .await
                     .map_err(|e| runtime_err(e, "cannot read the user"))?
                     .ok_or_else(|| CliError::Input(format!("no user named {:?}", args.user)))?;
-                let role = if args.worker {
+                let role = if args.worker || args.pool {
                     TokenRole::Worker
                 } else {
                     TokenRole::User
@@ -320,10 +326,23 @@ pub fn token(cmd: TokenCommand) -> Result<(), CliError> {
                         .as_millis() as i64;
                     now.saturating_add((s as i64).saturating_mul(1000))
                 });
-                let (info, token) = store
+                let (mut info, token) = store
                     .create_token(user.id, args.name.as_deref(), role, expires)
                     .await
                     .map_err(|e| runtime_err(e, "cannot create the token"))?;
+                if args.pool {
+                    info = store
+                        .set_token_pool(info.id, true)
+                        .await
+                        .map_err(|e| runtime_err(e, "cannot make the token a pool token"))?;
+                    audit(
+                        &store,
+                        AuditAction::TokenPool,
+                        &format!("token {}", info.id),
+                        &format!("{} for {}: pool", info.name, info.user),
+                    )
+                    .await;
+                }
                 audit(
                     &store,
                     AuditAction::TokenCreate,
@@ -332,10 +351,11 @@ pub fn token(cmd: TokenCommand) -> Result<(), CliError> {
                 )
                 .await;
                 println!(
-                    "created token {} ({}, role {}, for {}{})",
+                    "created token {} ({}, role {}{}, for {}{})",
                     info.id,
                     info.name,
                     role.as_str(),
+                    if info.pool { ", pool" } else { "" },
                     info.user,
                     info.expires_at
                         .as_deref()

@@ -101,10 +101,16 @@ pub struct ServeArgs {
     #[arg(long, default_value_t = rotorsweep_server::DEFAULT_RATE_LIMIT.burst,
           value_parser = clap::value_parser!(u32).range(1..))]
     rate_burst: u32,
-    /// The share (0 to 1) of the results remote workers report that the server recomputes and
-    /// compares bitwise; a mismatch disables the reporting token and queues its results again.
-    #[arg(long, default_value_t = 0.0, value_parser = parse_fraction)]
+    /// The share (0 to 1) of the results pool workers report for other users' jobs that the
+    /// server recomputes and compares bitwise, chosen by a secret kept in the database; a
+    /// mismatch disables the reporting user's worker tokens and queues their unverified
+    /// results, in every job, again.
+    #[arg(long, default_value_t = rotorsweep_server::DEFAULT_VERIFY_FRACTION,
+          value_parser = parse_fraction)]
     verify_fraction: f64,
+    /// The same share for the results a user's own remote workers report for that user's jobs.
+    #[arg(long, default_value_t = 0.0, value_parser = parse_fraction)]
+    verify_own_fraction: f64,
 }
 
 /// A number in 0..=1 (NaN and infinities refused).
@@ -164,6 +170,7 @@ pub fn serve(args: ServeArgs) -> Result<(), CliError> {
             burst: args.rate_burst,
         }),
         verify_fraction: args.verify_fraction,
+        verify_own_fraction: args.verify_own_fraction,
     };
     let runtime = runtime()?;
     let served = runtime.block_on(rotorsweep_server::serve(cfg));

@@ -181,7 +181,22 @@ impl Server {
     }
 
     /// Every finished point, paging with `limit`; asserts pages are in index order.
+    /// Every finished point of job `id`, paged `limit` at a time, each without its
+    /// `computed_by` (who computed a point is not part of its result: `rotorsweep sweep` does
+    /// not write it, and the tests compare these with its output). [`Server::all_points_as_served`]
+    /// keeps it.
     pub fn all_points(&self, id: &str, token: &str, limit: u64) -> Vec<Value> {
+        let mut points = self.all_points_as_served(id, token, limit);
+        for p in &mut points {
+            if let Some(map) = p.as_object_mut() {
+                map.remove("computed_by");
+            }
+        }
+        points
+    }
+
+    /// Every finished point of job `id` as the API serves it.
+    pub fn all_points_as_served(&self, id: &str, token: &str, limit: u64) -> Vec<Value> {
         let mut out: Vec<Value> = Vec::new();
         let mut offset = Some(0u64);
         while let Some(o) = offset {
@@ -220,8 +235,14 @@ impl Server {
 
     /// A metric's value in the server's /metrics text (panics if it has none).
     pub fn metric(&self, name: &str) -> f64 {
+        self.metric_as(name, None)
+    }
+
+    /// [`Server::metric`] as the caller with `token` sees it (the spot-check counters are
+    /// shown to admins only).
+    pub fn metric_as(&self, name: &str, token: Option<&str>) -> f64 {
         let text = self
-            .req(Method::GET, "/metrics", None)
+            .req(Method::GET, "/metrics", token)
             .send()
             .unwrap()
             .text()

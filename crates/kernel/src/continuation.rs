@@ -154,6 +154,13 @@ impl ContinuationState {
         Ok(rotor)
     }
 
+    /// Whether every number of the state (the physical state and the operator histories) is
+    /// finite: a point that did not diverge ends in such a state, so any other is forged.
+    pub fn is_finite(&self) -> bool {
+        self.physical.iter().all(|v| v.is_finite())
+            && self.histories.iter().flatten().all(|v| v.is_finite())
+    }
+
     /// (X, X', Y, Y') of the state.
     pub fn physical(&self) -> [f64; 4] {
         self.physical

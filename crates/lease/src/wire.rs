@@ -432,9 +432,26 @@ fn check_end_state(lease: &Lease, index: u64, outcome: &PointOutcome) -> Result<
                     bytes.len()
                 ));
             }
-            rotorsweep_kernel::ContinuationState::from_bytes(bytes)
-                .map(|_| ())
-                .map_err(|e| e.to_string())
+            let state = rotorsweep_kernel::ContinuationState::from_bytes(bytes)
+                .map_err(|e| e.to_string())?;
+            // Of the job's shape: the operator and N of the point's numerics (the next point
+            // of the chain starts from it), and finite (an ok point never ends in NaN or inf).
+            if state.operator() != numerics.operator
+                || state.steps_per_period() != numerics.steps_per_period
+            {
+                return Err(format!(
+                    "the end_state is of operator {:?} and N = {}; the job's points have {:?} \
+                     and N = {}",
+                    state.operator(),
+                    state.steps_per_period(),
+                    numerics.operator,
+                    numerics.steps_per_period
+                ));
+            }
+            if !state.is_finite() {
+                return Err("the end_state holds a number that is not finite".to_owned());
+            }
+            Ok(())
         }
     }
 }

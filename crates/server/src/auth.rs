@@ -154,7 +154,11 @@ pub(crate) struct AuthCache {
 impl AuthCache {
     /// The identity of `token`, from the cache or the store; None when it does not
     /// authenticate (unknown, revoked, expired, disabled by a failed verification, user disabled).
-    async fn verify(&self, state: &AppState, token: &str) -> Result<Option<Identity>, ApiError> {
+    pub(crate) async fn verify(
+        &self,
+        state: &AppState,
+        token: &str,
+    ) -> Result<Option<Identity>, ApiError> {
         let hash = token_hash(token);
         let epoch = state.store().auth_epoch();
         let now = Instant::now();

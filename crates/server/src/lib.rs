@@ -81,10 +81,10 @@ pub use error::ApiError;
 pub use rotorsweep_lease::wire::MAX_LEASE_WAIT_SECONDS;
 pub use serve::{
     serve, ServeConfig, TlsFiles, DEFAULT_MAX_QUEUED_POINTS, DEFAULT_MAX_RUNNING_JOBS,
-    DEFAULT_RATE_LIMIT,
+    DEFAULT_RATE_LIMIT, DEFAULT_VERIFY_FRACTION,
 };
 pub use state::{AppState, ComputeStats, StatsFn};
-pub use verify::{chosen, first_mismatch, VerifyCounters};
+pub use verify::{check_report, chosen, CheckOutcome, VerifyCounters};
 
 /// The largest request body accepted (1 MiB; a remote worker's report may be larger); larger
 /// ones get a 413 with the error shape. A job spec is a few hundred bytes; an explicit `values`

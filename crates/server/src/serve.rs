@@ -53,9 +53,11 @@ pub struct ServeConfig {
     pub quota: Quota,
     /// The per-token request rate limit (`--rate-limit`, `--rate-burst`; None: unlimited).
     pub rate_limit: Option<RateLimit>,
-    /// The share of remote workers' results recomputed and compared bitwise
-    /// (`--verify-fraction`, 0..=1; 0: none). A mismatch disables the reporting token.
+    /// The share of pool workers' results for other users' jobs recomputed and compared
+    /// bitwise (`--verify-fraction`, 0..=1; 0: none). A mismatch catches the reporting user.
     pub verify_fraction: f64,
+    /// The same for a user's own remote workers on their own jobs (`--verify-own-fraction`).
+    pub verify_own_fraction: f64,
 }
 
 /// The default limit of points queued over one user's jobs: two jobs of the largest size.
@@ -73,7 +75,8 @@ impl Default for ServeConfig {
     /// API.md's defaults: ./rotorsweep.db, 127.0.0.1:8080, one worker per core, 60 s leases,
     /// [`Limits::default`] (1,000,000 points a job), a 15 s shutdown grace, text logs; no public
     /// reading, 2,000,000 queued points and 20 running jobs per user, 50 requests a second per
-    /// token (bursts of 100); no spot checks of remote results.
+    /// token (bursts of 100); 5% of pool workers' results for others' jobs spot-checked, none
+    /// of a user's own workers'.
     fn default() -> Self {
         ServeConfig {
             db: PathBuf::from("rotorsweep.db"),
@@ -91,10 +94,16 @@ impl Default for ServeConfig {
                 max_running_jobs: Some(DEFAULT_MAX_RUNNING_JOBS),
             },
             rate_limit: Some(DEFAULT_RATE_LIMIT),
-            verify_fraction: 0.0,
+            verify_fraction: DEFAULT_VERIFY_FRACTION,
+            verify_own_fraction: 0.0,
         }
     }
 }
+
+/// The default share of pool workers' results for other users' jobs that is recomputed: one in
+/// twenty. A cheater who forges k results is caught with probability 1 - 0.95^k (64% at 20,
+/// 99.4% at 100), at a server cost of 5% of the pool's compute.
+pub const DEFAULT_VERIFY_FRACTION: f64 = 0.05;
 
 /// The PEM files of `serve --tls-cert FILE --tls-key FILE`.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -223,7 +232,8 @@ pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
         .with_public_read(cfg.public_read)
         .with_quota(cfg.quota)
         .with_rate_limit(cfg.rate_limit)
-        .with_verify_fraction(cfg.verify_fraction);
+        .with_verify_fraction(cfg.verify_fraction)
+        .with_verify_own_fraction(cfg.verify_own_fraction);
     let (stop_tx, stop_rx) = watch::channel(false);
     let state = state.with_shutdown(stop_rx.clone());
     let reaper = tokio::spawn(reap_expired(

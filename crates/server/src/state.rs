@@ -61,8 +61,11 @@ struct Inner {
     /// Bounds the report bodies read at once, in MiB of their lease's bound, so that memory
     /// stays flat under many concurrent large reports (they queue instead).
     report_budget: Arc<Semaphore>,
-    /// `serve --verify-fraction`: the share of remote results recomputed and compared (0: none).
+    /// `serve --verify-fraction`: the share of a pool worker's results for another user's job
+    /// that is recomputed and compared (0: none).
     verify_fraction: f64,
+    /// `serve --verify-own-fraction`: the same for a user's own workers on their own jobs.
+    verify_own_fraction: f64,
     /// What the spot checks found since start (shared by the clones of the state).
     verify: Arc<VerifyCounters>,
     /// The kept answers of the polling route (none kept unless the state was given the
@@ -71,6 +74,15 @@ struct Inner {
     /// Turns true when the server stops (`with_shutdown`); a long-polling lease request ends
     /// then, so that it does not hold the graceful shutdown up. None: never.
     shutdown: Option<watch::Receiver<bool>>,
+}
+
+/// A share in 0..=1: values outside are clamped, NaN is 0.
+fn clamp_fraction(fraction: f64) -> f64 {
+    if fraction.is_nan() {
+        0.0
+    } else {
+        fraction.clamp(0.0, 1.0)
+    }
 }
 
 /// The report bodies the server holds at once, MiB (see `report_budget`).
@@ -104,6 +116,7 @@ impl AppState {
                 auth: Arc::new(AuthCache::default()),
                 report_budget: Arc::new(Semaphore::new(REPORT_BUDGET_MIB as usize)),
                 verify_fraction: 0.0,
+                verify_own_fraction: 0.0,
                 verify: Arc::new(VerifyCounters::default()),
                 job_reads: Arc::new(JobReads::default()),
                 shutdown: None,
@@ -177,19 +190,28 @@ impl AppState {
     }
 
     /// The same state, recomputing about `fraction` (0..=1; values outside are clamped, NaN is
-    /// 0) of the results remote workers report, chosen by job and index (`crate::chosen`).
+    /// 0) of the results pool workers report for other users' jobs, chosen by a keyed hash of
+    /// job and index (`crate::verify::chosen`).
     pub fn with_verify_fraction(self, fraction: f64) -> AppState {
-        let fraction = if fraction.is_nan() {
-            0.0
-        } else {
-            fraction.clamp(0.0, 1.0)
-        };
+        let fraction = clamp_fraction(fraction);
         self.map(|i| i.verify_fraction = fraction)
     }
 
-    /// The share of remote results that are recomputed.
+    /// The same state, recomputing about `fraction` of the results a user's own remote workers
+    /// report for that user's jobs.
+    pub fn with_verify_own_fraction(self, fraction: f64) -> AppState {
+        let fraction = clamp_fraction(fraction);
+        self.map(|i| i.verify_own_fraction = fraction)
+    }
+
+    /// The share of pool workers' results for others' jobs that is recomputed.
     pub fn verify_fraction(&self) -> f64 {
         self.inner.verify_fraction
+    }
+
+    /// The share of the owner's own remote workers' results that is recomputed.
+    pub fn verify_own_fraction(&self) -> f64 {
+        self.inner.verify_own_fraction
     }
 
     /// The spot-check counters.

@@ -45,6 +45,9 @@ impl Store {
 
     /// Wakes the workers waiting on [`Store::work_signal`].
     pub(crate) fn signal_work(&self) {
+        self.inner
+            .work_gen
+            .fetch_add(1, std::sync::atomic::Ordering::SeqCst);
         self.inner.work.notify_waiters();
     }
 
@@ -76,6 +79,10 @@ impl Store {
             )
             .await?;
         MIGRATOR.run(&write).await?;
+        let verify_secret = {
+            let mut conn = write.acquire().await?;
+            crate::trust::verify_secret(&mut conn).await?
+        };
         let read = SqlitePoolOptions::new()
             .max_connections(READERS)
             .connect_with(base.read_only(true))
@@ -89,6 +96,9 @@ impl Store {
                 auth_epoch: std::sync::atomic::AtomicU64::new(0),
                 cache_hits: std::sync::atomic::AtomicU64::new(0),
                 cache_misses: std::sync::atomic::AtomicU64::new(0),
+                work_gen: std::sync::atomic::AtomicU64::new(0),
+                no_work: Mutex::new(HashMap::new()),
+                verify_secret,
             }),
             max_attempts: DEFAULT_MAX_ATTEMPTS,
         })

@@ -82,14 +82,23 @@ pub(crate) async fn job_on(conn: &mut SqliteConnection, id: i64) -> Result<JobIn
 /// so that `source` names the job that computed it; the key's partial index makes each lookup
 /// one probe. A cached point's completion number is its index + 1 (unique in the job; the
 /// points computed later number on from the job's counter, set above them).
+///
+/// Only trusted results are shared (crate::trust): the server's own and verified ones with
+/// everyone, a result the owner's own worker reported only with the same owner (`?2`), pool
+/// results never. A copy keeps its origin's provenance (worker, reporter, trust, holder), so
+/// that a catch of its reporter finds the copy too.
 fn cache_fill_sql() -> String {
     format!(
         "UPDATE points AS p SET state = 'done', {}, \
          source_job = COALESCE(o.source_job, o.job_id), source_idx = COALESCE(o.source_idx, o.idx), \
+         worker = o.worker, completed_by = o.completed_by, reporter_id = o.reporter_id, \
+         reporter = o.reporter, trust = o.trust, \
          result_seq = p.idx + 1 \
          FROM points AS o \
          WHERE p.job_id = ?1 AND o.rowid = (SELECT c.rowid FROM points AS c \
              WHERE c.cache_key = p.cache_key AND c.state = 'done' AND c.job_id <> ?1 \
+               AND (c.trust IN ('local', 'verified') \
+                 OR (c.trust = 'owner' AND c.reporter_id = ?2)) \
              ORDER BY c.source_job IS NOT NULL, c.job_id, c.idx LIMIT 1)",
         set_result_from("o")
     )
@@ -232,6 +241,7 @@ impl Store {
         }
         let hits = sqlx::query(&cache_fill_sql())
             .bind(id)
+            .bind(owner.id)
             .execute(&mut *tx)
             .await?
             .rows_affected() as i64;

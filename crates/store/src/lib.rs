@@ -23,7 +23,7 @@
 //!   A lease's token is random and the lease belongs to its holder: [`Store::lease_for`]
 //!   leases for a remote caller ([`remote_holder`]), [`Store::lease_of`] finds a lease for
 //!   its holder only ([`LOCAL_HOLDER`] for the server's own workers). Each stored result
-//!   keeps the holder that reported it; [`Store::reject_holder`] stops a holder caught
+//!   keeps the holder that reported it; [`Store::reject_reporter`] stops a holder caught
 //!   reporting a wrong result (its token disabled, its results in the job queued again).
 //! - In process: [`StoreSource`] is the store as a `rotorsweep_lease::WorkSource`, the
 //!   source of the server's own worker pool.
@@ -73,16 +73,20 @@ mod queue;
 mod refine;
 mod source;
 mod specs;
+mod trust;
 mod users;
 
 pub use audit::SERVER_ACTOR;
 pub use cache::{cache_key, cache_key_with_version, CACHE_KEY_LEN};
 pub use codec::results_bitwise_eq;
-pub use points::{PointSource, PointState, StoredOutcome, StoredPoint};
+pub use points::{ComputedBy, PointSource, PointState, StoredOutcome, StoredPoint};
 pub use queue::{remote_holder, LOCAL_HOLDER};
 /// The lease vocabulary, defined below the store so that workers need not link it.
 pub use rotorsweep_lease::{Lease, PointOutcome};
 pub use source::StoreSource;
+pub use trust::{
+    Completed, LeaseScope, Rejection, Reporter, Trust, MAX_ERRORS_PER_LEASE, SECRET_LEN,
+};
 pub use users::{token_hash, valid_name, MAX_NAME_CHARS, TOKEN_PREFIX};
 
 /// A store error.
@@ -213,6 +217,10 @@ pub struct Identity {
     pub last_used_ms: Option<i64>,
     /// Unix milliseconds of its expiry, if it has one.
     pub expires_at_ms: Option<i64>,
+    /// A pool token: leases the points of every user's jobs (else only its user's).
+    pub pool: bool,
+    /// Its user was caught reporting a wrong result: no token of theirs may lease.
+    pub caught: bool,
 }
 
 /// A token as listings show it (never its text or hash).
@@ -239,8 +247,10 @@ pub struct TokenInfo {
     /// RFC 3339 UTC, if revoked.
     pub revoked_at: Option<String>,
     /// RFC 3339 UTC, if the server disabled it after a failed verification
-    /// ([`Store::reject_holder`]).
+    /// ([`Store::reject_reporter`]).
     pub disabled_at: Option<String>,
+    /// A pool token (admin-granted; [`Store::set_token_pool`]): leases every user's jobs.
+    pub pool: bool,
 }
 
 impl TokenInfo {
@@ -268,6 +278,9 @@ pub struct UserInfo {
     pub created_at: String,
     /// RFC 3339 UTC, if disabled.
     pub disabled_at: Option<String>,
+    /// RFC 3339 UTC, if a result one of their workers reported failed a spot check: none of
+    /// their tokens leases until an admin enables them ([`Store::reject_reporter`]).
+    pub caught_at: Option<String>,
 }
 
 /// What an audit entry records.
@@ -298,11 +311,15 @@ pub enum AuditAction {
     UserEnable,
     /// A remote worker's reported result did not match the server's recomputation.
     VerificationFailed,
+    /// A remote worker reported more errors than its lease's budget (the rest given back).
+    ErrorsRefused,
+    /// An admin made a worker token a pool token, or an ordinary one again.
+    TokenPool,
 }
 
 impl AuditAction {
     /// Every action, for listings and parsing.
-    pub const ALL: [AuditAction; 12] = [
+    pub const ALL: [AuditAction; 14] = [
         AuditAction::Submit,
         AuditAction::Pause,
         AuditAction::Resume,
@@ -315,6 +332,8 @@ impl AuditAction {
         AuditAction::UserDisable,
         AuditAction::UserEnable,
         AuditAction::VerificationFailed,
+        AuditAction::ErrorsRefused,
+        AuditAction::TokenPool,
     ];
 
     /// The stored and API form: "submit", "token_create", "verification_failed", ...
@@ -332,6 +351,8 @@ impl AuditAction {
             AuditAction::UserDisable => "user_disable",
             AuditAction::UserEnable => "user_enable",
             AuditAction::VerificationFailed => "verification_failed",
+            AuditAction::ErrorsRefused => "errors_refused",
+            AuditAction::TokenPool => "token_pool",
         }
     }
 
@@ -548,6 +569,14 @@ struct Inner {
     /// Cache hits and misses of the jobs created through this store (/metrics counters).
     cache_hits: std::sync::atomic::AtomicU64,
     cache_misses: std::sync::atomic::AtomicU64,
+    /// Moved by every [`Store::signal_work`]: the generation of the work signal.
+    work_gen: std::sync::atomic::AtomicU64,
+    /// Per lease scope, the work generation at which a lease attempt found nothing to lease,
+    /// and the earliest lease expiry then (unix ms; i64::MAX: none): until either moves, another
+    /// attempt of that scope answers "no work" without a query (parked long polls).
+    no_work: Mutex<HashMap<trust::LeaseScope, (u64, i64)>>,
+    /// The key of the spot-check choice ([`Store::verify_secret`]).
+    verify_secret: Vec<u8>,
 }
 
 impl std::fmt::Debug for Inner {

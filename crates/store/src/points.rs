@@ -14,6 +14,7 @@ use sqlx::{Row, Sqlite};
 use rotorsweep_kernel::PointResult;
 
 use crate::codec::{ResultColumns, StoredF64};
+use crate::trust::Trust;
 use crate::StoreError;
 
 /// A point's place in the queue (the `points.state` column).
@@ -70,6 +71,22 @@ pub struct StoredPoint {
     pub outcome: StoredOutcome,
     /// Where the result came from.
     pub source: PointSource,
+    /// Who computed it (or reported its failure), and how far it is trusted; None for a point
+    /// stored before provenance was recorded with no worker named.
+    pub computed_by: Option<ComputedBy>,
+}
+
+/// Who computed a stored point: the worker, the user it acted for, and the trust the result
+/// has ([`Trust`]). A cached copy names its origin's.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ComputedBy {
+    /// The worker's name (`local-0` for the server's own, `remote:{user}:{worker}` for a remote
+    /// one), as it leased the point.
+    pub worker: String,
+    /// The user the worker acted for; None for the server's own workers.
+    pub user: Option<String>,
+    /// How far the result is trusted.
+    pub trust: Trust,
 }
 
 /// Where a stored point's result came from (API.md point `source`).
@@ -141,15 +158,15 @@ pub(crate) const STORE_CHUNK: usize = 256;
 /// a point cost about twice the row writes themselves; issue 11's server share).
 ///
 /// Parameters, in order (the order of their `?` in the text): for each row its `idx`,
-/// `result_seq`, `end_state` and the result columns ([`bind_stored_row`]); then
-/// `completed_by`, `job_id` and the lease's `seq`.
+/// `result_seq`, `end_state`, `trust` and the result columns ([`bind_stored_row`]); then
+/// `completed_by`, `reporter_id`, `reporter`, `job_id` and the lease's `seq`.
 pub(crate) fn store_results_sql(rows: usize) -> String {
-    let row = format!("({})", vec!["?"; 3 + RESULT_COLUMNS.len()].join(", "));
+    let row = format!("({})", vec!["?"; 4 + RESULT_COLUMNS.len()].join(", "));
     format!(
-        "WITH v(idx, result_seq, end_state, {}) AS (VALUES {}) \
+        "WITH v(idx, result_seq, end_state, trust, {}) AS (VALUES {}) \
          UPDATE points SET state = 'done', lease_token = NULL, lease_expires_at = NULL, \
-           error = NULL, {}, result_seq = v.result_seq, completed_by = ?, \
-           end_state = v.end_state \
+           error = NULL, {}, result_seq = v.result_seq, trust = v.trust, completed_by = ?, \
+           reporter_id = ?, reporter = ?, end_state = v.end_state \
          FROM v WHERE points.job_id = ? AND points.idx = v.idx AND points.state = 'running' \
            AND points.lease_token = ?",
         RESULT_COLUMNS.join(", "),
@@ -164,9 +181,16 @@ pub(crate) fn bind_stored_row<'q>(
     idx: i64,
     result_seq: i64,
     end_state: Option<&'q [u8]>,
+    trust: Trust,
     c: ResultColumns,
 ) -> Query<'q, Sqlite, SqliteArguments<'q>> {
-    bind_result(q.bind(idx).bind(result_seq).bind(end_state), c)
+    bind_result(
+        q.bind(idx)
+            .bind(result_seq)
+            .bind(end_state)
+            .bind(trust.as_str()),
+        c,
+    )
 }
 
 /// `status = NULL, ...`: the result columns cleared.
@@ -177,7 +201,7 @@ pub(crate) fn clear_result() -> String {
 /// The columns [`point_from_row`] reads, for a `SELECT`.
 pub(crate) fn point_columns() -> String {
     format!(
-        "idx, state, error, {}, source_job, source_idx",
+        "idx, state, error, {}, source_job, source_idx, worker, reporter, trust",
         RESULT_COLUMNS.join(", ")
     )
 }
@@ -271,10 +295,24 @@ pub(crate) fn point_from_row(row: &SqliteRow) -> Result<StoredPoint, StoreError>
         },
         _ => PointSource::Computed,
     };
+    let trust: Option<String> = row.try_get("trust")?;
+    let computed_by = match row.try_get::<Option<String>, _>("worker")? {
+        Some(worker) => Some(ComputedBy {
+            worker,
+            user: row.try_get("reporter")?,
+            trust: match trust.as_deref() {
+                Some(t) => Trust::parse(t)
+                    .ok_or_else(|| StoreError::Corrupt(format!("point {index}: trust {t:?}")))?,
+                None => Trust::Unknown,
+            },
+        }),
+        None => None,
+    };
     Ok(StoredPoint {
         index,
         outcome,
         source,
+        computed_by,
     })
 }
 
@@ -350,7 +388,9 @@ mod tests {
                 assert_eq!(n, 3, "{c} in {sql}");
             }
             let params = sql.matches('?').count();
-            assert_eq!(params, rows * (3 + RESULT_COLUMNS.len()) + 3, "{sql}");
+            // Per row idx, result_seq, end_state, trust and the columns; then completed_by,
+            // reporter_id, reporter, job_id and the lease's seq.
+            assert_eq!(params, rows * (4 + RESULT_COLUMNS.len()) + 5, "{sql}");
         }
     }
 }

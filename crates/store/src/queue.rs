@@ -21,6 +21,7 @@ use crate::codec::ResultColumns;
 use crate::db::now_ms;
 use crate::ledger::{self, Ledger, Transition};
 use crate::points::{bind_stored_row, clear_result, store_results_sql, PointState, STORE_CHUNK};
+use crate::trust::{Completed, LeaseScope, Reporter, Trust, MAX_ERRORS_PER_LEASE};
 use crate::{Lease, PointOutcome, Store, StoreError};
 
 /// The one parameter (`?2`) of an [`end_leases_counted`] condition.
@@ -87,7 +88,8 @@ async fn requeue_expired_on(
 
 /// Back to the queue with the attempt given back (the point did nothing wrong: released,
 /// given back at shutdown, or its holder rejected), as SQL assignments over `points`.
-const GIVE_BACK: &str = "state = 'queued', lease_token = NULL, lease_expires_at = NULL, \
+pub(crate) const GIVE_BACK: &str =
+    "state = 'queued', lease_token = NULL, lease_expires_at = NULL, \
      attempts = MAX(attempts - 1, 0)";
 
 /// SQL: whether a point of `points` is at or after a chain position named in the parameter
@@ -114,7 +116,8 @@ pub(crate) async fn requeue_chain_tails(
 ) -> Result<u64, StoreError> {
     let done = sqlx::query(&format!(
         "UPDATE points SET {GIVE_BACK}, error = NULL, {}, result_seq = NULL, \
-           completed_by = NULL, end_state = NULL \
+           completed_by = NULL, end_state = NULL, trust = NULL, reporter_id = NULL, \
+           reporter = NULL \
          WHERE job_id = ?1 AND state = 'done' AND {}",
         clear_result(),
         in_tail("?2")
@@ -136,7 +139,8 @@ pub(crate) async fn requeue_chain_tails(
     .await?;
     let running = ledger::record_ended(conn, &rows).await?;
     let failed = sqlx::query(&format!(
-        "UPDATE points SET state = 'queued', attempts = 0, error = NULL \
+        "UPDATE points SET state = 'queued', attempts = 0, error = NULL, trust = NULL, \
+           reporter_id = NULL, reporter = NULL \
          WHERE job_id = ?1 AND state = 'failed' AND {}",
         in_tail("?2")
     ))
@@ -271,7 +275,8 @@ async fn store_results(
     job_id: i64,
     seq: i64,
     holder: &str,
-    results: Vec<(i64, i64, Option<&[u8]>, ResultColumns)>,
+    reporter: Option<&Reporter>,
+    results: Vec<(i64, i64, Option<&[u8]>, Trust, ResultColumns)>,
 ) -> Result<(), StoreError> {
     let mut rest = results.into_iter();
     let mut left = rest.len();
@@ -279,11 +284,13 @@ async fn store_results(
         let rows = STORE_CHUNK.min(1 << left.ilog2());
         let sql = store_results_sql(rows);
         let mut q = sqlx::query(&sql);
-        for (idx, result_seq, end_state, c) in rest.by_ref().take(rows) {
-            q = bind_stored_row(q, idx, result_seq, end_state, c);
+        for (idx, result_seq, end_state, trust, c) in rest.by_ref().take(rows) {
+            q = bind_stored_row(q, idx, result_seq, end_state, trust, c);
         }
         let n = q
             .bind(holder)
+            .bind(reporter.map(|r| r.user_id))
+            .bind(reporter.map(|r| r.user.as_str()))
             .bind(job_id)
             .bind(seq)
             .execute(&mut *conn)
@@ -302,6 +309,31 @@ async fn store_results(
 }
 
 impl Store {
+    /// The work signal's generation ([`Store::signal_work`] moves it).
+    fn work_generation(&self) -> u64 {
+        self.inner
+            .work_gen
+            .load(std::sync::atomic::Ordering::SeqCst)
+    }
+
+    /// Whether an attempt of `scope` found nothing at this `generation` and no lease has
+    /// expired since (so this one would find nothing either).
+    fn known_idle(&self, scope: LeaseScope, generation: u64, now: i64) -> bool {
+        let memo = self.inner.no_work.lock().unwrap_or_else(|e| e.into_inner());
+        memo.get(&scope)
+            .is_some_and(|&(g, until)| g == generation && now < until)
+    }
+
+    /// Records that `scope` had nothing to lease at `generation`, until `until` (unix ms).
+    fn note_idle(&self, scope: LeaseScope, generation: u64, until: i64) {
+        let mut memo = self.inner.no_work.lock().unwrap_or_else(|e| e.into_inner());
+        // One entry per user with a remote worker; a flood of scopes is not worth an LRU.
+        if memo.len() >= 10_000 {
+            memo.clear();
+        }
+        memo.insert(scope, (generation, until));
+    }
+
     /// Leases up to `max` queued points of one job, chosen round robin between users with
     /// queued work (within a user, the highest spec `priority` first, then the oldest job),
     /// for `lease_seconds`. None: no work.
@@ -324,7 +356,7 @@ impl Store {
     }
 
     /// [`Store::lease`] for `holder`: only [`Store::lease_of`] with the same holder finds the
-    /// lease again.
+    /// lease again. Any user's job may be leased ([`LeaseScope::Any`]).
     pub async fn lease_for(
         &self,
         holder: &str,
@@ -332,22 +364,53 @@ impl Store {
         max: usize,
         lease_seconds: u64,
     ) -> Result<Option<Lease>, StoreError> {
+        self.lease_scoped(holder, worker, max, lease_seconds, LeaseScope::Any)
+            .await
+    }
+
+    /// [`Store::lease_for`] from the jobs `scope` allows: a remote token's own user's jobs, or
+    /// every user's for the server's own workers and pool tokens.
+    ///
+    /// Idle workers and parked long polls ask often: "no work" is answered without the writer
+    /// when nothing can have changed since an attempt of the same scope found nothing (no work
+    /// signal since, no lease expired since), or from one read when no job in scope has queued
+    /// points and no lease has expired, so that they never take the one write lock from the
+    /// workers that are reporting results.
+    pub async fn lease_scoped(
+        &self,
+        holder: &str,
+        worker: &str,
+        max: usize,
+        lease_seconds: u64,
+        scope: LeaseScope,
+    ) -> Result<Option<Lease>, StoreError> {
         if max == 0 {
             return Ok(None);
         }
         let now = now_ms();
         let expires = expiry(now, lease_seconds);
-        // Idle workers ask several times a second: answer "no work" from a read when there is
-        // none (no runnable job with queued points, no expired lease), so that they do not take
-        // the one write lock from the workers that are reporting results.
-        let maybe_work: bool = sqlx::query_scalar(
-            "SELECT EXISTS (SELECT 1 FROM jobs WHERE flag IS NULL AND queued > 0) \
-               OR EXISTS (SELECT 1 FROM points WHERE state = 'running' AND lease_expires_at < ?)",
+        let generation = self.work_generation();
+        if self.known_idle(scope, generation, now) {
+            return Ok(None);
+        }
+        let owner = match scope {
+            LeaseScope::Any => None,
+            LeaseScope::Owner(id) => Some(id),
+        };
+        let row = sqlx::query(
+            "SELECT EXISTS (SELECT 1 FROM jobs WHERE flag IS NULL AND queued > 0 \
+                 AND (?1 IS NULL OR owner_id = ?1)) AS queued, \
+               (SELECT MIN(lease_expires_at) FROM points WHERE state = 'running') AS next_expiry",
         )
-        .bind(now)
+        .bind(owner)
         .fetch_one(self.read_pool())
         .await?;
-        if !maybe_work {
+        let queued: bool = row.try_get("queued")?;
+        let next_expiry: i64 = row
+            .try_get::<Option<i64>, _>("next_expiry")?
+            .unwrap_or(i64::MAX);
+        if !queued && next_expiry > now {
+            self.note_idle(scope, generation, next_expiry);
             return Ok(None);
         }
         let mut tx = self.begin_write().await?;
@@ -356,9 +419,10 @@ impl Store {
         // queued points but nothing to lease, and is passed over for the next.
         let picks = sqlx::query(
             "SELECT j.id, j.owner_id FROM jobs j JOIN users u ON u.id = j.owner_id \
-             WHERE j.flag IS NULL AND j.queued > 0 \
+             WHERE j.flag IS NULL AND j.queued > 0 AND (?1 IS NULL OR j.owner_id = ?1) \
              ORDER BY u.last_lease_seq, u.id, j.priority DESC, j.id LIMIT 64",
         )
+        .bind(owner)
         .fetch_all(&mut *tx)
         .await?;
         let mut chosen = None;
@@ -378,6 +442,8 @@ impl Store {
         }
         let Some((pick, spec, segments)) = chosen else {
             tx.commit().await?;
+            // Queued points, none leasable (every chain running): idle until a signal.
+            self.note_idle(scope, generation, next_expiry.max(now.saturating_add(1)));
             return Ok(None);
         };
         let job_id: i64 = pick.try_get("id")?;
@@ -542,23 +608,55 @@ impl Store {
     /// Stores outcomes of leased points in one write transaction, fenced by the token; points
     /// whose lease no longer holds are skipped. Returns how many were stored (a
     /// [`PointOutcome::Error`] counts: it is recorded, and the point queued again or failed).
+    /// The results are the server's own ([`Trust::Local`]); a remote worker's report goes
+    /// through [`Store::complete_reported`].
     pub async fn complete(
         &self,
         lease: &Lease,
         outcomes: &[(u64, PointOutcome)],
     ) -> Result<usize, StoreError> {
+        Ok(self.complete_reported(lease, outcomes, None).await?.stored)
+    }
+
+    /// [`Store::complete`] for a remote worker acting for `reporter` (None: the server's own
+    /// workers). Each stored result records who reported it and its [`Trust`]: verified for
+    /// the indices in `reporter.verified`, else owner or pool by whose job it is. Errors of a
+    /// remote report turn into attempts only up to [`MAX_ERRORS_PER_LEASE`] a lease; further
+    /// ones give their point back with its attempt (counted in [`Completed::errors_refused`]).
+    pub async fn complete_reported(
+        &self,
+        lease: &Lease,
+        outcomes: &[(u64, PointOutcome)],
+        reporter: Option<&Reporter>,
+    ) -> Result<Completed, StoreError> {
         let mut tx = self.begin_write().await?;
-        let row = sqlx::query("SELECT seq, holder FROM leases WHERE token = ?")
+        let row = sqlx::query("SELECT seq, holder, errors FROM leases WHERE token = ?")
             .bind(&lease.token)
             .fetch_optional(&mut *tx)
             .await?;
         let Some(row) = row else {
-            return Ok(0);
+            return Ok(Completed::default());
         };
         let seq: i64 = row.try_get("seq")?;
         // Who reported each result (0005), so that a holder caught cheating has its results
-        // found again ([`Store::reject_holder`]).
+        // found again ([`Store::reject_reporter`]).
         let holder: String = row.try_get("holder")?;
+        let mut errors_left = match reporter {
+            None => i64::MAX,
+            Some(_) => MAX_ERRORS_PER_LEASE - row.try_get::<i64, _>("errors")?,
+        };
+        let mut errors_taken = 0i64;
+        let mut errors_refused = 0u64;
+        let owner_id: Option<i64> = sqlx::query_scalar("SELECT owner_id FROM jobs WHERE id = ?")
+            .bind(lease.job_id)
+            .fetch_optional(&mut *tx)
+            .await?;
+        let trust_of = |idx: u64| match reporter {
+            None => Trust::Local,
+            Some(r) if r.verified.contains(&idx) => Trust::Verified,
+            Some(r) if Some(r.user_id) == owner_id => Trust::Owner,
+            Some(_) => Trust::Pool,
+        };
         let mut moved = Ledger::default();
         let mut stored = 0usize;
         // Each stored result takes the next value of the job's completion counter (0004), in
@@ -588,9 +686,10 @@ impl Store {
             .into_iter()
             .collect();
         // The results to store, with their seqs in report order; written together below.
-        let mut results: Vec<(i64, i64, Option<&[u8]>, ResultColumns)> = Vec::new();
+        let mut results: Vec<(i64, i64, Option<&[u8]>, Trust, ResultColumns)> = Vec::new();
         let mut broken: HashSet<u64> = HashSet::new();
         let mut given_back = 0i64;
+        let mut requeued_by_error = false;
         for (index, outcome) in ordered {
             let Some(idx) = index_i64(*index) else {
                 continue;
@@ -625,31 +724,61 @@ impl Store {
                         idx,
                         result_seq,
                         end_state,
+                        trust_of(*index),
                         ResultColumns::from_result(result, *elapsed),
                     ));
                     moved.record(lease.job_id, Transition::Complete, 1);
                 }
                 PointOutcome::Error(message) => {
+                    if errors_left <= 0 {
+                        // Past the lease's error budget: the point goes back as if released.
+                        let n = sqlx::query(&format!(
+                            "UPDATE points SET {GIVE_BACK} \
+                             WHERE job_id = ? AND idx = ? AND state = 'running' \
+                               AND lease_token = ?"
+                        ))
+                        .bind(lease.job_id)
+                        .bind(idx)
+                        .bind(seq)
+                        .execute(&mut *tx)
+                        .await?
+                        .rows_affected();
+                        given_back += n as i64;
+                        errors_refused += n;
+                        held.remove(&idx);
+                        if let (Some(c), 1) = (chain, n) {
+                            broken.insert(c);
+                        }
+                        continue;
+                    }
                     let state: Option<String> = sqlx::query_scalar(
                         "UPDATE points SET \
                            state = CASE WHEN attempts >= ? THEN 'failed' ELSE 'queued' END, \
-                           error = ?, lease_token = NULL, lease_expires_at = NULL \
+                           error = ?, lease_token = NULL, lease_expires_at = NULL, \
+                           reporter_id = ?, reporter = ? \
                          WHERE job_id = ? AND idx = ? AND state = 'running' AND lease_token = ? \
                          RETURNING state",
                     )
                     .bind(i64::from(self.max_attempts))
                     .bind(message)
+                    .bind(reporter.map(|r| r.user_id))
+                    .bind(reporter.map(|r| r.user.as_str()))
                     .bind(lease.job_id)
                     .bind(idx)
                     .bind(seq)
                     .fetch_optional(&mut *tx)
                     .await?;
+                    if state.is_some() {
+                        errors_left -= 1;
+                        errors_taken += 1;
+                    }
                     held.remove(&idx);
                     if let Some(state) = state {
                         stored += 1;
                         if let (Some(c), "queued") = (chain, state.as_str()) {
                             broken.insert(c);
                         }
+                        requeued_by_error |= state == "queued";
                         let to = PointState::parse(&state)
                             .ok_or_else(|| StoreError::Corrupt(format!("point state {state:?}")))?;
                         moved.record(lease.job_id, Transition::ending_in(to)?, 1);
@@ -658,7 +787,15 @@ impl Store {
             }
         }
         stored += results.len();
-        store_results(&mut tx, lease.job_id, seq, &holder, results).await?;
+        let results_stored = !results.is_empty();
+        store_results(&mut tx, lease.job_id, seq, &holder, reporter, results).await?;
+        if errors_taken > 0 && reporter.is_some() {
+            sqlx::query("UPDATE leases SET errors = errors + ? WHERE seq = ?")
+                .bind(errors_taken)
+                .bind(seq)
+                .execute(&mut *tx)
+                .await?;
+        }
         moved.write(&mut tx).await?;
         ledger::record(&mut tx, lease.job_id, Transition::Requeue, given_back).await?;
         if result_seq != first_seq {
@@ -672,79 +809,17 @@ impl Store {
         // transaction: a crash cannot lose the round between the two.
         let added = self.refine_at_rest(&mut tx, lease.job_id).await?;
         tx.commit().await?;
-        if added > 0 {
+        // New work for someone: a refinement round, points given back or queued again by an
+        // error, or (in a continuation job) chains whose running segment just ended. Parked
+        // long polls wait for this signal alone.
+        let chains_freed = results_stored && lease.spec.continuation().is_some();
+        if added > 0 || given_back > 0 || requeued_by_error || chains_freed {
             self.signal_work();
         }
-        Ok(stored)
-    }
-
-    /// Stops the remote lease holder `holder` (a [`remote_holder`]) after a result it reported
-    /// for job `job_id` failed verification, in one write transaction: its API token is
-    /// disabled (`tokens.disabled_at`; authentication refuses it from now on, and the auth
-    /// epoch moves so that no cache keeps it), every result it reported in that job is
-    /// removed and its point queued again, and every lease it still holds (in any job) ends,
-    /// its points queued with their attempt given back (the points did nothing wrong). In a
-    /// continuation job the rest of each chain it reported in goes back with it: every point
-    /// after its first rejected one, whoever computed it (done, running or failed), started
-    /// from a state the rejected point handed on. The job counters move with the points.
-    /// Returns how many points were queued again.
-    pub async fn reject_holder(&self, job_id: i64, holder: &str) -> Result<u64, StoreError> {
-        let hash = holder.strip_prefix("token:").unwrap_or(holder);
-        let mut tx = self.begin_write().await?;
-        sqlx::query(&format!(
-            "UPDATE tokens SET disabled_at = COALESCE(disabled_at, {}) WHERE hash = ?",
-            crate::db::NOW_SQL
-        ))
-        .bind(hash)
-        .execute(&mut *tx)
-        .await?;
-        // The chain tails its results began, as JSON [[chain, first position], ...] ([] in a
-        // job without continuation), found before its results are removed below.
-        let tails: String = sqlx::query_scalar(
-            "SELECT COALESCE(json_group_array(json_array(chain, first)), '[]') FROM \
-               (SELECT chain, MIN(chain_pos) AS first FROM points \
-                WHERE job_id = ? AND state = 'done' AND completed_by = ? AND chain IS NOT NULL \
-                GROUP BY chain)",
-        )
-        .bind(job_id)
-        .bind(holder)
-        .fetch_one(&mut *tx)
-        .await?;
-        // The later points of those chains, whoever computed them, and its own results in
-        // this job: back to the queue, as if never computed. A result's seq goes with it (the
-        // recomputed one takes a new seq, so a diagram cursor sees it).
-        let tail = requeue_chain_tails(&mut tx, job_id, &tails).await?;
-        let redone = sqlx::query(&format!(
-            "UPDATE points SET {GIVE_BACK}, error = NULL, {}, result_seq = NULL, \
-               completed_by = NULL, end_state = NULL \
-             WHERE job_id = ?1 AND state = 'done' AND completed_by = ?2",
-            clear_result(),
-        ))
-        .bind(job_id)
-        .bind(holder)
-        .execute(&mut *tx)
-        .await?
-        .rows_affected() as i64;
-        ledger::record(&mut tx, job_id, Transition::Reject, redone).await?;
-        // Its live leases: it can no longer report them, so they go back now rather than
-        // at expiry.
-        let rows = sqlx::query(&format!(
-            "UPDATE points SET {GIVE_BACK} \
-             WHERE state = 'running' AND lease_token IN (SELECT seq FROM leases WHERE holder = ?) \
-             RETURNING job_id, state"
-        ))
-        .bind(holder)
-        .fetch_all(&mut *tx)
-        .await?;
-        let released = ledger::record_ended(&mut tx, &rows).await?;
-        sqlx::query("DELETE FROM leases WHERE holder = ?")
-            .bind(holder)
-            .execute(&mut *tx)
-            .await?;
-        tx.commit().await?;
-        self.bump_auth_epoch();
-        self.signal_work();
-        Ok(redone as u64 + tail + released)
+        Ok(Completed {
+            stored,
+            errors_refused,
+        })
     }
 
     /// Returns a lease's unfinished points to the queue (no attempt counted).

@@ -54,6 +54,7 @@ fn user_info_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<UserInfo, sqlx::E
         user: user_from_row(row)?,
         created_at: row.try_get("created_at")?,
         disabled_at: row.try_get("disabled_at")?,
+        caught_at: row.try_get("caught_at")?,
     })
 }
 
@@ -66,7 +67,7 @@ fn token_select() -> String {
     format!(
         "SELECT t.id, t.name, t.role, u.name AS user_name, t.user_id, t.created_at, \
          t.expires_at, {} AS expires_text, {} AS last_used_text, t.revoked_at, \
-         t.disabled_at \
+         t.disabled_at, t.pool \
          FROM tokens t JOIN users u ON u.id = t.user_id",
         ms_to_text("t.expires_at"),
         ms_to_text("t.last_used_at"),
@@ -89,6 +90,7 @@ fn token_from_row(row: &sqlx::sqlite::SqliteRow) -> Result<TokenInfo, StoreError
         last_used_at: row.try_get("last_used_text")?,
         revoked_at: row.try_get("revoked_at")?,
         disabled_at: row.try_get("disabled_at")?,
+        pool: row.try_get::<i64, _>("pool")? != 0,
     })
 }
 
@@ -256,7 +258,8 @@ impl Store {
     /// disabled (all of them a 401 to the API).
     pub async fn authenticate_token(&self, token: &str) -> Result<Option<Identity>, StoreError> {
         let row = sqlx::query(
-            "SELECT u.id, u.name, u.admin, t.id AS token_id, t.role, t.last_used_at, t.expires_at \
+            "SELECT u.id, u.name, u.admin, u.caught_at, t.id AS token_id, t.role, t.pool, \
+               t.last_used_at, t.expires_at \
              FROM tokens t JOIN users u ON u.id = t.user_id \
              WHERE t.hash = ? AND t.revoked_at IS NULL AND t.disabled_at IS NULL \
              AND u.disabled_at IS NULL \
@@ -275,12 +278,45 @@ impl Store {
                 .ok_or_else(|| StoreError::Corrupt(format!("token role {role:?}")))?,
             last_used_ms: row.try_get("last_used_at")?,
             expires_at_ms: row.try_get("expires_at")?,
+            pool: row.try_get::<i64, _>("pool")? != 0,
+            caught: row.try_get::<Option<String>, _>("caught_at")?.is_some(),
         }))
     }
 
     /// The user a token belongs to, if the token authenticates (whatever its role).
     pub async fn authenticate(&self, token: &str) -> Result<Option<User>, StoreError> {
         Ok(self.authenticate_token(token).await?.map(|i| i.user))
+    }
+
+    /// Makes the worker token `id` a pool token (`pool`: true), which leases the points of
+    /// every user's jobs, or an ordinary one again: its listing after the change. Only worker
+    /// tokens can be pool tokens (a Conflict otherwise); NotFound if no token has that id. An
+    /// admin's decision: the caller checks.
+    pub async fn set_token_pool(&self, id: i64, pool: bool) -> Result<TokenInfo, StoreError> {
+        let mut tx = self.begin_write().await?;
+        let row = sqlx::query(&format!("{} WHERE t.id = ?", token_select()))
+            .bind(id)
+            .fetch_optional(&mut *tx)
+            .await?
+            .ok_or(StoreError::NotFound)?;
+        if token_from_row(&row)?.role != TokenRole::Worker {
+            return Err(StoreError::Conflict(
+                "only a worker token can be a pool token".into(),
+            ));
+        }
+        sqlx::query("UPDATE tokens SET pool = ? WHERE id = ?")
+            .bind(i64::from(pool))
+            .bind(id)
+            .execute(&mut *tx)
+            .await?;
+        let row = sqlx::query(&format!("{} WHERE t.id = ?", token_select()))
+            .bind(id)
+            .fetch_one(&mut *tx)
+            .await?;
+        let info = token_from_row(&row)?;
+        tx.commit().await?;
+        self.bump_auth_epoch();
+        Ok(info)
     }
 
     /// Records that the token was used now (the caller throttles: at most once a minute).
@@ -308,11 +344,12 @@ impl Store {
                 "UPDATE users SET disabled_at = COALESCE(disabled_at, {NOW_SQL}) WHERE name = ?"
             )
         } else {
-            "UPDATE users SET disabled_at = NULL WHERE name = ?".to_owned()
+            // Enabling also lifts a catch (crate::trust): the admin has looked at the case.
+            "UPDATE users SET disabled_at = NULL, caught_at = NULL WHERE name = ?".to_owned()
         };
         sqlx::query(&sql).bind(name).execute(&mut *tx).await?;
         let row = sqlx::query(
-            "SELECT id, name, admin, created_at, disabled_at FROM users WHERE name = ?",
+            "SELECT id, name, admin, created_at, disabled_at, caught_at FROM users WHERE name = ?",
         )
         .bind(name)
         .fetch_optional(&mut *tx)
@@ -354,10 +391,11 @@ impl Store {
 
     /// Every user with their creation and disabling times, by id.
     pub async fn user_infos(&self) -> Result<Vec<UserInfo>, StoreError> {
-        let rows =
-            sqlx::query("SELECT id, name, admin, created_at, disabled_at FROM users ORDER BY id")
-                .fetch_all(self.read_pool())
-                .await?;
+        let rows = sqlx::query(
+            "SELECT id, name, admin, created_at, disabled_at, caught_at FROM users ORDER BY id",
+        )
+        .fetch_all(self.read_pool())
+        .await?;
         Ok(rows
             .iter()
             .map(user_info_from_row)

@@ -9,6 +9,9 @@ use rotorsweep_kernel::compute_point_from;
 use rotorsweep_spec::JobSpec;
 use rotorsweep_store::{remote_holder, Lease, PointOutcome, Store};
 
+mod common;
+use common::{reject, report};
+
 fn chain_spec() -> JobSpec {
     JobSpec::parse(
         r#"{"numerics": {"discard": 2, "keep": 4, "steps_per_period": 32},
@@ -126,17 +129,17 @@ async fn a_rejected_holder_takes_the_rest_of_its_chains_with_it_whoever_computed
     };
     let a = lease(&h).await;
     let (outcomes, after_1) = run_segment(&a);
-    store.complete(&a, &outcomes).await.unwrap();
+    report(&store, &a, &outcomes, &honest).await;
     let b = lease(&c).await;
     assert_eq!(b.segments[0].indices, [2, 3]);
-    store.complete(&b, &run_segment(&b).0).await.unwrap();
+    report(&store, &b, &run_segment(&b).0, &cheat).await;
     let d = lease(&h).await;
     assert_eq!(d.segments[0].indices, [4, 5]);
-    store.complete(&d, &run_segment(&d).0).await.unwrap();
+    report(&store, &d, &run_segment(&d).0, &honest).await;
     assert_eq!(store.job(job.id).await.unwrap().progress.done, 6);
 
     // The cheater's two results and the honest two computed after them.
-    assert_eq!(store.reject_holder(job.id, &c).await.unwrap(), 4);
+    assert_eq!(reject(&store, &cheat).await, 4);
     assert_eq!(
         done_points(&store, job.id, 6).await,
         [true, true, false, false, false, false]
@@ -169,7 +172,7 @@ async fn a_rejection_fences_out_an_honest_lease_on_the_rest_of_the_chain() {
         .unwrap()
         .unwrap();
     let (outcomes, _) = run_segment(&b);
-    store.complete(&b, &outcomes).await.unwrap();
+    report(&store, &b, &outcomes, &cheat).await;
     // The honest holder is computing 2..5 from the cheater's state when the cheat is caught.
     let d = store
         .lease_for(&h, "remote:a", 8, 60)
@@ -177,12 +180,12 @@ async fn a_rejection_fences_out_an_honest_lease_on_the_rest_of_the_chain() {
         .unwrap()
         .unwrap();
     assert_eq!(d.segments[0].indices, [2, 3, 4, 5]);
-    assert_eq!(store.reject_holder(job.id, &c).await.unwrap(), 2 + 4);
+    assert_eq!(reject(&store, &cheat).await, 2 + 4);
     let p = store.job(job.id).await.unwrap().progress;
     assert_eq!((p.done, p.running, p.queued), (0, 0, 6));
     assert_eq!(p, store.recount(job.id).await.unwrap());
     // Its report, computed from the rejected state, stores nothing; its lease is gone.
-    assert_eq!(store.complete(&d, &run_segment(&d).0).await.unwrap(), 0);
+    assert_eq!(report(&store, &d, &run_segment(&d).0, &honest).await, 0);
     assert!(!store.renew(&d, 60).await.unwrap());
     assert_eq!(done_points(&store, job.id, 6).await, [false; 6]);
     // The chain starts again from rest, the honest holder's attempt given back.

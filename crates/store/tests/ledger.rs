@@ -8,7 +8,7 @@ use rotorsweep_kernel::compute_point;
 use rotorsweep_store::{remote_holder, Lease, PointOutcome, Progress, Store};
 
 mod common;
-use common::spec;
+use common::{reject, report, spec};
 
 fn computed(lease: &Lease, index: u64) -> (u64, PointOutcome) {
     let r = compute_point(&lease.spec.point(index as usize));
@@ -93,7 +93,7 @@ async fn every_transition_moves_the_counters_as_a_recount_does() {
         .unwrap()
         .unwrap();
     let reported: Vec<_> = r.indices.iter().map(|&i| computed(&r, i)).collect();
-    store.complete(&r, &reported).await.unwrap();
+    report(&store, &r, &reported, &token).await;
     let live = store
         .lease_for(&holder, "r", 1, 600)
         .await
@@ -101,7 +101,7 @@ async fn every_transition_moves_the_counters_as_a_recount_does() {
         .unwrap();
     assert_eq!(live.indices.len(), 1);
     assert_eq!(q_r_d_f(progress(&store, job).await), (3, 1, 3, 1));
-    assert_eq!(store.reject_holder(job, &holder).await.unwrap(), 3);
+    assert_eq!(reject(&store, &token).await, 3);
     assert_eq!(q_r_d_f(progress(&store, job).await), (6, 0, 1, 1));
 
     // A job created over done results: those points start done (and cached).

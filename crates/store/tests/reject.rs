@@ -1,6 +1,6 @@
-//! `Store::reject_holder`, the store's side of a failed verification: the holder's token is
-//! refused from then on, every result it reported in the job is queued again, its live leases
-//! end, and nobody else's results or tokens change; the counters agree with the points.
+//! `Store::reject_reporter`, the store's side of a failed verification: the caught token is
+//! refused from then on, every unverified result its user reported is queued again, its live
+//! leases end, and nobody else's results or tokens change; the counters agree with the points.
 
 use std::time::Duration;
 
@@ -8,7 +8,7 @@ use rotorsweep_kernel::compute_point;
 use rotorsweep_store::{remote_holder, Lease, PointOutcome, Store};
 
 mod common;
-use common::spec;
+use common::{reject, report, spec};
 
 fn computed(lease: &Lease) -> Vec<(u64, PointOutcome)> {
     lease
@@ -35,13 +35,13 @@ async fn a_rejected_holder_loses_its_token_its_results_and_its_leases_and_no_one
         .await
         .unwrap()
         .unwrap();
-    store.complete(&a, &computed(&a)).await.unwrap();
+    report(&store, &a, &computed(&a), &honest).await;
     let b = store
         .lease_for(&c, "remote:mallory:w", 3, 60)
         .await
         .unwrap()
         .unwrap();
-    store.complete(&b, &computed(&b)).await.unwrap();
+    report(&store, &b, &computed(&b), &cheat).await;
     let live = store
         .lease_for(&c, "remote:mallory:w", 2, 60)
         .await
@@ -49,7 +49,7 @@ async fn a_rejected_holder_loses_its_token_its_results_and_its_leases_and_no_one
         .unwrap();
     assert_eq!(store.job(job.id).await.unwrap().progress.done, 6);
 
-    let requeued = store.reject_holder(job.id, &c).await.unwrap();
+    let requeued = reject(&store, &cheat).await;
     assert_eq!(requeued, 3 + 2);
     assert!(store.authenticate(&cheat).await.unwrap().is_none());
     assert!(store.authenticate(&honest).await.unwrap().is_some());
@@ -82,7 +82,7 @@ async fn a_rejected_holder_loses_its_token_its_results_and_its_leases_and_no_one
         .unwrap()
         .unwrap();
     assert_eq!(again.indices.len(), 7);
-    store.complete(&again, &computed(&again)).await.unwrap();
+    report(&store, &again, &computed(&again), &honest).await;
     let p = store.job(job.id).await.unwrap().progress;
     assert_eq!((p.done, p.queued), (10, 0));
 }

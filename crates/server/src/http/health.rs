@@ -1,6 +1,7 @@
 //! Liveness and metrics. Both are public (no token), as monitoring expects: /healthz for load
 //! balancers and orchestrators, /metrics for a Prometheus scraper. Neither reveals a job's
-//! content, only counts.
+//! content, only counts. The spot-check counters are shown only to a caller with an admin's
+//! token: a worker that watched them move could tell which of its reports were checked.
 
 use std::fmt::Write;
 
@@ -37,7 +38,10 @@ fn metric(out: &mut String, name: &str, kind: &str, help: &str, value: impl std:
 
 /// GET /metrics: queue depth and point counts from the database, compute-time counters from the
 /// in-process worker pool.
-async fn metrics(State(state): State<AppState>) -> Result<impl IntoResponse, ApiError> {
+async fn metrics(
+    State(state): State<AppState>,
+    headers: axum::http::HeaderMap,
+) -> Result<impl IntoResponse, ApiError> {
     let q = state.store().metrics().await?;
     let c = state.compute_stats();
     let mut out = String::new();
@@ -111,21 +115,9 @@ async fn metrics(State(state): State<AppState>) -> Result<impl IntoResponse, Api
         "Batches the in-process workers computed since start.",
         c.batches,
     );
-    let v = state.verify_counters();
-    metric(
-        &mut out,
-        "rotorsweep_verification_checks_total",
-        "counter",
-        "Results of remote workers recomputed and compared bitwise since start (--verify-fraction).",
-        v.checks(),
-    );
-    metric(
-        &mut out,
-        "rotorsweep_verification_failures_total",
-        "counter",
-        "Recomputed results that differed from the reported ones since start (each disabled its token).",
-        v.failures(),
-    );
+    if is_admin(&state, &headers).await {
+        verify_metrics(&mut out, &state);
+    }
     Ok((
         [(
             header::CONTENT_TYPE,
@@ -133,4 +125,39 @@ async fn metrics(State(state): State<AppState>) -> Result<impl IntoResponse, Api
         )],
         out,
     ))
+}
+
+/// Whether the request carries a valid admin token of role user (a bad or missing one is no
+/// error on this public route: it just sees the public counters).
+async fn is_admin(state: &AppState, headers: &axum::http::HeaderMap) -> bool {
+    let Some(token) = headers
+        .get(header::AUTHORIZATION)
+        .and_then(|v| v.to_str().ok())
+        .and_then(crate::auth::bearer_token)
+    else {
+        return false;
+    };
+    matches!(
+        state.auth_cache().verify(state, token).await,
+        Ok(Some(identity)) if identity.user.admin && identity.role == rotorsweep_store::TokenRole::User
+    )
+}
+
+/// The spot-check counters (admins only).
+fn verify_metrics(out: &mut String, state: &AppState) {
+    let v = state.verify_counters();
+    metric(
+        out,
+        "rotorsweep_verification_checks_total",
+        "counter",
+        "Results of remote workers recomputed and compared bitwise since start (--verify-fraction).",
+        v.checks(),
+    );
+    metric(
+        out,
+        "rotorsweep_verification_failures_total",
+        "counter",
+        "Recomputed results that differed from the reported ones since start (each caught its user).",
+        v.failures(),
+    );
 }

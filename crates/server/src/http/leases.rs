@@ -2,9 +2,11 @@
 //! points, renew it while computing, report the outcomes, or give the batch back. The bodies
 //! are `rotorsweep_lease::wire`'s types, so the server and the worker cannot drift apart.
 //!
-//! Any authenticated user may run a worker. A remote worker's points are stored under the name
-//! `remote:{user}:{worker}`, so that no remote worker can be taken for one of the server's own
-//! (`local-N`), whose leases a restart returns to the queue at once.
+//! Any authenticated user may run a worker; it leases only its own user's jobs, unless its token
+//! is a pool token (admin-granted), which serves every user's jobs. A user caught reporting a
+//! wrong result leases nothing until an admin enables them again. A remote worker's points are
+//! stored under the name `remote:{user}:{worker}`, so that no remote worker can be taken for
+//! one of the server's own (`local-N`), whose leases a restart returns to the queue at once.
 //!
 //! A lease belongs to the API token that took it (`rotorsweep_store::remote_holder`): renew,
 //! complete and release look the path's token up for that holder first, and to anyone else
@@ -12,9 +14,11 @@
 //! changes. The server's own leases have a holder no HTTP caller has. Every report is then
 //! fenced by the lease: a worker whose lease expired and was re-leased stores nothing.
 //!
-//! With `serve --verify-fraction F`, a share F of the reported results is recomputed before
-//! anything is stored (crate::verify); a report with a result that differs is a 403
-//! `verification_failed`, and its token is disabled.
+//! A share of the reported results is recomputed before anything is stored (crate::verify:
+//! `--verify-fraction` for pool workers' results for others' jobs, `--verify-own-fraction`
+//! for the owner's own); a report with a result that differs is a 403 `verification_failed`,
+//! and its user's worker tokens are disabled. Every stored result records who reported it and
+//! whether it was verified (rotorsweep_store::Trust).
 
 use std::time::Duration;
 
@@ -31,7 +35,7 @@ use rotorsweep_lease::wire::{
     RenewResponse, MAX_LEASE_WAIT_SECONDS, MAX_REPORT_BYTES,
 };
 use rotorsweep_lease::{Lease, PointOutcome};
-use rotorsweep_store::{AuditAction, Identity};
+use rotorsweep_store::{AuditAction, Identity, LeaseScope, Reporter};
 use serde::de::DeserializeOwned;
 
 use super::Route;
@@ -39,14 +43,12 @@ use crate::auth::{bearer_token, Caller, CallerToken};
 use crate::error::ApiError;
 use crate::extract::{is_json, JsonText};
 use crate::state::{AppState, REPORT_BUDGET_MIB};
-use crate::verify::first_mismatch;
+use crate::verify::check_report;
 
 /// The most points one lease may hold (the worker loop's bound, so that both agree).
 pub(crate) const MAX_LEASE_POINTS: u64 = rotorsweep_worker::MAX_LEASE_POINTS as u64;
 /// The lease lengths a worker may ask for, seconds.
 pub(crate) const LEASE_SECONDS: std::ops::RangeInclusive<u64> = 5..=3600;
-/// How often a long-polling lease request tries again without a signal.
-const LEASE_WAIT_RECHECK: Duration = Duration::from_secs(1);
 /// The route's body limit of a report; each report is bounded by its own lease below it.
 pub(crate) const REPORT_BODY_LIMIT: usize = MAX_REPORT_BYTES;
 
@@ -124,11 +126,23 @@ fn check_job(lease: &Lease, body: &[u8]) -> Result<(), ApiError> {
 /// once that long has passed with no work (a long poll, ended early by new work or by the
 /// server's shutdown).
 async fn lease(
-    caller: Caller,
+    CallerToken(identity): CallerToken,
     State(state): State<AppState>,
     headers: HeaderMap,
     JsonText(body): JsonText,
 ) -> Result<Response, ApiError> {
+    if identity.caught {
+        return Err(ApiError::Denied(format!(
+            "a result reported by a worker of {} failed a spot check: no token of theirs \
+             leases until an admin enables the user again",
+            identity.user.name
+        )));
+    }
+    let scope = if identity.pool {
+        LeaseScope::Any
+    } else {
+        LeaseScope::Owner(identity.user.id)
+    };
     let req: LeaseRequest = parse(body.as_bytes())?;
     let worker = req.worker.as_str();
     if worker.is_empty() || worker.chars().count() > 200 {
@@ -153,7 +167,7 @@ async fn lease(
         .unwrap_or(0)
         .min(state.max_lease_wait())
         .min(MAX_LEASE_WAIT_SECONDS);
-    let name = format!("remote:{}:{worker}", caller.0.name);
+    let name = format!("remote:{}:{worker}", identity.user.name);
     let holder = holder(&headers).ok_or(ApiError::Unauthorized)?;
     let deadline = tokio::time::Instant::now() + Duration::from_secs(wait);
     let signal = state.store().work_signal();
@@ -165,18 +179,20 @@ async fn lease(
         woken.as_mut().enable();
         let granted = state
             .store()
-            .lease_for(&holder, &name, req.max_points as usize, seconds)
+            .lease_scoped(&holder, &name, req.max_points as usize, seconds, scope)
             .await?;
         let now = tokio::time::Instant::now();
         if granted.is_some() || now >= deadline {
             break granted;
         }
         // The store signals new work in this process (a job created, resumed or retried,
-        // points released or requeued); the recheck catches leases that expire meanwhile,
-        // which a lease attempt requeues itself.
+        // points released, requeued or freed in a chain, expired leases requeued by the
+        // reaper): a parked request tries again only then, and an attempt that cannot find
+        // anything new answers from memory (Store::lease_scoped), so thousands of parked
+        // requests cost nothing while nothing changes.
         tokio::select! {
             () = &mut woken => {}
-            () = tokio::time::sleep_until(deadline.min(now + LEASE_WAIT_RECHECK)) => {}
+            () = tokio::time::sleep_until(deadline) => {}
             () = state.stopping() => break None,
         }
     };
@@ -288,56 +304,149 @@ async fn complete(
     })
     .await
     .map_err(|e| ApiError::Internal(e.into()))??;
-    let (lease, outcomes) = spot_check(&state, &identity, &headers, lease, outcomes).await?;
-    let stored = state.store().complete(&lease, &outcomes).await?;
+    let (lease, outcomes, reporter) =
+        spot_check(&state, &identity, &headers, lease, outcomes).await?;
+    let done = state
+        .store()
+        .complete_reported(&lease, &outcomes, Some(&reporter))
+        .await?;
+    if done.errors_refused > 0 {
+        tracing::warn!(
+            job = lease.job_id,
+            token = identity.token_id,
+            user = %identity.user.name,
+            refused = done.errors_refused,
+            "error reports past the lease's budget: points given back"
+        );
+        state
+            .store()
+            .record_audit(
+                Some(&identity.user),
+                AuditAction::ErrorsRefused,
+                &format!("job {}", lease.job_id),
+                &format!(
+                    "token {}: {} error reports past the budget of {} a lease; their points \
+                     went back to the queue without an attempt",
+                    identity.token_id,
+                    done.errors_refused,
+                    rotorsweep_store::MAX_ERRORS_PER_LEASE
+                ),
+            )
+            .await?;
+    }
     Ok(Json(CompleteResponse {
-        stored: stored as u64,
+        stored: done.stored as u64,
     }))
 }
 
-/// `serve --verify-fraction`: recomputes the report's chosen points (crate::verify) on a
-/// blocking thread, before the store's writer is taken, and hands the report back when they
-/// agree. On a mismatch nothing of the report is stored: the token is disabled, its results
-/// in the job queued again, its leases ended, the failure counted and audited (actor: the
-/// token's user), and the answer is a 403 `verification_failed`.
+/// Recomputes the report's chosen points (crate::verify) on a blocking thread, before the
+/// store's writer is taken, at `--verify-fraction` when the job is another user's (a pool
+/// worker's report) or `--verify-own-fraction` when it is the reporter's own, and hands the
+/// report back with its [`Reporter`] (the verified indices) when they agree. On a mismatch
+/// nothing of the report is stored: the user is caught (`Store::reject_reporter`: worker
+/// tokens disabled, unverified results everywhere queued again, leases ended), the failure is
+/// counted and audited (actor: the token's user), and the answer is a 403
+/// `verification_failed`.
 async fn spot_check(
     state: &AppState,
     identity: &Identity,
     headers: &HeaderMap,
     lease: Lease,
     outcomes: Vec<(u64, PointOutcome)>,
-) -> Result<(Lease, Vec<(u64, PointOutcome)>), ApiError> {
-    let fraction = state.verify_fraction();
-    if fraction <= 0.0 {
-        return Ok((lease, outcomes));
+) -> Result<(Lease, Vec<(u64, PointOutcome)>, Reporter), ApiError> {
+    let owner_id = state.store().job(lease.job_id).await?.owner_id;
+    let own = owner_id == identity.user.id;
+    let fraction = if own {
+        state.verify_own_fraction()
+    } else {
+        state.verify_fraction()
+    };
+    let mut reporter = Reporter {
+        user_id: identity.user.id,
+        user: identity.user.name.clone(),
+        verified: Default::default(),
+    };
+    // Errors of another user's points that would fail them for good are checked whatever the
+    // fraction: a worker must not be able to fail a colleague's points by claiming errors.
+    let mut final_errors = std::collections::HashSet::new();
+    if !own {
+        for (index, outcome) in &outcomes {
+            if matches!(outcome, PointOutcome::Error(_)) {
+                let attempts = state
+                    .store()
+                    .point_attempts(lease.job_id, *index)
+                    .await?
+                    .unwrap_or(0);
+                if attempts >= state.store().max_attempts() {
+                    final_errors.insert(*index);
+                }
+            }
+        }
+    }
+    if fraction <= 0.0 && final_errors.is_empty() {
+        return Ok((lease, outcomes, reporter));
+    }
+    // A chain point whose predecessor is not in this report starts from the state the
+    // predecessor stored (the start of its lease segment).
+    let mut stored_starts = std::collections::HashMap::new();
+    for (index, _) in &outcomes {
+        let Some(before) = crate::verify::chain_predecessor(&lease, *index) else {
+            continue;
+        };
+        if outcomes.iter().any(|(i, _)| *i == before) {
+            continue;
+        }
+        if let Some((rotorsweep_store::PointState::Done, end)) =
+            state.store().point_end_state(lease.job_id, before).await?
+        {
+            stored_starts.insert(*index, end.map(std::sync::Arc::<[u8]>::from));
+        }
     }
     let limits = *state.limits();
-    let (lease, outcomes, mismatch, compared) = tokio::task::spawn_blocking(move || {
-        let (mismatch, compared) = first_mismatch(&lease, &outcomes, fraction, &limits);
-        (lease, outcomes, mismatch, compared)
+    let secret = state.store().verify_secret().to_vec();
+    let (lease, outcomes, found) = tokio::task::spawn_blocking(move || {
+        let found = check_report(
+            &secret,
+            &lease,
+            &outcomes,
+            fraction,
+            &final_errors,
+            &stored_starts,
+            &limits,
+        );
+        (lease, outcomes, found)
     })
     .await
     .map_err(|e| ApiError::Internal(e.into()))?;
+    let compared = found.verified.len() as u64 + u64::from(found.mismatch.is_some());
     state
         .verify_counters()
-        .add(compared, u64::from(mismatch.is_some()));
-    let Some(index) = mismatch else {
-        return Ok((lease, outcomes));
+        .add(compared, u64::from(found.mismatch.is_some()));
+    let Some(index) = found.mismatch else {
+        reporter.verified = found.verified.into_iter().collect();
+        return Ok((lease, outcomes, reporter));
     };
-    let holder = holder(headers).ok_or(ApiError::Unauthorized)?;
-    let requeued = state.store().reject_holder(lease.job_id, &holder).await?;
+    let token = headers
+        .get(AUTHORIZATION)
+        .and_then(|v| v.to_str().ok())
+        .and_then(bearer_token)
+        .ok_or(ApiError::Unauthorized)?;
+    let caught = state
+        .store()
+        .reject_reporter(identity.user.id, &rotorsweep_store::token_hash(token))
+        .await?;
     let detail = format!(
         "job {}, index {index}, token {}: the reported result differs from the server's \
-         recomputation; {requeued} points queued again",
-        lease.job_id, identity.token_id
+         recomputation; {} worker tokens disabled, {} points in {} jobs queued again",
+        lease.job_id, identity.token_id, caught.tokens, caught.requeued, caught.jobs
     );
     tracing::warn!(
         job = lease.job_id,
         index,
         token = identity.token_id,
         user = %identity.user.name,
-        requeued,
-        "verification failed: token disabled"
+        requeued = caught.requeued,
+        "verification failed: the user's worker tokens are disabled"
     );
     state
         .store()
@@ -349,9 +458,9 @@ async fn spot_check(
         )
         .await?;
     Err(ApiError::VerificationFailed(format!(
-        "the result of point {index} differs from the server's recomputation: this token is \
-         disabled and its results in job {} are queued again",
-        lease.job_id
+        "the result of point {index} differs from the server's recomputation: this token and \
+         every worker token of {} are disabled, and their unverified results are queued again",
+        identity.user.name
     )))
 }
 

@@ -18,6 +18,7 @@ mod jobs;
 mod leases;
 mod me;
 mod points;
+mod pool;
 mod results;
 mod tokens;
 mod users;
@@ -74,6 +75,7 @@ pub(crate) fn routes() -> Vec<Route> {
     all.extend(leases::routes());
     all.extend(users::routes());
     all.extend(tokens::routes());
+    all.extend(pool::routes());
     all.extend(audit::routes());
     all
 }

@@ -48,8 +48,33 @@ pub(crate) fn stored_point_json(spec: &JobSpec, point: &StoredPoint) -> Value {
     };
     if let Value::Object(map) = &mut v {
         map.insert("source".into(), source_json(point.source));
+        map.insert("computed_by".into(), computed_by_json(point));
     }
     v
+}
+
+/// The point's `computed_by`: the worker, the user it acted for (null for the server's own)
+/// and the result's trust; null for a point stored before workers were recorded.
+fn computed_by_json(point: &StoredPoint) -> Value {
+    match &point.computed_by {
+        Some(c) => json!({ "worker": c.worker, "user": c.user, "trust": c.trust.as_str() }),
+        None => Value::Null,
+    }
+}
+
+/// A CSV cell holding free text (a worker or user name): quoted when it holds a comma, a
+/// quote or a line break (RFC 4180), and a leading `=`, `+`, `-` or `@` neutralised with a
+/// quote, so that a spreadsheet does not run a name as a formula.
+fn csv_text(s: &str) -> String {
+    let s = match s.chars().next() {
+        Some('=' | '+' | '-' | '@') => format!("'{s}"),
+        _ => s.to_owned(),
+    };
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s
+    }
 }
 
 /// API.md point `source`: computed for this job, or copied from the shared result cache.
@@ -142,7 +167,7 @@ pub(crate) struct Format {
 const CSV: Format = Format {
     content_type: "text/csv; charset=utf-8",
     extension: "csv",
-    head: || format!("{}\n", csv_header()),
+    head: || format!("{},computed_by_worker,computed_by_user\n", csv_header()),
     page: |spec, points, _| csv_chunk(spec, points),
     tail: "",
 };
@@ -252,6 +277,14 @@ fn csv_chunk(spec: &JobSpec, points: &[StoredPoint]) -> Bytes {
             StoredOutcome::Failed(_) => None,
         };
         out.push_str(&csv_row(index, &params, result));
+        let (worker, user) = match &point.computed_by {
+            Some(c) => (csv_text(&c.worker), c.user.as_deref().map(csv_text)),
+            None => (String::new(), None),
+        };
+        out.push(',');
+        out.push_str(&worker);
+        out.push(',');
+        out.push_str(user.as_deref().unwrap_or(""));
         out.push('\n');
     }
     Bytes::from(out)

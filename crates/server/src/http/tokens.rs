@@ -35,6 +35,7 @@ pub(crate) fn token_json(t: &TokenInfo) -> Value {
         "id": t.id.to_string(),
         "name": t.name,
         "role": t.role.as_str(),
+        "pool": t.pool,
         "user": t.user,
         "state": state,
         "created_at": t.created_at,

@@ -31,6 +31,7 @@ pub(crate) fn user_json(u: &UserInfo) -> Value {
         "role": if u.user.admin { "admin" } else { "member" },
         "created_at": u.created_at,
         "disabled_at": u.disabled_at,
+        "caught_at": u.caught_at,
     })
 }
 
