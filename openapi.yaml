@@ -38,6 +38,11 @@ info:
     - Every user may read every job; changing one (pause, resume, cancel, retry, delete) is for
       its owner or an admin (403 otherwise); a change the job's state does not allow is a 409.
     - Floats round-trip bitwise: they are written in their shortest exact form.
+    - Every answer (API, pages, assets, errors) carries `Content-Security-Policy:
+      default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' data: blob:;
+      connect-src 'self'; object-src 'none'; base-uri 'none'; form-action 'self';
+      frame-ancestors 'none'`, `Referrer-Policy: no-referrer`, `X-Content-Type-Options:
+      nosniff` and `X-Frame-Options: DENY`.
 servers:
   - url: http://127.0.0.1:8080
 security:
@@ -47,13 +52,21 @@ paths:
   /:
     get:
       operationId: dashboard
-      summary: The dashboard page (HTML); `/?token=TOKEN` signs the browser in
+      summary: The dashboard page (HTML); `/#token=TOKEN` signs the browser in
+      description: |
+        A sign-in link carries the token in the fragment (`/#token=TOKEN`), which the browser
+        sends neither to the server nor in any `Referer`; the page stores it in localStorage,
+        removes it from the address bar at once, and asks before it replaces a signed-in user.
       security: []
       parameters:
         - name: token
           in: query
           required: false
-          description: An API token; the page stores it in localStorage and uses it as Bearer.
+          deprecated: true
+          description: |
+            The old form of a sign-in link: the page signs in with it as with `#token=` (and
+            removes it from the address), but it travels to the server in the request line.
+            The server ignores it and never echoes it.
           schema:
             type: string
       x-access: public

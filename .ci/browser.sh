@@ -62,7 +62,7 @@ mkdir -p "$OUT"
 status=0
 for test in tests/browser/*.py; do
   echo "--> $test"
-  BASE_URL="$URL" TOKEN_ALICE="$TOKEN_ALICE" TOKEN_BOB="$TOKEN_BOB" OUT="$OUT" \
+  BASE_URL="$URL" TOKEN_ALICE="$TOKEN_ALICE" TOKEN_BOB="$TOKEN_BOB" OUT="$OUT" ROTORSWEEP_BIN="$BIN" \
     timeout 300 "$PY" "$test" || status=1
 done
 if grep -q "internal error" "$TMP/server.log"; then

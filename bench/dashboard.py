@@ -99,7 +99,7 @@ def main():
             browser = p.chromium.launch(executable_path="/usr/bin/chromium", headless=True, args=ARGS)
             ctx = browser.new_context(viewport={"width": 1280, "height": 900})
             page = ctx.new_page()
-            page.goto(f"{base}/?token={token}")
+            page.goto(f"{base}/#token={token}")
             page.wait_for_selector("table.jobs")
             loads, results_bytes, all_bytes = [], [], []
             for _ in range(RUNS):

@@ -309,7 +309,7 @@ fn the_request_log_never_holds_the_query_string() {
     // only logs more.)
     std::env::set_var("RUST_LOG", "debug");
     let mut s = Server::start_with(&db, 0, &[]);
-    // The dashboard signs in with ?token=; a request span with the query would log it.
+    // An old dashboard link signs in with ?token=; a request span with the query would log it.
     let secret = "s3cret-token-value";
     let _ = s
         .req(Method::GET, &format!("/?token={secret}"), None)

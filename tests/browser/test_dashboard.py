@@ -1,7 +1,7 @@
 """The dashboard in a real headless Chromium against a real `rotorsweep serve` with real
 in-process workers (started by .ci/browser.sh, which passes the URL and two users' tokens).
 
-It signs in with ?token=, watches a job's progress change in the list, counts the diagram's
+It signs in with a /#token= link, watches a job's progress change in the list, counts the diagram's
 drawn pixels twice while the job runs (the count must grow) and once finished (both panels),
 zooms (the axis range must change), clicks a drawn sample (the inspector's four panels must
 be drawn), checks that another user sees no owner actions, draws a two-axis job's maps, a
@@ -15,8 +15,11 @@ job should run.
 
 import json
 import os
+import subprocess
 import sys
+import tempfile
 import time
+import urllib.parse
 import urllib.request
 
 from playwright.sync_api import sync_playwright
@@ -26,6 +29,8 @@ ALICE = os.environ["TOKEN_ALICE"]
 BOB = os.environ["TOKEN_BOB"]
 OUT = os.environ.get("OUT", "target/browser")
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
+# The binary, for a private server of the hostile-worker checks (.ci/browser.sh's build).
+BIN = os.environ.get("ROTORSWEEP_BIN", "target/debug/rotorsweep")
 ARGS = [
     "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
     "--disable-background-networking", "--disable-component-update", "--disable-sync",
@@ -100,8 +105,8 @@ LONE_JS = """([sel, rgb]) => {
 }"""
 
 
-def api(path, token, body=None, method=None):
-    req = urllib.request.Request(BASE + path, method=method or ("POST" if body else "GET"))
+def api(path, token, body=None, method=None, base=None):
+    req = urllib.request.Request((base or BASE) + path, method=method or ("POST" if body else "GET"))
     req.add_header("Authorization", "Bearer " + token)
     data = None
     if body is not None:
@@ -111,17 +116,35 @@ def api(path, token, body=None, method=None):
         return json.loads(r.read() or b"null")
 
 
-class Watch:
-    """Collects console errors, page errors, failed requests and HTTP error answers."""
+# Reports every Content-Security-Policy violation of every document the page loads to the
+# test (window.__cspViolation is a binding to Python), and a script a hostile string would
+# run sets window.__xss (the payloads below say so): both must stay silent.
+CSP_JS = """document.addEventListener('securitypolicyviolation', (e) =>
+  window.__cspViolation(`${e.violatedDirective} blocked ${e.blockedURI || 'inline'} at ${e.sourceFile}:${e.lineNumber}`));"""
+XSS = '<img src=x onerror="window.__xss=1;alert(1)">'
 
-    def __init__(self, page, name, allow_401=False):
+
+class Watch:
+    """Collects console errors, page errors, failed requests, HTTP error answers, CSP
+    violations and dialogs (alert, confirm: none is expected unless a test says so)."""
+
+    def __init__(self, page, name, allow_401=False, allow_dialogs=False):
         self.problems = []
         self.name = name
+        self.page = page
         self.allow_401 = allow_401
         page.on("console", self.console)
         page.on("pageerror", lambda e: self.problems.append(f"page error: {e}"))
         page.on("requestfailed", lambda r: self.problems.append(f"request failed: {r.url} {r.failure}"))
         page.on("response", self.response)
+        page.expose_function("__cspViolation", lambda v: self.problems.append(f"CSP violation: {v}"))
+        page.add_init_script(CSP_JS)
+        if not allow_dialogs:
+            page.on("dialog", self.dialog)
+
+    def dialog(self, d):
+        self.problems.append(f"dialog: {d.type} {d.message!r}")
+        d.dismiss()
 
     def console(self, msg):
         if msg.type != "error":
@@ -135,6 +158,7 @@ class Watch:
             self.problems.append(f"HTTP {r.status}: {r.url}")
 
     def check(self):
+        assert self.page.evaluate("window.__xss") is None, f"{self.name}: a hostile string ran script"
         assert not self.problems, f"{self.name}: " + "; ".join(self.problems)
 
 
@@ -155,6 +179,224 @@ def count(page, sel, ignore=(WHITE,)):
 def shot(page, name):
     os.makedirs(OUT, exist_ok=True)
     page.screenshot(path=os.path.join(OUT, name), full_page=True)
+
+
+# The headers every answer carries (crates/server/src/http/security.rs).
+SECURITY_HEADERS = {
+    "content-security-policy": "default-src 'self'; script-src 'self'; style-src 'self'; "
+    "img-src 'self' data: blob:; connect-src 'self'; object-src 'none'; base-uri 'none'; "
+    "form-action 'self'; frame-ancestors 'none'",
+    "referrer-policy": "no-referrer",
+    "x-content-type-options": "nosniff",
+    "x-frame-options": "DENY",
+}
+TINY = {"steps_per_period": 64, "discard": 5, "keep": 16}
+
+
+def check_headers(response, what):
+    for name, value in SECURITY_HEADERS.items():
+        got = response.headers.get(name)
+        assert got == value, f"{what}: {name} is {got!r}"
+
+
+def no_markup(page, what):
+    """The hostile markup was not parsed: the dashboard draws no <img> at all."""
+    n = page.evaluate("document.querySelectorAll('img').length")
+    assert n == 0, f"{what}: {n} <img> element(s) in the page"
+
+
+def clean_requests(requests, secret, what):
+    """No request carries `secret` in its address or a Referer, and none has a Referer at all
+    (Referrer-Policy: no-referrer). Returns how many were looked at."""
+    for r in requests:
+        assert secret not in r.url, f"{what}: the token is in the address of {r.url}"
+        headers = r.all_headers()
+        assert "referer" not in headers, f"{what}: {r.url} was sent with Referer {headers['referer']!r}"
+    return len(requests)
+
+
+def hostile_links(browser, jid):
+    """Markup in the address and in a job's name is shown as text and runs nothing."""
+    ctx = browser.new_context(viewport={"width": 1280, "height": 900})
+    page = ctx.new_page()
+    watch = Watch(page, "hostile links")
+    page.goto(f"{BASE}/#token={ALICE}")
+    page.wait_for_selector("table.jobs")
+    enc = urllib.parse.quote(XSS, safe="")
+    for path, shown in [
+        (f"/jobs/{enc}", f"No such job: {XSS}"),
+        (f"/jobs/{enc}/points/3", f"No such job: {XSS}"),
+        (f"/jobs/{jid}/points/{enc}", f"No such point: {XSS} of job {jid}"),
+        ("/jobs/007", "No such job: 007"),
+        ("/jobs/1e3/points/0x1", "No such job: 1e3"),
+        ("/jobs/%E0%A4%A", "No such page."),
+    ]:
+        r = page.goto(BASE + path)
+        check_headers(r, path)
+        page.wait_for_selector("#not-found")
+        text = page.inner_text("#not-found")
+        assert shown in text, f"{path}: {text!r}"
+        no_markup(page, path)
+    print(f"hostile addresses: shown as text ({len(XSS)}-character payload)")
+    # A job named with markup, made through the API: the list, the job page and its
+    # inspector show the name as text.
+    hid = api("/api/v1/jobs", ALICE, {"name": XSS, "model": {"alpha": 0.5}, "numerics": TINY,
+                                       "sweep": [{"param": "s", "values": [0.5, 0.6]}]})["id"]
+    wait_until(lambda: api(f"/api/v1/jobs/{hid}", ALICE)["state"] == "done", 120, "the named job")
+    page.goto(BASE + "/")
+    page.wait_for_selector(f'tr[data-job="{hid}"]')
+    assert page.inner_text(f'tr[data-job="{hid}"] a') == XSS
+    page.click(f'tr[data-job="{hid}"] a')
+    page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+    assert page.inner_text("#j-title") == XSS
+    no_markup(page, "the job page")
+    shot(page, "hostile-name.png")
+    watch.check()
+    ctx.close()
+
+
+def sign_in_links(browser, jid):
+    """A sign-in link's token reaches no Referer and leaves the address bar; a link never
+    replaces a signed-in user without the user's yes."""
+    ctx = browser.new_context(viewport={"width": 1280, "height": 900})
+    page = ctx.new_page()
+    watch = Watch(page, "sign-in links", allow_401=True)
+    requests = []
+    page.on("request", requests.append)
+    r = page.goto(f"{BASE}/#token={ALICE}")
+    check_headers(r, "the page")
+    page.wait_for_selector(f'tr[data-job="{jid}"]')
+    assert "token" not in page.url, page.url
+    page.click(f'tr[data-job="{jid}"] a')
+    page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+    page.wait_for_load_state("networkidle")
+    n = clean_requests(requests, ALICE, "#token= link")
+    print(f"sign-in by #token=: {n} requests, none with a Referer or the token in its address")
+
+    # The old ?token= still signs in (asking the same way), leaves the address bar, and the
+    # page's own requests carry it nowhere (the first one, the page itself, had it).
+    lctx = browser.new_context()
+    old = lctx.new_page()
+    lwatch = Watch(old, "?token= link")
+    old_requests = []
+    old.on("request", old_requests.append)
+    old.goto(f"{BASE}/jobs/{jid}?token={ALICE}")
+    old.wait_for_selector("main[data-complete='1']", timeout=60_000)
+    old.wait_for_load_state("networkidle")
+    assert "token" not in old.url, old.url
+    assert old.is_visible("#notice"), "the notice about ?token= links"
+    assert ALICE in old_requests[0].url
+    n = clean_requests(old_requests[1:], ALICE, "?token= link")
+    print(f"sign-in by ?token=: {n} later requests, none with a Referer or the token")
+    lwatch.check()
+    lctx.close()
+
+    # Signed in as alice, a link with bob's token: a question, alice until answered.
+    page.goto(f"{BASE}/#token={BOB}")
+    page.wait_for_selector("#switch")
+    assert "token" not in page.url, page.url
+    assert page.inner_text("#switch-to").startswith("bob")
+    assert page.inner_text("#switch-from").startswith("alice")
+    assert page.evaluate("localStorage.getItem('rotorsweep.token')") == ALICE
+    assert page.inner_text("#who").startswith("alice")
+    shot(page, "switch-user.png")
+    page.click("#switch-no")
+    page.wait_for_selector(f'tr[data-job="{jid}"]')
+    assert page.evaluate("localStorage.getItem('rotorsweep.token')") == ALICE
+    assert page.inner_text("#who").startswith("alice")
+    # A link followed in the open page (only the fragment changes): asked the same way; yes.
+    page.evaluate(f"location.hash = 'token={BOB}'")
+    page.wait_for_selector("#switch")
+    assert "token" not in page.url, page.url
+    assert page.evaluate("localStorage.getItem('rotorsweep.token')") == ALICE
+    page.click("#switch-yes")
+    wait_until(lambda: page.inner_text("#who").startswith("bob"), 10, "bob to be signed in")
+    assert page.evaluate("localStorage.getItem('rotorsweep.token')") == BOB
+    page.wait_for_selector(f'tr[data-job="{jid}"]')
+    # The same user's link asks nothing; a token the server does not know is refused.
+    page.goto(f"{BASE}/#token={BOB}")
+    page.wait_for_selector(f'tr[data-job="{jid}"]')
+    assert page.query_selector("#switch") is None
+    page.goto(f"{BASE}/#token=rs_not_a_token")
+    page.wait_for_selector("#notice:has-text('not taken')")
+    assert page.evaluate("localStorage.getItem('rotorsweep.token')") == BOB
+    assert page.inner_text("#who").startswith("bob")
+    assert "token" not in page.url, page.url
+    watch.check()
+    ctx.close()
+
+
+def hostile_workers(browser):
+    """Strings a remote worker chooses (its name, a failed point's error) are shown as text.
+    A private server without workers of its own, so that the hostile worker computes
+    everything: the shared one's in-process worker would take the points first."""
+    tmp = tempfile.mkdtemp()
+    db = os.path.join(tmp, "hostile.db")
+    tok = subprocess.run([BIN, "user", "add", "mallory", "--db", db], capture_output=True,
+                         text=True, check=True).stdout.strip().splitlines()[-1]
+    log = open(os.path.join(tmp, "server.log"), "w")
+    server = subprocess.Popen([BIN, "serve", "--db", db, "--bind", "127.0.0.1:0", "--workers", "0"],
+                              stdout=subprocess.PIPE, stderr=log, text=True)
+    try:
+        url = None
+        for line in server.stdout:
+            if line.startswith("listening on http"):
+                url = line.split()[-1]
+                break
+        assert url, "the private server did not start"
+        aid = api("/api/v1/jobs", tok, {"name": "computed by a hostile worker", "model": {"alpha": 0.5},
+                                         "numerics": TINY, "sweep": [{"param": "s", "values": [0.5, 0.6]}]},
+                  base=url)["id"]
+        subprocess.run([BIN, "worker", "--server", url, "--token", tok, "--name", XSS, "--threads", "1",
+                        "--exit-when-idle", "1"], check=True, timeout=120, capture_output=True)
+        assert api(f"/api/v1/jobs/{aid}", tok, base=url)["state"] == "done"
+        # A value of its own: one computed before would be copied from the result cache.
+        fid = api("/api/v1/jobs", tok, {"name": "failed by a hostile worker", "model": {"alpha": 0.5},
+                                         "numerics": TINY, "sweep": [{"param": "s", "values": [0.55]}]},
+                  base=url)["id"]
+
+        def fail_once():
+            lease = api("/api/v1/leases", tok, {"worker": XSS, "max_points": 1}, base=url)
+            if lease:
+                api(f"/api/v1/leases/{lease['token']}/complete", tok,
+                    {"job_id": lease["job_id"], "points": [{"index": i, "error": XSS} for i in lease["indices"]]},
+                    base=url)
+            return api(f"/api/v1/jobs/{fid}", tok, base=url)["progress"]["failed"] == 1
+
+        wait_until(fail_once, 60, "the hostile worker's point to fail")
+        failed = api(f"/api/v1/jobs/{fid}/points/0", tok, base=url)
+        assert failed["status"] == "failed" and "<img" in failed["error"], failed
+        computed = api(f"/api/v1/jobs/{aid}/points/0", tok, base=url)
+
+        ctx = browser.new_context(viewport={"width": 1280, "height": 900})
+        page = ctx.new_page()
+        watch = Watch(page, "hostile worker")
+        page.goto(f"{url}/jobs/{fid}/points/0#token={tok}")
+        page.wait_for_selector('dd[data-fact="error"]')
+        assert page.inner_text('dd[data-fact="error"]') == failed["error"]
+        page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+        no_markup(page, "a failed point's error")
+        shot(page, "hostile-error.png")
+        page.goto(f"{url}/jobs/{aid}/points/0")
+        page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+        if "computed_by" in computed:
+            # The point's provenance (issue 18): the worker's own name, as text.
+            shown = page.inner_text('dd[data-fact="computed by"]')
+            assert computed["computed_by"]["worker"] in shown, shown
+            assert XSS in shown, shown
+            print(f"computed by: {shown!r}")
+        else:
+            print("computed by: this server's points do not say (no computed_by field)")
+        no_markup(page, "a hostile worker's point")
+        watch.check()
+        ctx.close()
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+        log.close()
+    errors = [line for line in open(os.path.join(tmp, "server.log")) if "internal error" in line]
+    assert not errors, "the private server logged internal errors: " + "".join(errors[:5])
+    print("hostile worker strings: shown as text")
 
 
 def main():
@@ -196,8 +438,8 @@ def main():
         page = ctx.new_page()
         watch = Watch(page, "alice")
 
-        # Sign in with ?token=: stored, and gone from the address bar.
-        page.goto(f"{BASE}/?token={ALICE}")
+        # Sign in with a link, /#token=: stored, and gone from the address bar.
+        page.goto(f"{BASE}/#token={ALICE}")
         page.wait_for_selector(f'tr[data-job="{jid}"]')
         assert "token" not in page.url, page.url
         assert page.evaluate("localStorage.getItem('rotorsweep.token')") == ALICE
@@ -278,7 +520,7 @@ def main():
         bctx = browser.new_context(viewport={"width": 1280, "height": 1100})
         bob = bctx.new_page()
         bwatch = Watch(bob, "bob")
-        bob.goto(f"{BASE}/jobs/{jid}?token={BOB}")
+        bob.goto(f"{BASE}/jobs/{jid}#token={BOB}")
         bob.wait_for_selector("main[data-complete='1']", timeout=60_000)
         assert bob.inner_text("#who").startswith("bob")
         assert bob.query_selector("[data-action]") is None, "bob must not see owner actions"
@@ -359,13 +601,18 @@ def main():
         wctx = browser.new_context()
         wrong = wctx.new_page()
         wwatch = Watch(wrong, "wrong token", allow_401=True)
-        wrong.goto(f"{BASE}/?token=rs_not_a_token")
+        wrong.goto(f"{BASE}/#token=rs_not_a_token")
         wrong.wait_for_selector("#signin-error:has-text('401')")
         assert "token" not in wrong.url
         wrong.fill("#token", BOB)
         wrong.click("#signin button")
         wrong.wait_for_selector(f'tr[data-job="{jid}"]')
         wwatch.check()
+
+        # Issue 18: hostile strings, sign-in links, the policy.
+        hostile_links(browser, jid)
+        sign_in_links(browser, jid)
+        hostile_workers(browser)
         browser.close()
     print("browser test: ok")
 

@@ -4,6 +4,7 @@
 // results, one request at a time.
 
 import { api } from './api.js';
+import { h } from './dom.js';
 import { BACKGROUND, fitCanvas, fmt, plotArea } from './plot.js';
 
 /** Attractor k's colour: distinct hues for the first ten, then a repeat (ids are small). */
@@ -64,22 +65,17 @@ class Refresher {
 /**
  * What the basin map and the basin chart share: a section with a heading, a legend, a canvas
  * and an error line (ids `${prefix}-legend`, `${prefix}-${canvasId}`, `${prefix}-error`, and
- * whatever `extra` adds), fed by one route through a Refresher. A subclass turns the route's
+ * the element `extra`, if any), fed by one route through a Refresher. A subclass turns the route's
  * JSON into its legend entries (`entries`) and its picture (`paint`).
  */
 class AnalysisView {
-  constructor(root, { prefix, title, canvasId, extra = '', path, what }) {
-    const section = document.createElement('section');
-    section.innerHTML = `<h2>${title}</h2>
-      <div class="legend" id="${prefix}-legend"></div>
-      <canvas class="map" id="${prefix}-${canvasId}"></canvas>
-      ${extra}
-      <p class="error" id="${prefix}-error"></p>`;
+  constructor(root, { prefix, title, canvasId, extra = null, path, what }) {
+    this.legend = h('div', { class: 'legend', id: `${prefix}-legend` });
+    this.canvas = h('canvas', { class: 'map', id: `${prefix}-${canvasId}` });
+    this.error = h('p', { class: 'error', id: `${prefix}-error` });
+    const section = h('section', {}, h('h2', {}, title), this.legend, this.canvas, extra, this.error);
     root.append(section);
     this.section = section;
-    this.legend = section.querySelector(`#${prefix}-legend`);
-    this.canvas = section.querySelector(`#${prefix}-${canvasId}`);
-    this.error = section.querySelector(`#${prefix}-error`);
     this.what = what;
     this.data = null;
     this.source = new Refresher(path, (d, e) => this.show(d, e));
@@ -165,7 +161,7 @@ export class BasinChart extends AnalysisView {
       prefix: 'b',
       title: 'Basin fractions',
       canvasId: 'chart',
-      extra: '<ul class="muted" id="b-events"></ul>',
+      extra: h('ul', { class: 'muted', id: 'b-events' }),
       path: `/api/v1/jobs/${id}/basins`,
       what: 'basins',
     });

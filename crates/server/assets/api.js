@@ -32,11 +32,13 @@ export function onUnauthorized(f) {
 
 /**
  * Calls `path` with the token. `as`: 'json' (default), 'buffer' (ArrayBuffer), 'blob', or
- * 'none'. Throws ApiError on a 4xx/5xx, with the server's message.
+ * 'none'. Throws ApiError on a 4xx/5xx, with the server's message. `auth`: another token than
+ * the stored one (a sign-in link's, asked about before it replaces the stored one); a 401 of
+ * such a call does not sign the page out.
  */
-export async function api(path, { method = 'GET', body, as = 'json', signal } = {}) {
+export async function api(path, { method = 'GET', body, as = 'json', signal, auth } = {}) {
   const headers = {};
-  const t = token();
+  const t = auth === undefined ? token() : auth;
   if (t) headers.Authorization = `Bearer ${t}`;
   if (body !== undefined) headers['Content-Type'] = 'application/json';
   const res = await fetch(path, {
@@ -58,7 +60,7 @@ export async function api(path, { method = 'GET', body, as = 'json', signal } = 
       // Not the error shape (a proxy's page): keep the status line.
     }
     const err = new ApiError(res.status, code, message);
-    if (res.status === 401) unauthorized.forEach((f) => f(err));
+    if (res.status === 401 && auth === undefined) unauthorized.forEach((f) => f(err));
     throw err;
   }
   if (as === 'buffer') return res.arrayBuffer();

@@ -3,8 +3,15 @@
 // Views are functions (main, ctx, ...params) that draw into `main` and return an object with
 // destroy(), called when the view is left (it stops timers and in-flight fetches). Links with
 // data-link move with history.pushState, so every view has its own address and back works.
+//
+// Sign-in links carry the token in the fragment, `/#token=TOKEN`: a browser sends a fragment
+// neither to the server nor in any Referer. The page takes it out of the address bar before
+// anything else runs, and a link never replaces a signed-in user without asking (a link from
+// someone else would otherwise sign the reader in as its sender, and the reader's jobs would
+// be submitted under that account).
 
 import { api, ApiError, clearToken, onUnauthorized, setToken, token } from './api.js';
+import { h, link } from './dom.js';
 import { showList } from './list.js';
 import { showJob } from './job.js';
 import { showInspector } from './inspector.js';
@@ -12,11 +19,34 @@ import { showInspector } from './inspector.js';
 const main = document.getElementById('main');
 const who = document.getElementById('who');
 const signout = document.getElementById('signout');
+const notice = document.getElementById('notice');
+
+/**
+ * An id the API issues: the canonical decimal of a non-negative integer (job ids, point
+ * indices). Anything else in the address names nothing and is shown, as text, as not found.
+ */
+const ID = /^(0|[1-9][0-9]{0,18})$/;
+
+/** A path segment decoded, or null if it is not valid percent-encoding. */
+function segment(s) {
+  try {
+    return decodeURIComponent(s);
+  } catch {
+    return null;
+  }
+}
 
 const ROUTES = [
-  [/^\/$/, showList],
-  [/^\/jobs\/([^/]+)$/, showJob],
-  [/^\/jobs\/([^/]+)\/points\/([^/]+)$/, showInspector],
+  [/^\/$/, () => showList(main, ctx)],
+  [/^\/jobs\/([^/]+)$/, (job) => (ID.test(job) ? showJob(main, ctx, job) : notFound(`No such job: ${job}`))],
+  [
+    /^\/jobs\/([^/]+)\/points\/([^/]+)$/,
+    (job, index) => {
+      if (!ID.test(job)) return notFound(`No such job: ${job}`);
+      if (!ID.test(index)) return notFound(`No such point: ${index} of job ${job}`);
+      return showInspector(main, ctx, job, index);
+    },
+  ],
 ];
 
 const ctx = { me: null, navigate };
@@ -28,6 +58,12 @@ function navigate(url, { replace = false } = {}) {
   render();
 }
 
+/** The not-found view: `text` (which may hold what the address said) as text. */
+function notFound(text) {
+  main.replaceChildren(h('p', { class: 'error', id: 'not-found' }, text, ' ', link('/', 'All jobs')));
+  return null;
+}
+
 function render() {
   if (view) view.destroy();
   view = null;
@@ -37,11 +73,18 @@ function render() {
   for (const [re, show] of ROUTES) {
     const m = path.match(re);
     if (m) {
-      view = show(main, ctx, ...m.slice(1).map(decodeURIComponent));
+      const params = m.slice(1).map(segment);
+      if (params.includes(null)) break;
+      view = show(...params);
       return;
     }
   }
-  main.innerHTML = '<p class="error">No such page. <a href="/" data-link>All jobs</a></p>';
+  notFound('No such page.');
+}
+
+function say(text) {
+  notice.textContent = text || '';
+  notice.hidden = !text;
 }
 
 function signInForm(message) {
@@ -50,23 +93,106 @@ function signInForm(message) {
   ctx.me = null;
   who.textContent = '';
   signout.hidden = true;
-  main.innerHTML = `
-    <form class="signin" id="signin">
-      <h1>Sign in</h1>
-      <p>Paste your API token (<code>rotorsweep user add NAME</code> prints one).</p>
-      <input id="token" name="token" type="password" autocomplete="off" placeholder="rs_…" required>
-      <button type="submit">Sign in</button>
-      <p class="error" id="signin-error" role="alert"></p>
-    </form>`;
-  if (message) document.getElementById('signin-error').textContent = message;
-  document.getElementById('signin').addEventListener('submit', (e) => {
+  const input = h('input', {
+    id: 'token',
+    name: 'token',
+    type: 'password',
+    autocomplete: 'off',
+    placeholder: 'rs_…',
+    required: true,
+  });
+  const form = h(
+    'form',
+    { class: 'signin', id: 'signin' },
+    h('h1', {}, 'Sign in'),
+    h('p', {}, 'Paste your API token (', h('code', {}, 'rotorsweep user add NAME'), ' prints one).'),
+    input,
+    h('button', { type: 'submit' }, 'Sign in'),
+    h('p', { class: 'error', id: 'signin-error', role: 'alert' }, message || ''),
+  );
+  form.addEventListener('submit', (e) => {
     e.preventDefault();
-    setToken(document.getElementById('token').value.trim());
-    start();
+    setToken(input.value.trim());
+    say('');
+    start(null);
+  });
+  main.replaceChildren(form);
+}
+
+/** Who `t` belongs to (GET /api/v1/me with it), or null if the server says 401. */
+async function whoIs(t) {
+  try {
+    return await api('/api/v1/me', { auth: t });
+  } catch (e) {
+    if (e instanceof ApiError && e.status === 401) return null;
+    throw e;
+  }
+}
+
+const userText = (me) => me.name + (me.admin ? ' (admin)' : '');
+
+/**
+ * A sign-in link's token while another one is stored: whether to take it. Asks in the page
+ * when the two name different users; takes it without asking when the stored one no longer
+ * signs anyone in or both name the same user; refuses a link token the server does not know.
+ */
+async function mayTake(current, linked) {
+  const now = await whoIs(current);
+  if (!now) return true;
+  let other;
+  try {
+    other = await whoIs(linked);
+  } catch (e) {
+    other = e;
+  }
+  if (!other || other instanceof Error) {
+    const why = other ? other.message : '401';
+    say(`The sign-in link's token was not taken (${why}); you are still signed in as ${userText(now)}.`);
+    return false;
+  }
+  if (other.name === now.name) return true;
+  if (view) view.destroy();
+  view = null;
+  who.textContent = userText(now);
+  return new Promise((resolve) => {
+    const answer = (take) => () => {
+      main.replaceChildren();
+      resolve(take);
+    };
+    main.replaceChildren(
+      h(
+        'section',
+        { class: 'switch', id: 'switch', role: 'alertdialog' },
+        h('h1', {}, 'Switch user?'),
+        h(
+          'p',
+          {},
+          'This link signs in as ',
+          h('strong', { id: 'switch-to' }, userText(other)),
+          '. You are signed in as ',
+          h('strong', { id: 'switch-from' }, userText(now)),
+          '.',
+        ),
+        h('p', { class: 'muted' }, 'Only switch if you asked for this link: whatever you do next is done as that user.'),
+        h('button', { type: 'button', id: 'switch-yes', on: { click: answer(true) } }, `Sign in as ${other.name}`),
+        ' ',
+        h('button', { type: 'button', id: 'switch-no', on: { click: answer(false) } }, `Stay signed in as ${now.name}`),
+      ),
+    );
   });
 }
 
-async function start() {
+/** Signs in (with `linked`, a sign-in link's token, if given and allowed) and draws the view. */
+async function start(linked) {
+  const current = token();
+  try {
+    if (linked && linked !== current && (!current || (await mayTake(current, linked)))) {
+      setToken(linked);
+    }
+  } catch (e) {
+    signInForm(`The server did not answer: ${e.message}`);
+    return;
+  }
   if (!token()) {
     signInForm();
     return;
@@ -82,23 +208,43 @@ async function start() {
     }
     return;
   }
-  who.textContent = ctx.me.name + (ctx.me.admin ? ' (admin)' : '');
+  who.textContent = userText(ctx.me);
   signout.hidden = false;
   render();
 }
 
-// A token in the address bar (/?token=...) is stored and removed at once, so that it is
-// neither bookmarked nor left in the history.
-const params = new URLSearchParams(location.search);
-if (params.has('token')) {
-  setToken(params.get('token'));
-  params.delete('token');
-  const rest = params.toString();
-  history.replaceState(null, '', location.pathname + (rest ? '?' + rest : '') + location.hash);
+/**
+ * The token of a sign-in link, taken out of the address bar at once (so that it is neither
+ * bookmarked, nor left in the history, nor seen by a later script): `#token=` as links are
+ * written now, or the old `?token=`, which still signs in but went to the server in the
+ * request line (the server does not log queries; a proxy in front may).
+ */
+function takeLinkToken() {
+  const query = new URLSearchParams(location.search);
+  const fragment = new URLSearchParams(location.hash.slice(1));
+  let linked = null;
+  if (query.has('token')) {
+    linked = query.get('token');
+    query.delete('token');
+    say('Sign-in links now carry the token after "#" (/#token=…), which the browser never sends to the server; this one had it after "?".');
+  }
+  if (fragment.has('token')) {
+    linked = fragment.get('token');
+    fragment.delete('token');
+  }
+  if (linked !== null) {
+    const q = query.toString();
+    const f = fragment.toString();
+    history.replaceState(null, '', location.pathname + (q ? '?' + q : '') + (f ? '#' + f : ''));
+  }
+  return linked ? linked.trim() : null;
 }
+
+const linked = takeLinkToken();
 
 signout.addEventListener('click', () => {
   clearToken();
+  say('');
   signInForm('Signed out.');
 });
 
@@ -114,6 +260,12 @@ document.addEventListener('click', (e) => {
   navigate(a.getAttribute('href'));
 });
 
+// A sign-in link followed while the page is open only changes the fragment: the same rules.
+window.addEventListener('hashchange', () => {
+  const t = takeLinkToken();
+  if (t) start(t);
+});
+
 window.addEventListener('popstate', render);
 
-start();
+start(linked);

@@ -13,6 +13,7 @@
 // column holds hundreds of points, so the preview looks almost the same.
 
 import { BACKGROUND, drawAxes, fitCanvas, fmt, padded, plotArea } from './plot.js';
+import { h, NBSP } from './dom.js';
 import { regimeColour, regimeKey, regimeLabel, regimeOrder, rgbaWord, REGIME } from './regimes.js';
 
 const BG_WORD = rgbaWord(BACKGROUND);
@@ -181,18 +182,25 @@ export class Diagram {
     this.fullTimer = 0;
     this.lastRenderMs = 0;
     this.pending = undefined;
-    root.innerHTML = `
-      <div class="diagram-tools">
-        <label><input type="checkbox" id="d-black"> black (as printed)</label>
-        <button type="button" id="d-reset">Reset zoom</button>
-        <span class="muted">wheel: zoom s (shift: the value) · drag: zoom to box · shift-drag: pan ·
-          double-click: reset · click a sample: inspect its point</span>
-      </div>
-      <div class="legend" id="d-legend"></div>
-      <div class="panels"></div>
-      <div class="readout" id="d-readout">&nbsp;</div>`;
-    this.legend = root.querySelector('#d-legend');
-    this.readout = root.querySelector('#d-readout');
+    this.legend = h('div', { class: 'legend', id: 'd-legend' });
+    this.readout = h('div', { class: 'readout', id: 'd-readout' }, NBSP);
+    root.replaceChildren(
+      h(
+        'div',
+        { class: 'diagram-tools' },
+        h('label', {}, h('input', { type: 'checkbox', id: 'd-black' }), ' black (as printed)'),
+        h('button', { type: 'button', id: 'd-reset' }, 'Reset zoom'),
+        h(
+          'span',
+          { class: 'muted' },
+          'wheel: zoom s (shift: the value) · drag: zoom to box · shift-drag: pan · ' +
+            'double-click: reset · click a sample: inspect its point',
+        ),
+      ),
+      this.legend,
+      h('div', { class: 'panels' }),
+      this.readout,
+    );
     root.querySelector('#d-black').addEventListener('change', (e) => {
       this.black = e.target.checked;
       this.invalidate();
@@ -498,13 +506,13 @@ export class Diagram {
         this.invalidate();
       }
     });
-    c.addEventListener('mouseleave', () => (this.readout.innerHTML = '&nbsp;'));
+    c.addEventListener('mouseleave', () => (this.readout.textContent = NBSP));
     c.addEventListener('dblclick', () => this.reset());
   }
 
   showReadout(panel, p) {
     if (!p.inside) {
-      this.readout.innerHTML = '&nbsp;';
+      this.readout.textContent = NBSP;
       return;
     }
     const xr = panel.xr, yr = panel.yr;

@@ -4,6 +4,7 @@
 // the evidence it was decided on.
 
 import { api, download } from './api.js';
+import { facts as factList, h, link } from './dom.js';
 import { plotXY } from './plot.js';
 
 /** Rows of trajectory to ask for: enough for a smooth orbit, little to send. */
@@ -24,21 +25,53 @@ export function orderLabel(o) {
   return `${o.toFixed(3)}x`;
 }
 
+/**
+ * Who computed a point, from its `computed_by` ({worker, user, trust}, any of them possibly
+ * missing): "remote:alice:w1 (user alice, trust verified)", or "local-0 (the server's own
+ * worker)". Every part is the server's or a worker's own string, shown as text.
+ */
+export function computedByText(c) {
+  if (!c) return 'not yet';
+  const worker = c.worker === null || c.worker === undefined ? 'unknown worker' : String(c.worker);
+  const parts = [];
+  if (c.user === null || c.user === undefined) {
+    if (!c.trust || c.trust === 'local') parts.push("the server's own worker");
+  } else parts.push(`user ${c.user}`);
+  if (c.trust) parts.push(`trust ${c.trust}`);
+  return parts.length ? `${worker} (${parts.join(', ')})` : worker;
+}
+
 export function showInspector(main, ctx, id, indexText) {
   const index = Number(indexText);
-  main.innerHTML = `
-    <p><a href="/jobs/${id}" data-link>← job ${id}</a>
-      <a href="/jobs/${id}/points/${index - 1}" data-link id="i-prev">‹ point ${index - 1}</a>
-      <a href="/jobs/${id}/points/${index + 1}" data-link id="i-next">point ${index + 1} ›</a></p>
-    <h1>Point ${index} of job ${id}</h1>
-    <p class="error" id="i-error" role="alert"></p>
-    <div class="inspector-head"><dl class="spec" id="i-facts"></dl><div class="downloads" id="i-downloads"></div></div>
-    <div class="grid4">
-      <figure><canvas class="small" id="i-orbit" data-panel="orbit"></canvas><figcaption>rotor orbit X–Y</figcaption></figure>
-      <figure><canvas class="small" id="i-phase" data-panel="phase"></canvas><figcaption>phase plane X–X′</figcaption></figure>
-      <figure><canvas class="small" id="i-poincare" data-panel="poincare"></canvas><figcaption>Poincaré map X–X′</figcaption></figure>
-      <figure><canvas class="small" id="i-spectrum" data-panel="spectrum"></canvas><figcaption>power spectrum of X</figcaption></figure>
-    </div>`;
+  const panel = (name, caption) =>
+    h('figure', {}, h('canvas', { class: 'small', id: `i-${name}`, dataset: { panel: name } }), h('figcaption', {}, caption));
+  main.replaceChildren(
+    h(
+      'p',
+      {},
+      link(`/jobs/${id}`, `← job ${id}`),
+      ' ',
+      link(`/jobs/${id}/points/${index - 1}`, `‹ point ${index - 1}`, { id: 'i-prev' }),
+      ' ',
+      link(`/jobs/${id}/points/${index + 1}`, `point ${index + 1} ›`, { id: 'i-next' }),
+    ),
+    h('h1', {}, `Point ${index} of job ${id}`),
+    h('p', { class: 'error', id: 'i-error', role: 'alert' }),
+    h(
+      'div',
+      { class: 'inspector-head' },
+      h('dl', { class: 'spec', id: 'i-facts' }),
+      h('div', { class: 'downloads', id: 'i-downloads' }),
+    ),
+    h(
+      'div',
+      { class: 'grid4' },
+      panel('orbit', 'rotor orbit X–Y'),
+      panel('phase', 'phase plane X–X′'),
+      panel('poincare', 'Poincaré map X–X′'),
+      panel('spectrum', 'power spectrum of X'),
+    ),
+  );
   const $ = (s) => main.querySelector(s);
   if (index <= 0) $('#i-prev').hidden = true;
   let stopped = false;
@@ -73,7 +106,7 @@ export function showInspector(main, ctx, id, indexText) {
     if (index + 1 >= job.progress.total) $('#i-next').hidden = true;
     const r = point.regime || {};
     const pr = point.params;
-    const facts = [
+    const rows = [
       ['parameters', `s ${pr.s}, alpha ${pr.alpha}, beta ${pr.beta}, zeta ${num(pr.zeta)}, f ${pr.f}`],
       ['status', point.status + (point.diverged_at_period !== null && point.diverged_at_period !== undefined ? ` at period ${point.diverged_at_period}` : '')],
       ['regime', r.label || '–'],
@@ -83,12 +116,13 @@ export function showInspector(main, ctx, id, indexText) {
       ['max R', num(point.max_r, 5)],
       ['rub fraction', num(point.rub_fraction, 4)],
     ];
-    $('#i-facts').replaceChildren(
-      ...facts.flatMap(([k, v]) => [
-        Object.assign(document.createElement('dt'), { textContent: k }),
-        Object.assign(document.createElement('dd'), { textContent: v }),
-      ]),
-    );
+    if (point.error) rows.splice(2, 0, ['error', point.error]);
+    if (point.source && point.source.kind === 'cached') {
+      rows.push(['source', `copied from point ${point.source.index} of job ${point.source.job} (result cache)`]);
+    }
+    // Absent from older servers' points; null while a point is not done.
+    if (point.computed_by !== undefined) rows.push(['computed by', computedByText(point.computed_by)]);
+    $('#i-facts').replaceChildren(...factList(rows));
     const q = point.poincare;
     plotXY($('#i-poincare'), q.x, q.xdot, { mode: 'points', xlabel: 'X', ylabel: "X'", colour: '#d7191c' });
     done('poincare');

@@ -2,6 +2,7 @@
 // diagram (one axis) or the maps (two axes), fed incrementally from results.bin.
 
 import { api, download, parseResults } from './api.js';
+import { facts, h, link } from './dom.js';
 import { AttractorMap, BasinChart, isBasinMap } from './analysis.js';
 import { Diagram } from './diagram.js';
 import { duration, progressBar, Rates } from './list.js';
@@ -40,17 +41,20 @@ export function mayChange(me, job) {
 
 export function showJob(main, ctx, id) {
   delete main.dataset.complete;
-  main.innerHTML = `
-    <p><a href="/" data-link>← all jobs</a></p>
-    <h1 id="j-title">Job ${id}</h1>
-    <div class="job-head">
-      <dl class="spec" id="j-spec"></dl>
-      <div class="job-progress"><div id="j-progress"></div><p id="j-counts" class="muted"></p></div>
-    </div>
-    <div class="actions" id="j-actions"></div>
-    <div class="downloads" id="j-downloads"></div>
-    <p class="error" id="j-error" role="alert"></p>
-    <section id="j-plot"></section>`;
+  main.replaceChildren(
+    h('p', {}, link('/', '← all jobs')),
+    h('h1', { id: 'j-title' }, `Job ${id}`),
+    h(
+      'div',
+      { class: 'job-head' },
+      h('dl', { class: 'spec', id: 'j-spec' }),
+      h('div', { class: 'job-progress' }, h('div', { id: 'j-progress' }), h('p', { id: 'j-counts', class: 'muted' })),
+    ),
+    h('div', { class: 'actions', id: 'j-actions' }),
+    h('div', { class: 'downloads', id: 'j-downloads' }),
+    h('p', { class: 'error', id: 'j-error', role: 'alert' }),
+    h('section', { id: 'j-plot' }),
+  );
   const $ = (s) => main.querySelector(s);
   const rates = new Rates();
   let stopped = false;
@@ -77,12 +81,7 @@ export function showJob(main, ctx, id) {
       ['Lyapunov', s.outputs && s.outputs.lyapunov ? 'computed' : 'not computed'],
       ['created', new Date(j.created_at).toLocaleString()],
     ];
-    $('#j-spec').replaceChildren(
-      ...rows.flatMap(([k, v]) => [
-        Object.assign(document.createElement('dt'), { textContent: k }),
-        Object.assign(document.createElement('dd'), { textContent: v }),
-      ]),
-    );
+    $('#j-spec').replaceChildren(...facts(rows));
     const dl = $('#j-downloads');
     const links = [
       ['points.csv', `/api/v1/jobs/${id}/points.csv`, `job-${id}.csv`],

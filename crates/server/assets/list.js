@@ -5,6 +5,7 @@
 // (smoothed), because the rate that matters is the one now, not the average since creation.
 
 import { api } from './api.js';
+import { h } from './dom.js';
 
 const POLL_MS = 1500;
 const STATES = ['', 'queued', 'running', 'paused', 'done', 'cancelled'];
@@ -51,23 +52,39 @@ export class Rates {
 
 export function showList(main, ctx) {
   const q = new URLSearchParams(location.search);
-  main.innerHTML = `
-    <h1>Jobs</h1>
-    <form class="filters" id="filters">
-      <label>Owner <input name="owner" id="f-owner" placeholder="anyone" value=""></label>
-      <label>State <select name="state" id="f-state">
-        ${STATES.map((s) => `<option value="${s}">${s || 'any'}</option>`).join('')}
-      </select></label>
-      <button type="button" id="f-mine">Mine</button>
-    </form>
-    <table class="jobs" id="jobs">
-      <thead><tr><th>Job</th><th>Owner</th><th>State</th><th class="wide">Progress</th>
-        <th>Points/s</th><th>ETA</th><th>Created</th></tr></thead>
-      <tbody></tbody>
-    </table>
-    <p class="muted" id="jobs-status"></p>`;
-  const owner = main.querySelector('#f-owner');
-  const state = main.querySelector('#f-state');
+  const owner = h('input', { name: 'owner', id: 'f-owner', placeholder: 'anyone', value: '' });
+  const state = h(
+    'select',
+    { name: 'state', id: 'f-state' },
+    STATES.map((s) => h('option', { value: s }, s || 'any')),
+  );
+  main.replaceChildren(
+    h('h1', {}, 'Jobs'),
+    h(
+      'form',
+      { class: 'filters', id: 'filters' },
+      h('label', {}, 'Owner ', owner),
+      h('label', {}, 'State ', state),
+      h('button', { type: 'button', id: 'f-mine' }, 'Mine'),
+    ),
+    h(
+      'table',
+      { class: 'jobs', id: 'jobs' },
+      h(
+        'thead',
+        {},
+        h(
+          'tr',
+          {},
+          ['Job', 'Owner', 'State'].map((t) => h('th', {}, t)),
+          h('th', { class: 'wide' }, 'Progress'),
+          ['Points/s', 'ETA', 'Created'].map((t) => h('th', {}, t)),
+        ),
+      ),
+      h('tbody'),
+    ),
+    h('p', { class: 'muted', id: 'jobs-status' }),
+  );
   owner.value = q.get('owner') || '';
   state.value = q.get('state') || '';
   const tbody = main.querySelector('tbody');

@@ -4,6 +4,7 @@
 // one drawImage.
 
 import { BACKGROUND, drawAxes, fitCanvas, fmt, plotArea } from './plot.js';
+import { h, NBSP } from './dom.js';
 import { regimeColour, regimeKey, regimeLabel, regimeOrder, rgbaWord } from './regimes.js';
 
 const MARGIN = { left: 62, right: 90, top: 12, bottom: 40 };
@@ -34,14 +35,17 @@ export class RegimeMaps {
     this.keyId = new Map();
     this.counts = [];
     this.lleMax = 0;
-    root.innerHTML = `
-      <h2>Regime map</h2><div class="legend" id="m-legend"></div>
-      <canvas class="map" id="m-regime" data-var="regime"></canvas>
-      ${lle ? '<h2>Largest Lyapunov exponent</h2><canvas class="map" id="m-lle" data-var="lle"></canvas>' : ''}
-      <div class="readout" id="m-readout">&nbsp;</div>`;
-    this.legend = root.querySelector('#m-legend');
-    this.readout = root.querySelector('#m-readout');
-    this.canvases = [root.querySelector('#m-regime'), root.querySelector('#m-lle')].filter(Boolean);
+    this.legend = h('div', { class: 'legend', id: 'm-legend' });
+    this.readout = h('div', { class: 'readout', id: 'm-readout' }, NBSP);
+    this.canvases = [h('canvas', { class: 'map', id: 'm-regime', dataset: { var: 'regime' } })];
+    if (lle) this.canvases.push(h('canvas', { class: 'map', id: 'm-lle', dataset: { var: 'lle' } }));
+    root.replaceChildren(
+      h('h2', {}, 'Regime map'),
+      this.legend,
+      this.canvases[0],
+      ...(lle ? [h('h2', {}, 'Largest Lyapunov exponent'), this.canvases[1]] : []),
+      this.readout,
+    );
     for (const c of this.canvases) this.attach(c);
     this.onResize = () => this.schedule();
     window.addEventListener('resize', this.onResize);
@@ -174,7 +178,7 @@ export class RegimeMaps {
     canvas.addEventListener('mousemove', (e) => {
       const c = this.cellAt(canvas, e);
       if (!c) {
-        this.readout.innerHTML = '&nbsp;';
+        this.readout.textContent = NBSP;
         return;
       }
       const id = this.regime[c.index];

@@ -46,7 +46,8 @@
 //! - `http`: one module per resource (`jobs`, `points`, `detail` for trajectories and
 //!   spectra, `results` for the completion-order cursor, `me` for the caller, `figures` for
 //!   the PNG and SVG figures, `leases` for remote workers, `users`, `tokens`, `audit`, `health`
-//!   for /healthz and /metrics, `dashboard` for the pages and assets),
+//!   for /healthz and /metrics, `dashboard` for the pages and assets, `security` for the
+//!   headers on every response),
 //!   each with its `routes()`; the merged list is the one [`router`] is built from and
 //!   [`route_list`] reports.
 //! - `pool`: the in-process worker pool on a runtime of its own, so that a computation that
@@ -137,10 +138,13 @@ pub fn router(state: AppState) -> Router {
                 .make_span_with(request_span)
                 .on_response(DefaultOnResponse::new().level(Level::DEBUG)),
         )
+        // Outermost: the security headers go on every answer, the fallback's 404, the
+        // layers' 405 and 413 and the guard's 401 included.
+        .layer(axum::middleware::from_fn(http::security::add_headers))
 }
 
-/// The span of a request: its method and path, never its query (the dashboard signs in with
-/// `?token=`, and a token must not reach the logs) nor its headers.
+/// The span of a request: its method and path, never its query (an old dashboard link signs
+/// in with `?token=`, and a token must not reach the logs) nor its headers.
 fn request_span(request: &axum::http::Request<axum::body::Body>) -> tracing::Span {
     tracing::info_span!(
         "request",

@@ -4,8 +4,15 @@
 //! Every page path (`/`, `/jobs/{job}`, `/jobs/{job}/points/{index}`) answers the same HTML; the
 //! page's script reads the path and draws that view, and moves between views with the History
 //! API, so that each view can be linked to, reloaded and left with the back button. The page
-//! needs no token; every /api/v1 call it makes sends the one it holds (`/?token=TOKEN` stores
-//! it in localStorage and removes it from the address bar).
+//! needs no token; every /api/v1 call it makes sends the one it holds. A sign-in link is
+//! `/#token=TOKEN`: the fragment never reaches the server nor any `Referer`; the page stores
+//! it in localStorage, removes it from the address bar at once, and asks before it replaces a
+//! signed-in user. (The old `/?token=TOKEN` still signs in the same way; the server answers it
+//! with the same static page, never echoing the query.)
+//!
+//! The page and its modules hold no inline script, style or event handler, and build every
+//! element from data with `textContent` (assets/dom.js), so that they run under the strict
+//! Content-Security-Policy every response carries (`security`).
 //!
 //! Caching: the assets change only with the binary, but their URLs do not carry a version (ES
 //! modules import each other by plain relative names), so they are served with `no-cache` and
@@ -28,6 +35,7 @@ const PAGE: &str = include_str!("../../assets/index.html");
 const ASSETS: &[(&str, &str, &str)] = &[
     ("app.js", JS, include_str!("../../assets/app.js")),
     ("api.js", JS, include_str!("../../assets/api.js")),
+    ("dom.js", JS, include_str!("../../assets/dom.js")),
     ("list.js", JS, include_str!("../../assets/list.js")),
     ("job.js", JS, include_str!("../../assets/job.js")),
     ("diagram.js", JS, include_str!("../../assets/diagram.js")),

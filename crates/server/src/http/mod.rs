@@ -19,6 +19,7 @@ mod leases;
 mod me;
 mod points;
 mod results;
+pub(crate) mod security;
 mod tokens;
 mod users;
 
