@@ -1,16 +1,21 @@
 """The dashboard in a real headless Chromium against a real `rotorsweep serve` with real
 in-process workers (started by .ci/browser.sh, which passes the URL and two users' tokens).
 
-It signs in with a /#token= link, watches a job's progress change in the list, counts the diagram's
-drawn pixels twice while the job runs (the count must grow) and once finished (both panels),
+It signs in with a /#token= link, watches a job's progress change in the list, counts the
+diagram's drawn pixels twice while the job runs (the count must grow) and once finished (both panels),
 zooms (the axis range must change), clicks a drawn sample (the inspector's four panels must
 be drawn), checks that another user sees no owner actions, draws a two-axis job's maps, a
 continuation's two branches (two-pixel dots, both colours) and a chain point's inspector, and
-checks the 401 message and sign-out. Any console error, page error, failed request or HTTP
-error answer fails the run. Screenshots go to $OUT (target/browser).
+checks the 401 message and sign-out. Then issue 18's cases: markup in the address, in a job's
+name, in a remote worker's name and in a failed point's error (a private `serve --workers 0`
+and a real `rotorsweep worker --name '<img ...>'`) is shown as text and runs nothing; no
+request after a #token= or ?token= sign-in carries a Referer or the token; a link with another
+user's token asks before it switches users. Any console error, page error, failed request,
+HTTP error answer, CSP violation or dialog fails the run. Screenshots go to $OUT
+(target/browser).
 
 Env: BASE_URL, TOKEN_ALICE, TOKEN_BOB, OUT; SLOW_SECONDS (default 15), how long the diagram
-job should run.
+job should run; ROTORSWEEP_BIN (default target/debug/rotorsweep), for the private server.
 """
 
 import json

@@ -65,8 +65,8 @@ class Refresher {
 /**
  * What the basin map and the basin chart share: a section with a heading, a legend, a canvas
  * and an error line (ids `${prefix}-legend`, `${prefix}-${canvasId}`, `${prefix}-error`, and
- * the element `extra`, if any), fed by one route through a Refresher. A subclass turns the route's
- * JSON into its legend entries (`entries`) and its picture (`paint`).
+ * the element `extra`, if any), fed by one route through a Refresher. A subclass turns the
+ * route's JSON into its legend entries (`entries`) and its picture (`paint`).
  */
 class AnalysisView {
   constructor(root, { prefix, title, canvasId, extra = null, path, what }) {
