@@ -20,6 +20,7 @@ mod me;
 mod points;
 mod pool;
 mod results;
+pub(crate) mod security;
 mod tokens;
 mod users;
 
