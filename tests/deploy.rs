@@ -210,3 +210,39 @@ metadata: {}
     // And the millicore form of a CPU quantity.
     assert_eq!(cores(&Value::String("1500m".into())), Some(1.5));
 }
+
+/// The value of `key=` in the `[Service]` section of a systemd unit (the last one wins, as
+/// in systemd).
+fn unit_setting(unit: &str, key: &str) -> Option<String> {
+    let mut section = "";
+    let mut found = None;
+    for line in unit.lines().map(str::trim) {
+        if line.starts_with('[') {
+            section = line;
+        } else if section == "[Service]" && !line.starts_with('#') {
+            if let Some((k, v)) = line.split_once('=') {
+                if k.trim() == key {
+                    found = Some(v.trim().to_owned());
+                }
+            }
+        }
+    }
+    found
+}
+
+#[test]
+fn the_server_unit_keeps_its_files_private_and_has_descriptors_for_its_connections() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("deploy/systemd/rotorsweep.service");
+    let unit = std::fs::read_to_string(path).unwrap();
+    assert_eq!(unit_setting(&unit, "UMask").as_deref(), Some("0077"));
+    let nofile: u64 = unit_setting(&unit, "LimitNOFILE")
+        .expect("no LimitNOFILE")
+        .parse()
+        .expect("LimitNOFILE is one number");
+    // Above the 1,024 at which a thousand idle sockets starved /healthz (issue 18).
+    assert!(nofile >= 16_384, "LimitNOFILE={nofile}");
+    assert_eq!(
+        unit_setting("[Service]\nUMask=0022\n# UMask=0077\n", "UMask").as_deref(),
+        Some("0022")
+    );
+}

@@ -105,6 +105,27 @@ pub struct ServeArgs {
     /// compares bitwise; a mismatch disables the reporting token and queues its results again.
     #[arg(long, default_value_t = 0.0, value_parser = parse_fraction)]
     verify_fraction: f64,
+    /// Seconds a request's header may take to arrive, and a keep-alive connection may wait for
+    /// its next request; a connection that sends no request in this time is closed.
+    #[arg(long, default_value_t = rotorsweep_server::DEFAULT_HEADER_TIMEOUT_SECONDS,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    header_timeout: u64,
+    /// Seconds a connection may stay open with no request in progress and no traffic.
+    #[arg(long, default_value_t = rotorsweep_server::DEFAULT_IDLE_TIMEOUT_SECONDS,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    idle_timeout: u64,
+    /// Seconds a TLS handshake may take.
+    #[arg(long, default_value_t = rotorsweep_server::DEFAULT_TLS_HANDSHAKE_TIMEOUT_SECONDS,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    tls_handshake_timeout: u64,
+    /// The most client connections open at once; one over it is closed at once (default: the
+    /// open-file limit, raised to its hard limit at start, less 256, at most 16384).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    max_connections: Option<u64>,
+    /// The most client connections open at once from one address (an IPv6 /64).
+    #[arg(long, default_value_t = rotorsweep_server::DEFAULT_MAX_CONNECTIONS_PER_ADDRESS as u64,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    max_connections_per_address: u64,
 }
 
 /// A number in 0..=1 (NaN and infinities refused).
@@ -164,6 +185,16 @@ pub fn serve(args: ServeArgs) -> Result<(), CliError> {
             burst: args.rate_burst,
         }),
         verify_fraction: args.verify_fraction,
+        connections: rotorsweep_server::ConnectionLimits {
+            header_timeout: Duration::from_secs(args.header_timeout),
+            idle_timeout: Duration::from_secs(args.idle_timeout),
+            tls_handshake_timeout: Duration::from_secs(args.tls_handshake_timeout),
+            max_connections: args
+                .max_connections
+                .map(|n| usize::try_from(n).unwrap_or(usize::MAX)),
+            max_connections_per_address: usize::try_from(args.max_connections_per_address)
+                .unwrap_or(usize::MAX),
+        },
     };
     let runtime = runtime()?;
     let served = runtime.block_on(rotorsweep_server::serve(cfg));

@@ -53,10 +53,13 @@
 //!   cannot finish never keeps the process from exiting.
 //! - `verify`: spot checks of remote results (`--verify-fraction`): [`chosen`] picks the points,
 //!   [`first_mismatch`] recomputes and compares them, [`VerifyCounters`] feed /metrics.
+//! - `connections`: the accept loop (plain and TLS), the connection caps and timeouts of
+//!   [`ConnectionLimits`].
 //! - `serve`: [`ServeConfig`], [`serve`], logging setup, the lease reaper, graceful shutdown.
 #![deny(missing_docs)]
 
 mod auth;
+mod connections;
 mod error;
 mod extract;
 mod http;
@@ -76,6 +79,11 @@ use tower_http::trace::{DefaultOnResponse, TraceLayer};
 use tracing::Level;
 
 pub use auth::{access_of, Access, Caller, CallerToken, RateLimit};
+pub use connections::{
+    default_max_connections, raise_open_file_limit, ConnectionLimits,
+    DEFAULT_HEADER_TIMEOUT_SECONDS, DEFAULT_IDLE_TIMEOUT_SECONDS,
+    DEFAULT_MAX_CONNECTIONS_PER_ADDRESS, DEFAULT_TLS_HANDSHAKE_TIMEOUT_SECONDS,
+};
 pub use error::ApiError;
 /// The longest wait a long-polling lease request may ask for (`serve --max-lease-wait`).
 pub use rotorsweep_lease::wire::MAX_LEASE_WAIT_SECONDS;

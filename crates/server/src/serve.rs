@@ -1,8 +1,11 @@
 //! `rotorsweep serve`: start-up, the in-process worker pool, the lease reaper, and graceful
 //! shutdown.
 //!
+//! Connections are accepted and served by `connections` (the caps and timeouts of
+//! [`ConnectionLimits`]); at start the soft open-file limit is raised to the hard one.
+//!
 //! Shutdown order on SIGTERM or SIGINT: the listener stops accepting and open requests finish
-//! (axum's graceful shutdown) while, at the same time, the pool stops leasing and its workers
+//! (each connection's graceful shutdown) while, at the same time, the pool stops leasing and its workers
 //! finish and report the batches in hand (a batch still computing after 15 s is returned to the
 //! queue instead), each side waiting at most `ServeConfig::shutdown_grace`; an open request
 //! still running after it (an on-demand computation) is left behind; then the reaper stops and `serve` returns Ok, so the process exits 0 with no
@@ -10,6 +13,7 @@
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::Context;
@@ -17,6 +21,7 @@ use rotorsweep_spec::Limits;
 use rotorsweep_store::{Quota, Store};
 
 use crate::auth::RateLimit;
+use crate::connections::ConnectionLimits;
 use tokio::sync::watch;
 
 use crate::pool::{LocalPool, SHUTDOWN_GRACE};
@@ -56,6 +61,9 @@ pub struct ServeConfig {
     /// The share of remote workers' results recomputed and compared bitwise
     /// (`--verify-fraction`, 0..=1; 0: none). A mismatch disables the reporting token.
     pub verify_fraction: f64,
+    /// Caps and timeouts of client connections (`--header-timeout`, `--idle-timeout`,
+    /// `--tls-handshake-timeout`, `--max-connections`, `--max-connections-per-address`).
+    pub connections: ConnectionLimits,
 }
 
 /// The default limit of points queued over one user's jobs: two jobs of the largest size.
@@ -73,7 +81,7 @@ impl Default for ServeConfig {
     /// API.md's defaults: ./rotorsweep.db, 127.0.0.1:8080, one worker per core, 60 s leases,
     /// [`Limits::default`] (1,000,000 points a job), a 15 s shutdown grace, text logs; no public
     /// reading, 2,000,000 queued points and 20 running jobs per user, 50 requests a second per
-    /// token (bursts of 100); no spot checks of remote results.
+    /// token (bursts of 100); no spot checks of remote results; [`ConnectionLimits::default`].
     fn default() -> Self {
         ServeConfig {
             db: PathBuf::from("rotorsweep.db"),
@@ -92,6 +100,7 @@ impl Default for ServeConfig {
             },
             rate_limit: Some(DEFAULT_RATE_LIMIT),
             verify_fraction: 0.0,
+            connections: ConnectionLimits::default(),
         }
     }
 }
@@ -106,24 +115,35 @@ pub struct TlsFiles {
 }
 
 /// The rustls configuration of `tls`, with the ring provider (built from source, no download
-/// at build time); HTTP/1.1 and HTTP/2 by ALPN.
-async fn tls_config(tls: &TlsFiles) -> anyhow::Result<axum_server::tls_rustls::RustlsConfig> {
+/// at build time); HTTP/2 and HTTP/1.1 by ALPN.
+fn tls_config(tls: &TlsFiles) -> anyhow::Result<Arc<rustls::ServerConfig>> {
+    use rustls::pki_types::pem::PemObject;
+    use rustls::pki_types::{CertificateDer, PrivateKeyDer};
     // A provider installed already (by a test, an embedding program) is kept. rustls deprecates
     // ring's provider for lacking post-quantum key exchange; aws-lc-rs has it but needs cmake
     // and a long C build, which this project's machines cannot afford. Classical ECDHE is what
     // every browser and curl still negotiate.
     #[allow(deprecated)]
-    let provider = rustls::crypto::ring::default_provider();
-    let _ = provider.install_default();
-    axum_server::tls_rustls::RustlsConfig::from_pem_file(&tls.cert, &tls.key)
-        .await
-        .with_context(|| {
-            format!(
-                "reading the TLS certificate {} and key {}",
-                tls.cert.display(),
-                tls.key.display()
-            )
-        })
+    let provider = Arc::new(rustls::crypto::ring::default_provider());
+    let _ = (*provider).clone().install_default();
+    let read = || -> anyhow::Result<Arc<rustls::ServerConfig>> {
+        let certs = CertificateDer::pem_file_iter(&tls.cert)?.collect::<Result<Vec<_>, _>>()?;
+        anyhow::ensure!(!certs.is_empty(), "no certificate in the file");
+        let key = PrivateKeyDer::from_pem_file(&tls.key)?;
+        let mut config = rustls::ServerConfig::builder_with_provider(provider.clone())
+            .with_safe_default_protocol_versions()?
+            .with_no_client_auth()
+            .with_single_cert(certs, key)?;
+        config.alpn_protocols = vec![b"h2".to_vec(), b"http/1.1".to_vec()];
+        Ok(Arc::new(config))
+    };
+    read().with_context(|| {
+        format!(
+            "reading the TLS certificate {} and key {}",
+            tls.cert.display(),
+            tls.key.display()
+        )
+    })
 }
 
 /// Sets up logging to stderr (stdout carries only the `listening on` line): the filter from
@@ -196,6 +216,11 @@ async fn reap_expired(store: Store, period: Duration, mut stop: watch::Receiver<
 pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
     init_logging(cfg.log_json);
     let signal = shutdown_signal()?;
+    let open_files = crate::connections::raise_open_file_limit();
+    let max_connections = cfg
+        .connections
+        .max_connections
+        .unwrap_or_else(|| crate::connections::default_max_connections(open_files));
 
     let store = Store::open(&cfg.db)
         .await
@@ -234,7 +259,7 @@ pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
 
     // The certificate is read before binding, so that a bad file is an error at once.
     let tls = match &cfg.tls {
-        Some(tls) => Some(tls_config(tls).await?),
+        Some(tls) => Some(tls_config(tls)?),
         None => None,
     };
     let listener = tokio::net::TcpListener::bind(cfg.bind)
@@ -254,32 +279,21 @@ pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
         db = %cfg.db.display(),
         public_read = cfg.public_read,
         tls = tls.is_some(),
+        open_files,
+        max_connections,
+        max_connections_per_address = cfg.connections.max_connections_per_address,
         "serving"
     );
 
-    let mut http_stop = stop_rx.clone();
     let app = crate::router(state);
-    let server = match tls {
-        None => {
-            let server = axum::serve(listener, app).with_graceful_shutdown(async move {
-                let _ = http_stop.wait_for(|stop| *stop).await;
-            });
-            tokio::spawn(async move { server.await.map_err(anyhow::Error::from) })
-        }
-        Some(tls) => {
-            let handle = axum_server::Handle::new();
-            let stopper = handle.clone();
-            let grace = cfg.shutdown_grace;
-            tokio::spawn(async move {
-                let _ = http_stop.wait_for(|stop| *stop).await;
-                stopper.graceful_shutdown(Some(grace));
-            });
-            let server = axum_server::from_tcp_rustls(listener.into_std()?, tls)
-                .handle(handle)
-                .serve(app.into_make_service());
-            tokio::spawn(async move { server.await.map_err(anyhow::Error::from) })
-        }
-    };
+    let server = tokio::spawn(crate::connections::run(
+        listener,
+        app,
+        tls,
+        cfg.connections.clone(),
+        max_connections,
+        stop_rx.clone(),
+    ));
 
     let which = signal.await;
     tracing::info!(
@@ -295,7 +309,7 @@ pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
     let (served, ()) = tokio::join!(http, pool.shutdown(grace));
     let _ = reaper.await;
     match served {
-        Ok(served) => served.context("the HTTP server task panicked")??,
+        Ok(served) => served.context("the HTTP server task panicked")?,
         Err(_) => tracing::warn!(
             ?grace,
             "open requests still running after the grace period: exiting without them"

@@ -33,6 +33,25 @@ pub(crate) fn now_ms() -> i64 {
     i64::try_from(d.as_millis()).unwrap_or(i64::MAX)
 }
 
+/// Creates the database file `path`, empty and mode 0600, if it does not exist (an existing
+/// one keeps its mode). It holds token hashes and every user's results: SQLite would create it
+/// 0644 less the umask, world-readable under the usual 022, and it gives the `-wal` and `-shm`
+/// files it creates beside it the database file's mode, so this one mode covers all three. An
+/// empty file is a valid empty database to SQLite. This, rather than a process umask of 0077,
+/// because it holds however the process was started (a shell, a test, a library user) and
+/// leaves the mode of what a user exports (CSV, figures) to the user's own umask.
+pub(crate) fn create_private(path: &Path) -> std::io::Result<()> {
+    let mut file = std::fs::OpenOptions::new();
+    file.write(true).create_new(true);
+    #[cfg(unix)]
+    std::os::unix::fs::OpenOptionsExt::mode(&mut file, 0o600);
+    match file.open(path) {
+        Ok(_) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(()),
+        Err(e) => Err(e),
+    }
+}
+
 static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("../../migrations");
 
 impl Store {
@@ -49,13 +68,19 @@ impl Store {
     }
 
     /// Opens (creating and migrating if new) the database at `path`: WAL, synchronous NORMAL,
-    /// busy timeout, foreign keys. Missing parent directories are created.
+    /// busy timeout, foreign keys. Missing parent directories are created (mode 0700), a new
+    /// database file is created mode 0600 (see `create_private`).
     pub async fn open(path: &Path) -> Result<Store, StoreError> {
         if let Some(parent) = path.parent() {
-            if !parent.as_os_str().is_empty() {
-                std::fs::create_dir_all(parent)?;
+            if !parent.as_os_str().is_empty() && !parent.exists() {
+                let mut dir = std::fs::DirBuilder::new();
+                dir.recursive(true);
+                #[cfg(unix)]
+                std::os::unix::fs::DirBuilderExt::mode(&mut dir, 0o700);
+                dir.create(parent)?;
             }
         }
+        create_private(path)?;
         let base = SqliteConnectOptions::new()
             .filename(path)
             .busy_timeout(BUSY_TIMEOUT)
@@ -148,17 +173,31 @@ impl Store {
                 "the backup path is not UTF-8",
             ))
         })?;
-        if to.exists() {
-            return Err(StoreError::Io(std::io::Error::new(
-                std::io::ErrorKind::AlreadyExists,
-                format!("{path} exists"),
-            )));
+        // The copy holds every token hash and result: it is created here, empty and 0600
+        // (SQLite's VACUUM INTO accepts an empty file), rather than by SQLite at 0644. Creating
+        // it exclusively is also the existence check, with no window between the two.
+        let mut created = std::fs::OpenOptions::new();
+        created.write(true).create_new(true);
+        #[cfg(unix)]
+        std::os::unix::fs::OpenOptionsExt::mode(&mut created, 0o600);
+        if let Err(e) = created.open(to) {
+            return Err(StoreError::Io(
+                if e.kind() == std::io::ErrorKind::AlreadyExists {
+                    std::io::Error::new(e.kind(), format!("{path} exists"))
+                } else {
+                    e
+                },
+            ));
         }
         // VACUUM INTO writes through its own pager even on a read-only connection.
-        sqlx::query("VACUUM INTO ?")
+        let copied = sqlx::query("VACUUM INTO ?")
             .bind(path)
             .execute(&self.inner.read)
-            .await?;
+            .await;
+        if let Err(e) = copied {
+            let _ = std::fs::remove_file(to);
+            return Err(e.into());
+        }
         Ok(())
     }
 
