@@ -61,8 +61,9 @@ pub const DEFAULT_MAX_CONNECTIONS_PER_ADDRESS: usize = 256;
 /// `-wal`, `-shm` each), job reads, the listener, the runtimes' epoll and signal pipes, logs.
 pub const FD_HEADROOM: u64 = 256;
 /// The default connection cap never exceeds this, whatever the open-file limit: an idle
-/// connection costs about 11 KB, a stalled header up to hyper's 32 KB read buffer, so the cap
-/// bounds that memory at about half a gigabyte.
+/// connection costs about 16 KB of server memory and one with 1 KB of a stalled header about
+/// 26 KB (5,000 of each measured by tests/connections.rs: RSS 24 -> 102 and 151 MB), a header
+/// at most the 32 KB read buffer more, so the cap bounds that memory at under a gigabyte.
 pub const MAX_DEFAULT_CONNECTIONS: usize = 16_384;
 /// The largest read buffer of an HTTP/1 connection, and so the largest request header: a
 /// request's header is a few hundred bytes, and a stalled one holds no more than this.

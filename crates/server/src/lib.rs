@@ -82,7 +82,8 @@ pub use auth::{access_of, Access, Caller, CallerToken, RateLimit};
 pub use connections::{
     default_max_connections, raise_open_file_limit, ConnectionLimits,
     DEFAULT_HEADER_TIMEOUT_SECONDS, DEFAULT_IDLE_TIMEOUT_SECONDS,
-    DEFAULT_MAX_CONNECTIONS_PER_ADDRESS, DEFAULT_TLS_HANDSHAKE_TIMEOUT_SECONDS,
+    DEFAULT_MAX_CONNECTIONS_PER_ADDRESS, DEFAULT_TLS_HANDSHAKE_TIMEOUT_SECONDS, FD_HEADROOM,
+    MAX_DEFAULT_CONNECTIONS,
 };
 pub use error::ApiError;
 /// The longest wait a long-polling lease request may ask for (`serve --max-lease-wait`).

@@ -119,7 +119,8 @@ pub struct TlsFiles {
 fn tls_config(tls: &TlsFiles) -> anyhow::Result<Arc<rustls::ServerConfig>> {
     use rustls::pki_types::pem::PemObject;
     use rustls::pki_types::{CertificateDer, PrivateKeyDer};
-    // A provider installed already (by a test, an embedding program) is kept. rustls deprecates
+    // The server's configuration names ring's provider; it is also installed as the process
+    // default unless one is installed already (by a test, an embedding program). rustls deprecates
     // ring's provider for lacking post-quantum key exchange; aws-lc-rs has it but needs cmake
     // and a long C build, which this project's machines cannot afford. Classical ECDHE is what
     // every browser and curl still negotiate.
