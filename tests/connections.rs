@@ -407,27 +407,10 @@ fn tls_connect(
 fn over_tls_a_stalled_handshake_and_a_stalled_header_are_closed_after_their_timeouts() {
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("tls.db");
-    let key = rcgen::KeyPair::generate().unwrap();
-    let params = rcgen::CertificateParams::new(vec!["127.0.0.1".to_owned()]).unwrap();
-    let cert = params.self_signed(&key).unwrap();
-    let cert_path = dir.path().join("cert.pem");
-    let key_path = dir.path().join("key.pem");
-    std::fs::write(&cert_path, cert.pem()).unwrap();
-    std::fs::write(&key_path, key.serialize_pem()).unwrap();
-    let mut s = Server::start_with(
-        &db,
-        0,
-        &[
-            "--tls-cert",
-            cert_path.to_str().unwrap(),
-            "--tls-key",
-            key_path.to_str().unwrap(),
-            "--tls-handshake-timeout",
-            "1",
-            "--header-timeout",
-            "2",
-        ],
-    );
+    let (cert, mut flags) = tls_files(dir.path());
+    flags.extend(["--tls-handshake-timeout", "1", "--header-timeout", "2"].map(String::from));
+    let flags: Vec<&str> = flags.iter().map(String::as_str).collect();
+    let mut s = Server::start_with(&db, 0, &flags);
     let to = address(&s);
     let config = tls_client(&cert);
 
@@ -476,6 +459,79 @@ fn over_tls_a_stalled_handshake_and_a_stalled_header_are_closed_after_their_time
         "{}",
         String::from_utf8_lossy(&answer)
     );
+    assert!(s.terminate(Duration::from_secs(30)).success());
+}
+
+/// A self-signed certificate for 127.0.0.1, its PEM files in `dir`, and the `serve` flags
+/// that use them.
+fn tls_files(dir: &Path) -> (rcgen::Certificate, Vec<String>) {
+    let key = rcgen::KeyPair::generate().unwrap();
+    let params = rcgen::CertificateParams::new(vec!["127.0.0.1".to_owned()]).unwrap();
+    let cert = params.self_signed(&key).unwrap();
+    let cert_path = dir.join("cert.pem");
+    let key_path = dir.join("key.pem");
+    std::fs::write(&cert_path, cert.pem()).unwrap();
+    std::fs::write(&key_path, key.serialize_pem()).unwrap();
+    let flags = vec![
+        "--tls-cert".to_owned(),
+        cert_path.to_str().unwrap().to_owned(),
+        "--tls-key".to_owned(),
+        key_path.to_str().unwrap().to_owned(),
+    ];
+    (cert, flags)
+}
+
+#[test]
+fn two_thousand_stalled_tls_handshakes_leave_healthz_over_tls_fast() {
+    const N: usize = 2_000;
+    raise_open_files(3 * N as u64);
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("tls-many.db");
+    let (cert, mut flags) = tls_files(dir.path());
+    flags.extend(["--tls-handshake-timeout".to_owned(), "120".to_owned()]);
+    let flags: Vec<&str> = flags.iter().map(String::as_str).collect();
+    let mut s = Server::start_with(&db, 0, &flags);
+    let to = address(&s);
+    let config = tls_client(&cert);
+
+    // Half a ClientHello on each, from 20 addresses (under the per-address cap).
+    let stalled = open_many(to, 2, 20, N, &[0x16, 0x03, 0x01, 0x02, 0x00, 0x01]);
+    std::thread::sleep(Duration::from_millis(500));
+    assert_eq!(stalled.iter().filter(|c| is_open(c)).count(), N);
+    let mut times: Vec<Duration> = (0..20)
+        .map(|_| {
+            let start = Instant::now();
+            let mut tls = tls_connect(&config, to);
+            tls.write_all(b"GET /healthz HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n")
+                .unwrap();
+            let mut answer = Vec::new();
+            let _ = tls.read_to_end(&mut answer);
+            assert!(answer.starts_with(b"HTTP/1.1 200"));
+            start.elapsed()
+        })
+        .collect();
+    times.sort();
+    let (median, p90) = (times[10], times[18]);
+    let rss = rss_bytes(&s);
+    eprintln!(
+        "{N} stalled TLS handshakes: healthz over TLS (handshake included) median {median:?} \
+         p90 {p90:?}, server RSS {} MB",
+        rss >> 20
+    );
+    assert!(
+        median < Duration::from_millis(100),
+        "healthz over TLS median {median:?}"
+    );
+    assert!(
+        p90 < Duration::from_millis(500),
+        "healthz over TLS p90 {p90:?}"
+    );
+    assert!(rss < 200 << 20, "server RSS {} MB", rss >> 20);
+    assert!(
+        stalled.iter().all(is_open),
+        "stalled handshakes dropped early"
+    );
+    drop(stalled);
     assert!(s.terminate(Duration::from_secs(30)).success());
 }
 
