@@ -1,6 +1,7 @@
 //! How `rotorsweep serve` treats connections that do not behave (issue 18, finding 4), against
 //! the real binary on a real port: a half-sent header, a silent connection and an idle
-//! keep-alive connection are closed after their timeouts (and a long poll is not); connections
+//! keep-alive connection are closed after their timeouts, and so is a stalled request body (but
+//! a long poll is not); connections
 //! over the total and per-address caps are closed at once, without holding up anyone else; with
 //! thousands of idle or half-open connections `/healthz` still answers fast and the server's
 //! memory stays bounded; over TLS a stalled handshake and a stalled header after the handshake
@@ -226,6 +227,34 @@ fn an_idle_connection_closes_after_the_idle_timeout_but_a_long_poll_does_not() {
         closed >= Duration::from_millis(500) && closed <= Duration::from_secs(5),
         "{closed:?}"
     );
+
+    // A request whose body stops half-way: its handler's read fails after the idle timeout,
+    // the answer is a 400, and the connection closes; the server serves on.
+    let mut stalled = TcpStream::connect(to).unwrap();
+    let sent = Instant::now();
+    stalled
+        .write_all(
+            format!(
+                "POST /api/v1/jobs HTTP/1.1\r\nHost: t\r\nAuthorization: Bearer {token}\r\n\
+                 Content-Type: application/json\r\nContent-Length: 100\r\n\r\n{{\"grid\""
+            )
+            .as_bytes(),
+        )
+        .unwrap();
+    stalled
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
+    let mut answer = Vec::new();
+    let _ = stalled.read_to_end(&mut answer);
+    let took = sent.elapsed();
+    let answer = String::from_utf8_lossy(&answer);
+    assert!(answer.starts_with("HTTP/1.1 400"), "{answer}");
+    assert!(answer.contains("invalid_body"), "{answer}");
+    assert!(
+        took >= Duration::from_millis(900) && took <= Duration::from_secs(5),
+        "{took:?}"
+    );
+    assert!(healthz_once(to).is_some());
 
     // A long-polling lease request waits 3 s on an empty queue without a byte either way: a
     // request in progress is not idle, and it gets its answer.

@@ -17,6 +17,10 @@
 //!   for [`ConnectionLimits::idle_timeout`] is closed: an HTTP/2 connection between requests, a
 //!   client that stopped reading its answer. A request in progress never counts as idle (a
 //!   long-polling lease request, an on-demand computation).
+//! - **Stalled request body.** A request body that delivers nothing for
+//!   [`ConnectionLimits::idle_timeout`] ends in an error (the handler answers 400
+//!   `invalid_body`, and the connection closes): a request whose body never comes is in
+//!   progress, so the idle timeout alone would never close it.
 //! - **TLS handshake timeout.** A handshake not finished within
 //!   [`ConnectionLimits::tls_handshake_timeout`] is dropped.
 //!
@@ -27,6 +31,7 @@
 
 use std::collections::HashMap;
 use std::convert::Infallible;
+use std::future::Future;
 use std::net::{IpAddr, SocketAddr};
 use std::pin::Pin;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
@@ -330,6 +335,59 @@ impl AsyncWrite for Watched {
     }
 }
 
+/// A request body that fails once no frame has come for `timeout` (module docs).
+struct TimedBody {
+    inner: Incoming,
+    timeout: Duration,
+    deadline: Pin<Box<tokio::time::Sleep>>,
+}
+
+impl TimedBody {
+    fn new(inner: Incoming, timeout: Duration) -> TimedBody {
+        TimedBody {
+            inner,
+            timeout,
+            deadline: Box::pin(tokio::time::sleep(timeout)),
+        }
+    }
+}
+
+/// The error of a [`TimedBody`] that stalled.
+#[derive(Debug, thiserror::Error)]
+#[error("no byte of the request body for {0:?}")]
+struct BodyStalled(Duration);
+
+impl http_body::Body for TimedBody {
+    type Data = axum::body::Bytes;
+    type Error = Box<dyn std::error::Error + Send + Sync>;
+
+    fn poll_frame(
+        mut self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+    ) -> Poll<Option<Result<http_body::Frame<Self::Data>, Self::Error>>> {
+        let this = &mut *self;
+        match Pin::new(&mut this.inner).poll_frame(cx) {
+            Poll::Ready(frame) => {
+                let next = tokio::time::Instant::now() + this.timeout;
+                this.deadline.as_mut().reset(next);
+                Poll::Ready(frame.map(|f| f.map_err(Into::into)))
+            }
+            Poll::Pending => match this.deadline.as_mut().poll(cx) {
+                Poll::Ready(()) => Poll::Ready(Some(Err(BodyStalled(this.timeout).into()))),
+                Poll::Pending => Poll::Pending,
+            },
+        }
+    }
+
+    fn is_end_stream(&self) -> bool {
+        self.inner.is_end_stream()
+    }
+
+    fn size_hint(&self) -> http_body::SizeHint {
+        self.inner.size_hint()
+    }
+}
+
 /// Resolves when the connection should be closed for want of a request or of traffic
 /// (module docs); never while a request is in progress.
 async fn watchdog(activity: &Activity, header_timeout: Duration, idle_timeout: Duration) {
@@ -503,7 +561,9 @@ async fn drive<I>(
 {
     let router = shared.router.clone();
     let requests = activity.clone();
-    let service = hyper::service::service_fn(move |mut req: hyper::Request<Incoming>| {
+    let body_timeout = shared.limits.idle_timeout;
+    let service = hyper::service::service_fn(move |req: hyper::Request<Incoming>| {
+        let mut req = req.map(|body| axum::body::Body::new(TimedBody::new(body, body_timeout)));
         // Handlers that want the client's address take `ConnectInfo<SocketAddr>`, as under
         // axum::serve's `into_make_service_with_connect_info`.
         req.extensions_mut().insert(ConnectInfo(peer));
