@@ -319,6 +319,17 @@ paths:
           description: Only the jobs of this user name.
           schema:
             type: string
+        - name: spec
+          in: query
+          required: false
+          description: |
+            Also each job's `spec` (and a refine job's `refinement`), as `GET /jobs/{id}` gives
+            them; then `limit` is at most 20 (default 20), since a stored spec may be up to a
+            body's 1 MiB. Without it (the default) a listing's size follows the number of jobs,
+            not their specs.
+          schema:
+            type: boolean
+            default: false
         - $ref: '#/components/parameters/Limit'
         - $ref: '#/components/parameters/Offset'
       responses:
@@ -956,9 +967,17 @@ paths:
         The job's finished points are read in index order from the database page by page and
         summarised as the job stands (a running job too). 409 `too_many_points` for a job that
         numbers more than 250,000 points (its index bound, refined points included).
+        Bounded before any work by the analyses' cost model (409 `analysis_too_expensive`; a
+        grouping stops with 409 `too_many_attractors` past its cap), computed under the
+        detail permits and stopped when the client goes away; an answer is kept per job
+        state (result_seq, done, failed, total) and served again while it is the same
+        (`x-analysis-cache: hit`).
       responses:
         '200':
           description: The summary.
+          headers:
+            x-analysis-cache:
+              $ref: '#/components/headers/AnalysisCache'
           content:
             application/json:
               schema:
@@ -995,9 +1014,17 @@ paths:
         The job's finished points are read in index order from the database page by page and
         summarised as the job stands (a running job too). 409 `too_many_points` for a job that
         numbers more than 250,000 points (its index bound, refined points included).
+        Bounded before any work by the analyses' cost model (409 `analysis_too_expensive`; a
+        grouping stops with 409 `too_many_attractors` past its cap), computed under the
+        detail permits and stopped when the client goes away; an answer is kept per job
+        state (result_seq, done, failed, total) and served again while it is the same
+        (`x-analysis-cache: hit`).
       responses:
         '200':
           description: The summary.
+          headers:
+            x-analysis-cache:
+              $ref: '#/components/headers/AnalysisCache'
           content:
             application/json:
               schema:
@@ -1031,9 +1058,17 @@ paths:
         The job's finished points are read in index order from the database page by page and
         summarised as the job stands (a running job too). 409 `too_many_points` for a job that
         numbers more than 250,000 points (its index bound, refined points included).
+        Bounded before any work by the analyses' cost model (409 `analysis_too_expensive`; a
+        grouping stops with 409 `too_many_attractors` past its cap), computed under the
+        detail permits and stopped when the client goes away; an answer is kept per job
+        state (result_seq, done, failed, total) and served again while it is the same
+        (`x-analysis-cache: hit`).
       responses:
         '200':
           description: The summary.
+          headers:
+            x-analysis-cache:
+              $ref: '#/components/headers/AnalysisCache'
           content:
             application/json:
               schema:
@@ -1068,9 +1103,17 @@ paths:
         The job's finished points are read in index order from the database page by page and
         summarised as the job stands (a running job too). 409 `too_many_points` for a job that
         numbers more than 250,000 points (its index bound, refined points included).
+        Bounded before any work by the analyses' cost model (409 `analysis_too_expensive`; a
+        grouping stops with 409 `too_many_attractors` past its cap), computed under the
+        detail permits and stopped when the client goes away; an answer is kept per job
+        state (result_seq, done, failed, total) and served again while it is the same
+        (`x-analysis-cache: hit`).
       responses:
         '200':
           description: The summary.
+          headers:
+            x-analysis-cache:
+              $ref: '#/components/headers/AnalysisCache'
           content:
             application/json:
               schema:
@@ -1653,6 +1696,14 @@ paths:
           $ref: '#/components/responses/InternalError'
 
 components:
+  headers:
+    AnalysisCache:
+      description: |
+        `hit`: the answer was kept from an earlier request while the job's finished points
+        are the same; `miss`: computed now.
+      schema:
+        type: string
+        enum: [hit, miss]
   securitySchemes:
     bearerAuth:
       type: http
@@ -1795,7 +1846,13 @@ components:
           schema:
             $ref: '#/components/schemas/Error'
     Unsuitable:
-      description: The analysis does not apply to this job (code `not_a_basins_job`, `not_a_continuation_both_job`, `not_one_axis`) or the job is too large for it (`too_many_points`).
+      description: |
+        The analysis does not apply to this job (code `not_a_basins_job`,
+        `not_a_continuation_both_job`, `not_one_axis`) or the job is too large for it
+        (`too_many_points`; `analysis_too_expensive`: the cost model puts the answer past
+        `--max-analysis-work` or `--max-analysis-bytes` even with a single attractor, refused
+        before any work; `too_many_attractors`: the points form more attractors than the
+        analysis may, at most `--max-attractors`, fewer for a large job).
       content:
         application/json:
           schema:
@@ -2333,6 +2390,39 @@ components:
           type: boolean
           description: Whether the user may change every job (else only their own).
 
+    ListedJob:
+      type: object
+      additionalProperties: false
+      description: A job of a listing; `spec` and `refinement` only with `spec=true`.
+      required: [id, name, owner, state, progress, created_at, updated_at, result_seq]
+      properties:
+        id:
+          type: string
+        name:
+          type: string
+          nullable: true
+        owner:
+          type: string
+        state:
+          $ref: '#/components/schemas/JobState'
+        progress:
+          $ref: '#/components/schemas/Progress'
+        created_at:
+          type: string
+        updated_at:
+          type: string
+        result_seq:
+          type: integer
+        spec:
+          type: object
+        refinement:
+          type: object
+          additionalProperties: false
+          required: [cut_by_quota]
+          properties:
+            cut_by_quota:
+              type: boolean
+
     JobPage:
       type: object
       additionalProperties: false
@@ -2341,7 +2431,7 @@ components:
         jobs:
           type: array
           items:
-            $ref: '#/components/schemas/Job'
+            $ref: '#/components/schemas/ListedJob'
         next_offset:
           type: integer
           nullable: true
@@ -2372,6 +2462,11 @@ components:
         name:
           type: string
           nullable: true
+          maxLength: 200
+          pattern: '^[^\x00-\x1F\x7F-\x9F]*$'
+          description: |
+            A label: at most 200 characters (`serve --max-name-chars`), no control characters
+            (400 `out_of_range` on `name`).
         preset:
           type: string
           nullable: true

@@ -71,6 +71,21 @@ pub struct ServeArgs {
     /// work).
     #[arg(long, default_value_t = Limits::default().max_chain_points)]
     max_chain_points: u64,
+    /// The most characters of a job's name (no control characters either).
+    #[arg(long, default_value_t = Limits::default().max_name_chars)]
+    max_name_chars: usize,
+    /// The most work of one analysis answer (/attractors, /basins, /boundaries, /branches), in
+    /// the cost model's units.
+    #[arg(long, default_value_t = Limits::default().max_analysis_work)]
+    max_analysis_work: u64,
+    /// The most bytes one analysis answer holds while it is computed.
+    #[arg(long, default_value_t = Limits::default().max_analysis_bytes)]
+    max_analysis_bytes: u64,
+    /// The most attractors one analysis may form (fewer where a job's size leaves room for
+    /// fewer within --max-analysis-work).
+    #[arg(long, default_value_t = Limits::default().max_attractors,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    max_attractors: u64,
     /// Serve HTTPS with this PEM certificate chain (with --tls-key); else plain HTTP, for
     /// loopback or behind a TLS reverse proxy.
     #[arg(long, requires = "tls_key", env = "ROTORSWEEP_TLS_CERT")]
@@ -147,6 +162,10 @@ pub fn serve(args: ServeArgs) -> Result<(), CliError> {
             max_detail_bytes: args.max_detail_bytes,
             max_trajectory_rows: args.max_trajectory_rows,
             max_chain_points: args.max_chain_points,
+            max_name_chars: args.max_name_chars,
+            max_analysis_work: args.max_analysis_work,
+            max_analysis_bytes: args.max_analysis_bytes,
+            max_attractors: args.max_attractors,
         },
         shutdown_grace: Duration::from_secs(args.shutdown_grace),
         tls: match (args.tls_cert, args.tls_key) {

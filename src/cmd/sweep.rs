@@ -249,7 +249,8 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
             let i = *index as usize;
             sink.write(i, &spec.point(i), r, spec.point_tag(*index))?;
             if let Some(s) = summary.as_mut() {
-                s.add(*index, Some(r));
+                s.add(*index, Some(r))
+                    .map_err(|e| anyhow::anyhow!("--summary: {e}"))?;
             }
         }
     } else {
@@ -263,7 +264,8 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
                 let i = start + offset;
                 sink.write(i, p, r, spec.point_tag(i as u64))?;
                 if let Some(s) = summary.as_mut() {
-                    s.add(i as u64, Some(r));
+                    s.add(i as u64, Some(r))
+                        .map_err(|e| anyhow::anyhow!("--summary: {e}"))?;
                 }
             }
             start = end;
@@ -300,7 +302,10 @@ fn summary_finish(summary: Option<Box<dyn DynSummary>>, path: Option<&Path>) -> 
     let (Some(summary), Some(path)) = (summary, path) else {
         return Ok(());
     };
-    let bytes = serde_json::to_vec(&summary.finish_boxed())?;
+    let answer = summary
+        .finish_boxed()
+        .map_err(|e| anyhow::anyhow!("--summary: {e}"))?;
+    let bytes = serde_json::to_vec(&answer)?;
     let temp = path.with_extension(format!("partial-{}", std::process::id()));
     std::fs::write(&temp, bytes).with_context(|| format!("cannot write {}", temp.display()))?;
     std::fs::rename(&temp, path).with_context(|| format!("cannot move into {}", path.display()))?;

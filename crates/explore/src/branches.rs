@@ -44,14 +44,44 @@ pub fn branch_differences(
     down: &[Option<Signature>],
     tol: &Tolerance,
 ) -> Vec<BranchInterval> {
-    let mut out: Vec<BranchInterval> = Vec::new();
-    let mut open = false;
-    for ((v, u), d) in values.iter().zip(up).zip(down) {
-        let differ = match (u, d) {
-            (Some(u), Some(d)) if !same_attractor(u, d, tol) => Some(BranchPair {
-                value: *v,
+    let compared: Vec<Option<Compared>> = up
+        .iter()
+        .zip(down)
+        .map(|(u, d)| match (u, d) {
+            (Some(u), Some(d)) => Some(Compared {
                 up: u.kind(),
                 down: d.kind(),
+                same: same_attractor(u, d, tol),
+            }),
+            _ => None,
+        })
+        .collect();
+    differences_of(values, &compared)
+}
+
+/// The two branches' points at one value, compared: their regimes and whether they went to
+/// the same attractor ([`same_attractor`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Compared {
+    /// The up branch's regime.
+    pub up: RegimeKind,
+    /// The down branch's regime.
+    pub down: RegimeKind,
+    /// Whether both went to the same attractor.
+    pub same: bool,
+}
+
+/// [`branch_differences`] of pairs compared already (None where either point is missing),
+/// so that a caller that compares each pair as it arrives need not keep the Poincare sets.
+pub fn differences_of(values: &[f64], compared: &[Option<Compared>]) -> Vec<BranchInterval> {
+    let mut out: Vec<BranchInterval> = Vec::new();
+    let mut open = false;
+    for (v, c) in values.iter().zip(compared) {
+        let differ = match c {
+            Some(c) if !c.same => Some(BranchPair {
+                value: *v,
+                up: c.up,
+                down: c.down,
             }),
             _ => None,
         };

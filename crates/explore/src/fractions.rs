@@ -92,15 +92,56 @@ pub fn basin_fractions(
     values: impl IntoIterator<Item = (f64, Vec<Option<Signature>>)>,
     tol: &Tolerance,
 ) -> BasinFractions {
-    let mut out = BasinFractions::default();
-    let mut prev: Option<Previous> = None;
-    let mut next_id = 0usize;
+    let mut tracker = BasinTracker::new(*tol, None);
     for (value, samples) in values {
-        let mut groups = Attractors::new(*tol);
-        let local: Vec<Option<usize>> = samples
-            .iter()
-            .map(|s| s.clone().map(|s| groups.assign(s)))
-            .collect();
+        tracker
+            .push(value, &samples)
+            .expect("a tracker without a cap takes every value");
+    }
+    tracker.finish()
+}
+
+/// [`basin_fractions`] one value at a time, so that a caller holds one value's samples rather
+/// than every value's; with a cap on the attractors one value may form.
+pub struct BasinTracker {
+    tol: Tolerance,
+    cap: Option<usize>,
+    out: BasinFractions,
+    prev: Option<Previous>,
+    next_id: usize,
+}
+
+impl BasinTracker {
+    /// Before the first value; each value may form at most `cap` attractors (None: any).
+    pub fn new(tol: Tolerance, cap: Option<usize>) -> BasinTracker {
+        BasinTracker {
+            tol,
+            cap,
+            out: BasinFractions::default(),
+            prev: None,
+            next_id: 0,
+        }
+    }
+
+    /// The next value and its samples (sample j at position j; None: failed or not done).
+    /// Err(cap) when its samples form more attractors than the cap (the tracker is then of
+    /// no further use).
+    pub fn push(&mut self, value: f64, samples: &[Option<Signature>]) -> Result<(), usize> {
+        let tol = &self.tol;
+        let mut groups = match self.cap {
+            Some(cap) => Attractors::with_cap(*tol, cap),
+            None => Attractors::new(*tol),
+        };
+        let mut local: Vec<Option<usize>> = Vec::with_capacity(samples.len());
+        for s in samples {
+            local.push(match s {
+                Some(s) => Some(groups.try_assign(s.clone()).ok_or(groups.len())?),
+                None => None,
+            });
+        }
+        let out = &mut self.out;
+        let next_id = &mut self.next_id;
+        let prev = &mut self.prev;
         let n_local = groups.len();
         let computed = local.iter().flatten().count();
         // Local attractor -> global id.
@@ -108,7 +149,7 @@ pub fn basin_fractions(
         if let Some(Previous {
             ids: prev_ids,
             reps: prev_reps,
-        }) = &prev
+        }) = &*prev
         {
             // overlap[a][b]: samples now at local a that were at previous global b.
             let mut claims: Vec<(usize, usize, usize)> = Vec::new(); // (overlap, local, prev id)
@@ -140,13 +181,13 @@ pub fn basin_fractions(
                 }
             }
             for g in global.iter_mut().filter(|g| g.is_none()) {
-                *g = Some(next_id);
+                *g = Some(*next_id);
                 out.events.push(Event {
                     value,
-                    attractor: next_id,
+                    attractor: *next_id,
                     kind: EventKind::Born,
                 });
-                next_id += 1;
+                *next_id += 1;
             }
             for (b, rep) in prev_reps.iter().filter(|(b, _)| !taken.contains(b)) {
                 // Where did its samples go?
@@ -182,8 +223,8 @@ pub fn basin_fractions(
             }
         } else {
             for g in global.iter_mut() {
-                *g = Some(next_id);
-                next_id += 1;
+                *g = Some(*next_id);
+                *next_id += 1;
             }
         }
         let global: Vec<usize> = global.into_iter().map(|g| g.expect("assigned")).collect();
@@ -209,9 +250,14 @@ pub fn basin_fractions(
             attractors,
             failed: samples.len() - computed,
         });
-        prev = Some(Previous { ids, reps });
+        *prev = Some(Previous { ids, reps });
+        Ok(())
     }
-    out
+
+    /// The fractions of every value pushed, and their events.
+    pub fn finish(self) -> BasinFractions {
+        self.out
+    }
 }
 
 #[cfg(test)]

@@ -216,10 +216,30 @@ pub struct Attractor {
 /// whose representative it matches, or founds a new one. Deterministic for a given order of
 /// points (callers feed them in index order), and memory in the number of attractors, not of
 /// points, so a map of any size streams through it.
+///
+/// The work is a point's comparisons with the attractors found so far, so a grouping may be
+/// given a cap ([`Attractors::with_cap`]): a point that would found one attractor more is
+/// refused ([`Attractors::try_assign`]), which bounds the work by points times the cap
+/// (`crate::cost`). A comparison is [`same_attractor`]'s, decided on the same numbers with
+/// less work: each representative's own diameter and scale are kept, each point's computed
+/// once, and the distances between the two sets computed once (both directed distances and
+/// the sets' largest cross distance from one pass), since the union's diameter is the largest
+/// of the two diameters and the cross distances.
 #[derive(Clone, Debug)]
 pub struct Attractors {
     tol: Tolerance,
     list: Vec<Attractor>,
+    /// (diameter, scale) of each representative's rows, by id.
+    shapes: Vec<(f64, f64)>,
+    /// The most attractors (None: no cap).
+    cap: Option<usize>,
+    /// Scratch: the nearest distance of each row of the point being assigned.
+    nearest: Vec<f64>,
+}
+
+/// (diameter, scale) of one set of rows, as [`diameter`] and [`scale`] compute them over it.
+fn shape(rows: &[[f64; 4]]) -> (f64, f64) {
+    (diameter(rows, &[]), scale(rows, &[]))
 }
 
 impl Attractors {
@@ -228,18 +248,98 @@ impl Attractors {
         Attractors {
             tol,
             list: Vec::new(),
+            shapes: Vec::new(),
+            cap: None,
+            nearest: Vec::new(),
         }
     }
 
-    /// Assigns a point; returns its attractor's id.
+    /// An empty grouping that forms at most `cap` attractors.
+    pub fn with_cap(tol: Tolerance, cap: usize) -> Attractors {
+        Attractors {
+            cap: Some(cap),
+            ..Attractors::new(tol)
+        }
+    }
+
+    /// The most attractors it forms (None: no cap).
+    pub fn cap(&self) -> Option<usize> {
+        self.cap
+    }
+
+    /// Whether representative `k` and `s` (of shape `s_shape`) are one attractor: exactly
+    /// [`same_attractor`]'s answer (see the type's docs for how it is computed).
+    fn matches(&mut self, k: usize, s: &Signature, s_shape: (f64, f64)) -> bool {
+        let a = &self.list[k].representative;
+        if a.kind != s.kind {
+            return false;
+        }
+        if a.kind == RegimeKind::Diverged {
+            return true;
+        }
+        let (ra, rb) = (&a.rows, &s.rows);
+        let (a_diameter, a_scale) = self.shapes[k];
+        let (b_diameter, b_scale) = s_shape;
+        // The directed distances a -> b (row minima) and b -> a (column minima), and the
+        // largest cross distance, in the order `directed` and `diameter` visit the pairs.
+        let (hausdorff, cross) = if ra.is_empty() || rb.is_empty() {
+            let h = if ra.is_empty() && rb.is_empty() {
+                0.0
+            } else {
+                f64::INFINITY
+            };
+            (h, 0.0)
+        } else {
+            self.nearest.clear();
+            self.nearest.resize(rb.len(), f64::INFINITY);
+            let (mut a_to_b, mut cross) = (0.0f64, 0.0f64);
+            for p in ra {
+                let mut near = f64::INFINITY;
+                for (q, n) in rb.iter().zip(self.nearest.iter_mut()) {
+                    let d = distance(p, q);
+                    near = near.min(d);
+                    *n = n.min(d);
+                    cross = cross.max(d);
+                }
+                a_to_b = a_to_b.max(near);
+            }
+            let b_to_a = self.nearest.iter().fold(0.0, |m: f64, v| m.max(*v));
+            (a_to_b.max(b_to_a), cross)
+        };
+        let scale = a_scale.max(b_scale);
+        let tol = &self.tol;
+        let bound = match a.kind {
+            RegimeKind::Diverged => 0.0,
+            RegimeKind::Periodic(_) => tol.periodic * scale,
+            RegimeKind::QuasiPeriodic | RegimeKind::Chaotic => {
+                tol.set_fraction * a_diameter.max(b_diameter).max(cross) + tol.periodic * scale
+            }
+        };
+        hausdorff <= bound
+    }
+
+    /// Assigns a point; returns its attractor's id. On a grouping with a cap, a point that
+    /// would found one attractor more panics: use [`Attractors::try_assign`] there.
     pub fn assign(&mut self, s: Signature) -> usize {
-        if let Some(a) = self
-            .list
-            .iter_mut()
-            .find(|a| same_attractor(&a.representative, &s, &self.tol))
-        {
-            a.count += 1;
-            return a.id;
+        self.try_assign(s)
+            .expect("a grouping with a cap is fed through try_assign")
+    }
+
+    /// Assigns a point; returns its attractor's id, or None (and changes nothing) when it
+    /// matches none and the grouping holds its cap of attractors already.
+    pub fn try_assign(&mut self, s: Signature) -> Option<usize> {
+        let s_shape = match s.kind {
+            RegimeKind::QuasiPeriodic | RegimeKind::Chaotic => shape(&s.rows),
+            _ => (0.0, scale(&s.rows, &[])),
+        };
+        for k in 0..self.list.len() {
+            if self.matches(k, &s, s_shape) {
+                self.list[k].count += 1;
+                return Some(k);
+            }
+        }
+        if self.cap.is_some_and(|cap| self.list.len() >= cap) {
+            return None;
         }
         let id = self.list.len();
         self.list.push(Attractor {
@@ -247,7 +347,8 @@ impl Attractors {
             representative: s,
             count: 1,
         });
-        id
+        self.shapes.push(s_shape);
+        Some(id)
     }
 
     /// The attractors found, in discovery order.
@@ -283,5 +384,72 @@ mod tests {
         assert_eq!(set_distance(&p1(1.0), &chaos, &tol), None);
         let gone = Signature::new(RegimeKind::Diverged, Vec::new());
         assert_eq!(set_distance(&gone, &gone, &tol), None);
+    }
+
+    /// The grouping's faster comparison decides exactly as `same_attractor` does, on sets of
+    /// every kind and size, near and far (the first-match rule then gives the same ids).
+    #[test]
+    fn a_grouping_matches_as_same_attractor_does() {
+        let tol = Tolerance::default();
+        let ring = |r: f64, n: usize, shift: f64| {
+            (0..n)
+                .map(|k| {
+                    let t = std::f64::consts::TAU * k as f64 / n as f64 + shift;
+                    [r * t.cos(), r * t.sin(), 0.1 * r, -0.2]
+                })
+                .collect::<Vec<_>>()
+        };
+        let mut sigs = Vec::new();
+        for kind in [
+            RegimeKind::Chaotic,
+            RegimeKind::QuasiPeriodic,
+            RegimeKind::Periodic(3),
+        ] {
+            for (r, shift) in [
+                (1.0, 0.0),
+                (1.02, 0.3),
+                (1.2, 0.1),
+                (3.0, 0.0),
+                (0.001, 0.0),
+            ] {
+                let n = if kind == RegimeKind::Periodic(3) {
+                    3
+                } else {
+                    64
+                };
+                sigs.push(Signature::new(kind, ring(r, n, shift)));
+                sigs.push(Signature::new(kind, ring(r, n / 2 + 1, shift)));
+            }
+        }
+        sigs.push(Signature::new(RegimeKind::Diverged, Vec::new()));
+        sigs.push(Signature::new(RegimeKind::Diverged, Vec::new()));
+        sigs.push(Signature::new(RegimeKind::Chaotic, Vec::new()));
+        for a in &sigs {
+            for b in &sigs {
+                let mut g = Attractors::new(tol);
+                g.assign(a.clone());
+                let s_shape = match b.kind {
+                    RegimeKind::QuasiPeriodic | RegimeKind::Chaotic => shape(&b.rows),
+                    _ => (0.0, scale(&b.rows, &[])),
+                };
+                assert_eq!(
+                    g.matches(0, b, s_shape),
+                    same_attractor(a, b, &tol),
+                    "{a:?} {b:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_capped_grouping_refuses_one_attractor_more_and_keeps_counting_the_rest() {
+        let p1 = |x: f64| Signature::new(RegimeKind::Periodic(1), vec![[x, 0.0, 0.0, 0.0]]);
+        let mut g = Attractors::with_cap(Tolerance::default(), 2);
+        assert_eq!(g.try_assign(p1(1.0)), Some(0));
+        assert_eq!(g.try_assign(p1(2.0)), Some(1));
+        assert_eq!(g.try_assign(p1(3.0)), None);
+        assert_eq!(g.try_assign(p1(2.0)), Some(1));
+        assert_eq!(g.len(), 2);
+        assert_eq!(g.list()[1].count, 2);
     }
 }

@@ -10,6 +10,7 @@
 //! - [`identity`]: a point's [`Signature`] (its regime and Poincare set), [`same_attractor`],
 //!   and [`Attractors`], the grouping of points into attractors.
 //! - [`boundary`]: regime [`Boundary`]s along one axis.
+//! - [`cost`]: what an analysis costs before it runs, and its plan under the limits.
 //! - [`branches`]: the intervals where a continuation's up and down branches differ.
 //! - [`fractions`]: basin fractions along a parameter, attractors matched across its values.
 //! - [`summary`]: the JSON answers of the analyses (the server's routes and `rotorsweep sweep
@@ -35,15 +36,16 @@
 
 pub mod boundary;
 pub mod branches;
+pub mod cost;
 pub mod fractions;
 pub mod identity;
 pub mod local;
 pub mod summary;
 
 pub use boundary::{boundaries, Boundary};
-pub use branches::{branch_differences, BranchInterval, BranchPair};
+pub use branches::{branch_differences, differences_of, BranchInterval, BranchPair, Compared};
 pub use fractions::{
-    basin_fractions, BasinFractions, Event, EventKind, ValueAttractor, ValueFractions,
+    basin_fractions, BasinFractions, BasinTracker, Event, EventKind, ValueAttractor, ValueFractions,
 };
 pub use identity::{
     same_attractor, set_distance, Attractor, Attractors, SetDistance, Signature, Tolerance,

@@ -9,16 +9,20 @@
 //!
 //! Memory: [`AttractorMap`] keeps one attractor id a point and a representative an
 //! attractor; [`BasinSummary`] one value's samples at a time and the fractions per value;
-//! [`BoundarySummary`] an (axis position, regime) pair a point; [`BranchSummary`] both
-//! branches' signatures (a cycle's p rows, a set's 64). The limit bounds all four.
+//! [`BoundarySummary`] an (axis position, regime) pair a point; [`BranchSummary`] the up
+//! branch's signatures (a cycle's p rows, a set's 64) until the down branch pairs them. The
+//! point limit bounds all four, and `crate::cost` models each one's work and bytes: the server
+//! plans an answer with it and gives the groupings a cap on their attractors
+//! ([`AttractorMap::with_cap`], [`BasinSummary::with_cap`]); a point past the cap is a
+//! [`SummaryError`] `too_many_attractors`.
 
 use rotorsweep_kernel::{PointResult, RegimeKind, Status};
 use rotorsweep_spec::{AxisParam, Branch, Continuation, JobSpec};
 use serde_json::{json, Value};
 
 use crate::boundary::boundaries;
-use crate::branches::branch_differences;
-use crate::fractions::{basin_fractions, EventKind};
+use crate::branches::{differences_of, Compared};
+use crate::fractions::{BasinTracker, EventKind};
 use crate::identity::{same_attractor, Attractors, Signature, Tolerance};
 
 /// The most points a job may have (its index bound, [`JobSpec::max_index`]) for a summary: a
@@ -29,7 +33,8 @@ pub const MAX_SUMMARY_POINTS: u64 = 250_000;
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct SummaryError {
     /// The machine-readable code: `not_a_basins_job`, `not_a_continuation_both_job`,
-    /// `not_one_axis`, `too_many_points`.
+    /// `not_one_axis`, `too_many_points`; `analysis_too_expensive` (the cost model's plan,
+    /// `crate::cost::plan`) and `too_many_attractors` (a grouping's cap).
     pub code: &'static str,
     /// What is wrong, in a sentence.
     pub message: String,
@@ -45,10 +50,23 @@ impl std::error::Error for SummaryError {}
 
 /// A summary of a job's points, fed in ascending index order.
 pub trait Summary {
-    /// Point `index` finished with `result` (None: it failed).
-    fn add(&mut self, index: u64, result: Option<&PointResult>);
+    /// Point `index` finished with `result` (None: it failed). An error
+    /// (`too_many_attractors`) ends the summary.
+    fn add(&mut self, index: u64, result: Option<&PointResult>) -> Result<(), SummaryError>;
     /// The answer.
-    fn finish(self) -> Value;
+    fn finish(self) -> Result<Value, SummaryError>;
+}
+
+/// The error of a grouping that would form more than `cap` attractors.
+fn too_many_attractors(cap: usize, what: &str) -> SummaryError {
+    SummaryError {
+        code: "too_many_attractors",
+        message: format!(
+            "{what} form more than {cap} attractors, the most this analysis may form (the \
+             server's --max-attractors, or fewer where the job's size leaves room for fewer \
+             within --max-analysis-work and --max-analysis-bytes)"
+        ),
+    }
 }
 
 fn too_large(spec: &JobSpec) -> Result<(), SummaryError> {
@@ -94,26 +112,40 @@ pub struct AttractorMap {
 impl AttractorMap {
     /// Any job up to [`MAX_SUMMARY_POINTS`].
     pub fn new(spec: &JobSpec) -> Result<AttractorMap, SummaryError> {
+        AttractorMap::grouped(spec, Attractors::new(Tolerance::default()))
+    }
+
+    /// [`AttractorMap::new`] forming at most `cap` attractors.
+    pub fn with_cap(spec: &JobSpec, cap: usize) -> Result<AttractorMap, SummaryError> {
+        AttractorMap::grouped(spec, Attractors::with_cap(Tolerance::default(), cap))
+    }
+
+    fn grouped(spec: &JobSpec, groups: Attractors) -> Result<AttractorMap, SummaryError> {
         too_large(spec)?;
         Ok(AttractorMap {
-            groups: Attractors::new(Tolerance::default()),
+            groups,
             points: vec![None; spec.point_count()],
         })
     }
 }
 
 impl Summary for AttractorMap {
-    fn add(&mut self, index: u64, result: Option<&PointResult>) {
-        let Some(r) = result else { return };
+    fn add(&mut self, index: u64, result: Option<&PointResult>) -> Result<(), SummaryError> {
+        let Some(r) = result else { return Ok(()) };
         let i = index as usize;
         if i >= self.points.len() {
             // A refined point beyond the grid (bounded by the index bound checked in `new`).
             self.points.resize(i + 1, None);
         }
-        self.points[i] = Some(self.groups.assign(Signature::of(r)) as u32);
+        let Some(id) = self.groups.try_assign(Signature::of(r)) else {
+            let cap = self.groups.cap().unwrap_or(usize::MAX);
+            return Err(too_many_attractors(cap, "the job's points"));
+        };
+        self.points[i] = Some(id as u32);
+        Ok(())
     }
 
-    fn finish(self) -> Value {
+    fn finish(self) -> Result<Value, SummaryError> {
         let attractors: Vec<Value> = self
             .groups
             .list()
@@ -127,7 +159,7 @@ impl Summary for AttractorMap {
                 })
             })
             .collect();
-        json!({ "attractors": attractors, "points": self.points })
+        Ok(json!({ "attractors": attractors, "points": self.points }))
     }
 }
 
@@ -142,8 +174,11 @@ pub struct BasinSummary {
     param: AxisParam,
     samples: u32,
     values: Vec<f64>,
-    /// Signatures by value, sample j at position j.
-    signatures: Vec<Vec<Option<Signature>>>,
+    /// The value whose samples are being fed, and its samples (sample j at position j); the
+    /// values before it are in `tracker`.
+    current: usize,
+    signatures: Vec<Option<Signature>>,
+    tracker: BasinTracker,
     failed: Vec<usize>,
     done: Vec<usize>,
 }
@@ -151,6 +186,15 @@ pub struct BasinSummary {
 impl BasinSummary {
     /// A `basins` job only.
     pub fn new(spec: &JobSpec) -> Result<BasinSummary, SummaryError> {
+        BasinSummary::capped(spec, None)
+    }
+
+    /// [`BasinSummary::new`] forming at most `cap` attractors at each value.
+    pub fn with_cap(spec: &JobSpec, cap: usize) -> Result<BasinSummary, SummaryError> {
+        BasinSummary::capped(spec, Some(cap))
+    }
+
+    fn capped(spec: &JobSpec, cap: Option<usize>) -> Result<BasinSummary, SummaryError> {
         let Some(b) = spec.basins() else {
             return Err(SummaryError {
                 code: "not_a_basins_job",
@@ -164,33 +208,49 @@ impl BasinSummary {
             param: axis.param,
             samples: b.samples,
             values: (0..n).map(|i| axis.value(i)).collect(),
-            signatures: vec![vec![None; b.samples as usize]; n],
+            current: 0,
+            signatures: vec![None; b.samples as usize],
+            tracker: BasinTracker::new(Tolerance::default(), cap),
             failed: vec![0; n],
             done: vec![0; n],
         })
     }
+
+    /// Hands every value before `value` to the tracker.
+    fn flush_to(&mut self, value: usize) -> Result<(), SummaryError> {
+        while self.current < value.min(self.values.len()) {
+            let v = self.values[self.current];
+            self.tracker.push(v, &self.signatures).map_err(|cap| {
+                too_many_attractors(cap, &format!("the samples at {} = {v}", self.param.name()))
+            })?;
+            self.signatures.iter_mut().for_each(|s| *s = None);
+            self.current += 1;
+        }
+        Ok(())
+    }
 }
 
 impl Summary for BasinSummary {
-    fn add(&mut self, index: u64, result: Option<&PointResult>) {
+    fn add(&mut self, index: u64, result: Option<&PointResult>) -> Result<(), SummaryError> {
         let k = u64::from(self.samples);
         let (i, j) = ((index / k) as usize, (index % k) as usize);
-        if i >= self.values.len() {
-            return;
+        // Past the values, or before the current one (the points come in index order).
+        if i >= self.values.len() || i < self.current {
+            return Ok(());
         }
+        self.flush_to(i)?;
         self.done[i] += 1;
         match result {
-            Some(r) => self.signatures[i][j] = Some(Signature::of(r)),
+            Some(r) => self.signatures[j] = Some(Signature::of(r)),
             None => self.failed[i] += 1,
         }
+        Ok(())
     }
 
-    fn finish(self) -> Value {
+    fn finish(mut self) -> Result<Value, SummaryError> {
+        self.flush_to(self.values.len())?;
         let k = self.samples as usize;
-        let fractions = basin_fractions(
-            self.values.iter().copied().zip(self.signatures),
-            &Tolerance::default(),
-        );
+        let fractions = self.tracker.finish();
         let values: Vec<Value> = fractions
             .values
             .iter()
@@ -229,12 +289,12 @@ impl Summary for BasinSummary {
                 json!({"value": e.value, "attractor": e.attractor, "kind": kind, "into": into})
             })
             .collect();
-        json!({
+        Ok(json!({
             "param": axis_json(self.param),
             "samples": self.samples,
             "values": values,
             "events": events,
-        })
+        }))
     }
 }
 
@@ -275,18 +335,19 @@ impl BoundarySummary {
 }
 
 impl Summary for BoundarySummary {
-    fn add(&mut self, index: u64, result: Option<&PointResult>) {
-        let Some(r) = result else { return };
+    fn add(&mut self, index: u64, result: Option<&PointResult>) -> Result<(), SummaryError> {
+        let Some(r) = result else { return Ok(()) };
         if index >= self.spec.max_index() {
-            return;
+            return Ok(());
         }
         let value = self.spec.axis_values(index as usize)[0].1;
         let branch = self.spec.branch(index);
         let position = self.spec.axis_position(index);
         self.points.push((branch, position, value, kind_of(r)));
+        Ok(())
     }
 
-    fn finish(mut self) -> Value {
+    fn finish(mut self) -> Result<Value, SummaryError> {
         let both = matches!(self.spec.continuation(), Some((_, Continuation::Both)));
         let n = self.points.len();
         // Up before down (Branch's order is its declaration's), axis order within each.
@@ -318,11 +379,11 @@ impl Summary for BoundarySummary {
                 out.push(v);
             }
         }
-        json!({
+        Ok(json!({
             "param": axis_json(self.spec.sweep[0].param),
             "points": n,
             "boundaries": out,
-        })
+        }))
     }
 }
 
@@ -339,7 +400,11 @@ pub struct BranchSummary {
     grid: u64,
     /// The up branch's signatures by grid index, until the down branch pairs them.
     up: Vec<Option<Signature>>,
-    down: Vec<Option<Signature>>,
+    /// Each grid point's up and down regimes (None: not finished or failed) and, once both
+    /// finished, whether they went to the same attractor.
+    up_kind: Vec<Option<RegimeKind>>,
+    down_kind: Vec<Option<RegimeKind>>,
+    same: Vec<Option<bool>>,
 }
 
 impl BranchSummary {
@@ -357,26 +422,33 @@ impl BranchSummary {
             spec: spec.clone(),
             grid: grid as u64,
             up: vec![None; grid],
-            down: vec![None; grid],
+            up_kind: vec![None; grid],
+            down_kind: vec![None; grid],
+            same: vec![None; grid],
         })
     }
 }
 
 impl Summary for BranchSummary {
-    fn add(&mut self, index: u64, result: Option<&PointResult>) {
-        let Some(r) = result else { return };
-        let (g, list) = if index < self.grid {
-            (index, &mut self.up)
+    fn add(&mut self, index: u64, result: Option<&PointResult>) -> Result<(), SummaryError> {
+        let Some(r) = result else { return Ok(()) };
+        let s = Signature::of(r);
+        if index < self.grid {
+            let g = index as usize;
+            self.up_kind[g] = Some(s.kind());
+            self.up[g] = Some(s);
         } else if index < 2 * self.grid {
-            (index - self.grid, &mut self.down)
-        } else {
-            return;
-        };
-        list[g as usize] = Some(Signature::of(r));
+            // The up branch's point came first (index order): compare now, keep the answer.
+            let g = (index - self.grid) as usize;
+            self.down_kind[g] = Some(s.kind());
+            if let Some(u) = self.up[g].take() {
+                self.same[g] = Some(same_attractor(&u, &s, &Tolerance::default()));
+            }
+        }
+        Ok(())
     }
 
-    fn finish(self) -> Value {
-        let tol = Tolerance::default();
+    fn finish(self) -> Result<Value, SummaryError> {
         let (axis, _) = self.spec.continuation().expect("checked in new");
         let other_axis = (self.spec.sweep.len() == 2).then(|| 1 - axis);
         // The grid point's continuation value and other-axis value.
@@ -384,32 +456,32 @@ impl Summary for BranchSummary {
             let values = self.spec.axis_values(g as usize);
             (values[axis].1, other_axis.map(|o| values[o].1))
         };
-        let label = |s: &Option<Signature>| s.as_ref().map(|s| s.kind().label());
+        let label = |k: &Option<RegimeKind>| k.map(|k| k.label());
         let pairs: Vec<Value> = (0..self.grid)
             .map(|g| {
                 let (value, other) = coords(g);
-                let (u, d) = (&self.up[g as usize], &self.down[g as usize]);
-                let same = match (u, d) {
-                    (Some(u), Some(d)) => Some(same_attractor(u, d, &tol)),
-                    _ => None,
-                };
-                json!({"value": value, "other": other, "up": label(u), "down": label(d), "same": same})
+                let g = g as usize;
+                let (u, d) = (&self.up_kind[g], &self.down_kind[g]);
+                json!({"value": value, "other": other, "up": label(u), "down": label(d),
+                       "same": self.same[g]})
             })
             .collect();
+        let compared = |g: u64| {
+            let g = g as usize;
+            match (self.up_kind[g], self.down_kind[g], self.same[g]) {
+                (Some(up), Some(down), Some(same)) => Some(Compared { up, down, same }),
+                _ => None,
+            }
+        };
         // One run of the continuation axis per value of the other axis: chain c of the up
         // branch (c < chain_count / 2) lists its grid indices in ascending value order.
         let mut intervals = Vec::new();
         for c in 0..self.spec.chain_count() / 2 {
             let chain = self.spec.chain(c);
             let values: Vec<f64> = chain.iter().map(|&g| coords(g).0).collect();
-            let up: Vec<Option<Signature>> =
-                chain.iter().map(|&g| self.up[g as usize].clone()).collect();
-            let down: Vec<Option<Signature>> = chain
-                .iter()
-                .map(|&g| self.down[g as usize].clone())
-                .collect();
+            let pairs: Vec<Option<Compared>> = chain.iter().map(|&g| compared(g)).collect();
             let other = chain.first().and_then(|&g| coords(g).1);
-            for run in branch_differences(&values, &up, &down, &tol) {
+            for run in differences_of(&values, &pairs) {
                 let pairs: Vec<Value> = run
                     .pairs
                     .iter()
@@ -424,12 +496,12 @@ impl Summary for BranchSummary {
                 }));
             }
         }
-        json!({
+        Ok(json!({
             "param": axis_json(self.spec.sweep[axis].param),
             "other": other_axis.map(|o| json!({"param": axis_json(self.spec.sweep[o].param)})),
             "pairs": pairs,
             "intervals": intervals,
-        })
+        }))
     }
 }
 
@@ -452,17 +524,17 @@ pub fn summary_for(spec: &JobSpec) -> Result<Box<dyn DynSummary>, SummaryError> 
 /// A [`Summary`] behind a box (its `finish` takes the box).
 pub trait DynSummary {
     /// [`Summary::add`].
-    fn add(&mut self, index: u64, result: Option<&PointResult>);
+    fn add(&mut self, index: u64, result: Option<&PointResult>) -> Result<(), SummaryError>;
     /// [`Summary::finish`].
-    fn finish_boxed(self: Box<Self>) -> Value;
+    fn finish_boxed(self: Box<Self>) -> Result<Value, SummaryError>;
 }
 
 impl<S: Summary> DynSummary for S {
-    fn add(&mut self, index: u64, result: Option<&PointResult>) {
+    fn add(&mut self, index: u64, result: Option<&PointResult>) -> Result<(), SummaryError> {
         Summary::add(self, index, result)
     }
 
-    fn finish_boxed(self: Box<Self>) -> Value {
+    fn finish_boxed(self: Box<Self>) -> Result<Value, SummaryError> {
         (*self).finish()
     }
 }

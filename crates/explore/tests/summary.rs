@@ -56,8 +56,8 @@ fn boundaries_and_attractors_answer_what_the_points_say() {
     let mut b = BoundarySummary::new(&job).unwrap();
     let mut a = AttractorMap::new(&job).unwrap();
     for (i, r) in results.iter().enumerate() {
-        b.add(i as u64, Some(r));
-        a.add(i as u64, Some(r));
+        b.add(i as u64, Some(r)).unwrap();
+        a.add(i as u64, Some(r)).unwrap();
     }
     // The reference: the boundaries function on (value, regime) in index order.
     let kinds: Vec<(f64, RegimeKind)> = results
@@ -75,10 +75,10 @@ fn boundaries_and_attractors_answer_what_the_points_say() {
         .iter()
         .map(|x| json!({"from": x.from.label(), "to": x.to.label(), "lo": x.lo, "hi": x.hi}))
         .collect();
-    let got = b.finish();
+    let got = b.finish().unwrap();
     assert_eq!(got["boundaries"], json!(expected));
     assert_eq!(got["points"], results.len());
-    let map = a.finish();
+    let map = a.finish().unwrap();
     let ids = map["points"].as_array().unwrap();
     assert_eq!(ids.len(), results.len());
     // Points of one attractor have one regime: the representative's.

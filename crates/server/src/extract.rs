@@ -173,6 +173,19 @@ impl Params {
         Ok(value)
     }
 
+    /// A boolean parameter (`true` or `1`, `false` or `0`), `default` when absent.
+    pub fn flag(&self, name: &str, default: bool) -> Result<bool, ApiError> {
+        match self.0.get(name).map(String::as_str) {
+            None => Ok(default),
+            Some("true" | "1") => Ok(true),
+            Some("false" | "0") => Ok(false),
+            Some(raw) => Err(ApiError::invalid_parameter(
+                name,
+                format!("{name} must be true or false, not {raw:?}"),
+            )),
+        }
+    }
+
     /// A string parameter, if present.
     pub fn text(&self, name: &str) -> Option<&str> {
         self.0.get(name).map(String::as_str)

@@ -56,6 +56,7 @@
 //! - `serve`: [`ServeConfig`], [`serve`], logging setup, the lease reaper, graceful shutdown.
 #![deny(missing_docs)]
 
+mod analysis_cache;
 mod auth;
 mod error;
 mod extract;

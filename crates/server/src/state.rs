@@ -7,6 +7,7 @@ use std::time::Duration;
 use rotorsweep_spec::Limits;
 use rotorsweep_store::{Quota, Store};
 
+use crate::analysis_cache::AnalysisCache;
 use crate::auth::{AuthCache, RateLimit};
 use crate::job_reads::JobReads;
 use crate::verify::VerifyCounters;
@@ -68,6 +69,8 @@ struct Inner {
     /// The kept answers of the polling route (none kept unless the state was given the
     /// database's file, `with_job_reads`).
     job_reads: Arc<JobReads>,
+    /// The kept answers of the analysis routes, per job state (crate::analysis_cache).
+    analysis_cache: Arc<AnalysisCache>,
     /// Turns true when the server stops (`with_shutdown`); a long-polling lease request ends
     /// then, so that it does not hold the graceful shutdown up. None: never.
     shutdown: Option<watch::Receiver<bool>>,
@@ -106,6 +109,7 @@ impl AppState {
                 verify_fraction: 0.0,
                 verify: Arc::new(VerifyCounters::default()),
                 job_reads: Arc::new(JobReads::default()),
+                analysis_cache: Arc::new(AnalysisCache::default()),
                 shutdown: None,
             }),
         }
@@ -219,6 +223,11 @@ impl AppState {
     /// The polling route's cache (crate::job_reads).
     pub(crate) fn job_reads(&self) -> &Arc<JobReads> {
         &self.inner.job_reads
+    }
+
+    /// The analysis routes' cache (crate::analysis_cache).
+    pub(crate) fn analysis_cache(&self) -> &AnalysisCache {
+        &self.inner.analysis_cache
     }
 
     /// The same state with `reads` as the polling route's cache.

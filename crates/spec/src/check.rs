@@ -80,6 +80,7 @@ pub(crate) fn check(spec: &JobSpec, limits: &Limits) -> Result<(), SpecError> {
             ),
         ));
     }
+    limits.check_name(spec.name.as_deref())?;
     check_model(spec)?;
     check_numerics(spec)?;
     check_sweep(spec, limits)?;

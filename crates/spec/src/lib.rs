@@ -77,7 +77,7 @@ mod spec;
 mod sweeps;
 
 pub use error::{SpecError, SpecErrorKind};
-pub use limits::{Limits, MAX_CHAIN_POINTS, MAX_STEPS_PER_POINT};
+pub use limits::{Limits, MAX_ATTRACTORS, MAX_CHAIN_POINTS, MAX_NAME_CHARS, MAX_STEPS_PER_POINT};
 pub use spec::{
     Axis, AxisParam, InitialSpec, JobSpec, ModelSpec, NumericsSpec, OutputsSpec, PhysicalSpec,
     DEFAULT_ALPHA, DEFAULT_MAX_POINTS, DEFAULT_S, MAX_ORDER, PRIORITY_RANGE,

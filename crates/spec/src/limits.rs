@@ -49,7 +49,28 @@ pub struct Limits {
     /// chain is leased and computed in order as one unit of work, so this bounds the work of
     /// one lease. Default 20,000 (a few hours of one core at the paper's numerics).
     pub max_chain_points: u64,
+    /// The most characters of a job's name (`name`); a name must also hold no control
+    /// characters. Default 200 (a job listing of 1,000 jobs stays near a megabyte: names of
+    /// 900 KB made one listing 68 MB).
+    pub max_name_chars: usize,
+    /// The most work of one analysis answer (`/attractors`, `/basins`, `/boundaries`,
+    /// `/branches`), in the cost model's units (`rotorsweep_explore::cost`: about one flop).
+    /// It bounds the grouping: the most attractors an analysis may form is the largest number
+    /// whose modelled work fits, and at most [`Limits::max_attractors`]. Default 1e11.
+    pub max_analysis_work: u64,
+    /// The most bytes one analysis holds while it runs (its per-point state and its answer).
+    /// Default 256 MiB.
+    pub max_analysis_bytes: u64,
+    /// The most attractors one analysis may form (a basin map's, or one value's of a basins
+    /// job); one more is a 409 `too_many_attractors`. Default 256.
+    pub max_attractors: u64,
 }
+
+/// The default of [`Limits::max_name_chars`].
+pub const MAX_NAME_CHARS: usize = 200;
+
+/// The default of [`Limits::max_attractors`].
+pub const MAX_ATTRACTORS: u64 = 256;
 
 /// The default of [`Limits::max_chain_points`].
 pub const MAX_CHAIN_POINTS: u64 = 20_000;
@@ -70,6 +91,10 @@ impl Default for Limits {
             max_detail_bytes: 128 << 20,
             max_trajectory_rows: 200_000,
             max_chain_points: MAX_CHAIN_POINTS,
+            max_name_chars: MAX_NAME_CHARS,
+            max_analysis_work: 100_000_000_000,
+            max_analysis_bytes: 256 << 20,
+            max_attractors: MAX_ATTRACTORS,
         }
     }
 }
@@ -110,6 +135,10 @@ impl Limits {
             max_detail_bytes: u64::MAX,
             max_trajectory_rows: u64::MAX,
             max_chain_points: u64::MAX,
+            max_name_chars: usize::MAX,
+            max_analysis_work: u64::MAX,
+            max_analysis_bytes: u64::MAX,
+            max_attractors: u64::MAX,
         }
     }
 
@@ -270,6 +299,33 @@ impl Limits {
             ));
         }
         self.check_detail(c, "trajectory")
+    }
+
+    /// Checks a job's name: at most [`Limits::max_name_chars`] characters and no control
+    /// characters (a name is shown in listings, the dashboard and logs). [`Limits::unlimited`]
+    /// checks neither, so that a stored name from before the rule still reads.
+    pub fn check_name(&self, name: Option<&str>) -> Result<(), SpecError> {
+        let Some(name) = name else { return Ok(()) };
+        if self.max_name_chars == usize::MAX {
+            return Ok(());
+        }
+        let chars = name.chars().count();
+        if chars > self.max_name_chars {
+            return Err(too_costly(
+                "name",
+                format!(
+                    "a job name has at most {} characters, got {chars}",
+                    self.max_name_chars
+                ),
+            ));
+        }
+        if let Some(c) = name.chars().find(|c| c.is_control()) {
+            return Err(too_costly(
+                "name",
+                format!("a job name holds no control characters, got {c:?}"),
+            ));
+        }
+        Ok(())
     }
 
     /// Checks an on-demand spectrum of `p` at `stride` (FFT length, memory, work).

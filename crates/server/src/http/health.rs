@@ -111,6 +111,21 @@ async fn metrics(State(state): State<AppState>) -> Result<impl IntoResponse, Api
         "Batches the in-process workers computed since start.",
         c.batches,
     );
+    let a = state.analysis_cache();
+    metric(
+        &mut out,
+        "rotorsweep_analysis_cache_hits_total",
+        "counter",
+        "Analysis answers (/attractors, /basins, /boundaries, /branches) served from the cache since start.",
+        a.hits(),
+    );
+    metric(
+        &mut out,
+        "rotorsweep_analysis_cache_misses_total",
+        "counter",
+        "Analysis answers computed (not in the cache) since start.",
+        a.misses(),
+    );
     let v = state.verify_counters();
     metric(
         &mut out,

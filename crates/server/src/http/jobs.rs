@@ -18,6 +18,9 @@ use crate::state::AppState;
 pub(crate) const DEFAULT_LIMIT: u64 = 100;
 /// See [`DEFAULT_LIMIT`].
 pub(crate) const MAX_LIMIT: u64 = 1000;
+/// The largest `limit` of a job listing with `spec=true` (a stored spec may be up to a
+/// body's 1 MiB, so a page of them is bounded by this many).
+pub(crate) const MAX_LIMIT_WITH_SPEC: u64 = 20;
 /// The largest `offset` (SQLite integers are i64).
 pub(crate) const MAX_OFFSET: u64 = i64::MAX as u64;
 
@@ -36,8 +39,21 @@ pub(super) fn routes() -> Vec<Route> {
 
 /// The job object of the API: the store's job with its spec.
 pub(crate) fn job_json(job: &JobInfo, spec: &JobSpec) -> Value {
+    let mut v = listed_job_json(job);
+    v["spec"] = serde_json::to_value(spec).unwrap_or(Value::Null);
+    // A refine job's rounds grow progress.total as the server inserts them; `cut_by_quota`
+    // says a round was left out because it would have passed the owner's queued-points limit.
+    if spec.refine().is_some() {
+        v["refinement"] = json!({ "cut_by_quota": job.refinement_cut });
+    }
+    v
+}
+
+/// The job object of a listing without `spec=true`: the job's own fields, without its spec
+/// (and so without `refinement`, which the spec decides).
+fn listed_job_json(job: &JobInfo) -> Value {
     let p = &job.progress;
-    let mut v = json!({
+    json!({
         "id": job.id.to_string(),
         "name": job.name,
         "owner": job.owner,
@@ -55,14 +71,7 @@ pub(crate) fn job_json(job: &JobInfo, spec: &JobSpec) -> Value {
         // The completion number of the latest result: a client holding a results.bin cursor
         // equal to it has everything.
         "result_seq": job.result_seq,
-        "spec": serde_json::to_value(spec).unwrap_or(Value::Null),
-    });
-    // A refine job's rounds grow progress.total as the server inserts them; `cut_by_quota`
-    // says a round was left out because it would have passed the owner's queued-points limit.
-    if spec.refine().is_some() {
-        v["refinement"] = json!({ "cut_by_quota": job.refinement_cut });
-    }
-    v
+    })
 }
 
 /// The job object of a stored job, reading its spec.
@@ -101,7 +110,10 @@ async fn create(
         .into_response())
 }
 
-/// GET /api/v1/jobs?state=&owner=&limit=&offset=: newest first.
+/// GET /api/v1/jobs?state=&owner=&limit=&offset=&spec=: newest first. Each job object without
+/// its `spec` unless `spec=true` (a listing is polled by every open dashboard: its size must
+/// follow the number of jobs, not what their specs hold), then at most
+/// [`MAX_LIMIT_WITH_SPEC`] a page.
 async fn list(State(state): State<AppState>, params: Params) -> Result<Json<Value>, ApiError> {
     let job_state = match params.text("state") {
         None => None,
@@ -112,7 +124,17 @@ async fn list(State(state): State<AppState>, params: Params) -> Result<Json<Valu
             )
         })?),
     };
-    let limit = params.int("limit", DEFAULT_LIMIT, 1, MAX_LIMIT)?;
+    let with_spec = params.flag("spec", false)?;
+    let limit = if with_spec {
+        params.int(
+            "limit",
+            DEFAULT_LIMIT.min(MAX_LIMIT_WITH_SPEC),
+            1,
+            MAX_LIMIT_WITH_SPEC,
+        )?
+    } else {
+        params.int("limit", DEFAULT_LIMIT, 1, MAX_LIMIT)?
+    };
     let offset = params.int("offset", 0, 0, MAX_OFFSET)?;
     // One more than asked tells whether there is a next page.
     let filter = JobFilter {
@@ -126,6 +148,10 @@ async fn list(State(state): State<AppState>, params: Params) -> Result<Json<Valu
     jobs.truncate(limit as usize);
     let mut out = Vec::with_capacity(jobs.len());
     for job in &jobs {
+        if !with_spec {
+            out.push(listed_job_json(job));
+            continue;
+        }
         match stored_job_json(&state, job).await {
             Ok(v) => out.push(v),
             // Deleted between the listing and the spec read: leave it out.

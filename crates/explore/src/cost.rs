@@ -1,0 +1,301 @@
+//! What an analysis costs before it runs: an upper bound of its work and memory from the job's
+//! spec (its index bound, its K samples or grid, the rows of a Poincare set) and the most
+//! attractors it may form, modelled from what [`crate::summary`] loops over and keeps.
+//!
+//! The model lives here, beside the code it describes, so that a change of a summary changes
+//! its model in the same commit; units as the kernel's (`rotorsweep_kernel::cost`): **work**
+//! about one floating-point operation (a distance between two Poincare rows is
+//! [`DISTANCE_WORK`]), **bytes** the peak heap bytes, the answer's JSON included. Saturating
+//! `u64` throughout.
+//!
+//! A grouping's work grows with the attractors it has found: each point is compared with every
+//! one of them. So the server plans each grouping analysis ([`plan`]) with the most
+//! attractors whose modelled cost fits its limits ([`Limits::max_analysis_work`],
+//! [`Limits::max_analysis_bytes`], at most [`Limits::max_attractors`]), refuses a job for which
+//! not even one fits before any work (`analysis_too_expensive`), and the grouping stops with
+//! `too_many_attractors` when a point would found one more. The work of an answer is then
+//! within its model whatever the points are, a remote worker's crafted results included.
+//!
+//! - `/attractors` ([`crate::AttractorMap`]): per point its set's own diameter and at most G
+//!   comparisons of one distance per pair of rows; per point an id; per attractor its set.
+//! - `/basins` ([`crate::BasinSummary`]): the same per sample within its value (at most
+//!   min(G, K) attractors a value), and per value the basin overlaps of its attractors with
+//!   the previous value's (G x G passes over K samples); one value's samples held at a time,
+//!   every value's attractors and their sets in the answer.
+//! - `/boundaries` ([`crate::BoundarySummary`]): a tuple per point, a sort, a boundary per
+//!   point at most.
+//! - `/branches` ([`crate::BranchSummary`]): the up branch's sets held until the down branch
+//!   pairs them, one full set comparison per pair.
+
+use rotorsweep_spec::{JobSpec, Limits};
+
+use crate::identity::SET_ROWS;
+use crate::summary::SummaryError;
+
+/// Work of one distance between two (X, X', Y, Y') rows: 4 differences, 4 products, 3 sums,
+/// a square root, and the minimum and maximum it feeds.
+pub const DISTANCE_WORK: u64 = 16;
+/// Bytes of a signature besides its rows (the regime, the vector, the allocation's header).
+pub const SIGNATURE_FIXED_BYTES: u64 = 64;
+/// Bytes of one Poincare row held in memory.
+pub const ROW_BYTES: u64 = 32;
+/// Bytes of one Poincare row in a JSON answer: four numbers as a JSON tree and as text.
+pub const ROW_JSON_BYTES: u64 = 4 * (32 + 26) + 32;
+/// Bytes of one per-point entry of a JSON answer (an id or a pair object), tree and text.
+pub const ENTRY_JSON_BYTES: u64 = 48;
+/// Bytes of one per-value or per-boundary object of a JSON answer (its fields), tree and text.
+pub const OBJECT_JSON_BYTES: u64 = 640;
+/// Work of handling one point besides its comparisons: reading its stored row and its
+/// Poincare BLOBs (a unit a number) is counted apart, this is the bookkeeping.
+pub const POINT_WORK: u64 = 64;
+
+/// One of the four analysis routes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Analysis {
+    /// `/attractors`.
+    Attractors,
+    /// `/basins`.
+    Basins,
+    /// `/boundaries`.
+    Boundaries,
+    /// `/branches`.
+    Branches,
+}
+
+impl Analysis {
+    /// The route's last segment.
+    pub fn route(self) -> &'static str {
+        match self {
+            Analysis::Attractors => "attractors",
+            Analysis::Basins => "basins",
+            Analysis::Boundaries => "boundaries",
+            Analysis::Branches => "branches",
+        }
+    }
+
+    /// Whether it groups points into attractors (and so has a cap on them).
+    pub fn groups(self) -> bool {
+        matches!(self, Analysis::Attractors | Analysis::Basins)
+    }
+}
+
+/// The modelled cost of one analysis answer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AnalysisCost {
+    /// The job's index bound (refined points included).
+    pub points: u64,
+    /// Rows of one Poincare set, at most (`min(keep, 64)`).
+    pub set_rows: u64,
+    /// The most attractors the grouping may form (0 for the analyses that do not group).
+    pub attractors: u64,
+    /// Work, every stage.
+    pub work: u64,
+    /// Peak bytes, the answer included.
+    pub bytes: u64,
+}
+
+/// Rows of a Poincare set of `spec`'s points, at most: a cycle's p <= 16 rows or the last 64,
+/// never more than the `keep` recorded.
+pub fn set_rows(spec: &JobSpec) -> u64 {
+    (spec.numerics.resolve().keep as u64).min(SET_ROWS as u64)
+}
+
+/// Work of comparing a point's set with one attractor's (one distance a pair of rows, and the
+/// scale), as `Attractors` does it.
+pub fn compare_work(rows: u64) -> u64 {
+    DISTANCE_WORK
+        .saturating_mul(rows.saturating_mul(rows))
+        .saturating_add(8 * rows + 16)
+}
+
+/// Work of a point's own set: its diameter (a distance per pair of its rows) and scale.
+pub fn shape_work(rows: u64) -> u64 {
+    DISTANCE_WORK
+        .saturating_mul(rows.saturating_mul(rows.saturating_sub(1)) / 2)
+        .saturating_add(4 * rows)
+}
+
+/// Work of [`crate::same_attractor`] on two sets of `rows` rows (both directed distances, and
+/// the union's diameter from scratch).
+pub fn same_attractor_work(rows: u64) -> u64 {
+    let pairs = 2 * rows * rows + rows * (2 * rows).saturating_sub(1);
+    DISTANCE_WORK.saturating_mul(pairs).saturating_add(8 * rows)
+}
+
+/// Bytes of one signature of `rows` rows.
+pub fn signature_bytes(rows: u64) -> u64 {
+    SIGNATURE_FIXED_BYTES.saturating_add(ROW_BYTES.saturating_mul(rows))
+}
+
+/// Work of reading one stored point: its row and its `keep` Poincare rows decoded.
+fn read_work(spec: &JobSpec) -> u64 {
+    (spec.numerics.resolve().keep as u64)
+        .saturating_mul(4)
+        .saturating_add(POINT_WORK)
+}
+
+/// The modelled cost of `analysis` of `spec` forming at most `attractors` attractors (ignored
+/// by the analyses that do not group).
+pub fn analysis_cost(analysis: Analysis, spec: &JobSpec, attractors: u64) -> AnalysisCost {
+    let n = spec.max_index();
+    let r = set_rows(spec);
+    let read = read_work(spec);
+    let sig = signature_bytes(r);
+    let set_json = ROW_JSON_BYTES.saturating_mul(r);
+    let (work, bytes, g) = match analysis {
+        Analysis::Attractors => {
+            let g = attractors.min(n);
+            let per_point = read
+                .saturating_add(shape_work(r))
+                .saturating_add(g.saturating_mul(compare_work(r)));
+            let bytes = n
+                .saturating_mul(8 + ENTRY_JSON_BYTES)
+                .saturating_add(g.saturating_mul(sig.saturating_add(set_json) + 64));
+            (n.saturating_mul(per_point), bytes, g)
+        }
+        Analysis::Basins => {
+            let k = spec.basins().map_or(1, |b| u64::from(b.samples)).max(1);
+            let values = n.div_ceil(k);
+            let g = attractors.min(k);
+            let per_sample = read
+                .saturating_add(shape_work(r))
+                .saturating_add(g.saturating_mul(compare_work(r)))
+                // The overlaps: two passes over the samples per (attractor, previous one).
+                .saturating_add(2u64.saturating_mul(g.saturating_mul(g)));
+            let per_value = g.saturating_mul(compare_work(r));
+            let work = n
+                .saturating_mul(per_sample)
+                .saturating_add(values.saturating_mul(per_value));
+            // One value's samples (and the previous value's ids), then every value's
+            // attractors with their sets, kept and answered.
+            let bytes = k.saturating_mul(sig.saturating_add(32)).saturating_add(
+                values.saturating_mul(
+                    OBJECT_JSON_BYTES
+                        .saturating_add(g.saturating_mul(2 * sig + set_json + OBJECT_JSON_BYTES)),
+                ),
+            );
+            (work, bytes, g)
+        }
+        Analysis::Boundaries => {
+            let log = 64 - n.max(1).leading_zeros() as u64;
+            let work = n
+                .saturating_mul(read)
+                .saturating_add(n.saturating_mul(log).saturating_mul(8));
+            let bytes = n.saturating_mul(48 + OBJECT_JSON_BYTES);
+            (work, bytes, 0)
+        }
+        Analysis::Branches => {
+            let grid = spec.grid_count() as u64;
+            let work = n
+                .saturating_mul(read)
+                .saturating_add(grid.saturating_mul(same_attractor_work(r)));
+            // The up branch's sets until the down branch pairs them; per pair its two regimes
+            // and the comparison, the pair object and at most one interval entry.
+            let bytes = grid
+                .saturating_mul(sig)
+                .saturating_add(grid.saturating_mul(64 + 2 * OBJECT_JSON_BYTES));
+            (work, bytes, 0)
+        }
+    };
+    AnalysisCost {
+        points: n,
+        set_rows: r,
+        attractors: g,
+        work,
+        bytes,
+    }
+}
+
+fn fits(c: &AnalysisCost, limits: &Limits) -> bool {
+    c.work <= limits.max_analysis_work && c.bytes <= limits.max_analysis_bytes
+}
+
+/// The cost `analysis` of `spec` is planned at under `limits`: for a grouping, with the most
+/// attractors (at least one) whose modelled cost fits; an `analysis_too_expensive` error when
+/// nothing fits, before any work.
+pub fn plan(
+    analysis: Analysis,
+    spec: &JobSpec,
+    limits: &Limits,
+) -> Result<AnalysisCost, SummaryError> {
+    let cost = |g| analysis_cost(analysis, spec, g);
+    let least = cost(1);
+    if !fits(&least, limits) {
+        return Err(SummaryError {
+            code: "analysis_too_expensive",
+            message: format!(
+                "/{} of this job would cost {} units of work and {} bytes{} ({} points, \
+                 Poincare sets of {} rows); the limits are {} units and {} bytes",
+                analysis.route(),
+                least.work,
+                least.bytes,
+                if analysis.groups() {
+                    " with a single attractor"
+                } else {
+                    ""
+                },
+                least.points,
+                least.set_rows,
+                limits.max_analysis_work,
+                limits.max_analysis_bytes
+            ),
+        });
+    }
+    if !analysis.groups() {
+        return Ok(least);
+    }
+    // The largest cap that fits: the cost grows with it (binary search).
+    let (mut lo, mut hi) = (1u64, limits.max_attractors.max(1));
+    if fits(&cost(hi), limits) {
+        return Ok(cost(hi));
+    }
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        if fits(&cost(mid), limits) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(cost(lo))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn spec(v: serde_json::Value) -> JobSpec {
+        JobSpec::parse_with_limit(&v.to_string(), 10_000_000).unwrap()
+    }
+
+    #[test]
+    fn a_plan_takes_the_most_attractors_that_fit_and_refuses_when_none_does() {
+        let map = spec(
+            json!({"sweep": [{"param": "x0", "start": 0, "stop": 0.499, "step": 0.001},
+                                        {"param": "y0", "start": 0, "stop": 0.499, "step": 0.001}]}),
+        );
+        assert_eq!(map.max_index(), 250_000);
+        let limits = Limits::default();
+        let p = plan(Analysis::Attractors, &map, &limits).unwrap();
+        assert!(
+            p.attractors >= 1 && p.attractors < limits.max_attractors,
+            "{p:?}"
+        );
+        assert!(p.work <= limits.max_analysis_work);
+        let more = analysis_cost(Analysis::Attractors, &map, p.attractors + 1);
+        assert!(more.work > limits.max_analysis_work || more.bytes > limits.max_analysis_bytes);
+        // A small job gets the full cap.
+        let small = spec(json!({"sweep": [{"param": "s", "start": 1, "stop": 2, "step": 0.01}]}));
+        let p = plan(Analysis::Attractors, &small, &limits).unwrap();
+        assert_eq!(p.attractors, 101, "no more attractors than points");
+        let tight = Limits {
+            max_analysis_work: 1000,
+            ..Limits::default()
+        };
+        let e = plan(Analysis::Attractors, &map, &tight).unwrap_err();
+        assert_eq!(e.code, "analysis_too_expensive");
+        let e = plan(Analysis::Boundaries, &map, &tight).unwrap_err();
+        assert_eq!(e.code, "analysis_too_expensive", "{e}");
+    }
+}
