@@ -102,6 +102,63 @@ fn a_grouping_past_its_cap_of_attractors_is_a_409() {
     assert!(found > 3, "{found} attractors: {body}");
 }
 
+/// Requests that give up in the middle of a long analysis (8,000 points of 64-row sets with
+/// no cap to speak of: more than 20 s of grouping measured here) stop it at the next point:
+/// the compute permits are free at once, so that a patient request is served promptly.
+#[test]
+fn an_abandoned_analysis_frees_its_permit_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("gone.db");
+    let token = user_add(&db, "alice", false);
+    let s = Server::start_with(
+        &db,
+        2,
+        &[
+            "--max-attractors",
+            "100000",
+            "--max-analysis-work",
+            "1000000000000000000",
+            "--max-analysis-bytes",
+            "100000000000",
+        ],
+    );
+    // Transients (no periods discarded) at 8,000 speeds: thousands of distinct sets.
+    let long = s.submit(
+        &json!({"numerics": {"steps_per_period": 32, "discard": 0, "keep": 64},
+                "sweep": [{"param": "s", "start": 0.5, "stop": 4.4995, "step": 0.0005}]}),
+        &token,
+    );
+    let short = s.submit(
+        &json!({"numerics": {"steps_per_period": 32, "discard": 0, "keep": 64},
+                "sweep": [{"param": "s", "values": [1.0, 1.1]}]}),
+        &token,
+    );
+    s.wait_done(&long, &token, Duration::from_secs(300));
+    s.wait_done(&short, &token, Duration::from_secs(60));
+    // More impatient clients than permits (one a core).
+    let impatient = reqwest::blocking::Client::builder()
+        .timeout(Duration::from_millis(1500))
+        .build()
+        .unwrap();
+    let url = format!("{}/api/v1/jobs/{long}/attractors", s.base);
+    let clients: Vec<_> = (0..4)
+        .map(|_| {
+            let (client, url, token) = (impatient.clone(), url.clone(), token.clone());
+            std::thread::spawn(move || client.get(url).bearer_auth(token).send().is_err())
+        })
+        .collect();
+    for c in clients {
+        assert!(c.join().unwrap(), "the long analysis answered within 1.5 s");
+    }
+    let t = Instant::now();
+    let (status, _, body) = analysis(&s, &format!("/api/v1/jobs/{short}/attractors"), &token);
+    let took = t.elapsed();
+    assert_eq!(status, 200, "{body}");
+    assert_eq!(body["points"].as_array().unwrap().len(), 2);
+    eprintln!("served {took:?} after four abandoned analyses");
+    assert!(took < Duration::from_secs(5), "{took:?}");
+}
+
 /// The second request of an unchanged job is served from the cache (the header and /metrics
 /// say so, the body is the same); a new result makes the next one a miss with the new point.
 #[test]
