@@ -226,10 +226,12 @@ impl ReportedPoint {
         match outcome {
             PointOutcome::Computed(r, t) => computed(r, t, None),
             PointOutcome::Continued(r, t, end) => computed(r, t, end.as_ref()),
+            // A worker's own message past the server's bound (a panic's text, say) is cut to
+            // it, so that an honest worker's report is never refused for its length.
             PointOutcome::Error(m) => ReportedPoint {
                 index,
                 result: None,
-                error: Some(m.clone()),
+                error: Some(m.chars().take(MAX_ERROR_CHARS).collect()),
                 compute_ns: 0,
                 end_state: None,
                 poincare_bytes: None,

@@ -122,3 +122,19 @@ fn the_hex_decoder_agrees_with_the_hex_crate() {
         assert!(hex::decode(bad).is_err(), "{bad:?}");
     }
 }
+
+#[test]
+fn a_workers_over_long_error_message_is_cut_to_the_servers_bound() {
+    use rotorsweep_lease::wire::MAX_ERROR_CHARS;
+    let long = PointOutcome::Error("é".repeat(MAX_ERROR_CHARS + 10));
+    let p = ReportedPoint::new(&spec(), 0, &long);
+    assert_eq!(
+        p.error.as_deref().map(|m| m.chars().count()),
+        Some(MAX_ERROR_CHARS)
+    );
+    let short = PointOutcome::Error("no".into());
+    assert_eq!(
+        ReportedPoint::new(&spec(), 0, &short).error.as_deref(),
+        Some("no")
+    );
+}

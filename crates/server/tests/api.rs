@@ -413,12 +413,16 @@ async fn job_listing_filters_by_state_and_pages() {
     assert_eq!(jobs.len(), 1);
     assert_eq!(jobs[0]["id"], ids[1].as_str());
     assert_eq!(jobs[0]["state"], "paused");
-    assert!(jobs[0]["spec"]["sweep"].is_array());
+    assert!(jobs[0].get("spec").is_none(), "no spec unless asked");
+    let (_, page) = s.get("/api/v1/jobs?state=paused&spec=true", &s.bob).await;
+    assert!(page["jobs"][0]["spec"]["sweep"].is_array());
 
     for (query, field) in [
         ("state=sleeping", "state"),
         ("limit=0", "limit"),
         ("limit=1001", "limit"),
+        ("spec=true&limit=21", "limit"),
+        ("spec=maybe", "spec"),
         ("limit=ten", "limit"),
         ("offset=-1", "offset"),
     ] {
@@ -499,6 +503,8 @@ async fn points_pages_one_point_and_csv_hold_the_computed_results() {
     for (query, field) in [
         ("limit=0", "limit"),
         ("limit=1001", "limit"),
+        ("spec=true&limit=21", "limit"),
+        ("spec=maybe", "spec"),
         ("offset=x", "offset"),
     ] {
         let (status, body) = s

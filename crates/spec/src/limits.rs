@@ -367,4 +367,26 @@ mod tests {
         let e = Limits::default().check_point(&p).unwrap_err();
         assert_eq!(e.field.as_deref(), Some("numerics.memory"), "{e}");
     }
+
+    #[test]
+    fn a_job_name_is_bounded_and_has_no_control_characters_unless_unlimited() {
+        let spec = |name: &str| {
+            serde_json::json!({"name": name,
+            "sweep": [{"param": "s", "values": [1.0]}]})
+            .to_string()
+        };
+        let ok = "é".repeat(MAX_NAME_CHARS);
+        assert!(crate::JobSpec::parse(&spec(&ok)).is_ok());
+        for bad in [
+            "é".repeat(MAX_NAME_CHARS + 1),
+            "a\tb".into(),
+            "\u{85}".into(),
+        ] {
+            let e = crate::JobSpec::parse(&spec(&bad)).unwrap_err();
+            assert_eq!(e.field.as_deref(), Some("name"), "{bad:?}: {e}");
+            assert_eq!(e.code(), "out_of_range");
+            // A stored spec is read again without limits: its old name still reads.
+            assert!(crate::JobSpec::parse_with_limits(&spec(&bad), &Limits::unlimited()).is_ok());
+        }
+    }
 }
