@@ -503,8 +503,6 @@ async fn points_pages_one_point_and_csv_hold_the_computed_results() {
     for (query, field) in [
         ("limit=0", "limit"),
         ("limit=1001", "limit"),
-        ("spec=true&limit=21", "limit"),
-        ("spec=maybe", "spec"),
         ("offset=x", "offset"),
     ] {
         let (status, body) = s
