@@ -167,7 +167,7 @@ impl Summary for AttractorMap {
 
 /// `{"param", "samples": K, "values": [{"value", "attractors": [{"id", "share", "count",
 /// "regime", "poincare"}], "failed", "pending"}], "events": [{"value", "attractor", "kind":
-/// "born" | "vanished" | "merged", "into": id | null}]}`: [`basin_fractions`] of a `basins`
+/// "born" | "vanished" | "merged", "into": id | null}]}`: [`basin_fractions`](crate::fractions::basin_fractions) of a `basins`
 /// job. `failed` samples failed to compute, `pending` have not finished; neither counts in a
 /// share.
 pub struct BasinSummary {
@@ -393,7 +393,7 @@ impl Summary for BoundarySummary {
 /// "intervals": [{"first", "last", "other", "same_regime", "pairs": [{"value", "up",
 /// "down"}]}]}` of a continuation "both" job: every grid point once, with the regimes of its
 /// two branches (null where a branch's point has not finished or failed) and whether they went
-/// to the same attractor; and [`branch_differences`] (hysteresis) along the continuation axis,
+/// to the same attractor; and [`branch_differences`](crate::branches::branch_differences) (hysteresis) along the continuation axis,
 /// for each value of the other axis (`other`: its value, null for a one-axis sweep).
 pub struct BranchSummary {
     spec: JobSpec,
