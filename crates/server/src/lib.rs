@@ -59,6 +59,7 @@
 //! - `serve`: [`ServeConfig`], [`serve`], logging setup, the lease reaper, graceful shutdown.
 #![deny(missing_docs)]
 
+mod analysis_cache;
 mod auth;
 mod connections;
 mod error;
