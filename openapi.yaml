@@ -20,14 +20,18 @@ info:
       script calls the API with the token it holds).
     - Every operation carries `x-access`, the one statement of who may call it (the server
       reads it from this file): `public` (no token), `read` (any signed-in admin or member;
-      with `serve --public-read` also a request without an `Authorization` header), `member`
+      with `serve --public-read` also a request without an `Authorization` header),
+      `read-costly` (a read that computes: figures, trajectories, spectra, the analyses; any
+      signed-in admin or member, never anonymous, even with `--public-read`), `member`
       (any signed-in admin or member, acting for themselves), `owner` (the job's owner or an
       admin), `admin`, `lease` (admin, member or worker tokens). A worker token (role
       `worker`) on any other route is a 403; a missing, wrong, revoked or expired token, or a
       disabled user's, is a 401 (also on a public-read server: a bad token never reads
       anonymously).
-    - Each token has a request budget (`serve --rate-limit`): past it, 429 `rate_limited`
-      with `Retry-After`.
+    - Each token has a request budget (`serve --rate-limit`), each user one over all of
+      their tokens (`--user-rate-limit`), and under `--public-read` each client address one
+      for its anonymous reads (`--anon-rate-limit`): past any, 429 `rate_limited` with
+      `Retry-After`.
     - Every 4xx and 5xx answer has the body `{"error": {"code", "message", "field"}}`
       (`Error`); `field` names the part of the request at fault (`model.alpha`, `limit`) or is
       null. An invalid job spec is a 400 (not 422) with the spec's code: `invalid_json`
@@ -724,7 +728,7 @@ paths:
       - $ref: '#/components/parameters/PointIndex'
     get:
       operationId: getTrajectory
-      x-access: read
+      x-access: read-costly
       summary: The point's phase trajectory over the kept window, recomputed
       description: |
         (T, X, X', Y, Y') at every `stride`-th step of the kept window (of the steps reached, if
@@ -771,7 +775,7 @@ paths:
       - $ref: '#/components/parameters/PointIndex'
     get:
       operationId: getSpectrum
-      x-access: read
+      x-access: read-costly
       summary: The power spectrum of X(T) over the kept window, recomputed
       description: |
         Frequencies in multiples of the rotation frequency, power normalised to a largest bin
@@ -821,7 +825,7 @@ paths:
       - $ref: '#/components/parameters/JobId'
     get:
       operationId: getDiagramPng
-      x-access: read
+      x-access: read-costly
       summary: The job's bifurcation diagram (one axis) or regime map (two axes), as PNG
       description: |
         One axis: the X and Y Poincare samples of every finished point against the swept
@@ -883,7 +887,7 @@ paths:
       - $ref: '#/components/parameters/JobId'
     get:
       operationId: getDiagramSvg
-      x-access: read
+      x-access: read-costly
       summary: The job's bifurcation diagram (one axis) or regime map (two axes), as SVG
       description: |
         One axis: the X and Y Poincare samples of every finished point against the swept
@@ -945,7 +949,7 @@ paths:
       - $ref: '#/components/parameters/JobId'
     get:
       operationId: getAttractors
-      x-access: read
+      x-access: read-costly
       summary: Every finished point's attractor (a two-axis sweep over initial conditions gives the basin map)
       description: |
         Points are grouped into attractors in index order: a point joins the first attractor
@@ -982,7 +986,7 @@ paths:
       - $ref: '#/components/parameters/JobId'
     get:
       operationId: getBasins
-      x-access: read
+      x-access: read-costly
       summary: Basin fractions per value of a basins job, and the births, vanishings and merges
       description: |
         At each value of the axis the job's K samples (the same K starts at every value) are
@@ -1021,7 +1025,7 @@ paths:
       - $ref: '#/components/parameters/JobId'
     get:
       operationId: getBoundaries
-      x-access: read
+      x-access: read-costly
       summary: The regime boundaries of a one-axis job, in axis order
       description: |
         The finished points in axis order (a `refine` job's refined points included, failed
@@ -1057,7 +1061,7 @@ paths:
       - $ref: '#/components/parameters/JobId'
     get:
       operationId: getBranches
-      x-access: read
+      x-access: read-costly
       summary: The two branches of a continuation both job per value, and where they differ (hysteresis)
       description: |
         `pairs`: every grid point once with the regimes its up and down branches ended on
@@ -1095,7 +1099,7 @@ paths:
       - $ref: '#/components/parameters/PointIndex'
     get:
       operationId: getPointFigurePng
-      x-access: read
+      x-access: read-costly
       summary: A finished point's four panels, as PNG
       description: |
         The rotor orbit X-Y over the kept window (with the contact circle R = 1), the phase
@@ -1139,7 +1143,7 @@ paths:
       - $ref: '#/components/parameters/PointIndex'
     get:
       operationId: getPointFigureSvg
-      x-access: read
+      x-access: read-costly
       summary: A finished point's four panels, as SVG
       description: |
         The rotor orbit X-Y over the kept window (with the contact circle R = 1), the phase
@@ -1838,11 +1842,16 @@ components:
             $ref: '#/components/schemas/Error'
     TooManyRequests:
       description: |
-        `rate_limited`: the token's request budget (`serve --rate-limit`, `--rate-burst`) is
-        spent; come back after `Retry-After` seconds. `quota_exceeded` (POST /api/v1/jobs): a
-        per-user limit (`serve --max-queued-points`, `--max-running-jobs`) would be passed;
-        `error.limit` names it with its value, the current use and what the job asked for,
-        and nothing was created.
+        `rate_limited`: a request budget is spent - the token's (`serve --rate-limit`,
+        `--rate-burst`), its user's over all of their tokens (`--user-rate-limit`,
+        `--user-rate-burst`), or an anonymous reader's address's (`--anon-rate-limit`,
+        `--anon-rate-burst`); come back after `Retry-After` seconds. `quota_exceeded`: a
+        per-user limit would be passed - points queued or running (leased) over the user's
+        jobs (`serve --max-queued-points`) or jobs not done or cancelled
+        (`--max-running-jobs`), by POST /api/v1/jobs, a retry or a resume (the job's owner's
+        limits, in force now), or a member's active tokens (`--max-tokens-per-user`, POST
+        /api/v1/tokens); `error.limit` names it with its value, the current use and what the
+        request asked for, and nothing was created or changed.
       headers:
         Retry-After:
           description: Seconds to wait (rate_limited only).
@@ -2128,15 +2137,19 @@ components:
               properties:
                 name:
                   type: string
-                  enum: [queued_points, running_jobs]
+                  enum: [queued_points, running_jobs, active_tokens]
                 value:
                   type: integer
                 current:
                   type: integer
-                  description: The user's use now (queued points, or jobs not done or cancelled).
+                  description: |
+                    The user's use now (queued or running points, jobs not done or cancelled,
+                    or active tokens; for a resume, without the job's own).
                 requested:
                   type: integer
-                  description: What the job would add (its points, or 1 job).
+                  description: |
+                    What the request would add (the job's points, or 1 job, or 1 token; for a
+                    retry the points it queues again, for a resume the job's points left).
 
     User:
       type: object
@@ -2223,7 +2236,9 @@ components:
           nullable: true
           minimum: 1
           maximum: 316224000
-          description: Default never.
+          description: |
+            Default never. A token created with a token that expires expires no later than
+            it: a longer expiry is cut to the parent's, and none asked gets the parent's.
         user:
           type: string
           nullable: true

@@ -43,12 +43,13 @@ cleanup() {
 trap cleanup EXIT
 
 TOKEN="$("$BIN" user add fuzz --db "$TMP/fuzz.db" | tail -n 1)"
-# --rate-limit 0: schemathesis sends thousands of requests with one token; a 429 for most of
-# them would leave the routes unexercised (the rate limit has its own test, tests/authz.rs).
+# --rate-limit 0 --user-rate-limit 0: schemathesis sends thousands of requests with one token;
+# a 429 for most of them would leave the routes unexercised (the rate limits have their own
+# tests, tests/authz.rs and tests/quota.rs).
 # --max-lease-wait 1: a generated lease request's wait_seconds would otherwise hold it up to
 # 30 s whenever nothing is queued (the long poll has its own tests, tests/leases.rs).
 "$BIN" serve --db "$TMP/fuzz.db" --bind "127.0.0.1:${PORT:-0}" --workers 1 --rate-limit 0 \
-  --max-lease-wait 1 >"$TMP/stdout" 2>"$TMP/server.log" &
+  --user-rate-limit 0 --max-lease-wait 1 >"$TMP/stdout" 2>"$TMP/server.log" &
 PID=$!
 
 URL=""

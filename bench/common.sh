@@ -23,7 +23,7 @@ trap 'stop_server; rm -rf "$TMP"' EXIT
 
 # start_server DB WORKERS: starts `rotorsweep serve` on a free port; sets PID and URL.
 start_server() {
-  RUST_LOG=warn "$BIN" serve --db "$1" --bind 127.0.0.1:0 --workers "$2" --rate-limit 0 \
+  RUST_LOG=warn "$BIN" serve --db "$1" --bind 127.0.0.1:0 --workers "$2" --rate-limit 0 --user-rate-limit 0 \
     >"$TMP/stdout" 2>>"$TMP/server.log" &
   PID=$!
   URL=""

@@ -103,7 +103,8 @@ fn expected(access: &str, who: &str) -> Expect {
         },
         _ if who == "public_reader" => Status(401),
         _ if who == "worker" => Status(403),
-        "member" => Allowed,
+        // A costly read: signed in, never anonymous (a public-read server's 401).
+        "member" | "read-costly" => Allowed,
         "owner" => match who {
             "member" => Status(403),
             _ => Allowed,

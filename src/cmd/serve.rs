@@ -101,6 +101,25 @@ pub struct ServeArgs {
     #[arg(long, default_value_t = rotorsweep_server::DEFAULT_RATE_LIMIT.burst,
           value_parser = clap::value_parser!(u32).range(1..))]
     rate_burst: u32,
+    /// Requests per second per user, over all of the user's tokens together (0: no limit).
+    #[arg(long, default_value_t = rotorsweep_server::DEFAULT_USER_RATE_LIMIT.per_second)]
+    user_rate_limit: u32,
+    /// Requests per user in a burst.
+    #[arg(long, default_value_t = rotorsweep_server::DEFAULT_USER_RATE_LIMIT.burst,
+          value_parser = clap::value_parser!(u32).range(1..))]
+    user_rate_burst: u32,
+    /// Anonymous requests per second per client address under --public-read (IPv6 by /64;
+    /// 0: no limit).
+    #[arg(long, default_value_t = rotorsweep_server::DEFAULT_ANON_RATE_LIMIT.per_second)]
+    anon_rate_limit: u32,
+    /// Anonymous requests per address in a burst.
+    #[arg(long, default_value_t = rotorsweep_server::DEFAULT_ANON_RATE_LIMIT.burst,
+          value_parser = clap::value_parser!(u32).range(1..))]
+    anon_rate_burst: u32,
+    /// The most active (unrevoked, unexpired) tokens a member may hold when creating one over
+    /// HTTP; admins and `rotorsweep token create` are exempt (0: no cap).
+    #[arg(long, default_value_t = rotorsweep_server::DEFAULT_MAX_TOKENS_PER_USER)]
+    max_tokens_per_user: u64,
     /// The share (0 to 1) of the results remote workers report that the server recomputes and
     /// compares bitwise; a mismatch disables the reporting token and queues its results again.
     #[arg(long, default_value_t = 0.0, value_parser = parse_fraction)]
@@ -163,6 +182,15 @@ pub fn serve(args: ServeArgs) -> Result<(), CliError> {
             per_second: args.rate_limit,
             burst: args.rate_burst,
         }),
+        user_rate_limit: (args.user_rate_limit > 0).then_some(rotorsweep_server::RateLimit {
+            per_second: args.user_rate_limit,
+            burst: args.user_rate_burst,
+        }),
+        anon_rate_limit: (args.anon_rate_limit > 0).then_some(rotorsweep_server::RateLimit {
+            per_second: args.anon_rate_limit,
+            burst: args.anon_rate_burst,
+        }),
+        max_tokens_per_user: (args.max_tokens_per_user > 0).then_some(args.max_tokens_per_user),
         verify_fraction: args.verify_fraction,
     };
     let runtime = runtime()?;

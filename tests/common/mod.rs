@@ -73,13 +73,14 @@ impl Server {
             .arg(workers.to_string())
             .arg("--db")
             .arg(db)
-            // Tests poll as fast as they like; the per-token request budget is tested where it
-            // is asked for (a test that passes its own --rate-limit).
+            // Tests poll as fast as they like; the request budgets (per token, per user, per
+            // anonymous address) are tested where they are asked for (a test that passes its
+            // own --rate-limit, --user-rate-limit or --anon-rate-limit).
             .args(
-                (!extra.contains(&"--rate-limit"))
-                    .then_some(["--rate-limit", "0"])
+                ["--rate-limit", "--user-rate-limit", "--anon-rate-limit"]
                     .into_iter()
-                    .flatten(),
+                    .filter(|flag| !extra.contains(flag))
+                    .flat_map(|flag| [flag, "0"]),
             )
             .args(extra)
             .stdin(Stdio::null())

@@ -1,13 +1,23 @@
 //! Who may call what: bearer-token authentication, the access class of every route, the
-//! per-token request rate limit, and the rule of who may change a job.
+//! request rate limits (per token, per user, and per address for anonymous readers), and the
+//! rule of who may change a job.
 //!
 //! Every operation of openapi.yaml carries an `x-access` class ([`Access`]); that annotation
 //! is the one home of a route's class: the server embeds openapi.yaml and reads them from it
 //! ([`access_of`]), and the authorization-matrix test drives every route against the same
 //! annotations. The router wraps each route in [`authorize`], which runs before the handler
-//! and its extractors: it authenticates the token (401), applies the rate limit (429), checks
+//! and its extractors: it authenticates the token (401), applies the rate limits (429), checks
 //! the class (403), and leaves the caller's [`Identity`] in the request for [`Caller`]. A route
 //! without an annotation is admin-only: forgetting one fails closed.
+//!
+//! Rate limits are token buckets ([`RateLimit`]). A signed-in request takes one request from
+//! its token's bucket and one from its user's, both or neither, so that a user who mints more
+//! tokens does not get more requests. An anonymous read of a `--public-read` server takes one
+//! from the bucket of its peer address (IPv6 by its /64, what one host is usually given), read
+//! from the connection (`ConnectInfo`, never a header a client could forge); behind a reverse
+//! proxy every anonymous reader shares the proxy's bucket. A request whose connection
+//! carries no address (a router served without connect info) shares one bucket with the
+//! others like it.
 //!
 //! Verified tokens are cached for [`TOKEN_CACHE_TTL`] so that a polling dashboard does not pay
 //! a database lookup per request. The cache is keyed by the store's auth epoch, which every
@@ -16,10 +26,11 @@
 //! the TTL.
 
 use std::collections::HashMap;
+use std::net::{IpAddr, SocketAddr};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use axum::extract::{FromRequestParts, Request, State};
+use axum::extract::{ConnectInfo, FromRequestParts, Request, State};
 use axum::http::header::AUTHORIZATION;
 use axum::http::request::Parts;
 use axum::middleware::Next;
@@ -40,6 +51,11 @@ pub const LAST_USED_EVERY: Duration = Duration::from_secs(60);
 /// tokens is not a pattern worth an LRU).
 const CACHE_CAPACITY: usize = 10_000;
 
+/// The most rate buckets kept. Past it the full ones (idle long enough to have refilled, so
+/// forgetting them changes nothing) are dropped; if that is not enough (a flood from distinct
+/// addresses), all are, which forgives the callers of the moment once.
+const BUCKET_CAPACITY: usize = 100_000;
+
 /// Who may call a route: openapi.yaml's `x-access` classes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Access {
@@ -48,6 +64,10 @@ pub enum Access {
     /// Any signed-in admin or member; with `serve --public-read` also anonymous. Worker
     /// tokens are refused.
     Read,
+    /// A read that computes (figures, spectra, trajectories, the analyses): any signed-in
+    /// admin or member, never anonymous, even with `serve --public-read`, so that an anonymous
+    /// caller cannot keep the server's cores busy. Worker tokens are refused.
+    ReadCostly,
     /// Any signed-in admin or member, acting for themselves.
     Member,
     /// The job's owner or an admin (the handler checks the job; the layer checks membership).
@@ -110,6 +130,7 @@ impl Access {
         Some(match s {
             "public" => Access::Public,
             "read" => Access::Read,
+            "read-costly" => Access::ReadCostly,
             "member" => Access::Member,
             "owner" => Access::Owner,
             "admin" => Access::Admin,
@@ -123,6 +144,7 @@ impl Access {
         match self {
             Access::Public => "public",
             Access::Read => "read",
+            Access::ReadCostly => "read-costly",
             Access::Member => "member",
             Access::Owner => "owner",
             Access::Admin => "admin",
@@ -131,7 +153,8 @@ impl Access {
     }
 }
 
-/// The per-token token bucket: `per_second` requests a second on average, bursts of `burst`.
+/// A token bucket: `per_second` requests a second on average, bursts of `burst` (the limit of
+/// a token, of a user, or of an anonymous caller's address).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RateLimit {
     /// Refill rate, requests per second (> 0).
@@ -140,13 +163,40 @@ pub struct RateLimit {
     pub burst: u32,
 }
 
+/// Whose request budget a bucket holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) enum Bucket {
+    /// A token, by id.
+    Token(i64),
+    /// A user, by id: all of the user's tokens together.
+    User(i64),
+    /// Anonymous readers from one address ([`address_key`]; None: no address known).
+    Address(Option<IpAddr>),
+}
+
+/// The key of an anonymous caller's address: an IPv4 address (an IPv4-mapped IPv6 one as its
+/// IPv4 form) whole, an IPv6 address by its /64 (one host usually holds a whole /64, so
+/// keying by the full address would give it 2^64 buckets).
+pub(crate) fn address_key(ip: IpAddr) -> IpAddr {
+    match ip {
+        IpAddr::V4(v4) => IpAddr::V4(v4),
+        IpAddr::V6(v6) => match v6.to_ipv4_mapped() {
+            Some(v4) => IpAddr::V4(v4),
+            None => {
+                let s = v6.segments();
+                IpAddr::V6(std::net::Ipv6Addr::new(s[0], s[1], s[2], s[3], 0, 0, 0, 0))
+            }
+        },
+    }
+}
+
 /// The authentication caches of one server: verified tokens, rate buckets, last-use writes.
 #[derive(Debug, Default)]
 pub(crate) struct AuthCache {
     /// SHA-256 of the token -> identity, when verified, at which auth epoch.
     verified: Mutex<HashMap<String, (Identity, Instant, u64)>>,
-    /// Token id -> (tokens left, last refill).
-    buckets: Mutex<HashMap<i64, (f64, Instant)>>,
+    /// Bucket -> (requests left, last refill, its limit).
+    buckets: Mutex<HashMap<Bucket, (f64, Instant, RateLimit)>>,
     /// Token id -> when its last use was last written.
     touched: Mutex<HashMap<i64, Instant>>,
 }
@@ -183,22 +233,44 @@ impl AuthCache {
         Ok(found)
     }
 
-    /// Takes one request from the token's bucket; Err(seconds to wait) when it is empty.
-    fn take(&self, token_id: i64, limit: RateLimit) -> Result<(), u64> {
+    /// Takes one request from each of `wanted`'s buckets, all of them or none (a refusal costs
+    /// no bucket anything); Err(seconds until every one has a request again) when one is empty.
+    pub(crate) fn take(&self, wanted: &[(Bucket, RateLimit)]) -> Result<(), u64> {
         let now = Instant::now();
         let mut buckets = self.buckets.lock().expect("rate buckets");
-        let rate = f64::from(limit.per_second.max(1));
-        let burst = f64::from(limit.burst.max(1));
-        let (left, last) = buckets.entry(token_id).or_insert((burst, now));
-        let refill = now.duration_since(*last).as_secs_f64() * rate;
-        *left = (*left + refill).min(burst);
-        *last = now;
-        if *left >= 1.0 {
-            *left -= 1.0;
-            Ok(())
-        } else {
-            Err(((1.0 - *left) / rate).ceil().max(1.0) as u64)
+        if buckets.len() >= BUCKET_CAPACITY && wanted.iter().any(|(b, _)| !buckets.contains_key(b))
+        {
+            // The full buckets are the idle ones: dropping them changes no answer.
+            buckets.retain(|_, (left, last, limit)| {
+                *left + now.duration_since(*last).as_secs_f64() * f64::from(limit.per_second)
+                    < f64::from(limit.burst)
+            });
+            if buckets.len() >= BUCKET_CAPACITY {
+                buckets.clear();
+            }
         }
+        let mut wait = 0u64;
+        for (bucket, limit) in wanted {
+            let rate = f64::from(limit.per_second.max(1));
+            let burst = f64::from(limit.burst.max(1));
+            let (left, last, kept) = buckets.entry(*bucket).or_insert((burst, now, *limit));
+            let refill = now.duration_since(*last).as_secs_f64() * rate;
+            *left = (*left + refill).min(burst);
+            *last = now;
+            *kept = *limit;
+            if *left < 1.0 {
+                wait = wait.max(((1.0 - *left) / rate).ceil().max(1.0) as u64);
+            }
+        }
+        if wait > 0 {
+            return Err(wait);
+        }
+        for (bucket, _) in wanted {
+            if let Some((left, _, _)) = buckets.get_mut(bucket) {
+                *left -= 1.0;
+            }
+        }
+        Ok(())
     }
 
     /// Whether the token's last use is due to be written now (and marks it written).
@@ -266,11 +338,20 @@ async fn check(guard: &Guard, request: &mut Request) -> Result<(), ApiError> {
     if header.is_none() {
         // Only a request with no credentials at all may read anonymously: a bad token is a
         // 401 even on a public-read server, so a client learns its token is wrong.
-        return if guard.access == Access::Read && state.public_read() {
-            Ok(())
-        } else {
-            Err(ApiError::Unauthorized)
-        };
+        if !(guard.access == Access::Read && state.public_read()) {
+            return Err(ApiError::Unauthorized);
+        }
+        if let Some(limit) = state.anon_rate_limit() {
+            let peer = request
+                .extensions()
+                .get::<ConnectInfo<SocketAddr>>()
+                .map(|ConnectInfo(addr)| address_key(addr.ip()));
+            state
+                .auth_cache()
+                .take(&[(Bucket::Address(peer), limit)])
+                .map_err(|retry_after| ApiError::RateLimited { retry_after })?;
+        }
+        return Ok(());
     }
     let token = header
         .and_then(|v| v.to_str().ok())
@@ -281,9 +362,20 @@ async fn check(guard: &Guard, request: &mut Request) -> Result<(), ApiError> {
         .verify(state, token)
         .await?
         .ok_or(ApiError::Unauthorized)?;
-    if let Some(limit) = state.rate_limit() {
+    let wanted: Vec<(Bucket, RateLimit)> = [
+        state
+            .rate_limit()
+            .map(|l| (Bucket::Token(identity.token_id), l)),
+        state
+            .user_rate_limit()
+            .map(|l| (Bucket::User(identity.user.id), l)),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    if !wanted.is_empty() {
         cache
-            .take(identity.token_id, limit)
+            .take(&wanted)
             .map_err(|retry_after| ApiError::RateLimited { retry_after })?;
     }
     if cache.due_for_touch(&identity) {
@@ -299,12 +391,12 @@ async fn check(guard: &Guard, request: &mut Request) -> Result<(), ApiError> {
     let worker = identity.role == TokenRole::Worker;
     match guard.access {
         Access::Public | Access::Lease => {}
-        Access::Read | Access::Member | Access::Owner if worker => {
+        Access::Read | Access::ReadCostly | Access::Member | Access::Owner if worker => {
             return Err(ApiError::Denied(
                 "a worker token may only use the lease routes".into(),
             ))
         }
-        Access::Read | Access::Member | Access::Owner => {}
+        Access::Read | Access::ReadCostly | Access::Member | Access::Owner => {}
         Access::Admin if worker || !identity.user.admin => {
             return Err(ApiError::Denied("only an admin may do this".into()))
         }
@@ -386,11 +478,49 @@ mod tests {
             burst: 3,
         };
         for _ in 0..3 {
-            assert_eq!(cache.take(7, limit), Ok(()));
+            assert_eq!(cache.take(&[(Bucket::Token(7), limit)]), Ok(()));
         }
         // Empty: one request needs up to 1 s of refill (less the instant that passed).
-        assert_eq!(cache.take(7, limit), Err(1));
+        assert_eq!(cache.take(&[(Bucket::Token(7), limit)]), Err(1));
         // Another token has its own bucket.
-        assert_eq!(cache.take(8, limit), Ok(()));
+        assert_eq!(cache.take(&[(Bucket::Token(8), limit)]), Ok(()));
+    }
+
+    #[test]
+    fn a_user_bucket_is_shared_by_the_users_tokens_and_a_refusal_costs_nothing() {
+        let cache = AuthCache::default();
+        let token = RateLimit {
+            per_second: 1,
+            burst: 3,
+        };
+        let user = RateLimit {
+            per_second: 1,
+            burst: 4,
+        };
+        let call = |t: i64| cache.take(&[(Bucket::Token(t), token), (Bucket::User(1), user)]);
+        // Four tokens of user 1: the user's 4 requests, then none, whichever token asks.
+        for t in 0..4 {
+            assert_eq!(call(t), Ok(()));
+        }
+        assert!(call(4).is_err());
+        assert!(call(0).is_err());
+        // The refused calls took nothing from token 5's bucket: it still holds 3 for user 2.
+        for _ in 0..3 {
+            assert_eq!(
+                cache.take(&[(Bucket::Token(5), token), (Bucket::User(2), user)]),
+                Ok(())
+            );
+        }
+    }
+
+    #[test]
+    fn an_ipv6_host_is_keyed_by_its_64_and_a_mapped_ipv4_by_its_ipv4() {
+        let a: IpAddr = "2001:db8:1:2:aaaa::1".parse().unwrap();
+        let b: IpAddr = "2001:db8:1:2:ffff::9".parse().unwrap();
+        let c: IpAddr = "2001:db8:1:3::1".parse().unwrap();
+        assert_eq!(address_key(a), address_key(b));
+        assert_ne!(address_key(a), address_key(c));
+        let mapped: IpAddr = "::ffff:192.0.2.7".parse().unwrap();
+        assert_eq!(address_key(mapped), "192.0.2.7".parse::<IpAddr>().unwrap());
     }
 }

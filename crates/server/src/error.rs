@@ -31,9 +31,12 @@ pub enum ApiError {
     /// (`serve --verify-fraction`); the token that reported it is disabled from now on.
     #[error("{0}")]
     VerificationFailed(String),
-    /// 429 `rate_limited`: the token's request budget is spent; `Retry-After` says when to
-    /// come back.
-    #[error("too many requests with this token: retry after {retry_after} s")]
+    /// 429 `rate_limited`: a request budget is spent (the token's, its user's, or an anonymous
+    /// reader's address's); `Retry-After` says when to come back.
+    #[error(
+        "too many requests (from this token, its user or, anonymous, this address): retry \
+         after {retry_after} s"
+    )]
     RateLimited {
         /// Seconds until one request is allowed again.
         retry_after: u64,

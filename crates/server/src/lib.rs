@@ -24,10 +24,11 @@
 //! # Conventions
 //!
 //! - Every route's access class is its `x-access` in openapi.yaml ([`Access`], [`access_of`]):
-//!   the guard in front of each route authenticates (401), applies the per-token rate limit
-//!   (429 with `Retry-After`) and checks the class (403) before the handler runs. /api/v1
-//!   routes need `Authorization: Bearer TOKEN`, but the `read` ones with `--public-read`; / (the
-//!   dashboard page), /healthz and /metrics do not.
+//!   the guard in front of each route authenticates (401), applies the rate limits (per token,
+//!   per user, per address of an anonymous reader; 429 with `Retry-After`) and checks the class
+//!   (403) before the handler runs. /api/v1 routes need `Authorization: Bearer TOKEN`, but the
+//!   `read` ones with `--public-read` (never the `read-costly` ones); / (the dashboard page),
+//!   /healthz and /metrics do not.
 //! - Every 4xx and 5xx answer is `{"error": {"code", "message", "field"}}` ([`ApiError`]);
 //!   internal errors are logged, never sent.
 //! - A job id or point index that is not the canonical decimal of an existing one is a 404, not
@@ -80,8 +81,9 @@ pub use error::ApiError;
 /// The longest wait a long-polling lease request may ask for (`serve --max-lease-wait`).
 pub use rotorsweep_lease::wire::MAX_LEASE_WAIT_SECONDS;
 pub use serve::{
-    serve, ServeConfig, TlsFiles, DEFAULT_MAX_QUEUED_POINTS, DEFAULT_MAX_RUNNING_JOBS,
-    DEFAULT_RATE_LIMIT,
+    serve, ServeConfig, TlsFiles, DEFAULT_ANON_RATE_LIMIT, DEFAULT_MAX_QUEUED_POINTS,
+    DEFAULT_MAX_RUNNING_JOBS, DEFAULT_MAX_TOKENS_PER_USER, DEFAULT_RATE_LIMIT,
+    DEFAULT_USER_RATE_LIMIT,
 };
 pub use state::{AppState, ComputeStats, StatsFn};
 pub use verify::{chosen, first_mismatch, VerifyCounters};

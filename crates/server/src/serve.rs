@@ -53,6 +53,15 @@ pub struct ServeConfig {
     pub quota: Quota,
     /// The per-token request rate limit (`--rate-limit`, `--rate-burst`; None: unlimited).
     pub rate_limit: Option<RateLimit>,
+    /// The per-user rate limit over all of a user's tokens (`--user-rate-limit`,
+    /// `--user-rate-burst`; None: unlimited).
+    pub user_rate_limit: Option<RateLimit>,
+    /// The per-address rate limit of anonymous readers of a `--public-read` server
+    /// (`--anon-rate-limit`, `--anon-rate-burst`; None: unlimited).
+    pub anon_rate_limit: Option<RateLimit>,
+    /// The most active tokens a member may hold, creating one over HTTP
+    /// (`--max-tokens-per-user`; None: no cap; admins are exempt).
+    pub max_tokens_per_user: Option<u64>,
     /// The share of remote workers' results recomputed and compared bitwise
     /// (`--verify-fraction`, 0..=1; 0: none). A mismatch disables the reporting token.
     pub verify_fraction: f64,
@@ -68,12 +77,29 @@ pub const DEFAULT_RATE_LIMIT: RateLimit = RateLimit {
     per_second: 50,
     burst: 100,
 };
+/// The default per-user rate, over all of a user's tokens: twice a token's, so that a
+/// dashboard and a worker array of the same user both run at a token's full rate, but ten
+/// tokens do not give ten times the rate.
+pub const DEFAULT_USER_RATE_LIMIT: RateLimit = RateLimit {
+    per_second: 100,
+    burst: 200,
+};
+/// The default per-address rate of anonymous readers (`--public-read`): a script polling a
+/// job and its pages a few times a second, not a flood.
+pub const DEFAULT_ANON_RATE_LIMIT: RateLimit = RateLimit {
+    per_second: 10,
+    burst: 50,
+};
+/// The default cap on a member's active tokens: a token per machine, worker array and script
+/// of one person, with room to spare.
+pub const DEFAULT_MAX_TOKENS_PER_USER: u64 = 20;
 
 impl Default for ServeConfig {
     /// API.md's defaults: ./rotorsweep.db, 127.0.0.1:8080, one worker per core, 60 s leases,
     /// [`Limits::default`] (1,000,000 points a job), a 15 s shutdown grace, text logs; no public
     /// reading, 2,000,000 queued points and 20 running jobs per user, 50 requests a second per
-    /// token (bursts of 100); no spot checks of remote results.
+    /// token (bursts of 100), 100 per user (bursts of 200), 10 per anonymous address (bursts of
+    /// 50), 20 active tokens per member; no spot checks of remote results.
     fn default() -> Self {
         ServeConfig {
             db: PathBuf::from("rotorsweep.db"),
@@ -91,6 +117,9 @@ impl Default for ServeConfig {
                 max_running_jobs: Some(DEFAULT_MAX_RUNNING_JOBS),
             },
             rate_limit: Some(DEFAULT_RATE_LIMIT),
+            user_rate_limit: Some(DEFAULT_USER_RATE_LIMIT),
+            anon_rate_limit: Some(DEFAULT_ANON_RATE_LIMIT),
+            max_tokens_per_user: Some(DEFAULT_MAX_TOKENS_PER_USER),
             verify_fraction: 0.0,
         }
     }
@@ -223,6 +252,8 @@ pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
         .with_public_read(cfg.public_read)
         .with_quota(cfg.quota)
         .with_rate_limit(cfg.rate_limit)
+        .with_caller_rate_limits(cfg.user_rate_limit, cfg.anon_rate_limit)
+        .with_max_tokens_per_user(cfg.max_tokens_per_user)
         .with_verify_fraction(cfg.verify_fraction);
     let (stop_tx, stop_rx) = watch::channel(false);
     let state = state.with_shutdown(stop_rx.clone());
@@ -261,6 +292,8 @@ pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
     let app = crate::router(state);
     let server = match tls {
         None => {
+            // With the peer address in each request (ConnectInfo): the anonymous rate limit.
+            let app = app.into_make_service_with_connect_info::<SocketAddr>();
             let server = axum::serve(listener, app).with_graceful_shutdown(async move {
                 let _ = http_stop.wait_for(|stop| *stop).await;
             });
@@ -276,7 +309,7 @@ pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
             });
             let server = axum_server::from_tcp_rustls(listener.into_std()?, tls)
                 .handle(handle)
-                .serve(app.into_make_service());
+                .serve(app.into_make_service_with_connect_info::<SocketAddr>());
             tokio::spawn(async move { server.await.map_err(anyhow::Error::from) })
         }
     };

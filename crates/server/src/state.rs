@@ -56,6 +56,12 @@ struct Inner {
     quota: Quota,
     /// The per-token request rate limit (None: unlimited).
     rate_limit: Option<RateLimit>,
+    /// The per-user request rate limit, over all of a user's tokens (None: unlimited).
+    user_rate_limit: Option<RateLimit>,
+    /// The per-address request rate limit of anonymous readers (None: unlimited).
+    anon_rate_limit: Option<RateLimit>,
+    /// The most active tokens a member may hold when creating one over HTTP (None: no cap).
+    max_tokens_per_user: Option<u64>,
     /// Verified tokens, rate buckets, last-use writes (shared by the clones of the state).
     auth: Arc<AuthCache>,
     /// Bounds the report bodies read at once, in MiB of their lease's bound, so that memory
@@ -101,6 +107,9 @@ impl AppState {
                 public_read: false,
                 quota: Quota::default(),
                 rate_limit: None,
+                user_rate_limit: None,
+                anon_rate_limit: None,
+                max_tokens_per_user: None,
                 auth: Arc::new(AuthCache::default()),
                 report_budget: Arc::new(Semaphore::new(REPORT_BUDGET_MIB as usize)),
                 verify_fraction: 0.0,
@@ -174,6 +183,39 @@ impl AppState {
     /// The same state, with a per-token request rate limit (None: unlimited).
     pub fn with_rate_limit(self, limit: Option<RateLimit>) -> AppState {
         self.map(|i| i.rate_limit = limit)
+    }
+
+    /// The same state, with a per-user request rate limit over all of a user's tokens, and one
+    /// per address for anonymous readers (None: unlimited).
+    pub fn with_caller_rate_limits(
+        self,
+        user: Option<RateLimit>,
+        anonymous: Option<RateLimit>,
+    ) -> AppState {
+        self.map(|i| {
+            i.user_rate_limit = user;
+            i.anon_rate_limit = anonymous;
+        })
+    }
+
+    /// The same state, capping the active tokens a member may hold (None: no cap).
+    pub fn with_max_tokens_per_user(self, max: Option<u64>) -> AppState {
+        self.map(|i| i.max_tokens_per_user = max)
+    }
+
+    /// The per-user rate limit.
+    pub fn user_rate_limit(&self) -> Option<RateLimit> {
+        self.inner.user_rate_limit
+    }
+
+    /// The per-address rate limit of anonymous readers.
+    pub fn anon_rate_limit(&self) -> Option<RateLimit> {
+        self.inner.anon_rate_limit
+    }
+
+    /// The cap on a member's active tokens.
+    pub fn max_tokens_per_user(&self) -> Option<u64> {
+        self.inner.max_tokens_per_user
     }
 
     /// The same state, recomputing about `fraction` (0..=1; values outside are clamped, NaN is

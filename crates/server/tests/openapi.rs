@@ -157,7 +157,7 @@ fn every_operation_has_an_access_class_and_the_server_applies_it() {
         let parsed = class.and_then(rotorsweep_server::Access::parse);
         assert!(
             parsed.is_some(),
-            "{method} {path}: x-access must be one of public, read, member, owner, admin, lease (is {class:?})"
+            "{method} {path}: x-access must be one of public, read, read-costly, member, owner, admin, lease (is {class:?})"
         );
         let m: reqwest::Method = method.parse().unwrap();
         assert_eq!(

@@ -22,10 +22,65 @@ pub(crate) const STATE_SQL: &str = "(CASE WHEN j.flag IS NOT NULL THEN j.flag \
      WHEN j.queued + j.running = 0 THEN 'done' \
      WHEN j.done + j.failed + j.running > 0 THEN 'running' ELSE 'queued' END)";
 
-/// The points an owner has queued over its jobs that can still run (not cancelled), in SQL
-/// over `jobs` rows aliased `j`: what the queued-points quota limits.
+/// The points an owner has queued or running (leased) over its jobs that can still run (not
+/// cancelled), in SQL over `jobs` rows aliased `j`: what the queued-points quota limits. Leased
+/// points count: a lease that is released or expires puts them back in the queue, so leaving
+/// them out would let lease, submit, release pass the limit (issue 18).
 pub(crate) const OWNER_QUEUED_SQL: &str =
-    "COALESCE(SUM(CASE WHEN j.flag IS NULL OR j.flag = 'paused' THEN j.queued ELSE 0 END), 0)";
+    "COALESCE(SUM(CASE WHEN j.flag IS NULL OR j.flag = 'paused' \
+     THEN j.queued + j.running ELSE 0 END), 0)";
+
+/// An owner's use of the [`Quota`]: points queued or running over its jobs that can still run,
+/// and its jobs not done or cancelled.
+#[derive(Clone, Copy, Debug)]
+struct OwnerUse {
+    points: u64,
+    jobs: u64,
+}
+
+/// The owner's use, read on `conn` (the writer, inside the transaction that changes it).
+async fn owner_use(conn: &mut SqliteConnection, owner_id: i64) -> Result<OwnerUse, StoreError> {
+    let row = sqlx::query(&format!(
+        "SELECT {OWNER_QUEUED_SQL} AS queued, COALESCE(SUM(CASE WHEN {STATE_SQL} IN \
+         ('queued', 'running', 'paused') THEN 1 ELSE 0 END), 0) AS open FROM jobs j \
+         WHERE j.owner_id = ?"
+    ))
+    .bind(owner_id)
+    .fetch_one(conn)
+    .await?;
+    Ok(OwnerUse {
+        points: count(&row, "queued")?,
+        jobs: count(&row, "open")?,
+    })
+}
+
+/// Refuses a change that brings the owner's use from `current` to `current` plus `requested`
+/// past a limit of `quota` (a change that adds nothing passes whatever the use).
+fn check_quota(quota: &Quota, current: OwnerUse, requested: OwnerUse) -> Result<(), StoreError> {
+    let over = |kind, limit: Option<u64>, current: u64, requested: u64| match limit {
+        Some(limit) if requested > 0 && current.saturating_add(requested) > limit => {
+            Err(StoreError::QuotaExceeded(QuotaExceeded {
+                kind,
+                limit,
+                current,
+                requested,
+            }))
+        }
+        _ => Ok(()),
+    };
+    over(
+        QuotaKind::RunningJobs,
+        quota.max_running_jobs,
+        current.jobs,
+        requested.jobs,
+    )?;
+    over(
+        QuotaKind::QueuedPoints,
+        quota.max_queued_points,
+        current.points,
+        requested.points,
+    )
+}
 
 fn job_select() -> String {
     format!(
@@ -154,36 +209,12 @@ impl Store {
         };
         let mut tx = self.begin_write().await?;
         if quota.max_queued_points.is_some() || quota.max_running_jobs.is_some() {
-            let row = sqlx::query(&format!(
-                "SELECT {OWNER_QUEUED_SQL} AS queued, COALESCE(SUM(CASE WHEN {STATE_SQL} IN ('queued', 'running', 'paused') \
-                 THEN 1 ELSE 0 END), 0) AS open FROM jobs j WHERE j.owner_id = ?"
-            ))
-            .bind(owner.id)
-            .fetch_one(&mut *tx)
-            .await?;
-            let queued = count(&row, "queued")?;
-            let open = count(&row, "open")?;
-            if let Some(limit) = quota.max_running_jobs {
-                if open + 1 > limit {
-                    return Err(StoreError::QuotaExceeded(QuotaExceeded {
-                        kind: QuotaKind::RunningJobs,
-                        limit,
-                        current: open,
-                        requested: 1,
-                    }));
-                }
-            }
-            if let Some(limit) = quota.max_queued_points {
-                let requested = spec.point_count() as u64;
-                if queued.saturating_add(requested) > limit {
-                    return Err(StoreError::QuotaExceeded(QuotaExceeded {
-                        kind: QuotaKind::QueuedPoints,
-                        limit,
-                        current: queued,
-                        requested,
-                    }));
-                }
-            }
+            let current = owner_use(&mut tx, owner.id).await?;
+            let requested = OwnerUse {
+                points: spec.point_count() as u64,
+                jobs: 1,
+            };
+            check_quota(quota, current, requested)?;
         }
         let id: i64 = sqlx::query_scalar(&format!(
             "INSERT INTO jobs (owner_id, name, spec_json, total, queued, created_at, updated_at, \
@@ -275,9 +306,40 @@ impl Store {
 
     /// Applies a state change (API.md: 409 when the job's state does not allow it).
     pub async fn change_job(&self, id: i64, action: JobAction) -> Result<JobInfo, StoreError> {
+        self.change_job_within(id, action, &Quota::default()).await
+    }
+
+    /// [`Store::change_job`] within the owner's [`Quota`]: a resume is refused
+    /// ([`StoreError::QuotaExceeded`], nothing changed) when the owner's use with the job's
+    /// remaining points would be past a limit in force now. A paused job's points count against
+    /// the limits already, so this refuses only a use that is past them anyway: limits lowered
+    /// since the job was paused (a restart with a smaller `--max-queued-points`), or use left
+    /// from before leased points were counted. Resuming such a job would let it run past the
+    /// limit the others are held to; the owner cancels or deletes something first.
+    pub async fn change_job_within(
+        &self,
+        id: i64,
+        action: JobAction,
+        quota: &Quota,
+    ) -> Result<JobInfo, StoreError> {
         let mut tx = self.begin_write().await?;
         let info = job_on(&mut tx, id).await?;
         use JobState::*;
+        if action == JobAction::Resume && info.state == Paused {
+            let left = info.progress.queued + info.progress.running;
+            if left > 0 {
+                let all = owner_use(&mut tx, info.owner_id).await?;
+                let job = OwnerUse {
+                    points: left,
+                    jobs: 1,
+                };
+                let others = OwnerUse {
+                    points: all.points.saturating_sub(job.points),
+                    jobs: all.jobs.saturating_sub(1),
+                };
+                check_quota(quota, others, job)?;
+            }
+        }
         let flag = match (action, info.state) {
             (JobAction::Pause, Queued | Running) => Some("paused"),
             (JobAction::Resume, Paused) => None,
@@ -310,8 +372,17 @@ impl Store {
     /// Re-queues failed points (resetting attempts). 409 if none failed or the job is
     /// cancelled.
     pub async fn retry_failed(&self, id: i64) -> Result<JobInfo, StoreError> {
+        self.retry_failed_within(id, &Quota::default()).await
+    }
+
+    /// [`Store::retry_failed`] within the owner's [`Quota`]: the points it queues again (the
+    /// failed ones and the chain tails after them) and the job itself, if it was done, count
+    /// as a submission would; past a limit it is refused ([`StoreError::QuotaExceeded`]) and
+    /// the transaction rolled back, so nothing is re-queued.
+    pub async fn retry_failed_within(&self, id: i64, quota: &Quota) -> Result<JobInfo, StoreError> {
         let mut tx = self.begin_write().await?;
         let info = job_on(&mut tx, id).await?;
+        let before = owner_use(&mut tx, info.owner_id).await?;
         if info.state == JobState::Cancelled {
             return Err(StoreError::Conflict("cannot retry a cancelled job".into()));
         }
@@ -340,6 +411,14 @@ impl Store {
         .await?
         .rows_affected() as i64;
         ledger::record(&mut tx, id, Transition::Retry, n).await?;
+        // Counted after the change, in its transaction: exactly what it queued (dropping the
+        // transaction on a refusal rolls all of it back).
+        let after = owner_use(&mut tx, info.owner_id).await?;
+        let added = OwnerUse {
+            points: after.points.saturating_sub(before.points),
+            jobs: after.jobs.saturating_sub(before.jobs),
+        };
+        check_quota(quota, before, added)?;
         let info = job_on(&mut tx, id).await?;
         tx.commit().await?;
         self.signal_work();

@@ -119,14 +119,17 @@ pub enum QuotaKind {
     QueuedPoints,
     /// Jobs not yet done or cancelled: queued, running or paused (`serve --max-running-jobs`).
     RunningJobs,
+    /// Tokens that authenticate: not revoked, disabled or expired (`serve --max-tokens-per-user`).
+    ActiveTokens,
 }
 
 impl QuotaKind {
-    /// "queued_points", "running_jobs": the `limit` of the API's error.
+    /// "queued_points", "running_jobs", "active_tokens": the `limit` of the API's error.
     pub fn as_str(&self) -> &'static str {
         match self {
             QuotaKind::QueuedPoints => "queued_points",
             QuotaKind::RunningJobs => "running_jobs",
+            QuotaKind::ActiveTokens => "active_tokens",
         }
     }
 }
@@ -149,14 +152,20 @@ impl std::fmt::Display for QuotaExceeded {
         match self.kind {
             QuotaKind::QueuedPoints => write!(
                 f,
-                "quota exceeded: at most {} queued points per user; you have {} queued and \
-                 this job adds {}",
+                "quota exceeded: at most {} queued or running points per user; you have {} and \
+                 this adds {}",
                 self.limit, self.current, self.requested
             ),
             QuotaKind::RunningJobs => write!(
                 f,
                 "quota exceeded: at most {} running jobs (queued, running or paused) per user; \
                  you have {}",
+                self.limit, self.current
+            ),
+            QuotaKind::ActiveTokens => write!(
+                f,
+                "quota exceeded: at most {} active tokens per user; you have {} (revoke one \
+                 first)",
                 self.limit, self.current
             ),
         }

@@ -11,7 +11,9 @@ use sha2::{Digest, Sha256};
 use sqlx::Row;
 
 use crate::db::{now_ms, NOW_SQL};
-use crate::{Identity, Store, StoreError, TokenInfo, TokenRole, User, UserInfo};
+use crate::{
+    Identity, QuotaExceeded, QuotaKind, Store, StoreError, TokenInfo, TokenRole, User, UserInfo,
+};
 
 /// The prefix of every API token.
 pub const TOKEN_PREFIX: &str = "rs_";
@@ -176,6 +178,24 @@ impl Store {
         role: TokenRole,
         expires_at_ms: Option<i64>,
     ) -> Result<(TokenInfo, String), StoreError> {
+        self.create_token_within(user_id, name, role, expires_at_ms, None)
+            .await
+    }
+
+    /// [`Store::create_token`] unless the user holds `max_active` tokens that authenticate
+    /// already (not revoked, disabled or expired; None: no cap): then
+    /// [`StoreError::QuotaExceeded`] ([`QuotaKind::ActiveTokens`]) and nothing is created.
+    /// Counted and inserted in one write transaction, so concurrent requests cannot both
+    /// take the last place. The cap keeps one user from holding tokens without end (each has
+    /// its own request budget, and the token cache its own entry).
+    pub async fn create_token_within(
+        &self,
+        user_id: i64,
+        name: Option<&str>,
+        role: TokenRole,
+        expires_at_ms: Option<i64>,
+        max_active: Option<u64>,
+    ) -> Result<(TokenInfo, String), StoreError> {
         let mut tx = self.begin_write().await?;
         let exists: Option<i64> = sqlx::query_scalar("SELECT id FROM users WHERE id = ?")
             .bind(user_id)
@@ -183,6 +203,25 @@ impl Store {
             .await?;
         if exists.is_none() {
             return Err(StoreError::NotFound);
+        }
+        if let Some(limit) = max_active {
+            let active: i64 = sqlx::query_scalar(
+                "SELECT COUNT(*) FROM tokens WHERE user_id = ? AND revoked_at IS NULL \
+                 AND disabled_at IS NULL AND (expires_at IS NULL OR expires_at > ?)",
+            )
+            .bind(user_id)
+            .bind(now_ms())
+            .fetch_one(&mut *tx)
+            .await?;
+            let active = u64::try_from(active).unwrap_or(0);
+            if active >= limit {
+                return Err(StoreError::QuotaExceeded(QuotaExceeded {
+                    kind: QuotaKind::ActiveTokens,
+                    limit,
+                    current: active,
+                    requested: 1,
+                }));
+            }
         }
         let (id, token) = insert_token(&mut tx, user_id, name, role, expires_at_ms).await?;
         let row = sqlx::query(&format!("{} WHERE t.id = ?", token_select()))

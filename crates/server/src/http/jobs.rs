@@ -173,7 +173,11 @@ async fn act(
     action: JobAction,
 ) -> Result<Json<Value>, ApiError> {
     changeable(&state, &caller, id).await?;
-    let job = state.store().change_job(id, action).await?;
+    // A resume is held to the owner's limits in force now (Store::change_job_within).
+    let job = state
+        .store()
+        .change_job_within(id, action, &state.quota())
+        .await?;
     tracing::info!(job = id, ?action, by = %caller.0.name, "job changed");
     let audited = match action {
         JobAction::Pause => AuditAction::Pause,
@@ -193,7 +197,8 @@ async fn pause(
     act(caller, state, id, JobAction::Pause).await
 }
 
-/// POST /api/v1/jobs/{id}/resume: paused -> queued/running (409 otherwise).
+/// POST /api/v1/jobs/{id}/resume: paused -> queued/running (409 otherwise; 429 past the
+/// owner's limits).
 async fn resume(
     caller: Caller,
     State(state): State<AppState>,
@@ -211,14 +216,19 @@ async fn cancel(
     act(caller, state, id, JobAction::Cancel).await
 }
 
-/// POST /api/v1/jobs/{id}/retry: re-queues the failed points (409 if none failed).
+/// POST /api/v1/jobs/{id}/retry: re-queues the failed points (409 if none failed; 429 past
+/// the owner's limits, nothing re-queued).
 async fn retry(
     caller: Caller,
     State(state): State<AppState>,
     JobId(id): JobId,
 ) -> Result<Json<Value>, ApiError> {
     changeable(&state, &caller, id).await?;
-    let job = state.store().retry_failed(id).await?;
+    // The points it queues again count against the owner's limits like a submission's.
+    let job = state
+        .store()
+        .retry_failed_within(id, &state.quota())
+        .await?;
     tracing::info!(job = id, by = %caller.0.name, "failed points re-queued");
     super::audit::record(
         &state,

@@ -1,6 +1,13 @@
 //! API tokens: a user lists, creates and revokes their own; an admin everyone's. A token's
 //! text is shown once, in the answer that creates it; listings show its id, name, role and
 //! times, never the text or its hash.
+//!
+//! Two rules keep a token from multiplying what it may do: a token created with a token that
+//! expires expires no later than it (asked for no expiry, it gets its parent's), so a stolen
+//! short-lived token cannot mint a lasting one; and a member holds at most
+//! `--max-tokens-per-user` active tokens (429 `quota_exceeded`, limit `active_tokens`).
+//! Admins are exempt from the cap (they can add users, so it would bound nothing), also when
+//! they create a token for a member; `rotorsweep token create` (the database's owner) too.
 
 use axum::extract::State;
 use axum::http::{Method, StatusCode};
@@ -12,7 +19,7 @@ use serde_json::{json, Value};
 
 use super::users::{check_name, parse_body};
 use super::Route;
-use crate::auth::Caller;
+use crate::auth::{Caller, CallerToken};
 use crate::error::ApiError;
 use crate::extract::{parse_decimal, JsonText, Params};
 use crate::state::AppState;
@@ -96,10 +103,21 @@ struct NewToken {
     user: Option<String>,
 }
 
+/// The expiry of a token created with `parent` (unix ms; None: never) when `asked` (unix ms;
+/// None: never): never later than the parent's.
+pub(crate) fn child_expiry(parent: Option<i64>, asked: Option<i64>) -> Option<i64> {
+    match (parent, asked) {
+        (Some(p), Some(a)) => Some(p.min(a)),
+        (Some(p), None) => Some(p),
+        (None, a) => a,
+    }
+}
+
 /// POST /api/v1/tokens `{"name", "role", "expires_in_seconds", "user"}`: 201 with the token's
 /// listing and its text (`token`), shown only here.
 async fn create(
     caller: Caller,
+    CallerToken(parent): CallerToken,
     State(state): State<AppState>,
     JsonText(body): JsonText,
 ) -> Result<Response, ApiError> {
@@ -123,10 +141,16 @@ async fn create(
             ))
         }
     };
+    let expires_at_ms = child_expiry(parent.expires_at_ms, expires_at_ms);
     let user_id = target_user(&state, &caller, req.user.as_deref()).await?;
+    let cap = if caller.0.admin {
+        None
+    } else {
+        state.max_tokens_per_user()
+    };
     let (info, token) = state
         .store()
-        .create_token(user_id, req.name.as_deref(), role, expires_at_ms)
+        .create_token_within(user_id, req.name.as_deref(), role, expires_at_ms, cap)
         .await
         .map_err(|e| match e {
             StoreError::NotFound => ApiError::NotFound("no user with that name".into()),
@@ -182,4 +206,18 @@ fn unix_ms() -> i64 {
         .duration_since(std::time::UNIX_EPOCH)
         .unwrap_or_default();
     i64::try_from(d.as_millis()).unwrap_or(i64::MAX)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::child_expiry;
+
+    #[test]
+    fn a_child_token_never_outlives_its_parent() {
+        assert_eq!(child_expiry(Some(10), None), Some(10));
+        assert_eq!(child_expiry(Some(10), Some(99)), Some(10));
+        assert_eq!(child_expiry(Some(10), Some(5)), Some(5));
+        assert_eq!(child_expiry(None, Some(5)), Some(5));
+        assert_eq!(child_expiry(None, None), None);
+    }
 }
