@@ -124,9 +124,10 @@ async fn the_queued_points_quota_cuts_refinement_instead_of_passing_it() {
     let spec = refine_spec();
     let grid = spec.point_count();
     let local = rotorsweep_explore::local::run(&spec).unwrap().len() as u64;
-    // The limit is on points queued at once over the owner's jobs (as at submission): the
-    // refine job's grid is leased (running points are not queued), then another job of the
-    // same owner fills the queue to the limit, so the first round has no room.
+    // The limit is on points queued or running at once over the owner's jobs, the one in
+    // force when the refine job was submitted: the refine job's grid is leased, then another
+    // job of the same owner, submitted without a limit (leased points count, so under this one
+    // it would be refused), fills the queue to the limit, so the first round has no room.
     let limit = 20;
     let quota = Quota {
         max_queued_points: Some(limit),
@@ -149,11 +150,11 @@ async fn the_queued_points_quota_cuts_refinement_instead_of_passing_it() {
         values.join(", ")
     ))
     .unwrap();
-    let filler = store
-        .create_job_within(&alice, &filler, &quota)
-        .await
-        .unwrap()
-        .id;
+    assert!(matches!(
+        store.create_job_within(&alice, &filler, &quota).await,
+        Err(rotorsweep_store::StoreError::QuotaExceeded(_))
+    ));
+    let filler = store.create_job(&alice, &filler).await.unwrap().id;
     let outcomes: Vec<_> = lease.indices.iter().map(|&i| computed(&lease, i)).collect();
     store.complete(&lease, &outcomes).await.unwrap();
     let info = store.job(job).await.unwrap();
