@@ -650,7 +650,17 @@ fn two_thousand_parked_long_polls_cost_no_cpu_while_nothing_can_be_leased() {
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("lab.db");
     let alice = user_add(&db, "alice", false);
-    let server = Server::start_with(&db, 0, &["--max-lease-wait", "30"]);
+    // 2,000 connections from one address: past the default per-address cap of 256.
+    let server = Server::start_with(
+        &db,
+        0,
+        &[
+            "--max-lease-wait",
+            "30",
+            "--max-connections-per-address",
+            "4000",
+        ],
+    );
     let (v, spec) = chain_spec();
     let id = server.submit(&v, &alice);
     // One worker holds the whole chain: the job has queued points, none leasable.
