@@ -9,7 +9,7 @@ mod common;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{block_on, user_add, Server, BIN};
+use common::{block_on, pool_token, user_add, Server, BIN};
 use serde_json::json;
 
 const WORKERS: usize = 2;
@@ -47,8 +47,11 @@ fn a_small_job_is_not_starved_by_a_large_one() {
             .unwrap()
             >= 20_000
     );
+    // The lab's pool workers: they serve every user's jobs (a member's own workers would
+    // serve only that member's).
+    let pool = pool_token(&db, "lab");
     let mut workers: Vec<Child> = (0..WORKERS)
-        .map(|i| worker(&server, &alice, &format!("w{i}")))
+        .map(|i| worker(&server, &pool, &format!("w{i}")))
         .collect();
     // A's job is under way before B submits.
     let t = Instant::now();

@@ -165,6 +165,15 @@ fn a_members_worker_leases_only_its_own_users_jobs_and_a_pool_token_every_users(
         &json!({"worker": "w", "max_points": 4, "wait_seconds": 1}),
     );
     assert_eq!(status, 204);
+    // A worker name with a control character is refused (it is shown with every point).
+    let (status, body) = post(
+        &server,
+        "/api/v1/leases",
+        &worker,
+        &json!({"worker": "w\r\nforged: line", "max_points": 1}),
+    );
+    assert_eq!(status, 400, "{body}");
+    assert_error(&body, "out_of_range", Some("worker"));
     // Her own job she leases.
     let own = server.submit(&spec(2, "mallory's"), &mallory);
     let l = lease(&server, &worker, 4).expect("her own job");

@@ -38,6 +38,31 @@ pub fn user_add(db: &Path, name: &str, admin: bool) -> String {
         .to_owned()
 }
 
+/// A pool worker token (it leases every user's jobs) of a new user `name`, made with the real
+/// `rotorsweep user add` and `rotorsweep token create --pool`.
+pub fn pool_token(db: &Path, name: &str) -> String {
+    user_add(db, name, false);
+    let out = Command::new(BIN)
+        .args([
+            "token", "create", "--user", name, "--pool", "--name", "pool", "--db",
+        ])
+        .arg(db)
+        .output()
+        .expect("rotorsweep token create runs");
+    assert!(
+        out.status.success(),
+        "token create failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .last()
+        .expect("a token line")
+        .trim()
+        .to_owned()
+}
+
 /// A running `rotorsweep serve`. Dropping it kills the process.
 pub struct Server {
     pub child: Child,

@@ -464,7 +464,8 @@ async fn points_pages_one_point_and_csv_hold_the_computed_results() {
             let i = p["index"].as_u64().unwrap() as usize;
             let params = parsed.point(i);
             let expected = rotorsweep_spec::output::point_json(i, &params, &compute_point(&params));
-            assert_eq!(p, &expected, "point {i}");
+            assert_eq!(p["computed_by"]["trust"], "local", "{p}");
+            assert_eq!(&without_provenance(p), &expected, "point {i}");
             seen.push(i);
         }
         offset = page["next_offset"].as_u64();
@@ -493,11 +494,21 @@ async fn points_pages_one_point_and_csv_hold_the_computed_results() {
     let csv = r.text().await.unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 8, "{csv}");
-    assert_eq!(lines[0], rotorsweep_spec::output::csv_header());
+    // The table of `rotorsweep sweep`, then who computed each point.
+    assert_eq!(
+        lines[0],
+        format!(
+            "{},computed_by_worker,computed_by_user",
+            rotorsweep_spec::output::csv_header()
+        )
+    );
     let p3 = parsed.point(3);
     assert_eq!(
         lines[4],
-        rotorsweep_spec::output::csv_row(3, &p3, Some(&compute_point(&p3)))
+        format!(
+            "{},test-worker,",
+            rotorsweep_spec::output::csv_row(3, &p3, Some(&compute_point(&p3)))
+        )
     );
 
     for (query, field) in [
@@ -577,6 +588,16 @@ async fn trajectory_and_spectrum_are_recomputed_for_any_point() {
     assert!(started.elapsed() < Duration::from_secs(5));
 }
 
+/// A served point object without its `computed_by` (who computed it is not part of the
+/// result `rotorsweep_spec::output` writes).
+fn without_provenance(p: &Value) -> Value {
+    let mut p = p.clone();
+    if let Some(map) = p.as_object_mut() {
+        map.remove("computed_by");
+    }
+    p
+}
+
 #[tokio::test]
 async fn the_router_builds_and_answers_unknown_paths_with_the_error_shape() {
     let s = Service::start().await;
@@ -596,8 +617,9 @@ async fn remote_workers_lease_compute_and_report_over_http() {
     let spec = cheap_spec(20);
     let id = s.submit_ok(&spec, &s.alice).await;
 
-    // The remote worker's own source, over real HTTP, with bob's token.
-    let source = HttpSource::new(&s.base, &s.bob, 30).unwrap();
+    // The remote worker's own source, over real HTTP, with the job owner's token (a member's
+    // worker leases only its own user's jobs).
+    let source = HttpSource::new(&s.base, &s.alice, 30).unwrap();
     let pool = spawn_pool(
         Arc::new(source),
         PoolConfig {
@@ -626,7 +648,13 @@ async fn remote_workers_lease_compute_and_report_over_http() {
         let i = p["index"].as_u64().unwrap() as usize;
         let params = parsed.point(i);
         let expected = rotorsweep_spec::output::point_json(i, &params, &compute_point(&params));
-        assert_eq!(p, &expected, "point {i} as reported over HTTP");
+        assert_eq!(p["computed_by"]["user"], "alice", "{p}");
+        assert_eq!(p["computed_by"]["trust"], "owner", "{p}");
+        assert_eq!(
+            &without_provenance(p),
+            &expected,
+            "point {i} as reported over HTTP"
+        );
     }
 }
 
@@ -634,8 +662,12 @@ async fn remote_workers_lease_compute_and_report_over_http() {
 async fn lease_calls_are_fenced_and_validated() {
     let s = Service::start().await;
     let id = s.submit_ok(&cheap_spec(4), &s.alice).await;
-    let post =
-        |path: String, body: Value| s.req(Method::POST, &path, Some(&s.bob)).json(&body).send();
+    // The job owner's token: a member's worker leases only its own user's jobs.
+    let post = |path: String, body: Value| {
+        s.req(Method::POST, &path, Some(&s.alice))
+            .json(&body)
+            .send()
+    };
 
     let r = post(
         "/api/v1/leases".into(),

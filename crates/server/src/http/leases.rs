@@ -145,10 +145,12 @@ async fn lease(
     };
     let req: LeaseRequest = parse(body.as_bytes())?;
     let worker = req.worker.as_str();
-    if worker.is_empty() || worker.chars().count() > 200 {
+    // Stored with every point it computes and shown to the job's readers: bounded, and free of
+    // control characters (no line breaks in a log line or a CSV cell).
+    if worker.is_empty() || worker.chars().count() > 200 || worker.chars().any(char::is_control) {
         return Err(ApiError::out_of_range(
             "worker",
-            "worker must be a name of 1 to 200 characters",
+            "worker must be a name of 1 to 200 characters, none of them a control character",
         ));
     }
     if !(1..=MAX_LEASE_POINTS).contains(&req.max_points) {
