@@ -24,7 +24,8 @@ enum Command {
     /// Run a job spec locally (no server), with a progress bar on a terminal.
     Sweep(cmd::sweep::SweepArgs),
     /// Run the HTTP API, the dashboard and the in-process workers.
-    Serve(cmd::serve::ServeArgs),
+    // Boxed: its many flags make it several times the size of every other command.
+    Serve(Box<cmd::serve::ServeArgs>),
     /// A remote worker: lease points from a server over HTTP, compute, report.
     Worker(cmd::worker::WorkerArgs),
     /// Reproduce the paper's figures and write the reproduction report.
@@ -46,7 +47,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Point(args) => cmd::point::run(args),
         Command::Sweep(args) => cmd::sweep::run(args),
-        Command::Serve(args) => cmd::serve::serve(args),
+        Command::Serve(args) => cmd::serve::serve(*args),
         Command::User(cmd) => cmd::account::user(cmd),
         Command::Token(cmd) => cmd::account::token(cmd),
         Command::Audit(args) => cmd::account::audit_log(args),

@@ -53,8 +53,9 @@
 //!   [`route_list`] reports.
 //! - `pool`: the in-process worker pool on a runtime of its own, so that a computation that
 //!   cannot finish never keeps the process from exiting.
-//! - `verify`: spot checks of remote results (`--verify-fraction`): [`chosen`] picks the points,
-//!   [`first_mismatch`] recomputes and compares them, [`VerifyCounters`] feed /metrics.
+//! - `verify`: spot checks of remote results (`--verify-fraction`, `--verify-own-fraction`):
+//!   [`chosen`] picks the points by a keyed hash, [`check_report`] recomputes and compares
+//!   them (a chain point from its chain's state), [`VerifyCounters`] feed /metrics.
 //! - `connections`: the accept loop (plain and TLS), the connection caps and timeouts of
 //!   [`ConnectionLimits`].
 //! - `serve`: [`ServeConfig`], [`serve`], logging setup, the lease reaper, graceful shutdown.

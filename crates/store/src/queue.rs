@@ -93,7 +93,7 @@ pub(crate) const GIVE_BACK: &str =
      attempts = MAX(attempts - 1, 0)";
 
 /// SQL: whether a point of `points` is at or after a chain position named in the parameter
-/// `param`, a JSON array of [chain, position] pairs ([`Store::reject_holder`]'s chain tails).
+/// `param`, a JSON array of [chain, position] pairs ([`Store::reject_reporter`]'s chain tails).
 fn in_tail(param: &str) -> String {
     format!(
         "chain IS NOT NULL AND EXISTS (SELECT 1 FROM json_each({param}) AS t \
@@ -263,6 +263,9 @@ async fn leasable_segments(
     Ok(segments)
 }
 
+/// One result to store: its index, its completion seq, its end state, its trust and its columns.
+type ResultRow<'a> = (i64, i64, Option<&'a [u8]>, Trust, ResultColumns);
+
 fn index_i64(i: u64) -> Option<i64> {
     i64::try_from(i).ok()
 }
@@ -276,7 +279,7 @@ async fn store_results(
     seq: i64,
     holder: &str,
     reporter: Option<&Reporter>,
-    results: Vec<(i64, i64, Option<&[u8]>, Trust, ResultColumns)>,
+    results: Vec<ResultRow<'_>>,
 ) -> Result<(), StoreError> {
     let mut rest = results.into_iter();
     let mut left = rest.len();
@@ -686,7 +689,7 @@ impl Store {
             .into_iter()
             .collect();
         // The results to store, with their seqs in report order; written together below.
-        let mut results: Vec<(i64, i64, Option<&[u8]>, Trust, ResultColumns)> = Vec::new();
+        let mut results: Vec<ResultRow<'_>> = Vec::new();
         let mut broken: HashSet<u64> = HashSet::new();
         let mut given_back = 0i64;
         let mut requeued_by_error = false;

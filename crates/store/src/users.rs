@@ -293,7 +293,7 @@ impl Store {
     }
 
     /// The identity a token stands for: None when it names no token, or its token is revoked,
-    /// expired or disabled by a failed verification ([`Store::reject_holder`]), or its user is
+    /// expired or disabled by a failed verification ([`Store::reject_reporter`]), or its user is
     /// disabled (all of them a 401 to the API).
     pub async fn authenticate_token(&self, token: &str) -> Result<Option<Identity>, StoreError> {
         let row = sqlx::query(
