@@ -100,15 +100,23 @@ pub const SECRET_LEN: usize = 32;
 /// The server's secret keying the choice of spot-checked points, made on first open from the
 /// OS random source and kept in the database (so that a restart checks the same points).
 pub(crate) async fn verify_secret(conn: &mut SqliteConnection) -> Result<Vec<u8>, StoreError> {
-    let mut fresh = [0u8; SECRET_LEN];
-    rand::rngs::OsRng.fill_bytes(&mut fresh);
-    sqlx::query("INSERT OR IGNORE INTO secrets (name, value) VALUES ('verify', ?)")
-        .bind(&fresh[..])
-        .execute(&mut *conn)
-        .await?;
-    let secret: Vec<u8> = sqlx::query_scalar("SELECT value FROM secrets WHERE name = 'verify'")
-        .fetch_one(&mut *conn)
-        .await?;
+    // Read first: every open of a running server's database (the CLI's `user add`, a backup)
+    // must not need the write lock for a secret that exists.
+    const READ: &str = "SELECT value FROM secrets WHERE name = 'verify'";
+    let secret: Option<Vec<u8>> = sqlx::query_scalar(READ).fetch_optional(&mut *conn).await?;
+    let secret = match secret {
+        Some(secret) => secret,
+        None => {
+            let mut fresh = [0u8; SECRET_LEN];
+            rand::rngs::OsRng.fill_bytes(&mut fresh);
+            // OR IGNORE: another process may have made it since the read; theirs is kept.
+            sqlx::query("INSERT OR IGNORE INTO secrets (name, value) VALUES ('verify', ?)")
+                .bind(&fresh[..])
+                .execute(&mut *conn)
+                .await?;
+            sqlx::query_scalar(READ).fetch_one(&mut *conn).await?
+        }
+    };
     if secret.len() != SECRET_LEN {
         return Err(StoreError::Corrupt(format!(
             "the spot-check secret has {} bytes",
