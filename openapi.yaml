@@ -341,8 +341,8 @@ paths:
           required: false
           description: |
             Also each job's `spec` (and a refine job's `refinement`), as `GET /jobs/{id}` gives
-            them; then `limit` is at most 20 (default 20), since a stored spec may be up to a
-            body's 1 MiB. Without it (the default) a listing's size follows the number of jobs,
+            them; then a page holds at most 20 jobs whatever `limit` asks (`next_offset` pages
+            on), since a stored spec may be up to a body's 1 MiB. Without it (the default) a listing's size follows the number of jobs,
             not their specs.
           schema:
             type: boolean
@@ -2111,7 +2111,10 @@ components:
           type: string
           minLength: 1
           maxLength: 200
-          description: The worker's name (kept with its points, for diagnosis).
+          pattern: '^[^\x00-\x1F\x7F-\x9F]*$'
+          description: |
+            The worker's name (kept with its points and shown with them as
+            `remote:{user}:{worker}`): no control characters.
         max_points:
           type: integer
           minimum: 1

@@ -324,7 +324,7 @@ fn a_job_listing_holds_no_spec_unless_asked_and_its_size_is_bounded() {
     let (status, with) = s.get("/api/v1/jobs?spec=true", &token);
     assert_eq!(status, 200);
     let jobs = with["jobs"].as_array().unwrap();
-    assert_eq!(jobs.len(), 20, "spec=true pages 20 by default");
+    assert_eq!(jobs.len(), 20, "spec=true pages at most 20");
     assert_eq!(with["next_offset"], 20);
     assert_eq!(
         jobs[0]["spec"]["sweep"][0]["values"]
@@ -333,9 +333,11 @@ fn a_job_listing_holds_no_spec_unless_asked_and_its_size_is_bounded() {
             .len(),
         1000
     );
+    // A larger limit with specs is held to 20 a page (never refused: it is a valid limit).
     let (status, body) = s.get("/api/v1/jobs?spec=true&limit=21", &token);
-    assert_eq!(status, 400, "{body}");
-    assert_error(&body, "out_of_range", Some("limit"));
+    assert_eq!(status, 200, "{body}");
+    assert_eq!(body["jobs"].as_array().unwrap().len(), 20);
+    assert_eq!(body["next_offset"], 20);
     let (status, body) = s.get("/api/v1/jobs?spec=yes", &token);
     assert_eq!(status, 400, "{body}");
     assert_error(&body, "invalid_parameter", Some("spec"));

@@ -421,7 +421,7 @@ async fn job_listing_filters_by_state_and_pages() {
         ("state=sleeping", "state"),
         ("limit=0", "limit"),
         ("limit=1001", "limit"),
-        ("spec=true&limit=21", "limit"),
+        ("spec=true&limit=1001", "limit"),
         ("spec=maybe", "spec"),
         ("limit=ten", "limit"),
         ("offset=-1", "offset"),

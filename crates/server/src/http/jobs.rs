@@ -125,15 +125,13 @@ async fn list(State(state): State<AppState>, params: Params) -> Result<Json<Valu
         })?),
     };
     let with_spec = params.flag("spec", false)?;
+    // With specs a page holds at most MAX_LIMIT_WITH_SPEC jobs whatever `limit` asks (a valid
+    // limit is never refused: the answer's `next_offset` pages on).
+    let limit = params.int("limit", DEFAULT_LIMIT, 1, MAX_LIMIT)?;
     let limit = if with_spec {
-        params.int(
-            "limit",
-            DEFAULT_LIMIT.min(MAX_LIMIT_WITH_SPEC),
-            1,
-            MAX_LIMIT_WITH_SPEC,
-        )?
+        limit.min(MAX_LIMIT_WITH_SPEC)
     } else {
-        params.int("limit", DEFAULT_LIMIT, 1, MAX_LIMIT)?
+        limit
     };
     let offset = params.int("offset", 0, 0, MAX_OFFSET)?;
     // One more than asked tells whether there is a next page.
