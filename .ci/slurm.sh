@@ -197,7 +197,11 @@ offset=0
 while [ "$offset" != null ]; do
   curl -sf -H "Authorization: Bearer $TOKEN" \
     "$URL/api/v1/jobs/$ID/points?offset=$offset&limit=100" >"$T/page.json"
-  jq -c '.points[]' "$T/page.json" >>"$T/served.jsonl"
+  # Who computed a point is the server's record, not part of the result (the sweep has none):
+  # checked apart, then left out of the comparison.
+  jq -e '[.points[].computed_by | .user == "slurm-ci" and .trust == "owner"] | all' \
+    "$T/page.json" >/dev/null || { echo "a point not computed by slurm-ci's workers" >&2; exit 1; }
+  jq -c '.points[] | del(.computed_by)' "$T/page.json" >>"$T/served.jsonl"
   offset="$(jq -r .next_offset "$T/page.json")"
 done
 [ "$(wc -l <"$T/served.jsonl")" -eq "$TOTAL" ] || { echo "not $TOTAL points served" >&2; exit 1; }
