@@ -94,8 +94,7 @@ pub struct CheckOutcome {
 /// chain).
 pub fn chain_predecessor(lease: &Lease, index: u64) -> Option<u64> {
     let (chain, pos) = lease.spec.chain_of(index)?;
-    let pos = usize::try_from(pos.checked_sub(1)?).ok()?;
-    lease.spec.chain(chain).get(pos).copied()
+    lease.spec.chain_index(chain, pos.checked_sub(1)?)
 }
 
 /// The state chain point `index` starts from in this report: None (its own initial

@@ -260,28 +260,33 @@ impl JobSpec {
 
     /// The indices of chain `chain` in computation order (empty for an unknown chain).
     pub fn chain(&self, chain: u64) -> Vec<u64> {
-        let Some((axis, len, other, c)) = self.chain_shape() else {
-            return Vec::new();
-        };
+        let len = self.chain_shape().map_or(0, |(_, len, _, _)| len);
+        (0..len)
+            .map_while(|position| self.chain_index(chain, position))
+            .collect()
+    }
+
+    /// The index of the point at `position` of chain `chain` (the inverse of
+    /// [`Self::chain_of`]), without listing the chain; None for an unknown chain or position.
+    pub fn chain_index(&self, chain: u64, position: u64) -> Option<u64> {
+        let (axis, len, other, c) = self.chain_shape()?;
         let branches = Self::branches(c);
-        if chain >= other * branches.len() as u64 {
-            return Vec::new();
+        if chain >= other * branches.len() as u64 || position >= len {
+            return None;
         }
         let (b, o) = (chain / other, chain % other);
         let base = b * len * other;
-        (0..len)
-            .map(|position| {
-                let k = match branches[b as usize] {
-                    Branch::Up => position,
-                    Branch::Down => len - 1 - position,
-                };
-                base + if axis == 0 {
-                    k * other + o
-                } else {
-                    o * len + k
-                }
-            })
-            .collect()
+        let k = match branches[b as usize] {
+            Branch::Up => position,
+            Branch::Down => len - 1 - position,
+        };
+        Some(
+            base + if axis == 0 {
+                k * other + o
+            } else {
+                o * len + k
+            },
+        )
     }
 
     // ---- refinement ------------------------------------------------------------------------

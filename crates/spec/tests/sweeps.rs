@@ -158,6 +158,7 @@ fn check_chains(spec: &JobSpec) {
         }
         for (position, &index) in indices.iter().enumerate() {
             assert_eq!(spec.chain_of(index), Some((chain, position as u64)));
+            assert_eq!(spec.chain_index(chain, position as u64), Some(index));
             assert_eq!(spec.branch(index), Some(branch));
             assert!(seen.insert(index), "index {index} in two chains");
         }
@@ -166,6 +167,8 @@ fn check_chains(spec: &JobSpec) {
     assert_eq!(spec.chain_of(count), None);
     assert_eq!(spec.branch(count), None);
     assert!(spec.chain(spec.chain_count()).is_empty());
+    assert_eq!(spec.chain_index(spec.chain_count(), 0), None);
+    assert_eq!(spec.chain_index(0, spec.chain(0).len() as u64), None);
     let branches = if c == Continuation::Both { 2 } else { 1 };
     assert_eq!(spec.point_count(), spec.grid_count() * branches);
 }

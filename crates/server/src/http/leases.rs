@@ -391,11 +391,12 @@ async fn spot_check(
     // A chain point whose predecessor is not in this report starts from the state the
     // predecessor stored (the start of its lease segment).
     let mut stored_starts = std::collections::HashMap::new();
+    let reported: std::collections::HashSet<u64> = outcomes.iter().map(|(i, _)| *i).collect();
     for (index, _) in &outcomes {
         let Some(before) = crate::verify::chain_predecessor(&lease, *index) else {
             continue;
         };
-        if outcomes.iter().any(|(i, _)| *i == before) {
+        if reported.contains(&before) {
             continue;
         }
         if let Some((rotorsweep_store::PointState::Done, end)) =
