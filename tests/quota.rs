@@ -26,22 +26,8 @@ fn cheap(n: usize) -> Value {
     })
 }
 
-fn post(server: &Server, path: &str, token: &str, body: &Value) -> (u16, Value) {
-    let r = server
-        .req(Method::POST, path, Some(token))
-        .json(body)
-        .send()
-        .unwrap();
-    let status = r.status().as_u16();
-    let text = r.text().unwrap();
-    (
-        status,
-        serde_json::from_str(&text).unwrap_or(Value::String(text)),
-    )
-}
-
 fn submit(server: &Server, token: &str, n: usize) -> (u16, Value) {
-    post(server, "/api/v1/jobs", token, &cheap(n))
+    server.post("/api/v1/jobs", token, &cheap(n))
 }
 
 /// POST /api/v1/jobs/{id}/{action}.
@@ -55,8 +41,7 @@ fn progress(server: &Server, id: &str, token: &str) -> Value {
 
 /// A worker token of the caller's user, made over HTTP.
 fn worker_token(server: &Server, token: &str) -> String {
-    let (s, t) = post(
-        server,
+    let (s, t) = server.post(
         "/api/v1/tokens",
         token,
         &json!({"name": "w", "role": "worker"}),
@@ -67,8 +52,7 @@ fn worker_token(server: &Server, token: &str) -> String {
 
 /// Leases up to `max` points with `worker`; the lease's answer.
 fn lease(server: &Server, worker: &str, max: u64) -> Value {
-    let (s, l) = post(
-        server,
+    let (s, l) = server.post(
         "/api/v1/leases",
         worker,
         &json!({"worker": "q", "max_points": max}),
@@ -89,8 +73,7 @@ fn fail_all(server: &Server, worker: &str, id: &str, n: u64, owner: &str) {
             .iter()
             .map(|i| json!({"index": i, "error": "made to fail"}))
             .collect();
-        let (s, b) = post(
-            server,
+        let (s, b) = server.post(
             &format!("/api/v1/leases/{}/complete", l["token"].as_str().unwrap()),
             worker,
             &json!({"job_id": id, "points": points}),
@@ -213,8 +196,7 @@ fn leased_points_count_so_lease_submit_release_does_not_pass_the_limit() {
     assert_eq!(s, 201, "{small}");
 
     // Released, the points are queued again: the user holds exactly the limit, not past it.
-    let (s, b) = post(
-        &server,
+    let (s, b) = server.post(
         &format!("/api/v1/leases/{}/release", l["token"].as_str().unwrap()),
         &worker,
         &json!({"job_id": a}),
@@ -312,7 +294,7 @@ fn a_members_tokens_are_capped_and_a_child_never_outlives_its_parent() {
     let bob = user_add(&db, "bob", false);
     let root = user_add(&db, "root", true);
     let server = Server::start_with(&db, 0, &["--max-tokens-per-user", "4"]);
-    let create = |token: &str, body: Value| post(&server, "/api/v1/tokens", token, &body);
+    let create = |token: &str, body: Value| server.post("/api/v1/tokens", token, &body);
     let active = |user: &str| {
         let (s, list) = server.get(&format!("/api/v1/tokens?user={user}"), &root);
         assert_eq!(s, 200, "{list}");

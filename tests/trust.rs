@@ -35,33 +35,16 @@ fn spec(n: usize, name: &str) -> Value {
     })
 }
 
-/// POST with a JSON body: status and body.
-fn post(server: &Server, path: &str, token: &str, body: &Value) -> (u16, Value) {
-    call(server, Method::POST, path, token, body)
-}
-
-fn call(server: &Server, method: Method, path: &str, token: &str, body: &Value) -> (u16, Value) {
-    let r = server
-        .req(method, path, Some(token))
-        .json(body)
-        .send()
-        .unwrap();
-    let status = r.status().as_u16();
-    let text = r.text().unwrap();
-    (status, serde_json::from_str(&text).unwrap_or(Value::Null))
-}
-
 /// A new member `name` (made by the admin over the API): its user token.
 fn member(server: &Server, admin: &str, name: &str) -> String {
-    let (status, body) = post(server, "/api/v1/users", admin, &json!({ "name": name }));
+    let (status, body) = server.post("/api/v1/users", admin, &json!({ "name": name }));
     assert_eq!(status, 201, "{body}");
     body["token"].as_str().unwrap().to_owned()
 }
 
 /// A worker token of `user` made by the admin; a pool token when `pool`.
 fn worker_token(server: &Server, admin: &str, user: &str, name: &str, pool: bool) -> String {
-    let (status, body) = post(
-        server,
+    let (status, body) = server.post(
         "/api/v1/tokens",
         admin,
         &json!({"name": name, "role": "worker", "user": user}),
@@ -69,8 +52,7 @@ fn worker_token(server: &Server, admin: &str, user: &str, name: &str, pool: bool
     assert_eq!(status, 201, "{body}");
     if pool {
         let id = body["id"].as_str().unwrap();
-        let (status, t) = call(
-            server,
+        let (status, t) = server.send_json(
             Method::PUT,
             &format!("/api/v1/tokens/{id}/pool"),
             admin,
@@ -84,8 +66,7 @@ fn worker_token(server: &Server, admin: &str, user: &str, name: &str, pool: bool
 
 /// Leases up to `n` points: the lease's JSON, or None for 204.
 fn lease(server: &Server, token: &str, n: u64) -> Option<Value> {
-    let (status, l) = post(
-        server,
+    let (status, l) = server.post(
         "/api/v1/leases",
         token,
         &json!({"worker": "w", "max_points": n}),
@@ -116,8 +97,7 @@ fn report(server: &Server, token: &str, lease: &Value, points: &[Value]) -> (u16
 }
 
 fn report_raw(server: &Server, token: &str, lease: &Value, points: Vec<Value>) -> (u16, Value) {
-    post(
-        server,
+    server.post(
         &format!(
             "/api/v1/leases/{}/complete",
             lease["token"].as_str().unwrap()
@@ -158,16 +138,14 @@ fn a_members_worker_leases_only_its_own_users_jobs_and_a_pool_token_every_users(
     // after a long poll.
     assert!(lease(&server, &mallory, 4).is_none());
     assert!(lease(&server, &worker, 4).is_none());
-    let (status, _) = post(
-        &server,
+    let (status, _) = server.post(
         "/api/v1/leases",
         &worker,
         &json!({"worker": "w", "max_points": 4, "wait_seconds": 1}),
     );
     assert_eq!(status, 204);
     // A worker name with a control character is refused (it is shown with every point).
-    let (status, body) = post(
-        &server,
+    let (status, body) = server.post(
         "/api/v1/leases",
         &worker,
         &json!({"worker": "w\r\nforged: line", "max_points": 1}),
@@ -205,8 +183,7 @@ fn a_members_worker_leases_only_its_own_users_jobs_and_a_pool_token_every_users(
         .unwrap()
         .to_owned();
     for id in &ids {
-        let (status, body) = call(
-            &server,
+        let (status, body) = server.send_json(
             Method::PUT,
             &format!("/api/v1/tokens/{id}/pool"),
             &mallory,
@@ -214,8 +191,7 @@ fn a_members_worker_leases_only_its_own_users_jobs_and_a_pool_token_every_users(
         );
         assert_eq!(status, 403, "{body}");
     }
-    let (status, body) = call(
-        &server,
+    let (status, body) = server.send_json(
         Method::PUT,
         &format!("/api/v1/tokens/{user_token_id}/pool"),
         &admin,
@@ -302,12 +278,7 @@ fn a_cheater_who_knows_the_code_cannot_pick_the_points_the_spot_check_skips() {
             break;
         }
         // Nothing of this job is leased again: the next cheater gets the next job.
-        let (status, _) = post(
-            &server,
-            &format!("/api/v1/jobs/{id}/cancel"),
-            &alice,
-            &json!({}),
-        );
+        let (status, _) = server.post(&format!("/api/v1/jobs/{id}/cancel"), &alice, &json!({}));
         assert_eq!(status, 200);
         jobs.push((id, c));
     }
@@ -444,8 +415,7 @@ fn a_forged_chain_point_is_caught_and_an_end_state_that_is_not_finite_is_refused
     assert_eq!(status, 403, "{body}");
     assert_error(&body, "verification_failed", None);
     assert_eq!(server.job(&id, &alice)["progress"]["done"], 0);
-    let (status, _) = post(
-        &server,
+    let (status, _) = server.post(
         "/api/v1/leases",
         &pool,
         &json!({"worker": "w", "max_points": 1}),
@@ -513,15 +483,13 @@ fn after_a_catch_no_forged_result_survives_in_any_job_copies_included() {
     let (status, body) = report(&server, &pool, &l, &forgeries);
     assert_eq!(status, 403, "{body}");
     // Every worker token of hers is disabled; her user token stays but leases nothing.
-    let (status, _) = post(
-        &server,
+    let (status, _) = server.post(
         "/api/v1/leases",
         &own,
         &json!({"worker": "w", "max_points": 1}),
     );
     assert_eq!(status, 401);
-    let (status, body) = post(
-        &server,
+    let (status, body) = server.post(
         "/api/v1/leases",
         &mallory,
         &json!({"worker": "w", "max_points": 1}),
@@ -529,8 +497,7 @@ fn after_a_catch_no_forged_result_survives_in_any_job_copies_included() {
     assert_eq!(status, 403, "{body}");
     // A new worker token does not undo the catch.
     let fresh = worker_token(&server, &admin, "mallory", "fresh", false);
-    let (status, _) = post(
-        &server,
+    let (status, _) = server.post(
         "/api/v1/leases",
         &fresh,
         &json!({"worker": "w", "max_points": 1}),

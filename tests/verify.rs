@@ -10,7 +10,6 @@ use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 use common::{assert_error, local_sweep, user_add, Server, BIN};
-use reqwest::Method;
 use serde_json::{json, Value};
 
 fn spec() -> Value {
@@ -23,22 +22,9 @@ fn spec() -> Value {
     })
 }
 
-/// POST with a JSON body: status and body.
-fn post(server: &Server, path: &str, token: &str, body: &Value) -> (u16, Value) {
-    let r = server
-        .req(Method::POST, path, Some(token))
-        .json(body)
-        .send()
-        .unwrap();
-    let status = r.status().as_u16();
-    let text = r.text().unwrap();
-    (status, serde_json::from_str(&text).unwrap_or(Value::Null))
-}
-
 /// Leases up to `n` points with `token`: (lease token, indices).
 fn lease(server: &Server, token: &str, n: u64) -> (String, Vec<u64>) {
-    let (status, l) = post(
-        server,
+    let (status, l) = server.post(
         "/api/v1/leases",
         token,
         &json!({"worker": "cheat", "max_points": n}),
@@ -59,8 +45,7 @@ fn report(server: &Server, token: &str, job: &str, lease: &str, points: &[Value]
         .iter()
         .map(|p| json!({"index": p["index"], "result": p, "compute_ns": 1}))
         .collect();
-    post(
-        server,
+    server.post(
         &format!("/api/v1/leases/{lease}/complete"),
         token,
         &json!({"job_id": job, "points": points}),
@@ -155,15 +140,13 @@ fn a_worker_reporting_a_flipped_bit_is_caught_disabled_and_its_points_recomputed
     // The token is refused at once, on every route; her user token stays, but leases nothing.
     let (status, body) = server.get("/api/v1/me", &mallory);
     assert_eq!(status, 401, "{body}");
-    let (status, body) = post(
-        &server,
+    let (status, body) = server.post(
         "/api/v1/leases",
         &mallory_user,
         &json!({"worker": "cheat", "max_points": 1}),
     );
     assert_eq!(status, 403, "{body}");
-    let (status, _) = post(
-        &server,
+    let (status, _) = server.post(
         "/api/v1/leases",
         &mallory,
         &json!({"worker": "cheat", "max_points": 1}),

@@ -63,6 +63,16 @@ pub fn pool_token(db: &Path, name: &str) -> String {
         .to_owned()
 }
 
+/// A response's status and JSON body (a string if the body is not JSON).
+fn answer(r: reqwest::blocking::Response) -> (u16, Value) {
+    let status = r.status().as_u16();
+    let text = r.text().unwrap();
+    (
+        status,
+        serde_json::from_str(&text).unwrap_or(Value::String(text)),
+    )
+}
+
 /// A running `rotorsweep serve`. Dropping it kills the process.
 pub struct Server {
     pub child: Child,
@@ -154,13 +164,22 @@ impl Server {
 
     /// A call's status and JSON body (a string if the body is not JSON).
     pub fn call(&self, method: Method, path: &str, token: &str) -> (u16, Value) {
-        let r = self.req(method, path, Some(token)).send().unwrap();
-        let status = r.status().as_u16();
-        let text = r.text().unwrap();
-        (
-            status,
-            serde_json::from_str(&text).unwrap_or(Value::String(text)),
+        answer(self.req(method, path, Some(token)).send().unwrap())
+    }
+
+    /// A call with a JSON body: its status and JSON body (a string if the body is not JSON).
+    pub fn send_json(&self, method: Method, path: &str, token: &str, body: &Value) -> (u16, Value) {
+        answer(
+            self.req(method, path, Some(token))
+                .json(body)
+                .send()
+                .unwrap(),
         )
+    }
+
+    /// [`Server::send_json`] with POST.
+    pub fn post(&self, path: &str, token: &str, body: &Value) -> (u16, Value) {
+        self.send_json(Method::POST, path, token, body)
     }
 
     pub fn get(&self, path: &str, token: &str) -> (u16, Value) {

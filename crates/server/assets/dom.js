@@ -23,7 +23,7 @@ export function h(tag, props = {}, ...children) {
     if (k === 'class') el.className = v;
     else if (k === 'dataset') Object.assign(el.dataset, v);
     else if (k === 'on') for (const [type, f] of Object.entries(v)) el.addEventListener(type, f);
-    else if (k === 'style' || k === 'innerHTML' || k === 'outerHTML') throw new Error(`h(): no ${k}`);
+    else if (k === 'style' || k === 'innerHTML' || k === 'outerHTML') throw new Error('h(): no ' + k);
     else if (k in el) el[k] = v;
     else el.setAttribute(k, v === true ? '' : String(v));
   }
