@@ -133,6 +133,13 @@ class Watch:
     """Collects console errors, page errors, failed requests, HTTP error answers, CSP
     violations and dialogs (alert, confirm: none is expected unless a test says so)."""
 
+    def request_failed(self, r):
+        # A request the page itself cancelled when the test navigated on (the hostile links
+        # follow each other quickly) is no failure of the server's; any other is.
+        if "ERR_ABORTED" in (r.failure or ""):
+            return
+        self.problems.append(f"request failed: {r.url} {r.failure}")
+
     def __init__(self, page, name, allow_401=False, allow_dialogs=False):
         self.problems = []
         self.name = name
@@ -140,7 +147,7 @@ class Watch:
         self.allow_401 = allow_401
         page.on("console", self.console)
         page.on("pageerror", lambda e: self.problems.append(f"page error: {e}"))
-        page.on("requestfailed", lambda r: self.problems.append(f"request failed: {r.url} {r.failure}"))
+        page.on("requestfailed", self.request_failed)
         page.on("response", self.response)
         page.expose_function("__cspViolation", lambda v: self.problems.append(f"CSP violation: {v}"))
         page.add_init_script(CSP_JS)
