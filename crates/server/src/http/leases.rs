@@ -356,17 +356,25 @@ async fn spot_check(
     lease: Lease,
     outcomes: Vec<(u64, PointOutcome)>,
 ) -> Result<(Lease, Vec<(u64, PointOutcome)>, Reporter), ApiError> {
+    let mut reporter = Reporter {
+        user_id: identity.user.id,
+        user: identity.user.name.clone(),
+        verified: Default::default(),
+    };
+    let has_errors = outcomes
+        .iter()
+        .any(|(_, o)| matches!(o, PointOutcome::Error(_)));
+    // Nothing to check at all (both fractions 0, no error to confirm): no read on the report's
+    // path beyond the store's own.
+    if state.verify_fraction() <= 0.0 && state.verify_own_fraction() <= 0.0 && !has_errors {
+        return Ok((lease, outcomes, reporter));
+    }
     let owner_id = state.store().job(lease.job_id).await?.owner_id;
     let own = owner_id == identity.user.id;
     let fraction = if own {
         state.verify_own_fraction()
     } else {
         state.verify_fraction()
-    };
-    let mut reporter = Reporter {
-        user_id: identity.user.id,
-        user: identity.user.name.clone(),
-        verified: Default::default(),
     };
     // Errors of another user's points that would fail them for good are checked whatever the
     // fraction: a worker must not be able to fail a colleague's points by claiming errors.
