@@ -2536,8 +2536,8 @@ components:
       type: object
       additionalProperties: false
       description: |
-        API.md "Job spec". Every field is optional except `sweep` (unless a preset gives one).
-        A field left out takes MODEL.md's value. Rules the schema cannot state and the server
+        docs/api.md "Job spec". Every field is optional except `sweep` (unless a preset gives one).
+        A field left out takes docs/model.md's value. Rules the schema cannot state and the server
         checks (400 `out_of_range` naming the field): `order` only with operator cfe-euler,
         `memory` only with gl; an axis gives start/stop/step or values, not both; stop >= start;
         every grid value in its parameter's range (alpha in (0, 2), s > 0, beta, zeta, f >= 0);
@@ -2565,7 +2565,7 @@ components:
         preset:
           type: string
           nullable: true
-          description: A paper figure (MODEL.md section 6) whose fields the rest of the spec overrides.
+          description: A paper figure (docs/model.md section 6) whose fields the rest of the spec overrides.
           enum: [fig1, fig2, fig3, fig4, fig5, fig6, fig7, fig8, fig9, fig10, fig11, fig12a,
                  fig12b, fig12c, fig13, fig14, fig15, fig16, fig17, fig18, fig19, fig20, fig21,
                  fig22, fig23, fig24, fig25, fig26, fig27a, fig27b, fig27c, fig27d, fig28, fig29,
@@ -2760,7 +2760,7 @@ components:
     NumericsSpec:
       type: object
       description: >-
-        MODEL.md sections 3-4. Beyond the per-field ranges, one point may take at most
+        docs/model.md sections 3-4. Beyond the per-field ranges, one point may take at most
         100,000,000 RK4 steps ((discard + keep) * steps_per_period), and a full-memory GL point
         (operator gl, memory null) at most 200,000: a 400 out_of_range with field `numerics`
         (or `numerics.memory`) otherwise.
@@ -2941,7 +2941,7 @@ components:
     Point:
       type: object
       description: |
-        API.md "point object", the same form `rotorsweep sweep --out x.json` writes. A failed
+        docs/api.md "point object", the same form `rotorsweep sweep --out x.json` writes. A failed
         point has status "failed", an `error` message, empty Poincare arrays and nulls.
       required: [index, params, status, poincare, regime, lle, max_r, rub_fraction]
       properties:

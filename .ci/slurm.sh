@@ -157,7 +157,7 @@ TOTAL="$(curl -sf -H "Authorization: Bearer $TOKEN" "$URL/api/v1/jobs/$ID" | jq 
 echo "job $ID: $TOTAL points"
 
 step "sbatch --array=0-1 deploy/slurm/workers.sbatch"
-# As API.md's Deploy section says, sized as a user would for a 2-CPU node: two tasks of one
+# As docs/api.md's Deploy section says, sized as a user would for a 2-CPU node: two tasks of one
 # CPU each run side by side.
 export ROTORSWEEP_SERVER="$URL" ROTORSWEEP_TOKEN="$TOKEN" ROTORSWEEP_BIN="$BIN"
 export ROTORSWEEP_IDLE_SECONDS=5

@@ -10,7 +10,7 @@ ALTER TABLE points ADD COLUMN cache_key BLOB;
 -- NULL for a computed point.
 ALTER TABLE points ADD COLUMN source_job INTEGER;
 ALTER TABLE points ADD COLUMN source_idx INTEGER;
--- Points of the job stored from the cache at creation (API.md progress.cached).
+-- Points of the job stored from the cache at creation (docs/api.md progress.cached).
 ALTER TABLE jobs ADD COLUMN cached INTEGER NOT NULL DEFAULT 0;
 
 -- Looking up a key among the done points (only those can be reused).

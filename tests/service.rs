@@ -127,7 +127,7 @@ fn readme_curl_session_submit_poll_page_and_export() {
     );
 }
 
-/// Every error class of API.md, each with the error shape.
+/// Every error class of docs/api.md, each with the error shape.
 #[test]
 fn every_error_class_has_its_status_and_the_error_shape() {
     let dir = tempfile::tempdir().unwrap();

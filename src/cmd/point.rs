@@ -9,7 +9,7 @@ use serde_json::{json, Map, Value};
 
 use super::{fmt_num, CliError};
 
-/// Flags of `rotorsweep point`; every numeric flag defaults to MODEL.md's paper value.
+/// Flags of `rotorsweep point`; every numeric flag defaults to docs/model.md's paper value.
 #[derive(Args, Debug)]
 pub struct PointArgs {
     /// Speed ratio s = omega / omega_n.
@@ -42,7 +42,7 @@ pub struct PointArgs {
     /// Also compute the largest Lyapunov exponent (about 1.7x the cost).
     #[arg(long)]
     lyapunov: bool,
-    /// Print the point object of API.md as JSON.
+    /// Print the point object of docs/api.md as JSON.
     #[arg(long)]
     json: bool,
 }

@@ -29,7 +29,7 @@ const BLOCK: usize = 1024;
 #[derive(Args, Debug)]
 #[command(group(clap::ArgGroup::new("input").required(true).args(["spec", "preset"])))]
 pub struct SweepArgs {
-    /// The job spec file (JSON, API.md's job spec).
+    /// The job spec file (JSON, docs/api.md's job spec).
     #[arg(long)]
     spec: Option<PathBuf>,
     /// A preset of the paper's figures instead of a spec file (e.g. fig1).

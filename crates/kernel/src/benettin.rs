@@ -1,5 +1,5 @@
 //! The bookkeeping of Benettin's two-trajectory estimate of the largest Lyapunov exponent
-//! (MODEL.md section 5), shared by the scalar reference path (`point::Lyapunov`) and the SIMD
+//! (docs/model.md section 5), shared by the scalar reference path (`point::Lyapunov`) and the SIMD
 //! lanes, so that both take the same decisions and perform the same floating-point operations in
 //! the same order: what makes their exponents bitwise equal.
 //!

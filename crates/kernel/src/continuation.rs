@@ -6,7 +6,7 @@
 //!
 //! # What a start state is, and what a point does with it
 //!
-//! A [`ContinuationState`] is the full discrete state of MODEL.md section 4 at the end of a
+//! A [`ContinuationState`] is the full discrete state of docs/model.md section 4 at the end of a
 //! run: (X, X', Y, Y') and both fractional operators' histories (a CFE filter's input and output
 //! rings u, d; a Gruenwald-Letnikov operator's input history). A point started from it:
 //!

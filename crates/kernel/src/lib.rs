@@ -1,5 +1,5 @@
 //! The numerics of the fractional-order-damped rub-impact Jeffcott rotor (the project's
-//! MODEL.md; the paper's eqs. 5-12).
+//! docs/model.md; the paper's eqs. 5-12).
 //!
 //! A point is a [`PointParams`]: the non-dimensional [`Model`] of eq. 12 (alpha, s, beta, zeta,
 //! kappa, G, f and the damping scale), the [`Numerics`] (operator, N steps a period, discard,
@@ -21,7 +21,7 @@
 //!
 //! # Conventions
 //!
-//! Everything is non-dimensional as in MODEL.md section 2: X = x / delta, Y = y / delta,
+//! Everything is non-dimensional as in docs/model.md section 2: X = x / delta, Y = y / delta,
 //! T = omega t, so one forcing period is 2 pi in T and the contact circle is R = 1. Derivatives
 //! (X', Y') and the Lyapunov exponent are per unit of T. Frequencies in spectra are multiples of
 //! the rotation frequency.

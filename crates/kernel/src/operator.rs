@@ -1,8 +1,8 @@
-//! Discrete fractional operators (MODEL.md section 3): the CFE convergent of the Euler
+//! Discrete fractional operators (docs/model.md section 3): the CFE convergent of the Euler
 //! operator realised as an IIR filter, and the Gruenwald-Letnikov sum beside it.
 
 /// Numerator and denominator coefficients (p_0..p_n, q_0..q_n) of the n-th diagonal convergent
-/// P_n / Q_n of the continued fraction of (1 - x)^alpha, by MODEL.md's closed form (eqs. 5-6):
+/// P_n / Q_n of the continued fraction of (1 - x)^alpha, by docs/model.md's closed form (eqs. 5-6):
 ///
 /// p_{k+1} = p_k (k - n)(k - n - alpha) / ((k - 2n)(k + 1)),
 /// q_{k+1} = q_k (k - n)(k - n + alpha) / ((k - 2n)(k + 1)),  p_0 = q_0 = 1.
@@ -87,14 +87,14 @@ pub fn cfe_frequency_response(alpha: f64, order: usize, h: f64, w: f64) -> (f64,
     )
 }
 
-/// The static gain h^-alpha P(1) / Q(1) of the CFE filter (MODEL.md section 3: not zero).
+/// The static gain h^-alpha P(1) / Q(1) of the CFE filter (docs/model.md section 3: not zero).
 pub fn cfe_static_gain(alpha: f64, order: usize, h: f64) -> f64 {
     let (p, q) = cfe_coefficients(alpha, order);
     h.powf(-alpha) * p.iter().sum::<f64>() / q.iter().sum::<f64>()
 }
 
 /// The relative error |H(w) - (i w)^alpha| / |(i w)^alpha| of the CFE filter of `order` at step
-/// `h` against the exact operator, at angular frequency `w` (MODEL.md section 3).
+/// `h` against the exact operator, at angular frequency `w` (docs/model.md section 3).
 pub fn cfe_relative_error(alpha: f64, order: usize, h: f64, w: f64) -> f64 {
     let (re, im) = cfe_frequency_response(alpha, order, h, w);
     let mag = w.powf(alpha);

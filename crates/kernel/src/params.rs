@@ -1,4 +1,4 @@
-//! Parameters of one point: the physical set, its non-dimensional form (MODEL.md section 2),
+//! Parameters of one point: the physical set, its non-dimensional form (docs/model.md section 2),
 //! and the numerics (sections 3-4).
 
 /// The dimensional parameter set of the paper (section 4), SI units.
@@ -62,7 +62,7 @@ impl Physical {
 
 /// The friction coefficient used when a spec gives none.
 ///
-/// The paper never states f (MODEL.md section 1). 0.1 makes many alpha = 0.5 points above s ~ 2
+/// The paper never states f (docs/model.md section 1). 0.1 makes many alpha = 0.5 points above s ~ 2
 /// grow without bound (dry-friction backward whirl against a linear stator spring), which the
 /// paper's figures do not show; 0.05 keeps fig. 1 bounded while still coupling the tangential
 /// friction into the orbit. The reproduction report (docs/REPRODUCTION.md) scores f from 0 to
@@ -70,7 +70,7 @@ impl Physical {
 /// value tried with no diverged point in fig. 1.
 pub const DEFAULT_FRICTION: f64 = 0.05;
 
-/// How the fractional damping term is scaled in the non-dimensional equations (MODEL.md section 2).
+/// How the fractional damping term is scaled in the non-dimensional equations (docs/model.md section 2).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum DampingScale {
     /// Eq. 12 as printed: 2 zeta / s for every alpha (the default).
@@ -82,7 +82,7 @@ pub enum DampingScale {
     },
 }
 
-/// The non-dimensional model of MODEL.md section 2 (paper eq. 12).
+/// The non-dimensional model of docs/model.md section 2 (paper eq. 12).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     /// Fractional order of the damping, in (0, 2).
@@ -102,7 +102,7 @@ pub struct Model {
     /// Which damping scale multiplies D^alpha.
     pub damping: DampingScale,
     /// The state (X, X', Y, Y') at T = 0; the fractional operators' histories are zero before
-    /// T = 0 (MODEL.md's convention), whatever the initial state.
+    /// T = 0 (docs/model.md's convention), whatever the initial state.
     pub initial: InitialState,
 }
 
@@ -174,7 +174,7 @@ impl Model {
     }
 }
 
-/// Which discrete operator replaces D^alpha (MODEL.md section 3).
+/// Which discrete operator replaces D^alpha (docs/model.md section 3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Operator {
     /// The n-th diagonal CFE convergent of the Euler operator, as an IIR filter (the paper's).
@@ -189,7 +189,7 @@ pub enum Operator {
     },
 }
 
-/// Numerics of one point (MODEL.md sections 3-4).
+/// Numerics of one point (docs/model.md sections 3-4).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Numerics {
     /// The fractional operator.

@@ -1,4 +1,4 @@
-//! One point: run the discrete system of MODEL.md section 4 and report section 5's results.
+//! One point: run the discrete system of docs/model.md section 4 and report section 5's results.
 
 use crate::benettin::Benettin;
 use crate::continuation::{ContinuationState, StateError};
@@ -7,7 +7,7 @@ use crate::poincare::{Poincare, Status};
 use crate::regime::{classify, Regime};
 use crate::rotor::{Coefficients, ForcingTable, Rotor};
 
-/// What one point reports (MODEL.md section 5).
+/// What one point reports (docs/model.md section 5).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PointResult {
     /// Ok or diverged.
@@ -96,7 +96,7 @@ pub(crate) fn run(
 }
 
 /// Benettin's two-trajectory estimate of the largest Lyapunov exponent over the kept window, on
-/// the whole discrete state (MODEL.md section 5): the perturbed trajectory beside the
+/// the whole discrete state (docs/model.md section 5): the perturbed trajectory beside the
 /// [`Benettin`] accumulator the SIMD lanes share.
 struct Lyapunov {
     benettin: Benettin,

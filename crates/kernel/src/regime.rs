@@ -1,4 +1,4 @@
-//! Regime classification of a point from its Poincare samples (MODEL.md section 5).
+//! Regime classification of a point from its Poincare samples (docs/model.md section 5).
 //!
 //! The rules, in order:
 //!

@@ -1,4 +1,4 @@
-//! The discrete-time system of MODEL.md section 4: the state (X, X', Y, Y'), the two
+//! The discrete-time system of docs/model.md section 4: the state (X, X', Y, Y'), the two
 //! fractional operators' histories, and one step (feed the filters, then one RK4 step with the
 //! fractional term held).
 
@@ -190,7 +190,7 @@ impl Rotor {
         }
     }
 
-    /// Steps 2 and 3 of MODEL.md section 4: feed X_k, Y_k to the operators, then one RK4 step
+    /// Steps 2 and 3 of docs/model.md section 4: feed X_k, Y_k to the operators, then one RK4 step
     /// with the fractional terms held. Returns whether the new state diverged.
     #[inline]
     pub fn step(&mut self, c: &Coefficients, table: &ForcingTable, n: usize) -> bool {

@@ -1,4 +1,4 @@
-//! Power spectrum of X(T) over the kept window (MODEL.md section 5), with frequencies in
+//! Power spectrum of X(T) over the kept window (docs/model.md section 5), with frequencies in
 //! multiples of the rotation frequency.
 //!
 //! The kept window spans `keep` forcing periods, so FFT bin m is the frequency m / keep times

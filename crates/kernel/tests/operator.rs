@@ -1,4 +1,4 @@
-//! The fractional operators against independent references (MODEL.md section 3): the
+//! The fractional operators against independent references (docs/model.md section 3): the
 //! Gruenwald-Letnikov series, the backward difference, stability, (i w)^alpha, and the
 //! Mittag-Leffler solution of a fractional relaxation problem.
 
@@ -104,7 +104,7 @@ fn relative_error(alpha: f64, w: f64) -> f64 {
 
 #[test]
 fn frequency_response_is_within_the_documented_error_band() {
-    // MODEL.md section 3: about 7% at the forcing frequency, 18% at the half frequency, far
+    // docs/model.md section 3: about 7% at the forcing frequency, 18% at the half frequency, far
     // larger below w = 0.1; within 2% in the band w = 2..5, and the Euler rule degrades it again
     // towards the Nyquist frequency (9% at w = 30).
     let at_1 = relative_error(0.5, 1.0);

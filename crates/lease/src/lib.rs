@@ -1,4 +1,4 @@
-//! The vocabulary of the lease protocol, below every crate that speaks it (ARCHITECTURE.md):
+//! The vocabulary of the lease protocol, below every crate that speaks it (docs/architecture.md):
 //! the store hands out leases, the worker loop computes them, the remote worker carries them
 //! over HTTP, and all of them know the queue only through these types.
 //!

@@ -52,7 +52,7 @@ pub enum FigureKind {
 /// One of the paper's figures.
 #[derive(Clone, Copy, Debug)]
 pub struct Figure {
-    /// The preset name (MODEL.md section 6): "fig1", "fig12a", "fig27c", ...
+    /// The preset name (docs/model.md section 6): "fig1", "fig12a", "fig27c", ...
     pub preset: &'static str,
     /// Sweep or single point.
     pub kind: FigureKind,

@@ -255,7 +255,7 @@ impl Report<'_> {
         let _ = writeln!(
             o,
             "The paper is \"Nonlinear dynamic analysis of fractional order rub-impact rotor system\" \
-             (the project's `shared/paper`); its model and our numerics are specified in MODEL.md. \
+            ; its model and our numerics are specified in docs/model.md. \
              This file is generated: do not edit it by hand. It was regenerated with\n"
         );
         let flags = match (self.quick, self.selection) {
@@ -293,7 +293,7 @@ impl Report<'_> {
         let _ = writeln!(o, "## How to read this report\n");
         let _ = writeln!(
             o,
-            "- **Our regimes** are the kernel's classification of each point (MODEL.md section 5, \
+            "- **Our regimes** are the kernel's classification of each point (docs/model.md section 5, \
              `rotorsweep_kernel::regime`): period-p when the Poincare samples repeat with period \
              p <= {MAX_PERIOD} to a relative {PERIOD_TOLERANCE:e}, or visibly converge onto such a cycle within the kept \
              window (the residual |P(i+p) - P(i)| falling block by block to under a tenth; such a \

@@ -1,5 +1,5 @@
 //! Computing the presets on a rotorsweep server (`--server`): each figure's points become one
-//! job, submitted over the HTTP API (API.md), polled until done, and read back page by page.
+//! job, submitted over the HTTP API (docs/api.md), polled until done, and read back page by page.
 //!
 //! The job spec is built from the points the local path would compute, with every model number
 //! given explicitly, and checked to expand into exactly those points before it is sent; the

@@ -1,7 +1,7 @@
 //! The one error type of the HTTP API and its JSON shape.
 //!
 //! Every 4xx and 5xx response of the service has the body
-//! `{"error": {"code": "...", "message": "...", "field": "model.alpha" | null}}` (API.md).
+//! `{"error": {"code": "...", "message": "...", "field": "model.alpha" | null}}` (docs/api.md).
 //! Handlers return [`ApiError`]; responses that axum or tower-http produce on their own (405,
 //! a 413 from the body limit layer) are rewritten into the same shape by [`ensure_error_shape`].
 

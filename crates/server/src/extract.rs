@@ -205,7 +205,7 @@ pub(crate) fn parse_decimal(s: &str) -> Option<u64> {
 }
 
 /// A job id from the path. Any id that is not the decimal form of an existing job's id is a
-/// 404 (API.md: "404 for any job id that names no job, whatever its form"), never a 400; the
+/// 404 (docs/api.md: "404 for any job id that names no job, whatever its form"), never a 400; the
 /// handler answers 404 for a well-formed id that names no job.
 #[derive(Clone, Copy, Debug)]
 pub struct JobId(pub i64);

@@ -1,4 +1,4 @@
-//! The rotorsweep HTTP service (API.md, openapi.yaml): an axum router over the SQLite
+//! The rotorsweep HTTP service (docs/api.md, openapi.yaml): an axum router over the SQLite
 //! [`Store`](rotorsweep_store::Store), in-process workers that compute the queued points, and the
 //! dashboard (ES modules and canvas views compiled into the binary, drawing from the same
 //! /api/v1 a curl user calls).

@@ -105,7 +105,7 @@ pub const DEFAULT_ANON_RATE_LIMIT: RateLimit = RateLimit {
 pub const DEFAULT_MAX_TOKENS_PER_USER: u64 = 20;
 
 impl Default for ServeConfig {
-    /// API.md's defaults: ./rotorsweep.db, 127.0.0.1:8080, one worker per core, 60 s leases,
+    /// docs/api.md's defaults: ./rotorsweep.db, 127.0.0.1:8080, one worker per core, 60 s leases,
     /// [`Limits::default`] (1,000,000 points a job), a 15 s shutdown grace, text logs; no public
     /// reading, 2,000,000 queued points and 20 running jobs per user, 50 requests a second per
     /// token (bursts of 100), 100 per user (bursts of 200), 10 per anonymous address (bursts of

@@ -1,4 +1,4 @@
-//! Validation of a spec whose preset is resolved: every rule of API.md "Job spec", each error
+//! Validation of a spec whose preset is resolved: every rule of docs/api.md "Job spec", each error
 //! naming the field at fault and the allowed range.
 
 use rotorsweep_kernel::PointParams;

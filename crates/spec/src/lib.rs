@@ -1,4 +1,4 @@
-//! The rotorsweep job spec (API.md "Job spec"): parsing with clear errors, validation,
+//! The rotorsweep job spec (docs/api.md "Job spec"): parsing with clear errors, validation,
 //! expansion into indexed points, the paper's presets, and the JSON / CSV form of a point.
 //!
 //! A [`JobSpec`] is what a user submits: a model, numerics, outputs and one or two sweep axes
@@ -46,7 +46,7 @@
 //!
 //! # Defaults
 //!
-//! A field left out takes MODEL.md's value: zeta, beta, kappa and G derived in full double
+//! A field left out takes docs/model.md's value: zeta, beta, kappa and G derived in full double
 //! precision from `model.physical` (itself defaulting to the paper's set,
 //! [`rotorsweep_kernel::Physical::PAPER`]), f = [`rotorsweep_kernel::DEFAULT_FRICTION`],
 //! alpha 0.5 and s 1.0 when not swept, [`rotorsweep_kernel::Numerics::PAPER`], no Lyapunov

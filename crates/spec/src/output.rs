@@ -1,4 +1,4 @@
-//! The JSON and CSV form of a point (API.md "point object").
+//! The JSON and CSV form of a point (docs/api.md "point object").
 //!
 //! A point object is
 //!
@@ -46,7 +46,7 @@ fn floats(v: &[f64]) -> Value {
 /// The `params` object of a point: s, alpha, beta, zeta, f, kappa, G, damping_scale, and the
 /// numerics that differ between points of no job (operator, order, steps_per_period...).
 ///
-/// Beside the fields API.md names it holds `omega_n` (for the "dimensional" damping scale, else
+/// Beside the fields docs/api.md names it holds `omega_n` (for the "dimensional" damping scale, else
 /// null), `divergence_radius` and `lyapunov` (null, or `{"d0", "renormalise_every"}`), so that
 /// [`point_params_from_json`] can rebuild the exact `PointParams`. A point that does not start
 /// at rest also has `"initial": {"x", "xdot", "y", "ydot"}` (left out at rest, so that the

@@ -1,8 +1,8 @@
-//! The paper's figures as presets (MODEL.md section 6).
+//! The paper's figures as presets (docs/model.md section 6).
 //!
 //! A preset is a [`JobSpec`] without a `preset` field; a spec that names it takes the preset's
 //! fields as defaults and overrides them field by field (see [`JobSpec::validate`]). Every
-//! parameter a figure does not state is left out, so it takes MODEL.md section 4's value (and
+//! parameter a figure does not state is left out, so it takes docs/model.md section 4's value (and
 //! f the project's [`rotorsweep_kernel::DEFAULT_FRICTION`]).
 //!
 //! Bifurcation diagrams sweep a grid:
@@ -75,7 +75,7 @@ const S_GRID: AxisDef = Grid(S, 0.1, 4.5, 0.003);
 const ALPHA_GRID: AxisDef = Grid(Alpha, 0.4, 1.4, 0.007);
 const BETA_GRID: AxisDef = Grid(Beta, 0.2, 1.2, 0.01);
 
-/// The table of MODEL.md section 6, in figure order (the same order as PRESET_NAMES).
+/// The table of docs/model.md section 6, in figure order (the same order as PRESET_NAMES).
 const DEFS: &[Def] = &[
     Def {
         alpha: Some(0.5),

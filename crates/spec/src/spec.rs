@@ -10,10 +10,10 @@ use crate::error::{SpecError, SpecErrorKind};
 use crate::limits::Limits;
 use crate::sweeps::{Basins, Continuation, Refine};
 
-/// The default limit on points per job (API.md: 1,000,000).
+/// The default limit on points per job (docs/api.md: 1,000,000).
 pub const DEFAULT_MAX_POINTS: usize = 1_000_000;
 
-/// The physical parameter set (SI units), API.md `model.physical`.
+/// The physical parameter set (SI units), docs/api.md `model.physical`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
@@ -41,7 +41,7 @@ pub struct PhysicalSpec {
     pub g: Option<f64>,
 }
 
-/// API.md `model`.
+/// docs/api.md `model`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
@@ -75,12 +75,12 @@ pub struct ModelSpec {
     pub damping_scale: Option<String>,
     /// The initial conditions (X0, X'0, Y0, Y'0); each component left out is 0 (rest, the
     /// paper's start). The fractional operators' history before T = 0 is zero whatever the
-    /// start (MODEL.md's convention).
+    /// start (docs/model.md's convention).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub initial: Option<InitialSpec>,
 }
 
-/// API.md `model.initial`: the start of every point's trajectory, non-dimensional like the
+/// docs/api.md `model.initial`: the start of every point's trajectory, non-dimensional like the
 /// state (X = x / delta, T = omega_n t).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -121,7 +121,7 @@ impl InitialSpec {
     }
 }
 
-/// API.md `numerics`.
+/// docs/api.md `numerics`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NumericsSpec {
@@ -148,7 +148,7 @@ pub struct NumericsSpec {
     pub divergence_radius: Option<f64>,
 }
 
-/// API.md `outputs`.
+/// docs/api.md `outputs`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputsSpec {
@@ -205,7 +205,7 @@ pub struct Axis {
     pub continuation: Option<Continuation>,
 }
 
-/// A job spec, API.md: the body of POST /api/v1/jobs and the file of `rotorsweep sweep --spec`.
+/// A job spec, docs/api.md: the body of POST /api/v1/jobs and the file of `rotorsweep sweep --spec`.
 /// A parsed `JobSpec` is validated and has its preset (if any) resolved into the fields.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -213,7 +213,7 @@ pub struct JobSpec {
     /// Optional label.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
-    /// A named preset (MODEL.md section 6) whose fields the rest of the spec overrides.
+    /// A named preset (docs/model.md section 6) whose fields the rest of the spec overrides.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub preset: Option<String>,
     /// The model.
@@ -259,7 +259,7 @@ pub const MAX_ORDER: u32 = 64;
 /// An axis length, or a count of points, when it is too large to represent: counts are kept in
 /// u128 so that the product of two axes never wraps.
 fn axis_len_f64(start: f64, stop: f64, step: f64) -> f64 {
-    // API.md: i = 0 ..= floor((stop - start)/step + 1e-9); the 1e-9 keeps a stop that is on the
+    // docs/api.md: i = 0 ..= floor((stop - start)/step + 1e-9); the 1e-9 keeps a stop that is on the
     // grid but lands a few ulps short of an integer quotient (0.09 / 0.0005) in the grid.
     ((stop - start) / step + 1e-9).floor() + 1.0
 }

@@ -66,7 +66,7 @@ impl Branch {
     }
 }
 
-/// API.md `refine`.
+/// docs/api.md `refine`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Refine {
@@ -81,7 +81,7 @@ pub const MAX_REFINE_STEPS: u64 = 1 << 20;
 /// The most samples of a basin job per value.
 pub const MAX_BASIN_SAMPLES: u32 = 4096;
 
-/// API.md `basins`: K sampled starts at every value of the axis. A range left out keeps that
+/// docs/api.md `basins`: K sampled starts at every value of the axis. A range left out keeps that
 /// component at the model's initial value.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -306,7 +306,7 @@ fn numerics_ranges() {
         SpecErrorKind::OutOfRange,
         Some("numerics.divergence_radius"),
     );
-    // API.md's example writes "memory": null with the default operator.
+    // docs/api.md's example writes "memory": null with the default operator.
     JobSpec::parse(&with_numerics(
         r#"{"operator": "cfe-euler", "memory": null}"#,
     ))

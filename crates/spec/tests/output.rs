@@ -296,7 +296,7 @@ fn a_failed_csv_row_has_empty_result_cells() {
 
 #[test]
 fn a_sweep_point_serialises_like_the_same_point_built_by_hand() {
-    // API.md: `point` and one point of a sweep with the same parameters agree bitwise; here at
+    // docs/api.md: `point` and one point of a sweep with the same parameters agree bitwise; here at
     // the level of the parameters the spec hands the kernel.
     let spec = JobSpec::parse(
         r#"{"numerics": {"steps_per_period": 100, "discard": 5, "keep": 20},

@@ -28,7 +28,7 @@ fn fig1_grid_has_1467_points_from_0_1_to_4_498() {
 
 #[test]
 fn a_stop_on_the_grid_is_included_despite_rounding() {
-    // (0.7 - 0.1) / 0.1 is 5.999999999999999 in f64: the 1e-9 of API.md's formula keeps 0.7.
+    // (0.7 - 0.1) / 0.1 is 5.999999999999999 in f64: the 1e-9 of docs/api.md's formula keeps 0.7.
     let (start, stop, step) = (std::hint::black_box(0.1f64), 0.7f64, 0.1f64);
     assert!((stop - start) / step < 6.0);
     let spec = parse(r#"{"sweep": [{"param": "s", "start": 0.1, "stop": 0.7, "step": 0.1}]}"#);
@@ -310,7 +310,7 @@ fn preset_parameters_match_model_md() {
         assert_eq!(p.numerics, Numerics::PAPER, "{name}");
         assert_eq!(p.lyapunov, Some(LyapunovOptions::default()), "{name}");
     }
-    // Every single-point figure of MODEL.md section 6 is there, and nothing else is one.
+    // Every single-point figure of docs/model.md section 6 is there, and nothing else is one.
     let n_single = presets::PRESET_NAMES
         .iter()
         .filter(|n| presets::is_single_point(n))

@@ -314,7 +314,7 @@ impl Store {
         rows.iter().map(job_from_row).collect()
     }
 
-    /// Applies a state change (API.md: 409 when the job's state does not allow it).
+    /// Applies a state change (docs/api.md: 409 when the job's state does not allow it).
     pub async fn change_job(&self, id: i64, action: JobAction) -> Result<JobInfo, StoreError> {
         self.change_job_within(id, action, &Quota::default()).await
     }

@@ -1,4 +1,4 @@
-//! SQLite persistence of rotorsweep (ARCHITECTURE.md): users and API tokens, jobs, points, and
+//! SQLite persistence of rotorsweep (docs/architecture.md): users and API tokens, jobs, points, and
 //! the queue of points leased to workers.
 //!
 //! The main type is [`Store`], opened with [`Store::open`] (creating and migrating the file).
@@ -424,7 +424,7 @@ pub struct User {
     pub admin: bool,
 }
 
-/// A job's state (API.md).
+/// A job's state (docs/api.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum JobState {
     /// No point has started.
@@ -464,7 +464,7 @@ impl JobState {
     }
 }
 
-/// Point counts of a job (API.md `progress`).
+/// Point counts of a job (docs/api.md `progress`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Progress {
     /// All points.
@@ -494,7 +494,7 @@ pub struct JobInfo {
     pub state: JobState,
     /// The counts.
     pub progress: Progress,
-    /// Points stored from the shared result cache when the job was created (API.md
+    /// Points stored from the shared result cache when the job was created (docs/api.md
     /// `progress.cached`; they count in `progress.done`).
     pub cached: u64,
     /// RFC 3339 UTC creation time.

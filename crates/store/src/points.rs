@@ -89,7 +89,7 @@ pub struct ComputedBy {
     pub trust: Trust,
 }
 
-/// Where a stored point's result came from (API.md point `source`).
+/// Where a stored point's result came from (docs/api.md point `source`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PointSource {
     /// Computed for this job (or not finished with a result).

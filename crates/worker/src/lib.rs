@@ -1,4 +1,4 @@
-//! The rotorsweep worker loop (ARCHITECTURE.md): lease a batch of points, compute it with the
+//! The rotorsweep worker loop (docs/architecture.md): lease a batch of points, compute it with the
 //! kernel on a blocking thread, renew the lease while computing, report the outcomes in one
 //! call, repeat. The same loop serves the server's in-process workers and remote workers.
 //! It is a pipeline: while a batch computes, the loop leases the next one (at most one

@@ -316,7 +316,7 @@ mod tests {
             .iter()
             .find(|r| r.alpha == 0.5 && r.order == 10 && r.steps_per_period == 500)
             .unwrap();
-        // MODEL.md section 3: +0.42 static gain, about 7% error at w = 1, 18% at w = 0.5.
+        // docs/model.md section 3: +0.42 static gain, about 7% error at w = 1, 18% at w = 0.5.
         assert!((r.static_gain - 0.42).abs() < 0.01, "{}", r.static_gain);
         assert!(r.error_w1 > 0.05 && r.error_w1 < 0.09, "{}", r.error_w1);
         assert!(r.error_w05 > 0.15 && r.error_w05 < 0.21, "{}", r.error_w05);

@@ -230,7 +230,7 @@ fn order_of(op: Operator) -> usize {
     }
 }
 
-/// One row of the operator numbers MODEL.md section 3 asks the report to show.
+/// One row of the operator numbers docs/model.md section 3 asks the report to show.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CfeNumbers {
     /// Order alpha.

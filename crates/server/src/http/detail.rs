@@ -1,4 +1,4 @@
-//! Per-point detail recomputed on demand (ARCHITECTURE.md: a point costs milliseconds, so
+//! Per-point detail recomputed on demand (docs/architecture.md: a point costs milliseconds, so
 //! trajectories and spectra are not stored): the phase trajectory over the kept window and the
 //! power spectrum of X(T). The kernel runs on tokio's blocking threads, never on the async ones.
 //! A continuation chain's point is recomputed from the state its run started in ([`detail_point`]).

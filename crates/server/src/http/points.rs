@@ -36,7 +36,7 @@ pub(super) fn routes() -> Vec<Route> {
     ]
 }
 
-/// The API point object of a stored point (API.md), the same form `rotorsweep sweep` writes.
+/// The API point object of a stored point (docs/api.md), the same form `rotorsweep sweep` writes.
 pub(crate) fn stored_point_json(spec: &JobSpec, point: &StoredPoint) -> Value {
     let index = point.index as usize;
     let params = spec.point(index);
@@ -77,7 +77,7 @@ fn csv_text(s: &str) -> String {
     }
 }
 
-/// API.md point `source`: computed for this job, or copied from the shared result cache.
+/// docs/api.md point `source`: computed for this job, or copied from the shared result cache.
 fn source_json(source: PointSource) -> Value {
     match source {
         PointSource::Computed => json!({ "kind": "computed" }),
