@@ -1,0 +1,43 @@
+"""rotorsweep: a Python client of the rotorsweep service.
+
+Submit a sweep of the fractional-order-damped rub-impact Jeffcott rotor, wait for it with a
+progress bar, and read its points and Poincare samples as pandas DataFrames::
+
+    import rotorsweep
+    job = rotorsweep.Client("http://127.0.0.1:8080", token).submit(preset="fig1").wait(progress=True)
+    samples = job.samples_frame()
+
+The guide is docs/python.md; the HTTP contract openapi.yaml.
+"""
+
+from .client import FINAL_STATES, Client, Job
+from .errors import ApiError, JobTimeout, RotorsweepError
+from .figures import Figure
+from .frames import (
+    POINT_COLUMNS,
+    SAMPLE_COLUMNS,
+    points_from_csv,
+    points_from_json,
+    samples_from_csv,
+    samples_from_json,
+    trajectory_frame,
+)
+
+__all__ = [
+    "FINAL_STATES",
+    "POINT_COLUMNS",
+    "SAMPLE_COLUMNS",
+    "ApiError",
+    "Client",
+    "Figure",
+    "Job",
+    "JobTimeout",
+    "RotorsweepError",
+    "points_from_csv",
+    "points_from_json",
+    "samples_from_csv",
+    "samples_from_json",
+    "trajectory_frame",
+]
+
+__version__ = "0.1.0"

@@ -1,0 +1,99 @@
+"""Points and samples as DataFrames: the CSV and JSON downloads give the same frame, bitwise,
+and the frames hold the API's numbers bitwise."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+
+import rotorsweep
+from conftest import small_sweep
+
+
+def bits(column: pd.Series) -> np.ndarray:
+    """A float64 column's bit patterns (NaN included, so that equal means bitwise equal)."""
+    return column.to_numpy(dtype="float64").view(np.uint64)
+
+
+def assert_bitwise_equal(a: pd.DataFrame, b: pd.DataFrame) -> None:
+    assert list(a.columns) == list(b.columns)
+    assert list(a.dtypes) == list(b.dtypes)
+    for c in a.columns:
+        if a[c].dtype == "float64":
+            assert np.array_equal(bits(a[c]), bits(b[c])), c
+        elif a[c].dtype == object:
+            for u, v in zip(a[c], b[c], strict=True):
+                assert np.array_equal(np.asarray(u).view(np.uint64), np.asarray(v).view(np.uint64)), c
+        else:
+            pd.testing.assert_series_equal(a[c], b[c], check_exact=True)
+
+
+def test_points_frame_from_csv_equals_the_json_bitwise(finished_job: rotorsweep.Job) -> None:
+    from_csv = finished_job.points_frame()
+    from_json = finished_job.points_frame(format="json")
+    assert len(from_csv) == 12
+    assert list(from_csv.columns) == list(rotorsweep.POINT_COLUMNS)
+    assert str(from_csv["index"].dtype) == "int64"
+    assert str(from_csv["s"].dtype) == "float64"
+    assert str(from_csv["period"].dtype) == "Int64"
+    assert str(from_csv["regime"].dtype) == "string"
+    assert_bitwise_equal(from_csv, from_json)
+
+    # And both hold the numbers of the point objects themselves, bit for bit.
+    raw = json.loads(finished_job.download("points.json"))["points"]
+    assert from_csv["index"].tolist() == [p["index"] for p in raw]
+    for c in ("s", "alpha", "beta", "zeta", "f"):
+        expected = np.asarray([p["params"][c] for p in raw], dtype="float64")
+        assert np.array_equal(bits(from_csv[c]), expected.view(np.uint64)), c
+    expected = np.asarray([p["max_r"] for p in raw], dtype="float64")
+    assert np.array_equal(bits(from_csv["max_r"]), expected.view(np.uint64))
+    for cell, p in zip(from_csv["x"], raw, strict=True):
+        x = np.asarray(p["poincare"]["x"], dtype="float64")
+        assert np.array_equal(np.asarray(cell).view(np.uint64), x.view(np.uint64))
+    assert from_csv["regime"].tolist() == [p["regime"]["label"] for p in raw]
+    assert from_csv["computed_by_worker"].tolist() == [p["computed_by"]["worker"] for p in raw]
+
+def test_samples_frame_from_csv_equals_the_json_bitwise(finished_job: rotorsweep.Job) -> None:
+    from_csv = finished_job.samples_frame()
+    from_json = finished_job.samples_frame(format="json")
+    assert list(from_csv.columns) == list(rotorsweep.SAMPLE_COLUMNS)
+    assert_bitwise_equal(from_csv, from_json)
+
+    # One row per Poincare sample of every point, numbered from 0 within its point.
+    raw = json.loads(finished_job.download("points.json"))["points"]
+    assert len(from_csv) == sum(len(p["poincare"]["x"]) for p in raw)
+    p = raw[5]
+    rows = from_csv[from_csv["index"] == 5]
+    assert list(rows["sample"]) == list(range(len(p["poincare"]["x"])))
+    for c in ("x", "xdot", "y", "ydot"):
+        expected = np.asarray(p["poincare"][c], dtype="float64")
+        assert np.array_equal(bits(rows[c]), expected.view(np.uint64)), c
+    assert set(rows["regime"]) == {p["regime"]["label"]}
+
+
+def test_a_failed_point_has_a_row_of_missing_values_and_no_samples() -> None:
+    # The CSV form of a failed point (crates/spec/src/output.rs csv_row): empty result cells.
+    csv = (
+        "index,status,s,alpha,beta,zeta,f,regime,period,lle,max_r,rub_fraction,x,y,"
+        "computed_by_worker,computed_by_user\n"
+        "0,ok,1,0.5,0.3,0.1,0,period-1,1,,0.25,0,0.1,0.2,local-0,\n"
+        "1,failed,1.25,0.5,0.3,0.1,0,,,,,,,,NA,\n"
+    )
+    frame = rotorsweep.points_from_csv(csv)
+    assert frame["status"].tolist() == ["ok", "failed"]
+    assert frame["regime"].isna().tolist() == [False, True]
+    assert frame["period"].tolist()[0] == 1 and frame["period"].isna().tolist()[1]
+    assert frame["x"].tolist() == [[0.1], []]
+    assert np.isnan(frame["lle"]).all()
+    # A worker named NA stays a name: only empty cells are missing.
+    assert frame["computed_by_worker"].tolist() == ["local-0", "NA"]
+    assert frame["computed_by_user"].isna().all()
+
+
+def test_a_frame_can_be_drawn_as_the_diagram(client: rotorsweep.Client) -> None:
+    job = client.submit(small_sweep(4)).wait(timeout=120)
+    samples = job.samples_frame()
+    pivot = samples.groupby("index")["x"].count()
+    assert pivot.sum() == len(samples) and len(pivot) == 4
