@@ -52,7 +52,7 @@ mkdir -p "$out"
 # Small numerics so that the run takes seconds; the notebook's defaults are the paper's.
 ROTORSWEEP_URL="$url" ROTORSWEEP_TOKEN="$token" \
 ROTORSWEEP_EXAMPLE_NUMERICS='{"steps_per_period": 100, "discard": 60, "keep": 24}' \
-ROTORSWEEP_EXAMPLE_STEP=0.1 ROTORSWEEP_EXAMPLE_SAMPLES=8 MPLBACKEND=Agg \
+ROTORSWEEP_EXAMPLE_STEP=0.1 ROTORSWEEP_EXAMPLE_SAMPLES=8 \
   "$venv/bin/python" - "$out" <<'PY'
 import sys
 from pathlib import Path

@@ -91,7 +91,10 @@ shares.head()""",
         """table = shares.pivot_table(index="value", columns="attractor", values="share", fill_value=0)
 names = shares.drop_duplicates("attractor").set_index("attractor")["regime"]
 fig, ax = plt.subplots(figsize=(9, 4))
-ax.stackplot(table.index, table.T.values, labels=[f"{a}: {names[a]}" for a in table.columns])
+# A legend entry for the attractors that hold a quarter of the samples somewhere ("_" hides).
+big = table.max() >= 0.25
+labels = [f"{a}: {names[a]}" if big[a] else f"_{a}" for a in table.columns]
+ax.stackplot(table.index, table.T.values, labels=labels)
 ax.set_xlabel("s")
 ax.set_ylabel("basin share")
 ax.set_ylim(0, 1)

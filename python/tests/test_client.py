@@ -72,7 +72,7 @@ def test_an_invalid_spec_raises_the_apis_status_code_and_field(
         client.submit(small_sweep(3, alpha=2.5))
     e = caught.value
     assert (e.status, e.code, e.field) == (400, "out_of_range", "model.alpha")
-    assert "alpha" in e.message
+    assert "(0, 2)" in e.message
 
     with pytest.raises(rotorsweep.ApiError) as caught:
         client.submit({**small_sweep(3), "numerics": {"keep": 0}})

@@ -35,7 +35,8 @@ def test_a_remote_worker_computes_a_job_the_client_waits_for(
     assert job.state == "done" and job.progress["done"] == 6
     assert " 6/6 " in capsys.readouterr().err.split("\r")[-1]
     points = job.points_frame()
-    assert points["computed_by_worker"].tolist() == ["remote:alice:py-worker"] * 6
+    # The worker's name, one compute thread (-0) of it, acting for alice.
+    assert points["computed_by_worker"].tolist() == ["remote:alice:py-worker-0"] * 6
     assert points["computed_by_user"].tolist() == ["alice"] * 6
     # The remote worker's results read back the same through CSV and JSON.
     assert points.equals(job.points_frame(format="json"))

@@ -1,8 +1,10 @@
 """Points and Poincare samples as pandas DataFrames, from each of the API's download forms.
 
 The service writes every float in its shortest round-trip form (docs/api.md), so a correct
-parser gets the stored numbers bitwise. pandas' default CSV float parser is fast but not
-correctly rounded; the readers here ask for ``float_precision="round_trip"`` and build the same
+parser gets the stored numbers bitwise. Before pandas 3.1 the default CSV float parser is fast
+but not correctly rounded; the readers here ask those versions for
+``float_precision="round_trip"`` (3.1 has one correct parser and deprecates the argument), and
+build the same
 columns with the same dtypes from the CSV and from the JSON, so that a frame from either is the
 same, value for value and bit for bit.
 
@@ -31,6 +33,7 @@ from __future__ import annotations
 
 import io
 import math
+import re
 from collections.abc import Iterable, Mapping
 from typing import Any
 
@@ -77,6 +80,16 @@ _PARAMS = ("s", "alpha", "beta", "zeta", "f")
 _POINT_FLOATS = (*_PARAMS, "lle", "max_r", "rub_fraction")
 _POINT_STRINGS = ("status", "regime", "computed_by_worker", "computed_by_user")
 _SAMPLE_FLOATS = (*_PARAMS, "x", "xdot", "y", "ydot")
+
+
+def _round_trip_option() -> dict[str, Any]:
+    """``read_csv``'s argument for correctly rounded floats on this pandas (none from 3.1)."""
+    found = re.match(r"(\d+)\.(\d+)", pd.__version__)
+    version = (int(found[1]), int(found[2])) if found else (0, 0)
+    return {} if version >= (3, 1) else {"float_precision": "round_trip"}
+
+
+_ROUND_TRIP = _round_trip_option()
 
 
 def _float(v: Any) -> float:
@@ -140,7 +153,7 @@ def points_from_csv(text: str | bytes) -> pd.DataFrame:
         dtype={c: "string" for c in (*_POINT_STRINGS, "x", "y")},
         keep_default_na=False,
         na_values={c: [""] for c in (*_POINT_FLOATS, "period")},
-        float_precision="round_trip",
+        **_ROUND_TRIP,
     )
     frame["x"] = pd.Series([_floats(str(c)) for c in frame["x"]], dtype=object)
     frame["y"] = pd.Series([_floats(str(c)) for c in frame["y"]], dtype=object)
@@ -194,7 +207,7 @@ def samples_from_csv(text: str | bytes) -> pd.DataFrame:
         dtype={"regime": "string", "index": "int64", "sample": "int64"},
         keep_default_na=False,
         na_values={c: [""] for c in _SAMPLE_FLOATS},
-        float_precision="round_trip",
+        **_ROUND_TRIP,
     )
     return _finish_samples(frame)
 
