@@ -109,10 +109,16 @@ print(f"{len(events)} events:", events[:5])""",
 
 def main() -> None:
     nb = nbformat.v4.new_notebook()
-    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    nb.metadata["kernelspec"] = {
+        "name": "python3",
+        "display_name": "Python 3",
+        "language": "python",
+    }
     for kind, source in CELLS:
-        cell = nbformat.v4.new_markdown_cell(source) if kind == "markdown" else nbformat.v4.new_code_cell(source)
-        nb.cells.append(cell)
+        if kind == "markdown":
+            nb.cells.append(nbformat.v4.new_markdown_cell(source))
+        else:
+            nb.cells.append(nbformat.v4.new_code_cell(source))
     # Stable ids, so that regenerating an unchanged notebook changes nothing.
     for k, cell in enumerate(nb.cells):
         cell["id"] = f"cell-{k}"

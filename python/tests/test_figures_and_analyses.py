@@ -71,6 +71,9 @@ def test_basins_of_a_basins_job(client: rotorsweep.Client) -> None:
     basins = job.basins()
     assert basins["param"] == "s" and basins["samples"] == 6
     assert [v["value"] for v in basins["values"]] == [1.5, 2.5]
+    # The JSON form tags each point with its sample (the CSV has no such column).
+    tagged = job.points_frame(format="json")
+    assert tagged["sample"].tolist() == list(range(6)) * 2
     frame = job.basins_frame()
     assert list(frame.columns) == ["value", "attractor", "regime", "share", "count"]
     for value, shares in frame.groupby("value")["share"]:
@@ -99,8 +102,8 @@ def test_branches_of_a_continuation_both_job(client: rotorsweep.Client) -> None:
     branches = job.branches()
     assert branches["param"] == "s"
     assert [p["value"] for p in branches["pairs"]] == [1.0, 2.0, 3.0]
-    points = job.points_frame()
-    assert len(points) == 6
+    points = job.points_frame(format="json")
+    assert points["branch"].tolist() == ["up"] * 3 + ["down"] * 3
     labels = points["regime"].tolist()
     for k, pair in enumerate(branches["pairs"]):
         assert (pair["up"], pair["down"]) == (labels[k], labels[3 + k])

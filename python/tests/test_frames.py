@@ -25,7 +25,8 @@ def assert_bitwise_equal(a: pd.DataFrame, b: pd.DataFrame) -> None:
             assert np.array_equal(bits(a[c]), bits(b[c])), c
         elif a[c].dtype == object:
             for u, v in zip(a[c], b[c], strict=True):
-                assert np.array_equal(np.asarray(u).view(np.uint64), np.asarray(v).view(np.uint64)), c
+                u_bits = np.asarray(u, dtype="float64").view(np.uint64)
+                assert np.array_equal(u_bits, np.asarray(v, dtype="float64").view(np.uint64)), c
         else:
             pd.testing.assert_series_equal(a[c], b[c], check_exact=True)
 
@@ -97,3 +98,38 @@ def test_a_frame_can_be_drawn_as_the_diagram(client: rotorsweep.Client) -> None:
     samples = job.samples_frame()
     pivot = samples.groupby("index")["x"].count()
     assert pivot.sum() == len(samples) and len(pivot) == 4
+
+
+def test_a_parquet_file_of_the_documented_columns_reads_as_the_csv_frame(
+    finished_job: rotorsweep.Job,
+) -> None:
+    # The columns crates/parquet writes (INT64 index, INT32 period, lists of DOUBLE), here
+    # written by pyarrow from the job's point objects; test_parquet.py reads the server's.
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    raw = json.loads(finished_job.download("points.json"))["points"]
+    table = pa.table(
+        {
+            "index": pa.array([p["index"] for p in raw], pa.int64()),
+            "status": [p["status"] for p in raw],
+            **{
+                c: pa.array([p["params"][c] for p in raw], pa.float64())
+                for c in ("s", "alpha", "beta", "zeta", "f")
+            },
+            "regime": [p["regime"]["label"] for p in raw],
+            "period": pa.array([p["regime"].get("period") for p in raw], pa.int32()),
+            **{
+                c: pa.array([p[c] for p in raw], pa.float64())
+                for c in ("lle", "max_r", "rub_fraction")
+            },
+            "x": pa.array([p["poincare"]["x"] for p in raw], pa.list_(pa.float64())),
+            "y": pa.array([p["poincare"]["y"] for p in raw], pa.list_(pa.float64())),
+            "computed_by_worker": [p["computed_by"]["worker"] for p in raw],
+            "computed_by_user": pa.array([p["computed_by"]["user"] for p in raw], pa.string()),
+        }
+    )
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink)
+    from_parquet = rotorsweep.points_from_parquet(sink.getvalue().to_pybytes())
+    assert_bitwise_equal(from_parquet, finished_job.points_frame())

@@ -4,8 +4,8 @@ Submit a sweep of the fractional-order-damped rub-impact Jeffcott rotor, wait fo
 progress bar, and read its points and Poincare samples as pandas DataFrames::
 
     import rotorsweep
-    job = rotorsweep.Client("http://127.0.0.1:8080", token).submit(preset="fig1").wait(progress=True)
-    samples = job.samples_frame()
+    client = rotorsweep.Client("http://127.0.0.1:8080", token="TOKEN")
+    fig1 = client.submit(preset="fig1").wait(progress=True).samples_frame()
 
 The guide is docs/python.md; the HTTP contract openapi.yaml.
 """
@@ -18,8 +18,10 @@ from .frames import (
     SAMPLE_COLUMNS,
     points_from_csv,
     points_from_json,
+    points_from_parquet,
     samples_from_csv,
     samples_from_json,
+    samples_from_parquet,
     trajectory_frame,
 )
 
@@ -35,8 +37,10 @@ __all__ = [
     "RotorsweepError",
     "points_from_csv",
     "points_from_json",
+    "points_from_parquet",
     "samples_from_csv",
     "samples_from_json",
+    "samples_from_parquet",
     "trajectory_frame",
 ]
 

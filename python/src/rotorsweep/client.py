@@ -359,15 +359,16 @@ class Job:
         Args:
             format: The download to read: ``csv`` (``points.csv``), ``json``
                 (``points.json``) or ``parquet`` (``points.parquet``, read with pyarrow).
-                CSV and JSON give the same frame, bit for bit (columns and dtypes in
-                :mod:`rotorsweep.frames`); Parquet has the file's own column types.
+                All three give the same frame, bit for bit (columns and dtypes in
+                :mod:`rotorsweep.frames`); JSON and Parquet add a continuation job's
+                ``branch`` and a basin job's ``sample`` column.
         """
         if format == "csv":
             return frames.points_from_csv(self.download("points.csv"))
         if format == "json":
             return frames.points_from_json(json.loads(self.download("points.json"))["points"])
         if format == "parquet":
-            return frames.from_parquet(self.download("points.parquet"))
+            return frames.points_from_parquet(self.download("points.parquet"))
         raise ValueError(f"format {format!r}: give csv, json or parquet")
 
     def samples_frame(self, format: FrameFormat = "csv") -> pd.DataFrame:
@@ -378,15 +379,16 @@ class Job:
         (``frame.plot.scatter("s", "x", s=0.1)``).
 
         Args:
-            format: ``csv`` (``samples.csv``), ``json`` (built from ``points.json``, the
-                same frame bit for bit) or ``parquet`` (``samples.parquet``).
+            format: ``csv`` (``samples.csv``), ``json`` (built from ``points.json``) or
+                ``parquet`` (``samples.parquet``, read with pyarrow): the same frame, bit for
+                bit.
         """
         if format == "csv":
             return frames.samples_from_csv(self.download("samples.csv"))
         if format == "json":
             return frames.samples_from_json(json.loads(self.download("points.json"))["points"])
         if format == "parquet":
-            return frames.from_parquet(self.download("samples.parquet"))
+            return frames.samples_from_parquet(self.download("samples.parquet"))
         raise ValueError(f"format {format!r}: give csv, json or parquet")
 
     def trajectory(self, index: int, *, stride: int | None = None) -> JSON:

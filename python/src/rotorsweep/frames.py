@@ -24,6 +24,9 @@ computed_by_worker        string (``local-0``, ``remote:alice:node7``; NA if not
 computed_by_user          string (NA for the server's own workers)
 ========================  =====================================================================
 
+The JSON and Parquet forms also give a continuation job's ``branch`` (string, ``up`` or
+``down``) and a basin job's ``sample`` (int64) after ``y``; the CSV has neither.
+
 The samples table (``samples.csv``, one row per Poincare sample): ``index`` int64, ``s``,
 ``alpha``, ``beta``, ``zeta``, ``f`` float64, ``regime`` string, ``sample`` int64 (the kept
 period, from 0), ``x``, ``xdot``, ``y``, ``ydot`` float64.
@@ -103,15 +106,21 @@ def _floats(cell: str) -> list[float]:
 
 
 def _finish_points(frame: pd.DataFrame) -> pd.DataFrame:
-    """The points table's dtypes, whichever form the frame was read from."""
-    frame = frame.loc[:, list(POINT_COLUMNS)]
+    """The points table's columns and dtypes, whichever form the frame was read from: those of
+    :data:`POINT_COLUMNS`, with a continuation job's ``branch`` (string) and a basin job's
+    ``sample`` (int64) after ``y`` when the form has them (JSON and Parquet do, the CSV not).
+    """
+    tags = [c for c in ("branch", "sample") if c in frame.columns]
+    frame = frame.loc[:, [*POINT_COLUMNS[:14], *tags, *POINT_COLUMNS[14:]]]
     frame["index"] = frame["index"].astype("int64")
     for c in _POINT_FLOATS:
         frame[c] = frame[c].astype("float64")
-    for c in _POINT_STRINGS:
+    for c in (*_POINT_STRINGS, *(["branch"] if "branch" in tags else [])):
         text = frame[c].astype("string")
         frame[c] = text.mask(text == "", pd.NA)
     frame["period"] = frame["period"].astype("Int64")
+    if "sample" in tags:
+        frame["sample"] = frame["sample"].astype("int64")
     return frame.reset_index(drop=True)
 
 
@@ -141,6 +150,9 @@ def points_from_json(points: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
         rows["y"].append([_float(v) for v in poincare.get("y", [])])
         rows["computed_by_worker"].append(computed_by.get("worker"))
         rows["computed_by_user"].append(computed_by.get("user"))
+        for tag in ("branch", "sample"):
+            if tag in p:
+                rows.setdefault(tag, []).append(p[tag])
     frame = pd.DataFrame({c: pd.Series(v, dtype=object) for c, v in rows.items()})
     return _finish_points(frame)
 
@@ -212,12 +224,27 @@ def samples_from_csv(text: str | bytes) -> pd.DataFrame:
     return _finish_samples(frame)
 
 
-def from_parquet(data: bytes) -> pd.DataFrame:
-    """A Parquet download (``points.parquet``, ``samples.parquet``) read with pyarrow.
+def _lists(cells: Iterable[Any]) -> pd.Series:
+    """A Parquet list column (numpy arrays, or None) as the frames' lists of float."""
+    return pd.Series([[] if c is None else [float(v) for v in c] for c in cells], dtype=object)
 
-    The column types are the file's own (docs/export.md), which pyarrow maps to pandas.
+
+def points_from_parquet(data: bytes) -> pd.DataFrame:
+    """The points table of ``points.parquet`` (read with pyarrow): the same frame as the CSV's
+    and the JSON's, with the job's ``branch`` or ``sample`` column if it has one.
     """
-    return pd.read_parquet(io.BytesIO(data), engine="pyarrow")
+    frame = pd.read_parquet(io.BytesIO(data), engine="pyarrow")
+    frame["x"] = _lists(frame["x"])
+    frame["y"] = _lists(frame["y"])
+    for c in POINT_COLUMNS[14:]:
+        if c not in frame.columns:
+            frame[c] = pd.Series([None] * len(frame), dtype=object)
+    return _finish_points(frame)
+
+
+def samples_from_parquet(data: bytes) -> pd.DataFrame:
+    """The samples table of ``samples.parquet`` (read with pyarrow), as the CSV's."""
+    return _finish_samples(pd.read_parquet(io.BytesIO(data), engine="pyarrow"))
 
 
 def trajectory_frame(trajectory: Mapping[str, Any]) -> pd.DataFrame:
