@@ -133,3 +133,28 @@ def test_a_parquet_file_of_the_documented_columns_reads_as_the_csv_frame(
     pq.write_table(table, sink)
     from_parquet = rotorsweep.points_from_parquet(sink.getvalue().to_pybytes())
     assert_bitwise_equal(from_parquet, finished_job.points_frame())
+
+
+def test_results_since_a_cursor_are_the_points_in_completion_order(
+    finished_job: rotorsweep.Job,
+) -> None:
+    first = finished_job.results_since(0, limit=5)
+    assert len(first.frame) == 5 and first.more and first.cursor == 5
+    rest = finished_job.results_since(first.cursor)
+    assert not rest.more and rest.cursor == finished_job.info["result_seq"] == 12
+    frame = pd.concat([first.frame, rest.frame]).sort_values("index").reset_index(drop=True)
+    points = finished_job.points_frame()
+    assert frame["index"].tolist() == points["index"].tolist()
+    # The axis column is named by the sweep's parameter and holds the f64 itself.
+    assert np.array_equal(bits(frame["s"]), bits(points["s"]))
+    assert frame["regime"].tolist() == points["regime"].tolist()
+    pd.testing.assert_series_equal(frame["period"], points["period"], check_names=False)
+    # The samples and max R are single precision: the exact values rounded to float32.
+    for got, exact in zip(frame["x"], points["x"], strict=True):
+        assert np.array_equal(got, np.asarray(exact, dtype="float32"))
+    assert np.array_equal(
+        frame["max_r"].to_numpy(dtype="float32"), points["max_r"].to_numpy(dtype="float32")
+    )
+    assert np.isnan(frame["lle"]).all()  # the sweep did not ask for outputs.lyapunov
+    bare = finished_job.results_since(0, samples=False).frame
+    assert all(len(x) == 0 for x in bare["x"])

@@ -13,6 +13,7 @@ The guide is docs/python.md; the HTTP contract openapi.yaml.
 from .client import FINAL_STATES, Client, Job
 from .errors import ApiError, JobTimeout, RotorsweepError
 from .figures import Figure
+from .results import Results
 from .frames import (
     POINT_COLUMNS,
     SAMPLE_COLUMNS,
@@ -34,6 +35,7 @@ __all__ = [
     "Figure",
     "Job",
     "JobTimeout",
+    "Results",
     "RotorsweepError",
     "points_from_csv",
     "points_from_json",

@@ -22,6 +22,7 @@ from tqdm.auto import tqdm
 from . import frames
 from .errors import ApiError, JobTimeout
 from .figures import Figure
+from .results import Results, decode
 
 #: A JSON object as the API sends it.
 JSON = dict[str, Any]
@@ -407,6 +408,25 @@ class Job:
         return self.client.get_json(
             self._path(f"/points/{index}/spectrum"), max_order=max_order, stride=stride
         )
+
+    def results_since(
+        self, after: int = 0, *, limit: int | None = None, samples: bool = True
+    ) -> Results:
+        """``GET .../results.bin``: the results stored after completion number ``after``,
+        in completion order (at most ``limit``, 1..=20000; default 2000), decoded
+        (:class:`~rotorsweep.results.Results`: a frame, the next ``cursor``, ``more``).
+
+        For drawing a running job: ask with ``after=0``, then with each answer's
+        ``cursor``; ``samples=False`` leaves the Poincare samples out (regime and LLE
+        maps). Failed points have no result and are not listed; the samples are float32.
+        """
+        response = self.client.request(
+            "GET",
+            self._path("/results.bin"),
+            params={"after": after, "limit": limit, "samples": None if samples else 0},
+        )
+        axes = [str(axis["param"]) for axis in self.spec.get("sweep", [])]
+        return decode(response.content, axes)
 
     # Figures, drawn by the server.
 
