@@ -104,7 +104,7 @@ def test_a_parquet_file_of_the_documented_columns_reads_as_the_csv_frame(
     finished_job: rotorsweep.Job,
 ) -> None:
     # The columns crates/parquet writes (INT64 index, INT32 period, lists of DOUBLE), here
-    # written by pyarrow from the job's point objects; test_parquet.py reads the server's.
+    # written by pyarrow from the job's point objects (the parquet tests read the server's).
     import pyarrow as pa
     import pyarrow.parquet as pq
 
