@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 import subprocess
 import threading
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
@@ -65,8 +65,9 @@ class Server:
         return rotorsweep.Client(self.url, self.alice if token is None else token)
 
 
-def start_server(tmp: Path, workers: int) -> Server:
-    """Starts ``rotorsweep serve --workers N`` and waits for its ``listening on`` line."""
+def start_server(tmp: Path, workers: int, extra: Sequence[str] = ()) -> Server:
+    """Starts ``rotorsweep serve --workers N [EXTRA]`` and waits for its ``listening on``
+    line."""
     if not BIN.exists():
         pytest.fail(f"no rotorsweep binary at {BIN}: run `cargo build` or set ROTORSWEEP_BIN")
     db = tmp / "rotorsweep.db"
@@ -76,8 +77,14 @@ def start_server(tmp: Path, workers: int) -> Server:
     process = subprocess.Popen(
         [str(BIN), "serve", "--bind", "127.0.0.1:0", "--db", str(db)]
         + ["--workers", str(workers)]
-        # Tests poll as fast as they like (the request budgets are the Rust tests' matter).
-        + ["--rate-limit", "0", "--user-rate-limit", "0", "--anon-rate-limit", "0"],
+        # Tests poll as fast as they like, unless a test gives a request budget itself.
+        + [
+            arg
+            for flag in ("--rate-limit", "--user-rate-limit", "--anon-rate-limit")
+            if flag not in extra
+            for arg in (flag, "0")
+        ]
+        + list(extra),
         stdin=subprocess.DEVNULL,
         stdout=subprocess.PIPE,
         stderr=log.open("w"),

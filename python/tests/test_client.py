@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 import rotorsweep
-from conftest import SMALL, Server, small_sweep
+from conftest import SMALL, Server, small_sweep, start_server, stop
 
 
 def test_wait_shows_a_progress_bar_that_reaches_the_total(
@@ -161,3 +161,21 @@ def test_me_health_and_the_job_listing(
     # A listed job carries no spec; asking for it fetches the job.
     one = next(j for j in listed if j.id == finished_job.id)
     assert one.spec == finished_job.spec
+
+
+def test_a_rate_limited_request_is_sent_again_after_retry_after(tmp_path: Path) -> None:
+    # One request a second per token, a burst of one: the second of two quick calls is a 429.
+    server = start_server(tmp_path, workers=0, extra=["--rate-limit", "1", "--rate-burst", "1"])
+    try:
+        strict = rotorsweep.Client(server.url, server.alice, rate_limit_retries=0)
+        strict.me()
+        with pytest.raises(rotorsweep.ApiError) as caught:
+            strict.me()
+        e = caught.value
+        assert (e.status, e.code) == (429, "rate_limited")
+        assert e.retry_after is not None and e.retry_after >= 1
+        # The default client waits Retry-After and gets its answer.
+        with rotorsweep.Client(server.url, server.alice) as patient:
+            assert [patient.me()["name"] for _ in range(3)] == ["alice"] * 3
+    finally:
+        stop(server.process)

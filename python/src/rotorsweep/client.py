@@ -48,6 +48,9 @@ class Client:
             job may need more than the default).
         session: A :class:`requests.Session` to send through (its adapters, proxies and
             certificates); a new one by default.
+        rate_limit_retries: How many times a request the server refused with 429
+            ``rate_limited`` is sent again, each after the answer's ``Retry-After`` seconds
+            (the server did nothing with it); 0 raises the first refusal.
 
     Example:
         >>> import rotorsweep
@@ -63,14 +66,26 @@ class Client:
         *,
         timeout: float = 120.0,
         session: requests.Session | None = None,
+        rate_limit_retries: int = 3,
     ) -> None:
         self.base_url = base_url.rstrip("/")
         self.timeout = timeout
+        self.rate_limit_retries = rate_limit_retries
         self._session = session if session is not None else requests.Session()
         self._headers = {"Authorization": f"Bearer {token}"} if token else {}
 
     def __repr__(self) -> str:
         return f"Client({self.base_url!r})"
+
+    def __enter__(self) -> Client:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Closes the session's connections (a ``with`` block does it at its end)."""
+        self._session.close()
 
     def request(
         self,
@@ -88,18 +103,24 @@ class Client:
         if data is not None:
             headers["Content-Type"] = "application/json"
         query = {k: v for k, v in (params or {}).items() if v is not None}
-        response = self._session.request(
-            method,
-            self.base_url + path,
-            params=query,
-            json=json_body,
-            data=data,
-            headers=headers,
-            timeout=self.timeout,
-        )
-        if response.status_code >= 400:
-            raise ApiError.from_response(response)
-        return response
+        retries = self.rate_limit_retries
+        while True:
+            response = self._session.request(
+                method,
+                self.base_url + path,
+                params=query,
+                json=json_body,
+                data=data,
+                headers=headers,
+                timeout=self.timeout,
+            )
+            if response.status_code < 400:
+                return response
+            error = ApiError.from_response(response)
+            if error.code != "rate_limited" or retries <= 0:
+                raise error
+            retries -= 1
+            time.sleep(error.retry_after if error.retry_after is not None else 1.0)
 
     def get_json(self, path: str, **params: Any) -> JSON:
         """GET ``path`` with query ``params`` (None ones left out): the answer's JSON."""
