@@ -7,9 +7,10 @@ import json
 
 import numpy as np
 import pandas as pd
+import pytest
 
 import rotorsweep
-from conftest import small_sweep
+from conftest import SMALL, small_sweep
 
 
 def bits(column: pd.Series) -> np.ndarray:
@@ -158,3 +159,46 @@ def test_results_since_a_cursor_are_the_points_in_completion_order(
     assert np.isnan(frame["lle"]).all()  # the sweep did not ask for outputs.lyapunov
     bare = finished_job.results_since(0, samples=False).frame
     assert all(len(x) == 0 for x in bare["x"])
+
+
+def _parquet_or_skip(job: rotorsweep.Job) -> None:
+    """Skips on a server without the Parquet routes (this branch before the parquet branch's
+    merge: GET .../points.parquet is a 404 there); anything else is the test's to judge."""
+    try:
+        job.download("points.parquet")
+    except rotorsweep.ApiError as e:
+        if e.status == 404 and e.code == "not_found":
+            pytest.skip("this server has no points.parquet route")
+        raise
+
+
+@pytest.mark.parametrize("kind", ["plain", "basins", "continuation"])
+def test_the_parquet_frames_equal_the_json_and_csv_bitwise(
+    client: rotorsweep.Client, kind: str
+) -> None:
+    specs = {
+        "plain": small_sweep(6),
+        "basins": {
+            "model": {"alpha": 0.5},
+            "numerics": SMALL,
+            "sweep": [{"param": "s", "values": [1.5, 2.5]}],
+            "basins": {"samples": 3, "x0": [-0.5, 0.5]},
+        },
+        "continuation": {
+            "model": {"alpha": 0.5},
+            "numerics": {**SMALL, "operator": "gl", "memory": 256},
+            "sweep": [{"param": "s", "values": [1.0, 2.0], "continuation": "both"}],
+        },
+    }
+    job = client.submit(specs[kind]).wait(timeout=120)
+    _parquet_or_skip(job)
+    points = job.points_frame(format="parquet")
+    tags = {"plain": [], "basins": ["sample"], "continuation": ["branch"]}[kind]
+    assert list(points.columns) == [
+        *rotorsweep.POINT_COLUMNS[:14],
+        *tags,
+        *rotorsweep.POINT_COLUMNS[14:],
+    ]
+    assert_bitwise_equal(points, job.points_frame(format="json"))
+    assert_bitwise_equal(points.drop(columns=tags), job.points_frame())
+    assert_bitwise_equal(job.samples_frame(format="parquet"), job.samples_frame())
