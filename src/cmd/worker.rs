@@ -12,7 +12,8 @@ use std::time::Duration;
 use anyhow::Context;
 use clap::Args;
 use rotorsweep_remote::{HttpSource, RetryPolicy};
-use rotorsweep_worker::{spawn_pool, PoolConfig, LEASE_TARGET, MAX_LEASE_POINTS};
+use rotorsweep_lease::wire::MAX_LEASE_POINTS;
+use rotorsweep_worker::{spawn_pool, PoolConfig, LEASE_TARGET};
 
 use super::CliError;
 
@@ -32,8 +33,8 @@ pub struct WorkerArgs {
     #[arg(long)]
     exit_when_idle: Option<u64>,
     /// Points per lease, every lease (default: sized to about 2 s of work, measured per job,
-    /// from one point per compute thread up to 1024).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    /// from one point per compute thread up to 1024, the protocol's most).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_LEASE_POINTS as i64))]
     batch: Option<u64>,
     /// Lease length to ask for, seconds (renewed every third of it while computing).
     #[arg(long, default_value_t = 60, value_parser = clap::value_parser!(u64).range(5..=3600))]

@@ -16,7 +16,7 @@ use crate::{Lease, PointOutcome, Segment};
 pub struct LeaseRequest {
     /// The worker's name (kept with the points it leases, for diagnosis).
     pub worker: String,
-    /// At most this many points (1..=1024).
+    /// At most this many points (1..=[`MAX_LEASE_POINTS`]).
     pub max_points: u64,
     /// Lease length asked for, seconds (the server clamps it to 5..=3600; default: its own).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -27,6 +27,10 @@ pub struct LeaseRequest {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wait_seconds: Option<u64>,
 }
+
+/// The most points a lease may hold: what the lease route grants at most (openapi.yaml,
+/// `max_points`), and so the bound of an adaptive lease for every worker, in process or remote.
+pub const MAX_LEASE_POINTS: usize = 1024;
 
 /// The longest wait a lease request may ask for, seconds: long enough that an idle worker
 /// asks a few times a minute, short enough for proxies' idle timeouts.

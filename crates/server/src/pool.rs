@@ -11,7 +11,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use rotorsweep_store::{Store, StoreSource};
-use rotorsweep_worker::{spawn_pool, PoolConfig, PoolHandle, LEASE_TARGET, MAX_LEASE_POINTS};
+use rotorsweep_lease::wire::MAX_LEASE_POINTS;
+use rotorsweep_worker::{spawn_pool, PoolConfig, PoolHandle, LEASE_TARGET};
 
 use crate::state::{ComputeStats, StatsFn};
 

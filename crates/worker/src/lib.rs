@@ -42,6 +42,5 @@ mod sizer;
 pub use compute::{compute_lease, compute_lease_on, compute_lease_within};
 pub use pool::{
     spawn_pool, PoolConfig, PoolHandle, PoolStats, StatsHandle, Stopper, LEASE_TARGET,
-    MAX_LEASE_POINTS,
 };
 pub use sizer::{LeaseSizer, JOB_SHARE};

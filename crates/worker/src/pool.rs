@@ -17,10 +17,6 @@ use rotorsweep_spec::Limits;
 /// with it, is seconds.
 pub const LEASE_TARGET: Duration = Duration::from_secs(2);
 
-/// The most points a lease may hold: what the lease route grants at most (openapi.yaml,
-/// `max_points`), and so the bound of an adaptive lease for every worker.
-pub const MAX_LEASE_POINTS: usize = 1024;
-
 /// How a pool of worker loops runs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PoolConfig {

@@ -45,8 +45,8 @@ use crate::extract::{is_json, JsonText};
 use crate::state::{AppState, REPORT_BUDGET_MIB};
 use crate::verify::check_report;
 
-/// The most points one lease may hold (the worker loop's bound, so that both agree).
-pub(crate) const MAX_LEASE_POINTS: u64 = rotorsweep_worker::MAX_LEASE_POINTS as u64;
+/// The most points one lease may hold (the lease protocol's bound, which every worker asks within).
+pub(crate) const MAX_LEASE_POINTS: u64 = rotorsweep_lease::wire::MAX_LEASE_POINTS as u64;
 /// The lease lengths a worker may ask for, seconds.
 pub(crate) const LEASE_SECONDS: std::ops::RangeInclusive<u64> = 5..=3600;
 /// The route's body limit of a report; each report is bounded by its own lease below it.
