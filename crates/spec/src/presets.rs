@@ -30,13 +30,19 @@
 
 use crate::spec::{Axis, AxisParam, JobSpec, ModelSpec, NumericsSpec, OutputsSpec};
 
-/// Every preset name, in figure order.
-pub const PRESET_NAMES: &[&str] = &[
-    "fig1", "fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "fig11",
-    "fig12a", "fig12b", "fig12c", "fig13", "fig14", "fig15", "fig16", "fig17", "fig18", "fig19",
-    "fig20", "fig21", "fig22", "fig23", "fig24", "fig25", "fig26", "fig27a", "fig27b", "fig27c",
-    "fig27d", "fig28", "fig29",
-];
+/// Every preset name, in figure order: the names of the table `DEFS`, read from it at compile
+/// time, so that a preset added to the table is listed without a second edit.
+pub const PRESET_NAMES: &[&str] = &names();
+
+const fn names() -> [&'static str; DEFS.len()] {
+    let mut out = [""; DEFS.len()];
+    let mut i = 0;
+    while i < DEFS.len() {
+        out[i] = DEFS[i].name;
+        i += 1;
+    }
+    out
+}
 
 /// What a preset is: its human title, its sweep, its fixed model parameters, N if not 500.
 struct Def {
@@ -75,7 +81,7 @@ const S_GRID: AxisDef = Grid(S, 0.1, 4.5, 0.003);
 const ALPHA_GRID: AxisDef = Grid(Alpha, 0.4, 1.4, 0.007);
 const BETA_GRID: AxisDef = Grid(Beta, 0.2, 1.2, 0.01);
 
-/// The table of docs/model.md section 6, in figure order (the same order as PRESET_NAMES).
+/// The table of docs/model.md section 6, in figure order.
 const DEFS: &[Def] = &[
     Def {
         alpha: Some(0.5),
@@ -345,15 +351,4 @@ pub fn preset_description(name: &str) -> Option<&'static str> {
 /// bifurcation diagrams and unknown names.
 pub fn is_single_point(name: &str) -> bool {
     def(name).is_some_and(|d| matches!(d.axis, One(..)))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn names_and_table_agree_in_order() {
-        let table: Vec<&str> = DEFS.iter().map(|d| d.name).collect();
-        assert_eq!(table, PRESET_NAMES);
-    }
 }
