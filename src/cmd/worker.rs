@@ -12,6 +12,7 @@ use std::time::Duration;
 use anyhow::Context;
 use clap::Args;
 use rotorsweep_remote::{HttpSource, RetryPolicy};
+use rotorsweep_server::process::{init_logging, shutdown_signal};
 use rotorsweep_lease::wire::MAX_LEASE_POINTS;
 use rotorsweep_worker::{spawn_pool, PoolConfig, LEASE_TARGET};
 
@@ -77,7 +78,7 @@ pub fn run(args: WorkerArgs) -> Result<(), CliError> {
     if args.threads == Some(0) {
         return Err(CliError::Input("--threads must be at least 1".into()));
     }
-    init_logging();
+    init_logging(false);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
@@ -153,42 +154,4 @@ pub fn run(args: WorkerArgs) -> Result<(), CliError> {
     // A batch that was abandoned on a signal may still be computing: do not wait for it.
     runtime.shutdown_background();
     result
-}
-
-/// Logs to stderr: the filter from `RUST_LOG` (default `info`), so that retries and lost
-/// leases show in a Slurm task's output file.
-fn init_logging() {
-    use std::io::IsTerminal;
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    // An error means a subscriber is already installed: keep it.
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_ansi(std::io::stderr().is_terminal())
-        .with_writer(std::io::stderr)
-        .try_init();
-}
-
-/// Resolves on the first SIGTERM or SIGINT with the signal's name. The handlers are installed
-/// when this is called, not when it is first polled.
-fn shutdown_signal() -> std::io::Result<impl std::future::Future<Output = &'static str>> {
-    #[cfg(unix)]
-    {
-        use tokio::signal::unix::{signal, SignalKind};
-        let mut term = signal(SignalKind::terminate())?;
-        let mut int = signal(SignalKind::interrupt())?;
-        Ok(async move {
-            tokio::select! {
-                _ = term.recv() => "SIGTERM",
-                _ = int.recv() => "SIGINT",
-            }
-        })
-    }
-    #[cfg(not(unix))]
-    {
-        Ok(async {
-            let _ = tokio::signal::ctrl_c().await;
-            "Ctrl-C"
-        })
-    }
 }

@@ -58,7 +58,8 @@
 //!   them (a chain point from its chain's state), [`VerifyCounters`] feed /metrics.
 //! - `connections`: the accept loop (plain and TLS), the connection caps and timeouts of
 //!   [`ConnectionLimits`].
-//! - `serve`: [`ServeConfig`], [`serve`], logging setup, the lease reaper, graceful shutdown.
+//! - `serve`: [`ServeConfig`], [`serve`], the lease reaper, graceful shutdown.
+//! - [`process`]: logging and the stop signals, shared with the remote worker's binary.
 #![deny(missing_docs)]
 
 mod analysis_cache;
@@ -69,6 +70,7 @@ mod extract;
 mod http;
 mod job_reads;
 mod pool;
+pub mod process;
 mod serve;
 mod state;
 mod verify;

@@ -25,6 +25,7 @@ use crate::connections::ConnectionLimits;
 use tokio::sync::watch;
 
 use crate::pool::{LocalPool, SHUTDOWN_GRACE};
+use crate::process::{init_logging, shutdown_signal};
 use crate::state::AppState;
 
 /// How `rotorsweep serve` runs.
@@ -185,48 +186,6 @@ fn tls_config(tls: &TlsFiles) -> anyhow::Result<Arc<rustls::ServerConfig>> {
     })
 }
 
-/// Sets up logging to stderr (stdout carries only the `listening on` line): the filter from
-/// `RUST_LOG` (default `info`), text or JSON lines. A no-op if a subscriber is already set.
-fn init_logging(json: bool) {
-    use std::io::IsTerminal;
-    use tracing_subscriber::EnvFilter;
-    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
-    let builder = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_ansi(std::io::stderr().is_terminal())
-        .with_writer(std::io::stderr);
-    // An error means a subscriber is already installed (a test, an embedding program): keep it.
-    let _ = if json {
-        builder.json().try_init()
-    } else {
-        builder.try_init()
-    };
-}
-
-/// Resolves on the first SIGTERM or SIGINT. The handlers are installed when this is called,
-/// not when it is first polled, so a signal right after start-up is not lost.
-fn shutdown_signal() -> anyhow::Result<impl std::future::Future<Output = &'static str>> {
-    #[cfg(unix)]
-    {
-        use tokio::signal::unix::{signal, SignalKind};
-        let mut term = signal(SignalKind::terminate()).context("installing the SIGTERM handler")?;
-        let mut int = signal(SignalKind::interrupt()).context("installing the SIGINT handler")?;
-        Ok(async move {
-            tokio::select! {
-                _ = term.recv() => "SIGTERM",
-                _ = int.recv() => "SIGINT",
-            }
-        })
-    }
-    #[cfg(not(unix))]
-    {
-        Ok(async {
-            let _ = tokio::signal::ctrl_c().await;
-            "Ctrl-C"
-        })
-    }
-}
-
 /// How often expired leases are returned to the queue: often enough that a dead remote worker's
 /// points wait little past their expiry, rarely enough to cost nothing.
 fn reaper_period(lease_seconds: u64) -> Duration {
@@ -254,7 +213,7 @@ async fn reap_expired(store: Store, period: Duration, mut stop: watch::Receiver<
 /// the address does not bind, or the server fails.
 pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
     init_logging(cfg.log_json);
-    let signal = shutdown_signal()?;
+    let signal = shutdown_signal().context("installing the SIGTERM and SIGINT handlers")?;
     let open_files = crate::connections::raise_open_file_limit();
     let max_connections = cfg
         .connections
