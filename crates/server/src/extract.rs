@@ -112,6 +112,39 @@ pub(crate) async fn body_budget(
     next.run(request).await
 }
 
+/// The default and the largest `limit` of a listing (jobs, points, audit entries).
+pub(crate) const DEFAULT_LIMIT: u64 = 100;
+/// See [`DEFAULT_LIMIT`].
+pub(crate) const MAX_LIMIT: u64 = 1000;
+/// The largest `offset` (SQLite integers are i64).
+pub(crate) const MAX_OFFSET: u64 = i64::MAX as u64;
+
+/// The page a listing asks for (`limit`, `offset`), read by [`Params::page`]: every paged
+/// route reads it, and answers its `next_offset`, the same way.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Page {
+    /// At most this many rows (1..=[`MAX_LIMIT`], default [`DEFAULT_LIMIT`]).
+    pub limit: u64,
+    /// Rows skipped before the page (0..=[`MAX_OFFSET`], default 0).
+    pub offset: u64,
+}
+
+impl Page {
+    /// The rows to ask the store for: one more than the page, which tells whether there is a
+    /// next one.
+    pub(crate) fn fetch(self) -> u64 {
+        self.limit + 1
+    }
+
+    /// Cuts `rows`, fetched with [`Page::fetch`], to the page; returns the answer's
+    /// `next_offset` (None on the last page).
+    pub(crate) fn cut<T>(self, rows: &mut Vec<T>) -> Option<u64> {
+        let more = rows.len() as u64 > self.limit;
+        rows.truncate(self.limit as usize);
+        more.then(|| self.offset + self.limit)
+    }
+}
+
 /// Query parameters by name, read with typed getters whose errors name the parameter.
 /// Unknown parameters are ignored, as is usual for a query string.
 #[derive(Debug, Default)]
@@ -148,6 +181,13 @@ impl Params {
             ));
         }
         Ok(value)
+    }
+
+    /// The page of a listing: `limit` (checked first), then `offset`.
+    pub(crate) fn page(&self) -> Result<Page, ApiError> {
+        let limit = self.int("limit", DEFAULT_LIMIT, 1, MAX_LIMIT)?;
+        let offset = self.int("offset", 0, 0, MAX_OFFSET)?;
+        Ok(Page { limit, offset })
     }
 
     /// A finite number parameter in `(min_exclusive, max]`, `default` when absent.

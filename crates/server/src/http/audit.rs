@@ -7,7 +7,6 @@ use axum::Json;
 use rotorsweep_store::{AuditAction, AuditEntry, AuditFilter};
 use serde_json::{json, Value};
 
-use super::jobs::{DEFAULT_LIMIT, MAX_LIMIT, MAX_OFFSET};
 use super::Route;
 use crate::auth::Caller;
 use crate::error::ApiError;
@@ -65,21 +64,18 @@ async fn list(
             )
         })?),
     };
-    let limit = params.int("limit", DEFAULT_LIMIT, 1, MAX_LIMIT)?;
-    let offset = params.int("offset", 0, 0, MAX_OFFSET)?;
+    let page = params.page()?;
     let filter = AuditFilter {
         actor: params.text("actor").map(str::to_owned),
         action,
         target: params.text("target").map(str::to_owned),
         since: params.text("since").map(str::to_owned),
         before_id: None,
-        limit: Some(limit + 1),
-        offset: Some(offset),
+        limit: Some(page.fetch()),
+        offset: Some(page.offset),
     };
     let mut entries = state.store().audit(&filter).await?;
-    let more = entries.len() as u64 > limit;
-    entries.truncate(limit as usize);
-    let next_offset = more.then(|| offset + limit);
+    let next_offset = page.cut(&mut entries);
     Ok(Json(json!({
         "entries": entries.iter().map(entry_json).collect::<Vec<_>>(),
         "next_offset": next_offset,

@@ -14,15 +14,9 @@ use crate::error::ApiError;
 use crate::extract::{JobId, JsonText, Params};
 use crate::state::AppState;
 
-/// The default and the largest `limit` of a listing (jobs or points).
-pub(crate) const DEFAULT_LIMIT: u64 = 100;
-/// See [`DEFAULT_LIMIT`].
-pub(crate) const MAX_LIMIT: u64 = 1000;
 /// The largest `limit` of a job listing with `spec=true` (a stored spec may be up to a
 /// body's 1 MiB, so a page of them is bounded by this many).
 pub(crate) const MAX_LIMIT_WITH_SPEC: u64 = 20;
-/// The largest `offset` (SQLite integers are i64).
-pub(crate) const MAX_OFFSET: u64 = i64::MAX as u64;
 
 pub(super) fn routes() -> Vec<Route> {
     vec![
@@ -127,23 +121,18 @@ async fn list(State(state): State<AppState>, params: Params) -> Result<Json<Valu
     let with_spec = params.flag("spec", false)?;
     // With specs a page holds at most MAX_LIMIT_WITH_SPEC jobs whatever `limit` asks (a valid
     // limit is never refused: the answer's `next_offset` pages on).
-    let limit = params.int("limit", DEFAULT_LIMIT, 1, MAX_LIMIT)?;
-    let limit = if with_spec {
-        limit.min(MAX_LIMIT_WITH_SPEC)
-    } else {
-        limit
-    };
-    let offset = params.int("offset", 0, 0, MAX_OFFSET)?;
-    // One more than asked tells whether there is a next page.
+    let mut page = params.page()?;
+    if with_spec {
+        page.limit = page.limit.min(MAX_LIMIT_WITH_SPEC);
+    }
     let filter = JobFilter {
         state: job_state,
         owner: params.text("owner").map(str::to_owned),
-        limit: Some(limit + 1),
-        offset: Some(offset),
+        limit: Some(page.fetch()),
+        offset: Some(page.offset),
     };
     let mut jobs = state.store().list_jobs(&filter).await?;
-    let more = jobs.len() as u64 > limit;
-    jobs.truncate(limit as usize);
+    let next_offset = page.cut(&mut jobs);
     let mut out = Vec::with_capacity(jobs.len());
     for job in &jobs {
         if !with_spec {
@@ -157,7 +146,6 @@ async fn list(State(state): State<AppState>, params: Params) -> Result<Json<Valu
             Err(e) => return Err(e),
         }
     }
-    let next_offset = more.then(|| offset + limit);
     Ok(Json(json!({ "jobs": out, "next_offset": next_offset })))
 }
 

@@ -16,7 +16,6 @@ use rotorsweep_spec::JobSpec;
 use rotorsweep_store::{PointSource, StoredOutcome, StoredPoint};
 use serde_json::{json, Value};
 
-use super::jobs::{DEFAULT_LIMIT, MAX_LIMIT, MAX_OFFSET};
 use super::Route;
 use crate::error::ApiError;
 use crate::extract::{JobId, JobPoint, Params};
@@ -99,10 +98,9 @@ async fn page(
     JobId(id): JobId,
     params: Params,
 ) -> Result<Response, ApiError> {
-    let offset = params.int("offset", 0, 0, MAX_OFFSET)?;
-    let limit = params.int("limit", DEFAULT_LIMIT, 1, MAX_LIMIT)?;
+    let page = params.page()?;
     let spec = state.store().job_spec(id).await?;
-    let (points, next_offset) = state.store().points(id, offset, limit).await?;
+    let (points, next_offset) = state.store().points(id, page.offset, page.limit).await?;
     // A page of 1000 paper-sized points is 400,000 floats to format: off the async threads.
     let body = tokio::task::spawn_blocking(move || {
         let points: Vec<Value> = points.iter().map(|p| stored_point_json(&spec, p)).collect();
