@@ -22,13 +22,13 @@
 //!   trajectory starts at the point's kept window).
 //!
 //! [`crate::trajectory_from`] recomputes such a point's trajectory on demand from the same
-//! state, step for step the run of [`compute_point_from`].
+//! state, step for step the run of [`crate::compute_point_from`] (crate::point runs both).
 //!
 //! A state fits only a point with the same operator (kind, CFE order, GL memory) and the same N
 //! (steps per period); any other point refuses it with a [`StateError`] instead of running.
 //!
-//! A diverged point has no final state ([`compute_point_from`] returns `None`), and in a chain
-//! ([`compute_chain`]) the point after it starts again from its own initial conditions with zero
+//! A diverged point has no final state ([`crate::compute_point_from`] returns `None`), and in a
+//! chain ([`crate::compute_chain`]) the point after it starts again from its own initial conditions with zero
 //! histories.
 //!
 //! A GL operator with full memory (`memory: None`) carries its entire input history, so its
@@ -57,8 +57,6 @@
 //! before it allocates, so a hostile length claim costs nothing, and rejects trailing bytes.
 
 use crate::params::{Numerics, Operator, PointParams};
-use crate::poincare::Status;
-use crate::point::{finish, run, PointResult};
 use crate::rotor::Rotor;
 
 /// The first bytes of every encoded state.
@@ -112,7 +110,7 @@ impl Eq for ContinuationState {}
 
 impl ContinuationState {
     /// The state a rotor of a point with these numerics is in.
-    fn of_rotor(numerics: &Numerics, rotor: &Rotor) -> ContinuationState {
+    pub(crate) fn of_rotor(numerics: &Numerics, rotor: &Rotor) -> ContinuationState {
         let [xu, xd] = rotor.op_x.history();
         let [yu, yd] = rotor.op_y.history();
         ContinuationState {
@@ -390,43 +388,6 @@ impl std::fmt::Display for StateError {
 }
 
 impl std::error::Error for StateError {}
-
-/// Runs `p` starting from `start` (None: `p.model.initial` with zero histories, exactly
-/// [`crate::compute_point`]`(p)`); returns the result and the final state (None if the point
-/// diverged). A state of other numerics than `p`'s is refused (module documentation).
-pub fn compute_point_from(
-    p: &PointParams,
-    start: Option<&ContinuationState>,
-) -> Result<(PointResult, Option<ContinuationState>), StateError> {
-    let rotor = match start {
-        Some(s) => s.rotor_for(p)?,
-        None => Rotor::new(p),
-    };
-    let (raw, rotor) = run(p, rotor, |_, _| {});
-    let end = match raw.status {
-        Status::Ok => Some(ContinuationState::of_rotor(&p.numerics, &rotor)),
-        Status::Diverged { .. } => None,
-    };
-    Ok((finish(raw), end))
-}
-
-/// A chain computed in order: point i starts from point i - 1's final state, the first from
-/// `start`. After a diverged point the next starts again from its own initial conditions with
-/// zero histories. Stops at the first point that refuses the state it is given.
-pub fn compute_chain(
-    points: &[PointParams],
-    start: Option<&ContinuationState>,
-) -> Result<Vec<(PointResult, Option<ContinuationState>)>, StateError> {
-    let mut out: Vec<(PointResult, Option<ContinuationState>)> = Vec::with_capacity(points.len());
-    for (i, p) in points.iter().enumerate() {
-        let from = match i {
-            0 => start,
-            _ => out[i - 1].1.as_ref(),
-        };
-        out.push(compute_point_from(p, from)?);
-    }
-    Ok(out)
-}
 
 /// The encoded size of the state a point with these numerics ends in (for the cost model and
 /// limits), in saturating arithmetic: for CFE of order n, 4 n history numbers; for GL with

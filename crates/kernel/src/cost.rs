@@ -34,6 +34,7 @@
 //! window recorded every `stride` steps: rows of (T, X, X', Y, Y'), and for the spectrum a real
 //! FFT over the X column.
 
+pub use crate::operator::GL_INITIAL_WEIGHTS;
 use crate::params::{Operator, PointParams};
 use crate::regime::{MAX_PERIOD, MAX_STRETCH_ROWS};
 
@@ -49,8 +50,6 @@ pub const RESULT_FIXED_BYTES: u64 = 512;
 pub const TRAJECTORY_ROW_BYTES: u64 = 5 * 8 + 5 * 32 + 5 * 26;
 /// Work of encoding one trajectory row as JSON (five floats printed shortest-round-trip).
 pub const TRAJECTORY_ROW_WORK: u64 = 5 * 200;
-/// The GL weights are first allocated this long (then doubled as the history grows).
-pub const GL_INITIAL_WEIGHTS: u64 = 1024;
 
 /// The modelled cost of one point, stage by stage (module documentation).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

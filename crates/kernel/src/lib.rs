@@ -36,11 +36,12 @@
 //! - `poincare`: the Poincare samples a run records and how it ended ([`Poincare`],
 //!   [`Status`]), the vocabulary `point`, `regime` and `simd` share.
 //! - `point`: one point's run, the Lyapunov exponent, the trajectory on demand (from rest, or
-//!   from a continuation state: [`trajectory_from`]).
+//!   from a continuation state: [`trajectory_from`]), a point and a chain started from a
+//!   state ([`compute_point_from`], [`compute_chain`]).
 //! - `benettin`: Benettin's accumulator (sum of logs, renormalisations, failure, exponent), one
 //!   for the scalar and the SIMD paths.
-//! - `continuation`: a point started from its neighbour's final state ([`ContinuationState`],
-//!   [`compute_point_from`], [`compute_chain`]): the semantics and the state's encoding.
+//! - `continuation`: a point started from its neighbour's final state ([`ContinuationState`]):
+//!   the semantics and the state's encoding.
 //! - `regime`: period-p / quasi-periodic / chaotic / diverged, with the evidence.
 //! - `spectrum`: the power spectrum of X(T) and its peaks.
 //! - `batch`: many points at once, the interface the SIMD path sits behind ([`Engine`],
@@ -65,15 +66,16 @@ pub use batch::{
     available_engines, compute_batch, compute_batch_with, compute_points_parallel,
     compute_points_parallel_with, Engine,
 };
-pub use continuation::{
-    compute_chain, compute_point_from, state_bytes, ContinuationState, StateError, StateErrorKind,
-};
+pub use continuation::{state_bytes, ContinuationState, StateError, StateErrorKind};
 pub use params::{
     DampingScale, InitialState, LyapunovOptions, Model, Numerics, Operator, Physical, PointParams,
     DEFAULT_FRICTION,
 };
 pub use poincare::{Poincare, Status};
-pub use point::{compute_point, trajectory, trajectory_from, PointResult, Trajectory};
+pub use point::{
+    compute_chain, compute_point, compute_point_from, trajectory, trajectory_from, PointResult,
+    Trajectory,
+};
 pub use regime::{Regime, RegimeKind};
 
 /// The version of the kernel's results: part of the key of every cached point (the store's

@@ -188,16 +188,19 @@ pub struct GlOperator {
     scale: f64,
 }
 
+/// The GL weights are first allocated this long (then doubled as the history grows).
+pub const GL_INITIAL_WEIGHTS: u64 = 1024;
+
 impl GlOperator {
     /// A GL operator for D^alpha at step h with the given memory length (None: full memory).
     ///
-    /// The weights are allocated as the history grows (first [`crate::cost::GL_INITIAL_WEIGHTS`],
+    /// The weights are allocated as the history grows (first [`GL_INITIAL_WEIGHTS`],
     /// then doubled, never past `memory + 1`), so a memory longer than the run costs what the
     /// run holds, and a memory near `usize::MAX` is full memory (its `memory + 1` saturates
     /// instead of wrapping to an empty operator).
     pub fn new(alpha: f64, h: f64, memory: Option<usize>) -> GlOperator {
         let scale = h.powf(-alpha);
-        let initial = crate::cost::GL_INITIAL_WEIGHTS as usize;
+        let initial = GL_INITIAL_WEIGHTS as usize;
         let len = memory.map_or(initial, |m| m.saturating_add(1).min(initial));
         GlOperator {
             hw: gl_weights(alpha, len).iter().map(|w| scale * w).collect(),

@@ -195,10 +195,10 @@ pub fn trajectory(p: &PointParams, stride: usize) -> (Trajectory, PointResult) {
 }
 
 /// [`trajectory`] of a point started from `start` (None: exactly [`trajectory`]), the on-demand
-/// detail of a continuation chain's point. The run is [`crate::compute_point_from`]'s, step for
+/// detail of a continuation chain's point. The run is [`compute_point_from`]'s, step for
 /// step, so the result (its Poincare rows included) is bitwise that function's, and the rows
 /// at the period starts are those Poincare rows. A state of other numerics than `p`'s is
-/// refused as [`crate::compute_point_from`] refuses it.
+/// refused as [`compute_point_from`] refuses it.
 pub fn trajectory_from(
     p: &PointParams,
     stride: usize,
@@ -209,6 +209,43 @@ pub fn trajectory_from(
         None => Rotor::new(p),
     };
     Ok(sampled(p, rotor, stride))
+}
+
+/// Runs `p` starting from `start` (None: `p.model.initial` with zero histories, exactly
+/// [`compute_point`]`(p)`); returns the result and the final state (None if the point
+/// diverged). A state of other numerics than `p`'s is refused (module documentation).
+pub fn compute_point_from(
+    p: &PointParams,
+    start: Option<&ContinuationState>,
+) -> Result<(PointResult, Option<ContinuationState>), StateError> {
+    let rotor = match start {
+        Some(s) => s.rotor_for(p)?,
+        None => Rotor::new(p),
+    };
+    let (raw, rotor) = run(p, rotor, |_, _| {});
+    let end = match raw.status {
+        Status::Ok => Some(ContinuationState::of_rotor(&p.numerics, &rotor)),
+        Status::Diverged { .. } => None,
+    };
+    Ok((finish(raw), end))
+}
+
+/// A chain computed in order: point i starts from point i - 1's final state, the first from
+/// `start`. After a diverged point the next starts again from its own initial conditions with
+/// zero histories. Stops at the first point that refuses the state it is given.
+pub fn compute_chain(
+    points: &[PointParams],
+    start: Option<&ContinuationState>,
+) -> Result<Vec<(PointResult, Option<ContinuationState>)>, StateError> {
+    let mut out: Vec<(PointResult, Option<ContinuationState>)> = Vec::with_capacity(points.len());
+    for (i, p) in points.iter().enumerate() {
+        let from = match i {
+            0 => start,
+            _ => out[i - 1].1.as_ref(),
+        };
+        out.push(compute_point_from(p, from)?);
+    }
+    Ok(out)
 }
 
 /// Runs `p` from `rotor` and keeps every `stride`-th row of the kept window. The step counter
