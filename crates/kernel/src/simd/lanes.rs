@@ -22,7 +22,8 @@
 //! per divergence). When the queue is drained and few lanes are left, the live lanes are moved
 //! into the low lanes and the engine continues on a narrower vector type (16 -> 8 lanes on
 //! AVX-512, 8 -> 4 on AVX2 and portable), so a batch's tail does not pay for empty lanes. Both
-//! decisions are the work queue's (`queue`).
+//! decisions are the work queue's (`Lanes::refill`, `Lanes::narrow`, below). The engine's memory
+//! is `layout`.
 //!
 //! Lyapunov: the perturbed trajectory of every lane is a second discrete state (with its own
 //! histories) in the same lanes, stepped after the reference with the same coefficients
@@ -30,6 +31,7 @@
 //! period is done lane by lane in scalar code, in `Rotor::distance`/`rescale_towards`'s order,
 //! with the [`Benettin`] accumulator of the scalar path.
 
+use super::layout::{DiscreteState, LaneLyapunov, Lanes, Row, Slot, Stats};
 use super::queue::Queue;
 use super::{step, Simd};
 use crate::benettin::Benettin;
@@ -38,147 +40,6 @@ use crate::params::{Operator, PointParams};
 use crate::poincare::{Poincare, Status};
 use crate::point::{finish, PointResult, Run};
 use crate::rotor::{Coefficients, ForcingTable};
-
-/// One quantity for every lane, aligned for full-width vector loads.
-#[derive(Clone, Copy)]
-#[repr(C, align(64))]
-pub(super) struct Row<const L: usize>(pub(super) [f64; L]);
-
-impl<const L: usize> Row<L> {
-    const ZERO: Row<L> = Row([0.0; L]);
-}
-
-/// Indices of the per-lane constants in [`Lanes::coefficients`] (`rotor::Coefficients`' fields).
-pub(super) const BETA: usize = 0;
-pub(super) const INV_S2: usize = 1;
-pub(super) const KAPPA_S2: usize = 2;
-pub(super) const GRAV: usize = 3;
-pub(super) const FRICTION: usize = 4;
-pub(super) const DAMP: usize = 5;
-
-/// The whole discrete state of one trajectory per lane (`rotor::Rotor` lane-wise, without k).
-pub(super) struct DiscreteState<const L: usize> {
-    /// X, X', Y, Y' at T_k.
-    pub(super) state: [Row<L>; 4],
-    /// The filter histories as ring buffers of 2n rows: u and d of the X filter, then u and d
-    /// of the Y filter.
-    pub(super) history: [Vec<Row<L>>; 4],
-}
-
-impl<const L: usize> DiscreteState<L> {
-    fn new(order: usize) -> DiscreteState<L> {
-        let ring = || vec![Row::ZERO; 2 * order];
-        DiscreteState {
-            state: [Row::ZERO; 4],
-            history: [ring(), ring(), ring(), ring()],
-        }
-    }
-
-    fn for_each_row(&mut self, f: &mut impl FnMut(&mut Row<L>)) {
-        self.state.iter_mut().for_each(&mut *f);
-        for ring in self.history.iter_mut() {
-            ring.iter_mut().for_each(&mut *f);
-        }
-    }
-
-    /// Lane i := the other state's lane i, over the whole discrete state.
-    fn copy_lane(&mut self, i: usize, from: &DiscreteState<L>) {
-        for (a, b) in self.state.iter_mut().zip(from.state.iter()) {
-            a.0[i] = b.0[i];
-        }
-        for (pa, ra) in self.history.iter_mut().zip(from.history.iter()) {
-            for (a, b) in pa.iter_mut().zip(ra.iter()) {
-                a.0[i] = b.0[i];
-            }
-        }
-    }
-}
-
-/// One lane's Lyapunov estimate: the shared accumulator, and whether the lane's perturbed
-/// trajectory is being stepped (from the first kept step until the point ends or the estimate
-/// fails).
-struct LaneLyapunov {
-    benettin: Benettin,
-    running: bool,
-}
-
-/// The point a lane is running.
-pub(super) struct Slot {
-    /// Index into the caller's points.
-    index: usize,
-    /// Periods completed: the lane is at k = period N + phase.
-    pub(super) period: usize,
-    /// The rows recorded so far.
-    poincare: Poincare,
-    /// The Lyapunov estimate, for a point that asks for one.
-    lyapunov: Option<LaneLyapunov>,
-}
-
-/// What an engine run did, for the tests that check the refill and narrowing paths run.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub(crate) struct Stats {
-    /// Points started in a lane.
-    pub loads: usize,
-    /// Switches to a narrower vector type.
-    pub narrowings: usize,
-    /// Lanes retired by divergence.
-    pub divergences: usize,
-}
-
-/// The whole engine state.
-pub(super) struct Lanes<'q, 'a, const L: usize> {
-    /// Where the points come from.
-    pub(super) queue: &'q Queue<'a>,
-    /// This engine's part of the queue.
-    pub(super) home: usize,
-    /// The queue had no point left for this engine.
-    pub(super) drained: bool,
-    /// The operator order n.
-    pub(super) order: usize,
-    /// N, steps per period.
-    pub(super) steps: usize,
-    discard: usize,
-    /// discard + keep.
-    pub(super) total: usize,
-    pub(super) keep: usize,
-    /// h, h / 2, h / 6 and the squared divergence radius (the same for every lane).
-    pub(super) h: f64,
-    pub(super) h2: f64,
-    pub(super) h6: f64,
-    pub(super) radius2: f64,
-    pub(super) table: ForcingTable,
-    /// beta, 1/s^2, kappa/s^2, G/s^2, f, damp (indexed by [`BETA`] ..).
-    pub(super) coefficients: [Row<L>; 6],
-    /// h^-alpha p_0 .. h^-alpha p_n.
-    pub(super) hp: Vec<Row<L>>,
-    /// q_0 .. q_n (q_0 unused).
-    pub(super) q: Vec<Row<L>>,
-    /// The reference trajectory.
-    pub(super) reference: DiscreteState<L>,
-    /// The perturbed trajectory (Lyapunov).
-    pub(super) perturbed: DiscreteState<L>,
-    /// X^2 + Y^2 of the reference state.
-    pub(super) r2: Row<L>,
-    /// max R^2 over the kept window so far.
-    pub(super) max_r2: Row<L>,
-    /// Kept steps with R >= 1 so far.
-    pub(super) rub: Row<L>,
-    /// 1.0 for lanes in their kept window, else 0.0.
-    pub(super) kept: Row<L>,
-    /// 1.0 for lanes running a point, else 0.0.
-    pub(super) active: Row<L>,
-    /// Ring buffer head: the histories are `history[head .. head + n]`, newest first.
-    pub(super) head: usize,
-    /// Lanes in use (the vector width of the current engine); lanes >= width are parked.
-    pub(super) width: usize,
-    /// The point of each lane, `None` for a parked lane.
-    pub(super) slots: Vec<Option<Slot>>,
-    /// Lanes running a point.
-    pub(super) live: usize,
-    /// Lanes whose perturbed trajectory is being stepped.
-    pub(super) running_lyapunov: usize,
-    pub(super) stats: Stats,
-}
 
 impl<'q, 'a, const L: usize> Lanes<'q, 'a, L> {
     fn new(queue: &'q Queue<'a>, home: usize, first: &PointParams, width: usize) -> Self {
@@ -490,4 +351,54 @@ pub(crate) fn run<Wide: Simd, Narrower: Simd, Narrowest: Simd, const L: usize>(
         }
     }
     lanes.stats
+}
+
+/// The work queue's two decisions (module docs of `queue`).
+impl<const L: usize> Lanes<'_, '_, L> {
+    /// At a period boundary: while lane i's point has run all its periods, hands its result to
+    /// `out` and loads the next point of the queue into the lane (a point of zero periods
+    /// finishes at once, so this loops). Marks the engine drained when the queue is empty.
+    pub(super) fn refill(&mut self, i: usize, out: &mut Vec<(usize, PointResult)>) {
+        loop {
+            match &self.slots[i] {
+                Some(s) if s.period == self.total => {
+                    let kept_steps = self.keep * self.steps;
+                    self.finish_lane(i, Status::Ok, kept_steps, out);
+                }
+                Some(_) => break,
+                None if self.drained => break,
+                None => match self.queue.pop(self.home) {
+                    Some((index, p)) => self.load(i, index, p),
+                    None => {
+                        self.drained = true;
+                        break;
+                    }
+                },
+            }
+        }
+    }
+
+    /// With the queue drained: while the live lanes fit a narrower width, move them into the
+    /// low lanes and switch to it.
+    pub(super) fn narrow(&mut self, widths: &[usize; 3]) {
+        while let Some(next) = widths.iter().copied().find(|&w| w < self.width) {
+            if self.live > next {
+                break;
+            }
+            let mut free = 0;
+            for from in next..self.width {
+                if self.slots[from].is_none() {
+                    continue;
+                }
+                while self.slots[free].is_some() {
+                    free += 1;
+                }
+                self.for_each_row(|r| r.0[free] = r.0[from]);
+                self.park(from);
+                self.slots[free] = self.slots[from].take();
+            }
+            self.width = next;
+            self.stats.narrowings += 1;
+        }
+    }
 }

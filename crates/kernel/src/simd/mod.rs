@@ -26,13 +26,14 @@
 use std::ops::{Add, Div, Mul, Sub};
 
 mod lanes;
+mod layout;
 mod portable;
 mod queue;
 mod step;
 #[cfg(target_arch = "x86_64")]
 mod x86;
 
-pub(crate) use lanes::Stats;
+pub(crate) use layout::Stats;
 pub(crate) use queue::{simd_key, Queue};
 
 use crate::point::PointResult;

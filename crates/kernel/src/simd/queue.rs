@@ -1,15 +1,13 @@
 //! The work queue of the lane engines: which points may share lanes ([`simd_key`]), the order
-//! in which engines on several threads take them ([`Queue`]), and the two decisions that keep
-//! the lanes busy: refilling a free lane with the next point at a period boundary, and, once
-//! the queue is drained, moving the live lanes down to continue on a narrower vector.
+//! in which engines on several threads take them ([`Queue`]). The two decisions that keep the
+//! lanes busy (refilling a free lane with the next point at a period boundary, and, once the
+//! queue is drained, moving the live lanes down to a narrower vector) are `Lanes::refill` and
+//! `Lanes::narrow`, in `lanes`, beside the rest of the engine's bookkeeping.
 
 use std::ops::Range;
 use std::sync::{Mutex, MutexGuard};
 
-use super::lanes::Lanes;
 use crate::params::{Operator, PointParams};
-use crate::poincare::Status;
-use crate::point::PointResult;
 
 /// What points of one lane engine must share.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -95,7 +93,7 @@ impl<'a> Queue<'a> {
     }
 
     /// The next point for engine `home`: (index into the caller's points, the point).
-    fn pop(&self, home: usize) -> Option<(usize, &'a PointParams)> {
+    pub(super) fn pop(&self, home: usize) -> Option<(usize, &'a PointParams)> {
         let home = home % self.parts.len();
         let take = |i: usize| (self.indices[i], &self.points[self.indices[i]]);
         if let Some(i) = self.lock(home).next() {
@@ -105,54 +103,5 @@ impl<'a> Queue<'a> {
             .filter(|&p| p != home)
             .max_by_key(|&p| self.lock(p).len())?;
         self.lock(fullest).next_back().map(take)
-    }
-}
-
-impl<const L: usize> Lanes<'_, '_, L> {
-    /// At a period boundary: while lane i's point has run all its periods, hands its result to
-    /// `out` and loads the next point of the queue into the lane (a point of zero periods
-    /// finishes at once, so this loops). Marks the engine drained when the queue is empty.
-    pub(super) fn refill(&mut self, i: usize, out: &mut Vec<(usize, PointResult)>) {
-        loop {
-            match &self.slots[i] {
-                Some(s) if s.period == self.total => {
-                    let kept_steps = self.keep * self.steps;
-                    self.finish_lane(i, Status::Ok, kept_steps, out);
-                }
-                Some(_) => break,
-                None if self.drained => break,
-                None => match self.queue.pop(self.home) {
-                    Some((index, p)) => self.load(i, index, p),
-                    None => {
-                        self.drained = true;
-                        break;
-                    }
-                },
-            }
-        }
-    }
-
-    /// With the queue drained: while the live lanes fit a narrower width, move them into the
-    /// low lanes and switch to it.
-    pub(super) fn narrow(&mut self, widths: &[usize; 3]) {
-        while let Some(next) = widths.iter().copied().find(|&w| w < self.width) {
-            if self.live > next {
-                break;
-            }
-            let mut free = 0;
-            for from in next..self.width {
-                if self.slots[from].is_none() {
-                    continue;
-                }
-                while self.slots[free].is_some() {
-                    free += 1;
-                }
-                self.for_each_row(|r| r.0[free] = r.0[from]);
-                self.park(from);
-                self.slots[free] = self.slots[from].take();
-            }
-            self.width = next;
-            self.stats.narrowings += 1;
-        }
     }
 }

@@ -5,7 +5,7 @@
 //! step is compiled twice, with and without the perturbed (Lyapunov) trajectory, so that a
 //! period in which no lane runs one carries no second state through the loop.
 
-use super::lanes::{Lanes, Row, BETA, DAMP, FRICTION, GRAV, INV_S2, KAPPA_S2};
+use super::layout::{Lanes, Row, BETA, DAMP, FRICTION, GRAV, INV_S2, KAPPA_S2};
 use super::Simd;
 
 /// `rotor::Coefficients` as vectors (one point's constants per lane), the shared step sizes,
