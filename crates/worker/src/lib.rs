@@ -35,12 +35,14 @@
 #![deny(missing_docs)]
 
 mod compute;
+mod config;
 mod pipeline;
 mod pool;
 mod sizer;
+mod stats;
 
 pub use compute::{compute_lease, compute_lease_on, compute_lease_within};
-pub use pool::{
-    spawn_pool, PoolConfig, PoolHandle, PoolStats, StatsHandle, Stopper, LEASE_TARGET,
-};
+pub use config::{PoolConfig, LEASE_TARGET};
+pub use pool::{spawn_pool, PoolHandle, Stopper};
 pub use sizer::{LeaseSizer, JOB_SHARE};
+pub use stats::{PoolStats, StatsHandle};

@@ -27,8 +27,9 @@ use tokio::task::JoinHandle;
 use tokio::time::Instant;
 
 use crate::compute::compute_lease_within;
-use crate::pool::{Counters, PoolConfig};
+use crate::config::PoolConfig;
 use crate::sizer::LeaseSizer;
+use crate::stats::Counters;
 
 /// What one loop works with.
 struct Loop {
