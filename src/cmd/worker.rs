@@ -11,9 +11,9 @@ use std::time::Duration;
 
 use anyhow::Context;
 use clap::Args;
+use rotorsweep_lease::wire::MAX_LEASE_POINTS;
 use rotorsweep_remote::{HttpSource, RetryPolicy};
 use rotorsweep_server::process::{init_logging, shutdown_signal};
-use rotorsweep_lease::wire::MAX_LEASE_POINTS;
 use rotorsweep_worker::{spawn_pool, PoolConfig, LEASE_TARGET};
 
 use super::CliError;
@@ -35,7 +35,7 @@ pub struct WorkerArgs {
     exit_when_idle: Option<u64>,
     /// Points per lease, every lease (default: sized to about 2 s of work, measured per job,
     /// from one point per compute thread up to 1024, the protocol's most).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_LEASE_POINTS as i64))]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_LEASE_POINTS as u64))]
     batch: Option<u64>,
     /// Lease length to ask for, seconds (renewed every third of it while computing).
     #[arg(long, default_value_t = 60, value_parser = clap::value_parser!(u64).range(5..=3600))]

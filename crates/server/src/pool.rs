@@ -10,8 +10,8 @@
 use std::sync::Arc;
 use std::time::Duration;
 
-use rotorsweep_store::{Store, StoreSource};
 use rotorsweep_lease::wire::MAX_LEASE_POINTS;
+use rotorsweep_store::{Store, StoreSource};
 use rotorsweep_worker::{spawn_pool, PoolConfig, PoolHandle, LEASE_TARGET};
 
 use crate::state::{ComputeStats, StatsFn};
