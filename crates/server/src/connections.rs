@@ -49,6 +49,8 @@ use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::{watch, Notify};
 use tower::ServiceExt;
 
+use crate::address::address_key;
+
 /// The default header timeout, seconds (`--header-timeout`): a browser or a worker sends a
 /// header in one packet; 10 s is ample over a slow link and frees a stalled slot soon.
 pub const DEFAULT_HEADER_TIMEOUT_SECONDS: u64 = 10;
@@ -148,18 +150,6 @@ pub fn default_max_connections(open_file_limit: Option<u64>) -> usize {
             .unwrap_or(usize::MAX)
             .min(MAX_DEFAULT_CONNECTIONS),
         None => MAX_DEFAULT_CONNECTIONS,
-    }
-}
-
-/// The key a per-address cap counts by: an IPv4 address, an IPv6 /64 (an IPv4-mapped IPv6
-/// address is its IPv4 address).
-fn address_key(ip: IpAddr) -> IpAddr {
-    match ip.to_canonical() {
-        IpAddr::V6(v6) => {
-            let bits = u128::from(v6) & !((1u128 << 64) - 1);
-            IpAddr::V6(bits.into())
-        }
-        v4 => v4,
     }
 }
 
@@ -611,17 +601,6 @@ mod tests {
         assert_eq!(default_max_connections(Some(100)), 64);
         assert_eq!(default_max_connections(Some(20_000)), 16_384);
         assert_eq!(default_max_connections(None), 16_384);
-    }
-
-    #[test]
-    fn ipv6_clients_count_by_their_64_and_mapped_ipv4_by_its_address() {
-        let a: IpAddr = "2001:db8:1:2:aaaa::1".parse().unwrap();
-        let b: IpAddr = "2001:db8:1:2:bbbb::9".parse().unwrap();
-        let c: IpAddr = "2001:db8:1:3::1".parse().unwrap();
-        assert_eq!(address_key(a), address_key(b));
-        assert_ne!(address_key(a), address_key(c));
-        let mapped: IpAddr = "::ffff:10.0.0.7".parse().unwrap();
-        assert_eq!(address_key(mapped), "10.0.0.7".parse::<IpAddr>().unwrap());
     }
 
     #[test]

@@ -40,8 +40,9 @@
 //!
 //! - `error`: [`ApiError`], its status and JSON shape, and the middleware that gives layers'
 //!   own error answers (405, 413) the same shape.
-//! - `auth`: the access classes, the guard (token cache, rate buckets, last-use writes), the
-//!   [`Caller`] extractor and who may change a job.
+//! - `auth`: the access classes, the guard, the [`Caller`] extractor and who may change a job;
+//!   `auth_cache`: what the guard keeps (verified tokens, rate buckets, last-use writes);
+//!   `address`: the key an address is counted by.
 //! - `extract`: the JSON body, query and path extractors whose rejections have the shape.
 //! - `state`: [`AppState`], what every handler shares.
 //! - `http`: one module per resource (`jobs`, `points`, `detail` for trajectories and
@@ -62,8 +63,10 @@
 //! - [`process`]: logging and the stop signals, shared with the remote worker's binary.
 #![deny(missing_docs)]
 
+mod address;
 mod analysis_cache;
 mod auth;
+mod auth_cache;
 mod connections;
 mod error;
 mod extract;
@@ -84,7 +87,8 @@ use tower_http::limit::RequestBodyLimitLayer;
 use tower_http::trace::{DefaultOnResponse, TraceLayer};
 use tracing::Level;
 
-pub use auth::{access_of, Access, Caller, CallerToken, RateLimit};
+pub use auth::{access_of, Access, Caller, CallerToken};
+pub use auth_cache::RateLimit;
 pub use connections::{
     default_max_connections, raise_open_file_limit, ConnectionLimits,
     DEFAULT_HEADER_TIMEOUT_SECONDS, DEFAULT_IDLE_TIMEOUT_SECONDS,

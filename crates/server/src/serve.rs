@@ -20,7 +20,7 @@ use anyhow::Context;
 use rotorsweep_spec::Limits;
 use rotorsweep_store::{Quota, Store};
 
-use crate::auth::RateLimit;
+use crate::auth_cache::RateLimit;
 use crate::connections::ConnectionLimits;
 use tokio::sync::watch;
 

@@ -8,7 +8,7 @@ use rotorsweep_spec::Limits;
 use rotorsweep_store::{Quota, Store};
 
 use crate::analysis_cache::AnalysisCache;
-use crate::auth::{AuthCache, RateLimit};
+use crate::auth_cache::{AuthCache, RateLimit};
 use crate::job_reads::JobReads;
 use crate::verify::VerifyCounters;
 use tokio::sync::{watch, Semaphore};

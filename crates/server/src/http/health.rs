@@ -153,7 +153,7 @@ async fn is_admin(state: &AppState, headers: &axum::http::HeaderMap) -> bool {
         return false;
     };
     matches!(
-        state.auth_cache().verify(state, token).await,
+        state.auth_cache().verify(state.store(), token).await,
         Ok(Some(identity)) if identity.user.admin && identity.role == rotorsweep_store::TokenRole::User
     )
 }

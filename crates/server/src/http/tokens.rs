@@ -20,6 +20,7 @@ use serde_json::{json, Value};
 use super::users::{check_name, parse_body};
 use super::Route;
 use crate::auth::{Caller, CallerToken};
+use crate::auth_cache::unix_ms;
 use crate::error::ApiError;
 use crate::extract::{parse_decimal, JsonText, Params};
 use crate::state::AppState;
@@ -200,13 +201,6 @@ async fn revoke(
     )
     .await;
     Ok(StatusCode::NO_CONTENT)
-}
-
-fn unix_ms() -> i64 {
-    let d = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap_or_default();
-    i64::try_from(d.as_millis()).unwrap_or(i64::MAX)
 }
 
 #[cfg(test)]
