@@ -60,7 +60,8 @@
 //!   basin samples) and the numbering of their points.
 //! - [`Limits`]: every limit of a point, a job and an on-demand computation, checked against
 //!   the kernel's cost model (`rotorsweep_kernel::cost`).
-//! - `diagnose`: JSON -> spec with the path of the field at fault.
+//! - `diagnose`: JSON -> spec with the path of the field at fault (serde_path_to_error over
+//!   the serde derives).
 //! - [`presets`]: the paper's figures.
 //! - [`output`]: the point object and the CSV table.
 //!
