@@ -3,9 +3,11 @@
 
 use rotorsweep_kernel::PointParams;
 
+use crate::axis::{Axis, AxisParam};
 use crate::error::{SpecError, SpecErrorKind};
 use crate::limits::Limits;
-use crate::spec::{Axis, AxisParam, JobSpec, MAX_ORDER};
+use crate::sections::MAX_ORDER;
+use crate::spec::{JobSpec, PRIORITY_RANGE};
 use crate::sweeps::{MAX_BASIN_SAMPLES, MAX_REFINE_STEPS};
 
 /// A range rule: the predicate and the words that say what it allows ("in (0, 2)").
@@ -70,13 +72,13 @@ fn axis_rule(p: AxisParam) -> &'static Rule {
 
 /// Checks every rule; the first broken one is the error.
 pub(crate) fn check(spec: &JobSpec, limits: &Limits) -> Result<(), SpecError> {
-    if !crate::spec::PRIORITY_RANGE.contains(&spec.priority) {
+    if !PRIORITY_RANGE.contains(&spec.priority) {
         return Err(out_of_range(
             "priority",
             format!(
                 "priority must be an integer in {}..={}",
-                crate::spec::PRIORITY_RANGE.start(),
-                crate::spec::PRIORITY_RANGE.end()
+                PRIORITY_RANGE.start(),
+                PRIORITY_RANGE.end()
             ),
         ));
     }

@@ -54,10 +54,12 @@
 //!
 //! # Layout
 //!
-//! - `spec`: the serde types, preset resolution, defaults and point expansion.
+//! - `spec`: [`JobSpec`] and point expansion; `sections`: the model, numerics and outputs with
+//!   their defaults; `axis`: the sweep axes.
+//! - `parse`: JSON -> validated spec (preset resolution, then `check`).
 //! - `check`: the validation rules (ranges, axes, the point limit).
 //! - `sweeps`: the sweep kinds beyond the grid (continuation chains, the refinement lattice,
-//!   basin samples) and the numbering of their points.
+//!   basin samples); `indexing`: the numbering of their points.
 //! - [`Limits`]: every limit of a point, a job and an on-demand computation, checked against
 //!   the kernel's cost model (`rotorsweep_kernel::cost`).
 //! - `diagnose`: JSON -> spec with the path of the field at fault (serde_path_to_error over
@@ -68,21 +70,28 @@
 //! This crate does no I/O and no computation beyond arithmetic on parameters.
 #![deny(missing_docs)]
 
+mod axis;
 mod check;
 mod diagnose;
 mod error;
+mod indexing;
 mod limits;
 pub mod output;
+mod parse;
 pub mod presets;
+mod sections;
 mod spec;
 mod sweeps;
 
+pub use axis::{Axis, AxisParam, Continuation};
 pub use error::{SpecError, SpecErrorKind};
-pub use limits::{Limits, MAX_ATTRACTORS, MAX_CHAIN_POINTS, MAX_NAME_CHARS, MAX_STEPS_PER_POINT};
-pub use spec::{
-    Axis, AxisParam, InitialSpec, JobSpec, ModelSpec, NumericsSpec, OutputsSpec, PhysicalSpec,
-    DEFAULT_ALPHA, DEFAULT_MAX_POINTS, DEFAULT_S, MAX_ORDER, PRIORITY_RANGE,
+pub use limits::{
+    Limits, DEFAULT_MAX_POINTS, MAX_ATTRACTORS, MAX_CHAIN_POINTS, MAX_NAME_CHARS,
+    MAX_STEPS_PER_POINT,
 };
-pub use sweeps::{
-    splitmix64, Basins, Branch, Continuation, Refine, MAX_BASIN_SAMPLES, MAX_REFINE_STEPS,
+pub use sections::{
+    InitialSpec, ModelSpec, NumericsSpec, OutputsSpec, PhysicalSpec, DEFAULT_ALPHA, DEFAULT_S,
+    MAX_ORDER,
 };
+pub use spec::{JobSpec, PRIORITY_RANGE};
+pub use sweeps::{splitmix64, Basins, Branch, Refine, MAX_BASIN_SAMPLES, MAX_REFINE_STEPS};

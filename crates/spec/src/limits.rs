@@ -13,7 +13,9 @@ use rotorsweep_kernel::cost::{point_cost, spectrum_cost, trajectory_cost, Detail
 use rotorsweep_kernel::{Operator, PointParams};
 
 use crate::error::{SpecError, SpecErrorKind};
-use crate::spec::DEFAULT_MAX_POINTS;
+
+/// The default limit on points per job (docs/api.md: 1,000,000).
+pub const DEFAULT_MAX_POINTS: usize = 1_000_000;
 
 /// The limits of the service (module documentation). Work is the cost model's unit (about one
 /// floating-point operation); bytes are peak heap bytes.

@@ -28,7 +28,9 @@
 //! s 3.2), fig20, fig21 (axis alpha; s 4.1), fig23..fig25 (axis zeta; alpha 0.5, beta 0.3, s
 //! given), fig28, fig29 (axis beta; s 3.2, alpha given).
 
-use crate::spec::{Axis, AxisParam, JobSpec, ModelSpec, NumericsSpec, OutputsSpec};
+use crate::axis::{Axis, AxisParam};
+use crate::sections::{ModelSpec, NumericsSpec, OutputsSpec};
+use crate::spec::JobSpec;
 
 /// Every preset name, in figure order: the names of the table `DEFS`, read from it at compile
 /// time, so that a preset added to the table is listed without a second edit.
