@@ -4,7 +4,122 @@
 use sqlx::Row;
 
 use crate::db::NOW_SQL;
-use crate::{AuditAction, AuditEntry, AuditFilter, Store, StoreError, User};
+use crate::{Store, StoreError, User};
+
+/// What an audit entry records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum AuditAction {
+    /// A job was submitted.
+    Submit,
+    /// A job was paused.
+    Pause,
+    /// A job was resumed.
+    Resume,
+    /// A job was cancelled.
+    Cancel,
+    /// A job's failed points were re-queued.
+    Retry,
+    /// A job was deleted.
+    Delete,
+    /// A token was created.
+    TokenCreate,
+    /// A token was revoked.
+    TokenRevoke,
+    /// A user was created.
+    UserAdd,
+    /// A user was disabled.
+    UserDisable,
+    /// A user was enabled again.
+    UserEnable,
+    /// A remote worker's reported result did not match the server's recomputation.
+    VerificationFailed,
+    /// A remote worker reported more errors than its lease's budget (the rest given back).
+    ErrorsRefused,
+    /// An admin made a worker token a pool token, or an ordinary one again.
+    TokenPool,
+}
+
+impl AuditAction {
+    /// Every action, for listings and parsing.
+    pub const ALL: [AuditAction; 14] = [
+        AuditAction::Submit,
+        AuditAction::Pause,
+        AuditAction::Resume,
+        AuditAction::Cancel,
+        AuditAction::Retry,
+        AuditAction::Delete,
+        AuditAction::TokenCreate,
+        AuditAction::TokenRevoke,
+        AuditAction::UserAdd,
+        AuditAction::UserDisable,
+        AuditAction::UserEnable,
+        AuditAction::VerificationFailed,
+        AuditAction::ErrorsRefused,
+        AuditAction::TokenPool,
+    ];
+
+    /// The stored and API form: "submit", "token_create", "verification_failed", ...
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            AuditAction::Submit => "submit",
+            AuditAction::Pause => "pause",
+            AuditAction::Resume => "resume",
+            AuditAction::Cancel => "cancel",
+            AuditAction::Retry => "retry",
+            AuditAction::Delete => "delete",
+            AuditAction::TokenCreate => "token_create",
+            AuditAction::TokenRevoke => "token_revoke",
+            AuditAction::UserAdd => "user_add",
+            AuditAction::UserDisable => "user_disable",
+            AuditAction::UserEnable => "user_enable",
+            AuditAction::VerificationFailed => "verification_failed",
+            AuditAction::ErrorsRefused => "errors_refused",
+            AuditAction::TokenPool => "token_pool",
+        }
+    }
+
+    /// Parses [`AuditAction::as_str`]'s form.
+    pub fn parse(s: &str) -> Option<AuditAction> {
+        AuditAction::ALL.into_iter().find(|a| a.as_str() == s)
+    }
+}
+
+/// One audit entry.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct AuditEntry {
+    /// Ascending with time.
+    pub id: i64,
+    /// RFC 3339 UTC.
+    pub at: String,
+    /// The user's name at the time, or [`SERVER_ACTOR`].
+    pub actor: String,
+    /// What was done.
+    pub action: AuditAction,
+    /// To what: "job 12", "token 3", "user bob".
+    pub target: String,
+    /// Free text.
+    pub detail: String,
+}
+
+/// Listing filter of the audit log (all optional; newest first).
+#[derive(Clone, Debug, Default)]
+pub struct AuditFilter {
+    /// Only this actor's entries.
+    pub actor: Option<String>,
+    /// Only this action.
+    pub action: Option<AuditAction>,
+    /// Only entries about this target ("job 12").
+    pub target: Option<String>,
+    /// Only entries at or after this RFC 3339 UTC time (compared as text).
+    pub since: Option<String>,
+    /// Only entries older than this id (stable paging while entries are added).
+    pub before_id: Option<i64>,
+    /// At most this many (default 100).
+    pub limit: Option<u64>,
+    /// Skip this many.
+    pub offset: Option<u64>,
+}
 
 /// The actor name of entries the server itself records (a failed verification).
 pub const SERVER_ACTOR: &str = "server";

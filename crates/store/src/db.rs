@@ -5,8 +5,9 @@ use std::path::Path;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
+use rand::RngCore;
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
-use sqlx::{Sqlite, Transaction};
+use sqlx::{Sqlite, SqliteConnection, Transaction};
 
 use crate::{Inner, Store, StoreError, DEFAULT_MAX_ATTEMPTS};
 
@@ -106,7 +107,7 @@ impl Store {
         MIGRATOR.run(&write).await?;
         let verify_secret = {
             let mut conn = write.acquire().await?;
-            crate::trust::verify_secret(&mut conn).await?
+            verify_secret(&mut conn).await?
         };
         let read = SqlitePoolOptions::new()
             .max_connections(READERS)
@@ -249,4 +250,36 @@ impl Store {
     pub(crate) fn read_pool(&self) -> &sqlx::SqlitePool {
         &self.inner.read
     }
+}
+
+/// The length of the spot-check secret.
+pub const SECRET_LEN: usize = 32;
+
+/// The server's secret keying the choice of spot-checked points, made on first open from the
+/// OS random source and kept in the database (so that a restart checks the same points).
+pub(crate) async fn verify_secret(conn: &mut SqliteConnection) -> Result<Vec<u8>, StoreError> {
+    // Read first: every open of a running server's database (the CLI's `user add`, a backup)
+    // must not need the write lock for a secret that exists.
+    const READ: &str = "SELECT value FROM secrets WHERE name = 'verify'";
+    let secret: Option<Vec<u8>> = sqlx::query_scalar(READ).fetch_optional(&mut *conn).await?;
+    let secret = match secret {
+        Some(secret) => secret,
+        None => {
+            let mut fresh = [0u8; SECRET_LEN];
+            rand::rngs::OsRng.fill_bytes(&mut fresh);
+            // OR IGNORE: another process may have made it since the read; theirs is kept.
+            sqlx::query("INSERT OR IGNORE INTO secrets (name, value) VALUES ('verify', ?)")
+                .bind(&fresh[..])
+                .execute(&mut *conn)
+                .await?;
+            sqlx::query_scalar(READ).fetch_one(&mut *conn).await?
+        }
+    };
+    if secret.len() != SECRET_LEN {
+        return Err(StoreError::Corrupt(format!(
+            "the spot-check secret has {} bytes",
+            secret.len()
+        )));
+    }
+    Ok(secret)
 }

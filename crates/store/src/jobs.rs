@@ -1,85 +1,128 @@
-//! Jobs: creation, reading, state changes, results.
+//! Jobs: creation, reading, state changes; the job types ([`JobInfo`], [`JobState`],
+//! [`JobAction`], [`JobFilter`], [`Progress`]). Their results are read in crate::results.
 
 use std::sync::Arc;
 
-use futures_util::Stream;
 use rotorsweep_spec::JobSpec;
 use sqlx::sqlite::SqliteRow;
 use sqlx::{Row, SqliteConnection};
 
 use crate::cache::{cache_key, CACHE_KEY_LEN};
 use crate::db::NOW_SQL;
-use crate::ledger::{self, Transition};
-use crate::points::{point_columns, point_from_row, set_result_from, PointState};
-use crate::{
-    JobAction, JobFilter, JobInfo, JobState, Progress, QueueMetrics, Quota, QuotaExceeded,
-    QuotaKind, Store, StoreError, StoredPoint, User, STREAM_PAGE,
-};
+use crate::ledger::{self, count, Transition, STATE_SQL};
+use crate::points::{set_result_from, PointState};
+use crate::quota::{check_quota, owner_use, OwnerUse};
+use crate::{Quota, Store, StoreError, User};
 
-/// The derived job state, in SQL over a `jobs` row aliased `j`: the paused / cancelled flag
-/// wins; else done when nothing is queued or running; running when any point has started.
-pub(crate) const STATE_SQL: &str = "(CASE WHEN j.flag IS NOT NULL THEN j.flag \
-     WHEN j.queued + j.running = 0 THEN 'done' \
-     WHEN j.done + j.failed + j.running > 0 THEN 'running' ELSE 'queued' END)";
-
-/// The points an owner has queued or running (leased) over its jobs that can still run (not
-/// cancelled), in SQL over `jobs` rows aliased `j`: what the queued-points quota limits. Leased
-/// points count: a lease that is released or expires puts them back in the queue, so leaving
-/// them out would let lease, submit, release pass the limit (issue 18).
-pub(crate) const OWNER_QUEUED_SQL: &str =
-    "COALESCE(SUM(CASE WHEN j.flag IS NULL OR j.flag = 'paused' \
-     THEN j.queued + j.running ELSE 0 END), 0)";
-
-/// An owner's use of the [`Quota`]: points queued or running over its jobs that can still run,
-/// and its jobs not done or cancelled.
-#[derive(Clone, Copy, Debug)]
-struct OwnerUse {
-    points: u64,
-    jobs: u64,
+/// A job's state (docs/api.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum JobState {
+    /// No point has started.
+    Queued,
+    /// Some point is running or done and some still queued.
+    Running,
+    /// Paused by its owner: no new leases.
+    Paused,
+    /// No point queued or running.
+    Done,
+    /// Cancelled: queued points will never run.
+    Cancelled,
 }
 
-/// The owner's use, read on `conn` (the writer, inside the transaction that changes it).
-async fn owner_use(conn: &mut SqliteConnection, owner_id: i64) -> Result<OwnerUse, StoreError> {
-    let row = sqlx::query(&format!(
-        "SELECT {OWNER_QUEUED_SQL} AS queued, COALESCE(SUM(CASE WHEN {STATE_SQL} IN \
-         ('queued', 'running', 'paused') THEN 1 ELSE 0 END), 0) AS open FROM jobs j \
-         WHERE j.owner_id = ?"
-    ))
-    .bind(owner_id)
-    .fetch_one(conn)
-    .await?;
-    Ok(OwnerUse {
-        points: count(&row, "queued")?,
-        jobs: count(&row, "open")?,
-    })
-}
-
-/// Refuses a change that brings the owner's use from `current` to `current` plus `requested`
-/// past a limit of `quota` (a change that adds nothing passes whatever the use).
-fn check_quota(quota: &Quota, current: OwnerUse, requested: OwnerUse) -> Result<(), StoreError> {
-    let over = |kind, limit: Option<u64>, current: u64, requested: u64| match limit {
-        Some(limit) if requested > 0 && current.saturating_add(requested) > limit => {
-            Err(StoreError::QuotaExceeded(QuotaExceeded {
-                kind,
-                limit,
-                current,
-                requested,
-            }))
+impl JobState {
+    /// "queued", "running", "paused", "done", "cancelled".
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            JobState::Queued => "queued",
+            JobState::Running => "running",
+            JobState::Paused => "paused",
+            JobState::Done => "done",
+            JobState::Cancelled => "cancelled",
         }
-        _ => Ok(()),
-    };
-    over(
-        QuotaKind::RunningJobs,
-        quota.max_running_jobs,
-        current.jobs,
-        requested.jobs,
-    )?;
-    over(
-        QuotaKind::QueuedPoints,
-        quota.max_queued_points,
-        current.points,
-        requested.points,
-    )
+    }
+
+    /// Parses [`JobState::as_str`]'s form.
+    pub fn parse(s: &str) -> Option<JobState> {
+        Some(match s {
+            "queued" => JobState::Queued,
+            "running" => JobState::Running,
+            "paused" => JobState::Paused,
+            "done" => JobState::Done,
+            "cancelled" => JobState::Cancelled,
+            _ => return None,
+        })
+    }
+}
+
+/// Point counts of a job (docs/api.md `progress`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Progress {
+    /// All points.
+    pub total: u64,
+    /// Points with a result (ok or diverged).
+    pub done: u64,
+    /// Points that used up their retries.
+    pub failed: u64,
+    /// Points under a lease.
+    pub running: u64,
+    /// Points waiting.
+    pub queued: u64,
+}
+
+/// A job as the API shows it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JobInfo {
+    /// The job id (API: a string, here its decimal form).
+    pub id: i64,
+    /// The spec's name, if any.
+    pub name: Option<String>,
+    /// The owner's user name.
+    pub owner: String,
+    /// The owner's user id.
+    pub owner_id: i64,
+    /// The state.
+    pub state: JobState,
+    /// The counts.
+    pub progress: Progress,
+    /// Points stored from the shared result cache when the job was created (docs/api.md
+    /// `progress.cached`; they count in `progress.done`).
+    pub cached: u64,
+    /// RFC 3339 UTC creation time.
+    pub created_at: String,
+    /// RFC 3339 UTC time of the last change of state or progress.
+    pub updated_at: String,
+    /// The completion number of the job's latest stored result (0: none yet); see
+    /// [`Store::results_since`].
+    pub result_seq: u64,
+    /// Whether a refinement round was left out because it would have passed the owner's
+    /// queued-points limit (`refine` jobs only): the job is done with brackets coarser than
+    /// its tolerance.
+    pub refinement_cut: bool,
+}
+
+/// Changes of a job's state that its owner (or an admin) may ask for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JobAction {
+    /// queued/running -> paused (409 otherwise).
+    Pause,
+    /// paused -> queued/running (409 otherwise).
+    Resume,
+    /// queued/running/paused -> cancelled; queued points are dropped from the queue, running
+    /// ones finish or expire (409 for done or cancelled).
+    Cancel,
+}
+
+/// Listing filter for jobs.
+#[derive(Clone, Debug, Default)]
+pub struct JobFilter {
+    /// Only jobs in this state.
+    pub state: Option<JobState>,
+    /// Only jobs of this owner (user name).
+    pub owner: Option<String>,
+    /// At most this many (default 100).
+    pub limit: Option<u64>,
+    /// Skip this many (newest first).
+    pub offset: Option<u64>,
 }
 
 fn job_select() -> String {
@@ -89,11 +132,6 @@ fn job_select() -> String {
          j.refine_cut \
          FROM jobs j JOIN users u ON u.id = j.owner_id"
     )
-}
-
-fn count(row: &SqliteRow, col: &str) -> Result<u64, StoreError> {
-    let v: i64 = row.try_get(col)?;
-    u64::try_from(v).map_err(|_| StoreError::Corrupt(format!("negative {col} counter: {v}")))
 }
 
 fn job_from_row(row: &SqliteRow) -> Result<JobInfo, StoreError> {
@@ -159,11 +197,11 @@ fn cache_fill_sql() -> String {
     )
 }
 
-fn to_i64(v: u64) -> i64 {
+pub(crate) fn to_i64(v: u64) -> i64 {
     i64::try_from(v).unwrap_or(i64::MAX)
 }
 
-async fn job_exists(conn: &mut SqliteConnection, id: i64) -> Result<(), StoreError> {
+pub(crate) async fn job_exists(conn: &mut SqliteConnection, id: i64) -> Result<(), StoreError> {
     let found: Option<i64> = sqlx::query_scalar("SELECT id FROM jobs WHERE id = ?")
         .bind(id)
         .fetch_optional(conn)
@@ -411,7 +449,7 @@ impl Store {
         .bind(id)
         .fetch_one(&mut *tx)
         .await?;
-        crate::queue::requeue_chain_tails(&mut tx, id, &tails).await?;
+        crate::reclaim::requeue_chain_tails(&mut tx, id, &tails).await?;
         let n = sqlx::query(
             "UPDATE points SET state = 'queued', attempts = 0, error = NULL \
              WHERE job_id = ? AND state = 'failed'",
@@ -452,115 +490,6 @@ impl Store {
         }
     }
 
-    /// Finished points (result or failed) with index >= offset, in index order, at most
-    /// `limit`; and the offset to ask for next (None when no finished point is beyond).
-    pub async fn points(
-        &self,
-        job_id: i64,
-        offset: u64,
-        limit: u64,
-    ) -> Result<(Vec<StoredPoint>, Option<u64>), StoreError> {
-        let mut conn = self.read_pool().acquire().await?;
-        job_exists(&mut conn, job_id).await?;
-        // One more than asked: whether a finished point lies beyond the page.
-        let rows = sqlx::query(&format!(
-            "SELECT {columns} FROM points \
-             WHERE job_id = ? AND idx >= ? AND state IN ('done', 'failed') ORDER BY idx LIMIT ?",
-            columns = point_columns()
-        ))
-        .bind(job_id)
-        .bind(to_i64(offset))
-        .bind(to_i64(limit.saturating_add(1)))
-        .fetch_all(&mut *conn)
-        .await?;
-        let more = rows.len() as u64 > limit;
-        let mut points = rows
-            .iter()
-            .take(limit as usize)
-            .map(point_from_row)
-            .collect::<Result<Vec<_>, _>>()?;
-        points.shrink_to_fit();
-        let next = match (more, points.last()) {
-            (false, _) => None,
-            (true, Some(last)) => Some(last.index + 1),
-            (true, None) => Some(offset),
-        };
-        Ok((points, next))
-    }
-
-    /// Points with a result stored after completion number `after` (0: from the first), in
-    /// completion order, at most `limit`, each with its completion number; and whether more
-    /// follow. Failed points have no completion number and are not listed.
-    pub async fn results_since(
-        &self,
-        job_id: i64,
-        after: u64,
-        limit: u64,
-    ) -> Result<(Vec<(u64, StoredPoint)>, bool), StoreError> {
-        let mut conn = self.read_pool().acquire().await?;
-        job_exists(&mut conn, job_id).await?;
-        let rows = sqlx::query(&format!(
-            "SELECT result_seq, {columns} FROM points \
-             WHERE job_id = ? AND result_seq > ? ORDER BY result_seq LIMIT ?",
-            columns = point_columns()
-        ))
-        .bind(job_id)
-        .bind(to_i64(after))
-        .bind(to_i64(limit.saturating_add(1)))
-        .fetch_all(&mut *conn)
-        .await?;
-        let more = rows.len() as u64 > limit;
-        let points = rows
-            .iter()
-            .take(limit as usize)
-            .map(|row| Ok((count(row, "result_seq")?, point_from_row(row)?)))
-            .collect::<Result<Vec<_>, StoreError>>()?;
-        Ok((points, more))
-    }
-
-    /// One point, if it has finished (NotFound if the job does not exist).
-    pub async fn point(&self, job_id: i64, index: u64) -> Result<Option<StoredPoint>, StoreError> {
-        let mut conn = self.read_pool().acquire().await?;
-        job_exists(&mut conn, job_id).await?;
-        let Ok(idx) = i64::try_from(index) else {
-            return Ok(None);
-        };
-        let row = sqlx::query(&format!(
-            "SELECT {columns} FROM points \
-             WHERE job_id = ? AND idx = ? AND state IN ('done', 'failed')",
-            columns = point_columns()
-        ))
-        .bind(job_id)
-        .bind(idx)
-        .fetch_optional(&mut *conn)
-        .await?;
-        row.as_ref().map(point_from_row).transpose()
-    }
-
-    /// Every finished point of the job in index order, read in pages of [`STREAM_PAGE`] (one
-    /// short read transaction each), so memory stays flat whatever the job's size. A job that
-    /// does not exist yields one `Err(NotFound)`; an error ends the stream.
-    pub fn stream_points(
-        &self,
-        job_id: i64,
-    ) -> impl Stream<Item = Result<StoredPoint, StoreError>> + Send + 'static {
-        use futures_util::stream::{self, StreamExt};
-        let store = self.clone();
-        stream::unfold(Some(0u64), move |next| {
-            let store = store.clone();
-            async move {
-                let offset = next?;
-                let (items, next): (Vec<Result<StoredPoint, StoreError>>, Option<u64>) =
-                    match store.points(job_id, offset, STREAM_PAGE).await {
-                        Ok((points, next)) => (points.into_iter().map(Ok).collect(), next),
-                        Err(e) => (vec![Err(e)], None),
-                    };
-                Some((stream::iter(items), next))
-            }
-        })
-        .flatten()
-    }
-
     /// The job's point counts by state, counted from the points themselves (slow for big
     /// jobs: for checks; [`JobInfo::progress`] is the fast, kept form of the same numbers).
     pub async fn recount(&self, job_id: i64) -> Result<Progress, StoreError> {
@@ -583,54 +512,5 @@ impl Store {
         }
         p.total = p.queued + p.running + p.done + p.failed;
         Ok(p)
-    }
-
-    /// Attempts so far of one point (None if the job has no such point).
-    pub async fn point_attempts(&self, job_id: i64, index: u64) -> Result<Option<u32>, StoreError> {
-        let v: Option<i64> =
-            sqlx::query_scalar("SELECT attempts FROM points WHERE job_id = ? AND idx = ?")
-                .bind(job_id)
-                .bind(to_i64(index))
-                .fetch_optional(self.read_pool())
-                .await?;
-        Ok(v.map(|v| u32::try_from(v).unwrap_or(u32::MAX)))
-    }
-
-    /// A point's queue state and the continuation state it ended in (`end_state`: the bytes a
-    /// done, not diverged chain point stored; None for every other point), or None if the job
-    /// has no such point. What the on-demand detail of the next point of its chain starts from.
-    pub async fn point_end_state(
-        &self,
-        job_id: i64,
-        index: u64,
-    ) -> Result<Option<(PointState, Option<Vec<u8>>)>, StoreError> {
-        let mut conn = self.read_pool().acquire().await?;
-        job_exists(&mut conn, job_id).await?;
-        let row = sqlx::query("SELECT state, end_state FROM points WHERE job_id = ? AND idx = ?")
-            .bind(job_id)
-            .bind(to_i64(index))
-            .fetch_optional(&mut *conn)
-            .await?;
-        row.map(|row| Ok((PointState::from_row(&row)?, row.try_get("end_state")?)))
-            .transpose()
-    }
-
-    /// Queue-wide numbers for /metrics (from the job counters).
-    pub async fn metrics(&self) -> Result<QueueMetrics, StoreError> {
-        let row = sqlx::query(
-            "SELECT COALESCE(SUM(CASE WHEN flag IS NULL THEN queued ELSE 0 END), 0) AS queued, \
-             COALESCE(SUM(running), 0) AS running, COALESCE(SUM(done), 0) AS done, \
-             COALESCE(SUM(failed), 0) AS failed FROM jobs",
-        )
-        .fetch_one(self.read_pool())
-        .await?;
-        Ok(QueueMetrics {
-            queued: count(&row, "queued")?,
-            running: count(&row, "running")?,
-            done: count(&row, "done")?,
-            failed: count(&row, "failed")?,
-            cache_hits: self.cache_counts().0,
-            cache_misses: self.cache_counts().1,
-        })
     }
 }

@@ -195,6 +195,26 @@ pub(crate) async fn record_cached_at_creation(
     Ok(())
 }
 
+/// The derived job state, in SQL over a `jobs` row aliased `j`: the paused / cancelled flag
+/// wins; else done when nothing is queued or running; running when any point has started.
+pub(crate) const STATE_SQL: &str = "(CASE WHEN j.flag IS NOT NULL THEN j.flag \
+     WHEN j.queued + j.running = 0 THEN 'done' \
+     WHEN j.done + j.failed + j.running > 0 THEN 'running' ELSE 'queued' END)";
+
+/// The points an owner has queued or running (leased) over its jobs that can still run (not
+/// cancelled), in SQL over `jobs` rows aliased `j`: what the queued-points quota limits. Leased
+/// points count: a lease that is released or expires puts them back in the queue, so leaving
+/// them out would let lease, submit, release pass the limit (issue 18).
+pub(crate) const OWNER_QUEUED_SQL: &str =
+    "COALESCE(SUM(CASE WHEN j.flag IS NULL OR j.flag = 'paused' \
+     THEN j.queued + j.running ELSE 0 END), 0)";
+
+/// A counter column of `row` (a job counter or a count), never negative.
+pub(crate) fn count(row: &SqliteRow, col: &str) -> Result<u64, StoreError> {
+    let v: i64 = row.try_get(col)?;
+    u64::try_from(v).map_err(|_| StoreError::Corrupt(format!("negative {col} counter: {v}")))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -44,10 +44,14 @@
 //!
 //! # Layout
 //!
-//! - `db`: opening the file, the pools, migrations; `specs`: the stored specs and their cache.
-//! - `users`, `audit`: accounts, tokens and the audit log.
-//! - `jobs`: creating, reading and changing jobs, reading their results.
-//! - `queue`: leasing, renewing, completing and releasing points (fenced by the lease).
+//! - `db`: opening the file, the pools, migrations, the spot-check secret; `specs`: the stored specs and their cache.
+//! - `users`, `audit`: accounts, tokens and the audit log, with their types.
+//! - `jobs`: creating, reading and changing jobs ([`JobInfo`], [`JobState`], [`JobAction`]);
+//!   `quota`: the per-user limits checked when they are created; `results`: reading their
+//!   finished points; `metrics`: the queue-wide numbers of /metrics.
+//! - `queue`: leasing and renewing points (fenced by the lease); `report`: storing what a
+//!   lease's holder reports; `reclaim`: points back to the queue (released, expired, given
+//!   back, a chain's tail).
 //! - `points`: point states ([`PointState`]), the result columns and the decoding of a row
 //!   into a [`StoredPoint`]; [`codec`]: the bitwise form of a result's values.
 //! - `ledger`: the job counters, moved by one transition per change of the points' states.
@@ -66,28 +70,39 @@ mod audit;
 mod cache;
 pub mod codec;
 mod db;
+mod fence;
 mod jobs;
 mod ledger;
+mod metrics;
 mod points;
 mod queue;
+mod quota;
+mod reclaim;
 mod refine;
+mod report;
+mod results;
 mod source;
 mod specs;
 mod trust;
 mod users;
 
-pub use audit::SERVER_ACTOR;
+pub use audit::{AuditAction, AuditEntry, AuditFilter, SERVER_ACTOR};
 pub use cache::{cache_key, cache_key_with_version, CACHE_KEY_LEN};
 pub use codec::results_bitwise_eq;
-pub use points::{ComputedBy, PointSource, PointState, StoredOutcome, StoredPoint};
+pub use db::SECRET_LEN;
+pub use jobs::{JobAction, JobFilter, JobInfo, JobState, Progress};
+pub use metrics::QueueMetrics;
+pub use points::{ComputedBy, PointSource, PointState, StoredOutcome, StoredPoint, Trust};
 pub use queue::{remote_holder, LOCAL_HOLDER};
+pub use quota::{Quota, QuotaExceeded, QuotaKind};
 /// The lease vocabulary, defined below the store so that workers need not link it.
 pub use rotorsweep_lease::{Lease, PointOutcome};
 pub use source::StoreSource;
-pub use trust::{
-    Completed, LeaseScope, Rejection, Reporter, Trust, MAX_ERRORS_PER_LEASE, SECRET_LEN,
+pub use trust::{Completed, LeaseScope, Rejection, Reporter, MAX_ERRORS_PER_LEASE};
+pub use users::{
+    token_hash, valid_name, Identity, TokenInfo, TokenRole, User, UserInfo, MAX_NAME_CHARS,
+    TOKEN_PREFIX,
 };
-pub use users::{token_hash, valid_name, MAX_NAME_CHARS, TOKEN_PREFIX};
 
 /// A store error.
 #[derive(Debug, thiserror::Error)]
@@ -116,441 +131,10 @@ pub enum StoreError {
     QuotaExceeded(QuotaExceeded),
 }
 
-/// Which per-user limit a refused job would pass.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum QuotaKind {
-    /// Points queued over the user's jobs (`serve --max-queued-points`).
-    QueuedPoints,
-    /// Jobs not yet done or cancelled: queued, running or paused (`serve --max-running-jobs`).
-    RunningJobs,
-    /// Tokens that authenticate: not revoked, disabled or expired (`serve --max-tokens-per-user`).
-    ActiveTokens,
-}
-
-impl QuotaKind {
-    /// "queued_points", "running_jobs", "active_tokens": the `limit` of the API's error.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            QuotaKind::QueuedPoints => "queued_points",
-            QuotaKind::RunningJobs => "running_jobs",
-            QuotaKind::ActiveTokens => "active_tokens",
-        }
-    }
-}
-
-/// A refused job: the limit, the user's use before it, and what the job asked for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct QuotaExceeded {
-    /// The limit passed.
-    pub kind: QuotaKind,
-    /// Its value.
-    pub limit: u64,
-    /// The user's use now (queued points, or jobs not finished).
-    pub current: u64,
-    /// What the job would add (its points, or 1 job).
-    pub requested: u64,
-}
-
-impl std::fmt::Display for QuotaExceeded {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self.kind {
-            QuotaKind::QueuedPoints => write!(
-                f,
-                "quota exceeded: at most {} queued or running points per user; you have {} and \
-                 this adds {}",
-                self.limit, self.current, self.requested
-            ),
-            QuotaKind::RunningJobs => write!(
-                f,
-                "quota exceeded: at most {} running jobs (queued, running or paused) per user; \
-                 you have {}",
-                self.limit, self.current
-            ),
-            QuotaKind::ActiveTokens => write!(
-                f,
-                "quota exceeded: at most {} active tokens per user; you have {} (revoke one \
-                 first)",
-                self.limit, self.current
-            ),
-        }
-    }
-}
-
-/// Per-user limits checked when a job is created, in the transaction that creates it.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Quota {
-    /// The most points queued over a user's jobs (None: no limit).
-    pub max_queued_points: Option<u64>,
-    /// The most jobs of a user not yet done or cancelled (None: no limit).
-    pub max_running_jobs: Option<u64>,
-}
-
-/// What a token may do beyond authenticating.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum TokenRole {
-    /// The user's own rights (admin or member).
-    User,
-    /// The lease routes only (a remote worker's token).
-    Worker,
-}
-
-impl TokenRole {
-    /// "user" or "worker".
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            TokenRole::User => "user",
-            TokenRole::Worker => "worker",
-        }
-    }
-
-    /// Parses [`TokenRole::as_str`]'s form.
-    pub fn parse(s: &str) -> Option<TokenRole> {
-        match s {
-            "user" => Some(TokenRole::User),
-            "worker" => Some(TokenRole::Worker),
-            _ => None,
-        }
-    }
-}
-
-/// Who a valid token stands for.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Identity {
-    /// The token's user (enabled).
-    pub user: User,
-    /// The token's id (its public handle).
-    pub token_id: i64,
-    /// The token's role.
-    pub role: TokenRole,
-    /// Unix milliseconds of its last recorded use.
-    pub last_used_ms: Option<i64>,
-    /// Unix milliseconds of its expiry, if it has one.
-    pub expires_at_ms: Option<i64>,
-    /// A pool token: leases the points of every user's jobs (else only its user's).
-    pub pool: bool,
-    /// Its user was caught reporting a wrong result: no token of theirs may lease.
-    pub caught: bool,
-}
-
-/// A token as listings show it (never its text or hash).
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct TokenInfo {
-    /// Its id.
-    pub id: i64,
-    /// Its name, unique per user.
-    pub name: String,
-    /// Its role.
-    pub role: TokenRole,
-    /// Its user's name.
-    pub user: String,
-    /// Its user's id.
-    pub user_id: i64,
-    /// RFC 3339 UTC.
-    pub created_at: String,
-    /// RFC 3339 UTC, if it expires.
-    pub expires_at: Option<String>,
-    /// Whether the expiry has passed.
-    pub expired: bool,
-    /// RFC 3339 UTC of the last use (recorded at most once a minute), if used.
-    pub last_used_at: Option<String>,
-    /// RFC 3339 UTC, if revoked.
-    pub revoked_at: Option<String>,
-    /// RFC 3339 UTC, if the server disabled it after a failed verification
-    /// ([`Store::reject_reporter`]).
-    pub disabled_at: Option<String>,
-    /// A pool token (admin-granted; [`Store::set_token_pool`]): leases every user's jobs.
-    pub pool: bool,
-}
-
-impl TokenInfo {
-    /// Its state as listings show it: `revoked`, `disabled` (by a failed verification),
-    /// `expired` or `active`, the first that applies.
-    pub fn state(&self) -> &'static str {
-        if self.revoked_at.is_some() {
-            "revoked"
-        } else if self.disabled_at.is_some() {
-            "disabled"
-        } else if self.expired {
-            "expired"
-        } else {
-            "active"
-        }
-    }
-}
-
-/// A user as listings show it.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct UserInfo {
-    /// The user.
-    pub user: User,
-    /// RFC 3339 UTC.
-    pub created_at: String,
-    /// RFC 3339 UTC, if disabled.
-    pub disabled_at: Option<String>,
-    /// RFC 3339 UTC, if a result one of their workers reported failed a spot check: none of
-    /// their tokens leases until an admin enables them ([`Store::reject_reporter`]).
-    pub caught_at: Option<String>,
-}
-
-/// What an audit entry records.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[non_exhaustive]
-pub enum AuditAction {
-    /// A job was submitted.
-    Submit,
-    /// A job was paused.
-    Pause,
-    /// A job was resumed.
-    Resume,
-    /// A job was cancelled.
-    Cancel,
-    /// A job's failed points were re-queued.
-    Retry,
-    /// A job was deleted.
-    Delete,
-    /// A token was created.
-    TokenCreate,
-    /// A token was revoked.
-    TokenRevoke,
-    /// A user was created.
-    UserAdd,
-    /// A user was disabled.
-    UserDisable,
-    /// A user was enabled again.
-    UserEnable,
-    /// A remote worker's reported result did not match the server's recomputation.
-    VerificationFailed,
-    /// A remote worker reported more errors than its lease's budget (the rest given back).
-    ErrorsRefused,
-    /// An admin made a worker token a pool token, or an ordinary one again.
-    TokenPool,
-}
-
-impl AuditAction {
-    /// Every action, for listings and parsing.
-    pub const ALL: [AuditAction; 14] = [
-        AuditAction::Submit,
-        AuditAction::Pause,
-        AuditAction::Resume,
-        AuditAction::Cancel,
-        AuditAction::Retry,
-        AuditAction::Delete,
-        AuditAction::TokenCreate,
-        AuditAction::TokenRevoke,
-        AuditAction::UserAdd,
-        AuditAction::UserDisable,
-        AuditAction::UserEnable,
-        AuditAction::VerificationFailed,
-        AuditAction::ErrorsRefused,
-        AuditAction::TokenPool,
-    ];
-
-    /// The stored and API form: "submit", "token_create", "verification_failed", ...
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            AuditAction::Submit => "submit",
-            AuditAction::Pause => "pause",
-            AuditAction::Resume => "resume",
-            AuditAction::Cancel => "cancel",
-            AuditAction::Retry => "retry",
-            AuditAction::Delete => "delete",
-            AuditAction::TokenCreate => "token_create",
-            AuditAction::TokenRevoke => "token_revoke",
-            AuditAction::UserAdd => "user_add",
-            AuditAction::UserDisable => "user_disable",
-            AuditAction::UserEnable => "user_enable",
-            AuditAction::VerificationFailed => "verification_failed",
-            AuditAction::ErrorsRefused => "errors_refused",
-            AuditAction::TokenPool => "token_pool",
-        }
-    }
-
-    /// Parses [`AuditAction::as_str`]'s form.
-    pub fn parse(s: &str) -> Option<AuditAction> {
-        AuditAction::ALL.into_iter().find(|a| a.as_str() == s)
-    }
-}
-
-/// One audit entry.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct AuditEntry {
-    /// Ascending with time.
-    pub id: i64,
-    /// RFC 3339 UTC.
-    pub at: String,
-    /// The user's name at the time, or [`SERVER_ACTOR`].
-    pub actor: String,
-    /// What was done.
-    pub action: AuditAction,
-    /// To what: "job 12", "token 3", "user bob".
-    pub target: String,
-    /// Free text.
-    pub detail: String,
-}
-
-/// Listing filter of the audit log (all optional; newest first).
-#[derive(Clone, Debug, Default)]
-pub struct AuditFilter {
-    /// Only this actor's entries.
-    pub actor: Option<String>,
-    /// Only this action.
-    pub action: Option<AuditAction>,
-    /// Only entries about this target ("job 12").
-    pub target: Option<String>,
-    /// Only entries at or after this RFC 3339 UTC time (compared as text).
-    pub since: Option<String>,
-    /// Only entries older than this id (stable paging while entries are added).
-    pub before_id: Option<i64>,
-    /// At most this many (default 100).
-    pub limit: Option<u64>,
-    /// Skip this many.
-    pub offset: Option<u64>,
-}
-
 impl From<codec::CodecError> for StoreError {
     fn from(e: codec::CodecError) -> Self {
         StoreError::Corrupt(e.0)
     }
-}
-
-/// A user.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct User {
-    /// Database id.
-    pub id: i64,
-    /// Unique name.
-    pub name: String,
-    /// May change any job.
-    pub admin: bool,
-}
-
-/// A job's state (docs/api.md).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum JobState {
-    /// No point has started.
-    Queued,
-    /// Some point is running or done and some still queued.
-    Running,
-    /// Paused by its owner: no new leases.
-    Paused,
-    /// No point queued or running.
-    Done,
-    /// Cancelled: queued points will never run.
-    Cancelled,
-}
-
-impl JobState {
-    /// "queued", "running", "paused", "done", "cancelled".
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            JobState::Queued => "queued",
-            JobState::Running => "running",
-            JobState::Paused => "paused",
-            JobState::Done => "done",
-            JobState::Cancelled => "cancelled",
-        }
-    }
-
-    /// Parses [`JobState::as_str`]'s form.
-    pub fn parse(s: &str) -> Option<JobState> {
-        Some(match s {
-            "queued" => JobState::Queued,
-            "running" => JobState::Running,
-            "paused" => JobState::Paused,
-            "done" => JobState::Done,
-            "cancelled" => JobState::Cancelled,
-            _ => return None,
-        })
-    }
-}
-
-/// Point counts of a job (docs/api.md `progress`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Progress {
-    /// All points.
-    pub total: u64,
-    /// Points with a result (ok or diverged).
-    pub done: u64,
-    /// Points that used up their retries.
-    pub failed: u64,
-    /// Points under a lease.
-    pub running: u64,
-    /// Points waiting.
-    pub queued: u64,
-}
-
-/// A job as the API shows it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct JobInfo {
-    /// The job id (API: a string, here its decimal form).
-    pub id: i64,
-    /// The spec's name, if any.
-    pub name: Option<String>,
-    /// The owner's user name.
-    pub owner: String,
-    /// The owner's user id.
-    pub owner_id: i64,
-    /// The state.
-    pub state: JobState,
-    /// The counts.
-    pub progress: Progress,
-    /// Points stored from the shared result cache when the job was created (docs/api.md
-    /// `progress.cached`; they count in `progress.done`).
-    pub cached: u64,
-    /// RFC 3339 UTC creation time.
-    pub created_at: String,
-    /// RFC 3339 UTC time of the last change of state or progress.
-    pub updated_at: String,
-    /// The completion number of the job's latest stored result (0: none yet); see
-    /// [`Store::results_since`].
-    pub result_seq: u64,
-    /// Whether a refinement round was left out because it would have passed the owner's
-    /// queued-points limit (`refine` jobs only): the job is done with brackets coarser than
-    /// its tolerance.
-    pub refinement_cut: bool,
-}
-
-/// Changes of a job's state that its owner (or an admin) may ask for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum JobAction {
-    /// queued/running -> paused (409 otherwise).
-    Pause,
-    /// paused -> queued/running (409 otherwise).
-    Resume,
-    /// queued/running/paused -> cancelled; queued points are dropped from the queue, running
-    /// ones finish or expire (409 for done or cancelled).
-    Cancel,
-}
-
-/// Listing filter for jobs.
-#[derive(Clone, Debug, Default)]
-pub struct JobFilter {
-    /// Only jobs in this state.
-    pub state: Option<JobState>,
-    /// Only jobs of this owner (user name).
-    pub owner: Option<String>,
-    /// At most this many (default 100).
-    pub limit: Option<u64>,
-    /// Skip this many (newest first).
-    pub offset: Option<u64>,
-}
-
-/// Queue-wide numbers for /metrics.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct QueueMetrics {
-    /// Points queued over all jobs that can run (not paused or cancelled).
-    pub queued: u64,
-    /// Points under a lease.
-    pub running: u64,
-    /// Points with a result.
-    pub done: u64,
-    /// Points failed.
-    pub failed: u64,
-    /// Points that new jobs took from the shared result cache since this store was opened.
-    pub cache_hits: u64,
-    /// Points that new jobs found no cached result for (queued to compute) since this store
-    /// was opened.
-    pub cache_misses: u64,
 }
 
 /// The store: one writer connection, a pool of readers. Cheap to clone (clones share the

@@ -14,8 +14,47 @@ use sqlx::{Row, Sqlite};
 use rotorsweep_kernel::PointResult;
 
 use crate::codec::{ResultColumns, StoredF64};
-use crate::trust::Trust;
 use crate::StoreError;
+
+/// How far a stored result is trusted (the `trust` column, 0010).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Trust {
+    /// Computed by the server's own workers.
+    Local,
+    /// Reported by a remote worker, recomputed by the server and found bitwise equal.
+    Verified,
+    /// Reported by a worker of the job's owner, not checked.
+    Owner,
+    /// Reported by a pool worker for another user's job, not checked.
+    Pool,
+    /// Reported by a remote worker before provenance was recorded.
+    Unknown,
+}
+
+impl Trust {
+    /// The column's (and the API's) spelling.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Trust::Local => "local",
+            Trust::Verified => "verified",
+            Trust::Owner => "owner",
+            Trust::Pool => "pool",
+            Trust::Unknown => "unknown",
+        }
+    }
+
+    /// Parses [`Trust::as_str`]'s spelling.
+    pub fn parse(s: &str) -> Option<Trust> {
+        Some(match s {
+            "local" => Trust::Local,
+            "verified" => Trust::Verified,
+            "owner" => Trust::Owner,
+            "pool" => Trust::Pool,
+            "unknown" => Trust::Unknown,
+            _ => return None,
+        })
+    }
+}
 
 /// A point's place in the queue (the `points.state` column).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -35,8 +35,7 @@ use sqlx::{Row, SqliteConnection};
 use crate::cache::{cache_key, CACHE_KEY_LEN};
 use crate::codec::regime_kind_of;
 use crate::db::NOW_SQL;
-use crate::jobs::OWNER_QUEUED_SQL;
-use crate::ledger::Ledger;
+use crate::ledger::{Ledger, OWNER_QUEUED_SQL};
 use crate::{Store, StoreError};
 
 impl Store {

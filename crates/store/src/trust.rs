@@ -18,54 +18,16 @@
 //!   from leasing until an admin enables them again, and sends every unverified result the
 //!   user's workers reported, in every job and every copy, back to the queue.
 
-use rand::RngCore;
-use sqlx::{Row, SqliteConnection};
+use sqlx::Row;
 
 use crate::db::NOW_SQL;
 use crate::ledger::{self, Transition};
 use crate::points::clear_result;
-use crate::queue::{requeue_chain_tails, GIVE_BACK};
+use crate::reclaim::{requeue_chain_tails, GIVE_BACK};
+// The docs name the trust levels, which crate::points defines.
+#[cfg(doc)]
+use crate::points::Trust;
 use crate::{Store, StoreError};
-
-/// How far a stored result is trusted (the `trust` column, 0010).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Trust {
-    /// Computed by the server's own workers.
-    Local,
-    /// Reported by a remote worker, recomputed by the server and found bitwise equal.
-    Verified,
-    /// Reported by a worker of the job's owner, not checked.
-    Owner,
-    /// Reported by a pool worker for another user's job, not checked.
-    Pool,
-    /// Reported by a remote worker before provenance was recorded.
-    Unknown,
-}
-
-impl Trust {
-    /// The column's (and the API's) spelling.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Trust::Local => "local",
-            Trust::Verified => "verified",
-            Trust::Owner => "owner",
-            Trust::Pool => "pool",
-            Trust::Unknown => "unknown",
-        }
-    }
-
-    /// Parses [`Trust::as_str`]'s spelling.
-    pub fn parse(s: &str) -> Option<Trust> {
-        Some(match s {
-            "local" => Trust::Local,
-            "verified" => Trust::Verified,
-            "owner" => Trust::Owner,
-            "pool" => Trust::Pool,
-            "unknown" => Trust::Unknown,
-            _ => return None,
-        })
-    }
-}
 
 /// Whose jobs a lease may take points from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -93,38 +55,6 @@ pub struct Reporter {
 /// give their points back without counting an attempt (and are audited), so that a member's
 /// worker cannot fail a colleague's points with errors of its choosing faster than this.
 pub const MAX_ERRORS_PER_LEASE: i64 = 2;
-
-/// The length of the spot-check secret.
-pub const SECRET_LEN: usize = 32;
-
-/// The server's secret keying the choice of spot-checked points, made on first open from the
-/// OS random source and kept in the database (so that a restart checks the same points).
-pub(crate) async fn verify_secret(conn: &mut SqliteConnection) -> Result<Vec<u8>, StoreError> {
-    // Read first: every open of a running server's database (the CLI's `user add`, a backup)
-    // must not need the write lock for a secret that exists.
-    const READ: &str = "SELECT value FROM secrets WHERE name = 'verify'";
-    let secret: Option<Vec<u8>> = sqlx::query_scalar(READ).fetch_optional(&mut *conn).await?;
-    let secret = match secret {
-        Some(secret) => secret,
-        None => {
-            let mut fresh = [0u8; SECRET_LEN];
-            rand::rngs::OsRng.fill_bytes(&mut fresh);
-            // OR IGNORE: another process may have made it since the read; theirs is kept.
-            sqlx::query("INSERT OR IGNORE INTO secrets (name, value) VALUES ('verify', ?)")
-                .bind(&fresh[..])
-                .execute(&mut *conn)
-                .await?;
-            sqlx::query_scalar(READ).fetch_one(&mut *conn).await?
-        }
-    };
-    if secret.len() != SECRET_LEN {
-        return Err(StoreError::Corrupt(format!(
-            "the spot-check secret has {} bytes",
-            secret.len()
-        )));
-    }
-    Ok(secret)
-}
 
 /// What a catch changed ([`Store::reject_reporter`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

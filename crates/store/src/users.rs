@@ -11,9 +11,125 @@ use sha2::{Digest, Sha256};
 use sqlx::Row;
 
 use crate::db::{now_ms, NOW_SQL};
-use crate::{
-    Identity, QuotaExceeded, QuotaKind, Store, StoreError, TokenInfo, TokenRole, User, UserInfo,
-};
+use crate::{QuotaExceeded, QuotaKind, Store, StoreError};
+
+/// What a token may do beyond authenticating.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TokenRole {
+    /// The user's own rights (admin or member).
+    User,
+    /// The lease routes only (a remote worker's token).
+    Worker,
+}
+
+impl TokenRole {
+    /// "user" or "worker".
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            TokenRole::User => "user",
+            TokenRole::Worker => "worker",
+        }
+    }
+
+    /// Parses [`TokenRole::as_str`]'s form.
+    pub fn parse(s: &str) -> Option<TokenRole> {
+        match s {
+            "user" => Some(TokenRole::User),
+            "worker" => Some(TokenRole::Worker),
+            _ => None,
+        }
+    }
+}
+
+/// Who a valid token stands for.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Identity {
+    /// The token's user (enabled).
+    pub user: User,
+    /// The token's id (its public handle).
+    pub token_id: i64,
+    /// The token's role.
+    pub role: TokenRole,
+    /// Unix milliseconds of its last recorded use.
+    pub last_used_ms: Option<i64>,
+    /// Unix milliseconds of its expiry, if it has one.
+    pub expires_at_ms: Option<i64>,
+    /// A pool token: leases the points of every user's jobs (else only its user's).
+    pub pool: bool,
+    /// Its user was caught reporting a wrong result: no token of theirs may lease.
+    pub caught: bool,
+}
+
+/// A token as listings show it (never its text or hash).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TokenInfo {
+    /// Its id.
+    pub id: i64,
+    /// Its name, unique per user.
+    pub name: String,
+    /// Its role.
+    pub role: TokenRole,
+    /// Its user's name.
+    pub user: String,
+    /// Its user's id.
+    pub user_id: i64,
+    /// RFC 3339 UTC.
+    pub created_at: String,
+    /// RFC 3339 UTC, if it expires.
+    pub expires_at: Option<String>,
+    /// Whether the expiry has passed.
+    pub expired: bool,
+    /// RFC 3339 UTC of the last use (recorded at most once a minute), if used.
+    pub last_used_at: Option<String>,
+    /// RFC 3339 UTC, if revoked.
+    pub revoked_at: Option<String>,
+    /// RFC 3339 UTC, if the server disabled it after a failed verification
+    /// ([`Store::reject_reporter`]).
+    pub disabled_at: Option<String>,
+    /// A pool token (admin-granted; [`Store::set_token_pool`]): leases every user's jobs.
+    pub pool: bool,
+}
+
+impl TokenInfo {
+    /// Its state as listings show it: `revoked`, `disabled` (by a failed verification),
+    /// `expired` or `active`, the first that applies.
+    pub fn state(&self) -> &'static str {
+        if self.revoked_at.is_some() {
+            "revoked"
+        } else if self.disabled_at.is_some() {
+            "disabled"
+        } else if self.expired {
+            "expired"
+        } else {
+            "active"
+        }
+    }
+}
+
+/// A user as listings show it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct UserInfo {
+    /// The user.
+    pub user: User,
+    /// RFC 3339 UTC.
+    pub created_at: String,
+    /// RFC 3339 UTC, if disabled.
+    pub disabled_at: Option<String>,
+    /// RFC 3339 UTC, if a result one of their workers reported failed a spot check: none of
+    /// their tokens leases until an admin enables them ([`Store::reject_reporter`]).
+    pub caught_at: Option<String>,
+}
+
+/// A user.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct User {
+    /// Database id.
+    pub id: i64,
+    /// Unique name.
+    pub name: String,
+    /// May change any job.
+    pub admin: bool,
+}
 
 /// The prefix of every API token.
 pub const TOKEN_PREFIX: &str = "rs_";
