@@ -252,14 +252,64 @@ fn lyapunov_batch_on(engine: Engine) {
     }
 }
 
-/// An engine the CPU lacks is reported and the test passes without running it; on this
-/// project's machines (AVX-512 and AVX2) none is skipped.
+/// An engine the CPU lacks cannot be tested here: the test then passes having checked nothing,
+/// and says so loudly ([`say_skipped`]); on this project's machines (AVX-512 and AVX2) none is
+/// skipped, and CI prints which engines ran ([`engines_tested_on_this_cpu`]).
 fn run_if_supported(engine: Engine, test: fn(Engine)) {
     if engine.is_supported() {
         test(engine);
     } else {
-        eprintln!("skipped: the CPU has no {} engine", engine.name());
+        say_skipped(engine);
     }
+}
+
+/// A line on the process's stderr, past the test harness's capture (which takes only what
+/// `eprintln!` writes, and shows it only for a failing test): a skipped engine test passes, so
+/// a captured line would never be seen.
+fn say_uncaptured(line: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr().lock(), "{line}");
+}
+
+fn say_skipped(engine: Engine) {
+    say_uncaptured(&format!(
+        "SKIPPED (NOT TESTED): the {} engine; this CPU lacks it, so its test passed without \
+         checking anything",
+        engine.name()
+    ));
+}
+
+/// Runs a small bitwise check on every engine this CPU has and prints one line naming the
+/// engines really tested and those skipped (.ci/run shows it): a CPU without AVX-512 must not
+/// pass for one that tested it.
+#[test]
+fn engines_tested_on_this_cpu() {
+    let points = random_batch(0x5eed_0010, 24, true);
+    let mut tested = Vec::new();
+    let mut skipped = Vec::new();
+    for engine in [
+        Engine::Scalar,
+        Engine::Portable,
+        Engine::Avx2,
+        Engine::Avx512,
+    ] {
+        if engine.is_supported() {
+            check_engine(engine, &points);
+            tested.push(engine.name());
+        } else {
+            say_skipped(engine);
+            skipped.push(engine.name());
+        }
+    }
+    let skipped = if skipped.is_empty() {
+        "none".to_owned()
+    } else {
+        skipped.join(" ")
+    };
+    say_uncaptured(&format!(
+        "simd engines tested on this CPU: {}; skipped: {skipped}",
+        tested.join(" ")
+    ));
 }
 
 #[test]
