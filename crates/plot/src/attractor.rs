@@ -9,7 +9,7 @@ use rotorsweep_kernel::{PointResult, Status};
 
 use crate::diagram::DOT_SAMPLES;
 use crate::map::{cells, extent};
-use crate::style::{large_chart, Extent};
+use crate::style::{large_chart, series_legend, Extent};
 use crate::{DrawResult, Figure, Format};
 
 /// The two branches' colours: blue for the first (up), orange for the second (down).
@@ -130,13 +130,7 @@ impl BranchDiagram<'_> {
             chart.draw_series(diverged.iter().map(|&x| Cross::new((x, mark_y), 3, color)))?;
         }
         if legend {
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .draw()?;
+            series_legend(&mut chart)?;
         }
         Ok(())
     }
@@ -224,13 +218,6 @@ impl Figure for BasinMap<'_> {
                     Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled())
                 });
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()?;
-        Ok(())
+        series_legend(&mut chart)
     }
 }

@@ -7,7 +7,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use rotorsweep_kernel::{Poincare, Spectrum, Trajectory};
 
-use crate::style::{axis, range_of};
+use crate::style::{chart_in, range_of, PANEL};
 use crate::{DrawResult, Figure, Format};
 
 /// The spectrum is drawn up to this multiple of the rotation frequency (its harmonics up to 3x
@@ -99,7 +99,7 @@ fn panel_chart<'a, DB: DrawingBackend + 'a>(
     caption: impl AsRef<str>,
     x: std::ops::Range<f64>,
     y: std::ops::Range<f64>,
-    (xdesc, ydesc): (&str, &str),
+    desc: (&str, &str),
 ) -> Result<
     ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
     Box<dyn std::error::Error>,
@@ -107,20 +107,7 @@ fn panel_chart<'a, DB: DrawingBackend + 'a>(
 where
     DB::ErrorType: 'static,
 {
-    let mut chart = ChartBuilder::on(area)
-        .caption(caption, ("sans-serif", 17))
-        .margin(8)
-        .x_label_area_size(36)
-        .y_label_area_size(56)
-        .build_cartesian_2d(axis(x.start, x.end), axis(y.start, y.end))?;
-    chart
-        .configure_mesh()
-        .x_desc(xdesc)
-        .y_desc(ydesc)
-        .light_line_style(WHITE)
-        .label_style(("sans-serif", 14))
-        .draw()?;
-    Ok(chart)
+    chart_in(area, caption.as_ref(), x, y, desc, &PANEL)
 }
 
 impl PointFigure<'_> {

@@ -196,23 +196,46 @@ where
             .label(class.label())
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled()));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()?;
-    Ok(())
+    series_legend(chart)
 }
 
-/// A chart of the large panels (diagrams and maps): caption, axes and their labels.
-pub(crate) fn large_chart<'a, DB: DrawingBackend + 'a>(
+/// The text sizes and label areas of a chart, pixels: the large panels' ([`LARGE`]) or the
+/// small ones' of a point figure ([`PANEL`]).
+pub(crate) struct ChartSizes {
+    caption: u32,
+    x_label_area: u32,
+    y_label_area: u32,
+    labels: u32,
+    /// The axis descriptions' size; None: plotters' own.
+    axis_desc: Option<u32>,
+}
+
+/// The large panels (diagrams and maps).
+pub(crate) const LARGE: ChartSizes = ChartSizes {
+    caption: 20,
+    x_label_area: 40,
+    y_label_area: 64,
+    labels: 15,
+    axis_desc: Some(17),
+};
+
+/// The panels of a point figure (orbit, phase plane, Poincare map, spectrum).
+pub(crate) const PANEL: ChartSizes = ChartSizes {
+    caption: 17,
+    x_label_area: 36,
+    y_label_area: 56,
+    labels: 14,
+    axis_desc: None,
+};
+
+/// A chart in the figures' common style: caption, axes and their labels, at `sizes`.
+pub(crate) fn chart_in<'a, DB: DrawingBackend + 'a>(
     area: &'a DrawingArea<DB, plotters::coord::Shift>,
     caption: &str,
     x: std::ops::Range<f64>,
     y: std::ops::Range<f64>,
     (xdesc, ydesc): (&str, &str),
+    sizes: &ChartSizes,
 ) -> Result<
     ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
     Box<dyn std::error::Error>,
@@ -221,18 +244,54 @@ where
     DB::ErrorType: 'static,
 {
     let mut chart = ChartBuilder::on(area)
-        .caption(caption, ("sans-serif", 20))
+        .caption(caption, ("sans-serif", sizes.caption))
         .margin(8)
-        .x_label_area_size(40)
-        .y_label_area_size(64)
+        .x_label_area_size(sizes.x_label_area)
+        .y_label_area_size(sizes.y_label_area)
         .build_cartesian_2d(axis(x.start, x.end), axis(y.start, y.end))?;
-    chart
-        .configure_mesh()
-        .x_desc(xdesc)
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(xdesc)
         .y_desc(ydesc)
         .light_line_style(WHITE)
-        .label_style(("sans-serif", 15))
-        .axis_desc_style(("sans-serif", 17))
-        .draw()?;
+        .label_style(("sans-serif", sizes.labels));
+    if let Some(size) = sizes.axis_desc {
+        mesh.axis_desc_style(("sans-serif", size));
+    }
+    mesh.draw()?;
     Ok(chart)
+}
+
+/// A chart of the large panels (diagrams and maps): [`chart_in`] at [`LARGE`].
+pub(crate) fn large_chart<'a, DB: DrawingBackend + 'a>(
+    area: &'a DrawingArea<DB, plotters::coord::Shift>,
+    caption: &str,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    desc: (&str, &str),
+) -> Result<
+    ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    Box<dyn std::error::Error>,
+>
+where
+    DB::ErrorType: 'static,
+{
+    chart_in(area, caption, x, y, desc, &LARGE)
+}
+
+/// Draws the labels of the chart's series (each drawn with a `.label`) in its upper right
+/// corner, on a light box: the legend of every figure.
+pub(crate) fn series_legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+) -> crate::DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()?;
+    Ok(())
 }
