@@ -13,6 +13,7 @@
 //! - error reports are bounded per lease and cannot fail a colleague's points;
 //! - 2,000 parked long polls cost no CPU while nothing can be leased.
 
+#[path = "../common/mod.rs"]
 mod common;
 
 use std::time::{Duration, Instant};
@@ -124,6 +125,85 @@ fn served_match(server: &Server, id: &str, token: &str, reference: &[Value]) -> 
     (ok, points.len())
 }
 
+/// The choice of checked points as the code before the server's secret made it: a public
+/// function of (job, index) (SplitMix64's finaliser), which a cheater could evaluate.
+fn public_choice(job: i64, index: u64, fraction: f64) -> bool {
+    fn mix(mut x: u64) -> u64 {
+        x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        x ^ (x >> 31)
+    }
+    let u = (mix(mix(job as u64) ^ index) >> 11) as f64 / (1u64 << 53) as f64;
+    u < fraction
+}
+
+/// The cheap continuation spec of the chain test and its parsed form.
+fn chain_spec() -> (Value, JobSpec) {
+    let v = json!({
+        "model": {"alpha": 0.5},
+        "numerics": {"steps_per_period": 64, "discard": 4, "keep": 8},
+        "sweep": [{"param": "s", "start": 1.0, "stop": 1.5, "step": 0.1, "continuation": "up"}]
+    });
+    let spec = JobSpec::parse(&v.to_string()).unwrap();
+    (v, spec)
+}
+
+/// The wire form of chain points 0..n computed one by one from rest: each from the state its
+/// predecessor ended in.
+fn honest_chain(spec: &JobSpec, n: u64) -> Vec<(u64, PointOutcome)> {
+    let mut state = None;
+    let mut out = Vec::new();
+    for i in 0..n {
+        let (r, end) = compute_point_from(&spec.point(i as usize), state.as_ref()).unwrap();
+        out.push((
+            i,
+            PointOutcome::Continued(
+                r,
+                Duration::from_micros(1),
+                end.as_ref().map(|e| e.to_bytes()),
+            ),
+        ));
+        state = end;
+    }
+    out
+}
+
+fn wire(spec: &JobSpec, outcomes: &[(u64, PointOutcome)]) -> Vec<Value> {
+    outcomes
+        .iter()
+        .map(|(i, o)| serde_json::to_value(ReportedPoint::new(spec, *i, o)).unwrap())
+        .collect()
+}
+
+/// Raises this process's soft limit of open files to `n` (or the hard limit), so that it can
+/// hold thousands of sockets; the server raises its own at start.
+fn raise_open_files(n: u64) {
+    let mut lim = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
+    // Safety: getrlimit and setrlimit read and write the struct given, nothing else.
+    unsafe {
+        assert_eq!(libc::getrlimit(libc::RLIMIT_NOFILE, &mut lim), 0);
+        lim.rlim_cur = lim.rlim_max.min(n).max(lim.rlim_cur);
+        assert_eq!(libc::setrlimit(libc::RLIMIT_NOFILE, &lim), 0);
+    }
+}
+
+/// User plus system CPU time of process `pid`, from /proc (clock ticks of 10 ms).
+fn cpu_time(pid: u32) -> Duration {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
+    // Fields after the command (which is in parentheses and may hold spaces).
+    let rest = &stat[stat.rfind(')').unwrap() + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: u64 = fields[11].parse::<u64>().unwrap() + fields[12].parse::<u64>().unwrap();
+    Duration::from_millis(ticks * 10)
+}
+
+mod chains;
+mod parked;
+
 #[test]
 fn a_members_worker_leases_only_its_own_users_jobs_and_a_pool_token_every_users() {
     let dir = tempfile::tempdir().unwrap();
@@ -201,19 +281,6 @@ fn a_members_worker_leases_only_its_own_users_jobs_and_a_pool_token_every_users(
     let (status, audit) = server.get("/api/v1/audit?action=token_pool", &admin);
     assert_eq!(status, 200);
     assert_eq!(audit["entries"].as_array().unwrap().len(), 1, "{audit}");
-}
-
-/// The choice of checked points as the code before the server's secret made it: a public
-/// function of (job, index) (SplitMix64's finaliser), which a cheater could evaluate.
-fn public_choice(job: i64, index: u64, fraction: f64) -> bool {
-    fn mix(mut x: u64) -> u64 {
-        x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        x ^ (x >> 31)
-    }
-    let u = (mix(mix(job as u64) ^ index) >> 11) as f64 / (1u64 << 53) as f64;
-    u < fraction
 }
 
 #[test]
@@ -333,106 +400,6 @@ fn a_cheater_who_knows_the_code_cannot_pick_the_points_the_spot_check_skips() {
                 assert_eq!(bare, want);
             }
         }
-    }
-}
-
-/// The cheap continuation spec of the chain test and its parsed form.
-fn chain_spec() -> (Value, JobSpec) {
-    let v = json!({
-        "model": {"alpha": 0.5},
-        "numerics": {"steps_per_period": 64, "discard": 4, "keep": 8},
-        "sweep": [{"param": "s", "start": 1.0, "stop": 1.5, "step": 0.1, "continuation": "up"}]
-    });
-    let spec = JobSpec::parse(&v.to_string()).unwrap();
-    (v, spec)
-}
-
-/// The wire form of chain points 0..n computed one by one from rest: each from the state its
-/// predecessor ended in.
-fn honest_chain(spec: &JobSpec, n: u64) -> Vec<(u64, PointOutcome)> {
-    let mut state = None;
-    let mut out = Vec::new();
-    for i in 0..n {
-        let (r, end) = compute_point_from(&spec.point(i as usize), state.as_ref()).unwrap();
-        out.push((
-            i,
-            PointOutcome::Continued(
-                r,
-                Duration::from_micros(1),
-                end.as_ref().map(|e| e.to_bytes()),
-            ),
-        ));
-        state = end;
-    }
-    out
-}
-
-fn wire(spec: &JobSpec, outcomes: &[(u64, PointOutcome)]) -> Vec<Value> {
-    outcomes
-        .iter()
-        .map(|(i, o)| serde_json::to_value(ReportedPoint::new(spec, *i, o)).unwrap())
-        .collect()
-}
-
-#[test]
-fn a_forged_chain_point_is_caught_and_an_end_state_that_is_not_finite_is_refused() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("lab.db");
-    let admin = user_add(&db, "root", true);
-    let server = Server::start_with(&db, 0, &["--verify-fraction", "1"]);
-    let alice = member(&server, &admin, "alice");
-    member(&server, &admin, "mallory");
-    let pool = worker_token(&server, &admin, "mallory", "pool", true);
-    let (v, spec) = chain_spec();
-    let id = server.submit(&v, &alice);
-    let l = lease(&server, &pool, 3).unwrap();
-    assert_eq!(indices(&l), [0, 1, 2]);
-    let honest = honest_chain(&spec, 3);
-
-    // An end state with a NaN where X was: refused before anything is stored.
-    let mut nan = honest.clone();
-    if let PointOutcome::Continued(_, _, Some(end)) = &mut nan[1].1 {
-        // magic 4, version 2, operator tag 2, parameter 8, N 8: then X.
-        end[24..32].copy_from_slice(&f64::NAN.to_le_bytes());
-    }
-    let (status, body) = report_raw(&server, &pool, &l, wire(&spec, &nan));
-    assert_eq!(status, 400, "{body}");
-    assert_error(&body, "report_mismatch", Some("points[1].end_state"));
-    assert!(
-        body["error"]["message"]
-            .as_str()
-            .unwrap()
-            .contains("not finite"),
-        "{body}"
-    );
-
-    // The middle point's result altered by one bit, its end state honest: caught.
-    let mut bad = honest.clone();
-    if let PointOutcome::Continued(r, _, _) = &mut bad[1].1 {
-        r.max_r = f64::from_bits(r.max_r.to_bits() ^ 1);
-    }
-    let (status, body) = report_raw(&server, &pool, &l, wire(&spec, &bad));
-    assert_eq!(status, 403, "{body}");
-    assert_error(&body, "verification_failed", None);
-    assert_eq!(server.job(&id, &alice)["progress"]["done"], 0);
-    let (status, _) = server.post(
-        "/api/v1/leases",
-        &pool,
-        &json!({"worker": "w", "max_points": 1}),
-    );
-    assert_eq!(status, 401, "the pool token is disabled");
-
-    // An honest pool worker's chain is verified point by point and stored.
-    member(&server, &admin, "bob");
-    let honest_pool = worker_token(&server, &admin, "bob", "pool", true);
-    let l = lease(&server, &honest_pool, 3).unwrap();
-    assert_eq!(indices(&l), [0, 1, 2]);
-    let (status, body) = report_raw(&server, &honest_pool, &l, wire(&spec, &honest));
-    assert_eq!(status, 200, "{body}");
-    assert_eq!(body["stored"], 3);
-    for p in server.all_points_as_served(&id, &alice, 10) {
-        assert_eq!(p["computed_by"]["trust"], "verified", "{p}");
-        assert_eq!(p["computed_by"]["user"], "bob", "{p}");
     }
 }
 
@@ -593,137 +560,4 @@ fn error_reports_are_bounded_per_lease_and_cannot_fail_a_colleagues_points() {
     let job = server.job(&id, &alice);
     assert_eq!(job["progress"]["failed"], 0, "{job}");
     assert_eq!(job["progress"]["queued"], 10, "{job}");
-}
-
-/// Raises this process's soft limit of open files to `n` (or the hard limit), so that it can
-/// hold thousands of sockets; the server raises its own at start.
-fn raise_open_files(n: u64) {
-    let mut lim = libc::rlimit {
-        rlim_cur: 0,
-        rlim_max: 0,
-    };
-    // Safety: getrlimit and setrlimit read and write the struct given, nothing else.
-    unsafe {
-        assert_eq!(libc::getrlimit(libc::RLIMIT_NOFILE, &mut lim), 0);
-        lim.rlim_cur = lim.rlim_max.min(n).max(lim.rlim_cur);
-        assert_eq!(libc::setrlimit(libc::RLIMIT_NOFILE, &lim), 0);
-    }
-}
-
-/// User plus system CPU time of process `pid`, from /proc (clock ticks of 10 ms).
-fn cpu_time(pid: u32) -> Duration {
-    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
-    // Fields after the command (which is in parentheses and may hold spaces).
-    let rest = &stat[stat.rfind(')').unwrap() + 2..];
-    let fields: Vec<&str> = rest.split_whitespace().collect();
-    let ticks: u64 = fields[11].parse::<u64>().unwrap() + fields[12].parse::<u64>().unwrap();
-    Duration::from_millis(ticks * 10)
-}
-
-#[test]
-fn two_thousand_parked_long_polls_cost_no_cpu_while_nothing_can_be_leased() {
-    raise_open_files(8192);
-    let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("lab.db");
-    let alice = user_add(&db, "alice", false);
-    // 2,000 connections from one address: past the default per-address cap of 256.
-    let server = Server::start_with(
-        &db,
-        0,
-        &[
-            "--max-lease-wait",
-            "30",
-            "--max-connections-per-address",
-            "4000",
-        ],
-    );
-    let (v, spec) = chain_spec();
-    let id = server.submit(&v, &alice);
-    // One worker holds the whole chain: the job has queued points, none leasable.
-    let held = lease(&server, &alice, 2).unwrap();
-    assert_eq!(indices(&held), [0, 1]);
-    assert!(lease(&server, &alice, 1).is_none());
-
-    let base = server.base.clone();
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
-    let client = reqwest::Client::builder()
-        .pool_max_idle_per_host(0)
-        .timeout(Duration::from_secs(60))
-        .build()
-        .unwrap();
-    let parked: Vec<_> = (0..2000)
-        .map(|_| {
-            let (client, base, alice) = (client.clone(), base.clone(), alice.clone());
-            runtime.spawn(async move {
-                let r = client
-                    .post(format!("{base}/api/v1/leases"))
-                    .bearer_auth(&alice)
-                    .json(&json!({"worker": "parked", "max_points": 4, "wait_seconds": 30}))
-                    .send()
-                    .await
-                    .unwrap();
-                let status = r.status().as_u16();
-                (status, r.text().await.unwrap_or_default())
-            })
-        })
-        .collect();
-    // Let them all arrive and park.
-    std::thread::sleep(Duration::from_secs(4));
-    let pid = server.child.id();
-    let before = cpu_time(pid);
-    let t = Instant::now();
-    std::thread::sleep(Duration::from_secs(4));
-    let used = cpu_time(pid) - before;
-    let share = used.as_secs_f64() / t.elapsed().as_secs_f64();
-    // Before: each retried a write transaction every second (2,000 a second, ~90% of a core).
-    assert!(
-        share < 0.05,
-        "parked polls used {:.1}% of a core",
-        share * 100.0
-    );
-    // The server answers everyone else at once meanwhile.
-    let t = Instant::now();
-    let (status, _) = server.get("/healthz", &alice);
-    assert_eq!(status, 200);
-    assert!(
-        t.elapsed() < Duration::from_millis(500),
-        "{:?}",
-        t.elapsed()
-    );
-
-    // The holder reports its segment: the chain's next points are leasable, and a parked
-    // request gets them at once.
-    let honest = honest_chain(&spec, 2);
-    let (status, body) = report_raw(&server, &alice, &held, wire(&spec, &honest));
-    assert_eq!(status, 200, "{body}");
-    let t = Instant::now();
-    while server.job(&id, &alice)["progress"]["running"] == 0 {
-        assert!(
-            t.elapsed() < Duration::from_secs(5),
-            "no parked request woke"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let results: Vec<(u16, String)> = runtime.block_on(async {
-        let mut out = Vec::new();
-        for p in parked {
-            out.push(p.await.unwrap());
-        }
-        out
-    });
-    let granted: Vec<&String> = results
-        .iter()
-        .filter(|(s, _)| *s == 200)
-        .map(|(_, b)| b)
-        .collect();
-    assert_eq!(granted.len(), 1, "one lease of the chain's next segment");
-    let l: Value = serde_json::from_str(granted[0]).unwrap();
-    assert_eq!(l["job_id"], id);
-    assert_eq!(indices(&l)[0], 2);
-    // Everyone else waited out their 30 s and got no work.
-    assert!(results.iter().all(|(s, _)| [200, 204].contains(s)));
 }
