@@ -33,8 +33,9 @@ impl Counters {
     }
 }
 
-/// A cloneable reader of a pool's counters that outlives [`PoolHandle::shutdown`] (for a
-/// /metrics route that does not own the pool).
+/// A cloneable reader of a pool's counters that outlives
+/// [`PoolHandle::shutdown`](crate::PoolHandle::shutdown) (for a /metrics route that does not
+/// own the pool).
 #[derive(Clone, Debug)]
 pub struct StatsHandle(pub(crate) Arc<Counters>);
 
