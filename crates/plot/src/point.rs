@@ -2,7 +2,6 @@
 //! R = 1), the phase plane X-X', the Poincare map (X, Y samples) and the power spectrum of X
 //! with its strongest peaks labelled in multiples of the rotation frequency.
 
-use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rotorsweep_kernel::{Poincare, Spectrum, Trajectory};
@@ -93,23 +92,6 @@ fn on(v: f64, lo: f64, hi: f64) -> Option<f64> {
     (!v.is_nan()).then(|| v.clamp(lo, hi))
 }
 
-/// The chart of one panel: caption, axes and their labels, in the panels' common style.
-fn panel_chart<'a, DB: DrawingBackend + 'a>(
-    area: &'a DrawingArea<DB, Shift>,
-    caption: impl AsRef<str>,
-    x: std::ops::Range<f64>,
-    y: std::ops::Range<f64>,
-    desc: (&str, &str),
-) -> Result<
-    ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
-    Box<dyn std::error::Error>,
->
-where
-    DB::ErrorType: 'static,
-{
-    chart_in(area, caption.as_ref(), x, y, desc, &PANEL)
-}
-
 impl PointFigure<'_> {
     fn orbit<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult
     where
@@ -118,12 +100,13 @@ impl PointFigure<'_> {
         let tr = self.trajectory;
         let (x0, x1) = range_of(tr.x.iter().chain([-1.0, 1.0].iter()));
         let (y0, y1) = range_of(tr.y.iter().chain([-1.0, 1.0].iter()));
-        let mut chart = panel_chart(
+        let mut chart = chart_in(
             area,
             "orbit (grey: contact circle R = 1)",
             x0..x1,
             y0..y1,
             ("X", "Y"),
+            &PANEL,
         )?;
         chart.draw_series(LineSeries::new(
             (0..=200).map(|i| {
@@ -150,7 +133,7 @@ impl PointFigure<'_> {
         let tr = self.trajectory;
         let (x0, x1) = range_of(tr.x.iter());
         let (y0, y1) = range_of(tr.xdot.iter());
-        let mut chart = panel_chart(area, "phase plane", x0..x1, y0..y1, ("X", "X'"))?;
+        let mut chart = chart_in(area, "phase plane", x0..x1, y0..y1, ("X", "X'"), &PANEL)?;
         let stride = (tr.x.len() / LINE_ROWS).max(1);
         chart.draw_series(LineSeries::new(
             tr.x.iter()
@@ -169,12 +152,13 @@ impl PointFigure<'_> {
         let pc = self.poincare;
         let (px0, px1) = range_of(pc.x.iter());
         let (py0, py1) = range_of(pc.y.iter());
-        let mut chart = panel_chart(
+        let mut chart = chart_in(
             area,
-            format!("Poincare map ({} samples)", pc.len()),
+            &format!("Poincare map ({} samples)", pc.len()),
             px0..px1,
             py0..py1,
             ("X", "Y"),
+            &PANEL,
         )?;
         chart.draw_series(
             pc.x.iter()
@@ -191,12 +175,13 @@ impl PointFigure<'_> {
     {
         let sp = self.spectrum;
         let floor = 1e-8f64;
-        let mut chart = panel_chart(
+        let mut chart = chart_in(
             area,
             "power spectrum of X (log10)",
             0.0..self.max_order,
             floor.log10()..0.5,
             ("frequency / rotation frequency", "log10 power"),
+            &PANEL,
         )?;
         chart.draw_series(LineSeries::new(
             sp.order
