@@ -8,8 +8,8 @@
    moves down to a module both use. Only paths written `crate::...` and `super::...` between
    the files of one crate's src/ count (a parent reaching its own child by name does not);
    the crate root (lib.rs, main.rs) is the facade that re-exports, and is left out. An inline
-   `mod` block (a file's tests) is read as its file: its `super::` may miss an edge, never adds
-   a circle that is not there.
+   `mod` block (a file's tests) is read as its file, so its `super::` names the file's parent:
+   such a path may miss an edge, or add one to the parent.
 
 Prints every finding and exits 1 if there is one; prints a one-line summary and exits 0 if not.
 """
