@@ -40,8 +40,9 @@
 //!
 //! - `error`: [`ApiError`], its status and JSON shape, and the middleware that gives layers'
 //!   own error answers (405, 413) the same shape.
-//! - `auth`: the access classes, the guard (token cache, rate buckets, last-use writes), the
-//!   [`Caller`] extractor and who may change a job.
+//! - `auth`: the access classes, the guard, the [`Caller`] extractor and who may change a job;
+//!   `auth_cache`: what the guard keeps (verified tokens, rate buckets, last-use writes);
+//!   `address`: the key an address is counted by.
 //! - `extract`: the JSON body, query and path extractors whose rejections have the shape.
 //! - `state`: [`AppState`], what every handler shares.
 //! - `http`: one module per resource (`jobs`, `points`, `detail` for trajectories and
@@ -58,17 +59,21 @@
 //!   them (a chain point from its chain's state), [`VerifyCounters`] feed /metrics.
 //! - `connections`: the accept loop (plain and TLS), the connection caps and timeouts of
 //!   [`ConnectionLimits`].
-//! - `serve`: [`ServeConfig`], [`serve`], logging setup, the lease reaper, graceful shutdown.
+//! - `serve`: [`ServeConfig`], [`serve`], the lease reaper, graceful shutdown.
+//! - [`process`]: logging and the stop signals, shared with the remote worker's binary.
 #![deny(missing_docs)]
 
+mod address;
 mod analysis_cache;
 mod auth;
+mod auth_cache;
 mod connections;
 mod error;
 mod extract;
 mod http;
 mod job_reads;
 mod pool;
+pub mod process;
 mod serve;
 mod state;
 mod verify;
@@ -82,7 +87,8 @@ use tower_http::limit::RequestBodyLimitLayer;
 use tower_http::trace::{DefaultOnResponse, TraceLayer};
 use tracing::Level;
 
-pub use auth::{access_of, Access, Caller, CallerToken, RateLimit};
+pub use auth::{access_of, Access, Caller, CallerToken};
+pub use auth_cache::RateLimit;
 pub use connections::{
     default_max_connections, raise_open_file_limit, ConnectionLimits,
     DEFAULT_HEADER_TIMEOUT_SECONDS, DEFAULT_IDLE_TIMEOUT_SECONDS,
