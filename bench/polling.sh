@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Polling under load (not a test). While the in-process workers compute a fig. 1 sweep at full
 # speed (`serve --workers THREADS`), GET /api/v1/jobs/{id}:
-#   1. open loop at a fixed RATE=1000 requests a second for SECONDS_RUN (crates/remote/
-#      examples/poll.rs: each request is due on a schedule and its latency counts from the due
-#      time, so coordinated omission is counted): p50, p99 (goal p99 under 10 ms);
+#   1. open loop at a fixed RATE=1000 requests a second for SECONDS_RUN
+#      (crates/remote/examples/poll.rs: each request is due on a schedule and its latency
+#      counts from the due time, so coordinated omission is counted): p50, p99 (goal p99
+#      under 10 ms);
 #   2. closed loop, the most requests a second: wrk, 2 threads, 100 connections.
 # Then the same two without a sweep running (what the route costs alone), and /healthz closed
 # loop as the floor. Medians of RUNS alternating runs; each sweep on a fresh database (the
