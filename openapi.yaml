@@ -15,8 +15,9 @@ info:
 
     - Every `/api/v1` call needs `Authorization: Bearer TOKEN` (a token from
       `rotorsweep user add` or `rotorsweep token create`); the dashboard's pages (`/`,
-      `/jobs/{job}`, `/jobs/{job}/points/{index}`) and `/assets/{file}`, `/healthz` and
-      `/metrics` are public (they show no job's content, only the page and counts; the page's
+      `/jobs/{job}`, `/jobs/{job}/points/{index}`) and `/assets/{file}`, `/healthz`,
+      `/metrics`, this reference (`/api/docs`) and this document (`/api/v1/openapi.json`,
+      `/api/v1/openapi.yaml`) are public (they show no job's content, only the page and counts; the page's
       script calls the API with the token it holds).
     - Every operation carries `x-access`, the one statement of who may call it (the server
       reads it from this file): `public` (no token), `read` (any signed-in admin or member;
@@ -137,7 +138,7 @@ paths:
         - name: file
           in: path
           required: true
-          description: app.js, api.js, list.js, job.js, diagram.js, map.js, inspector.js, plot.js, regimes.js, style.css.
+          description: app.js, api.js, dom.js, list.js, job.js, diagram.js, map.js, analysis.js, inspector.js, plot.js, regimes.js, reference.js (the API reference page's), style.css.
           schema:
             type: string
             example: app.js
@@ -204,6 +205,85 @@ paths:
                 type: string
         '500':
           $ref: '#/components/responses/InternalError'
+
+  /api/docs:
+    get:
+      operationId: apiReference
+      summary: This reference as a page (HTML), rendered from openapi.json by the server's own script
+      description: |
+        Every operation of this document with its method, path, access class, parameters,
+        request and response schemas and error codes, drawn in the browser from
+        `/api/v1/openapi.json` (assets `reference.js` and `style.css`; nothing is fetched from
+        outside, so it works offline). `Cache-Control: no-cache` with an `ETag`.
+      x-access: public
+      security: []
+      responses:
+        '200':
+          description: The page.
+          headers:
+            ETag:
+              schema:
+                type: string
+          content:
+            text/html:
+              schema:
+                type: string
+        '304':
+          description: The client's copy (If-None-Match) is current.
+
+  /api/v1/openapi.json:
+    get:
+      operationId: openapiJson
+      summary: This document as JSON (no token)
+      description: |
+        openapi.yaml as the server embeds it (the same file it reads every route's `x-access`
+        from), converted to JSON once: equal, value for value, to the YAML parsed. Response
+        codes are object keys, so they are strings here as in any JSON OpenAPI document.
+      x-access: public
+      security: []
+      responses:
+        '200':
+          description: The OpenAPI document.
+          headers:
+            ETag:
+              schema:
+                type: string
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [openapi, info, paths]
+                properties:
+                  openapi:
+                    type: string
+                  info:
+                    type: object
+                  paths:
+                    type: object
+        '304':
+          description: The client's copy (If-None-Match) is current.
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/openapi.yaml:
+    get:
+      operationId: openapiYaml
+      summary: This document as written (YAML, no token)
+      x-access: public
+      security: []
+      responses:
+        '200':
+          description: openapi.yaml, byte for byte.
+          headers:
+            ETag:
+              schema:
+                type: string
+          content:
+            application/yaml:
+              schema:
+                type: string
+        '304':
+          description: The client's copy (If-None-Match) is current.
 
   /api/v1/me:
     get:

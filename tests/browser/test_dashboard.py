@@ -10,7 +10,8 @@ checks the 401 message and sign-out. Then issue 18's cases: markup in the addres
 name, in a remote worker's name and in a failed point's error (a private `serve --workers 0`
 and a real `rotorsweep worker --name '<img ...>'`) is shown as text and runs nothing; no
 request after a #token= or ?token= sign-in carries a Referer or the token; a link with another
-user's token asks before it switches users. Any console error, page error, failed request,
+user's token asks before it switches users. Last, the API reference page (/api/docs) lists
+every operation of the served openapi.json with its access class. Any console error, page error, failed request,
 HTTP error answer, CSP violation or dialog fails the run. Screenshots go to $OUT
 (target/browser).
 
@@ -411,6 +412,42 @@ def hostile_workers(browser):
     print("hostile worker strings: shown as text")
 
 
+def api_reference(browser):
+    """The API reference page (GET /api/docs, no token) lists every operation of the served
+    openapi.json with its access class, and runs with no console error or CSP violation."""
+    with urllib.request.urlopen(f"{BASE}/api/v1/openapi.json", timeout=30) as r:
+        doc = json.loads(r.read())
+    methods = ("get", "put", "post", "delete", "patch", "head", "options", "trace")
+    expected = {
+        f"{m.upper()} {path}": op.get("x-access")
+        for path, item in doc["paths"].items()
+        for m, op in item.items()
+        if m in methods
+    }
+    ctx = browser.new_context(viewport={"width": 1280, "height": 900})
+    page = ctx.new_page()
+    watch = Watch(page, "API reference")
+    response = page.goto(f"{BASE}/api/docs")
+    check_headers(response, "/api/docs")
+    page.wait_for_selector("main[data-operations]", timeout=30_000)
+    shown = page.evaluate("""() => Object.fromEntries([...document.querySelectorAll('section.op[data-operation]')]
+        .map((s) => [s.dataset.operation, s.dataset.access]))""")
+    assert shown == expected, (
+        f"API reference: missing {sorted(set(expected) - set(shown))}, "
+        f"extra {sorted(set(shown) - set(expected))}, "
+        f"access differs {sorted(k for k in expected if k in shown and shown[k] != expected[k])}")
+    # Each operation's block names its responses; createJob's request body links its schema.
+    n = page.evaluate("document.querySelectorAll('section.op[data-operation] table.responses tr[data-status]').length")
+    assert n >= len(expected), f"API reference: {n} response rows for {len(expected)} operations"
+    page.click("#op-createJob a[href='#schema-JobSpec']")
+    page.wait_for_function("location.hash === '#schema-JobSpec'")
+    assert page.evaluate("!!document.getElementById('schema-JobSpec')"), "no JobSpec schema section"
+    shot(page, "api-reference.png")
+    watch.check()
+    ctx.close()
+    print(f"API reference: {len(expected)} operations shown")
+
+
 def main():
     steps = 3000
     numerics = {"steps_per_period": steps, "discard": 10, "keep": 40}
@@ -625,6 +662,7 @@ def main():
         hostile_links(browser, jid)
         sign_in_links(browser, jid)
         hostile_workers(browser)
+        api_reference(browser)
         browser.close()
     print("browser test: ok")
 

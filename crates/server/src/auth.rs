@@ -78,8 +78,9 @@ pub enum Access {
     Lease,
 }
 
-/// openapi.yaml, embedded: the source of every route's class.
-const OPENAPI: &str = include_str!("../../../openapi.yaml");
+/// openapi.yaml, embedded: the source of every route's class (and of the API reference the
+/// server serves, `http::reference`).
+pub(crate) const OPENAPI: &str = include_str!("../../../openapi.yaml");
 
 /// The `x-access` class of every (METHOD, path) of openapi.yaml, parsed once.
 fn classes() -> &'static HashMap<(String, String), Access> {

@@ -48,6 +48,12 @@ const ASSETS: &[(&str, &str, &str)] = &[
     ),
     ("plot.js", JS, include_str!("../../assets/plot.js")),
     ("regimes.js", JS, include_str!("../../assets/regimes.js")),
+    // The API reference page's script (`reference`, GET /api/docs).
+    (
+        "reference.js",
+        JS,
+        include_str!("../../assets/reference.js"),
+    ),
     (
         "style.css",
         "text/css; charset=utf-8",
@@ -67,7 +73,7 @@ pub(super) fn routes() -> Vec<Route> {
 }
 
 /// FNV-1a, 64 bits: an ETag needs to change when the bytes do, not to resist forgery.
-fn fnv1a(bytes: &[u8]) -> u64 {
+pub(super) fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
         (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
     })
@@ -85,7 +91,7 @@ fn etags() -> &'static [String] {
 }
 
 /// `body` with its type and ETag, or a 304 if the client holds it already.
-fn cached(
+pub(super) fn cached(
     headers: &HeaderMap,
     content_type: &'static str,
     etag: &str,

@@ -19,6 +19,7 @@ mod leases;
 mod me;
 mod points;
 mod pool;
+mod reference;
 mod results;
 pub(crate) mod security;
 mod tokens;
@@ -78,5 +79,6 @@ pub(crate) fn routes() -> Vec<Route> {
     all.extend(tokens::routes());
     all.extend(pool::routes());
     all.extend(audit::routes());
+    all.extend(reference::routes());
     all
 }
