@@ -16,9 +16,9 @@ info:
     - Every `/api/v1` call needs `Authorization: Bearer TOKEN` (a token from
       `rotorsweep user add` or `rotorsweep token create`); the dashboard's pages (`/`,
       `/jobs/{job}`, `/jobs/{job}/points/{index}`) and `/assets/{file}`, `/healthz`,
-      `/metrics`, this reference (`/api/docs`) and this document (`/api/v1/openapi.json`,
-      `/api/v1/openapi.yaml`) are public (they show no job's content, only the page and counts; the page's
-      script calls the API with the token it holds).
+      `/metrics`, this reference (`/api/docs`) and this document (`/api/openapi.json`,
+      `/api/openapi.yaml`) are public (they show no job's content, only pages, counts and
+      the contract; the page's script calls the API with the token it holds).
     - Every operation carries `x-access`, the one statement of who may call it (the server
       reads it from this file): `public` (no token), `read` (any signed-in admin or member;
       with `serve --public-read` also a request without an `Authorization` header),
@@ -213,7 +213,7 @@ paths:
       description: |
         Every operation of this document with its method, path, access class, parameters,
         request and response schemas and error codes, drawn in the browser from
-        `/api/v1/openapi.json` (assets `reference.js` and `style.css`; nothing is fetched from
+        `/api/openapi.json` (assets `reference.js` and `style.css`; nothing is fetched from
         outside, so it works offline). `Cache-Control: no-cache` with an `ETag`.
       x-access: public
       security: []
@@ -231,7 +231,7 @@ paths:
         '304':
           description: The client's copy (If-None-Match) is current.
 
-  /api/v1/openapi.json:
+  /api/openapi.json:
     get:
       operationId: openapiJson
       summary: This document as JSON (no token)
@@ -265,7 +265,7 @@ paths:
         '500':
           $ref: '#/components/responses/InternalError'
 
-  /api/v1/openapi.yaml:
+  /api/openapi.yaml:
     get:
       operationId: openapiYaml
       summary: This document as written (YAML, no token)

@@ -8,15 +8,15 @@ nothing. Python 3.11, standard library only. Usage: python3 .ci/refs.py [--verbo
 What is a reference (the token is a run of path characters, a trailing `#fragment` or `:line`
 dropped):
   - a path: it holds a '/' and ends in a file extension (`crates/kernel/src/lib.rs`,
-    `docs/model.md`, `../../assets/app.js`);
-  - a bare name of one of the repository's own kinds of file (`README.md`, `MODEL.md`,
+    `docs/model.md`, `../openapi.yaml`);
+  - a bare name of one of the repository's own kinds of file (`README.md`, `SUMMARY.md`,
     `queue.rs`, `openapi.yaml`): see SOURCE_KINDS.
 
 Where it may resolve, in this order:
   1. the repository root;
   2. the citing file's directory;
   3. the citing file's package (the nearest directory above it with a Cargo.toml) and its
-     src/, so that a crate's `tests/leases.rs` or `http/jobs.rs` is found from anywhere in it;
+     src/, so that a crate's `tests/leases.rs` or `cmd/serve.rs` is found from anywhere in it;
   4. a bare name only: a tracked file of that name anywhere, because a comment that says
      "queue.rs" or "REPRODUCTION.md" names the file, not a path to it.
 A token with a glob (`tests/*.rs`) must match at least one tracked file.
@@ -44,10 +44,11 @@ from pathlib import Path, PurePosixPath
 
 ROOT = Path(__file__).resolve().parent.parent
 
-# The kinds of file the repository is made of: a bare name of one of these is a reference.
+# The documents and programs the repository is made of: a bare name of one of these kinds is
+# a reference. (Markup and style sheets are not among them: a bare `output.html` is more often a
+# key, such as book.toml's `[output.html]` table, and the assets are cited by their paths.)
 SOURCE_KINDS = {
-    "md", "rs", "toml", "yaml", "yml", "sh", "py", "js", "css", "html", "sql", "sbatch",
-    "service",
+    "md", "rs", "toml", "yaml", "yml", "sh", "py", "js", "sql", "sbatch", "service",
 }
 
 # Metasyntactic words a path is written with when it stands for any file (`DIR/NAME.json`,
@@ -72,6 +73,8 @@ def tracked_files() -> list[str]:
 
 def ignored(paths: list[str]) -> set[str]:
     """The paths of `paths` that .gitignore ignores (build outputs, local databases)."""
+    # A path that climbs out of the repository would make git refuse the whole list.
+    paths = [p for p in paths if p and not p.startswith(("../", "/"))]
     if not paths:
         return set()
     r = subprocess.run(

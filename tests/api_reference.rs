@@ -1,6 +1,6 @@
 //! The API reference the server serves (docs/api.md, "The reference page"), against the real
-//! `rotorsweep serve` binary: `/api/v1/openapi.json` is openapi.yaml parsed, value for value;
-//! `/api/v1/openapi.yaml` is the file byte for byte; `/api/docs` and its script are served
+//! `rotorsweep serve` binary: `/api/openapi.json` is openapi.yaml parsed, value for value;
+//! `/api/openapi.yaml` is the file byte for byte; `/api/docs` and its script are served
 //! without a token, with the security headers every answer carries, and revalidate as 304s.
 //! (That the page draws every operation, with no console error or CSP violation, is the
 //! browser test's: tests/browser/test_dashboard.py.)
@@ -85,7 +85,7 @@ fn served_openapi_json_is_the_yaml_parsed_and_the_page_carries_the_security_head
 
     // The JSON form, without a token: the YAML's every value.
     let r = server
-        .req(Method::GET, "/api/v1/openapi.json", None)
+        .req(Method::GET, "/api/openapi.json", None)
         .send()
         .unwrap();
     assert_eq!(r.status(), 200);
@@ -123,7 +123,7 @@ fn served_openapi_json_is_the_yaml_parsed_and_the_page_carries_the_security_head
 
     // The YAML as written, byte for byte.
     let r = server
-        .req(Method::GET, "/api/v1/openapi.yaml", None)
+        .req(Method::GET, "/api/openapi.yaml", None)
         .send()
         .unwrap();
     assert_eq!(r.status(), 200);
@@ -152,7 +152,7 @@ fn served_openapi_json_is_the_yaml_parsed_and_the_page_carries_the_security_head
     assert_eq!(r.status(), 200);
     assert_security_headers(&r, "reference.js");
     let script = r.text().unwrap();
-    assert!(script.contains("/api/v1/openapi.json"), "reads the served JSON");
+    assert!(script.contains("/api/openapi.json"), "reads the served JSON");
     assert!(!script.contains("innerHTML"), "builds no markup from data");
 
     // Revalidation: the page's ETag answers 304, with the headers still on.

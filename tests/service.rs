@@ -1,4 +1,4 @@
-//! The service through the real binary: the README's newcomer curl session, and every class of
+//! The service through the real binary: the newcomer curl session of docs/getting-started.md, and every class of
 //! error a client can meet.
 
 mod common;
@@ -9,7 +9,7 @@ use common::{assert_error, local_sweep, user_add, Server};
 use reqwest::Method;
 use serde_json::{json, Value};
 
-/// README "The service: a curl session": submit, poll until done, page with offset/limit,
+/// docs/getting-started.md "A first job, with curl": submit, poll until done, page with offset/limit,
 /// export CSV; the results are those of `rotorsweep sweep` on the same spec.
 #[test]
 fn readme_curl_session_submit_poll_page_and_export() {

@@ -415,7 +415,7 @@ def hostile_workers(browser):
 def api_reference(browser):
     """The API reference page (GET /api/docs, no token) lists every operation of the served
     openapi.json with its access class, and runs with no console error or CSP violation."""
-    with urllib.request.urlopen(f"{BASE}/api/v1/openapi.json", timeout=30) as r:
+    with urllib.request.urlopen(f"{BASE}/api/openapi.json", timeout=30) as r:
         doc = json.loads(r.read())
     methods = ("get", "put", "post", "delete", "patch", "head", "options", "trace")
     expected = {

@@ -1,5 +1,5 @@
 // The API reference (GET /api/docs): every operation of openapi.yaml, read from the server's
-// own /api/v1/openapi.json, so that the page describes the binary that serves it and needs
+// own /api/openapi.json, so that the page describes the binary that serves it and needs
 // nothing from outside. Like the dashboard it builds every element with h() (dom.js): the
 // document's text goes in as text nodes, never as markup, under the same strict policy.
 //
@@ -178,8 +178,8 @@ load();
 
 async function load() {
   try {
-    const r = await fetch('/api/v1/openapi.json');
-    if (!r.ok) throw new Error(`GET /api/v1/openapi.json answered ${r.status}`);
+    const r = await fetch('/api/openapi.json');
+    if (!r.ok) throw new Error(`GET /api/openapi.json answered ${r.status}`);
     render(await r.json());
   } catch (e) {
     main.replaceChildren(h('p', { class: 'error', id: 'reference-error' }, String(e.message || e)));

@@ -1,7 +1,7 @@
 //! The API reference, served by the server itself so that it works offline and always
 //! describes the binary that serves it: `GET /api/docs` is a page of our own
 //! (assets/reference.html and assets/reference.js) that renders every operation of
-//! openapi.yaml from `GET /api/v1/openapi.json`; `GET /api/v1/openapi.yaml` is the document
+//! openapi.yaml from `GET /api/openapi.json`; `GET /api/openapi.yaml` is the document
 //! as written.
 //!
 //! The document is the one the server already embeds to read each route's `x-access`
@@ -27,8 +27,8 @@ const PAGE: &str = include_str!("../../assets/reference.html");
 pub(super) fn routes() -> Vec<Route> {
     vec![
         Route::new(Method::GET, "/api/docs", page),
-        Route::new(Method::GET, "/api/v1/openapi.json", openapi_json),
-        Route::new(Method::GET, "/api/v1/openapi.yaml", openapi_yaml),
+        Route::new(Method::GET, "/api/openapi.json", openapi_json),
+        Route::new(Method::GET, "/api/openapi.yaml", openapi_yaml),
     ]
 }
 
@@ -58,7 +58,7 @@ async fn page(headers: HeaderMap) -> Response {
     cached(&headers, "text/html; charset=utf-8", tag, PAGE)
 }
 
-/// GET /api/v1/openapi.json: the contract as JSON.
+/// GET /api/openapi.json: the contract as JSON.
 async fn openapi_json(headers: HeaderMap) -> Result<Response, ApiError> {
     let (text, tag) = json_form().map_err(|e| {
         ApiError::Internal(anyhow::anyhow!("the embedded openapi.yaml does not parse: {e}"))
@@ -66,7 +66,7 @@ async fn openapi_json(headers: HeaderMap) -> Result<Response, ApiError> {
     Ok(cached(&headers, "application/json", tag, text))
 }
 
-/// GET /api/v1/openapi.yaml: the contract as written.
+/// GET /api/openapi.yaml: the contract as written.
 async fn openapi_yaml(headers: HeaderMap) -> Response {
     static TAG: OnceLock<String> = OnceLock::new();
     let tag = TAG.get_or_init(|| etag(OPENAPI));
