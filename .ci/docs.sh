@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The guide: builds the mdBook of docs/ (book.toml) into target/book, checks every relative link
 # and #fragment of the rendered pages (.ci/book_links.py), and checks that no tracked file
-# refers to a file the repository does not hold (.ci/refs.py).
+# refers to a file the repository does not hold (.ci/refs.py, after its own test).
 #
 # mdBook comes from crates.io, pinned, built without its file watcher and web server (only the
 # search index is kept), when this version is not installed yet.
@@ -25,4 +25,5 @@ fi
 rm -rf target/book
 mdbook build
 python3 .ci/book_links.py target/book
+python3 .ci/refs_test.py
 python3 .ci/refs.py --verbose

@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Fails on any reference to a file that the repository does not hold.
 
-Scans every tracked text file (the comments of Rust files, the guide, the README, scripts,
-YAML, SQL, the dashboard's assets) for tokens that name a file, and prints `file:line: token` for each one that resolves to
-nothing. Python 3.11, standard library only. Usage: python3 .ci/refs.py [--verbose]
+Scans every tracked text file (the guide, the READMEs, shell scripts, YAML, SQL, the
+dashboard's assets, and the prose of programs: the comments of Rust files, the comments and
+docstrings of Python files) for tokens that name a file, and prints `file:line: token` for each one that resolves to
+nothing. Python 3.11, standard library only. Usage: python3 .ci/refs.py [--verbose] [--root DIR]
 
 What is a reference (the token is a run of path characters, a trailing `#fragment` or `:line`
 dropped):
@@ -37,9 +38,11 @@ purpose, such as this checker's own tests); nothing in the tree needs it today.
 from __future__ import annotations
 
 import fnmatch
+import io
 import re
 import subprocess
 import sys
+import tokenize
 from pathlib import Path, PurePosixPath
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -153,6 +156,30 @@ def rust_comments(text: str) -> list[str]:
     return ["".join(parts) for parts in out]
 
 
+def python_prose(text: str) -> list[str]:
+    """Each line of a Python file reduced to its prose: comments and docstrings (a string that
+    is a statement of its own). Other strings are data, as in Rust (a test's fixture files,
+    the paths a script writes); a file that does not tokenize is read whole."""
+    lines = text.splitlines()
+    out: list[list[str]] = [[] for _ in lines]
+    try:
+        tokens = list(tokenize.generate_tokens(io.StringIO(text).readline))
+    except (tokenize.TokenError, SyntaxError):
+        return lines
+    statement_start = True
+    for tok in tokens:
+        if tok.type == tokenize.COMMENT or (tok.type == tokenize.STRING and statement_start):
+            for n, part in enumerate(tok.string.split("\n")):
+                row = tok.start[0] - 1 + n
+                if row < len(out):
+                    out[row].append(part)
+        if tok.type in (tokenize.NEWLINE, tokenize.INDENT, tokenize.DEDENT):
+            statement_start = True
+        elif tok.type not in (tokenize.NL, tokenize.COMMENT):
+            statement_start = False
+    return [" ".join(parts) for parts in out]
+
+
 def package_of(rel: PurePosixPath, files: set[str]) -> PurePosixPath:
     """The nearest directory at or above `rel`'s with a Cargo.toml (the root at worst)."""
     for parent in rel.parents:
@@ -243,7 +270,12 @@ class Checker:
                 continue
             checked += 1
             citing = PurePosixPath(f)
-            lines = rust_comments(text) if f.endswith(".rs") else text.splitlines()
+            if f.endswith(".rs"):
+                lines = rust_comments(text)
+            elif f.endswith(".py"):
+                lines = python_prose(text)
+            else:
+                lines = text.splitlines()
             for n, line in enumerate(lines, 1):
                 if OPT_OUT in line:
                     continue
@@ -270,4 +302,7 @@ class Checker:
 
 
 if __name__ == "__main__":
-    sys.exit(Checker().run("--verbose" in sys.argv[1:]))
+    args = sys.argv[1:]
+    if "--root" in args:  # another checkout (the checker's own test, .ci/refs_test.py)
+        ROOT = Path(args[args.index("--root") + 1]).resolve()
+    sys.exit(Checker().run("--verbose" in args))
