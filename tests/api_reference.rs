@@ -152,7 +152,10 @@ fn served_openapi_json_is_the_yaml_parsed_and_the_page_carries_the_security_head
     assert_eq!(r.status(), 200);
     assert_security_headers(&r, "reference.js");
     let script = r.text().unwrap();
-    assert!(script.contains("/api/openapi.json"), "reads the served JSON");
+    assert!(
+        script.contains("/api/openapi.json"),
+        "reads the served JSON"
+    );
     assert!(!script.contains("innerHTML"), "builds no markup from data");
 
     // Revalidation: the page's ETag answers 304, with the headers still on.
@@ -163,5 +166,4 @@ fn served_openapi_json_is_the_yaml_parsed_and_the_page_carries_the_security_head
         .unwrap();
     assert_eq!(r.status(), 304);
     assert_security_headers(&r, "/api/docs 304");
-
 }

@@ -61,7 +61,9 @@ async fn page(headers: HeaderMap) -> Response {
 /// GET /api/openapi.json: the contract as JSON.
 async fn openapi_json(headers: HeaderMap) -> Result<Response, ApiError> {
     let (text, tag) = json_form().map_err(|e| {
-        ApiError::Internal(anyhow::anyhow!("the embedded openapi.yaml does not parse: {e}"))
+        ApiError::Internal(anyhow::anyhow!(
+            "the embedded openapi.yaml does not parse: {e}"
+        ))
     })?;
     Ok(cached(&headers, "application/json", tag, text))
 }
