@@ -156,7 +156,8 @@ function render(doc) {
   }
   const info = doc.info || {};
   const schemas = Object.entries((doc.components || {}).schemas || {});
-  main.replaceChildren(
+  // h() flattens the arrays of operations and schemas (replaceChildren would not).
+  main.replaceChildren(h('div', { class: 'reference' },
     h('h1', {}, `${info.title || 'API'} ${info.version || ''}`.trim(), ' ', h('span', { class: 'muted' }, `OpenAPI ${doc.openapi || ''}`)),
     info.description ? h('div', { class: 'prose' }, info.description.trim()) : null,
     h('h2', {}, `Operations (${ops.length})`),
@@ -168,7 +169,7 @@ function render(doc) {
     schemas.map(([name, s]) => h('section', { class: 'op schema-def', id: schemaId(name) },
       h('h2', {}, name, ' ', h('span', { class: 'muted' }, ...typeOf(doc, s))),
       s.description ? h('div', { class: 'prose' }, s.description.trim()) : null,
-      schemaTree(doc, s))));
+      schemaTree(doc, s)))));
   main.dataset.operations = String(ops.length);
   // A link to an operation (`/api/docs#op-createJob`) scrolls to it once it exists.
   if (location.hash) document.getElementById(decodeURIComponent(location.hash.slice(1)))?.scrollIntoView();
