@@ -281,7 +281,9 @@ paths:
           content:
             application/yaml:
               schema:
-                type: string
+                description: The document (a YAML mapping, the same one as openapi.json).
+                type: object
+                required: [openapi, info, paths]
         '304':
           description: The client's copy (If-None-Match) is current.
 
