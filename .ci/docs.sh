@@ -12,6 +12,9 @@ cd "$(dirname "$0")/.."
 
 MDBOOK_VERSION=0.5.4
 
+# cargo install puts it here; the shell's PATH may not name the directory.
+PATH="$PATH:${CARGO_HOME:-$HOME/.cargo}/bin"
+
 if [ "$(mdbook --version 2>/dev/null)" != "mdbook v$MDBOOK_VERSION" ]; then
   echo "installing mdbook $MDBOOK_VERSION from crates.io"
   start=$(date +%s)
