@@ -163,7 +163,7 @@ def circles(files: list[Path]) -> list[str]:
         for m, f in mods.items():
             if m == ():
                 continue
-            # A module reaching its parent (`super::Route` from http/jobs.rs) is an edge like
+            # A module reaching its parent (`super::Route` from crates/server/src/http/audit.rs) is an edge like
             # any other; the parent reaching its child by name is not seen (module docs).
             for target, path in edges_of(m, f.read_text(encoding="utf-8"), modules):
                 graph[m].setdefault(target, path)

@@ -1,7 +1,7 @@
-"""Writes examples/fig1_and_basins.ipynb from the cells below (unexecuted).
+"""Writes python/examples/fig1_and_basins.ipynb from the cells below (unexecuted).
 
 The notebook is kept as the output of this script so that its cells can be reviewed as
-Python; run ``python examples/make_notebook.py`` after changing them.
+Python; run ``python python/examples/make_notebook.py`` after changing them.
 """
 
 from __future__ import annotations
