@@ -652,6 +652,82 @@ paths:
         '500':
           $ref: '#/components/responses/InternalError'
 
+  /api/v1/jobs/{id}/points.parquet:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      operationId: exportPointsParquet
+      x-access: read
+      summary: Every finished point as one row of a Parquet file, in index order, streamed
+      description: |
+        The table of points.csv with proper types (docs/export.md): `index` INT64, `status`
+        string, `s, alpha, beta, zeta, f` DOUBLE, `regime` string, `period` INT32, `lle, max_r,
+        rub_fraction` DOUBLE (each null where the point object has null), `x, y` lists of
+        DOUBLE (a failed point's are empty), `branch` string (a continuation job), `sample`
+        INT64 (a basin job), `computed_by_worker, computed_by_user` string. Every float is
+        the point object's value bit for bit. The key/value metadata holds `rotorsweep.table`,
+        `rotorsweep.job`, `rotorsweep.spec` and `rotorsweep.spec_sha256`. Streamed one row
+        group at a time (flat server memory); the footer comes last, so a body cut short by
+        an error is not a readable file. `pd.read_parquet(url)` or `pl.read_parquet(url)`.
+      responses:
+        '200':
+          description: The table.
+          headers:
+            Content-Disposition:
+              schema:
+                type: string
+          content:
+            application/vnd.apache.parquet:
+              schema:
+                type: string
+                format: binary
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
+  /api/v1/jobs/{id}/samples.parquet:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      operationId: exportSamplesParquet
+      x-access: read
+      summary: The long ("tidy") table of samples.csv as a Parquet file, in index order, streamed
+      description: |
+        One row per Poincare sample of every finished point, the columns of samples.csv with
+        proper types: `index` INT64, `s, alpha, beta, zeta, f` DOUBLE, `regime` string,
+        `sample` INT32 (the kept period, from 0), `x, xdot, y, ydot` DOUBLE; no nulls (a failed
+        point has no row). Floats bit for bit as in the point objects; metadata and streaming
+        as points.parquet.
+      responses:
+        '200':
+          description: The table.
+          headers:
+            Content-Disposition:
+              schema:
+                type: string
+          content:
+            application/vnd.apache.parquet:
+              schema:
+                type: string
+                format: binary
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
+        '500':
+          $ref: '#/components/responses/InternalError'
+
   /api/v1/jobs/{id}/results.bin:
     parameters:
       - $ref: '#/components/parameters/JobId'

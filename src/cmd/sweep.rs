@@ -17,6 +17,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use rotorsweep_explore::{local, summary_for, DynSummary};
 use rotorsweep_kernel::{compute_points_parallel, PointParams, PointResult};
+use rotorsweep_parquet::Table;
 use rotorsweep_spec::{output, presets, JobSpec};
 
 use super::{fmt_num, CliError};
@@ -38,7 +39,9 @@ pub struct SweepArgs {
     /// Worker threads (default: one per core).
     #[arg(long)]
     threads: Option<usize>,
-    /// Write the points to this file: `.json` gives {"points": [...]}, `.csv` a table.
+    /// Write the points to this file: `.json` gives {"points": [...]}, `.csv` a table,
+    /// `.parquet` the same table as Parquet; `.samples.csv` and `.samples.parquet` the long
+    /// table of Poincare samples (docs/export.md).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Also write the job's summary as JSON, exactly as the server's analysis route answers:
@@ -52,6 +55,9 @@ pub struct SweepArgs {
 enum Format {
     Json,
     Csv,
+    /// The long table, one row per Poincare sample (the server's samples.csv).
+    SamplesCsv,
+    Parquet(Table),
 }
 
 /// Reads and validates the spec named by the flags.
@@ -76,11 +82,16 @@ fn load_spec(args: &SweepArgs) -> Result<JobSpec, CliError> {
 }
 
 fn out_format(path: &Path) -> Result<Format, CliError> {
-    match path.extension().and_then(|e| e.to_str()) {
-        Some("json") => Ok(Format::Json),
-        Some("csv") => Ok(Format::Csv),
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    let samples = name.ends_with(".samples.csv") || name.ends_with(".samples.parquet");
+    match (path.extension().and_then(|e| e.to_str()), samples) {
+        (Some("json"), _) => Ok(Format::Json),
+        (Some("csv"), false) => Ok(Format::Csv),
+        (Some("csv"), true) => Ok(Format::SamplesCsv),
+        (Some("parquet"), false) => Ok(Format::Parquet(Table::Points)),
+        (Some("parquet"), true) => Ok(Format::Parquet(Table::Samples)),
         _ => Err(CliError::Input(format!(
-            "--out {}: the file name must end in .json or .csv",
+            "--out {}: the file name must end in .json, .csv or .parquet",
             path.display()
         ))),
     }
@@ -90,6 +101,8 @@ fn out_format(path: &Path) -> Result<Format, CliError> {
 struct Sink {
     format: Option<Format>,
     out: Box<dyn Write>,
+    /// The Parquet file being written (`out` is then unused).
+    parquet: Option<rotorsweep_parquet::Writer<BufWriter<File>>>,
     temp: Option<(PathBuf, PathBuf)>,
     first: bool,
 }
@@ -100,6 +113,7 @@ impl Sink {
             return Ok(Sink {
                 format: None,
                 out: Box::new(BufWriter::new(std::io::stdout().lock())),
+                parquet: None,
                 temp: None,
                 first: true,
             });
@@ -126,14 +140,27 @@ impl Sink {
         ));
         let file = File::create(&temp)
             .map_err(|e| CliError::Input(format!("cannot write {}: {e}", temp.display())))?;
-        let mut out: Box<dyn Write> = Box::new(BufWriter::new(file));
+        let mut out: Box<dyn Write> = Box::new(std::io::sink());
+        let mut parquet = None;
+        match format {
+            Format::Parquet(table) => {
+                let options = rotorsweep_parquet::Options::default();
+                let w = rotorsweep_parquet::Writer::new(BufWriter::new(file), table, spec, options)
+                    .map_err(|e| CliError::Runtime(e.into()))?;
+                parquet = Some(w);
+            }
+            _ => out = Box::new(BufWriter::new(file)),
+        }
         match format {
             Format::Json => out.write_all(b"{\"points\": [")?,
             Format::Csv => writeln!(out, "{}", output::csv_header_for(spec))?,
+            Format::SamplesCsv => writeln!(out, "{}", output::tidy_header())?,
+            Format::Parquet(_) => {}
         }
         Ok(Sink {
             format: Some(format),
             out,
+            parquet,
             temp: Some((temp, path.to_path_buf())),
             first: true,
         })
@@ -160,6 +187,22 @@ impl Sink {
                 "{}",
                 output::csv_row_tagged(index, p, Some(r), tag)
             )?,
+            Some(Format::SamplesCsv) => {
+                let mut rows = String::new();
+                output::tidy_rows(&mut rows, index, p, r);
+                self.out.write_all(rows.as_bytes())?;
+            }
+            Some(Format::Parquet(_)) => {
+                if let Some(w) = self.parquet.as_mut() {
+                    w.push(&rotorsweep_parquet::Point {
+                        index: index as u64,
+                        params: p,
+                        result: Some(r),
+                        tag,
+                        computed_by: None,
+                    })?;
+                }
+            }
             None => {
                 if self.first {
                     writeln!(
@@ -192,6 +235,10 @@ impl Sink {
             self.out.write_all(b"]}\n")?;
         }
         self.out.flush()?;
+        if let Some(w) = self.parquet.take() {
+            // The footer, then the file's buffer; closed when `w`'s file drops here.
+            w.finish()?.flush()?;
+        }
         // Close the file before it is renamed.
         self.out = Box::new(std::io::sink());
         if let Some((temp, path)) = self.temp.take() {

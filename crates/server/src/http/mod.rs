@@ -17,6 +17,7 @@ mod health;
 mod jobs;
 mod leases;
 mod me;
+mod parquet;
 mod points;
 mod pool;
 mod results;
@@ -69,6 +70,7 @@ pub(crate) fn routes() -> Vec<Route> {
     all.extend(jobs::routes());
     all.extend(me::routes());
     all.extend(points::routes());
+    all.extend(parquet::routes());
     all.extend(results::routes());
     all.extend(detail::routes());
     all.extend(figures::routes());

@@ -24,7 +24,7 @@ use crate::state::AppState;
 
 /// Points read from the database per download chunk: large enough that a chunk is one indexed range
 /// read, small enough that memory stays flat (a page of paper-sized points is a few MB).
-const CSV_PAGE: u64 = 500;
+pub(super) const CSV_PAGE: u64 = 500;
 
 pub(super) fn routes() -> Vec<Route> {
     vec![
