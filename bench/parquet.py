@@ -7,8 +7,8 @@ hours: the tables' shapes do not depend on the numerics, only their row count on
 downloads points.csv, points.parquet, samples.csv and samples.parquet, and prints for each: its
 size, the time the server took to send it with the server's peak resident memory meanwhile,
 and the median of several reads into a DataFrame by pandas (and polars). CSV is read as the
-Python client reads it, floats in round-trip precision (pandas' default parser can be off by
-an ulp); points.csv's Poincare cells stay `;`-joined text, which Parquet gives as lists.
+Python client reads it, floats in round-trip precision (before pandas 3, its default parser
+can be off by an ulp); points.csv's Poincare cells stay `;`-joined text, which Parquet gives as lists.
 
     python3 bench/parquet.py [--points-per-axis 500] [--keep 8] [--reads 5]
 
@@ -34,6 +34,11 @@ import pandas as pd
 import polars as pl
 
 REPO = Path(__file__).resolve().parents[1]
+# pandas before 3 parses floats exactly only when asked; pandas 3 does by default (and warns
+# that the argument is deprecated).
+ROUND_TRIP: dict[str, Any] = (
+    {"float_precision": "round_trip"} if int(pd.__version__.split(".")[0]) < 3 else {}
+)
 
 
 def binary() -> str:
@@ -124,11 +129,28 @@ def median_seconds(read: Callable[[], object], reads: int) -> float:
     return statistics.median(times)
 
 
+def rewritten_sizes(path: Path) -> dict[str, int]:
+    """The file's size rewritten by pyarrow with each codec (its own dictionary choices)."""
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(path)
+    sizes = {}
+    for codec in ("none", "snappy", "zstd"):
+        out = path.with_suffix(f".{codec}")
+        pq.write_table(table, out, compression=codec)
+        sizes[codec] = out.stat().st_size
+        out.unlink()
+    return sizes
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--points-per-axis", type=int, default=500)
     ap.add_argument("--keep", type=int, default=8, help="Poincare samples per point")
     ap.add_argument("--reads", type=int, default=5, help="reads per file (the median is shown)")
+    ap.add_argument("--codecs", action="store_true",
+                    help="also the size of each Parquet file rewritten by pyarrow uncompressed, "
+                         "with Snappy and with zstd (what another codec would give)")
     args = ap.parse_args()
     n = args.points_per_axis
     spec = {
@@ -152,12 +174,13 @@ def main() -> None:
             print(f"job {job['id']}: {n * n} points, keep {args.keep}, computed and stored in "
                   f"{time.perf_counter() - start:.0f} s")
             rows = []
+            codecs: list[tuple[str, dict[str, int]]] = []
             for name in ("points.csv", "points.parquet", "samples.csv", "samples.parquet"):
                 dest = tmp / name
                 seconds, peak = server.download(f"/api/v1/jobs/{job['id']}/{name}", dest)
                 if name.endswith(".csv"):
                     def by_pandas() -> object:
-                        return pd.read_csv(dest, float_precision="round_trip")
+                        return pd.read_csv(dest, **ROUND_TRIP)
                     by_polars = lambda: pl.read_csv(dest)  # noqa: E731
                 else:
                     def by_pandas() -> object:
@@ -166,6 +189,8 @@ def main() -> None:
                 rows.append((name, dest.stat().st_size, seconds, peak,
                              median_seconds(by_pandas, args.reads),
                              median_seconds(by_polars, args.reads)))
+                if args.codecs and name.endswith(".parquet"):
+                    codecs.append((name, rewritten_sizes(dest)))
                 dest.unlink()
         finally:
             server.stop()
@@ -175,6 +200,9 @@ def main() -> None:
     for name, size, seconds, peak, pandas_s, polars_s in rows:
         print(f"| {name} | {size / 1e6:.1f} MB | {seconds:.1f} s ({peak / 1024:.0f} MiB) | "
               f"{pandas_s:.2f} s | {polars_s:.2f} s |")
+    for name, sizes in codecs:
+        print(f"{name} rewritten by pyarrow: "
+              + ", ".join(f"{c} {n / 1e6:.1f} MB" for c, n in sizes.items()))
     print(f"\n(median of {args.reads} reads; pandas {pd.__version__}, polars {pl.__version__}, "
           f"{os.cpu_count()} cores)")
 
