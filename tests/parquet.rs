@@ -152,7 +152,7 @@ fn sweep_out_parquet_is_its_out_json_bitwise() {
         "numerics": {"steps_per_period": 64, "discard": 10, "keep": 16},
         "sweep": [{"param": "s", "start": 0.5, "stop": 2.0, "step": 0.1, "continuation": "both"}]
     });
-    for name in ["c.json", "c.parquet", "c.samples.parquet"] {
+    for name in ["c.json", "c.parquet", "c.samples.parquet", "c.samples.csv"] {
         sweep(dir.path(), &spec, name);
     }
     let json: Value =
@@ -166,6 +166,29 @@ fn sweep_out_parquet_is_its_out_json_bitwise() {
         &readback::read(&dir.path().join("c.samples.parquet")),
         points,
     );
+
+    // --out x.samples.csv is the server's samples.csv table: the same rows, the same floats.
+    let csv = std::fs::read_to_string(dir.path().join("c.samples.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some(rotorsweep_spec::output::tidy_header()));
+    let every_sample: Vec<(&Value, usize)> = points
+        .iter()
+        .flat_map(|p| (0..p["poincare"]["x"].as_array().unwrap().len()).map(move |k| (p, k)))
+        .collect();
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), every_sample.len());
+    for (line, (p, k)) in rows.iter().zip(every_sample) {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells[0], p["index"].to_string());
+        assert_eq!(cells[7], k.to_string());
+        for (c, name) in ["x", "xdot", "y", "ydot"].iter().enumerate() {
+            let v: f64 = cells[8 + c].parse().unwrap();
+            assert_eq!(
+                v.to_bits(),
+                p["poincare"][name][k].as_f64().unwrap().to_bits()
+            );
+        }
+    }
 
     // Any other name is refused before a point is computed.
     let o = Command::new(BIN)
