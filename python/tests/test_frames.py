@@ -161,17 +161,6 @@ def test_results_since_a_cursor_are_the_points_in_completion_order(
     assert all(len(x) == 0 for x in bare["x"])
 
 
-def _parquet_or_skip(job: rotorsweep.Job) -> None:
-    """Skips on a server without the Parquet routes (this branch before the parquet branch's
-    merge: GET .../points.parquet is a 404 there); anything else is the test's to judge."""
-    try:
-        job.download("points.parquet")
-    except rotorsweep.ApiError as e:
-        if e.status == 404 and e.code == "not_found":
-            pytest.skip("this server has no points.parquet route")
-        raise
-
-
 @pytest.mark.parametrize("kind", ["plain", "basins", "continuation"])
 def test_the_parquet_frames_equal_the_json_and_csv_bitwise(
     client: rotorsweep.Client, kind: str
@@ -191,7 +180,6 @@ def test_the_parquet_frames_equal_the_json_and_csv_bitwise(
         },
     }
     job = client.submit(specs[kind]).wait(timeout=120)
-    _parquet_or_skip(job)
     points = job.points_frame(format="parquet")
     tags = {"plain": [], "basins": ["sample"], "continuation": ["branch"]}[kind]
     assert list(points.columns) == [
