@@ -5,13 +5,15 @@
 //! mode, threads) and writes `figures/figNN.png` for every figure of the paper and a
 //! `REPRODUCTION.md` that shows, figure by figure, our picture, the regimes our classification
 //! finds along each sweep with their boundaries, the regimes the paper states, and our largest
-//! Lyapunov exponents beside the paper's. Unless a selection is given it adds seven studies: the
+//! Lyapunov exponents beside the paper's. Unless a selection is given it adds eight studies: the
 //! friction coefficient f (which the paper never states), the damping scale of eq. 12, the CFE
 //! operator against Gruenwald-Letnikov and other CFE orders, the time step (fig. 1 against
 //! fig. 2), the paper's other possible readings (zeta = 0.06 and beta = 0.3 of figs. 22-26
 //! as every figure's, and the intervals it implies without bounding them), a search for
 //! hysteresis (the diagrams over s continued up and down, with a basin map), and boundary
-//! refinement checked against a uniform sweep. Every conclusion in the report is a sentence generated from the numbers beside it.
+//! refinement checked against a uniform sweep, and the paper read jointly (hard constraints,
+//! readings crossed with the sweep protocol, fitted on its transition values and tested on the
+//! single-point figures held out). Every conclusion in the report is a sentence generated from the numbers beside it.
 //!
 //! ```no_run
 //! use rotorsweep_reproduce::{run, ReproduceOptions};
@@ -47,7 +49,9 @@
 //! The studies and the Lyapunov checks at the paper's stated points always run locally.
 #![deny(missing_docs)]
 
+pub mod computed;
 mod error;
+pub mod evaluation;
 mod figures;
 mod markdown;
 pub mod paper;
@@ -62,8 +66,9 @@ use std::time::Instant;
 
 pub use error::ReproduceError;
 
+use computed::{SingleFigure, SweepFigure};
 use paper::{FigureKind, FIGURES};
-use report::{Report, SingleFigure, Studies, SweepFigure};
+use report::{Report, Studies};
 use run::{Grid, Settings};
 
 /// What `rotorsweep reproduce` is asked to do.
@@ -428,6 +433,12 @@ fn run_studies(
     *points += refinement.points();
     end_stage(stages, "study: refinement", "refinement study", t);
 
+    let t = Instant::now();
+    let (joint, paths) = studies::joint::run(pool, settings, fig_dir)?;
+    *points += joint.points;
+    files.extend(paths);
+    end_stage(stages, "study: joint reading", "joint reading study", t);
+
     Ok(Studies {
         f,
         damping,
@@ -436,6 +447,7 @@ fn run_studies(
         readings,
         hysteresis,
         refinement,
+        joint,
         cfe: studies::cfe_numbers(),
     })
 }

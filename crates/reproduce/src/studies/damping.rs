@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use crate::markdown::{conclusions, table};
 
-use super::*;
+use super::shared::*;
 
 /// How the damping scale of eq. 12 changes fig. 1.
 #[derive(Clone, Debug)]

@@ -3,10 +3,10 @@
 
 use std::fmt::Write as _;
 
+use crate::computed::stated_interval;
 use crate::markdown::{conclusions, fmt_x, table};
-use crate::report::stated_interval;
 
-use super::*;
+use super::shared::*;
 
 /// The friction coefficients the f study sweeps.
 pub const F_VALUES: &[f64] = &[0.0, 0.01, 0.02, 0.03, 0.05, 0.08, 0.1, 0.15];

@@ -3,10 +3,10 @@
 
 use std::fmt::Write as _;
 
+use crate::computed::short_label;
 use crate::markdown::{conclusions, fmt_x, table};
-use crate::report::short_label;
 
-use super::*;
+use super::shared::*;
 use rotorsweep_kernel::operator::{cfe_relative_error, cfe_static_gain, gl_gain_after};
 
 /// The CFE orders the operator study compares.
@@ -392,5 +392,26 @@ impl OperatorStudy {
             "The operator's numbers behind this (static gain, frequency-response error) are in \
              [the paper's missing and questionable inputs](#the-papers-missing-and-questionable-inputs).\n"
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rotorsweep_kernel::operator::gl_gain_after;
+
+    #[test]
+    fn cfe_error_is_small_at_the_forcing_frequency_and_gain_matches_model_md() {
+        let rows = cfe_numbers();
+        let r = rows
+            .iter()
+            .find(|r| r.alpha == 0.5 && r.order == 10 && r.steps_per_period == 500)
+            .unwrap();
+        // docs/model.md section 3: +0.42 static gain, about 7% error at w = 1, 18% at w = 0.5.
+        assert!((r.static_gain - 0.42).abs() < 0.01, "{}", r.static_gain);
+        assert!(r.error_w1 > 0.05 && r.error_w1 < 0.09, "{}", r.error_w1);
+        assert!(r.error_w05 > 0.15 && r.error_w05 < 0.21, "{}", r.error_w05);
+        let g = gl_gain_after(0.5, 500, 75_000);
+        assert!(g > 0.0 && g < 0.05, "{g}");
     }
 }

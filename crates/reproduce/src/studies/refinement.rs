@@ -24,7 +24,7 @@ use rotorsweep_spec::{Axis, AxisParam, JobSpec, Refine};
 use crate::markdown::{conclusions, fmt_x, table};
 use crate::run::preset_spec;
 
-use super::*;
+use super::shared::*;
 
 /// The grid and tolerance of the check, along s.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -4,7 +4,7 @@ use std::fmt::Write as _;
 
 use crate::markdown::{conclusions, table};
 
-use super::*;
+use super::shared::*;
 
 /// How fig. 1 (N = 500) and fig. 2 (N = 300) differ.
 #[derive(Clone, Debug)]
