@@ -44,6 +44,9 @@ pub enum ReproduceError {
     /// studies build: every point of a chain has its neighbour's numerics).
     #[error("continuation: {0}")]
     Continuation(#[from] rotorsweep_kernel::StateError),
+    /// A section to carry from an earlier report is not in it.
+    #[error("carry: {0}")]
+    Carry(String),
     /// The thread pool could not be built.
     #[error("thread pool: {0}")]
     ThreadPool(String),

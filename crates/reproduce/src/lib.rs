@@ -25,6 +25,7 @@
 //!     threads: None,
 //!     server: None,
 //!     token: None,
+//!     carry_operator: None,
 //! })?;
 //! println!("{} figures in {:.1} s", summary.figures.len(), summary.seconds);
 //! # Ok::<(), rotorsweep_reproduce::ReproduceError>(())
@@ -49,6 +50,7 @@
 //! The studies and the Lyapunov checks at the paper's stated points always run locally.
 #![deny(missing_docs)]
 
+mod carried;
 pub mod computed;
 mod error;
 pub mod evaluation;
@@ -88,6 +90,9 @@ pub struct ReproduceOptions {
     pub server: Option<String>,
     /// The API token for `server`.
     pub token: Option<String>,
+    /// Carry the operator study's section from this earlier report instead of recomputing it
+    /// (the report's header says so).
+    pub carry_operator: Option<PathBuf>,
 }
 
 /// The `rotorsweep reproduce` command line.
@@ -111,6 +116,10 @@ pub struct ReproduceArgs {
     /// The API token for --server.
     #[arg(long, env = "ROTORSWEEP_TOKEN", hide_env_values = true)]
     pub token: Option<String>,
+    /// Do not recompute the operator study (most of a full run's time): carry its section
+    /// verbatim from this earlier report (e.g. docs/REPRODUCTION.md); the header says so.
+    #[arg(long, value_name = "FILE")]
+    pub carry_operator: Option<PathBuf>,
 }
 
 impl ReproduceArgs {
@@ -123,6 +132,7 @@ impl ReproduceArgs {
             threads: self.threads,
             server: self.server.clone(),
             token: self.token.clone(),
+            carry_operator: self.carry_operator.clone(),
         }
     }
 }
@@ -330,6 +340,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<Summary, ReproduceError> {
             &mut files,
             &mut points,
             &mut stages,
+            opts.carry_operator.as_deref(),
         )?)
     } else {
         None
@@ -375,6 +386,7 @@ fn run_studies(
     files: &mut Vec<PathBuf>,
     points: &mut usize,
     stages: &mut Vec<(String, f64)>,
+    carry_operator: Option<&Path>,
 ) -> Result<Studies, ReproduceError> {
     let find = |name: &str| {
         sweeps
@@ -400,10 +412,20 @@ fn run_studies(
     end_stage(stages, "study: damping scale", "damping study", t);
 
     let t = Instant::now();
-    let (operator, path) = studies::operator::run(pool, settings, &statements, fig_dir)?;
-    *points += operator.points;
-    files.push(path);
-    end_stage(stages, "study: operator", "operator study", t);
+    let operator = match carry_operator {
+        None => {
+            let (operator, path) = studies::operator::run(pool, settings, &statements, fig_dir)?;
+            *points += operator.points;
+            files.push(path);
+            end_stage(stages, "study: operator", "operator study", t);
+            studies::OperatorStage::Computed(operator)
+        }
+        Some(from) => {
+            let c = carried::carry(from, studies::OPERATOR_HEADING, "study: operator")?;
+            stages.push(("study: operator (carried, not recomputed)".into(), 0.0));
+            studies::OperatorStage::Carried(c)
+        }
+    };
 
     let t = Instant::now();
     let time_step = studies::time_step::time_step_study(

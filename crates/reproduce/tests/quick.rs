@@ -67,6 +67,7 @@ fn quick_reproduction_writes_every_figure_and_fills_every_table() {
         threads: None,
         server: None,
         token: None,
+        carry_operator: None,
     })
     .expect("quick reproduction runs");
     eprintln!("quick reproduction: {:.1} s", t.elapsed().as_secs_f64());
@@ -149,6 +150,7 @@ fn a_figure_selection_writes_only_those_and_skips_the_studies() {
         threads: Some(1),
         server: None,
         token: None,
+        carry_operator: None,
     })
     .unwrap();
     let names: Vec<String> = summary
@@ -174,6 +176,7 @@ fn unknown_figures_and_unusable_servers_are_clear_errors() {
         threads: None,
         server: None,
         token: None,
+        carry_operator: None,
     };
     assert!(matches!(run(&opts), Err(ReproduceError::UnknownFigure(f)) if f == "fig30"));
     let opts = ReproduceOptions {

@@ -27,7 +27,7 @@ pub use crate::computed::{
 };
 use crate::studies::{
     self, cfe_conclusions, describe_counts, operator_label, CfeNumbers, DampingStudy, FStudy,
-    HysteresisStudy, JointStudy, OperatorStudy, ReadingsStudy, RefinementStudy, TimeStepStudy,
+    HysteresisStudy, JointStudy, OperatorStage, ReadingsStudy, RefinementStudy, TimeStepStudy,
 };
 
 /// The studies' results.
@@ -37,8 +37,8 @@ pub struct Studies {
     pub f: FStudy,
     /// Damping scale.
     pub damping: DampingStudy,
-    /// Operator.
-    pub operator: OperatorStudy,
+    /// Operator (computed, or carried from an earlier report).
+    pub operator: OperatorStage,
     /// Time step.
     pub time_step: TimeStepStudy,
     /// The paper's other possible readings.
@@ -175,18 +175,47 @@ impl Report<'_> {
             ; its model and our numerics are specified in docs/model.md. \
              This file is generated: do not edit it by hand. It was regenerated with\n"
         );
-        let flags = match (self.quick, self.selection) {
+        let mut flags = match (self.quick, self.selection) {
             (true, Some(sel)) => format!(" --quick --figures {}", sel.join(",")),
             (true, None) => " --quick".to_owned(),
             (false, Some(sel)) => format!(" --figures {}", sel.join(",")),
             (false, None) => String::new(),
         };
+        let carried = self.studies.and_then(|st| match &st.operator {
+            OperatorStage::Carried(c) => Some(c),
+            OperatorStage::Computed(_) => None,
+        });
+        if let Some(c) = carried {
+            let _ = write!(flags, " --carry-operator {}", c.from.display());
+        }
         let _ = writeln!(
             o,
             "    cargo run --release -- reproduce --out docs{flags}\n\n\
              That run took **{:.0} s** on this machine ({} threads) for {} points.\n",
             self.seconds, self.threads, self.points
         );
+        if cfg!(debug_assertions) {
+            let _ = writeln!(
+                o,
+                "This run's binary was built with the dev profile (`cargo run -- reproduce ...`), \
+                 in which the kernel, the spec and the explore crates are optimised as in release \
+                 (Cargo.toml's `profile.dev.package`); optimisation does not change the bits \
+                 (Rust never contracts or reassociates floats), only the time.\n"
+            );
+        }
+        if let Some(c) = carried {
+            let _ = writeln!(
+                o,
+                "**One stage was not recomputed.** The operator study (GL with full memory against \
+                 CFE orders; its inputs are the kernel's operators and fig. 1's statements, which \
+                 this run's changes do not touch) is carried verbatim from the earlier report {} \
+                 as it stood before this run{}; the run time and point count above exclude it. \
+                 Every other number in this report was computed by this run.\n",
+                c.from.display(),
+                c.seconds
+                    .map_or(String::new(), |s| format!(", where it took {s:.0} s"))
+            );
+        }
         if self.quick {
             let _ = writeln!(
                 o,

@@ -190,7 +190,7 @@ impl Report<'_> {
                     .iter()
                     .take(2)
                     .chain(st.damping.conclusions().iter().skip(1).take(1))
-                    .chain(st.operator.conclusions().iter().take(1))
+                    .chain(st.operator.finding().iter())
                     .chain(st.time_step.conclusions().iter().take(1))
                     .chain(st.readings.conclusions().iter().take(1))
                     .chain(st.hysteresis.conclusions().iter().take(1))

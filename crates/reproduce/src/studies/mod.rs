@@ -28,8 +28,8 @@ pub use friction::{FRow, FStudy, F_STUDY_STEP, F_VALUES};
 pub use hysteresis::{BasinStudy, BranchSweep, HysteresisStudy};
 pub use joint::JointStudy;
 pub use operator::{
-    cfe_conclusions, cfe_numbers, operator_label, CfeNumbers, OperatorRow, OperatorStudy,
-    CFE_ORDERS, OPERATOR_STUDY_STEP, QUICK_GL_MEMORY,
+    cfe_conclusions, cfe_numbers, operator_label, CfeNumbers, OperatorRow, OperatorStage,
+    OperatorStudy, CFE_ORDERS, OPERATOR_HEADING, OPERATOR_STUDY_STEP, QUICK_GL_MEMORY,
 };
 pub use readings::{Reading, ReadingsStudy};
 pub use refinement::{RefineRange, RefinementStudy};

@@ -306,14 +306,59 @@ pub fn cfe_conclusions(rows: &[CfeNumbers], zeta: f64, run_steps: usize) -> Vec<
     out
 }
 
+/// The heading of this study's section (a carried section is found by it).
+pub const OPERATOR_HEADING: &str =
+    "### CFE-Euler order 10 against Gruenwald-Letnikov and other orders";
+
+/// The operator study as this run has it: computed, or carried from an earlier report.
+#[derive(Clone, Debug)]
+pub enum OperatorStage {
+    /// Computed in this run.
+    Computed(OperatorStudy),
+    /// Carried verbatim from an earlier report (`--carry-operator`).
+    Carried(crate::carried::Carried),
+}
+
+impl OperatorStage {
+    /// The summary's finding: the first conclusion.
+    pub fn finding(&self) -> Option<String> {
+        match self {
+            OperatorStage::Computed(s) => s.conclusions().into_iter().next(),
+            OperatorStage::Carried(c) => Some(c.finding.clone()),
+        }
+    }
+
+    /// The section of the report; a carried one says where it comes from.
+    pub fn section(&self, o: &mut String) {
+        match self {
+            OperatorStage::Computed(s) => s.section(o),
+            OperatorStage::Carried(c) => {
+                let mut lines = c.section.lines();
+                if let Some(h) = lines.next() {
+                    let _ = writeln!(
+                        o,
+                        "{h}
+"
+                    );
+                }
+                let _ = writeln!(
+                    o,
+                    "*Not recomputed in this run: this section is carried verbatim from {} as it stood before this run (see the header).*",
+                    c.from.display()
+                );
+                for l in lines {
+                    let _ = writeln!(o, "{l}");
+                }
+            }
+        }
+    }
+}
+
 impl OperatorStudy {
     /// This study's section of the report.
     pub fn section(&self, o: &mut String) {
         let op = self;
-        let _ = writeln!(
-            o,
-            "### CFE-Euler order 10 against Gruenwald-Letnikov and other orders\n"
-        );
+        let _ = writeln!(o, "{OPERATOR_HEADING}\n");
         let n = op.rows.first().map_or(0, |r| r.sweep.params.len());
         let grid = match self.step {
             Some(step) => format!("an s grid of step {} ({n} points)", fmt_x(step)),
