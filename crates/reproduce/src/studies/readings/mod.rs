@@ -7,7 +7,7 @@
 //! but figs. 22-26 are drawn at zeta = 0.06 (or swept zeta) and beta = 0.3, and a reader may
 //! wonder whether those were the values behind the other figures too. This study recomputes the
 //! figures under that reading and scores them exactly as the main report scores the default one
-//! ([`evaluate`] against the same statements), so that the two scores stand side by side.
+//! ([`crate::evaluation::evaluate`] against the same statements), so that the two scores stand side by side.
 //!
 //! The implied intervals are scored against fig. 1's sweep as the main report computed it: every
 //! candidate start and end the text allows (the neighbouring stated values, the midpoints
