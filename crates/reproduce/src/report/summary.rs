@@ -177,13 +177,13 @@ impl Report<'_> {
         o.push('\n');
         if let Some(st) = self.studies {
             let _ = writeln!(o, "### Findings of the studies\n");
-            // The joint reading's fit, held-out test, verdict and answer (its 2nd, 4th, 5th
-            // and last sentences).
+            // The joint reading's fit and its margin, held-out test, verdict and answer (its
+            // 2nd, 3rd, 5th, 6th and last sentences).
             let joint = st.joint.conclusions();
             let joint_findings = joint
                 .iter()
                 .enumerate()
-                .filter(|(i, _)| [1, 3, 4, joint.len() - 1].contains(i))
+                .filter(|(i, _)| [1, 2, 4, 5, joint.len() - 1].contains(i))
                 .map(|(_, s)| s);
             for s in
                 st.f.conclusions()

@@ -74,7 +74,7 @@ impl JointStudy {
         let mut out = Vec::new();
         let n_pass = self.constraint.iter().filter(|c| c.passed()).count();
         let mut s = format!(
-            "Bounded motion wherever the paper draws it (every single-point figure and every{} point of every diagram, from rest) holds for {n_pass} of the {} readings: with section 4's zeta and beta for {} (scale 2 zeta / s) and {} (dimensional scale); with those of figs. 22-26 for {} and {}.",
+            "Bounded motion wherever the paper draws it (every single-point figure and every{} point of every diagram, from rest) holds for {n_pass} of the {} readings: with section 4's zeta and beta for {} (scale 2 zeta / s) and {} (dimensional scale); with those of figs. 22-26 for {} (scale 2 zeta / s) and {} (dimensional scale).",
             match self.constraint_stride {
                 1 => "".to_owned(),
                 2 => " second".to_owned(),
@@ -128,6 +128,29 @@ impl JointStudy {
             d.fit.within(),
             d.fit.missing(),
         ));
+
+        // How far the runner-up is: a fit that separates readings by a hair decides little.
+        let runner_up = self
+            .scored
+            .iter()
+            .enumerate()
+            .filter(|(i, s)| *i != self.winner && s.run < self.competing.max(1))
+            .min_by(|a, b| a.1.fit.error().total_cmp(&b.1.fit.error()));
+        if let Some((i, r)) = runner_up {
+            out.push(format!(
+                "The runner-up on the fit is {} at {:.3}, {:.3} behind the winner; the range of fit errors over the {} competing entries is {:.3} .. {:.3}.",
+                self.entry_label(i),
+                r.fit.error(),
+                r.fit.error() - w.fit.error(),
+                self.scored.iter().filter(|s| s.run < self.competing.max(1)).count(),
+                w.fit.error(),
+                self.scored
+                    .iter()
+                    .filter(|s| s.run < self.competing.max(1))
+                    .map(|s| s.fit.error())
+                    .fold(0.0, f64::max),
+            ));
+        }
 
         let per_protocol: Vec<String> = self
             .scored
@@ -202,7 +225,13 @@ impl JointStudy {
             self.entry_label(self.winner),
             self.confidence(),
             missed.len(),
-            if missed.is_empty() { "none".into() } else { missed.join("; ") },
+            if missed.is_empty() {
+                "none".into()
+            } else if missed.len() == n_t {
+                "every one".into()
+            } else {
+                missed.join("; ")
+            },
             wrong.len(),
             w.held.regimes.1,
             if wrong.is_empty() { "none".into() } else { wrong.join(", ") },

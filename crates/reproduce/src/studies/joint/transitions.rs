@@ -105,6 +105,18 @@ pub fn half_unit(v: f64) -> f64 {
     0.5e-4
 }
 
+/// Half a unit of the last digit `v` is written with in `quote` (the paper writes "1.90", which
+/// is 1.9 to a float), else [`half_unit`] of the float.
+pub fn written_half_unit(quote: &str, v: f64) -> f64 {
+    quote
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .map(|w| w.trim_end_matches('.'))
+        .filter(|w| w.parse::<f64>().is_ok_and(|x| (x - v).abs() < 1e-12))
+        .map(|w| 0.5 * 10f64.powi(-(w.split('.').nth(1).map_or(0, str::len) as i32)))
+        .fold(None, |a: Option<f64>, h| Some(a.map_or(h, |a| a.min(h))))
+        .unwrap_or_else(|| half_unit(v))
+}
+
 /// Every transition value the paper states along the [`FIT_DIAGRAMS`], in the paper's order.
 pub fn stated_transitions() -> Result<Vec<Transition>, ReproduceError> {
     let mut out = Vec::new();
@@ -136,7 +148,7 @@ pub fn stated_transitions() -> Result<Vec<Transition>, ReproduceError> {
                     value,
                     regime: st.regime,
                     side,
-                    tolerance: half_unit(value).max(step) * widen,
+                    tolerance: written_half_unit(st.quote, value).max(step) * widen,
                     range: (start, stop),
                     about: about.is_some(),
                     quote: about.map_or(st.quote, |a| a.2),
@@ -305,6 +317,11 @@ mod tests {
             "the grid step wins"
         );
         assert!((half_unit(1.21) - 0.005).abs() < 1e-12);
+        let written = t.iter().find(|t| t.value == 1.9).unwrap();
+        assert!(
+            (written.tolerance - 0.005).abs() < 1e-12,
+            "the paper writes 1.90"
+        );
     }
 
     #[test]
