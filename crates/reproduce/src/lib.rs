@@ -5,13 +5,15 @@
 //! mode, threads) and writes `figures/figNN.png` for every figure of the paper and a
 //! `REPRODUCTION.md` that shows, figure by figure, our picture, the regimes our classification
 //! finds along each sweep with their boundaries, the regimes the paper states, and our largest
-//! Lyapunov exponents beside the paper's. Unless a selection is given it adds seven studies: the
+//! Lyapunov exponents beside the paper's. Unless a selection is given it adds eight studies: the
 //! friction coefficient f (which the paper never states), the damping scale of eq. 12, the CFE
 //! operator against Gruenwald-Letnikov and other CFE orders, the time step (fig. 1 against
 //! fig. 2), the paper's other possible readings (zeta = 0.06 and beta = 0.3 of figs. 22-26
 //! as every figure's, and the intervals it implies without bounding them), a search for
 //! hysteresis (the diagrams over s continued up and down, with a basin map), and boundary
-//! refinement checked against a uniform sweep. Every conclusion in the report is a sentence generated from the numbers beside it.
+//! refinement checked against a uniform sweep, and the paper read jointly (hard constraints,
+//! readings crossed with the sweep protocol, fitted on its transition values and tested on the
+//! single-point figures held out). Every conclusion in the report is a sentence generated from the numbers beside it.
 //!
 //! ```no_run
 //! use rotorsweep_reproduce::{run, ReproduceOptions};
@@ -23,6 +25,7 @@
 //!     threads: None,
 //!     server: None,
 //!     token: None,
+//!     carry_operator: None,
 //! })?;
 //! println!("{} figures in {:.1} s", summary.figures.len(), summary.seconds);
 //! # Ok::<(), rotorsweep_reproduce::ReproduceError>(())
@@ -47,7 +50,10 @@
 //! The studies and the Lyapunov checks at the paper's stated points always run locally.
 #![deny(missing_docs)]
 
+mod carried;
+pub mod computed;
 mod error;
+pub mod evaluation;
 mod figures;
 mod markdown;
 pub mod paper;
@@ -62,8 +68,9 @@ use std::time::Instant;
 
 pub use error::ReproduceError;
 
+use computed::{SingleFigure, SweepFigure};
 use paper::{FigureKind, FIGURES};
-use report::{Report, SingleFigure, Studies, SweepFigure};
+use report::{Report, Studies};
 use run::{Grid, Settings};
 
 /// What `rotorsweep reproduce` is asked to do.
@@ -83,6 +90,9 @@ pub struct ReproduceOptions {
     pub server: Option<String>,
     /// The API token for `server`.
     pub token: Option<String>,
+    /// Carry the operator study's section from this earlier report instead of recomputing it
+    /// (the report's header says so).
+    pub carry_operator: Option<PathBuf>,
 }
 
 /// The `rotorsweep reproduce` command line.
@@ -106,6 +116,10 @@ pub struct ReproduceArgs {
     /// The API token for --server.
     #[arg(long, env = "ROTORSWEEP_TOKEN", hide_env_values = true)]
     pub token: Option<String>,
+    /// Do not recompute the operator study (most of a full run's time): carry its section
+    /// verbatim from this earlier report (e.g. docs/REPRODUCTION.md); the header says so.
+    #[arg(long, value_name = "FILE")]
+    pub carry_operator: Option<PathBuf>,
 }
 
 impl ReproduceArgs {
@@ -118,6 +132,7 @@ impl ReproduceArgs {
             threads: self.threads,
             server: self.server.clone(),
             token: self.token.clone(),
+            carry_operator: self.carry_operator.clone(),
         }
     }
 }
@@ -325,6 +340,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<Summary, ReproduceError> {
             &mut files,
             &mut points,
             &mut stages,
+            opts.carry_operator.as_deref(),
         )?)
     } else {
         None
@@ -370,6 +386,7 @@ fn run_studies(
     files: &mut Vec<PathBuf>,
     points: &mut usize,
     stages: &mut Vec<(String, f64)>,
+    carry_operator: Option<&Path>,
 ) -> Result<Studies, ReproduceError> {
     let find = |name: &str| {
         sweeps
@@ -395,10 +412,20 @@ fn run_studies(
     end_stage(stages, "study: damping scale", "damping study", t);
 
     let t = Instant::now();
-    let (operator, path) = studies::operator::run(pool, settings, &statements, fig_dir)?;
-    *points += operator.points;
-    files.push(path);
-    end_stage(stages, "study: operator", "operator study", t);
+    let operator = match carry_operator {
+        None => {
+            let (operator, path) = studies::operator::run(pool, settings, &statements, fig_dir)?;
+            *points += operator.points;
+            files.push(path);
+            end_stage(stages, "study: operator", "operator study", t);
+            studies::OperatorStage::Computed(operator)
+        }
+        Some(from) => {
+            let c = carried::carry(from, studies::OPERATOR_HEADING, "study: operator")?;
+            stages.push(("study: operator (carried, not recomputed)".into(), 0.0));
+            studies::OperatorStage::Carried(c)
+        }
+    };
 
     let t = Instant::now();
     let time_step = studies::time_step::time_step_study(
@@ -428,6 +455,12 @@ fn run_studies(
     *points += refinement.points();
     end_stage(stages, "study: refinement", "refinement study", t);
 
+    let t = Instant::now();
+    let (joint, paths) = studies::joint::run(pool, settings, fig_dir)?;
+    *points += joint.points;
+    files.extend(paths);
+    end_stage(stages, "study: joint reading", "joint reading study", t);
+
     Ok(Studies {
         f,
         damping,
@@ -436,6 +469,7 @@ fn run_studies(
         readings,
         hysteresis,
         refinement,
+        joint,
         cfe: studies::cfe_numbers(),
     })
 }

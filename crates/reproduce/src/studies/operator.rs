@@ -3,10 +3,10 @@
 
 use std::fmt::Write as _;
 
+use crate::computed::short_label;
 use crate::markdown::{conclusions, fmt_x, table};
-use crate::report::short_label;
 
-use super::*;
+use super::shared::*;
 use rotorsweep_kernel::operator::{cfe_relative_error, cfe_static_gain, gl_gain_after};
 
 /// The CFE orders the operator study compares.
@@ -306,14 +306,59 @@ pub fn cfe_conclusions(rows: &[CfeNumbers], zeta: f64, run_steps: usize) -> Vec<
     out
 }
 
+/// The heading of this study's section (a carried section is found by it).
+pub const OPERATOR_HEADING: &str =
+    "### CFE-Euler order 10 against Gruenwald-Letnikov and other orders";
+
+/// The operator study as this run has it: computed, or carried from an earlier report.
+#[derive(Clone, Debug)]
+pub enum OperatorStage {
+    /// Computed in this run.
+    Computed(OperatorStudy),
+    /// Carried verbatim from an earlier report (`--carry-operator`).
+    Carried(crate::carried::Carried),
+}
+
+impl OperatorStage {
+    /// The summary's finding: the first conclusion.
+    pub fn finding(&self) -> Option<String> {
+        match self {
+            OperatorStage::Computed(s) => s.conclusions().into_iter().next(),
+            OperatorStage::Carried(c) => Some(c.finding.clone()),
+        }
+    }
+
+    /// The section of the report; a carried one says where it comes from.
+    pub fn section(&self, o: &mut String) {
+        match self {
+            OperatorStage::Computed(s) => s.section(o),
+            OperatorStage::Carried(c) => {
+                let mut lines = c.section.lines();
+                if let Some(h) = lines.next() {
+                    let _ = writeln!(
+                        o,
+                        "{h}
+"
+                    );
+                }
+                let _ = writeln!(
+                    o,
+                    "*Not recomputed in this run: this section is carried verbatim from {} as it stood before this run (see the header).*",
+                    c.from.display()
+                );
+                for l in lines {
+                    let _ = writeln!(o, "{l}");
+                }
+            }
+        }
+    }
+}
+
 impl OperatorStudy {
     /// This study's section of the report.
     pub fn section(&self, o: &mut String) {
         let op = self;
-        let _ = writeln!(
-            o,
-            "### CFE-Euler order 10 against Gruenwald-Letnikov and other orders\n"
-        );
+        let _ = writeln!(o, "{OPERATOR_HEADING}\n");
         let n = op.rows.first().map_or(0, |r| r.sweep.params.len());
         let grid = match self.step {
             Some(step) => format!("an s grid of step {} ({n} points)", fmt_x(step)),
@@ -392,5 +437,26 @@ impl OperatorStudy {
             "The operator's numbers behind this (static gain, frequency-response error) are in \
              [the paper's missing and questionable inputs](#the-papers-missing-and-questionable-inputs).\n"
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rotorsweep_kernel::operator::gl_gain_after;
+
+    #[test]
+    fn cfe_error_is_small_at_the_forcing_frequency_and_gain_matches_model_md() {
+        let rows = cfe_numbers();
+        let r = rows
+            .iter()
+            .find(|r| r.alpha == 0.5 && r.order == 10 && r.steps_per_period == 500)
+            .unwrap();
+        // docs/model.md section 3: +0.42 static gain, about 7% error at w = 1, 18% at w = 0.5.
+        assert!((r.static_gain - 0.42).abs() < 0.01, "{}", r.static_gain);
+        assert!(r.error_w1 > 0.05 && r.error_w1 < 0.09, "{}", r.error_w1);
+        assert!(r.error_w05 > 0.15 && r.error_w05 < 0.21, "{}", r.error_w05);
+        let g = gl_gain_after(0.5, 500, 75_000);
+        assert!(g > 0.0 && g < 0.05, "{g}");
     }
 }
