@@ -23,12 +23,6 @@ from pathlib import Path
 
 MAX_LINES = 700
 
-# ---------------------------------------------------------------------------------------------
-# TEMPORARY, for the lead to remove: crates/reproduce is split by its own engineer (`reading`)
-# on another branch; until that branch is merged its long files are not counted. Delete this
-# entry (and nothing else) once it is.
-LINE_RULE_EXCLUDED = ("crates/reproduce/",)
-# ---------------------------------------------------------------------------------------------
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -49,8 +43,6 @@ def long_files(files: list[Path]) -> list[str]:
     found = []
     for f in files:
         rel = f.relative_to(ROOT).as_posix()
-        if rel.startswith(LINE_RULE_EXCLUDED):
-            continue
         n = len(f.read_text(encoding="utf-8").splitlines())
         if n > MAX_LINES:
             found.append(f"{rel}: {n} lines (at most {MAX_LINES})")
