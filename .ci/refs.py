@@ -24,6 +24,8 @@ A token with a glob (`tests/*.rs`) must match at least one tracked file.
 
 What is not a reference, by rule (not by a list of files):
   - anything inside a URL (`scheme://...`): another site's page;
+  - media types (`application/vnd.apache.parquet`, `text/csv`): a top-level type of the
+    IANA registry, a '/', a subtype: what a response is, not where a file is;
   - absolute paths (`/etc/...`, `/tmp/x.db`, `/api/v1/jobs/1/points.csv`) and home paths
     (`~/...`): places on a running machine or routes of the API, never files of a clone;
   - paths under a directory that .gitignore ignores (`target/book/index.html`): build outputs;
@@ -64,6 +66,9 @@ TOKEN = re.compile(r"[A-Za-z0-9_.~/*\-+{}<>$%@]+")
 EXTENSION = re.compile(r"\.([A-Za-z][A-Za-z0-9]{0,7})$")
 URL = re.compile(r"[A-Za-z][A-Za-z0-9+.\-]*://[^\s)\]>'\"`]*")
 PLACEHOLDER = re.compile(r"[{}<>$%@]|\.\.\.")
+MEDIA_TYPE = re.compile(
+    r"^(?:application|audio|font|image|message|model|multipart|text|video)/[A-Za-z0-9.+\-]+$"
+)
 OPT_OUT = "refs: not a file"
 
 
@@ -249,7 +254,7 @@ class Checker:
             for token in candidates(m.group(0)):
                 if token.startswith(("/", "~")) or PLACEHOLDER.search(token):
                     continue
-                if METASYNTAX.search(token):
+                if METASYNTAX.search(token) or MEDIA_TYPE.match(token):
                     continue
                 ext = EXTENSION.search(token)
                 if not ext:

@@ -24,6 +24,7 @@ FILES = {
         "Write DIR/NAME.json or figures/figNN.png or {id}/x.md.",   # 7: placeholders
         "Every tests/*.rs; no crates/*/NOPE.md.",                   # 8: glob matches / none
         "Then run `rotorsweep sweep --out fig1.csv` into lab.db.",  # 9: a user's files
+        "Served as application/vnd.apache.parquet, see docs/pq.md", # 10: a media type; missing
     ]) + "\n",
     "docs/model.md": "# Model\n\nSee ../README.md and REPRODUCTION.md.\n",  # 3: a bare name, missing
     "tests/a.rs": "\n".join([
@@ -43,6 +44,7 @@ EXPECTED = {
     "README.md:1: docs/gone.md",
     "README.md:2: MODEL.md",
     "README.md:8: crates/*/NOPE.md",
+    "README.md:10: docs/pq.md",
     "docs/model.md:3: REPRODUCTION.md",
     "tests/a.rs:1: docs/api.md",
     "tests/a.rs:2: src/lib.rs",

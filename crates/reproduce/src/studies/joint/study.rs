@@ -77,7 +77,7 @@ pub struct Scored {
 pub struct SideBySide {
     /// The preset.
     pub preset: &'static str,
-    /// The default picture, relative to the report ("figures/fig01.png").
+    /// The default picture, relative to the report (`figures/figNN.png`).
     pub default: String,
     /// The winner's, relative to the report.
     pub winner: String,
