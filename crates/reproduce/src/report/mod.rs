@@ -171,8 +171,8 @@ impl Report<'_> {
         let _ = writeln!(o, "# Reproducing the seed paper with rotorsweep\n");
         let _ = writeln!(
             o,
-            "The paper is \"Nonlinear dynamic analysis of fractional order rub-impact rotor system\" \
-            ; its model and our numerics are specified in docs/model.md. \
+            "The paper is \"Nonlinear dynamic analysis of fractional order rub-impact rotor system\"; \
+             its model and our numerics are specified in docs/model.md. \
              This file is generated: do not edit it by hand. It was regenerated with\n"
         );
         let mut flags = match (self.quick, self.selection) {
