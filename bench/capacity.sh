@@ -17,10 +17,17 @@
 # gives the same figure as ns per point-step). Goal: at least 10,000 cores. Medians of RUNS
 # runs (each on a fresh database).
 #
+# PREFILL=N first stores N results (jobs of 250,000 points, computed by the same load generator,
+# so the bench never writes the schema itself) into a template database, and every run starts
+# from a copy of it: a store that already holds results dirties a leaf per stored point where an
+# empty one appends, so an empty database gives the optimistic figure. The issue's figure is
+# PREFILL=1000000 (about 3.5 GB of results; the template is built once a bench invocation).
+#
 # Usage: bash bench/capacity.sh
 # Env:   BIN      the rotorsweep binary (default target/release/rotorsweep, built if absent)
 #        WORKERS  simulated workers (default 256); BATCH points a lease (default 16)
 #        SECONDS_RUN  length of each run (default 10); RUNS (default 3); KEEP (default 100)
+#        PREFILL  results stored before the runs (default 0: an empty database)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -32,8 +39,42 @@ BATCH="${BATCH:-16}"
 SECONDS_RUN="${SECONDS_RUN:-10}"
 RUNS="${RUNS:-3}"
 KEEP="${KEEP:-100}"
-echo "binary: $BIN; $WORKERS simulated workers, leases of $BATCH points, keep $KEEP, ${SECONDS_RUN} s a run"
+PREFILL="${PREFILL:-0}"
+echo "binary: $BIN; $WORKERS simulated workers, leases of $BATCH points, keep $KEEP, ${SECONDS_RUN} s a run, $PREFILL results stored before each run"
 machine_load
+
+# job_spec K: the capacity job, 500 x 500 points (more than a run uses up); K > 0 moves its s
+# axis by K x 0.0001 so that the prefill's jobs are other specs than the timed one (the result
+# cache would serve a spec stored before).
+job_spec() {
+  python3 - "$1" "$KEEP" <<'PY'
+import json, sys
+k, keep = int(sys.argv[1]), int(sys.argv[2])
+start = round(0.1 + k * 0.0001, 6)
+print(json.dumps({"name": "capacity", "numerics": {"steps_per_period": 8, "discard": 0, "keep": keep},
+                  "sweep": [{"param": "s", "start": start, "stop": round(start + 4.995, 6), "step": 0.01},
+                            {"param": "alpha", "start": 0.1, "stop": 1.8965, "step": 0.0036}]}))
+PY
+}
+
+TEMPLATE=""
+if [ "$PREFILL" -gt 0 ]; then
+  fresh_db template
+  TEMPLATE="$DB"
+  start_server "$DB" 0
+  jobs=$(( (PREFILL + 249999) / 250000 ))
+  for k in $(seq 1 "$jobs"); do submit "$(job_spec "$k")" >/dev/null; done
+  t0="$(now)"
+  # Large leases: the prefill is set-up, not measured; loop until every prefill job is done.
+  until curl -sf -H "Authorization: Bearer $TOKEN" "$URL/api/v1/jobs?state=done&limit=100" \
+      | python3 -c "import json,sys; sys.exit(0 if len(json.load(sys.stdin)['jobs']) >= $jobs else 1)"; do
+    "$EXAMPLES/loadgen" --server "$URL" --token "$TOKEN" --workers 64 --batch 256 --seconds 20 \
+      >/dev/null 2>>"$TMP/loadgen.log"
+  done
+  echo "prefill: $(( jobs * 250000 )) results stored in $(python3 -c "print(f'{$(now) - $t0:.0f}')") s ($(du -h "$DB" | cut -f1) database)"
+  stop_server
+  sqlite3 "$DB" "PRAGMA wal_checkpoint(TRUNCATE);" >/dev/null
+fi
 
 # Seconds per paper point per core: fig. 1 on one thread, the median of three.
 per_point="$(for _ in 1 2 3; do
@@ -43,13 +84,16 @@ done | sort -g | sed -n 2p)"
 
 lines=()
 for run in $(seq 1 "$RUNS"); do
-  fresh_db "capacity-$run"
+  if [ -n "$TEMPLATE" ]; then
+    DB="$TMP/capacity-$run.db"
+    cp "$TEMPLATE" "$DB"
+  else
+    fresh_db "capacity-$run"
+  fi
   start_server "$DB" 0
-  # 500 x 500 points: more than a run uses up (loadgen's `empty` counts leases that found
-  # none; if it is not 0, the run ran dry and its rate is a lower bound).
-  submit "{\"name\": \"capacity\", \"numerics\": {\"steps_per_period\": 8, \"discard\": 0, \"keep\": $KEEP},
-    \"sweep\": [{\"param\": \"s\", \"start\": 0.1, \"stop\": 5.095, \"step\": 0.01},
-                {\"param\": \"alpha\", \"start\": 0.1, \"stop\": 1.8965, \"step\": 0.0036}]}" >/dev/null
+  # loadgen's `empty` counts leases that found none; if it is not 0, the run ran dry and its
+  # rate is a lower bound.
+  submit "$(job_spec 0)" >/dev/null
   s0="$(cpu_ticks "$PID")"
   line="$("$EXAMPLES/loadgen" --server "$URL" --token "$TOKEN" --workers "$WORKERS" \
     --batch "$BATCH" --seconds "$SECONDS_RUN" 2>>"$TMP/loadgen.log")"

@@ -21,9 +21,11 @@ stop_server() {
 }
 trap 'stop_server; rm -rf "$TMP"' EXIT
 
-# start_server DB WORKERS: starts `rotorsweep serve` on a free port; sets PID and URL.
+# start_server DB WORKERS: starts `rotorsweep serve` on a free port, without the rate limits
+# and quotas (a bench is one user driving the server as hard as it can); sets PID and URL.
 start_server() {
   RUST_LOG=warn "$BIN" serve --db "$1" --bind 127.0.0.1:0 --workers "$2" --rate-limit 0 --user-rate-limit 0 \
+    --max-queued-points 0 --max-running-jobs 0 \
     >"$TMP/stdout" 2>>"$TMP/server.log" &
   PID=$!
   URL=""
