@@ -179,14 +179,18 @@ pub fn sign_test(a: &[HeldOutPoint], b: &[HeldOutPoint]) -> (usize, usize, f64) 
             }
         }
     }
+    (only_a, only_b, sign_test_p(only_a, only_b))
+}
+
+/// The two-sided p-value of the exact sign test of `only_a` wins against `only_b`: P(X >= k)
+/// for X ~ Binomial(n, 1/2), k the larger count, n both, doubled and capped at 1.
+pub fn sign_test_p(only_a: usize, only_b: usize) -> f64 {
     let n = only_a + only_b;
     let k = only_a.max(only_b);
-    // P(X >= k) for X ~ Binomial(n, 1/2), doubled and capped at 1.
-    let mut tail = 0.0;
-    for i in k..=n {
-        tail += binomial(n, i) * 0.5f64.powi(n as i32);
-    }
-    (only_a, only_b, (2.0 * tail).min(1.0))
+    let tail: f64 = (k..=n)
+        .map(|i| binomial(n, i) * 0.5f64.powi(n as i32))
+        .sum();
+    (2.0 * tail).min(1.0)
 }
 
 fn binomial(n: usize, k: usize) -> f64 {
@@ -217,5 +221,20 @@ mod tests {
         let (a, b, p) = sign_test(&[], &[]);
         assert_eq!((a, b), (0, 0));
         assert!((p - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_sign_test_p_value_is_the_exact_binomial_tail() {
+        // Closed forms: 6 against 2 is 2 (C(8,6) + C(8,7) + C(8,8)) / 2^8 = 74 / 256; 5 against
+        // 0 is 2 / 2^5; 10 against 0 is 2 / 2^10; a tie is 1, whichever side.
+        assert!((sign_test_p(6, 2) - 74.0 / 256.0).abs() < 1e-15);
+        assert!((sign_test_p(2, 6) - 74.0 / 256.0).abs() < 1e-15);
+        assert!((sign_test_p(5, 0) - 2.0 / 32.0).abs() < 1e-15);
+        assert!((sign_test_p(10, 0) - 2.0 / 1024.0).abs() < 1e-15);
+        assert_eq!(sign_test_p(3, 3), 1.0);
+        // The report's rule needs p < 0.05: 6 against 0 (2 / 64) passes it; 5 against 0
+        // (2 / 32) and the report's 6 against 2 do not.
+        assert!(sign_test_p(6, 0) < 0.05);
+        assert!(sign_test_p(5, 0) > 0.05 && sign_test_p(6, 2) > 0.05);
     }
 }
