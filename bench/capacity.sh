@@ -28,6 +28,9 @@
 #        WORKERS  simulated workers (default 256); BATCH points a lease (default 16)
 #        SECONDS_RUN  length of each run (default 10); RUNS (default 3); KEEP (default 100)
 #        PREFILL  results stored before the runs (default 0: an empty database)
+#        PREFILL_DB  keep the prefilled template at this path and reuse it when it exists (the
+#                 prefill takes minutes; a template made by an older build is migrated by the
+#                 newer one on the copy each run opens, never in place)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -58,8 +61,22 @@ PY
 }
 
 TEMPLATE=""
-if [ "$PREFILL" -gt 0 ]; then
-  fresh_db template
+if [ "$PREFILL" -gt 0 ] && [ -n "${PREFILL_DB:-}" ] && [ -f "$PREFILL_DB" ]; then
+  # A template kept from an earlier invocation (PREFILL_DB): its user and token are reused.
+  TEMPLATE="$PREFILL_DB"
+  DB="$TEMPLATE"
+  TOKEN="$(cat "$TEMPLATE.token")"
+  echo "prefill: reusing $TEMPLATE ($(du -h "$TEMPLATE" | cut -f1))"
+elif [ "$PREFILL" -gt 0 ]; then
+  if [ -n "${PREFILL_DB:-}" ]; then
+    # Built under another name and renamed when complete: an interrupted prefill is never reused.
+    DB="$PREFILL_DB.partial"
+    rm -f "$DB" "$DB-wal" "$DB-shm"
+    TOKEN="$("$BIN" user add bench --db "$DB" | tail -n 1)"
+    echo "$TOKEN" > "$PREFILL_DB.token"
+  else
+    fresh_db template
+  fi
   TEMPLATE="$DB"
   start_server "$DB" 0
   jobs=$(( (PREFILL + 249999) / 250000 ))
@@ -74,6 +91,10 @@ if [ "$PREFILL" -gt 0 ]; then
   echo "prefill: $(( jobs * 250000 )) results stored in $(python3 -c "print(f'{$(now) - $t0:.0f}')") s ($(du -h "$DB" | cut -f1) database)"
   stop_server
   sqlite3 "$DB" "PRAGMA wal_checkpoint(TRUNCATE);" >/dev/null
+  if [ -n "${PREFILL_DB:-}" ]; then
+    mv "$DB" "$PREFILL_DB"
+    TEMPLATE="$PREFILL_DB"
+  fi
 fi
 
 # Seconds per paper point per core: fig. 1 on one thread, the median of three.
@@ -87,6 +108,8 @@ for run in $(seq 1 "$RUNS"); do
   if [ -n "$TEMPLATE" ]; then
     DB="$TMP/capacity-$run.db"
     cp "$TEMPLATE" "$DB"
+    # The copy's gigabytes are dirty pages the kernel would write back during the timed run.
+    sync
   else
     fresh_db "capacity-$run"
   fi

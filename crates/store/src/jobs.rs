@@ -172,15 +172,15 @@ pub(crate) async fn job_on(conn: &mut SqliteConnection, id: i64) -> Result<JobIn
 
 /// The statement that copies, into every point of job ?1 whose key equals a done point's,
 /// that point's result and where it came from. The origin is a computed point when there is one (the oldest job's),
-/// so that `source` names the job that computed it; the key's partial index makes each lookup
-/// one probe. A cached point's completion number is its index + 1 (unique in the job; the
+/// so that `source` names the job that computed it; the key's index (every keyed point,
+/// migration 0011) makes each lookup one probe, the done ones read from it. A cached point's completion number is its index + 1 (unique in the job; the
 /// points computed later number on from the job's counter, set above them).
 ///
 /// Only trusted results are shared (crate::trust): the server's own and verified ones with
 /// everyone, a result the owner's own worker reported only with the same owner (`?2`), pool
 /// results never. A copy keeps its origin's provenance (worker, reporter, trust, holder), so
 /// that a catch of its reporter finds the copy too.
-fn cache_fill_sql() -> String {
+pub(crate) fn cache_fill_sql() -> String {
     format!(
         "UPDATE points AS p SET state = 'done', {}, \
          source_job = COALESCE(o.source_job, o.job_id), source_idx = COALESCE(o.source_idx, o.idx), \
@@ -512,5 +512,42 @@ impl Store {
         }
         p.total = p.queued + p.running + p.done + p.failed;
         Ok(p)
+    }
+}
+
+#[cfg(test)]
+mod plans {
+    use super::cache_fill_sql;
+    use crate::Store;
+    use sqlx::Row;
+
+    /// A cache fill probes the key's index once a point (migration 0011 made it cover every
+    /// keyed point, so that storing a result does not write it): the plan must search
+    /// points_cache_key by key, never scan points for the origin.
+    #[tokio::test]
+    async fn a_cache_fill_probes_the_key_index() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(&dir.path().join("db.sqlite")).await.unwrap();
+        let (alice, _) = store.add_user("alice", false).await.unwrap();
+        let spec = rotorsweep_spec::JobSpec::parse(
+            r#"{"numerics": {"discard": 1, "keep": 2, "steps_per_period": 16},
+                "sweep": [{"param": "s", "start": 0.5, "step": 0.001, "stop": 0.6}]}"#,
+        )
+        .unwrap();
+        let job = store.create_job(&alice, &spec).await.unwrap().id;
+        let rows = sqlx::query(&format!("EXPLAIN QUERY PLAN {}", cache_fill_sql()))
+            .bind(job)
+            .bind(alice.id)
+            .fetch_all(store.read_pool())
+            .await
+            .unwrap();
+        let steps: Vec<String> = rows.iter().map(|r| r.get("detail")).collect();
+        assert!(
+            steps
+                .iter()
+                .any(|s| s.contains("USING INDEX points_cache_key (cache_key=?)")),
+            "{steps:?}"
+        );
+        assert!(!steps.iter().any(|s| s.starts_with("SCAN")), "{steps:?}");
     }
 }
