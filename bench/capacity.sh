@@ -19,18 +19,21 @@
 #
 # PREFILL=N first stores N results (jobs of 250,000 points, computed by the same load generator,
 # so the bench never writes the schema itself) into a template database, and every run starts
-# from a copy of it: a store that already holds results dirties a leaf per stored point where an
-# empty one appends, so an empty database gives the optimistic figure. The issue's figure is
-# PREFILL=1000000 (about 3.5 GB of results; the template is built once a bench invocation).
+# from a copy of it (synced before the run starts), so that the figure is that of a store in use:
+# a stored result that lands among a million others can touch index leaves an empty database
+# never has. PREFILL=1000000 is 3.3 GB, built in about 5 minutes once per invocation (or once
+# for all with PREFILL_DB).
 #
 # Usage: bash bench/capacity.sh
 # Env:   BIN      the rotorsweep binary (default target/release/rotorsweep, built if absent)
 #        WORKERS  simulated workers (default 256); BATCH points a lease (default 16)
 #        SECONDS_RUN  length of each run (default 10); RUNS (default 3); KEEP (default 100)
 #        PREFILL  results stored before the runs (default 0: an empty database)
-#        PREFILL_DB  keep the prefilled template at this path and reuse it when it exists (the
-#                 prefill takes minutes; a template made by an older build is migrated by the
-#                 newer one on the copy each run opens, never in place)
+#        PREFILL_DB  keep the prefilled template at this path and reuse it when it exists. A
+#                 template made by an older build is migrated on each run's copy as the server
+#                 starts, and that migration's WAL is checkpointed inside the run: to compare
+#                 builds, migrate a copy once first (`rotorsweep user add x --db COPY`, then
+#                 `sqlite3 COPY 'PRAGMA wal_checkpoint(TRUNCATE)'`) and give that as PREFILL_DB
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
