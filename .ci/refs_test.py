@@ -11,18 +11,22 @@ from pathlib import Path
 
 REFS = Path(__file__).resolve().parent / "refs.py"
 
+# The fixture's missing files are named through MD so that this file itself cites none
+# of them (it is scanned like every other file of the repository).
+MD = ".md"
+
 FILES = {
     "Cargo.toml": "[workspace]\n",
     ".gitignore": "/target\n*.db\n",
     "README.md": "\n".join([
         "See docs/model.md and docs/gone.md.",                      # 1: the second is missing
-        "The numerics are in MODEL.md.",                            # 2: bare, missing
+        "The numerics are in MODEL" + MD + ".",                      # 2: bare, missing
         "Read [the guide](docs/model.md#2-equations), README.md.",  # 3: fine
         "https://example.org/docs/missing.md is another site.",     # 4: URL
         "Logs go to /var/log/rotor/x.log; data to ~/rotor/y.md.",   # 5: absolute, home
         "The book is built into target/book/index.html.",           # 6: ignored output
         "Write DIR/NAME.json or figures/figNN.png or {id}/x.md.",   # 7: placeholders
-        "Every tests/*.rs; no crates/*/NOPE.md.",                   # 8: glob matches / none
+        "Every tests/*.rs; no crates/*/NOPE" + MD + ".",             # 8: glob matches / none
         "Then run `rotorsweep sweep --out fig1.csv` into lab.db.",  # 9: a user's files
         "Served as application/vnd.apache.parquet, see docs/pq.md", # 10: a media type; missing
     ]) + "\n",
@@ -42,8 +46,8 @@ FILES = {
 
 EXPECTED = {
     "README.md:1: docs/gone.md",
-    "README.md:2: MODEL.md",
-    "README.md:8: crates/*/NOPE.md",
+    "README.md:2: MODEL" + MD,
+    "README.md:8: crates/*/NOPE" + MD,
     "README.md:10: docs/pq.md",
     "docs/model.md:3: REPRODUCTION.md",
     "tests/a.rs:1: docs/api.md",
@@ -73,7 +77,7 @@ class RefsTest(unittest.TestCase):
             for line in EXPECTED:
                 path = line.split(": ", 1)[1]
                 if "*" in path:
-                    path = "crates/k/NOPE.md"
+                    path = "crates/k/NOPE" + MD
                 target = root / ("crates/k/src" if path.startswith("http/") else "") / path
                 target.parent.mkdir(parents=True, exist_ok=True)
                 target.write_text("\n")

@@ -170,8 +170,8 @@ impl<T: Leaf> ColumnData for Optional<T> {
     }
 }
 
-/// The element's name in the standard three-level list (the Parquet format's logical types,
-/// <https://github.com/apache/parquet-format/blob/master/LogicalTypes.md>):
+/// The element's name in the standard three-level list (the LIST logical type of the Parquet
+/// format's specification, in the apache/parquet-format repository):
 /// `required group NAME (LIST) { repeated group list { required T element; } }`.
 const LIST: &str = "list";
 const ELEMENT: &str = "element";

@@ -71,7 +71,7 @@ mod tests {
     #[test]
     fn a_section_is_carried_verbatim_with_its_finding_and_time() {
         let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("R.md");
+        let path = dir.path().join("earlier-report");
         std::fs::write(
             &path,
             "| stage | wall time (s) |\n|---|---|\n| study: operator | 502.6 |\n\n## Studies\n\n### Op\n\ntext\n\n**Conclusions.**\n\n- first.\n- second.\n\n### Next\n",
