@@ -2,6 +2,8 @@
 //! HTTP: the pages and assets, /api/v1/me, results.bin's completion-order cursor, and the JSON
 //! and long-CSV downloads parsed back into the stored numbers, bitwise.
 
+mod support;
+
 use std::collections::BTreeSet;
 use std::time::Instant;
 
@@ -27,11 +29,9 @@ impl Service {
         let (_, alice) = store.add_user("alice", false).await.unwrap();
         let (_, root) = store.add_user("root", true).await.unwrap();
         let app = router(AppState::new(store.clone(), 100_000));
-        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-        let addr = listener.local_addr().unwrap();
-        tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
+        let base = support::serve(app).await;
         Service {
-            base: format!("http://{addr}"),
+            base,
             store,
             http: Client::new(),
             alice,

@@ -3,6 +3,8 @@
 //! a member's, the fallback's 404, a 405, a 413, a 304, and the dashboard page under an old
 //! `/?token=` link, which must not echo the token.
 
+mod support;
+
 use std::collections::BTreeSet;
 
 use reqwest::{Client, Method, StatusCode};
@@ -34,11 +36,9 @@ async fn start() -> Service {
     let store = Store::open(&dir.path().join("headers.db")).await.unwrap();
     let (_, alice) = store.add_user("alice", false).await.unwrap();
     let app = router(AppState::new(store, 100_000));
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let addr = listener.local_addr().unwrap();
-    tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
+    let base = support::serve(app).await;
     Service {
-        base: format!("http://{addr}"),
+        base,
         http: Client::new(),
         alice,
         _dir: dir,

@@ -2,6 +2,9 @@
 //! are computed by a plain lease/compute/complete loop over the store (the worker crate's job
 //! in the binary), so that these tests need nothing but this crate's router.
 
+#[path = "../support/mod.rs"]
+mod support;
+
 use std::time::{Duration, Instant};
 
 use reqwest::{Client, Method, StatusCode};
@@ -40,11 +43,9 @@ impl Service {
         let (_, bob) = store.add_user("bob", false).await.unwrap();
         let (_, admin) = store.add_user("root", true).await.unwrap();
         let app = router(AppState::new(store.clone(), max_points));
-        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-        let addr = listener.local_addr().unwrap();
-        tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
+        let base = support::serve(app).await;
         Service {
-            base: format!("http://{addr}"),
+            base,
             store,
             http: Client::new(),
             alice,
