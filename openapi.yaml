@@ -1488,6 +1488,12 @@ paths:
   /api/v1/leases/{token}/complete:
     parameters:
       - $ref: '#/components/parameters/LeaseToken'
+      - name: job_id
+        in: query
+        required: false
+        description: The lease's job; required with a binary (chunk record) body, ignored with JSON.
+        schema:
+          type: string
     post:
       operationId: completeLease
       x-access: lease
@@ -1507,6 +1513,20 @@ paths:
         reports that point as an error instead. Once every point of the lease was reported, a
         repeated report stores nothing (`stored` 0).
 
+        The same report may go as binary, `application/vnd.rotorsweep.chunk` (what
+        `rotorsweep worker` sends): the chunk record of the outcomes, with `job_id` in the query.
+        It is little-endian: a header `RSC1`, u32 n, u32 flags (0); then columns of n entries
+        each: u64 index; u8 outcome (0 ok, 1 diverged, 2 error); u8 presence bits (1 best
+        period, 2 stretching, 4 regime LLE, 8 LLE, 16 end state); u8 regime (0 periodic, 1
+        quasi-periodic, 2 chaotic, 3 diverged, 255 for an error); u64 diverged period; u32
+        regime period; u32 best period; six f64 columns (best residual, stretching, regime LLE,
+        LLE, max R, rub fraction); u64 compute ns; u32 Poincare rows; u32 end-state bytes; u32
+        error bytes; then each point's Poincare rows (x, xdot, y, ydot, each rows f64), each end
+        state, each error message (UTF-8). An absent value is written as 0, unknown bits and
+        trailing bytes are refused, and the record passes the same checks as a JSON report (a
+        400 `report_mismatch` naming `points[k]` and the field). Its bound is 12 bytes + (95 +
+        8000 + 32 * keep bytes, and a continuation's end state) per leased point.
+
         With `serve --verify-fraction F` (default 0), the server recomputes about a fraction F
         of the reported results (chosen by a hash of job id and index, so the same points in
         every run) before storing anything, and compares them bitwise. A mismatch is a 403
@@ -1522,6 +1542,10 @@ paths:
           application/json:
             schema:
               $ref: '#/components/schemas/CompleteRequest'
+          application/vnd.rotorsweep.chunk:
+            schema:
+              type: string
+              format: binary
       responses:
         '200':
           description: How many points were stored.

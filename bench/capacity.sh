@@ -28,6 +28,7 @@
 # Env:   BIN      the rotorsweep binary (default target/release/rotorsweep, built if absent)
 #        WORKERS  simulated workers (default 256); BATCH points a lease (default 16)
 #        SECONDS_RUN  length of each run (default 10); RUNS (default 3); KEEP (default 100)
+#        REPORTS  the report bodies to compare (default "chunk json"; one of them alone is fine)
 #        PREFILL  results stored before the runs (default 0: an empty database)
 #        PREFILL_DB  keep the prefilled template at this path and reuse it when it exists. A
 #                 template made by an older build is migrated on each run's copy as the server
@@ -46,6 +47,9 @@ SECONDS_RUN="${SECONDS_RUN:-10}"
 RUNS="${RUNS:-3}"
 KEEP="${KEEP:-100}"
 PREFILL="${PREFILL:-0}"
+# The report forms compared, each run once per form on its own copy: the chunk record (what
+# a remote worker sends) and JSON (what it sends to a server that takes no chunk record).
+REPORTS="${REPORTS:-chunk json}"
 echo "binary: $BIN; $WORKERS simulated workers, leases of $BATCH points, keep $KEEP, ${SECONDS_RUN} s a run, $PREFILL results stored before each run"
 machine_load
 
@@ -108,6 +112,7 @@ done | sort -g | sed -n 2p)"
 
 lines=()
 for run in $(seq 1 "$RUNS"); do
+for report in $REPORTS; do
   if [ -n "$TEMPLATE" ]; then
     DB="$TMP/capacity-$run.db"
     cp "$TEMPLATE" "$DB"
@@ -122,28 +127,42 @@ for run in $(seq 1 "$RUNS"); do
   submit "$(job_spec 0)" >/dev/null
   s0="$(cpu_ticks "$PID")"
   line="$("$EXAMPLES/loadgen" --server "$URL" --token "$TOKEN" --workers "$WORKERS" \
-    --batch "$BATCH" --seconds "$SECONDS_RUN" 2>>"$TMP/loadgen.log")"
+    --batch "$BATCH" --seconds "$SECONDS_RUN" --report "$report" 2>>"$TMP/loadgen.log")"
   s1="$(cpu_ticks "$PID")"
-  line="$line server_cpu_s=$(python3 -c "print(f'{($s1 - $s0) / $CLK_TCK:.2f}')")"
-  echo "  run $run: $line"
+  line="$line server_cpu_s=$(python3 -c "print(f'{($s1 - $s0) / $CLK_TCK:.2f}')") report=$report"
+  echo "  run $run ($report reports): $line"
   lines+=("$line")
   stop_server
   # A run stores up to gigabytes of results: gone before the next one.
   rm -f "$DB" "$DB-wal" "$DB-shm"
 done
+done
 python3 - "$per_point" "${lines[@]}" <<'PY'
 import statistics, sys
 per_point = float(sys.argv[1])
-runs = [dict(kv.split("=") for kv in line.split()) for line in sys.argv[2:]]
-med = lambda k: statistics.median(float(r[k]) for r in runs)
-stored = med("points_stored_per_s")
-print(f"capacity, medians of {len(runs)} runs: {med('leases_per_s'):.0f} leases/s, "
+every = [dict(kv.split("=") for kv in line.split()) for line in sys.argv[2:]]
+# Server CPU a stored point, microseconds.
+for r in every:
+    r["server_us_per_point"] = float(r["server_cpu_s"]) * 1e6 / max(
+        1.0, float(r["points_stored_per_s"]) * float(r["seconds"]))
+forms = list(dict.fromkeys(r["report"] for r in every))
+summary = {}
+for form in forms:
+  runs = [r for r in every if r["report"] == form]
+  med = lambda k: statistics.median(float(r[k]) for r in runs)
+  stored = med("points_stored_per_s")
+  summary[form] = (stored, med("server_us_per_point"))
+  print(f"{form} reports: capacity, medians of {len(runs)} runs: {med('leases_per_s'):.0f} leases/s, "
       f"{stored:.0f} points stored/s; lease p50 {med('lease_p50_ms'):.2f} ms, p99 "
       f"{med('lease_p99_ms'):.2f} ms; complete p50 {med('complete_p50_ms'):.2f} ms, p99 "
       f"{med('complete_p99_ms'):.2f} ms; server CPU {med('server_cpu_s'):.1f} s and load "
       f"generator CPU {med('loadgen_cpu_s'):.1f} s per {med('seconds'):.1f} s run; errors "
-      f"{med('errors'):.0f}")
+      f"{med('errors'):.0f}; {med('server_us_per_point'):.1f} us of server CPU a stored point")
+  print(f"  cores fed = {stored:.0f} points/s x {per_point:.5f} s per point per core = "
+        f"{stored * per_point:,.0f} cores (goal >= 10,000)")
+if len(forms) == 2:
+    (a, b) = forms
+    print(f"{a} vs {b} (runs alternating in this invocation): points/s x"
+          f"{summary[a][0] / summary[b][0]:.2f}, server CPU a point x{summary[a][1] / summary[b][1]:.2f}")
 print(f"a paper point costs {per_point * 1e3:.2f} ms of one core (fig. 1 on one thread / 1467)")
-print(f"cores fed = {stored:.0f} points/s x {per_point:.5f} s per point per core = "
-      f"{stored * per_point:,.0f} cores (goal >= 10,000)")
 PY

@@ -259,3 +259,187 @@ fn a_server_stopping_ends_its_long_polls_at_once() {
     );
     assert_eq!(poll.join().unwrap().ok(), Some(204));
 }
+
+fn post_chunk(
+    server: &Server,
+    path: &str,
+    token: &str,
+    content_type: &str,
+    body: Vec<u8>,
+) -> (u16, Value) {
+    let r = server
+        .req(Method::POST, path, Some(token))
+        .header("Content-Type", content_type)
+        .body(body)
+        .send()
+        .unwrap();
+    let status = r.status().as_u16();
+    let text = r.text().unwrap();
+    (status, serde_json::from_str(&text).unwrap_or(Value::Null))
+}
+
+/// The binary report (the chunk record, `application/vnd.rotorsweep.chunk`) passes the same
+/// checks as a JSON one: a damaged, foreign or mismatched record is a 400 and stores nothing, a
+/// body past its lease's bound is refused unread, and the holder's record is stored bitwise.
+#[test]
+fn a_binary_report_is_checked_like_a_json_one_and_stored_bitwise() {
+    use rotorsweep_lease::wire::{chunk_report, CHUNK_MEDIA_TYPE};
+    use rotorsweep_lease::PointOutcome;
+    use std::time::Duration;
+
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("lab.db");
+    let alice = user_add(&db, "alice", false);
+    let server = Server::start(&db, 0);
+    let spec = json!({
+        "numerics": {"steps_per_period": 64, "discard": 2, "keep": 5},
+        "sweep": [{"param": "s", "values": [0.5, 0.9, 1.3, 1.7, 2.1, 2.5]}]
+    });
+    let job = server.submit(&spec, &alice);
+    let reference = local_sweep(dir.path(), &spec, "reference");
+    let (status, lease) = post(
+        &server,
+        "/api/v1/leases",
+        &alice,
+        &json!({"worker": "w", "max_points": 4}),
+    );
+    assert_eq!(status, 200, "{lease}");
+    let token = lease["token"].as_str().unwrap().to_owned();
+    let outcome = |i: usize| {
+        let r = rotorsweep_spec::output::point_result_from_json(&reference[i]).unwrap();
+        (i as u64, PointOutcome::Computed(r, Duration::from_nanos(7)))
+    };
+    let outcomes: Vec<_> = (0..4).map(outcome).collect();
+    let good = chunk_report(&outcomes);
+    let complete = format!("/api/v1/leases/{token}/complete?job_id={job}");
+    let before = progress(&server, &job, &alice);
+
+    let mut nan = outcomes.clone();
+    if let PointOutcome::Computed(r, _) = &mut nan[2].1 {
+        r.poincare.y[0] = f64::NAN;
+    }
+    let mut short = outcomes.clone();
+    if let PointOutcome::Computed(r, _) = &mut short[1].1 {
+        for a in [
+            &mut r.poincare.x,
+            &mut r.poincare.xdot,
+            &mut r.poincare.y,
+            &mut r.poincare.ydot,
+        ] {
+            a.pop();
+        }
+    }
+    let mut flipped = good.clone();
+    flipped[12 + 8 * 4] = 7; // point 0's outcome code
+    let bad: Vec<(&str, String, Vec<u8>)> = vec![
+        (
+            "missing point",
+            complete.clone(),
+            chunk_report(&outcomes[..3]),
+        ),
+        (
+            "a point twice",
+            complete.clone(),
+            chunk_report(&[
+                outcomes[0].clone(),
+                outcomes[1].clone(),
+                outcomes[2].clone(),
+                outcomes[2].clone(),
+            ]),
+        ),
+        (
+            "a point of no lease",
+            complete.clone(),
+            chunk_report(&[
+                outcomes[0].clone(),
+                outcomes[1].clone(),
+                outcomes[2].clone(),
+                outcome(5),
+            ]),
+        ),
+        ("NaN in an ok point", complete.clone(), chunk_report(&nan)),
+        (
+            "one Poincare row short",
+            complete.clone(),
+            chunk_report(&short),
+        ),
+        (
+            "truncated",
+            complete.clone(),
+            good[..good.len() - 1].to_vec(),
+        ),
+        ("an unknown outcome code", complete.clone(), flipped),
+        (
+            "JSON sent as a chunk",
+            complete.clone(),
+            b"{\"job_id\": \"1\", \"points\": []}".to_vec(),
+        ),
+        (
+            "another job",
+            format!("/api/v1/leases/{token}/complete?job_id=999"),
+            good.clone(),
+        ),
+        (
+            "no job named",
+            format!("/api/v1/leases/{token}/complete"),
+            good.clone(),
+        ),
+    ];
+    for (what, path, body) in bad {
+        let (status, answer) = post_chunk(&server, &path, &alice, CHUNK_MEDIA_TYPE, body);
+        assert_eq!(status, 400, "{what}: {answer}");
+    }
+    let (status, answer) = post_chunk(
+        &server,
+        &complete,
+        &alice,
+        "application/octet-stream",
+        good.clone(),
+    );
+    assert_eq!(status, 415, "{answer}");
+    let (status, answer) = post_chunk(
+        &server,
+        &complete,
+        &alice,
+        CHUNK_MEDIA_TYPE,
+        // Past the bound (about 33 KB for this lease), and small enough to be sent whole before
+        // the server answers without reading it.
+        vec![0; 64 << 10],
+    );
+    assert_eq!(status, 400, "{answer}");
+    assert_error(&answer, "report_too_large", None);
+    assert_eq!(progress(&server, &job, &alice), before);
+    let (_, page) = server.get(&format!("/api/v1/jobs/{job}/points"), &alice);
+    assert_eq!(
+        page["points"],
+        json!([]),
+        "nothing of a refused report is stored"
+    );
+
+    // The content type's parameters and case do not matter.
+    let (status, answer) = post_chunk(
+        &server,
+        &complete,
+        &alice,
+        "Application/Vnd.Rotorsweep.Chunk; version=1",
+        good,
+    );
+    assert_eq!(status, 200, "{answer}");
+    assert_eq!(answer["stored"], 4);
+    let (_, page) = server.get(&format!("/api/v1/jobs/{job}/points"), &alice);
+    let stored = page["points"].as_array().unwrap();
+    assert_eq!(stored.len(), 4);
+    for p in stored {
+        let i = p["index"].as_u64().unwrap() as usize;
+        for field in [
+            "poincare",
+            "max_r",
+            "rub_fraction",
+            "regime",
+            "status",
+            "lle",
+        ] {
+            assert_eq!(p[field], reference[i][field], "point {i} {field}");
+        }
+    }
+}

@@ -9,6 +9,10 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::{Lease, PointOutcome, Segment};
+use rotorsweep_record::chunk::{ChunkView, ChunkWriter, Outcome, HEADER_BYTES, POINT_COLUMN_BYTES};
+use rotorsweep_record::poincare::{
+    bytes_from_hex, hex_of, poincare_bytes, poincare_from_bytes, ROW_BYTES,
+};
 
 /// `POST /api/v1/leases`: ask for a batch of points.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -74,7 +78,7 @@ impl WireSegment {
             .iter()
             .map(|s| WireSegment {
                 indices: s.indices.clone(),
-                start: s.start.as_deref().map(hex::encode),
+                start: s.start.as_deref().map(hex_of),
             })
             .collect()
     }
@@ -84,7 +88,7 @@ impl WireSegment {
         let start = match &self.start {
             None => None,
             Some(h) => {
-                Some(Arc::from(hex::decode(h).map_err(|e| {
+                Some(Arc::from(bytes_from_hex(h).map_err(|e| {
                     format!("segment start state is not hex: {e}")
                 })?))
             }
@@ -131,84 +135,12 @@ pub struct ReportedPoint {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub end_state: Option<String>,
     /// The Poincare rows of a computed point as bytes (hex of x, xdot, y and ydot one after
-    /// the other, each little-endian f64: [`poincare_bytes`]), when `result` leaves its
+    /// the other, each little-endian f64: `rotorsweep_record::poincare`), when `result` leaves its
     /// `poincare` out. Parsing 400 decimal floats a point was a fifth of the server's time
     /// (issue 11's profile); the bytes are also bitwise by construction. A report may give
     /// the rows either way.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub poincare_bytes: Option<String>,
-}
-
-/// The value of each hex digit (lower or upper case); 0xff for any other byte.
-const HEX_DIGITS: [u8; 256] = {
-    let mut t = [0xffu8; 256];
-    let mut i = 0;
-    while i < 10 {
-        t[b'0' as usize + i] = i as u8;
-        i += 1;
-    }
-    let mut i = 0;
-    while i < 6 {
-        t[b'a' as usize + i] = 10 + i as u8;
-        t[b'A' as usize + i] = 10 + i as u8;
-        i += 1;
-    }
-    t
-};
-
-/// Decodes hex text. The `hex` crate's decoder, an iterator with an error check a byte, was a
-/// fifth of the server's time on reports of Poincare bytes; a table lookup a digit is not.
-pub fn bytes_from_hex(text: &str) -> Result<Vec<u8>, String> {
-    let digits = text.as_bytes();
-    if !digits.len().is_multiple_of(2) {
-        return Err(format!(
-            "not hex: an odd number of digits ({})",
-            digits.len()
-        ));
-    }
-    let mut out = Vec::with_capacity(digits.len() / 2);
-    for (k, pair) in digits.chunks_exact(2).enumerate() {
-        let (hi, lo) = (HEX_DIGITS[pair[0] as usize], HEX_DIGITS[pair[1] as usize]);
-        if (hi | lo) == 0xff {
-            return Err(format!(
-                "not hex: a character that is not a digit at {}",
-                2 * k
-            ));
-        }
-        out.push(hi << 4 | lo);
-    }
-    Ok(out)
-}
-
-/// The bytes of [`ReportedPoint::poincare_bytes`]: x, xdot, y, ydot, each little-endian f64.
-pub fn poincare_bytes(p: &rotorsweep_kernel::Poincare) -> Vec<u8> {
-    [&p.x, &p.xdot, &p.y, &p.ydot]
-        .iter()
-        .flat_map(|a| a.iter().flat_map(|v| v.to_le_bytes()))
-        .collect()
-}
-
-/// The rows of [`poincare_bytes`]' bytes; an error unless they are four equal arrays of f64.
-pub fn poincare_from_bytes(b: &[u8]) -> Result<rotorsweep_kernel::Poincare, String> {
-    if !b.len().is_multiple_of(32) {
-        return Err(format!(
-            "{} bytes are not four equal arrays of 8-byte floats",
-            b.len()
-        ));
-    }
-    let n = b.len() / 32;
-    let array = |k: usize| -> Vec<f64> {
-        b[k * 8 * n..(k + 1) * 8 * n]
-            .chunks_exact(8)
-            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
-            .collect()
-    };
-    Ok(rotorsweep_kernel::Poincare {
-        x: array(0),
-        xdot: array(1),
-        y: array(2),
-        ydot: array(3),
-    })
 }
 
 impl ReportedPoint {
@@ -223,8 +155,8 @@ impl ReportedPoint {
                 result: Some(result),
                 error: None,
                 compute_ns: t.as_nanos() as u64,
-                end_state: end.map(hex::encode),
-                poincare_bytes: Some(hex::encode(poincare_bytes(&r.poincare))),
+                end_state: end.map(|e| hex_of(e)),
+                poincare_bytes: Some(hex_of(&poincare_bytes(&r.poincare))),
             }
         };
         match outcome {
@@ -254,7 +186,7 @@ impl ReportedPoint {
                     None => output::point_result_from_json(v)?,
                     Some(h) => {
                         let rows = bytes_from_hex(h)
-                            .and_then(|b| poincare_from_bytes(&b))
+                            .and_then(|b| poincare_from_bytes(&b, None).map_err(|e| e.message))
                             .map_err(|m| {
                                 syntax("poincare_bytes", format!("poincare_bytes: {m}"))
                             })?;
@@ -265,7 +197,7 @@ impl ReportedPoint {
                 match &self.end_state {
                     None => Ok(PointOutcome::Computed(r, t)),
                     Some(h) => {
-                        let end = hex::decode(h).map_err(|e| {
+                        let end = bytes_from_hex(h).map_err(|e| {
                             syntax("end_state", format!("end_state is not hex: {e}"))
                         })?;
                         Ok(PointOutcome::Continued(r, t, Some(end)))
@@ -355,60 +287,152 @@ fn report_error(field: impl Into<String>, message: impl Into<String>) -> ReportE
 }
 
 impl CompleteRequest {
-    /// The report's outcomes if it matches `lease`: its job, exactly the indices the lease
-    /// holds (each once), and for each computed point a result of the job's shape (ok: `keep`
-    /// Poincare rows; diverged: at most `keep`; an LLE exactly when the job asks for one and
-    /// the point did not diverge) whose numbers are finite and in range (`max_r` within the
-    /// divergence radius for an ok point, `rub_fraction` in 0..=1). A report from a hostile or
-    /// broken worker is refused whole rather than stored in part.
+    /// The report's outcomes if it matches `lease`: its job, and the checks of every form of
+    /// report (`check_outcomes`: the lease's indices, results of the job's shape). A report
+    /// from a hostile or broken worker is refused whole rather than stored in part.
     pub fn outcomes_for(&self, lease: &Lease) -> Result<Vec<(u64, PointOutcome)>, ReportError> {
         if self.job_id != lease.job_id.to_string() {
             return Err(report_error("job_id", "the lease is of another job"));
         }
-        let mut reported: Vec<u64> = self.points.iter().map(|p| p.index).collect();
-        reported.sort_unstable();
-        if reported != lease.indices {
-            return Err(report_error(
-                "points",
-                format!(
-                    "a report gives each leased point once: the lease holds {} points, the \
-                     report gives {} that are not exactly those",
-                    lease.indices.len(),
-                    self.points.len()
-                ),
-            ));
-        }
-        self.points
+        let outcomes = self
+            .points
             .iter()
             .enumerate()
             .map(|(k, p)| {
-                let field = |f: &str| format!("points[{k}]{f}");
                 let outcome = p.outcome().map_err(|e| {
                     let at = match e.field.as_deref() {
                         Some("end_state") => ".end_state",
                         _ => ".result",
                     };
-                    report_error(field(at), e.message)
+                    report_error(format!("points[{k}]{at}"), e.message)
                 })?;
-                match &outcome {
-                    PointOutcome::Computed(r, _) | PointOutcome::Continued(r, _, _) => {
-                        check_result(lease, p.index, r)
-                            .map_err(|(f, m)| report_error(field(&format!(".result.{f}")), m))?;
-                        check_end_state(lease, p.index, &outcome)
-                            .map_err(|m| report_error(field(".end_state"), m))?;
-                    }
-                    PointOutcome::Error(m) if m.chars().count() > MAX_ERROR_CHARS => {
-                        return Err(report_error(
-                            field(".error"),
-                            format!("an error message has at most {MAX_ERROR_CHARS} characters"),
-                        ))
-                    }
-                    PointOutcome::Error(_) => {}
-                }
                 Ok((p.index, outcome))
             })
-            .collect()
+            .collect::<Result<Vec<_>, ReportError>>()?;
+        check_outcomes(lease, outcomes)
     }
+}
+
+/// The media type of a binary report: the body is the chunk record of the outcomes
+/// (`rotorsweep_record::chunk`), and the query names the job (`?job_id=`). It is read in place,
+/// never through a JSON tree; a server that does not know it answers 415.
+pub const CHUNK_MEDIA_TYPE: &str = "application/vnd.rotorsweep.chunk";
+
+/// The binary report of a worker's outcomes (the body of [`CHUNK_MEDIA_TYPE`]); an error
+/// message past [`MAX_ERROR_CHARS`] is cut to it, as in [`ReportedPoint::new`].
+pub fn chunk_report(outcomes: &[(u64, PointOutcome)]) -> Vec<u8> {
+    let mut w = ChunkWriter::new();
+    for (index, outcome) in outcomes {
+        match outcome {
+            PointOutcome::Computed(r, t) => w.push_computed(*index, r, t.as_nanos() as u64, None),
+            PointOutcome::Continued(r, t, end) => {
+                w.push_computed(*index, r, t.as_nanos() as u64, end.as_deref())
+            }
+            PointOutcome::Error(m) => {
+                let cut: String = m.chars().take(MAX_ERROR_CHARS).collect();
+                w.push_error(*index, &cut)
+            }
+        }
+    }
+    w.finish()
+}
+
+/// An upper bound of the binary report of `points` points of `spec`: every point's columns,
+/// `keep` Poincare rows, a continuation end state and an error message of [`MAX_ERROR_CHARS`]
+/// four-byte characters. An honest worker's report never exceeds it.
+pub fn max_chunk_report_bytes(spec: &JobSpec, points: usize) -> usize {
+    let numerics = spec.point(0).numerics;
+    let end_state = match spec.continuation() {
+        Some(_) => rotorsweep_kernel::state_bytes(&numerics),
+        None => 0,
+    };
+    let per_point = (POINT_COLUMN_BYTES + 4 * MAX_ERROR_CHARS)
+        .saturating_add(numerics.keep.saturating_mul(ROW_BYTES))
+        .saturating_add(end_state);
+    HEADER_BYTES.saturating_add(points.saturating_mul(per_point))
+}
+
+/// The outcomes of a binary report if it matches `lease` (as [`CompleteRequest::outcomes_for`]
+/// checks a JSON one); `job_id` is the job the request names.
+pub fn chunk_outcomes_for(
+    bytes: &[u8],
+    job_id: &str,
+    lease: &Lease,
+) -> Result<Vec<(u64, PointOutcome)>, ReportError> {
+    if job_id != lease.job_id.to_string() {
+        return Err(report_error("job_id", "the lease is of another job"));
+    }
+    let view = ChunkView::parse(bytes, lease.indices.len())
+        .map_err(|e| report_error(e.field.unwrap_or_else(|| "body".to_owned()), e.message))?;
+    let points = view
+        .points()
+        .map_err(|e| report_error(e.field.unwrap_or_else(|| "body".to_owned()), e.message))?;
+    let outcomes = points
+        .into_iter()
+        .map(|p| {
+            let outcome = match p.outcome {
+                Outcome::Computed {
+                    result,
+                    compute_ns,
+                    end_state,
+                } => {
+                    let t = Duration::from_nanos(compute_ns);
+                    match end_state {
+                        None => PointOutcome::Computed(result, t),
+                        Some(end) => PointOutcome::Continued(result, t, Some(end)),
+                    }
+                }
+                Outcome::Error(m) => PointOutcome::Error(m),
+            };
+            (p.index, outcome)
+        })
+        .collect();
+    check_outcomes(lease, outcomes)
+}
+
+/// The checks every report passes whatever its form: exactly the indices the lease holds (each
+/// once), and for each computed point a result of the job's shape (ok: `keep` Poincare rows;
+/// diverged: at most `keep`; an LLE exactly when the job asks for one and the point did not
+/// diverge) whose numbers are finite and in range (`max_r` within the divergence radius for an
+/// ok point, `rub_fraction` in 0..=1), an end state exactly where the job's chains need one, an
+/// error message of at most [`MAX_ERROR_CHARS`]. A report from a hostile or broken worker is
+/// refused whole rather than stored in part.
+fn check_outcomes(
+    lease: &Lease,
+    outcomes: Vec<(u64, PointOutcome)>,
+) -> Result<Vec<(u64, PointOutcome)>, ReportError> {
+    let mut reported: Vec<u64> = outcomes.iter().map(|(i, _)| *i).collect();
+    reported.sort_unstable();
+    if reported != lease.indices {
+        return Err(report_error(
+            "points",
+            format!(
+                "a report gives each leased point once: the lease holds {} points, the \
+                 report gives {} that are not exactly those",
+                lease.indices.len(),
+                outcomes.len()
+            ),
+        ));
+    }
+    for (k, (index, outcome)) in outcomes.iter().enumerate() {
+        let field = |f: &str| format!("points[{k}]{f}");
+        match outcome {
+            PointOutcome::Computed(r, _) | PointOutcome::Continued(r, _, _) => {
+                check_result(lease, *index, r)
+                    .map_err(|(f, m)| report_error(field(&format!(".result.{f}")), m))?;
+                check_end_state(lease, *index, outcome)
+                    .map_err(|m| report_error(field(".end_state"), m))?;
+            }
+            PointOutcome::Error(m) if m.chars().count() > MAX_ERROR_CHARS => {
+                return Err(report_error(
+                    field(".error"),
+                    format!("an error message has at most {MAX_ERROR_CHARS} characters"),
+                ))
+            }
+            PointOutcome::Error(_) => {}
+        }
+    }
+    Ok(outcomes)
 }
 
 /// Whether a computed point's end state fits the lease's job: a continuation job's ok point
@@ -508,6 +532,18 @@ fn check_result(
         return Err((
             "poincare",
             "Poincare rows hold finite numbers only".to_owned(),
+        ));
+    }
+    if r.regime
+        .best_period
+        .is_some_and(|(p, _)| !(1..=rotorsweep_kernel::regime::MAX_PERIOD).contains(&p))
+    {
+        return Err((
+            "regime.best_period",
+            format!(
+                "a best period is in 1..={}",
+                rotorsweep_kernel::regime::MAX_PERIOD
+            ),
         ));
     }
     if !(0.0..=1.0).contains(&r.rub_fraction) {

@@ -6,8 +6,9 @@
 use std::time::Duration;
 
 use rotorsweep_kernel::{compute_point, Poincare, PointResult};
-use rotorsweep_lease::wire::{bytes_from_hex, poincare_bytes, poincare_from_bytes, ReportedPoint};
+use rotorsweep_lease::wire::ReportedPoint;
 use rotorsweep_lease::PointOutcome;
+use rotorsweep_record::poincare::{bytes_from_hex, poincare_bytes, poincare_from_bytes};
 use rotorsweep_spec::{output, JobSpec};
 
 fn spec() -> JobSpec {
@@ -77,8 +78,8 @@ fn the_bytes_keep_every_bit_of_awkward_doubles() {
     };
     let bytes = poincare_bytes(&p);
     assert_eq!(bytes.len(), 32 * 5);
-    assert_eq!(bits(&poincare_from_bytes(&bytes).unwrap()), bits(&p));
-    assert!(poincare_from_bytes(&bytes[..31]).is_err());
+    assert_eq!(bits(&poincare_from_bytes(&bytes, None).unwrap()), bits(&p));
+    assert!(poincare_from_bytes(&bytes[..31], None).is_err());
 }
 
 #[test]

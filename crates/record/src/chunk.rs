@@ -48,6 +48,9 @@ const ERROR: u8 = 2;
 const NO_REGIME: u8 = 255;
 
 /// What became of one point of a record.
+// Not boxed: as the lease's `PointOutcome`, the result is the common case and its vectors own
+// the bulk of the data anyway.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum Outcome {
     /// A result (ok or diverged), its compute time and, for a continuation point that ended

@@ -2,8 +2,8 @@
 //! runs it). Not a test.
 //!
 //! Each simulated worker is a task that does what a real remote worker does, over the same
-//! `HttpSource` (real HTTP, real JSON, the server's real checks): lease a batch, compute it
-//! with the kernel, report it, again, until the time is up. The job's numerics should be tiny
+//! `HttpSource` (real HTTP, the real report bodies, the server's real checks): lease a batch,
+//! compute it with the kernel, report it, again, until the time is up. The job's numerics should be tiny
 //! (a few RK4 steps a point), so that the server, not the kernel, is what is measured; the
 //! results are the kernel's own, so the server stores what it would store from a real worker.
 //!
@@ -11,6 +11,9 @@
 //! cargo run --release -p rotorsweep-remote --example loadgen -- \
 //!     --server http://127.0.0.1:8080 --token rs_... --workers 256 --seconds 10 --batch 16
 //! ```
+//!
+//! Reports go as chunk records, as a remote worker sends them; `--report json` sends the JSON
+//! form instead (the bench compares the two).
 //!
 //! Prints one line of `key=value` figures: leases/s, points stored/s, p50/p99 of the lease and
 //! the complete calls (milliseconds), errors, and the CPU seconds this process used (it shares
@@ -98,13 +101,20 @@ async fn main() {
     let workers: usize = arg(&args, "--workers").map_or(256, |v| v.parse().expect("--workers"));
     let seconds: f64 = arg(&args, "--seconds").map_or(10.0, |v| v.parse().expect("--seconds"));
     let batch: usize = arg(&args, "--batch").map_or(16, |v| v.parse().expect("--batch"));
+    let json = match arg(&args, "--report").as_deref() {
+        None | Some("chunk") => false,
+        Some("json") => true,
+        Some(other) => panic!("--report chunk | json, not {other}"),
+    };
 
     // No retries: a call that fails counts as an error, not as a slow call.
-    let source = Arc::new(
-        HttpSource::new(&server, &token, 60)
-            .expect("an HTTP client")
-            .with_retry(RetryPolicy::default().with_budget(Duration::ZERO)),
-    );
+    let mut source = HttpSource::new(&server, &token, 60)
+        .expect("an HTTP client")
+        .with_retry(RetryPolicy::default().with_budget(Duration::ZERO));
+    if json {
+        source = source.with_json_reports();
+    }
+    let source = Arc::new(source);
     let cpu0 = cpu_seconds();
     let start = Instant::now();
     let until = start + Duration::from_secs_f64(seconds);

@@ -35,8 +35,10 @@
 //!   spec, so the worker can expand its points, and the fencing token), or 204 when no point is
 //!   queued.
 //! - `POST /api/v1/leases/{token}/renew` with [`LeaseRef`] answers [`RenewResponse`].
-//! - `POST /api/v1/leases/{token}/complete` with [`CompleteRequest`]: each point's result is
-//!   the API's point object (floats round-trip bitwise), or an error message; answers
+//! - `POST /api/v1/leases/{token}/complete?job_id=` with the chunk record of the outcomes
+//!   (`application/vnd.rotorsweep.chunk`, `rotorsweep_record::chunk`: every float as its bits,
+//!   no text to parse), or, to a server that answers 415 to that, with [`CompleteRequest`]
+//!   (each point's result the API's point object, the Poincare rows as hex); answers
 //!   [`CompleteResponse`].
 //! - `POST /api/v1/leases/{token}/release` with [`LeaseRef`] answers 204.
 #![deny(missing_docs)]
@@ -46,13 +48,14 @@ mod retry;
 pub use retry::{retryable_error, retryable_status, RetryPolicy};
 
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use reqwest::StatusCode;
 use rotorsweep_lease::wire::{
-    max_point_bytes, max_report_bytes, CompleteRequest, CompleteResponse, LeaseRef, LeaseRequest,
-    LeaseResponse, RenewResponse, ReportedPoint, MAX_REPORT_BYTES,
+    chunk_report, max_point_bytes, max_report_bytes, CompleteRequest, CompleteResponse, LeaseRef,
+    LeaseRequest, LeaseResponse, RenewResponse, ReportedPoint, CHUNK_MEDIA_TYPE, MAX_REPORT_BYTES,
 };
 use rotorsweep_lease::{BoxFuture, Lease, PointOutcome, SourceError, WorkSource};
 use rotorsweep_spec::JobSpec;
@@ -76,7 +79,11 @@ pub struct HttpSource {
     held: Arc<Mutex<Held>>,
     /// Set once by [`HttpSource::release_held`]; cuts every backoff wait short.
     stopping: Arc<watch::Sender<bool>>,
+    /// Whether reports go as chunk records (cleared by a server that answers 415 to one).
+    chunk_reports: Arc<AtomicBool>,
 }
+
+const JSON: &str = "application/json";
 
 /// The leases in hand (token -> job id), so that a stopping worker can give them back.
 #[derive(Debug, Default)]
@@ -121,6 +128,7 @@ impl HttpSource {
             retry: RetryPolicy::default(),
             held: Arc::default(),
             stopping: Arc::new(watch::channel(false).0),
+            chunk_reports: Arc::new(AtomicBool::new(true)),
         })
     }
 
@@ -130,6 +138,13 @@ impl HttpSource {
     /// second.
     pub fn with_lease_wait(mut self, seconds: u64) -> HttpSource {
         self.lease_wait = seconds.min(rotorsweep_lease::wire::MAX_LEASE_WAIT_SECONDS);
+        self
+    }
+
+    /// The same source reporting in JSON only (as a worker of before the binary report did;
+    /// the capacity bench compares the two forms).
+    pub fn with_json_reports(mut self) -> HttpSource {
+        self.chunk_reports = Arc::new(AtomicBool::new(false));
         self
     }
 
@@ -148,13 +163,14 @@ impl HttpSource {
         &self,
         path: &str,
         body: &[u8],
+        content_type: &str,
         timeout: Option<Duration>,
     ) -> Result<(StatusCode, Vec<u8>), Failure> {
         let mut req = self
             .client
             .post(self.url(path))
             .bearer_auth(&self.token)
-            .header(reqwest::header::CONTENT_TYPE, "application/json")
+            .header(reqwest::header::CONTENT_TYPE, content_type)
             .body(body.to_vec());
         if let Some(t) = timeout {
             req = req.timeout(t);
@@ -193,13 +209,24 @@ impl HttpSource {
         budget: Duration,
     ) -> Result<(StatusCode, Vec<u8>), SourceError> {
         let body = serde_json::to_vec(body).map_err(decode_err)?;
+        self.post_bytes(path, &body, JSON, budget).await
+    }
+
+    /// [`HttpSource::post`] of a body already encoded, of type `content_type`.
+    async fn post_bytes(
+        &self,
+        path: &str,
+        body: &[u8],
+        content_type: &str,
+        budget: Duration,
+    ) -> Result<(StatusCode, Vec<u8>), SourceError> {
         let policy = self.retry.with_budget(budget);
         let started = tokio::time::Instant::now();
         let mut stopping = self.stopping.subscribe();
         let mut attempt = 0u32;
         loop {
             attempt += 1;
-            let failure = match self.post_once(path, &body, None).await {
+            let failure = match self.post_once(path, body, content_type, None).await {
                 Ok(answer) => {
                     if attempt > 1 {
                         tracing::info!(server = %self.base, attempt, "server reachable again");
@@ -220,6 +247,22 @@ impl HttpSource {
                 _ = stopping.wait_for(|s| *s) => return Err(failure.error),
             }
         }
+    }
+
+    /// The answer to a report: how many points were stored.
+    fn completed(
+        &self,
+        lease: &Lease,
+        status: StatusCode,
+        bytes: &[u8],
+    ) -> Result<usize, SourceError> {
+        self.forget(lease);
+        if status == StatusCode::NOT_FOUND {
+            // The lease has ended: nothing of the report can be stored.
+            return Ok(0);
+        }
+        let body: CompleteResponse = serde_json::from_slice(bytes).map_err(decode_err)?;
+        Ok(body.stored as usize)
     }
 
     /// Gives every lease in hand back to the server at once, and every lease granted from now
@@ -251,6 +294,7 @@ impl HttpSource {
             .post_once(
                 &format!("/{token}/release"),
                 &body,
+                JSON,
                 Some(STOP_RELEASE_TIMEOUT),
             )
             .await
@@ -468,6 +512,24 @@ impl WorkSource for HttpSource {
         outcomes: &'a [(u64, PointOutcome)],
     ) -> BoxFuture<'a, Result<usize, SourceError>> {
         Box::pin(async move {
+            // The binary form (the chunk record) unless the server is known not to take it;
+            // JSON for a server that answers 415, and for a record past the bound of a report.
+            let chunk = self
+                .chunk_reports
+                .load(Ordering::Relaxed)
+                .then(|| chunk_report(outcomes))
+                .filter(|b| b.len() <= MAX_REPORT_BYTES);
+            if let Some(body) = chunk {
+                let path = format!("/{}/complete?job_id={}", lease.token, lease.job_id);
+                let (status, bytes) = self
+                    .post_bytes(&path, &body, CHUNK_MEDIA_TYPE, self.retry.budget)
+                    .await?;
+                if status != StatusCode::UNSUPPORTED_MEDIA_TYPE {
+                    return self.completed(lease, status, &bytes);
+                }
+                tracing::info!(server = %self.base, "the server takes JSON reports only");
+                self.chunk_reports.store(false, Ordering::Relaxed);
+            }
             let points = reportable(&lease.spec, lease.indices.len(), outcomes)?;
             let req = CompleteRequest {
                 job_id: lease.job_id.to_string(),
@@ -482,13 +544,7 @@ impl WorkSource for HttpSource {
                     self.retry.budget,
                 )
                 .await?;
-            self.forget(lease);
-            if status == StatusCode::NOT_FOUND {
-                // The lease has ended: nothing of the report can be stored.
-                return Ok(0);
-            }
-            let body: CompleteResponse = serde_json::from_slice(&bytes).map_err(decode_err)?;
-            Ok(body.stored as usize)
+            self.completed(lease, status, &bytes)
         })
     }
 

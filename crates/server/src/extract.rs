@@ -19,14 +19,19 @@ use crate::error::ApiError;
 #[derive(Debug)]
 pub struct JsonText(pub String);
 
-/// Whether a `Content-Type` value is JSON.
-pub(crate) fn is_json(content_type: &str) -> bool {
-    let essence = content_type
+/// A `Content-Type` value's type and subtype, lower case, without its parameters.
+pub(crate) fn media_essence(content_type: &str) -> String {
+    content_type
         .split(';')
         .next()
         .unwrap_or("")
         .trim()
-        .to_ascii_lowercase();
+        .to_ascii_lowercase()
+}
+
+/// Whether a `Content-Type` value is JSON.
+pub(crate) fn is_json(content_type: &str) -> bool {
+    let essence = media_essence(content_type);
     essence == "application/json"
         || (essence.starts_with("application/") && essence.ends_with("+json"))
 }

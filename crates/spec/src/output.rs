@@ -19,29 +19,16 @@
 
 use rotorsweep_kernel::{
     DampingScale, InitialState, LyapunovOptions, Model, Numerics, Operator, Poincare, PointParams,
-    PointResult, Regime, RegimeKind, Status,
+    PointResult, RegimeKind,
 };
+use rotorsweep_record::json::{
+    self, as_f64, as_object, as_str, as_usize, get, join, num, opt_usize,
+};
+use rotorsweep_record::{names, RecordError};
 use serde_json::{json, Map, Value};
 
 use crate::error::{SpecError, SpecErrorKind};
 use crate::sweeps::Branch;
-
-/// A float as JSON: null unless finite.
-fn num(v: f64) -> Value {
-    if v.is_finite() {
-        Value::from(v)
-    } else {
-        Value::Null
-    }
-}
-
-fn opt_num(v: Option<f64>) -> Value {
-    v.map_or(Value::Null, num)
-}
-
-fn floats(v: &[f64]) -> Value {
-    Value::Array(v.iter().map(|&x| num(x)).collect())
-}
 
 /// The `params` object of a point: s, alpha, beta, zeta, f, kappa, G, damping_scale, and the
 /// numerics that differ between points of no job (operator, order, steps_per_period...).
@@ -137,259 +124,64 @@ pub fn failed_point_json_tagged(
     v
 }
 
-fn regime_json(r: &Regime) -> Value {
-    let (kind, period) = match r.kind {
-        RegimeKind::Periodic(p) => ("periodic", json!(p)),
-        RegimeKind::QuasiPeriodic => ("quasi-periodic", Value::Null),
-        RegimeKind::Chaotic => ("chaotic", Value::Null),
-        RegimeKind::Diverged => ("diverged", Value::Null),
-    };
-    json!({
-        "kind": kind,
-        "label": r.kind.label(),
-        "period": period,
-        "best_period": r.best_period.map_or(Value::Null, |(p, _)| json!(p)),
-        "period_residual": r.best_period.map_or(Value::Null, |(_, res)| num(res)),
-        "stretching": opt_num(r.stretching),
-        "lle": opt_num(r.lle),
-    })
-}
-
 /// The API point object of a computed point. Its `source` is `{"kind": "computed"}`: the server
 /// replaces it for a result copied from its shared cache, so that a point of a local sweep and
 /// the same point from the API are the same object.
 pub fn point_json(index: usize, p: &PointParams, r: &PointResult) -> Value {
     let mut v = point_json_without_poincare(index, p, r);
-    v["poincare"] = json!({
-        "x": floats(&r.poincare.x),
-        "xdot": floats(&r.poincare.xdot),
-        "y": floats(&r.poincare.y),
-        "ydot": floats(&r.poincare.ydot),
-    });
+    v["poincare"] = json::poincare_json(&r.poincare);
     v
 }
 
 /// [`point_json`] without its `poincare`: the form a remote worker reports, its rows going
 /// apart as bytes ([`point_result_with_poincare`] reads it back).
 pub fn point_json_without_poincare(index: usize, p: &PointParams, r: &PointResult) -> Value {
-    let (status, diverged_at) = match r.status {
-        Status::Ok => ("ok", Value::Null),
-        Status::Diverged { period } => ("diverged", json!(period)),
-    };
-    json!({
-        "index": index,
-        "params": params_json(p),
-        "status": status,
-        "diverged_at_period": diverged_at,
-        "regime": regime_json(&r.regime),
-        "lle": opt_num(r.lle),
-        "max_r": num(r.max_r),
-        "rub_fraction": num(r.rub_fraction),
-        "source": {"kind": "computed"},
-    })
+    let mut v = Map::new();
+    v.insert("index".into(), json!(index));
+    v.insert("params".into(), params_json(p));
+    json::result_fields(&mut v, r);
+    v.insert("source".into(), json!({"kind": "computed"}));
+    Value::Object(v)
 }
 
 /// The API point object of a point that used up its retries (status "failed").
 pub fn failed_point_json(index: usize, p: &PointParams, message: &str) -> Value {
-    json!({
-        "index": index,
-        "params": params_json(p),
-        "status": "failed",
-        "error": message,
-        "diverged_at_period": null,
-        "poincare": {"x": [], "xdot": [], "y": [], "ydot": []},
-        "regime": null,
-        "lle": null,
-        "max_r": null,
-        "rub_fraction": null,
-        "source": {"kind": "computed"},
-    })
+    let mut v = Map::new();
+    v.insert("index".into(), json!(index));
+    v.insert("params".into(), params_json(p));
+    json::failed_fields(&mut v, message);
+    v.insert("source".into(), json!({"kind": "computed"}));
+    Value::Object(v)
 }
 
 // ---- reading point objects back ----------------------------------------------------------
 
-fn bad(field: &str, message: impl Into<String>) -> SpecError {
-    SpecError::new(SpecErrorKind::Syntax, Some(field), message)
-}
-
-fn get<'a>(obj: &'a Map<String, Value>, path: &str, key: &str) -> Result<&'a Value, SpecError> {
-    obj.get(key)
-        .ok_or_else(|| bad(&join(path, key), "missing field"))
-}
-
-fn join(path: &str, key: &str) -> String {
-    if path.is_empty() {
-        key.to_owned()
-    } else {
-        format!("{path}.{key}")
-    }
-}
-
-fn as_object<'a>(v: &'a Value, path: &str) -> Result<&'a Map<String, Value>, SpecError> {
-    v.as_object().ok_or_else(|| bad(path, "expected an object"))
-}
-
-const NOT_A_NUMBER: &str = "expected a finite number";
-
-fn as_f64(v: &Value, path: &str) -> Result<f64, SpecError> {
-    // serde_json keeps integers that were written without a fraction as integers; as_f64 converts
-    // them exactly for every value a finite f64 written by ryu can take (ryu always writes ".0"
-    // or an exponent, so this path is for hand-written input).
-    v.as_f64().ok_or_else(|| bad(path, NOT_A_NUMBER))
-}
-
-fn opt_f64(v: &Value, path: &str) -> Result<Option<f64>, SpecError> {
-    if v.is_null() {
-        Ok(None)
-    } else {
-        as_f64(v, path).map(Some)
-    }
-}
-
-fn as_usize(v: &Value, path: &str) -> Result<usize, SpecError> {
-    v.as_u64()
-        .and_then(|n| usize::try_from(n).ok())
-        .ok_or_else(|| bad(path, "expected a non-negative integer"))
-}
-
-fn opt_usize(v: &Value, path: &str) -> Result<Option<usize>, SpecError> {
-    if v.is_null() {
-        Ok(None)
-    } else {
-        as_usize(v, path).map(Some)
-    }
-}
-
-fn as_str<'a>(v: &'a Value, path: &str) -> Result<&'a str, SpecError> {
-    v.as_str().ok_or_else(|| bad(path, "expected a string"))
-}
-
-fn float_array(v: &Value, path: &str) -> Result<Vec<f64>, SpecError> {
-    let items = v.as_array().ok_or_else(|| bad(path, "expected an array"))?;
-    // The element's path is written only for the error: a report holds thousands of floats,
-    // and formatting a path for each showed in the server's profile of reading reports.
-    items
-        .iter()
-        .enumerate()
-        .map(|(i, x)| {
-            x.as_f64()
-                .ok_or_else(|| bad(&format!("{path}[{i}]"), NOT_A_NUMBER))
-        })
-        .collect()
+/// A record's reading error as the spec's (kind Syntax, the same field).
+fn syntax(e: RecordError) -> SpecError {
+    SpecError::new(SpecErrorKind::Syntax, e.field.as_deref(), e.message)
 }
 
 /// Reads the result part of a point object written by [`point_json`] (the exact inverse:
 /// every float bitwise). Remote workers post their results in this form. A failed point, or an
 /// object of another shape, is an error (kind Syntax) naming the field at fault.
 pub fn point_result_from_json(v: &Value) -> Result<PointResult, SpecError> {
-    point_result_from_parts(v, None)
+    json::result_from_json(v, None).map_err(syntax)
 }
 
 /// [`point_result_from_json`] for an object whose Poincare rows came apart from it (a remote
 /// worker's report carries them as bytes, `rotorsweep_lease::wire`): `v` has no `poincare`.
 pub fn point_result_with_poincare(v: &Value, poincare: Poincare) -> Result<PointResult, SpecError> {
-    point_result_from_parts(v, Some(poincare))
-}
-
-fn point_result_from_parts(v: &Value, given: Option<Poincare>) -> Result<PointResult, SpecError> {
-    let o = as_object(v, "")?;
-    let status = match as_str(get(o, "", "status")?, "status")? {
-        "ok" => Status::Ok,
-        "diverged" => Status::Diverged {
-            period: as_usize(get(o, "", "diverged_at_period")?, "diverged_at_period")?,
-        },
-        "failed" => return Err(bad("status", "a failed point has no result")),
-        other => {
-            return Err(bad(
-                "status",
-                format!("must be \"ok\" or \"diverged\", got {other:?}"),
-            ))
-        }
-    };
-    let poincare = match given {
-        Some(poincare) => {
-            if o.contains_key("poincare") {
-                return Err(bad(
-                    "poincare",
-                    "the Poincare rows are given apart: the object has no poincare",
-                ));
-            }
-            poincare
-        }
-        None => {
-            let pc = as_object(get(o, "", "poincare")?, "poincare")?;
-            Poincare {
-                x: float_array(get(pc, "poincare", "x")?, "poincare.x")?,
-                xdot: float_array(get(pc, "poincare", "xdot")?, "poincare.xdot")?,
-                y: float_array(get(pc, "poincare", "y")?, "poincare.y")?,
-                ydot: float_array(get(pc, "poincare", "ydot")?, "poincare.ydot")?,
-            }
-        }
-    };
-    let n = poincare.x.len();
-    if poincare.xdot.len() != n || poincare.y.len() != n || poincare.ydot.len() != n {
-        return Err(bad(
-            "poincare",
-            "x, xdot, y and ydot must have the same length",
-        ));
-    }
-    let regime = regime_from_json(get(o, "", "regime")?)?;
-    Ok(PointResult {
-        status,
-        poincare,
-        regime,
-        lle: opt_f64(get(o, "", "lle")?, "lle")?,
-        max_r: as_f64(get(o, "", "max_r")?, "max_r")?,
-        rub_fraction: as_f64(get(o, "", "rub_fraction")?, "rub_fraction")?,
-    })
-}
-
-fn regime_from_json(v: &Value) -> Result<Regime, SpecError> {
-    let o = as_object(v, "regime")?;
-    let p = "regime";
-    let kind = match as_str(get(o, p, "kind")?, "regime.kind")? {
-        "periodic" => {
-            let period = as_usize(get(o, p, "period")?, "regime.period")?;
-            if period == 0 {
-                return Err(bad("regime.period", "must be >= 1"));
-            }
-            RegimeKind::Periodic(period)
-        }
-        "quasi-periodic" => RegimeKind::QuasiPeriodic,
-        "chaotic" => RegimeKind::Chaotic,
-        "diverged" => RegimeKind::Diverged,
-        other => {
-            return Err(bad(
-                "regime.kind",
-                format!(
-                    "must be \"periodic\", \"quasi-periodic\", \"chaotic\" or \"diverged\", got {other:?}"
-                ),
-            ))
-        }
-    };
-    let best = opt_usize(get(o, p, "best_period")?, "regime.best_period")?;
-    let residual = opt_f64(get(o, p, "period_residual")?, "regime.period_residual")?;
-    let best_period = match (best, residual) {
-        (Some(b), Some(r)) => Some((b, r)),
-        (None, None) => None,
-        _ => {
-            return Err(bad(
-                "regime.best_period",
-                "best_period and period_residual must both be null or both be given",
-            ))
-        }
-    };
-    Ok(Regime {
-        kind,
-        best_period,
-        stretching: opt_f64(get(o, p, "stretching")?, "regime.stretching")?,
-        lle: opt_f64(get(o, p, "lle")?, "regime.lle")?,
-    })
+    json::result_from_json(v, Some(poincare)).map_err(syntax)
 }
 
 /// Reads a `params` object written by [`params_json`] back into the exact `PointParams`
 /// (bitwise). Errors (kind Syntax) name the field at fault, as `params.alpha`.
 pub fn point_params_from_json(v: &Value) -> Result<PointParams, SpecError> {
+    params_from_json(v).map_err(syntax)
+}
+
+fn params_from_json(v: &Value) -> Result<PointParams, RecordError> {
+    let bad = RecordError::at;
     let path = "params";
     let o = as_object(v, path)?;
     let f = |key: &str| as_f64(get(o, path, key)?, &join(path, key));
@@ -534,11 +326,8 @@ pub fn csv_row(index: usize, p: &PointParams, r: Option<&PointResult>) -> String
     let m = &p.model;
     let mut cells = vec![
         index.to_string(),
-        match r.map(|r| r.status) {
-            None => "failed".to_owned(),
-            Some(Status::Ok) => "ok".to_owned(),
-            Some(Status::Diverged { .. }) => "diverged".to_owned(),
-        },
+        r.map_or(names::STATUS_FAILED, |r| names::status_name(r.status))
+            .to_owned(),
         cell(Some(m.s)),
         cell(Some(m.alpha)),
         cell(Some(m.beta)),

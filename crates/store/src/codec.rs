@@ -7,7 +7,9 @@
 //! value (binding one gives NULL), so [`StoredF64`] writes a NaN as the 8-byte BLOB of its bits
 //! and reads it back; every other double is an ordinary SQL REAL that queries can compare.
 
-use rotorsweep_kernel::{Poincare, PointResult, Regime, RegimeKind, Status};
+use rotorsweep_kernel::{PointResult, Regime, RegimeKind, Status};
+use rotorsweep_record::names;
+use rotorsweep_record::poincare::{poincare_bytes, poincare_from_bytes};
 use sqlx::error::BoxDynError;
 use sqlx::sqlite::{SqliteArgumentValue, SqliteTypeInfo, SqliteValueRef};
 use sqlx::{Decode, Encode, Sqlite, Type, TypeInfo, ValueRef};
@@ -62,39 +64,6 @@ impl<'r> Decode<'r, Sqlite> for StoredF64 {
 #[error("bad stored point: {0}")]
 pub struct CodecError(pub String);
 
-/// Encodes the Poincare arrays: x, then xdot, y, ydot, each `len()` little-endian f64.
-pub fn encode_poincare(p: &Poincare) -> Vec<u8> {
-    let mut out = Vec::with_capacity(32 * p.len());
-    for column in [&p.x, &p.xdot, &p.y, &p.ydot] {
-        for v in column.iter() {
-            out.extend_from_slice(&v.to_le_bytes());
-        }
-    }
-    out
-}
-
-/// Decodes [`encode_poincare`]'s form of `rows` rows.
-pub fn decode_poincare(rows: usize, bytes: &[u8]) -> Result<Poincare, CodecError> {
-    if bytes.len() != rows * 32 {
-        return Err(CodecError(format!(
-            "poincare blob of {} bytes for {rows} rows",
-            bytes.len()
-        )));
-    }
-    let column = |c: usize| -> Vec<f64> {
-        bytes[c * rows * 8..(c + 1) * rows * 8]
-            .chunks_exact(8)
-            .map(|b| f64::from_le_bytes(b.try_into().expect("8-byte chunk")))
-            .collect()
-    };
-    Ok(Poincare {
-        x: column(0),
-        xdot: column(1),
-        y: column(2),
-        ydot: column(3),
-    })
-}
-
 /// The columns of a `done` point, as bound into and read from the points table.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ResultColumns {
@@ -140,33 +109,22 @@ fn to_usize(v: i64, what: &str) -> Result<usize, CodecError> {
 /// [`ResultColumns::from_result`]'s); the refinement rounds read it without the rest of a
 /// result.
 pub(crate) fn regime_kind_of(kind: &str, period: Option<i64>) -> Result<RegimeKind, CodecError> {
-    Ok(match (kind, period) {
-        ("periodic", Some(p)) => RegimeKind::Periodic(to_usize(p, "period")?),
-        ("quasi-periodic", _) => RegimeKind::QuasiPeriodic,
-        ("chaotic", _) => RegimeKind::Chaotic,
-        ("diverged", _) => RegimeKind::Diverged,
-        (k, p) => return Err(CodecError(format!("regime {k:?} with period {p:?}"))),
-    })
+    let period = period.map(|p| to_usize(p, "period")).transpose()?;
+    names::regime_from_name(kind, period).map_err(|e| CodecError(e.message))
 }
 
 impl ResultColumns {
     /// The columns of a result computed in `elapsed`.
     pub fn from_result(r: &PointResult, elapsed: std::time::Duration) -> ResultColumns {
-        let (status, diverged_period) = match r.status {
-            Status::Ok => ("ok", None),
-            Status::Diverged { period } => ("diverged", Some(to_i64(period))),
-        };
-        let (regime_kind, regime_period) = match r.regime.kind {
-            RegimeKind::Periodic(p) => ("periodic", Some(to_i64(p))),
-            RegimeKind::QuasiPeriodic => ("quasi-periodic", None),
-            RegimeKind::Chaotic => ("chaotic", None),
-            RegimeKind::Diverged => ("diverged", None),
+        let diverged_period = match r.status {
+            Status::Ok => None,
+            Status::Diverged { period } => Some(to_i64(period)),
         };
         ResultColumns {
-            status,
+            status: names::status_name(r.status),
             diverged_period,
-            regime_kind,
-            regime_period,
+            regime_kind: names::regime_name(r.regime.kind),
+            regime_period: names::regime_period(r.regime.kind).map(to_i64),
             best_period: r.regime.best_period.map(|(p, _)| to_i64(p)),
             best_residual: r.regime.best_period.map(|(_, res)| res),
             stretching: r.regime.stretching,
@@ -176,15 +134,15 @@ impl ResultColumns {
             rub_fraction: r.rub_fraction,
             compute_ns: i64::try_from(elapsed.as_nanos()).unwrap_or(i64::MAX),
             poincare_rows: to_i64(r.poincare.len()),
-            poincare: encode_poincare(&r.poincare),
+            poincare: poincare_bytes(&r.poincare),
         }
     }
 
     /// The result and its compute time.
     pub fn into_result(self) -> Result<(PointResult, std::time::Duration), CodecError> {
         let status = match (self.status, self.diverged_period) {
-            ("ok", _) => Status::Ok,
-            ("diverged", Some(p)) => Status::Diverged {
+            (names::STATUS_OK, _) => Status::Ok,
+            (names::STATUS_DIVERGED, Some(p)) => Status::Diverged {
                 period: to_usize(p, "diverged period")?,
             },
             (s, p) => return Err(CodecError(format!("status {s:?} with period {p:?}"))),
@@ -196,7 +154,8 @@ impl ResultColumns {
             (None, _) => None,
         };
         let rows = to_usize(self.poincare_rows, "poincare rows")?;
-        let poincare = decode_poincare(rows, &self.poincare)?;
+        let poincare =
+            poincare_from_bytes(&self.poincare, Some(rows)).map_err(|e| CodecError(e.message))?;
         let elapsed = std::time::Duration::from_nanos(self.compute_ns.max(0) as u64);
         Ok((
             PointResult {
@@ -216,68 +175,23 @@ impl ResultColumns {
         ))
     }
 
-    /// Maps a status string read from the database to the static form.
+    /// Maps a status string read from the database to the static form ("?" for a word of no
+    /// table, which [`ResultColumns::into_result`] refuses).
     pub(crate) fn static_status(s: &str) -> &'static str {
-        match s {
-            "ok" => "ok",
-            "diverged" => "diverged",
-            _ => "?",
-        }
+        names::static_status_name(s).unwrap_or("?")
     }
 
-    /// Maps a regime kind string read from the database to the static form.
+    /// Maps a regime kind string read from the database to the static form (as above).
     pub(crate) fn static_kind(s: &str) -> &'static str {
-        match s {
-            "periodic" => "periodic",
-            "quasi-periodic" => "quasi-periodic",
-            "chaotic" => "chaotic",
-            "diverged" => "diverged",
-            _ => "?",
-        }
+        names::static_regime_name(s).unwrap_or("?")
     }
-}
-
-fn same_f64(a: f64, b: f64) -> bool {
-    a.to_bits() == b.to_bits()
-}
-
-fn same_opt(a: Option<f64>, b: Option<f64>) -> bool {
-    match (a, b) {
-        (Some(a), Some(b)) => same_f64(a, b),
-        (None, None) => true,
-        _ => false,
-    }
-}
-
-fn same_vec(a: &[f64], b: &[f64]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| same_f64(*x, *y))
-}
-
-/// True when two results are bitwise the same (every f64 compared by `to_bits`, so -0.0 differs
-/// from 0.0 and a NaN equals the same NaN), unlike `PartialEq`.
-pub fn results_bitwise_eq(a: &PointResult, b: &PointResult) -> bool {
-    a.status == b.status
-        && same_vec(&a.poincare.x, &b.poincare.x)
-        && same_vec(&a.poincare.xdot, &b.poincare.xdot)
-        && same_vec(&a.poincare.y, &b.poincare.y)
-        && same_vec(&a.poincare.ydot, &b.poincare.ydot)
-        && a.regime.kind == b.regime.kind
-        && match (a.regime.best_period, b.regime.best_period) {
-            (Some((p, r)), Some((q, s))) => p == q && same_f64(r, s),
-            (None, None) => true,
-            _ => false,
-        }
-        && same_opt(a.regime.stretching, b.regime.stretching)
-        && same_opt(a.regime.lle, b.regime.lle)
-        && same_opt(a.lle, b.lle)
-        && same_f64(a.max_r, b.max_r)
-        && same_f64(a.rub_fraction, b.rub_fraction)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use rotorsweep_kernel::{compute_point, PointParams};
+    use rotorsweep_record::results_bitwise_eq;
     use std::time::Duration;
 
     fn small(alpha: f64, s: f64) -> PointParams {
@@ -345,12 +259,6 @@ mod tests {
         r.rub_fraction = -0.0;
         r.lle = Some(f64::MAX);
         round_trip(&r);
-    }
-
-    #[test]
-    fn bad_blob_is_an_error() {
-        assert!(decode_poincare(2, &[0u8; 63]).is_err());
-        assert!(decode_poincare(0, &[]).unwrap().is_empty());
     }
 
     #[test]

@@ -88,7 +88,6 @@ mod users;
 
 pub use audit::{AuditAction, AuditEntry, AuditFilter, SERVER_ACTOR};
 pub use cache::{cache_key, cache_key_with_version, CACHE_KEY_LEN};
-pub use codec::results_bitwise_eq;
 pub use db::SECRET_LEN;
 pub use jobs::{JobAction, JobFilter, JobInfo, JobState, Progress};
 pub use metrics::QueueMetrics;
@@ -97,6 +96,7 @@ pub use queue::{remote_holder, LOCAL_HOLDER};
 pub use quota::{Quota, QuotaExceeded, QuotaKind};
 /// The lease vocabulary, defined below the store so that workers need not link it.
 pub use rotorsweep_lease::{Lease, PointOutcome};
+pub use rotorsweep_record::results_bitwise_eq;
 pub use source::StoreSource;
 pub use trust::{Completed, LeaseScope, Rejection, Reporter, MAX_ERRORS_PER_LEASE};
 pub use users::{

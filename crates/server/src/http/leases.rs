@@ -31,8 +31,9 @@ use axum::response::{IntoResponse, Response};
 use axum::Json;
 use futures_util::StreamExt;
 use rotorsweep_lease::wire::{
-    max_report_bytes, CompleteRequest, CompleteResponse, LeaseRef, LeaseRequest, LeaseResponse,
-    RenewResponse, MAX_LEASE_WAIT_SECONDS, MAX_REPORT_BYTES,
+    chunk_outcomes_for, max_chunk_report_bytes, max_report_bytes, CompleteRequest,
+    CompleteResponse, LeaseRef, LeaseRequest, LeaseResponse, RenewResponse, CHUNK_MEDIA_TYPE,
+    MAX_LEASE_WAIT_SECONDS, MAX_REPORT_BYTES,
 };
 use rotorsweep_lease::{Lease, PointOutcome};
 use rotorsweep_store::{AuditAction, Identity, LeaseScope, Reporter};
@@ -41,7 +42,7 @@ use serde::de::DeserializeOwned;
 use super::Route;
 use crate::auth::{bearer_token, Caller, CallerToken};
 use crate::error::ApiError;
-use crate::extract::{is_json, JsonText};
+use crate::extract::{is_json, media_essence, JsonText, Params};
 use crate::state::{AppState, REPORT_BUDGET_MIB};
 use crate::verify::check_report;
 
@@ -243,21 +244,36 @@ async fn complete(
     CallerToken(identity): CallerToken,
     State(state): State<AppState>,
     HeldLease(lease): HeldLease,
+    params: Params,
     headers: HeaderMap,
     body: Body,
-) -> Result<Json<CompleteResponse>, ApiError> {
+) -> Result<Response, ApiError> {
     if lease.indices.is_empty() {
         // Every point of it was reported already: a repeated report stores nothing.
-        return Ok(Json(CompleteResponse { stored: 0 }));
+        return Ok(Json(CompleteResponse { stored: 0 }).into_response());
     }
-    let json = headers
-        .get(CONTENT_TYPE)
-        .and_then(|v| v.to_str().ok())
-        .is_some_and(is_json);
-    if !json {
-        return Err(ApiError::UnsupportedMediaType);
+    let content_type = headers.get(CONTENT_TYPE).and_then(|v| v.to_str().ok());
+    // The binary form names its job in the query (a JSON report, in its body).
+    let chunk_job = match content_type {
+        Some(t) if is_json(t) => None,
+        Some(t) if media_essence(t) == CHUNK_MEDIA_TYPE => Some(
+            params
+                .text("job_id")
+                .ok_or_else(|| ApiError::BadRequest {
+                    code: "invalid_parameter",
+                    message: format!("a report of type {CHUNK_MEDIA_TYPE} names its job_id"),
+                    field: Some("job_id".into()),
+                })?
+                .to_owned(),
+        ),
+        _ => return Err(ApiError::UnsupportedMediaType),
+    };
+    let points = lease.indices.len().max(1);
+    let limit = match chunk_job {
+        None => max_report_bytes(&lease.spec, points),
+        Some(_) => max_chunk_report_bytes(&lease.spec, points),
     }
-    let limit = max_report_bytes(&lease.spec, lease.indices.len().max(1)).min(MAX_REPORT_BYTES);
+    .min(MAX_REPORT_BYTES);
     let mib = u32::try_from(limit.div_ceil(1 << 20))
         .unwrap_or(u32::MAX)
         .clamp(1, REPORT_BUDGET_MIB);
@@ -280,7 +296,7 @@ async fn complete(
         .and_then(|v| v.to_str().ok())
         .and_then(|v| v.parse::<u64>().ok());
     if declared.is_some_and(|n| n > limit as u64) {
-        return Err(too_large());
+        return Ok(unread(too_large()));
     }
     let mut bytes = Vec::with_capacity(declared.map_or(0, |n| n as usize));
     let mut stream = body.into_data_stream();
@@ -291,13 +307,16 @@ async fn complete(
             field: None,
         })?;
         if bytes.len() + chunk.len() > limit {
-            return Err(too_large());
+            return Ok(unread(too_large()));
         }
         bytes.extend_from_slice(&chunk);
     }
     let (lease, outcomes) = tokio::task::spawn_blocking(move || {
-        let req: CompleteRequest = parse(&bytes)?;
-        let outcomes = req.outcomes_for(&lease).map_err(|e| ApiError::BadRequest {
+        let outcomes = match chunk_job {
+            None => parse::<CompleteRequest>(&bytes)?.outcomes_for(&lease),
+            Some(job_id) => chunk_outcomes_for(&bytes, &job_id, &lease),
+        }
+        .map_err(|e| ApiError::BadRequest {
             code: "report_mismatch",
             message: e.message,
             field: Some(e.field),
@@ -338,7 +357,20 @@ async fn complete(
     }
     Ok(Json(CompleteResponse {
         stored: done.stored as u64,
-    }))
+    })
+    .into_response())
+}
+
+/// The answer to a request whose body is left unread: the connection closes after it (and
+/// says so), since the rest of the body would be read as the next request; a client that
+/// reused it would see its next call fail.
+fn unread(e: ApiError) -> Response {
+    let mut r = e.into_response();
+    r.headers_mut().insert(
+        axum::http::header::CONNECTION,
+        axum::http::HeaderValue::from_static("close"),
+    );
+    r
 }
 
 /// Recomputes the report's chosen points (crate::verify) on a blocking thread, before the
