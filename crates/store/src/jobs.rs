@@ -12,6 +12,7 @@ use crate::db::NOW_SQL;
 use crate::ledger::{self, count, Transition, STATE_SQL};
 use crate::points::{set_result_from, PointState};
 use crate::quota::{check_quota, owner_use, OwnerUse};
+use crate::records;
 use crate::{Quota, Store, StoreError, User};
 
 /// A job's state (docs/api.md).
@@ -476,6 +477,8 @@ impl Store {
     /// Deletes a job and its points. Leases on its points stop holding.
     pub async fn delete_job(&self, id: i64) -> Result<(), StoreError> {
         let mut tx = self.begin_write().await?;
+        // Its records first, while its points still say which they are.
+        records::delete_for_job(&mut tx, id).await?;
         let n = sqlx::query("DELETE FROM jobs WHERE id = ?")
             .bind(id)
             .execute(&mut *tx)

@@ -78,6 +78,7 @@ mod points;
 mod queue;
 mod quota;
 mod reclaim;
+mod records;
 mod refine;
 mod report;
 mod results;

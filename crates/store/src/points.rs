@@ -14,6 +14,7 @@ use sqlx::{Row, Sqlite};
 use rotorsweep_kernel::PointResult;
 
 use crate::codec::{ResultColumns, StoredF64};
+use crate::records::Slots;
 use crate::StoreError;
 
 /// How far a stored result is trusted (the `trust` column, 0010).
@@ -154,9 +155,10 @@ pub enum StoredOutcome {
     Failed(String),
 }
 
-/// The columns of a point that hold its result, in the order of [`ResultColumns`]'s fields
-/// and of [`bind_result`].
-pub(crate) const RESULT_COLUMNS: [&str; 14] = [
+/// The columns of a point that hold its result: those of [`ResultColumns`], in its fields'
+/// order (every result stored before migration 0012 has them), and its record and slot (every
+/// result stored since, which has the first four of the others: [`STORED_COLUMNS`]).
+pub(crate) const RESULT_COLUMNS: [&str; 16] = [
     "status",
     "diverged_period",
     "regime_kind",
@@ -171,6 +173,19 @@ pub(crate) const RESULT_COLUMNS: [&str; 14] = [
     "compute_ns",
     "poincare_rows",
     "poincare",
+    "record_id",
+    "record_slot",
+];
+
+/// The result columns a result stored now writes ([`store_results_sql`]): what SQL reads of
+/// it (the refinement rounds read the regime), and where its record is.
+pub(crate) const STORED_COLUMNS: [&str; 6] = [
+    "status",
+    "diverged_period",
+    "regime_kind",
+    "regime_period",
+    "record_id",
+    "record_slot",
 ];
 
 /// `column = <value of column>` for every result column, comma-separated.
@@ -187,7 +202,7 @@ pub(crate) fn set_result_from(from: &str) -> String {
     assignments(|c| format!("{from}.{c}"))
 }
 
-/// The most results one [`store_results_sql`] statement stores: 17 parameters a row, far
+/// The most results one [`store_results_sql`] statement stores: 10 parameters a row, far
 /// inside SQLite's 32,766, and a few hundred rows already make the statement's own cost (sqlx's
 /// hand-off to its connection thread, the parse of a cached statement) small next to the rows.
 pub(crate) const STORE_CHUNK: usize = 256;
@@ -197,10 +212,11 @@ pub(crate) const STORE_CHUNK: usize = 256;
 /// a point cost about twice the row writes themselves; issue 11's server share).
 ///
 /// Parameters, in order (the order of their `?` in the text): for each row its `idx`,
-/// `result_seq`, `end_state`, `trust` and the result columns ([`bind_stored_row`]); then
-/// `completed_by`, `reporter_id`, `reporter`, `job_id` and the lease's `seq`.
+/// `result_seq`, `end_state`, `trust` and the [`STORED_COLUMNS`] ([`bind_stored_row`]); then
+/// `completed_by`, `reporter_id`, `reporter`, `job_id` and the lease's `seq`. The other result
+/// columns stay NULL: a running point has none (every way back to the queue clears them).
 pub(crate) fn store_results_sql(rows: usize) -> String {
-    let row = format!("({})", vec!["?"; 4 + RESULT_COLUMNS.len()].join(", "));
+    let row = format!("({})", vec!["?"; 4 + STORED_COLUMNS.len()].join(", "));
     format!(
         "WITH v(idx, result_seq, end_state, trust, {}) AS (VALUES {}) \
          UPDATE points SET state = 'done', lease_token = NULL, lease_expires_at = NULL, \
@@ -208,10 +224,45 @@ pub(crate) fn store_results_sql(rows: usize) -> String {
            reporter_id = ?, reporter = ?, end_state = v.end_state \
          FROM v WHERE points.job_id = ? AND points.idx = v.idx AND points.state = 'running' \
            AND points.lease_token = ?",
-        RESULT_COLUMNS.join(", "),
+        STORED_COLUMNS.join(", "),
         vec![row; rows].join(", "),
-        set_result_from("v"),
+        STORED_COLUMNS
+            .iter()
+            .map(|c| format!("{c} = v.{c}"))
+            .collect::<Vec<_>>()
+            .join(", "),
     )
+}
+
+/// The [`STORED_COLUMNS`] of a result, as bound: status, diverged period, regime kind and
+/// period, record id and slot.
+pub(crate) struct StoredColumns {
+    pub status: &'static str,
+    pub diverged_period: Option<i64>,
+    pub regime_kind: &'static str,
+    pub regime_period: Option<i64>,
+    pub record_id: i64,
+    pub record_slot: i64,
+}
+
+impl StoredColumns {
+    /// The columns of `r`, stored in slot `record_slot` of record `record_id`.
+    pub(crate) fn of(r: &PointResult, (record_id, record_slot): (i64, i64)) -> StoredColumns {
+        use rotorsweep_kernel::Status;
+        use rotorsweep_record::names;
+        let as_i64 = |v: usize| i64::try_from(v).unwrap_or(i64::MAX);
+        StoredColumns {
+            status: names::status_name(r.status),
+            diverged_period: match r.status {
+                Status::Ok => None,
+                Status::Diverged { period } => Some(as_i64(period)),
+            },
+            regime_kind: names::regime_name(r.regime.kind),
+            regime_period: names::regime_period(r.regime.kind).map(as_i64),
+            record_id,
+            record_slot,
+        }
+    }
 }
 
 /// Binds one row of [`store_results_sql`].
@@ -221,15 +272,18 @@ pub(crate) fn bind_stored_row<'q>(
     result_seq: i64,
     end_state: Option<&'q [u8]>,
     trust: Trust,
-    c: ResultColumns,
+    c: StoredColumns,
 ) -> Query<'q, Sqlite, SqliteArguments<'q>> {
-    bind_result(
-        q.bind(idx)
-            .bind(result_seq)
-            .bind(end_state)
-            .bind(trust.as_str()),
-        c,
-    )
+    q.bind(idx)
+        .bind(result_seq)
+        .bind(end_state)
+        .bind(trust.as_str())
+        .bind(c.status)
+        .bind(c.diverged_period)
+        .bind(c.regime_kind)
+        .bind(c.regime_period)
+        .bind(c.record_id)
+        .bind(c.record_slot)
 }
 
 /// `status = NULL, ...`: the result columns cleared.
@@ -245,27 +299,6 @@ pub(crate) fn point_columns() -> String {
     )
 }
 
-/// Binds a result's columns in the order of [`RESULT_COLUMNS`].
-pub(crate) fn bind_result<'q>(
-    q: Query<'q, Sqlite, SqliteArguments<'q>>,
-    c: ResultColumns,
-) -> Query<'q, Sqlite, SqliteArguments<'q>> {
-    q.bind(c.status)
-        .bind(c.diverged_period)
-        .bind(c.regime_kind)
-        .bind(c.regime_period)
-        .bind(c.best_period)
-        .bind(c.best_residual.map(StoredF64))
-        .bind(c.stretching.map(StoredF64))
-        .bind(c.regime_lle.map(StoredF64))
-        .bind(c.lle.map(StoredF64))
-        .bind(StoredF64(c.max_r))
-        .bind(StoredF64(c.rub_fraction))
-        .bind(c.compute_ns)
-        .bind(c.poincare_rows)
-        .bind(c.poincare)
-}
-
 fn opt_f64(row: &SqliteRow, col: &str) -> Result<Option<f64>, StoreError> {
     Ok(row.try_get::<Option<StoredF64>, _>(col)?.map(|v| v.0))
 }
@@ -274,11 +307,20 @@ fn req_f64(row: &SqliteRow, col: &str, index: u64) -> Result<f64, StoreError> {
     opt_f64(row, col)?.ok_or_else(|| StoreError::Corrupt(format!("point {index}: no {col}")))
 }
 
-/// The result of the done point `index` in `row`, and its compute time.
+/// The result of the done point `index` in `row`, and its compute time: from its record (the
+/// slot must hold `origin`, the point itself or the one a cached copy copies), or for a result
+/// stored before migration 0012 from its columns.
 fn result_from_row(
     row: &SqliteRow,
     index: u64,
+    origin: u64,
+    slots: &Slots,
 ) -> Result<(PointResult, std::time::Duration), StoreError> {
+    let record: Option<i64> = row.try_get("record_id")?;
+    let slot: Option<i64> = row.try_get("record_slot")?;
+    if let (Some(id), Some(slot)) = (record, slot) {
+        return slots.result(id, slot, origin);
+    }
     let status: Option<String> = row.try_get("status")?;
     let kind: Option<String> = row.try_get("regime_kind")?;
     let cols = ResultColumns {
@@ -304,26 +346,11 @@ fn result_from_row(
 }
 
 /// A finished point read with [`point_columns`].
-pub(crate) fn point_from_row(row: &SqliteRow) -> Result<StoredPoint, StoreError> {
+/// `slots` holds the records' points the rows of the read name ([`Slots::of_rows`]).
+pub(crate) fn point_from_row(row: &SqliteRow, slots: &Slots) -> Result<StoredPoint, StoreError> {
     let idx: i64 = row.try_get("idx")?;
     let index =
         u64::try_from(idx).map_err(|_| StoreError::Corrupt(format!("point index {idx}")))?;
-    let outcome = match PointState::from_row(row)? {
-        PointState::Failed => StoredOutcome::Failed(
-            row.try_get::<Option<String>, _>("error")?
-                .unwrap_or_default(),
-        ),
-        PointState::Done => {
-            let (r, t) = result_from_row(row, index)?;
-            StoredOutcome::Result(r, t)
-        }
-        other => {
-            return Err(StoreError::Corrupt(format!(
-                "point {index} read as finished in state {:?}",
-                other.as_str()
-            )))
-        }
-    };
     let source_job: Option<i64> = row.try_get("source_job")?;
     let source_idx: Option<i64> = row.try_get("source_idx")?;
     let source = match (source_job, source_idx) {
@@ -333,6 +360,26 @@ pub(crate) fn point_from_row(row: &SqliteRow) -> Result<StoredPoint, StoreError>
                 .map_err(|_| StoreError::Corrupt(format!("point {index}: source index {idx}")))?,
         },
         _ => PointSource::Computed,
+    };
+    let origin = match source {
+        PointSource::Cached { index, .. } => index,
+        PointSource::Computed => index,
+    };
+    let outcome = match PointState::from_row(row)? {
+        PointState::Failed => StoredOutcome::Failed(
+            row.try_get::<Option<String>, _>("error")?
+                .unwrap_or_default(),
+        ),
+        PointState::Done => {
+            let (r, t) = result_from_row(row, index, origin, slots)?;
+            StoredOutcome::Result(r, t)
+        }
+        other => {
+            return Err(StoreError::Corrupt(format!(
+                "point {index} read as finished in state {:?}",
+                other.as_str()
+            )))
+        }
     };
     let trust: Option<String> = row.try_get("trust")?;
     let computed_by = match row.try_get::<Option<String>, _>("worker")? {
@@ -385,16 +432,23 @@ mod tests {
         assert_eq!(PointState::parse("Done"), None);
     }
 
+    const RECORDS: &str = include_str!("../../../migrations/0012_records.sql");
+
     #[test]
     fn result_columns_are_columns_of_the_points_table() {
         let table = &INIT[INIT.find("CREATE TABLE points").expect("the points table")..];
         let table = &table[..table.find(");").expect("its end")];
-        let declared: Vec<&str> = table
+        let mut declared: Vec<&str> = table
             .lines()
             .skip(1)
             .filter_map(|l| l.split_whitespace().next())
             .map(|w| w.trim_end_matches(','))
             .collect();
+        // And those that 0012 adds.
+        declared.extend(RECORDS.lines().filter_map(|l| {
+            l.strip_prefix("ALTER TABLE points ADD COLUMN ")
+                .and_then(|c| c.split_whitespace().next())
+        }));
         for c in RESULT_COLUMNS {
             assert!(declared.contains(&c), "{c} is not declared: {declared:?}");
         }
@@ -418,7 +472,7 @@ mod tests {
     fn the_batched_store_names_each_column_in_its_three_places_and_binds_every_row() {
         for rows in [1, 7, STORE_CHUNK] {
             let sql = store_results_sql(rows);
-            for c in RESULT_COLUMNS {
+            for c in STORED_COLUMNS {
                 let n = sql
                     .split(|ch: char| !(ch.is_alphanumeric() || ch == '_'))
                     .filter(|w| *w == c)
@@ -429,7 +483,8 @@ mod tests {
             let params = sql.matches('?').count();
             // Per row idx, result_seq, end_state, trust and the columns; then completed_by,
             // reporter_id, reporter, job_id and the lease's seq.
-            assert_eq!(params, rows * (4 + RESULT_COLUMNS.len()) + 5, "{sql}");
+            assert_eq!(params, rows * (4 + STORED_COLUMNS.len()) + 5, "{sql}");
+            assert!(STORED_COLUMNS.iter().all(|c| RESULT_COLUMNS.contains(c)));
         }
     }
 }

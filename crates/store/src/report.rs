@@ -4,26 +4,39 @@
 
 use std::collections::HashSet;
 
+use rotorsweep_kernel::PointResult;
 use sqlx::{Row, SqliteConnection};
 
-use crate::codec::ResultColumns;
 use crate::fence::LEASE_POINTS;
 use crate::ledger::{self, Ledger, Transition};
-use crate::points::{bind_stored_row, store_results_sql, PointState, Trust, STORE_CHUNK};
+use crate::points::{
+    bind_stored_row, store_results_sql, PointState, StoredColumns, Trust, STORE_CHUNK,
+};
 use crate::reclaim::GIVE_BACK;
+use crate::records;
 use crate::trust::{Completed, Reporter, MAX_ERRORS_PER_LEASE};
 use crate::{Lease, PointOutcome, Store, StoreError};
 
-/// One result to store: its index, its completion seq, its end state, its trust and its columns.
-type ResultRow<'a> = (i64, i64, Option<&'a [u8]>, Trust, ResultColumns);
+/// One result to store: its index, its completion seq, its end state, its trust, the result and
+/// its compute time.
+type ResultRow<'a> = (
+    i64,
+    i64,
+    Option<&'a [u8]>,
+    Trust,
+    &'a PointResult,
+    std::time::Duration,
+);
 
 fn index_i64(i: u64) -> Option<i64> {
     i64::try_from(i).ok()
 }
 
 /// Stores results of points the lease `seq` holds (checked by the caller in this
-/// transaction), a few hundred rows a statement. The chunks are of power-of-two sizes, so
-/// that a handful of statement texts serve every report and stay prepared in sqlx's cache.
+/// transaction): appends them as chunk records ([`records::append`]), then marks their rows done
+/// with the columns SQL reads and their record slots, a few hundred rows a statement. The
+/// statements are of power-of-two sizes, so that a handful of statement texts serve every
+/// report and stay prepared in sqlx's cache.
 async fn store_results(
     conn: &mut SqliteConnection,
     job_id: i64,
@@ -32,14 +45,26 @@ async fn store_results(
     reporter: Option<&Reporter>,
     results: Vec<ResultRow<'_>>,
 ) -> Result<(), StoreError> {
-    let mut rest = results.into_iter();
+    let appended: Vec<records::Appended<'_>> = results
+        .iter()
+        .map(|(idx, _, _, _, r, t)| (*idx, *r, *t))
+        .collect();
+    let placed = records::append(conn, job_id, &appended).await?;
+    let mut rest = results.into_iter().zip(placed);
     let mut left = rest.len();
     while left > 0 {
         let rows = STORE_CHUNK.min(1 << left.ilog2());
         let sql = store_results_sql(rows);
         let mut q = sqlx::query(&sql);
-        for (idx, result_seq, end_state, trust, c) in rest.by_ref().take(rows) {
-            q = bind_stored_row(q, idx, result_seq, end_state, trust, c);
+        for ((idx, result_seq, end_state, trust, r, _), at) in rest.by_ref().take(rows) {
+            q = bind_stored_row(
+                q,
+                idx,
+                result_seq,
+                end_state,
+                trust,
+                StoredColumns::of(r, at),
+            );
         }
         let n = q
             .bind(holder)
@@ -183,7 +208,8 @@ impl Store {
                         result_seq,
                         end_state,
                         trust_of(*index),
-                        ResultColumns::from_result(result, *elapsed),
+                        result,
+                        *elapsed,
                     ));
                     moved.record(lease.job_id, Transition::Complete, 1);
                 }

@@ -9,6 +9,7 @@ use sqlx::Row;
 use crate::jobs::{job_exists, to_i64};
 use crate::ledger::count;
 use crate::points::{point_columns, point_from_row, PointState};
+use crate::records::Slots;
 use crate::{Store, StoreError, StoredPoint, STREAM_PAGE};
 
 impl Store {
@@ -34,10 +35,11 @@ impl Store {
         .fetch_all(&mut *conn)
         .await?;
         let more = rows.len() as u64 > limit;
+        let rows = &rows[..rows.len().min(limit as usize)];
+        let slots = Slots::of_rows(&mut conn, rows).await?;
         let mut points = rows
             .iter()
-            .take(limit as usize)
-            .map(point_from_row)
+            .map(|row| point_from_row(row, &slots))
             .collect::<Result<Vec<_>, _>>()?;
         points.shrink_to_fit();
         let next = match (more, points.last()) {
@@ -70,10 +72,11 @@ impl Store {
         .fetch_all(&mut *conn)
         .await?;
         let more = rows.len() as u64 > limit;
+        let rows = &rows[..rows.len().min(limit as usize)];
+        let slots = Slots::of_rows(&mut conn, rows).await?;
         let points = rows
             .iter()
-            .take(limit as usize)
-            .map(|row| Ok((count(row, "result_seq")?, point_from_row(row)?)))
+            .map(|row| Ok((count(row, "result_seq")?, point_from_row(row, &slots)?)))
             .collect::<Result<Vec<_>, StoreError>>()?;
         Ok((points, more))
     }
@@ -94,7 +97,11 @@ impl Store {
         .bind(idx)
         .fetch_optional(&mut *conn)
         .await?;
-        row.as_ref().map(point_from_row).transpose()
+        let Some(row) = row else {
+            return Ok(None);
+        };
+        let slots = Slots::of_rows(&mut conn, std::slice::from_ref(&row)).await?;
+        point_from_row(&row, &slots).map(Some)
     }
 
     /// Every finished point of the job in index order, read in pages of [`STREAM_PAGE`] (one
