@@ -28,7 +28,8 @@
 # Env:   BIN      the rotorsweep binary (default target/release/rotorsweep, built if absent)
 #        WORKERS  simulated workers (default 256); BATCH points a lease (default 16)
 #        SECONDS_RUN  length of each run (default 10); RUNS (default 3); KEEP (default 100)
-#        REPORTS  the report bodies to compare (default "chunk json"; one of them alone is fine)
+#        BASE_BIN an earlier build to compare with, run for run (see below)
+#        REPORTS  the report bodies to compare (default "json chunk"; one of them alone is fine)
 #        PREFILL  results stored before the runs (default 0: an empty database)
 #        PREFILL_DB  keep the prefilled template at this path and reuse it when it exists. A
 #                 template made by an older build is migrated on each run's copy as the server
@@ -49,8 +50,13 @@ KEEP="${KEEP:-100}"
 PREFILL="${PREFILL:-0}"
 # The report forms compared, each run once per form on its own copy: the chunk record (what
 # a remote worker sends) and JSON (what it sends to a server that takes no chunk record).
-REPORTS="${REPORTS:-chunk json}"
-echo "binary: $BIN; $WORKERS simulated workers, leases of $BATCH points, keep $KEEP, ${SECONDS_RUN} s a run, $PREFILL results stored before each run"
+REPORTS="${REPORTS:-json chunk}"
+# BASE_BIN: an earlier build to run beside BIN, run for run (its reports in JSON, which every
+# build takes); the prefill is then stored by it, so its template has its schema, and BIN runs
+# on a copy of the template migrated once by BIN (not inside the timed runs).
+BASE_BIN="${BASE_BIN:-}"
+NEW_BIN="$BIN"
+echo "binary: $BIN${BASE_BIN:+ beside $BASE_BIN}; $WORKERS simulated workers, leases of $BATCH points, keep $KEEP, ${SECONDS_RUN} s a run, $PREFILL results stored before each run"
 machine_load
 
 # job_spec K: the capacity job, 500 x 500 points (more than a run uses up); K > 0 moves its s
@@ -75,6 +81,7 @@ if [ "$PREFILL" -gt 0 ] && [ -n "${PREFILL_DB:-}" ] && [ -f "$PREFILL_DB" ]; the
   TOKEN="$(cat "$TEMPLATE.token")"
   echo "prefill: reusing $TEMPLATE ($(du -h "$TEMPLATE" | cut -f1))"
 elif [ "$PREFILL" -gt 0 ]; then
+  BIN="${BASE_BIN:-$NEW_BIN}"
   if [ -n "${PREFILL_DB:-}" ]; then
     # Built under another name and renamed when complete: an interrupted prefill is never reused.
     DB="$PREFILL_DB.partial"
@@ -102,6 +109,19 @@ elif [ "$PREFILL" -gt 0 ]; then
     mv "$DB" "$PREFILL_DB"
     TEMPLATE="$PREFILL_DB"
   fi
+  BIN="$NEW_BIN"
+fi
+NEW_TEMPLATE="$TEMPLATE"
+if [ -n "$TEMPLATE" ] && [ -n "$BASE_BIN" ]; then
+  NEW_TEMPLATE="$TEMPLATE.migrated"
+  if [ ! -f "$NEW_TEMPLATE" ] || [ "$NEW_TEMPLATE" -ot "$TEMPLATE" ]; then
+    cp "$TEMPLATE" "$NEW_TEMPLATE.partial"
+    t0="$(now)"
+    "$NEW_BIN" user add migrate --db "$NEW_TEMPLATE.partial" >/dev/null
+    sqlite3 "$NEW_TEMPLATE.partial" "PRAGMA wal_checkpoint(TRUNCATE);" >/dev/null
+    echo "template migrated by $NEW_BIN in $(python3 -c "print(f'{$(now) - $t0:.1f}')") s"
+    mv "$NEW_TEMPLATE.partial" "$NEW_TEMPLATE"
+  fi
 fi
 
 # Seconds per paper point per core: fig. 1 on one thread, the median of three.
@@ -111,11 +131,18 @@ per_point="$(for _ in 1 2 3; do
 done | sort -g | sed -n 2p)"
 
 lines=()
+builds="new"
+[ -n "$BASE_BIN" ] && builds="base new"
 for run in $(seq 1 "$RUNS"); do
-for report in $REPORTS; do
-  if [ -n "$TEMPLATE" ]; then
+for build in $builds; do
+if [ "$build" = base ]; then BIN="$BASE_BIN"; forms=json; template="$TEMPLATE"
+else BIN="$NEW_BIN"; forms="$REPORTS"; template="$NEW_TEMPLATE"; fi
+for report in $forms; do
+  label="$report"
+  [ -n "$BASE_BIN" ] && label="$build-$report"
+  if [ -n "$template" ]; then
     DB="$TMP/capacity-$run.db"
-    cp "$TEMPLATE" "$DB"
+    cp "$template" "$DB"
     # The copy's gigabytes are dirty pages the kernel would write back during the timed run.
     sync
   else
@@ -129,14 +156,16 @@ for report in $REPORTS; do
   line="$("$EXAMPLES/loadgen" --server "$URL" --token "$TOKEN" --workers "$WORKERS" \
     --batch "$BATCH" --seconds "$SECONDS_RUN" --report "$report" 2>>"$TMP/loadgen.log")"
   s1="$(cpu_ticks "$PID")"
-  line="$line server_cpu_s=$(python3 -c "print(f'{($s1 - $s0) / $CLK_TCK:.2f}')") report=$report"
-  echo "  run $run ($report reports): $line"
+  line="$line server_cpu_s=$(python3 -c "print(f'{($s1 - $s0) / $CLK_TCK:.2f}')") report=$label"
+  echo "  run $run ($label reports): $line"
   lines+=("$line")
   stop_server
   # A run stores up to gigabytes of results: gone before the next one.
   rm -f "$DB" "$DB-wal" "$DB-shm"
 done
 done
+done
+BIN="$NEW_BIN"
 python3 - "$per_point" "${lines[@]}" <<'PY'
 import statistics, sys
 per_point = float(sys.argv[1])
@@ -160,9 +189,9 @@ for form in forms:
       f"{med('errors'):.0f}; {med('server_us_per_point'):.1f} us of server CPU a stored point")
   print(f"  cores fed = {stored:.0f} points/s x {per_point:.5f} s per point per core = "
         f"{stored * per_point:,.0f} cores (goal >= 10,000)")
-if len(forms) == 2:
-    (a, b) = forms
-    print(f"{a} vs {b} (runs alternating in this invocation): points/s x"
-          f"{summary[a][0] / summary[b][0]:.2f}, server CPU a point x{summary[a][1] / summary[b][1]:.2f}")
+for b in forms[1:]:
+    a = forms[0]
+    print(f"{b} vs {a} (runs alternating in this invocation): points/s x"
+          f"{summary[b][0] / summary[a][0]:.2f}, server CPU a point x{summary[b][1] / summary[a][1]:.2f}")
 print(f"a paper point costs {per_point * 1e3:.2f} ms of one core (fig. 1 on one thread / 1467)")
 PY

@@ -187,8 +187,10 @@ impl HttpSource {
             .await
             .map_err(|e| Failure::transport(&self.base, e))?;
         // A 404 of a lease's route means the lease no longer exists (expired and requeued,
-        // released, or its job deleted): an answer, not a fault to retry.
-        if status.is_success() || status == StatusCode::NOT_FOUND {
+        // released, or its job deleted): an answer, not a fault to retry. So is a 415 to a
+        // body that is not JSON: the server takes JSON only, and the caller sends that.
+        let refused_form = status == StatusCode::UNSUPPORTED_MEDIA_TYPE && content_type != JSON;
+        if status.is_success() || status == StatusCode::NOT_FOUND || refused_form {
             return Ok((status, bytes.to_vec()));
         }
         Err(Failure {
