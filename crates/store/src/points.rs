@@ -314,7 +314,7 @@ fn result_from_row(
     row: &SqliteRow,
     index: u64,
     origin: u64,
-    slots: &Slots,
+    slots: &mut Slots,
 ) -> Result<(PointResult, std::time::Duration), StoreError> {
     let record: Option<i64> = row.try_get("record_id")?;
     let slot: Option<i64> = row.try_get("record_slot")?;
@@ -347,7 +347,10 @@ fn result_from_row(
 
 /// A finished point read with [`point_columns`].
 /// `slots` holds the records' points the rows of the read name ([`Slots::of_rows`]).
-pub(crate) fn point_from_row(row: &SqliteRow, slots: &Slots) -> Result<StoredPoint, StoreError> {
+pub(crate) fn point_from_row(
+    row: &SqliteRow,
+    slots: &mut Slots,
+) -> Result<StoredPoint, StoreError> {
     let idx: i64 = row.try_get("idx")?;
     let index =
         u64::try_from(idx).map_err(|_| StoreError::Corrupt(format!("point index {idx}")))?;

@@ -18,12 +18,16 @@ use sqlx::{Row, SqliteConnection};
 use crate::StoreError;
 
 /// A record takes results until their Poincare rows reach this many bytes: the most a read of
-/// one point loads beside the point itself.
-pub(crate) const RECORD_BYTES: usize = 256 * 1024;
+/// one point loads beside the point itself (bench/reads.sh: at 256 KiB a point's read took
+/// x1.45 the time of the row it was before, at 64 KiB x1.33; a report of 256 paper-sized
+/// points is 52 records).
+pub(crate) const RECORD_BYTES: usize = 16 * 1024;
 /// ... or until it holds this many points.
 pub(crate) const RECORD_POINTS: usize = 256;
-/// Records read by one statement: a few megabytes at [`RECORD_BYTES`].
-const READ_GROUP: usize = 16;
+/// Records read by one statement: about a megabyte at [`RECORD_BYTES`].
+const READ_GROUP: usize = 64;
+/// Records inserted by one statement (the statement texts are few: one a group size).
+const INSERT_GROUP: usize = 64;
 
 /// One result to append: its point index, the result and its compute time.
 pub(crate) type Appended<'a> = (i64, &'a PointResult, Duration);
@@ -35,7 +39,8 @@ pub(crate) async fn append(
     job_id: i64,
     results: &[Appended<'_>],
 ) -> Result<Vec<(i64, i64)>, StoreError> {
-    let mut placed = Vec::with_capacity(results.len());
+    // The records of one report, encoded, then inserted a few a statement.
+    let mut encoded: Vec<(usize, Vec<u8>)> = Vec::new();
     let mut rest = results;
     while !rest.is_empty() {
         let mut bytes = 0usize;
@@ -54,23 +59,41 @@ pub(crate) async fn append(
             // Indices are non-negative (the store writes them from u64 point indices).
             w.push_computed(*idx as u64, r, t.as_nanos() as u64, None);
         }
-        let id: i64 = sqlx::query_scalar(
-            "INSERT INTO records (job_id, points, bytes) VALUES (?, ?, ?) RETURNING id",
-        )
-        .bind(job_id)
-        .bind(these.len() as i64)
-        .bind(w.finish())
-        .fetch_one(&mut *conn)
-        .await?;
-        placed.extend((0..these.len() as i64).map(|slot| (id, slot)));
+        encoded.push((these.len(), w.finish()));
         rest = after;
+    }
+    let mut placed = Vec::with_capacity(results.len());
+    for group in encoded.chunks(INSERT_GROUP) {
+        let sql = format!(
+            "INSERT INTO records (job_id, points, bytes) VALUES {} RETURNING id",
+            vec!["(?, ?, ?)"; group.len()].join(", ")
+        );
+        let mut q = sqlx::query_scalar::<_, i64>(&sql);
+        for (points, bytes) in group {
+            q = q.bind(job_id).bind(*points as i64).bind(bytes.as_slice());
+        }
+        // A new row's id is one more than the largest, so the rows' ids ascend in the order of
+        // the VALUES; RETURNING gives them in no promised order.
+        let mut ids = q.fetch_all(&mut *conn).await?;
+        ids.sort_unstable();
+        if ids.len() != group.len() {
+            return Err(StoreError::Corrupt(format!(
+                "{} of {} records inserted",
+                ids.len(),
+                group.len()
+            )));
+        }
+        for (id, (points, _)) in ids.into_iter().zip(group) {
+            placed.extend((0..*points as i64).map(|slot| (id, slot)));
+        }
     }
     Ok(placed)
 }
 
-/// The points of records that rows name, by (record id, slot).
+/// The points of records that rows name, by (record id, slot), each with how many rows name it
+/// (so that the last of them takes it rather than a copy).
 #[derive(Debug, Default)]
-pub(crate) struct Slots(HashMap<(i64, i64), ChunkPoint>);
+pub(crate) struct Slots(HashMap<(i64, i64), (ChunkPoint, usize)>);
 
 impl Slots {
     /// Reads the slots that `rows` name (their `record_id` and `record_slot` columns), each
@@ -108,21 +131,25 @@ impl Slots {
             for row in &found {
                 let id: i64 = row.try_get("id")?;
                 let bytes: &[u8] = row.try_get("bytes")?;
-                let view = ChunkView::parse(bytes, RECORD_POINTS)
-                    .map_err(|e| StoreError::Corrupt(format!("record {id}: {e}")))?;
-                for &slot in &wanted[&id] {
-                    let k = usize::try_from(slot)
-                        .ok()
-                        .filter(|k| *k < view.len())
-                        .ok_or_else(|| {
-                            StoreError::Corrupt(format!("record {id} has no slot {slot}"))
-                        })?;
-                    let point = view
-                        .point(k)
-                        .map_err(|e| StoreError::Corrupt(format!("record {id}: {e}")))?;
-                    out.insert((id, slot), point);
-                }
+                read_slots(&mut out, id, bytes, &wanted[&id])?;
             }
+        }
+        Ok(Slots(out))
+    }
+
+    /// The slot that `row` names, from the record bytes it was read with (column
+    /// `record_bytes`: a read of one point joins its record, one statement).
+    pub(crate) fn of_joined_row(row: &SqliteRow) -> Result<Slots, StoreError> {
+        let mut out = HashMap::new();
+        let id: Option<i64> = row.try_get("record_id")?;
+        let slot: Option<i64> = row.try_get("record_slot")?;
+        let bytes: Option<&[u8]> = row.try_get("record_bytes")?;
+        match (id, slot, bytes) {
+            (Some(id), Some(slot), Some(bytes)) => read_slots(&mut out, id, bytes, &[slot])?,
+            (Some(id), Some(_), None) => {
+                return Err(StoreError::Corrupt(format!("record {id} is missing")))
+            }
+            _ => {}
         }
         Ok(Slots(out))
     }
@@ -130,30 +157,62 @@ impl Slots {
     /// The result in slot `slot` of record `id`, which must be point `index` (the original's
     /// index, for a cached copy).
     pub(crate) fn result(
-        &self,
+        &mut self,
         id: i64,
         slot: i64,
         index: u64,
     ) -> Result<(PointResult, Duration), StoreError> {
-        let point = self
+        let entry = self
             .0
-            .get(&(id, slot))
+            .get_mut(&(id, slot))
             .ok_or_else(|| StoreError::Corrupt(format!("record {id} slot {slot} was not read")))?;
+        entry.1 -= 1;
+        let point = if entry.1 == 0 {
+            self.0.remove(&(id, slot)).expect("the entry just read").0
+        } else {
+            entry.0.clone()
+        };
         if point.index != index {
             return Err(StoreError::Corrupt(format!(
                 "record {id} slot {slot} holds point {}, not {index}",
                 point.index
             )));
         }
-        match &point.outcome {
+        match point.outcome {
             Outcome::Computed {
                 result, compute_ns, ..
-            } => Ok((result.clone(), Duration::from_nanos(*compute_ns))),
+            } => Ok((result, Duration::from_nanos(compute_ns))),
             Outcome::Error(_) => Err(StoreError::Corrupt(format!(
                 "record {id} slot {slot} holds an error"
             ))),
         }
     }
+}
+
+/// Decodes the `slots` of record `id` into `out`, counting each slot once a time it is named.
+fn read_slots(
+    out: &mut HashMap<(i64, i64), (ChunkPoint, usize)>,
+    id: i64,
+    bytes: &[u8],
+    slots: &[i64],
+) -> Result<(), StoreError> {
+    let view = ChunkView::parse(bytes, RECORD_POINTS)
+        .map_err(|e| StoreError::Corrupt(format!("record {id}: {e}")))?;
+    for &slot in slots {
+        if let Some(entry) = out.get_mut(&(id, slot)) {
+            entry.1 += 1;
+            continue;
+        }
+        let k = usize::try_from(slot)
+            .ok()
+            .filter(|k| *k < view.len())
+            .ok_or_else(|| StoreError::Corrupt(format!("record {id} has no slot {slot}")))?;
+        let point = view
+            .point(k)
+            .map_err(|e| StoreError::Corrupt(format!("record {id}: {e}")))?;
+        out.insert((id, slot), (point, 1));
+    }
+    Ok(())
 }
 
 /// Deletes the records that the points of job `job_id` name, and the job's own, that no point

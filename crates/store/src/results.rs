@@ -36,10 +36,10 @@ impl Store {
         .await?;
         let more = rows.len() as u64 > limit;
         let rows = &rows[..rows.len().min(limit as usize)];
-        let slots = Slots::of_rows(&mut conn, rows).await?;
+        let mut slots = Slots::of_rows(&mut conn, rows).await?;
         let mut points = rows
             .iter()
-            .map(|row| point_from_row(row, &slots))
+            .map(|row| point_from_row(row, &mut slots))
             .collect::<Result<Vec<_>, _>>()?;
         points.shrink_to_fit();
         let next = match (more, points.last()) {
@@ -73,15 +73,16 @@ impl Store {
         .await?;
         let more = rows.len() as u64 > limit;
         let rows = &rows[..rows.len().min(limit as usize)];
-        let slots = Slots::of_rows(&mut conn, rows).await?;
+        let mut slots = Slots::of_rows(&mut conn, rows).await?;
         let points = rows
             .iter()
-            .map(|row| Ok((count(row, "result_seq")?, point_from_row(row, &slots)?)))
+            .map(|row| Ok((count(row, "result_seq")?, point_from_row(row, &mut slots)?)))
             .collect::<Result<Vec<_>, StoreError>>()?;
         Ok((points, more))
     }
 
-    /// One point, if it has finished (NotFound if the job does not exist).
+    /// One point, if it has finished (NotFound if the job does not exist). Its record comes
+    /// in the same statement (a join), not a second one.
     pub async fn point(&self, job_id: i64, index: u64) -> Result<Option<StoredPoint>, StoreError> {
         let mut conn = self.read_pool().acquire().await?;
         job_exists(&mut conn, job_id).await?;
@@ -89,8 +90,9 @@ impl Store {
             return Ok(None);
         };
         let row = sqlx::query(&format!(
-            "SELECT {columns} FROM points \
-             WHERE job_id = ? AND idx = ? AND state IN ('done', 'failed')",
+            "SELECT {columns}, r.bytes AS record_bytes FROM points \
+               LEFT JOIN records r ON r.id = points.record_id \
+             WHERE points.job_id = ? AND idx = ? AND state IN ('done', 'failed')",
             columns = point_columns()
         ))
         .bind(job_id)
@@ -100,8 +102,8 @@ impl Store {
         let Some(row) = row else {
             return Ok(None);
         };
-        let slots = Slots::of_rows(&mut conn, std::slice::from_ref(&row)).await?;
-        point_from_row(&row, &slots).map(Some)
+        let mut slots = Slots::of_joined_row(&row)?;
+        point_from_row(&row, &mut slots).map(Some)
     }
 
     /// Every finished point of the job in index order, read in pages of [`STREAM_PAGE`] (one

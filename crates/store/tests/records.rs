@@ -1,4 +1,4 @@
-//! Results stored as chunk records: a large report is cut into records of at most 256 KiB of
+//! Results stored as chunk records: a large report is cut into records of at most 16 KiB of
 //! Poincare rows (or 256 points), every point reads back bitwise from its slot, alone or in a
 //! page that spans records, and a damaged record is an error, not another point's result.
 
@@ -12,7 +12,7 @@ use support::{computed, db};
 async fn a_large_report_is_cut_into_records_and_every_slot_reads_back_bitwise() {
     let db = db().await;
     let alice = db.store.add_user("alice", false).await.unwrap().0;
-    // keep = 100: 3,200 bytes of Poincare rows a point, so 81 points fill a record.
+    // keep = 100: 3,200 bytes of Poincare rows a point, so 5 points fill a record.
     let spec = rotorsweep_spec::JobSpec::parse(
         r#"{"numerics": {"discard": 2, "keep": 100, "steps_per_period": 16},
             "sweep": [{"param": "s", "start": 0.5, "stop": 2.0, "step": 0.005}]}"#,
@@ -35,10 +35,12 @@ async fn a_large_report_is_cut_into_records_and_every_slot_reads_back_bitwise() 
         .fetch_all(&conn)
         .await
         .unwrap();
-    assert_eq!(sizes, vec![81, 81, 81, 58]);
+    let mut want = vec![5; 60];
+    want.push(1);
+    assert_eq!(sizes, want);
 
     // Pages that start and end inside records, and single points.
-    for (offset, limit) in [(0, 300), (70, 30), (80, 2), (299, 5)] {
+    for (offset, limit) in [(0, 301), (70, 30), (9, 2), (299, 5)] {
         let (page, _) = db.store.points(job, offset, limit).await.unwrap();
         assert_eq!(page.len() as u64, limit.min(301 - offset));
         for p in &page {
