@@ -1,5 +1,7 @@
-//! The stored form of a kernel [`PointResult`]: scalar columns plus the Poincare arrays as one
-//! little-endian f64 BLOB (x, xdot, y, ydot one after the other).
+//! The stored form of a kernel [`PointResult`] in its point's row: scalar columns plus the
+//! Poincare arrays as one little-endian f64 BLOB (x, xdot, y, ydot one after the other). Every
+//! result stored before migration 0012 has this form; since, a row holds the status and regime
+//! columns and its result lives in a chunk record (`crate::records`).
 //!
 //! Every value comes back bitwise as it went in. The BLOB holds the raw bits. The float
 //! columns are declared without a type (no affinity): a column of REAL affinity would store an
@@ -93,7 +95,7 @@ pub struct ResultColumns {
     pub compute_ns: i64,
     /// Poincare rows.
     pub poincare_rows: i64,
-    /// [`encode_poincare`]'s BLOB.
+    /// The rows in the layout of `rotorsweep_record::poincare`.
     pub poincare: Vec<u8>,
 }
 
