@@ -11,15 +11,40 @@ use reqwest::Method;
 use serde_json::{json, Value};
 
 fn post(server: &Server, path: &str, token: &str, body: &Value) -> (u16, Value) {
+    post_bytes(
+        server,
+        path,
+        token,
+        "application/json",
+        body.to_string().into_bytes(),
+    )
+}
+
+/// A POST of `body` as `content_type`; the status and the JSON answer (null if none).
+fn post_bytes(
+    server: &Server,
+    path: &str,
+    token: &str,
+    content_type: &str,
+    body: Vec<u8>,
+) -> (u16, Value) {
     let r = server
         .req(Method::POST, path, Some(token))
-        .header("Content-Type", "application/json")
-        .body(body.to_string())
+        .header("Content-Type", content_type)
+        .body(body)
         .send()
         .unwrap();
     let status = r.status().as_u16();
     let text = r.text().unwrap();
     (status, serde_json::from_str(&text).unwrap_or(Value::Null))
+}
+
+/// The six-point job both report tests use.
+fn six_points() -> Value {
+    json!({
+        "numerics": {"steps_per_period": 64, "discard": 2, "keep": 5},
+        "sweep": [{"param": "s", "values": [0.5, 0.9, 1.3, 1.7, 2.1, 2.5]}]
+    })
 }
 
 /// Every way of touching the lease `lease` (of job `job`) with `token`: each must be a 404.
@@ -57,10 +82,7 @@ fn leases_belong_to_their_caller_and_reports_must_match_them() {
         store.add_token(user.id).await.unwrap()
     });
     let server = Server::start(&db, 0);
-    let spec = json!({
-        "numerics": {"steps_per_period": 64, "discard": 2, "keep": 5},
-        "sweep": [{"param": "s", "values": [0.5, 0.9, 1.3, 1.7, 2.1, 2.5]}]
-    });
+    let spec = six_points();
     let job = server.submit(&spec, &alice);
     let reference = local_sweep(dir.path(), &spec, "reference");
 
@@ -260,24 +282,6 @@ fn a_server_stopping_ends_its_long_polls_at_once() {
     assert_eq!(poll.join().unwrap().ok(), Some(204));
 }
 
-fn post_chunk(
-    server: &Server,
-    path: &str,
-    token: &str,
-    content_type: &str,
-    body: Vec<u8>,
-) -> (u16, Value) {
-    let r = server
-        .req(Method::POST, path, Some(token))
-        .header("Content-Type", content_type)
-        .body(body)
-        .send()
-        .unwrap();
-    let status = r.status().as_u16();
-    let text = r.text().unwrap();
-    (status, serde_json::from_str(&text).unwrap_or(Value::Null))
-}
-
 /// The binary report (the chunk record, `application/vnd.rotorsweep.chunk`) passes the same
 /// checks as a JSON one: a damaged, foreign or mismatched record is a 400 and stores nothing, a
 /// body past its lease's bound is refused unread, and the holder's record is stored bitwise.
@@ -291,10 +295,7 @@ fn a_binary_report_is_checked_like_a_json_one_and_stored_bitwise() {
     let db = dir.path().join("lab.db");
     let alice = user_add(&db, "alice", false);
     let server = Server::start(&db, 0);
-    let spec = json!({
-        "numerics": {"steps_per_period": 64, "discard": 2, "keep": 5},
-        "sweep": [{"param": "s", "values": [0.5, 0.9, 1.3, 1.7, 2.1, 2.5]}]
-    });
+    let spec = six_points();
     let job = server.submit(&spec, &alice);
     let reference = local_sweep(dir.path(), &spec, "reference");
     let (status, lease) = post(
@@ -386,10 +387,10 @@ fn a_binary_report_is_checked_like_a_json_one_and_stored_bitwise() {
         ),
     ];
     for (what, path, body) in bad {
-        let (status, answer) = post_chunk(&server, &path, &alice, CHUNK_MEDIA_TYPE, body);
+        let (status, answer) = post_bytes(&server, &path, &alice, CHUNK_MEDIA_TYPE, body);
         assert_eq!(status, 400, "{what}: {answer}");
     }
-    let (status, answer) = post_chunk(
+    let (status, answer) = post_bytes(
         &server,
         &complete,
         &alice,
@@ -397,7 +398,7 @@ fn a_binary_report_is_checked_like_a_json_one_and_stored_bitwise() {
         good.clone(),
     );
     assert_eq!(status, 415, "{answer}");
-    let (status, answer) = post_chunk(
+    let (status, answer) = post_bytes(
         &server,
         &complete,
         &alice,
@@ -417,7 +418,7 @@ fn a_binary_report_is_checked_like_a_json_one_and_stored_bitwise() {
     );
 
     // The content type's parameters and case do not matter.
-    let (status, answer) = post_chunk(
+    let (status, answer) = post_bytes(
         &server,
         &complete,
         &alice,

@@ -136,22 +136,26 @@ pub fn point_json(index: usize, p: &PointParams, r: &PointResult) -> Value {
 /// [`point_json`] without its `poincare`: the form a remote worker reports, its rows going
 /// apart as bytes ([`point_result_with_poincare`] reads it back).
 pub fn point_json_without_poincare(index: usize, p: &PointParams, r: &PointResult) -> Value {
+    point_object(index, p, |v| json::result_fields(v, r))
+}
+
+/// A point object: `index`, `params`, the fields `outcome` sets, `source` computed.
+fn point_object(
+    index: usize,
+    p: &PointParams,
+    outcome: impl FnOnce(&mut Map<String, Value>),
+) -> Value {
     let mut v = Map::new();
     v.insert("index".into(), json!(index));
     v.insert("params".into(), params_json(p));
-    json::result_fields(&mut v, r);
+    outcome(&mut v);
     v.insert("source".into(), json!({"kind": "computed"}));
     Value::Object(v)
 }
 
 /// The API point object of a point that used up its retries (status "failed").
 pub fn failed_point_json(index: usize, p: &PointParams, message: &str) -> Value {
-    let mut v = Map::new();
-    v.insert("index".into(), json!(index));
-    v.insert("params".into(), params_json(p));
-    json::failed_fields(&mut v, message);
-    v.insert("source".into(), json!({"kind": "computed"}));
-    Value::Object(v)
+    point_object(index, p, |v| json::failed_fields(v, message))
 }
 
 // ---- reading point objects back ----------------------------------------------------------

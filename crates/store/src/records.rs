@@ -11,6 +11,7 @@ use std::time::Duration;
 
 use rotorsweep_kernel::PointResult;
 use rotorsweep_record::chunk::{ChunkView, Outcome};
+use rotorsweep_record::poincare::ROW_BYTES;
 use rotorsweep_record::{ChunkPoint, ChunkWriter};
 use sqlx::sqlite::SqliteRow;
 use sqlx::{Row, SqliteConnection};
@@ -49,7 +50,7 @@ pub(crate) async fn append(
             .take(RECORD_POINTS)
             .take_while(|(_, r, _)| {
                 let first = bytes == 0;
-                bytes += 32 * r.poincare.len() + 1;
+                bytes += ROW_BYTES * r.poincare.len() + 1;
                 first || bytes <= RECORD_BYTES
             })
             .count();
