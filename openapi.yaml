@@ -1134,10 +1134,13 @@ paths:
       x-access: read-costly
       summary: Every finished point's attractor (a two-axis sweep over initial conditions gives the basin map)
       description: |
-        Points are grouped into attractors in index order: a point joins the first attractor
-        whose representative (its first point) has the same regime and the same Poincare set
-        within a tolerance (Hausdorff distance 1e-3 of the orbit's scale for cycles, a tenth of
-        the set's diameter for quasi-periodic and chaotic sets; all diverged points are one).
+        Points are grouped into attractors by their Poincare sets (the last 64 rows): two
+        points are one attractor when the Hausdorff distance of their sets is within the sum of
+        the sets' own tolerances (each the larger of its drift between its two halves and its
+        largest nearest-neighbour distance) plus 1e-6 of the orbit's scale; the attractors are
+        the connected components of that relation, the same whatever the order of the points
+        (all diverged points are one). The regime is a label of an attractor (its points' most
+        common regime), not part of its identity.
         `points[i]` is point i's attractor id, null while it is not done or if it failed.
         The job's finished points are read in index order from the database page by page and
         summarised as the job stands (a running job too). 409 `too_many_points` for a job that
@@ -2183,10 +2186,10 @@ components:
             type: object
             required: [id, regime, count, poincare]
             properties:
-              id: {type: integer, description: 0-based in order of discovery (index order).}
-              regime: {type: string, description: 'A regime label: period-p, quasi-periodic, chaotic, diverged.'}
+              id: {type: integer, description: "0-based, in the canonical order of the attractors' first sets (sorted by their bounding boxes, then their rows): not the order of the points."}
+              regime: {type: string, description: "Its points' most common regime label: period-p, quasi-periodic, chaotic, diverged."}
               count: {type: integer}
-              poincare: {type: array, items: {type: array, items: {type: number}, minItems: 4, maxItems: 4}, description: "The representative's Poincare set, (X, X', Y, Y') rows: a cycle's p rows, else the last 64."}
+              poincare: {type: array, items: {type: array, items: {type: number}, minItems: 4, maxItems: 4}, description: "The representative's Poincare set (its first set in the canonical order), (X, X', Y, Y') rows: the last 64 (fewer if fewer kept)."}
         points:
           type: array
           description: Point i's attractor id; null while not done, or failed.
@@ -2216,7 +2219,7 @@ components:
                     share: {type: number}
                     count: {type: integer}
                     regime: {type: string}
-                    poincare: {type: array, items: {type: array, items: {type: number}, minItems: 4, maxItems: 4}, description: "The representative's Poincare set, (X, X', Y, Y') rows: a cycle's p rows, else the last 64."}
+                    poincare: {type: array, items: {type: array, items: {type: number}, minItems: 4, maxItems: 4}, description: "The representative's Poincare set (its first set in the canonical order), (X, X', Y, Y') rows: the last 64 (fewer if fewer kept)."}
         events:
           type: array
           items:

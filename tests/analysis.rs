@@ -40,11 +40,19 @@ fn a_basin_map_at_low_speed_has_one_attractor_taking_every_point() {
     assert_eq!(attractors.len(), 1, "{map}");
     assert_eq!(attractors[0]["count"], 25);
     assert_eq!(attractors[0]["regime"], "period-1");
-    // Its representative is point 0's last Poincare row (a period-1 cycle: one row).
-    let (_, p0) = server.get(&format!("/api/v1/jobs/{id}/points/0"), &token);
-    let last = p0["poincare"]["x"].as_array().unwrap().len() - 1;
-    assert_eq!(attractors[0]["poincare"][0][0], p0["poincare"]["x"][last]);
-    assert_eq!(attractors[0]["poincare"][0][2], p0["poincare"]["y"][last]);
+    // Its representative is one of its points' Poincare sets (all 20 rows, X and Y as the
+    // point's own record has them).
+    let rep = attractors[0]["poincare"].as_array().unwrap();
+    assert_eq!(rep.len(), 20);
+    let rep_x: Vec<&Value> = rep.iter().map(|r| &r[0]).collect();
+    let rep_y: Vec<&Value> = rep.iter().map(|r| &r[2]).collect();
+    let found = (0..25).any(|i| {
+        let (_, p) = server.get(&format!("/api/v1/jobs/{id}/points/{i}"), &token);
+        let x: Vec<&Value> = p["poincare"]["x"].as_array().unwrap().iter().collect();
+        let y: Vec<&Value> = p["poincare"]["y"].as_array().unwrap().iter().collect();
+        x == rep_x && y == rep_y
+    });
+    assert!(found, "the representative is no point's set: {map}");
     let points = map["points"].as_array().unwrap();
     assert_eq!(points.len(), 25);
     assert!(points.iter().all(|p| p == 0), "{map}");

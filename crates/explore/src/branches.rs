@@ -16,8 +16,9 @@ pub struct BranchPair {
     pub down: RegimeKind,
 }
 
-/// A maximal run of neighbouring axis values where the branches differ (regime, or the same
-/// regime on different Poincare sets: coexisting orbits of one kind).
+/// A maximal run of neighbouring axis values where the branches end on different attractors
+/// (Poincare sets apart, [`same_attractor`]; their regimes are labels, which may agree:
+/// coexisting orbits of one kind).
 #[derive(Clone, Debug, PartialEq)]
 pub struct BranchInterval {
     /// The first differing value.

@@ -16,8 +16,12 @@
 //! `too_many_attractors` when a point would found one more. The work of an answer is then
 //! within its model whatever the points are, a remote worker's crafted results included.
 //!
-//! - `/attractors` ([`crate::AttractorMap`]): per point its set's own diameter and at most G
-//!   comparisons of one distance per pair of rows; per point an id; per attractor its set.
+//! - `/attractors` ([`crate::AttractorMap`]): per point its set's shape (its sampling scale,
+//!   a distance per pair of its rows, and its drift, a distance per pair across its halves),
+//!   its place in the canonical sort, and at most G pair tests (`crate::grouping`: the pass
+//!   refuses a set that needs more) of one distance per pair of rows each, plus a test of each
+//!   of at most G live groups; every point's set held until the end, per point an id, per
+//!   attractor its set.
 //! - `/basins` ([`crate::BasinSummary`]): the same per sample within its value (at most
 //!   min(G, K) attractors a value), and per value the basin overlaps of its attractors with
 //!   the previous value's (G x G passes over K samples); one value's samples held at a time,
@@ -45,6 +49,9 @@ pub const ROW_JSON_BYTES: u64 = 4 * (32 + 26) + 32;
 pub const ENTRY_JSON_BYTES: u64 = 48;
 /// Bytes of one per-value or per-boundary object of a JSON answer (its fields), tree and text.
 pub const OBJECT_JSON_BYTES: u64 = 640;
+/// Bytes the grouping keeps of a set besides its rows: its box, scale and tolerance, its
+/// places in the sort and the union-find, and its entry in a group's members.
+pub const SHAPE_BYTES: u64 = 128;
 /// Work of handling one point besides its comparisons: reading its stored row and its
 /// Poincare BLOBs (a unit a number) is counted apart, this is the bookkeeping.
 pub const POINT_WORK: u64 = 64;
@@ -94,32 +101,52 @@ pub struct AnalysisCost {
     pub bytes: u64,
 }
 
-/// Rows of a Poincare set of `spec`'s points, at most: a cycle's p <= 16 rows or the last 64,
+/// Rows of a Poincare set of `spec`'s points, at most: the last 64,
 /// never more than the `keep` recorded.
 pub fn set_rows(spec: &JobSpec) -> u64 {
     (spec.numerics.resolve().keep as u64).min(SET_ROWS as u64)
 }
 
-/// Work of comparing a point's set with one attractor's (one distance a pair of rows, and the
-/// scale), as `Attractors` does it.
+/// Work of one pair test of the grouping (`crate::grouping`): the bounding boxes, then both
+/// directed distances, each at most one distance a pair of rows.
 pub fn compare_work(rows: u64) -> u64 {
     DISTANCE_WORK
-        .saturating_mul(rows.saturating_mul(rows))
-        .saturating_add(8 * rows + 16)
+        .saturating_mul(2u64.saturating_mul(rows.saturating_mul(rows)))
+        .saturating_add(8 * rows + 32)
 }
 
-/// Work of a point's own set: its diameter (a distance per pair of its rows) and scale.
+/// Work of a point's own set: its box and scale, its sampling scale (a distance per pair of
+/// its rows) and its drift (both directed distances between its halves).
 pub fn shape_work(rows: u64) -> u64 {
+    let half = rows / 2;
+    let pairs = (rows.saturating_mul(rows.saturating_sub(1)) / 2)
+        .saturating_add(2u64.saturating_mul(half.saturating_mul(rows - half)));
     DISTANCE_WORK
-        .saturating_mul(rows.saturating_mul(rows.saturating_sub(1)) / 2)
-        .saturating_add(4 * rows)
+        .saturating_mul(pairs)
+        .saturating_add(12 * rows)
 }
 
-/// Work of [`crate::same_attractor`] on two sets of `rows` rows (both directed distances, and
-/// the union's diameter from scratch).
+/// Work of sorting `n` sets into the grouping's canonical order: n log2 n comparisons, each
+/// of the eight box bounds and at most every number of the rows.
+pub fn sort_work(n: u64, rows: u64) -> u64 {
+    let log = 64 - n.max(1).leading_zeros() as u64;
+    n.saturating_mul(log)
+        .saturating_mul(16u64.saturating_add(4u64.saturating_mul(rows)))
+}
+
+/// Work of one set's pass through the grouping forming at most `g` groups: at most `g` pair
+/// tests, a test of each of at most `g` live groups (its eight ranges), and merges of the
+/// groups it links (at most `g`, each a copy of members already counted: one unit a member).
+pub fn grouping_work(rows: u64, g: u64) -> u64 {
+    g.saturating_mul(compare_work(rows))
+        .saturating_add(g.saturating_mul(32))
+}
+
+/// Work of [`crate::same_attractor`] on two sets of `rows` rows (both sets' shapes from
+/// scratch, then both directed distances).
 pub fn same_attractor_work(rows: u64) -> u64 {
-    let pairs = 2 * rows * rows + rows * (2 * rows).saturating_sub(1);
-    DISTANCE_WORK.saturating_mul(pairs).saturating_add(8 * rows)
+    2u64.saturating_mul(shape_work(rows))
+        .saturating_add(compare_work(rows))
 }
 
 /// Bytes of one signature of `rows` rows.
@@ -147,11 +174,17 @@ pub fn analysis_cost(analysis: Analysis, spec: &JobSpec, attractors: u64) -> Ana
             let g = attractors.min(n);
             let per_point = read
                 .saturating_add(shape_work(r))
-                .saturating_add(g.saturating_mul(compare_work(r)));
+                .saturating_add(grouping_work(r, g));
+            // Every point's set (and its index, id, shape and place in the sort) until the
+            // grouping ends, then per point an id and per attractor its set in the answer.
             let bytes = n
-                .saturating_mul(8 + ENTRY_JSON_BYTES)
+                .saturating_mul(sig.saturating_add(SHAPE_BYTES) + 8 + ENTRY_JSON_BYTES)
                 .saturating_add(g.saturating_mul(sig.saturating_add(set_json) + 64));
-            (n.saturating_mul(per_point), bytes, g)
+            (
+                n.saturating_mul(per_point).saturating_add(sort_work(n, r)),
+                bytes,
+                g,
+            )
         }
         Analysis::Basins => {
             let k = spec.basins().map_or(1, |b| u64::from(b.samples)).max(1);
@@ -159,16 +192,17 @@ pub fn analysis_cost(analysis: Analysis, spec: &JobSpec, attractors: u64) -> Ana
             let g = attractors.min(k);
             let per_sample = read
                 .saturating_add(shape_work(r))
-                .saturating_add(g.saturating_mul(compare_work(r)))
+                .saturating_add(grouping_work(r, g))
                 // The overlaps: two passes over the samples per (attractor, previous one).
                 .saturating_add(2u64.saturating_mul(g.saturating_mul(g)));
             let per_value = g.saturating_mul(compare_work(r));
             let work = n
                 .saturating_mul(per_sample)
-                .saturating_add(values.saturating_mul(per_value));
-            // One value's samples (and the previous value's ids), then every value's
-            // attractors with their sets, kept and answered.
-            let bytes = k.saturating_mul(sig.saturating_add(32)).saturating_add(
+                .saturating_add(values.saturating_mul(per_value.saturating_add(sort_work(k, r))));
+            // One value's samples (twice: the summary's and the grouping's copy, with their
+            // shapes, and the previous value's ids), then every value's attractors with their
+            // sets, kept and answered.
+            let bytes = k.saturating_mul(2 * sig + SHAPE_BYTES + 32).saturating_add(
                 values.saturating_mul(
                     OBJECT_JSON_BYTES
                         .saturating_add(g.saturating_mul(2 * sig + set_json + OBJECT_JSON_BYTES)),
@@ -276,7 +310,14 @@ mod tests {
                                         {"param": "y0", "start": 0, "stop": 0.499, "step": 0.001}]}),
         );
         assert_eq!(map.max_index(), 250_000);
-        let limits = Limits::default();
+        // Every point's set is held until the grouping ends: 250,000 sets of 64 rows are more
+        // than the default 256 MiB, refused before work; a server given 1 GiB plans it.
+        let e = plan(Analysis::Attractors, &map, &Limits::default()).unwrap_err();
+        assert_eq!(e.code, "analysis_too_expensive");
+        let limits = Limits {
+            max_analysis_bytes: 1 << 30,
+            ..Limits::default()
+        };
         let p = plan(Analysis::Attractors, &map, &limits).unwrap();
         assert!(
             p.attractors >= 1 && p.attractors < limits.max_attractors,

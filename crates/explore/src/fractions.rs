@@ -15,7 +15,8 @@
 
 use rotorsweep_kernel::RegimeKind;
 
-use crate::identity::{Attractors, Signature, Tolerance};
+use crate::grouping::Attractors;
+use crate::identity::{Signature, Tolerance};
 
 /// One attractor at one value of the parameter.
 #[derive(Clone, Debug, PartialEq)]
@@ -26,9 +27,10 @@ pub struct ValueAttractor {
     pub count: usize,
     /// `count` over the samples computed at this value (failed samples are not counted).
     pub share: f64,
-    /// Its regime here.
+    /// Its regime here: its samples' most common one (a label, not its identity).
     pub kind: RegimeKind,
-    /// The signature of its first sample here (its Poincare set).
+    /// The signature of its first sample here in the canonical order of the grouping (its
+    /// Poincare set).
     pub representative: Signature,
 }
 
@@ -124,7 +126,8 @@ impl BasinTracker {
     }
 
     /// The next value and its samples (sample j at position j; None: failed or not done).
-    /// Err(cap) when its samples form more attractors than the cap (the tracker is then of
+    /// Err(cap) when its samples form more attractors than the cap, or need more pair tests
+    /// a sample than the cap (`crate::identity`; the tracker is then of
     /// no further use).
     pub fn push(&mut self, value: f64, samples: &[Option<Signature>]) -> Result<(), usize> {
         let tol = &self.tol;
@@ -132,17 +135,23 @@ impl BasinTracker {
             Some(cap) => Attractors::with_cap(*tol, cap),
             None => Attractors::new(*tol),
         };
-        let mut local: Vec<Option<usize>> = Vec::with_capacity(samples.len());
-        for s in samples {
-            local.push(match s {
-                Some(s) => Some(groups.try_assign(s.clone()).ok_or(groups.len())?),
-                None => None,
-            });
+        for s in samples.iter().flatten() {
+            groups.push(s.clone());
         }
+        let grouping = groups.finish().map_err(|e| e.cap)?;
+        let mut next = grouping.ids.iter();
+        let local: Vec<Option<usize>> = samples
+            .iter()
+            .map(|s| {
+                s.as_ref()
+                    .map(|_| *next.next().expect("one id a computed sample"))
+            })
+            .collect();
+        let list = &grouping.attractors;
         let out = &mut self.out;
         let next_id = &mut self.next_id;
         let prev = &mut self.prev;
-        let n_local = groups.len();
+        let n_local = list.len();
         let computed = local.iter().flatten().count();
         // Local attractor -> global id.
         let mut global: Vec<Option<usize>> = vec![None; n_local];
@@ -207,7 +216,7 @@ impl BasinTracker {
                     None => EventKind::Vanished { into: None },
                     Some(&(_, a)) => {
                         let into = global[a].expect("every local attractor has an id");
-                        let covering = groups.list()[a].representative.covers(rep, tol);
+                        let covering = list[a].representative.covers(rep, tol);
                         if covering {
                             EventKind::Merged { into }
                         } else {
@@ -228,14 +237,13 @@ impl BasinTracker {
             }
         }
         let global: Vec<usize> = global.into_iter().map(|g| g.expect("assigned")).collect();
-        let mut attractors: Vec<ValueAttractor> = groups
-            .list()
+        let mut attractors: Vec<ValueAttractor> = list
             .iter()
             .map(|a| ValueAttractor {
                 id: global[a.id],
                 count: a.count as usize,
                 share: a.count as f64 / computed as f64,
-                kind: a.representative.kind(),
+                kind: a.kind,
                 representative: a.representative.clone(),
             })
             .collect();
@@ -289,8 +297,9 @@ mod tests {
         let f = basin_fractions([0.0, 0.1, 0.2].map(|v| (v, samples(v))), &tol);
         assert!(f.events.is_empty(), "{:?}", f.events);
         for v in &f.values {
-            assert_eq!(ids(v), vec![(0, 7), (1, 3)]);
-            assert_eq!(v.attractors[0].share, 0.7);
+            // Ids in the canonical order of the first value's sets (X = -1 sorts first).
+            assert_eq!(ids(v), vec![(0, 3), (1, 7)]);
+            assert_eq!(v.attractors[1].share, 0.7);
             let total: f64 = v.attractors.iter().map(|a| a.share).sum();
             assert!((total - 1.0).abs() < 1e-12);
         }

@@ -1,54 +1,77 @@
-//! Attractor identity: two points went to the same attractor when they have the same regime
-//! and the same Poincare set within a tolerance.
+//! Attractor identity: two points went to the same attractor when their Poincare sets lie
+//! within a distance derived from the sets themselves. The regime kind is a label of a group
+//! (its members' most common kind), never part of its identity: a cycle still settling and the
+//! same cycle settled, or a torus whose Lyapunov exponent flickers around the chaos threshold,
+//! are one attractor.
 //!
-//! A point's Poincare set is its last Poincare rows: for a period-p orbit the last p rows (one
-//! cycle: the set of its p points, in whatever phase the cycle was sampled), otherwise the last
-//! [`SET_ROWS`] rows (a sample of the torus section or the chaotic set). Sets are compared by
-//! their Hausdorff distance in (X, X', Y, Y'):
-//! - periodic: at most `periodic` times the orbit's scale (max |component|, at least 1): a
-//!   converged cycle repeats to the period test's 1e-5, so 1e-3 separates coexisting cycles
-//!   and joins two samplings of one;
-//! - quasi-periodic and chaotic: at most `set_fraction` of the union's diameter plus the
-//!   periodic bound: two samples of one invariant set interleave along it, so every point of
-//!   one has a neighbour of the other within a fraction of the set's size, while a distinct
-//!   attractor lies apart. This is a heuristic: two attractors that overlap in the Poincare
-//!   section closer than that fraction are one attractor here.
+//! A point's Poincare set is its last [`SET_ROWS`] rows (fewer if it kept fewer), whatever its
+//! regime: a converged period-p cycle's rows are its p points repeated, a torus section's or a
+//! chaotic set's a sample of it. Sets are compared by their Hausdorff distance in
+//! (X, X', Y, Y').
 //!
-//! All diverged points are one "attractor" (escape to infinity).
+//! # The threshold
+//!
+//! Each set carries its own **tolerance**, an estimate of its Hausdorff distance from the
+//! attractor it samples (the set K it would tend to if run for ever): the larger of
+//! - its **drift**: the Hausdorff distance between the first and the second half of its rows.
+//!   A set still converging changes over its own window, and its older half lies farther from
+//!   K than its newer one; a settled set's halves differ only by their sampling;
+//! - its **sampling scale**: the largest distance from one of its rows to the nearest other
+//!   row. For a settled cycle that is the distance between a cycle point and its return one
+//!   cycle later (near zero); for a torus or chaotic sample it is the gap between samples, and
+//!   every point of K lies within about half a gap of the sample (its covering radius).
+//!
+//! Two sets A and B are one attractor when d_H(A, B) <= tol(A) + tol(B) + [`Tolerance::floor`]
+//! times the orbit's scale (max |component| of both, at least 1). By the triangle inequality
+//! d_H(A, B) <= d_H(A, K) + d_H(K, B) when both sample K, and each term is what the set's
+//! tolerance estimates; the floor (1e-6, below the period test's 1e-5) covers two computations
+//! of one exactly settled cycle, whose tolerances are rounding. The calibration is tested on the
+//! kernel's own orbits (`crates/explore/tests/identity.rs`): two halves of one long run are always one
+//! attractor, coexisting and neighbouring attractors are not, and members of one group run far
+//! longer end within the threshold of each other. What the rule cannot do: separate two
+//! attractors closer than their own sampling (two chaotic sets interleaved within their sample
+//! gap are one here), or join two samples of one set still far from it (a transient longer than
+//! the window: converge first, `rotorsweep_kernel`'s convergence mode).
+//!
+//! The grouping of many sets into attractors is `crate::grouping`'s.
+//!
+//! All diverged points are one "attractor" (escape to infinity); points without rows are one
+//! other.
 
 use rotorsweep_kernel::{PointResult, RegimeKind, Status};
 
-/// Rows of a non-periodic point's Poincare set.
+/// Rows of a point's Poincare set (its last ones).
 pub const SET_ROWS: usize = 64;
 
-/// The tolerances of [`same_attractor`].
+/// The constants of the identity threshold (module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tolerance {
-    /// Periodic sets: Hausdorff distance over the orbit's scale (max |component|, at least 1).
-    pub periodic: f64,
-    /// Quasi-periodic and chaotic sets: Hausdorff distance over the union's diameter.
-    pub set_fraction: f64,
+    /// Added to the two sets' tolerances, times the orbit's scale: two computations of one
+    /// settled cycle.
+    pub floor: f64,
+    /// A set's sampling scale counts this many times in its tolerance.
+    pub sampling: f64,
 }
 
 impl Default for Tolerance {
-    /// 1e-3 for cycles, a tenth of the set's diameter for the others.
+    /// A floor of 1e-6 of the scale, the sampling scale once.
     fn default() -> Self {
         Tolerance {
-            periodic: 1e-3,
-            set_fraction: 0.1,
+            floor: 1e-6,
+            sampling: 1.0,
         }
     }
 }
 
-/// What identifies a point's attractor: its regime and its Poincare set.
+/// What identifies a point's attractor: its Poincare set (and its regime, as a label).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Signature {
-    kind: RegimeKind,
-    rows: Vec<[f64; 4]>,
+    pub(crate) kind: RegimeKind,
+    pub(crate) rows: Vec<[f64; 4]>,
 }
 
 impl Signature {
-    /// The signature of a computed point.
+    /// The signature of a computed point: its last [`SET_ROWS`] rows (none if it diverged).
     pub fn of(r: &PointResult) -> Signature {
         let kind = match r.status {
             Status::Diverged { .. } => RegimeKind::Diverged,
@@ -57,7 +80,6 @@ impl Signature {
         let n = r.poincare.len();
         let take = match kind {
             RegimeKind::Diverged => 0,
-            RegimeKind::Periodic(p) => p.min(n),
             _ => SET_ROWS.min(n),
         };
         let rows = (n - take..n).map(|i| r.poincare.row(i)).collect();
@@ -69,7 +91,7 @@ impl Signature {
         Signature { kind, rows }
     }
 
-    /// The regime.
+    /// The regime (a label: identity does not depend on it).
     pub fn kind(&self) -> RegimeKind {
         self.kind
     }
@@ -79,21 +101,44 @@ impl Signature {
         &self.rows
     }
 
-    /// True when every row of `other` lies near this set (the directed half of
-    /// [`same_attractor`]'s distance, with this set's bound): `other`'s attractor is part of
-    /// this one, as when two attractors merge into one that covers both. Diverged covers only
-    /// diverged.
+    /// The set's own tolerance (module docs): the larger of its drift and its sampling scale
+    /// times `tol.sampling`. 0 without rows.
+    pub fn tolerance(&self, tol: &Tolerance) -> f64 {
+        Shape::of(self, tol).tolerance
+    }
+
+    /// True when every row of `other` lies within the identity threshold of this set (the
+    /// directed half of [`same_attractor`]'s test): `other`'s attractor is part of this one,
+    /// as when two attractors merge into one that covers both. Diverged covers only diverged.
     pub fn covers(&self, other: &Signature, tol: &Tolerance) -> bool {
-        match (self.kind, other.kind) {
-            (RegimeKind::Diverged, k) | (k, RegimeKind::Diverged) => {
-                k == RegimeKind::Diverged && self.kind == other.kind
+        match (self.class(), other.class()) {
+            (Class::Diverged, Class::Diverged) => true,
+            (Class::Rows, Class::Rows) => {
+                let (a, b) = (Shape::of(self, tol), Shape::of(other, tol));
+                directed_within(&other.rows, &self.rows, threshold(&a, &b, tol))
             }
-            _ if self.rows.is_empty() || other.rows.is_empty() => false,
-            _ => {
-                directed(&other.rows, &self.rows) <= bound(self.kind, &self.rows, &other.rows, tol)
-            }
+            _ => false,
         }
     }
+
+    pub(crate) fn class(&self) -> Class {
+        if self.kind == RegimeKind::Diverged {
+            Class::Diverged
+        } else if self.rows.is_empty() {
+            Class::Empty
+        } else {
+            Class::Rows
+        }
+    }
+}
+
+/// What kind of set a signature is, for grouping: diverged points are one attractor, points
+/// without rows another, and sets of rows are compared.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub(crate) enum Class {
+    Diverged,
+    Empty,
+    Rows,
 }
 
 fn distance(a: &[f64; 4], b: &[f64; 4]) -> f64 {
@@ -104,8 +149,7 @@ fn distance(a: &[f64; 4], b: &[f64; 4]) -> f64 {
         .sqrt()
 }
 
-/// The larger of the two directed distances: every row of one set to its nearest row of the
-/// other. Infinite when exactly one set is empty.
+/// The larger of the two directed distances. Infinite when exactly one set is empty.
 fn hausdorff(a: &[[f64; 4]], b: &[[f64; 4]]) -> f64 {
     if a.is_empty() || b.is_empty() {
         return if a.is_empty() && b.is_empty() {
@@ -128,46 +172,90 @@ fn directed(from: &[[f64; 4]], to: &[[f64; 4]]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The distance within which two sets of regime `kind` are one.
-fn bound(kind: RegimeKind, a: &[[f64; 4]], b: &[[f64; 4]], tol: &Tolerance) -> f64 {
-    match kind {
-        RegimeKind::Diverged => 0.0,
-        RegimeKind::Periodic(_) => tol.periodic * scale(a, b),
-        RegimeKind::QuasiPeriodic | RegimeKind::Chaotic => {
-            tol.set_fraction * diameter(a, b) + tol.periodic * scale(a, b)
+/// Whether every row of `from` has a row of `to` within `bound` (the directed distance is at
+/// most `bound`), stopping at the first row that has none. A NaN is never within.
+pub(crate) fn directed_within(from: &[[f64; 4]], to: &[[f64; 4]], bound: f64) -> bool {
+    from.iter()
+        .all(|p| to.iter().any(|q| distance(p, q) <= bound))
+}
+
+/// What the grouping keeps of a set besides its rows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Shape {
+    /// Per coordinate, the smallest and the largest value over the rows.
+    pub(crate) lo: [f64; 4],
+    pub(crate) hi: [f64; 4],
+    /// max |component|, at least 1.
+    pub(crate) scale: f64,
+    /// The set's own tolerance (module docs).
+    pub(crate) tolerance: f64,
+}
+
+impl Shape {
+    pub(crate) fn of(s: &Signature, tol: &Tolerance) -> Shape {
+        let rows = &s.rows;
+        let mut lo = [f64::INFINITY; 4];
+        let mut hi = [f64::NEG_INFINITY; 4];
+        let mut scale = 1.0f64;
+        for r in rows {
+            for c in 0..4 {
+                lo[c] = lo[c].min(r[c]);
+                hi[c] = hi[c].max(r[c]);
+                scale = scale.max(r[c].abs());
+            }
         }
+        // The sampling scale: each row's nearest other row, one distance a pair.
+        let mut nearest = vec![f64::INFINITY; rows.len()];
+        for i in 0..rows.len() {
+            for j in i + 1..rows.len() {
+                let d = distance(&rows[i], &rows[j]);
+                nearest[i] = nearest[i].min(d);
+                nearest[j] = nearest[j].min(d);
+            }
+        }
+        let sampling = if rows.len() < 2 {
+            0.0
+        } else {
+            nearest.iter().fold(0.0f64, |m, &d| m.max(d))
+        };
+        let half = rows.len() / 2;
+        let drift = if half == 0 {
+            0.0
+        } else {
+            hausdorff(&rows[..half], &rows[half..])
+        };
+        Shape {
+            lo,
+            hi,
+            scale,
+            tolerance: drift.max(tol.sampling * sampling),
+        }
+    }
+
+    /// Whether two sets' bounding boxes allow a Hausdorff distance within `bound` (a
+    /// necessary condition: each bound of a box moves by at most that distance).
+    pub(crate) fn boxes_within(&self, other: &Shape, bound: f64) -> bool {
+        (0..4).all(|c| {
+            (self.lo[c] - other.lo[c]).abs() <= bound && (self.hi[c] - other.hi[c]).abs() <= bound
+        })
     }
 }
 
-fn scale(a: &[[f64; 4]], b: &[[f64; 4]]) -> f64 {
-    a.iter()
-        .chain(b)
-        .flat_map(|r| r.iter())
-        .fold(1.0f64, |m, v| m.max(v.abs()))
+/// The identity threshold of two sets (module docs).
+pub(crate) fn threshold(a: &Shape, b: &Shape, tol: &Tolerance) -> f64 {
+    a.tolerance + b.tolerance + tol.floor * a.scale.max(b.scale)
 }
 
-fn diameter(a: &[[f64; 4]], b: &[[f64; 4]]) -> f64 {
-    let all: Vec<&[f64; 4]> = a.iter().chain(b).collect();
-    let mut d = 0.0f64;
-    for (i, p) in all.iter().enumerate() {
-        for q in &all[i + 1..] {
-            d = d.max(distance(p, q));
-        }
-    }
-    d
-}
-
-/// True when `a` and `b` have the same regime and the same Poincare set within `tol` (see the
-/// module docs for the distances).
+/// True when `a` and `b` are one attractor: both diverged, both without rows, or sets within
+/// the identity threshold of each other (module docs). The regimes are not compared.
 pub fn same_attractor(a: &Signature, b: &Signature, tol: &Tolerance) -> bool {
-    if a.kind != b.kind {
-        return false;
+    match (a.class(), b.class()) {
+        (Class::Rows, Class::Rows) => {
+            let bound = threshold(&Shape::of(a, tol), &Shape::of(b, tol), tol);
+            directed_within(&a.rows, &b.rows, bound) && directed_within(&b.rows, &a.rows, bound)
+        }
+        (x, y) => x == y,
     }
-    if a.kind == RegimeKind::Diverged {
-        return true;
-    }
-    // A NaN distance (never from a stored result: their rows are finite) is not a match.
-    hausdorff(&a.rows, &b.rows) <= bound(a.kind, &a.rows, &b.rows, tol)
 }
 
 /// How far apart two points' Poincare sets are, beside the distance within which
@@ -188,268 +276,93 @@ impl SetDistance {
     }
 }
 
-/// The distance [`same_attractor`] decides on, for two signatures of the same bounded regime
-/// (None when the regimes differ or both diverged: there is no set distance to weigh).
+/// The distance [`same_attractor`] decides on, for two signatures with rows (None when either
+/// diverged or has none: there is no set distance to weigh).
 pub fn set_distance(a: &Signature, b: &Signature, tol: &Tolerance) -> Option<SetDistance> {
-    if a.kind != b.kind || a.kind == RegimeKind::Diverged {
+    if a.class() != Class::Rows || b.class() != Class::Rows {
         return None;
     }
     Some(SetDistance {
         hausdorff: hausdorff(&a.rows, &b.rows),
-        bound: bound(a.kind, &a.rows, &b.rows, tol),
+        bound: threshold(&Shape::of(a, tol), &Shape::of(b, tol), tol),
     })
-}
-
-/// One attractor of a grouping: the signature of its first point (its representative) and how
-/// many points went to it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Attractor {
-    /// Its number in the grouping, 0-based in order of discovery.
-    pub id: usize,
-    /// The first point's signature.
-    pub representative: Signature,
-    /// Points assigned to it.
-    pub count: u64,
-}
-
-/// Points grouped into attractors: each point joins the first attractor (in discovery order)
-/// whose representative it matches, or founds a new one. Deterministic for a given order of
-/// points (callers feed them in index order), and memory in the number of attractors, not of
-/// points, so a map of any size streams through it.
-///
-/// The work is a point's comparisons with the attractors found so far, so a grouping may be
-/// given a cap ([`Attractors::with_cap`]): a point that would found one attractor more is
-/// refused ([`Attractors::try_assign`]), which bounds the work by points times the cap
-/// (`crate::cost`). A comparison is [`same_attractor`]'s, decided on the same numbers with
-/// less work: each representative's own diameter and scale are kept, each point's computed
-/// once, and the distances between the two sets computed once (both directed distances and
-/// the sets' largest cross distance from one pass), since the union's diameter is the largest
-/// of the two diameters and the cross distances.
-#[derive(Clone, Debug)]
-pub struct Attractors {
-    tol: Tolerance,
-    list: Vec<Attractor>,
-    /// (diameter, scale) of each representative's rows, by id.
-    shapes: Vec<(f64, f64)>,
-    /// The most attractors (None: no cap).
-    cap: Option<usize>,
-    /// Scratch: the nearest distance of each row of the point being assigned.
-    nearest: Vec<f64>,
-}
-
-/// (diameter, scale) of one set of rows, as [`diameter`] and [`scale`] compute them over it.
-fn shape(rows: &[[f64; 4]]) -> (f64, f64) {
-    (diameter(rows, &[]), scale(rows, &[]))
-}
-
-impl Attractors {
-    /// An empty grouping.
-    pub fn new(tol: Tolerance) -> Attractors {
-        Attractors {
-            tol,
-            list: Vec::new(),
-            shapes: Vec::new(),
-            cap: None,
-            nearest: Vec::new(),
-        }
-    }
-
-    /// An empty grouping that forms at most `cap` attractors.
-    pub fn with_cap(tol: Tolerance, cap: usize) -> Attractors {
-        Attractors {
-            cap: Some(cap),
-            ..Attractors::new(tol)
-        }
-    }
-
-    /// The most attractors it forms (None: no cap).
-    pub fn cap(&self) -> Option<usize> {
-        self.cap
-    }
-
-    /// Whether representative `k` and `s` (of shape `s_shape`) are one attractor: exactly
-    /// [`same_attractor`]'s answer (see the type's docs for how it is computed).
-    fn matches(&mut self, k: usize, s: &Signature, s_shape: (f64, f64)) -> bool {
-        let a = &self.list[k].representative;
-        if a.kind != s.kind {
-            return false;
-        }
-        if a.kind == RegimeKind::Diverged {
-            return true;
-        }
-        let (ra, rb) = (&a.rows, &s.rows);
-        let (a_diameter, a_scale) = self.shapes[k];
-        let (b_diameter, b_scale) = s_shape;
-        // The directed distances a -> b (row minima) and b -> a (column minima), and the
-        // largest cross distance, in the order `directed` and `diameter` visit the pairs.
-        let (hausdorff, cross) = if ra.is_empty() || rb.is_empty() {
-            let h = if ra.is_empty() && rb.is_empty() {
-                0.0
-            } else {
-                f64::INFINITY
-            };
-            (h, 0.0)
-        } else {
-            self.nearest.clear();
-            self.nearest.resize(rb.len(), f64::INFINITY);
-            let (mut a_to_b, mut cross) = (0.0f64, 0.0f64);
-            for p in ra {
-                let mut near = f64::INFINITY;
-                for (q, n) in rb.iter().zip(self.nearest.iter_mut()) {
-                    let d = distance(p, q);
-                    near = near.min(d);
-                    *n = n.min(d);
-                    cross = cross.max(d);
-                }
-                a_to_b = a_to_b.max(near);
-            }
-            let b_to_a = self.nearest.iter().fold(0.0, |m: f64, v| m.max(*v));
-            (a_to_b.max(b_to_a), cross)
-        };
-        let scale = a_scale.max(b_scale);
-        let tol = &self.tol;
-        let bound = match a.kind {
-            RegimeKind::Diverged => 0.0,
-            RegimeKind::Periodic(_) => tol.periodic * scale,
-            RegimeKind::QuasiPeriodic | RegimeKind::Chaotic => {
-                tol.set_fraction * a_diameter.max(b_diameter).max(cross) + tol.periodic * scale
-            }
-        };
-        hausdorff <= bound
-    }
-
-    /// Assigns a point; returns its attractor's id. On a grouping with a cap, a point that
-    /// would found one attractor more panics: use [`Attractors::try_assign`] there.
-    pub fn assign(&mut self, s: Signature) -> usize {
-        self.try_assign(s)
-            .expect("a grouping with a cap is fed through try_assign")
-    }
-
-    /// Assigns a point; returns its attractor's id, or None (and changes nothing) when it
-    /// matches none and the grouping holds its cap of attractors already.
-    pub fn try_assign(&mut self, s: Signature) -> Option<usize> {
-        let s_shape = match s.kind {
-            RegimeKind::QuasiPeriodic | RegimeKind::Chaotic => shape(&s.rows),
-            _ => (0.0, scale(&s.rows, &[])),
-        };
-        for k in 0..self.list.len() {
-            if self.matches(k, &s, s_shape) {
-                self.list[k].count += 1;
-                return Some(k);
-            }
-        }
-        if self.cap.is_some_and(|cap| self.list.len() >= cap) {
-            return None;
-        }
-        let id = self.list.len();
-        self.list.push(Attractor {
-            id,
-            representative: s,
-            count: 1,
-        });
-        self.shapes.push(s_shape);
-        Some(id)
-    }
-
-    /// The attractors found, in discovery order.
-    pub fn list(&self) -> &[Attractor] {
-        &self.list
-    }
-
-    /// How many attractors.
-    pub fn len(&self) -> usize {
-        self.list.len()
-    }
-
-    /// True before any point.
-    pub fn is_empty(&self) -> bool {
-        self.list.is_empty()
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn p1(x: f64) -> Signature {
+        Signature::new(RegimeKind::Periodic(1), vec![[x, 0.0, 0.0, 0.0]])
+    }
+
     #[test]
     fn set_distance_decides_as_same_attractor_does() {
         let tol = Tolerance::default();
-        let p1 = |x: f64| Signature::new(RegimeKind::Periodic(1), vec![[x, 0.0, 0.0, 0.0]]);
-        let near = set_distance(&p1(1.0), &p1(1.0005), &tol).unwrap();
-        assert!((near.hausdorff - 0.0005).abs() < 1e-12 && near.bound == 1e-3 * 1.0005);
-        assert!(near.ratio() <= 1.0 && same_attractor(&p1(1.0), &p1(1.0005), &tol));
-        let far = set_distance(&p1(1.0), &p1(1.1), &tol).unwrap();
-        assert!(far.ratio() > 1.0 && !same_attractor(&p1(1.0), &p1(1.1), &tol));
+        // Single rows: no drift, no sampling scale: the floor alone.
+        let near = set_distance(&p1(1.0), &p1(1.0 + 5e-7), &tol).unwrap();
+        assert!(near.ratio() <= 1.0 && same_attractor(&p1(1.0), &p1(1.0 + 5e-7), &tol));
+        let far = set_distance(&p1(1.0), &p1(1.0001), &tol).unwrap();
+        assert!(far.ratio() > 1.0 && !same_attractor(&p1(1.0), &p1(1.0001), &tol));
+        // The regime is a label: a chaotic-labelled copy of the same row is the same set.
         let chaos = Signature::new(RegimeKind::Chaotic, vec![[1.0, 0.0, 0.0, 0.0]]);
-        assert_eq!(set_distance(&p1(1.0), &chaos, &tol), None);
+        assert!(same_attractor(&p1(1.0), &chaos, &tol));
         let gone = Signature::new(RegimeKind::Diverged, Vec::new());
         assert_eq!(set_distance(&gone, &gone, &tol), None);
+        assert!(same_attractor(&gone, &gone, &tol) && !same_attractor(&gone, &p1(0.0), &tol));
     }
 
-    /// The grouping's faster comparison decides exactly as `same_attractor` does, on sets of
-    /// every kind and size, near and far (the first-match rule then gives the same ids).
     #[test]
-    fn a_grouping_matches_as_same_attractor_does() {
+    fn a_set_tolerance_is_its_drift_or_its_sampling_scale() {
         let tol = Tolerance::default();
-        let ring = |r: f64, n: usize, shift: f64| {
-            (0..n)
+        // A torus section sampled by a rotation (golden angle): 128 rows of one run, its
+        // first and its last 64 two sets of one attractor.
+        let w = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        let rotation = |r: f64, from: usize| -> Vec<[f64; 4]> {
+            (from..from + 64)
                 .map(|k| {
-                    let t = std::f64::consts::TAU * k as f64 / n as f64 + shift;
+                    let t = w * k as f64;
                     [r * t.cos(), r * t.sin(), 0.1 * r, -0.2]
                 })
-                .collect::<Vec<_>>()
+                .collect()
         };
-        let mut sigs = Vec::new();
-        for kind in [
-            RegimeKind::Chaotic,
-            RegimeKind::QuasiPeriodic,
-            RegimeKind::Periodic(3),
-        ] {
-            for (r, shift) in [
-                (1.0, 0.0),
-                (1.02, 0.3),
-                (1.2, 0.1),
-                (3.0, 0.0),
-                (0.001, 0.0),
-            ] {
-                let n = if kind == RegimeKind::Periodic(3) {
-                    3
-                } else {
-                    64
-                };
-                sigs.push(Signature::new(kind, ring(r, n, shift)));
-                sigs.push(Signature::new(kind, ring(r, n / 2 + 1, shift)));
-            }
+        let (a, b) = (
+            Signature::new(RegimeKind::QuasiPeriodic, rotation(1.0, 0)),
+            Signature::new(RegimeKind::QuasiPeriodic, rotation(1.0, 64)),
+        );
+        // Its tolerance is the larger of its drift and twice its sampling scale, computed
+        // here the naive way.
+        let rows = a.rows();
+        let nearest = (0..64)
+            .map(|i| {
+                (0..64)
+                    .filter(|&j| j != i)
+                    .map(|j| distance(&rows[i], &rows[j]))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(0.0f64, f64::max);
+        let drift = hausdorff(&rows[..32], &rows[32..]);
+        assert_eq!(a.tolerance(&tol), drift.max(nearest));
+        assert!(
+            a.tolerance(&tol) < 0.5,
+            "a fraction of the ring's radius: {}",
+            a.tolerance(&tol)
+        );
+        assert!(same_attractor(&a, &b, &tol));
+        // A ring a third larger is another attractor; one a tenth larger is not told apart
+        // from 64 samples (the rule's limit: within the sampling scale, 0.13 here).
+        let near = Signature::new(RegimeKind::QuasiPeriodic, rotation(1.1, 64));
+        assert!(same_attractor(&a, &near, &tol));
+        for r in [2.0, 1.33] {
+            let other = Signature::new(RegimeKind::QuasiPeriodic, rotation(r, 64));
+            assert!(!same_attractor(&a, &other, &tol), "r = {r}");
         }
-        sigs.push(Signature::new(RegimeKind::Diverged, Vec::new()));
-        sigs.push(Signature::new(RegimeKind::Diverged, Vec::new()));
-        sigs.push(Signature::new(RegimeKind::Chaotic, Vec::new()));
-        for a in &sigs {
-            for b in &sigs {
-                let mut g = Attractors::new(tol);
-                g.assign(a.clone());
-                let s_shape = match b.kind {
-                    RegimeKind::QuasiPeriodic | RegimeKind::Chaotic => shape(&b.rows),
-                    _ => (0.0, scale(&b.rows, &[])),
-                };
-                assert_eq!(
-                    g.matches(0, b, s_shape),
-                    same_attractor(a, b, &tol),
-                    "{a:?} {b:?}"
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn a_capped_grouping_refuses_one_attractor_more_and_keeps_counting_the_rest() {
-        let p1 = |x: f64| Signature::new(RegimeKind::Periodic(1), vec![[x, 0.0, 0.0, 0.0]]);
-        let mut g = Attractors::with_cap(Tolerance::default(), 2);
-        assert_eq!(g.try_assign(p1(1.0)), Some(0));
-        assert_eq!(g.try_assign(p1(2.0)), Some(1));
-        assert_eq!(g.try_assign(p1(3.0)), None);
-        assert_eq!(g.try_assign(p1(2.0)), Some(1));
-        assert_eq!(g.len(), 2);
-        assert_eq!(g.list()[1].count, 2);
+        // A cycle still converging: its first half lies farther out than its second.
+        let settling: Vec<[f64; 4]> = (0..64)
+            .map(|i| [1.0 + 0.1 * 0.9f64.powi(i), 0.0, 0.0, 0.0])
+            .collect();
+        let drift = hausdorff(&settling[..32], &settling[32..]);
+        let s = Signature::new(RegimeKind::Periodic(1), settling);
+        assert!((s.tolerance(&tol) - drift).abs() < 1e-15 && drift > 0.05);
     }
 }

@@ -7,8 +7,10 @@
 //! the command line and the reproduction report compute the same answers from the same
 //! results; [`local`] computes a job with rayon.
 //!
-//! - [`identity`]: a point's [`Signature`] (its regime and Poincare set), [`same_attractor`],
-//!   and [`Attractors`], the grouping of points into attractors.
+//! - [`identity`]: a point's [`Signature`] (its Poincare set, its regime as a label) and
+//!   [`same_attractor`], with the threshold each set derives from itself.
+//! - [`grouping`]: [`Attractors`], the grouping of points into attractors (the same in any
+//!   order of the points).
 //! - [`boundary`]: regime [`Boundary`]s along one axis.
 //! - [`cost`]: what an analysis costs before it runs, and its plan under the limits.
 //! - [`branches`]: the intervals where a continuation's up and down branches differ.
@@ -28,9 +30,9 @@
 //! let a = compute_point(&p);
 //! p.model.initial.x = 0.3; // another start, the same low-speed orbit
 //! let b = compute_point(&p);
-//! let mut groups = Attractors::new(Tolerance::default());
-//! assert_eq!(groups.assign(Signature::of(&a)), groups.assign(Signature::of(&b)));
-//! assert_eq!(groups.len(), 1);
+//! let g = Attractors::group(&[Signature::of(&a), Signature::of(&b)], &Tolerance::default());
+//! assert_eq!(g.ids, [0, 0]);
+//! assert_eq!(g.attractors.len(), 1);
 //! ```
 #![deny(missing_docs)]
 
@@ -38,6 +40,7 @@ pub mod boundary;
 pub mod branches;
 pub mod cost;
 pub mod fractions;
+pub mod grouping;
 pub mod identity;
 pub mod local;
 pub mod summary;
@@ -47,9 +50,8 @@ pub use branches::{branch_differences, differences_of, BranchInterval, BranchPai
 pub use fractions::{
     basin_fractions, BasinFractions, BasinTracker, Event, EventKind, ValueAttractor, ValueFractions,
 };
-pub use identity::{
-    same_attractor, set_distance, Attractor, Attractors, SetDistance, Signature, Tolerance,
-};
+pub use grouping::{Attractor, Attractors, Grouping, TooManyAttractors};
+pub use identity::{same_attractor, set_distance, SetDistance, Signature, Tolerance};
 pub use summary::{
     summary_for, AttractorMap, BasinSummary, BoundarySummary, BranchSummary, DynSummary, Summary,
     SummaryError, MAX_SUMMARY_POINTS,

@@ -7,13 +7,14 @@
 //! fed every finished point in ascending index order ([`Summary::add`], `None` for a point
 //! that failed), then [`Summary::finish`]ed into its JSON. Points not fed are "not done".
 //!
-//! Memory: [`AttractorMap`] keeps one attractor id a point and a representative an
-//! attractor; [`BasinSummary`] one value's samples at a time and the fractions per value;
+//! Memory: [`AttractorMap`] keeps every finished point's Poincare set until it groups them
+//! all at the end (a grouping that does not depend on the order of the points needs them
+//! all); [`BasinSummary`] one value's samples at a time and the fractions per value;
 //! [`BoundarySummary`] an (axis position, regime) pair a point; [`BranchSummary`] the up
-//! branch's signatures (a cycle's p rows, a set's 64) until the down branch pairs them. The
-//! point limit bounds all four, and `crate::cost` models each one's work and bytes: the server
-//! plans an answer with it and gives the groupings a cap on their attractors
-//! ([`AttractorMap::with_cap`], [`BasinSummary::with_cap`]); a point past the cap is a
+//! branch's signatures (its last 64 rows) until the down branch pairs them. The point limit
+//! bounds all four, and `crate::cost` models each one's work and bytes: the server plans an
+//! answer with it and gives the groupings a cap on their attractors
+//! ([`AttractorMap::with_cap`], [`BasinSummary::with_cap`]); a grouping past the cap is a
 //! [`SummaryError`] `too_many_attractors`.
 
 use rotorsweep_kernel::{PointResult, RegimeKind, Status};
@@ -23,7 +24,8 @@ use serde_json::{json, Value};
 use crate::boundary::boundaries;
 use crate::branches::{differences_of, Compared};
 use crate::fractions::{BasinTracker, EventKind};
-use crate::identity::{same_attractor, Attractors, Signature, Tolerance};
+use crate::grouping::Attractors;
+use crate::identity::{same_attractor, Signature, Tolerance};
 
 /// The most points a job may have (its index bound, [`JobSpec::max_index`]) for a summary: a
 /// per-point answer of 250,000 entries is a few MB of JSON.
@@ -101,12 +103,15 @@ fn axis_json(p: AxisParam) -> Value {
 // ---- attractors ----------------------------------------------------------------------------
 
 /// `{"attractors": [{"id", "regime", "count", "poincare": [[X, X', Y, Y'], ...]}], "points":
-/// [id | null, ...]}`: every finished point's attractor ([`Attractors`], in index order), one
+/// [id | null, ...]}`: every finished point's attractor ([`Attractors`]: the same groups in
+/// any order of the points; `regime` is a group's most common regime), one
 /// entry per index below the job's index bound (null: not done or failed). For a two-axis sweep
 /// over initial conditions this is the basin map.
 pub struct AttractorMap {
     groups: Attractors,
-    points: Vec<Option<u32>>,
+    /// The index of each set pushed to `groups`, in order.
+    indices: Vec<u32>,
+    points: usize,
 }
 
 impl AttractorMap {
@@ -124,7 +129,8 @@ impl AttractorMap {
         too_large(spec)?;
         Ok(AttractorMap {
             groups,
-            points: vec![None; spec.point_count()],
+            indices: Vec::new(),
+            points: spec.point_count(),
         })
     }
 }
@@ -132,34 +138,36 @@ impl AttractorMap {
 impl Summary for AttractorMap {
     fn add(&mut self, index: u64, result: Option<&PointResult>) -> Result<(), SummaryError> {
         let Some(r) = result else { return Ok(()) };
-        let i = index as usize;
-        if i >= self.points.len() {
-            // A refined point beyond the grid (bounded by the index bound checked in `new`).
-            self.points.resize(i + 1, None);
-        }
-        let Some(id) = self.groups.try_assign(Signature::of(r)) else {
-            let cap = self.groups.cap().unwrap_or(usize::MAX);
-            return Err(too_many_attractors(cap, "the job's points"));
-        };
-        self.points[i] = Some(id as u32);
+        // A refined point may lie beyond the grid (bounded by the index bound checked in
+        // `new`, so the index fits).
+        self.points = self.points.max(index as usize + 1);
+        self.indices.push(index as u32);
+        self.groups.push(Signature::of(r));
         Ok(())
     }
 
     fn finish(self) -> Result<Value, SummaryError> {
-        let attractors: Vec<Value> = self
+        let grouping = self
             .groups
-            .list()
+            .finish()
+            .map_err(|e| too_many_attractors(e.cap, "the job's points"))?;
+        let mut points: Vec<Option<u32>> = vec![None; self.points];
+        for (&i, &id) in self.indices.iter().zip(&grouping.ids) {
+            points[i as usize] = Some(id as u32);
+        }
+        let attractors: Vec<Value> = grouping
+            .attractors
             .iter()
             .map(|a| {
                 json!({
                     "id": a.id,
-                    "regime": a.representative.kind().label(),
+                    "regime": a.kind.label(),
                     "count": a.count,
                     "poincare": rows_json(&a.representative),
                 })
             })
             .collect();
-        Ok(json!({ "attractors": attractors, "points": self.points }))
+        Ok(json!({ "attractors": attractors, "points": points }))
     }
 }
 

@@ -81,10 +81,25 @@ fn boundaries_and_attractors_answer_what_the_points_say() {
     let map = a.finish().unwrap();
     let ids = map["points"].as_array().unwrap();
     assert_eq!(ids.len(), results.len());
-    // Points of one attractor have one regime: the representative's.
-    for (i, id) in ids.iter().enumerate() {
-        let att = &map["attractors"][id.as_u64().unwrap() as usize];
-        assert_eq!(att["regime"], kinds[i].1.label());
+    // An attractor's regime is a label: the most common of its points' regimes.
+    for (a, att) in map["attractors"].as_array().unwrap().iter().enumerate() {
+        let members: Vec<String> = ids
+            .iter()
+            .zip(&kinds)
+            .filter(|(id, _)| id.as_u64() == Some(a as u64))
+            .map(|(_, k)| k.1.label())
+            .collect();
+        let most = members
+            .iter()
+            .map(|l| members.iter().filter(|m| *m == l).count())
+            .max()
+            .unwrap();
+        let label = att["regime"].as_str().unwrap();
+        assert_eq!(
+            members.iter().filter(|m| *m == label).count(),
+            most,
+            "{label} of {members:?}"
+        );
     }
     let total: u64 = map["attractors"]
         .as_array()

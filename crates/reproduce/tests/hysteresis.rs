@@ -5,7 +5,7 @@
 //! kernel's scalar path).
 
 use rayon::ThreadPool;
-use rotorsweep_explore::{same_attractor, Signature, Tolerance};
+use rotorsweep_explore::{same_attractor, Attractors, Signature, Tolerance};
 use rotorsweep_kernel::{compute_chain, compute_point, PointResult, RegimeKind};
 use rotorsweep_reproduce::run::Settings;
 use rotorsweep_reproduce::studies::hysteresis::{hysteresis_study, HYSTERESIS_DIAGRAMS};
@@ -80,14 +80,24 @@ fn the_hysteresis_section_is_written_from_computed_numbers() {
     assert_eq!(counted as usize, b.results.len());
     let shares: f64 = (0..b.attractors.len()).map(|i| b.share(i)).sum();
     assert!((shares - 1.0).abs() < 1e-12);
-    // Each start's attractor is the one its own signature matches first.
+    // Each start's attractor is its set's group: the groups of the starts in reverse order
+    // are the same, and two starts share an id only when a chain of starts one attractor
+    // (`same_attractor`) links them.
     let tol = Tolerance::default();
-    for (r, &id) in b.results.iter().zip(&b.ids) {
-        let first = b
-            .attractors
-            .iter()
-            .position(|a| same_attractor(&a.representative, &Signature::of(r), &tol));
-        assert_eq!(first, Some(id));
+    let sets: Vec<Signature> = b.results.iter().map(Signature::of).collect();
+    let reversed: Vec<Signature> = sets.iter().rev().cloned().collect();
+    let g = Attractors::group(&reversed, &tol);
+    assert_eq!(g.attractors, b.attractors);
+    let n = sets.len();
+    for (i, &id) in b.ids.iter().enumerate() {
+        assert_eq!(g.ids[n - 1 - i], id);
+    }
+    for i in 0..n {
+        for j in 0..n {
+            if same_attractor(&sets[i], &sets[j], &tol) {
+                assert_eq!(b.ids[i], b.ids[j], "starts {i} and {j}");
+            }
+        }
     }
     // The map sits on one of the diagrams' values.
     let sweep = study.sweeps.iter().find(|s| s.preset == b.preset).unwrap();

@@ -2,8 +2,7 @@
 //! goes.
 
 use rotorsweep_explore::{
-    same_attractor, Attractor, Attractors, BranchInterval, BranchPair, SetDistance, Signature,
-    Tolerance,
+    Attractor, Attractors, BranchInterval, BranchPair, SetDistance, Signature, Tolerance,
 };
 
 use super::super::shared::*;
@@ -50,9 +49,10 @@ pub struct BasinStudy {
     pub results: Vec<PointResult>,
     /// Each start's attractor.
     pub ids: Vec<usize>,
-    /// The attractors, in order of discovery.
+    /// The attractors, by id (the canonical order of their sets).
     pub attractors: Vec<Attractor>,
-    /// The attractor the up branch's point at this s is on, if it is one of the map's.
+    /// The attractor the up branch's point at this s is on, if it is one of the map's (a
+    /// member within the identity threshold of it: `Grouping::which`).
     pub up: Option<usize>,
     /// The same for the down branch.
     pub down: Option<usize>,
@@ -127,7 +127,7 @@ pub fn basin_axis(side: usize) -> Vec<f64> {
 }
 
 /// The basin map at grid index `index` of `sweep`: `side` x `side` starts, grouped into
-/// attractors in index order.
+/// attractors (`Attractors::group`: the same in any order of the starts).
 pub fn basin_study(
     pool: &ThreadPool,
     sweep: &BranchSweep,
@@ -153,19 +153,11 @@ pub fn basin_study(
         .collect();
     let results = compute(pool, &starts);
     let tol = Tolerance::default();
-    let mut groups = Attractors::new(tol);
-    let ids: Vec<usize> = results
-        .iter()
-        .map(|r| groups.assign(Signature::of(r)))
-        .collect();
-    let attractors = groups.list().to_vec();
-    let matching = |r: &PointResult| {
-        let s = Signature::of(r);
-        attractors
-            .iter()
-            .find(|a| same_attractor(&a.representative, &s, &tol))
-            .map(|a| a.id)
-    };
+    let sets: Vec<Signature> = results.iter().map(Signature::of).collect();
+    let grouping = Attractors::group(&sets, &tol);
+    let ids = grouping.ids.clone();
+    let attractors = grouping.attractors.clone();
+    let matching = |r: &PointResult| grouping.which(&sets, &Signature::of(r), &tol);
     BasinStudy {
         preset: sweep.preset,
         choice,

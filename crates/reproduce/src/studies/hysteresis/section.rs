@@ -144,16 +144,11 @@ impl HysteresisStudy {
             let loose = b
                 .attractors
                 .iter()
-                .filter(|a| {
-                    matches!(
-                        a.representative.kind(),
-                        RegimeKind::QuasiPeriodic | RegimeKind::Chaotic
-                    )
-                })
+                .filter(|a| matches!(a.kind, RegimeKind::QuasiPeriodic | RegimeKind::Chaotic))
                 .count();
             if loose > 1 {
                 out.push(format!(
-                    "{loose} of these attractors are quasi-periodic or chaotic; the grouping compares such sets by a heuristic (a tenth of the set's diameter) that can split one set sampled from different starts, so they may be fewer."
+                    "{loose} of these attractors are quasi-periodic or chaotic; the grouping joins two such sets only within their own sampling scale (the largest gap of 64 samples), so two of them closer than that would be one, and two samples of one set still drifting after the discarded periods may be two."
                 ));
             }
         }
@@ -172,9 +167,10 @@ impl HysteresisStudy {
              numerics: up the grid and down it, every point starting from the full discrete \
              state (X, X', Y, Y' and both operators' histories) its neighbour ended in, the \
              first from rest. At each value the two branches' points are compared as \
-             attractors (`rotorsweep_explore::same_attractor`: the same regime and the same \
-             Poincare set within a tolerance, 1e-3 of the orbit's scale for cycles, a tenth of \
-             the set's diameter for the others). Hausdorff distances are in (X, X', Y, Y'), \
+             attractors (`rotorsweep_explore::same_attractor`: Poincare sets, the last 64 rows, \
+             within the sum of their own tolerances, each the larger of the set's drift \
+             between its two halves and its sampling scale, plus 1e-6 of the orbit's scale; \
+             the regime is a label, not part of the identity). Hausdorff distances are in (X, X', Y, Y'), \
              in units of the clearance; the ratio is the distance over the bound within which \
              two sets are one attractor.\n"
         );
@@ -268,7 +264,8 @@ impl HysteresisStudy {
                 o,
                 "**Basin map at s = {}** ({}, {}): {} x {} starts (X0, Y0) in [{}, {}]^2 at rest \
                  velocities, each computed from its initial conditions with the diagram's \
-                 numerics and grouped into attractors in index order.\n",
+                 numerics and grouped into attractors (the connected components of \
+                 `same_attractor`, the same in any order of the starts).\n",
                 fmt_x(b.s()),
                 figure_label(b.preset),
                 self.sweeps
@@ -298,7 +295,7 @@ impl HysteresisStudy {
                     }
                     vec![
                         a.id.to_string(),
-                        a.representative.kind().label(),
+                        a.kind.label(),
                         a.count.to_string(),
                         fmt_pct(b.share(a.id)),
                         if whose.is_empty() {

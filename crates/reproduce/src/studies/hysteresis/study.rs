@@ -134,7 +134,7 @@ pub(super) fn attractor_label(b: &BasinStudy, a: &Attractor) -> String {
     format!(
         "attractor {}: {}, {}{whose}",
         a.id,
-        a.representative.kind().label(),
+        a.kind.label(),
         fmt_pct(b.share(a.id))
     )
 }

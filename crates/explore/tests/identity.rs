@@ -1,0 +1,130 @@
+//! Attractor identity on the paper's model, checked against far longer runs of the kernel: the
+//! README's basins example (alpha 0.5, s 1.8 .. 2.2, 64 starts in x0, y0 in [-1, 1]) grouped
+//! from the paper's 50 discarded periods, and every pair of its starts run 600 periods more.
+
+use rayon::prelude::*;
+use rotorsweep_explore::{
+    basin_fractions, same_attractor, AttractorMap, Attractors, Signature, Summary, Tolerance,
+};
+use rotorsweep_kernel::{compute_point, PointResult};
+use rotorsweep_spec::JobSpec;
+use serde_json::json;
+
+fn spec(v: serde_json::Value) -> JobSpec {
+    JobSpec::parse_with_limit(&v.to_string(), 100_000_000).unwrap()
+}
+
+/// The README's basins job at `values` of s, discarding `discard` periods.
+fn basins(values: &[f64], discard: usize) -> (JobSpec, Vec<PointResult>) {
+    let job = spec(json!({
+        "model": {"alpha": 0.5},
+        "numerics": {"discard": discard, "keep": 100},
+        "basins": {"samples": 64, "seed": 1, "x0": [-1, 1], "y0": [-1, 1]},
+        "sweep": [{"param": "s", "values": values}]
+    }));
+    let results = (0..job.point_count())
+        .into_par_iter()
+        .map(|i| compute_point(&job.point(i)))
+        .collect();
+    (job, results)
+}
+
+/// Groups of the paper's numerics (50 periods discarded) against the same starts run 650
+/// periods: members of one group end within the identity threshold of each other, members of
+/// different groups do not; where every start ends on one orbit there is one attractor with
+/// share 1.0; and the groups do not depend on the order of the starts.
+#[test]
+fn groups_are_what_far_longer_runs_say() {
+    let values = [1.9, 2.0, 2.2];
+    let (job, short) = basins(&values, 50);
+    let (long_job, long) = basins(&values, 650);
+    // The same starts: the sample's initial state depends on the seed and j only.
+    for i in 0..job.point_count() {
+        assert_eq!(job.point(i).model.initial, long_job.point(i).model.initial);
+    }
+    let tol = Tolerance::default();
+    let k = 64;
+    let mut per_value = Vec::new();
+    for (v, &s) in values.iter().enumerate() {
+        let sigs: Vec<Signature> = short[v * k..(v + 1) * k]
+            .iter()
+            .map(Signature::of)
+            .collect();
+        let ends: Vec<Signature> = long[v * k..(v + 1) * k].iter().map(Signature::of).collect();
+        let g = Attractors::group(&sigs, &tol);
+        for i in 0..k {
+            for j in 0..k {
+                let one = same_attractor(&ends[i], &ends[j], &tol);
+                assert_eq!(
+                    g.ids[i] == g.ids[j],
+                    one,
+                    "s = {s}, starts {i} and {j}: grouped {} and {}, far longer runs one \
+                     attractor: {one}",
+                    g.ids[i],
+                    g.ids[j]
+                );
+            }
+        }
+        // The long runs have settled: their tolerances are rounding, not transient.
+        for e in &ends {
+            assert!(e.tolerance(&tol) < 1e-6, "s = {s}: {}", e.tolerance(&tol));
+        }
+        // Permuted starts: the same groups, ids and representatives.
+        let perm: Vec<usize> = (0..k).map(|i| (i * 37 + 11) % k).collect();
+        let shuffled: Vec<Signature> = perm.iter().map(|&i| sigs[i].clone()).collect();
+        let h = Attractors::group(&shuffled, &tol);
+        assert_eq!(h.attractors, g.attractors, "s = {s}");
+        for (p, &i) in perm.iter().enumerate() {
+            assert_eq!(h.ids[p], g.ids[i]);
+        }
+        per_value.push((s, sigs.into_iter().map(Some).collect::<Vec<_>>()));
+    }
+    let f = basin_fractions(per_value, &tol);
+    // s = 1.9 holds two attractors (a period-2 and a period-1 orbit, in the long runs too);
+    // at 2.0 and 2.2 every start ends on the one period-1 orbit.
+    assert_eq!(f.values[0].attractors.len(), 2, "{:?}", f.values[0]);
+    for v in &f.values[1..] {
+        assert_eq!(v.attractors.len(), 1, "s = {}: {:?}", v.value, v.attractors);
+        assert_eq!(v.attractors[0].share, 1.0);
+        assert_eq!(v.attractors[0].count, 64);
+    }
+}
+
+/// A basin map near s = 1.897 (fig. 1's numerics, a 9 x 9 grid of starts) grouped through the
+/// `/attractors` summary with its axes in either order: the same attractors, and each start on
+/// the same one.
+#[test]
+fn a_basin_map_with_its_axes_swapped_is_grouped_the_same() {
+    let axis = |p: &str| json!({"param": p, "start": -1.5, "stop": 1.5, "step": 0.375});
+    let map = |axes: [&str; 2]| {
+        let job = spec(json!({
+            "model": {"alpha": 0.5, "s": 1.897},
+            "sweep": [axis(axes[0]), axis(axes[1])]
+        }));
+        let results: Vec<PointResult> = (0..job.point_count())
+            .into_par_iter()
+            .map(|i| compute_point(&job.point(i)))
+            .collect();
+        let mut m = AttractorMap::new(&job).unwrap();
+        for (i, r) in results.iter().enumerate() {
+            m.add(i as u64, Some(r)).unwrap();
+        }
+        let starts: Vec<(f64, f64)> = (0..job.point_count())
+            .map(|i| {
+                let ic = job.point(i).model.initial;
+                (ic.x, ic.y)
+            })
+            .collect();
+        (m.finish().unwrap(), starts)
+    };
+    let (a, a_starts) = map(["x0", "y0"]);
+    let (b, b_starts) = map(["y0", "x0"]);
+    assert_eq!(a["attractors"], b["attractors"]);
+    let id = |answer: &serde_json::Value, i: usize| answer["points"][i].as_u64().unwrap();
+    for (i, start) in a_starts.iter().enumerate() {
+        let j = b_starts.iter().position(|s| s == start).unwrap();
+        assert_eq!(id(&a, i), id(&b, j), "start {start:?}");
+    }
+    let n = a["attractors"].as_array().unwrap().len();
+    assert!((1..=4).contains(&n), "{n} attractors: {}", a["attractors"]);
+}
