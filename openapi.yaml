@@ -1276,8 +1276,12 @@ paths:
         `pairs`: every grid point once with the regimes its up and down branches ended on
         (null while not done) and whether they went to the same attractor. `intervals`: the
         maximal runs of neighbouring values (along the continuation axis, per value `other` of
-        the other axis) where the branches differ in regime or Poincare set. 409
-        `not_a_continuation_both_job` for any other job.
+        the other axis) where the branches end on different attractors (Poincare sets apart).
+        Where a chain's point diverges or fails, the chain's next point restarts from its own
+        initial conditions: `lost` marks each such point, `up_restarted` / `down_restarted`
+        flag the points after it, and pairs with a restarted point are left out of the
+        intervals (they are not the branch continued). 409 `not_a_continuation_both_job` for
+        any other job.
         The job's finished points are read in index order from the database page by page and
         summarised as the job stands (a running job too). 409 `too_many_points` for a job that
         numbers more than 250,000 points (its index bound, refined points included).
@@ -2249,7 +2253,7 @@ components:
               branch: {type: string, enum: [up, down], description: Only for a continuation both job.}
     Branches:
       type: object
-      required: [param, other, pairs, intervals]
+      required: [param, other, pairs, intervals, lost]
       properties:
         param: {type: string, description: The continuation axis.}
         other:
@@ -2269,6 +2273,19 @@ components:
               up: {type: string, nullable: true}
               down: {type: string, nullable: true}
               same: {type: boolean, nullable: true}
+              up_restarted: {type: boolean, description: "The up branch's point comes after a point where its chain lost the branch (diverged or failed): it restarted from its own initial conditions."}
+              down_restarted: {type: boolean, description: The same for the down branch.}
+        lost:
+          type: array
+          description: Every point where a chain lost its branch, in chain order (the up chains first).
+          items:
+            type: object
+            required: [branch, value, other, cause]
+            properties:
+              branch: {type: string, enum: [up, down]}
+              value: {type: number}
+              other: {type: number, nullable: true}
+              cause: {type: string, enum: [diverged, failed]}
         intervals:
           type: array
           items:

@@ -112,9 +112,10 @@ fn a_grouping_past_its_cap_of_attractors_is_a_409() {
     assert!(found > 3, "{found} attractors: {body}");
 }
 
-/// Requests that give up in the middle of a long analysis (8,000 points of 64-row sets with
-/// no cap to speak of: more than 20 s of grouping measured here) stop it at the next point:
-/// the compute permits are free at once, so that a patient request is served promptly.
+/// Requests that give up in the middle of a long analysis (40,000 points of 64-row sets with
+/// no cap to speak of: seconds of reading and grouping) stop it at the next point or the
+/// grouping's next set: the compute permits are free at once, so that a patient request is
+/// served promptly.
 #[test]
 fn an_abandoned_analysis_frees_its_permit_at_once() {
     let dir = tempfile::tempdir().unwrap();
@@ -132,10 +133,10 @@ fn an_abandoned_analysis_frees_its_permit_at_once() {
             "100000000000",
         ],
     );
-    // Transients (no periods discarded) at 8,000 speeds: thousands of distinct sets.
+    // Transients (no periods discarded) at 40,000 speeds: thousands of distinct sets.
     let long = s.submit(
         &json!({"numerics": {"steps_per_period": 32, "discard": 0, "keep": 64},
-                "sweep": [{"param": "s", "start": 0.5, "stop": 4.4995, "step": 0.0005}]}),
+                "sweep": [{"param": "s", "start": 0.5, "stop": 4.4999, "step": 0.0001}]}),
         &token,
     );
     let short = s.submit(

@@ -29,7 +29,8 @@
 //! - `/boundaries` ([`crate::BoundarySummary`]): a tuple per point, a sort, a boundary per
 //!   point at most.
 //! - `/branches` ([`crate::BranchSummary`]): the up branch's sets held until the down branch
-//!   pairs them, one full set comparison per pair.
+//!   pairs them, one full set comparison per pair; per point its lost and restarted flags
+//!   and at most one `lost` entry.
 
 use rotorsweep_spec::{JobSpec, Limits};
 
@@ -224,10 +225,12 @@ pub fn analysis_cost(analysis: Analysis, spec: &JobSpec, attractors: u64) -> Ana
                 .saturating_mul(read)
                 .saturating_add(grid.saturating_mul(same_attractor_work(r)));
             // The up branch's sets until the down branch pairs them; per pair its two regimes
-            // and the comparison, the pair object and at most one interval entry.
+            // and the comparison, the pair object and at most one interval entry; per point
+            // of both branches its lost and restarted flags and at most one `lost` object.
             let bytes = grid
                 .saturating_mul(sig)
-                .saturating_add(grid.saturating_mul(64 + 2 * OBJECT_JSON_BYTES));
+                .saturating_add(grid.saturating_mul(64 + 2 * OBJECT_JSON_BYTES))
+                .saturating_add(grid.saturating_mul(2 * (2 + OBJECT_JSON_BYTES)));
             (work, bytes, 0)
         }
     };

@@ -191,12 +191,25 @@ impl Attractors {
 
     /// Groups the sets (module docs). Err when the grouping would pass its cap.
     pub fn finish(&self) -> Result<Grouping, TooManyAttractors> {
-        group(&self.sets, &self.tol, self.cap)
+        self.finish_until(&|| false)
+            .map(|g| g.expect("a grouping never stopped finishes"))
+    }
+
+    /// [`Attractors::finish`], asking `stop` before each set's shape and each set's pass:
+    /// Ok(None) as soon as it says true (a server's client went away).
+    pub fn finish_until(
+        &self,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<Option<Grouping>, TooManyAttractors> {
+        group(&self.sets, &self.tol, self.cap, stop)
     }
 
     /// Groups `sets` without a cap.
     pub fn group(sets: &[Signature], tol: &Tolerance) -> Grouping {
-        group(sets, tol, None).expect("a grouping without a cap always finishes")
+        group(sets, tol, None, &|| false)
+            .ok()
+            .flatten()
+            .expect("a grouping without a cap, never stopped, finishes")
     }
 }
 
@@ -204,12 +217,19 @@ fn group(
     sets: &[Signature],
     tol: &Tolerance,
     cap: Option<usize>,
-) -> Result<Grouping, TooManyAttractors> {
+    stop: &dyn Fn() -> bool,
+) -> Result<Option<Grouping>, TooManyAttractors> {
     let limit = cap.unwrap_or(usize::MAX);
     let too_many = || TooManyAttractors {
         cap: cap.unwrap_or(usize::MAX),
     };
-    let shapes: Vec<Shape> = sets.iter().map(|s| Shape::of(s, tol)).collect();
+    let mut shapes: Vec<Shape> = Vec::with_capacity(sets.len());
+    for s in sets {
+        if stop() {
+            return Ok(None);
+        }
+        shapes.push(Shape::of(s, tol));
+    }
     let mut order: Vec<usize> = (0..sets.len()).collect();
     order.sort_by(|&a, &b| canonical((&sets[a], &shapes[a]), (&sets[b], &shapes[b])));
     // Positions in the canonical order from here on.
@@ -227,6 +247,9 @@ fn group(
     }
     let mut live: Vec<Live> = Vec::new();
     for (pos, &i) in order.iter().enumerate() {
+        if stop() {
+            return Ok(None);
+        }
         let (s, sh) = (&sets[i], &shapes[i]);
         let mut linked: Vec<usize> = Vec::new(); // indices into `live`
         let mut tests = 0usize;
@@ -330,7 +353,7 @@ fn group(
     for (pos, &i) in order.iter().enumerate() {
         ids[i] = roots[pos];
     }
-    Ok(Grouping { ids, attractors })
+    Ok(Some(Grouping { ids, attractors }))
 }
 
 #[cfg(test)]

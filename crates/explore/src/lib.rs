@@ -46,7 +46,9 @@ pub mod local;
 pub mod summary;
 
 pub use boundary::{boundaries, Boundary};
-pub use branches::{branch_differences, differences_of, BranchInterval, BranchPair, Compared};
+pub use branches::{
+    branch_differences, differences_of, restarted, BranchInterval, BranchPair, Compared,
+};
 pub use fractions::{
     basin_fractions, BasinFractions, BasinTracker, Event, EventKind, ValueAttractor, ValueFractions,
 };

@@ -22,7 +22,7 @@ use rotorsweep_spec::{AxisParam, Branch, Continuation, JobSpec};
 use serde_json::{json, Value};
 
 use crate::boundary::boundaries;
-use crate::branches::{differences_of, Compared};
+use crate::branches::{differences_of, restarted as restarted_of, Compared};
 use crate::fractions::{BasinTracker, EventKind};
 use crate::grouping::Attractors;
 use crate::identity::{same_attractor, Signature, Tolerance};
@@ -57,6 +57,18 @@ pub trait Summary {
     fn add(&mut self, index: u64, result: Option<&PointResult>) -> Result<(), SummaryError>;
     /// The answer.
     fn finish(self) -> Result<Value, SummaryError>;
+
+    /// [`Summary::finish`], asking `stop` as it works where finishing is long (the grouping of
+    /// [`AttractorMap`]): Ok(None) once it says true.
+    fn finish_until(self, stop: &dyn Fn() -> bool) -> Result<Option<Value>, SummaryError>
+    where
+        Self: Sized,
+    {
+        if stop() {
+            return Ok(None);
+        }
+        self.finish().map(Some)
+    }
 }
 
 /// The error of a grouping that would form more than `cap` attractors.
@@ -147,10 +159,19 @@ impl Summary for AttractorMap {
     }
 
     fn finish(self) -> Result<Value, SummaryError> {
-        let grouping = self
+        Ok(self
+            .finish_until(&|| false)?
+            .expect("a summary never stopped finishes"))
+    }
+
+    fn finish_until(self, stop: &dyn Fn() -> bool) -> Result<Option<Value>, SummaryError> {
+        let Some(grouping) = self
             .groups
-            .finish()
-            .map_err(|e| too_many_attractors(e.cap, "the job's points"))?;
+            .finish_until(stop)
+            .map_err(|e| too_many_attractors(e.cap, "the job's points"))?
+        else {
+            return Ok(None);
+        };
         let mut points: Vec<Option<u32>> = vec![None; self.points];
         for (&i, &id) in self.indices.iter().zip(&grouping.ids) {
             points[i as usize] = Some(id as u32);
@@ -167,7 +188,7 @@ impl Summary for AttractorMap {
                 })
             })
             .collect();
-        Ok(json!({ "attractors": attractors, "points": points }))
+        Ok(Some(json!({ "attractors": attractors, "points": points })))
     }
 }
 
@@ -397,12 +418,17 @@ impl Summary for BoundarySummary {
 
 // ---- branches ------------------------------------------------------------------------------
 
-/// `{"param", "other": null | {"param"}, "pairs": [{"value", "other", "up", "down", "same"}],
-/// "intervals": [{"first", "last", "other", "same_regime", "pairs": [{"value", "up",
-/// "down"}]}]}` of a continuation "both" job: every grid point once, with the regimes of its
-/// two branches (null where a branch's point has not finished or failed) and whether they went
-/// to the same attractor; and [`branch_differences`](crate::branches::branch_differences) (hysteresis) along the continuation axis,
-/// for each value of the other axis (`other`: its value, null for a one-axis sweep).
+/// `{"param", "other": null | {"param"}, "pairs": [{"value", "other", "up", "down", "same",
+/// "up_restarted", "down_restarted"}], "intervals": [{"first", "last", "other", "same_regime",
+/// "pairs": [{"value", "up", "down"}]}], "lost": [{"branch", "value", "other", "cause":
+/// "diverged" | "failed"}]}` of a continuation "both" job: every grid point once, with the
+/// regimes of its two branches (null where a branch's point has not finished or failed),
+/// whether they went to the same attractor, and whether either branch's point is on a
+/// restarted segment (after its chain lost the branch, `crate::branches`);
+/// [`branch_differences`](crate::branches::branch_differences) (hysteresis) along the
+/// continuation axis, for each value of the other axis (`other`: its value, null for a one-axis
+/// sweep), restarted pairs left out; and every point where a chain lost its branch, in chain
+/// order (the up chains first).
 pub struct BranchSummary {
     spec: JobSpec,
     grid: u64,
@@ -413,6 +439,9 @@ pub struct BranchSummary {
     up_kind: Vec<Option<RegimeKind>>,
     down_kind: Vec<Option<RegimeKind>>,
     same: Vec<Option<bool>>,
+    /// Per point of both branches (by index): it failed or diverged, so its chain's next
+    /// point restarted.
+    lost: Vec<bool>,
 }
 
 impl BranchSummary {
@@ -433,12 +462,16 @@ impl BranchSummary {
             up_kind: vec![None; grid],
             down_kind: vec![None; grid],
             same: vec![None; grid],
+            lost: vec![false; 2 * grid],
         })
     }
 }
 
 impl Summary for BranchSummary {
     fn add(&mut self, index: u64, result: Option<&PointResult>) -> Result<(), SummaryError> {
+        if index < 2 * self.grid {
+            self.lost[index as usize] = result.is_none_or(|r| kind_of(r) == RegimeKind::Diverged);
+        }
         let Some(r) = result else { return Ok(()) };
         let s = Signature::of(r);
         if index < self.grid {
@@ -465,17 +498,46 @@ impl Summary for BranchSummary {
             (values[axis].1, other_axis.map(|o| values[o].1))
         };
         let label = |k: &Option<RegimeKind>| k.map(|k| k.label());
+        // Each chain in its computation order: where it lost its branch, and the points after
+        // that (restarted from their initial conditions, `crate::branches`).
+        let mut restarted = vec![false; self.lost.len()];
+        let mut lost = Vec::new();
+        for c in 0..self.spec.chain_count() {
+            let chain = self.spec.chain(c);
+            let flags = restarted_of(chain.iter().map(|&i| self.lost[i as usize]));
+            for (&i, r) in chain.iter().zip(flags) {
+                restarted[i as usize] = r;
+                if self.lost[i as usize] {
+                    let g = i % self.grid;
+                    let (value, other) = coords(g);
+                    let branch = self.spec.branch(i).map(|b| b.name());
+                    let kind = if i < self.grid {
+                        self.up_kind[g as usize]
+                    } else {
+                        self.down_kind[g as usize]
+                    };
+                    let cause = if kind.is_some() { "diverged" } else { "failed" };
+                    lost.push(json!({"branch": branch, "value": value, "other": other,
+                                     "cause": cause}));
+                }
+            }
+        }
+        let grid = self.grid as usize;
         let pairs: Vec<Value> = (0..self.grid)
             .map(|g| {
                 let (value, other) = coords(g);
                 let g = g as usize;
                 let (u, d) = (&self.up_kind[g], &self.down_kind[g]);
                 json!({"value": value, "other": other, "up": label(u), "down": label(d),
-                       "same": self.same[g]})
+                       "same": self.same[g], "up_restarted": restarted[g],
+                       "down_restarted": restarted[grid + g]})
             })
             .collect();
         let compared = |g: u64| {
             let g = g as usize;
+            if restarted[g] || restarted[grid + g] {
+                return None;
+            }
             match (self.up_kind[g], self.down_kind[g], self.same[g]) {
                 (Some(up), Some(down), Some(same)) => Some(Compared { up, down, same }),
                 _ => None,
@@ -509,6 +571,7 @@ impl Summary for BranchSummary {
             "other": other_axis.map(|o| json!({"param": axis_json(self.spec.sweep[o].param)})),
             "pairs": pairs,
             "intervals": intervals,
+            "lost": lost,
         }))
     }
 }
@@ -535,6 +598,11 @@ pub trait DynSummary {
     fn add(&mut self, index: u64, result: Option<&PointResult>) -> Result<(), SummaryError>;
     /// [`Summary::finish`].
     fn finish_boxed(self: Box<Self>) -> Result<Value, SummaryError>;
+    /// [`Summary::finish_until`].
+    fn finish_boxed_until(
+        self: Box<Self>,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<Option<Value>, SummaryError>;
 }
 
 impl<S: Summary> DynSummary for S {
@@ -544,5 +612,12 @@ impl<S: Summary> DynSummary for S {
 
     fn finish_boxed(self: Box<Self>) -> Result<Value, SummaryError> {
         (*self).finish()
+    }
+
+    fn finish_boxed_until(
+        self: Box<Self>,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<Option<Value>, SummaryError> {
+        (*self).finish_until(stop)
     }
 }

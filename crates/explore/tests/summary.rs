@@ -109,3 +109,74 @@ fn boundaries_and_attractors_answer_what_the_points_say() {
         .sum();
     assert_eq!(total, results.len() as u64);
 }
+
+/// A continuation "both" job whose chains diverge (friction 0.1 above s ~ 2: the dry-friction
+/// backward whirl grows without bound): the answer marks each point where a chain lost its
+/// branch, flags the points after it as restarted (they are the kernel's points computed from
+/// their own initial conditions, bit for bit), and leaves every pair with a restarted point out
+/// of the hysteresis intervals.
+#[test]
+fn a_chain_that_diverges_is_marked_and_what_follows_is_left_out() {
+    let job = spec(json!({
+        "model": {"alpha": 0.5, "f": 0.1},
+        "numerics": {"steps_per_period": 200, "discard": 30, "keep": 20},
+        "sweep": [{"param": "s", "start": 1.6, "stop": 2.6, "step": 0.05,
+                   "continuation": "both"}]
+    }));
+    let results = rotorsweep_explore::local::run(&job).unwrap();
+    let mut b = BranchSummary::new(&job).unwrap();
+    for (i, r) in &results {
+        b.add(*i, Some(r)).unwrap();
+    }
+    let answer = b.finish().unwrap();
+    let grid = job.grid_count() as u64;
+    let diverged = |i: u64| matches!(results[i as usize].1.status, Status::Diverged { .. });
+    let lost = answer["lost"].as_array().unwrap();
+    let expected: usize = (0..2 * grid).filter(|&i| diverged(i)).count();
+    assert!(expected > 0, "no point diverged: the test needs one");
+    assert_eq!(lost.len(), expected, "{answer}");
+    assert!(lost.iter().all(|l| l["cause"] == "diverged"));
+    let mut restarted_seen = 0;
+    for c in 0..job.chain_count() {
+        let chain = job.chain(c);
+        let mut after_loss = false;
+        for &i in &chain {
+            let g = (i % grid) as usize;
+            let field = if i < grid {
+                "up_restarted"
+            } else {
+                "down_restarted"
+            };
+            assert_eq!(answer["pairs"][g][field], after_loss, "point {i}");
+            if after_loss {
+                restarted_seen += 1;
+            }
+            after_loss |= diverged(i);
+        }
+    }
+    assert!(restarted_seen > 0, "no chain went on after a divergence");
+    // The point right after a divergence is the point computed from rest: a restart.
+    for c in 0..job.chain_count() {
+        let chain = job.chain(c);
+        for w in chain.windows(2) {
+            if diverged(w[0]) {
+                let fresh = compute_point(&job.point(w[1] as usize));
+                assert_eq!(results[w[1] as usize].1, fresh, "point {}", w[1]);
+            }
+        }
+    }
+    // No interval holds a value where either branch is restarted.
+    for iv in answer["intervals"].as_array().unwrap() {
+        for p in iv["pairs"].as_array().unwrap() {
+            let g = answer["pairs"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .position(|q| q["value"] == p["value"])
+                .unwrap();
+            let pair = &answer["pairs"][g];
+            assert_eq!(pair["up_restarted"], false, "{pair}");
+            assert_eq!(pair["down_restarted"], false, "{pair}");
+        }
+    }
+}

@@ -6,7 +6,7 @@
 
 use rayon::ThreadPool;
 use rotorsweep_explore::{same_attractor, Attractors, Signature, Tolerance};
-use rotorsweep_kernel::{compute_chain, compute_point, PointResult, RegimeKind};
+use rotorsweep_kernel::{compute_chain, compute_point, PointResult, RegimeKind, Status};
 use rotorsweep_reproduce::run::Settings;
 use rotorsweep_reproduce::studies::hysteresis::{hysteresis_study, HYSTERESIS_DIAGRAMS};
 use rotorsweep_reproduce::studies::refinement::{refine_spec, refinement_study, QUICK_RANGE};
@@ -43,11 +43,20 @@ fn branch_comparison_of_chains_up_and_down_is_the_direct_comparison_of_their_res
         // The first up point starts from rest: the plain point.
         assert_eq!(s.up[0], compute_point(&s.params[0]));
 
-        let differ: Vec<bool> =
-            s.up.iter()
-                .zip(&s.down)
-                .map(|(u, d)| !same_attractor(&Signature::of(u), &Signature::of(d), &tol))
-                .collect();
+        // A value is compared unless a branch restarted there: the up chain after any
+        // diverged point below it, the down chain after any diverged point above it.
+        let gone = |r: &PointResult| matches!(r.status, Status::Diverged { .. });
+        let n = s.xs.len();
+        let restarted: Vec<bool> = (0..n)
+            .map(|i| s.up[..i].iter().any(gone) || s.down[i + 1..].iter().any(gone))
+            .collect();
+        let differ: Vec<bool> = s
+            .up
+            .iter()
+            .zip(&s.down)
+            .zip(&restarted)
+            .map(|((u, d), r)| !r && !same_attractor(&Signature::of(u), &Signature::of(d), &tol))
+            .collect();
         let in_intervals: Vec<bool> =
             s.xs.iter()
                 .map(|x| {
@@ -57,7 +66,8 @@ fn branch_comparison_of_chains_up_and_down_is_the_direct_comparison_of_their_res
                 })
                 .collect();
         assert_eq!(in_intervals, differ, "{}", s.preset);
-        assert_eq!(s.same + s.differing(), s.xs.len());
+        assert_eq!(s.restarted, restarted.iter().filter(|r| **r).count());
+        assert_eq!(s.same + s.differing() + s.restarted, s.xs.len());
         // Each interval is a maximal run of neighbouring differing values.
         for iv in &s.intervals {
             let first = s.xs.iter().position(|x| *x == iv.first).unwrap();
@@ -112,13 +122,14 @@ fn the_hysteresis_section_is_written_from_computed_numbers() {
     assert!(md.contains("**Basin map at s = "));
     for s in &study.sweeps {
         let row = format!(
-            "| [Fig. {}](#{}) | {} | {} | {} | {} | {} |",
+            "| [Fig. {}](#{}) | {} | {} | {} | {} | {} | {} |",
             s.preset.trim_start_matches("fig"),
             s.preset,
             s.label(),
             s.xs.len(),
             s.same,
             s.differing(),
+            s.restarted,
             s.intervals.len()
         );
         assert!(md.contains(&row), "missing {row}\n{md}");

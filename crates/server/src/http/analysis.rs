@@ -16,9 +16,9 @@
 //! whose answer would pass them even with a single attractor is a 409 `analysis_too_expensive`
 //! at once, and a grouping (`/attractors`, `/basins`) is given the most attractors that fit
 //! (at most `--max-attractors`): a point that would found one more ends it with a 409
-//! `too_many_attractors`. A client that goes away stops the computation at the next point (the
-//! handler's drop guard sets the flag the loop reads), so that abandoned requests free their
-//! permits at once. What the summary keeps is bounded by `MAX_SUMMARY_POINTS` (a larger job
+//! `too_many_attractors`. A client that goes away stops the computation at the next point, or
+//! at the grouping's next set (the handler's drop guard sets the flag the loop and the grouping
+//! read), so that abandoned requests free their permits at once. What the summary keeps is bounded by `MAX_SUMMARY_POINTS` (a larger job
 //! is a 409 `too_many_points`). A job of the wrong kind is a 409 with its own code
 //! (`not_a_basins_job`, `not_a_continuation_both_job`, `not_one_axis`). A running job is
 //! summarised as it stands. An answer is kept per job state (crate::analysis_cache; the
@@ -171,7 +171,12 @@ async fn answer(
                 None => break,
             }
         }
-        let answer = summary.finish_boxed().map_err(unsuitable)?;
+        // The grouping of /attractors happens here, over every set read: it asks the flag too.
+        let stop = || gone.load(Ordering::Relaxed);
+        let answer = summary
+            .finish_boxed_until(&stop)
+            .map_err(unsuitable)?
+            .ok_or_else(cancelled)?;
         serde_json::to_vec(&answer).map_err(|e| ApiError::Internal(e.into()))
     })
     .await??;

@@ -2,10 +2,10 @@
 
 use rayon::prelude::*;
 use rotorsweep_explore::{
-    branch_differences, same_attractor, set_distance, BranchInterval, BranchPair, SetDistance,
-    Signature, Tolerance,
+    branch_differences, restarted, same_attractor, set_distance, BranchInterval, BranchPair,
+    SetDistance, Signature, Tolerance,
 };
-use rotorsweep_kernel::{compute_chain, RegimeKind};
+use rotorsweep_kernel::{compute_chain, RegimeKind, Status};
 
 use crate::markdown::fmt_x;
 
@@ -44,7 +44,10 @@ pub struct BranchSweep {
     pub intervals: Vec<BranchInterval>,
     /// Values where both branches went to the same attractor.
     pub same: usize,
-    /// Values where both branches have the same bounded regime (their sets compared).
+    /// Values where either branch restarted from rest after its chain diverged (not compared:
+    /// `rotorsweep_explore::branches`).
+    pub restarted: usize,
+    /// Values where both branches are bounded and compared (their sets' distance weighed).
     pub same_regime: usize,
     /// The largest set distance between the branches over the values of the same bounded
     /// regime.
@@ -68,11 +71,20 @@ impl BranchSweep {
         let down_sig: Vec<Option<Signature>> =
             down.iter().map(|r| Some(Signature::of(r))).collect();
         let intervals = branch_differences(&xs, &up_sig, &down_sig, &tol);
+        let lost = |r: &PointResult| matches!(r.status, Status::Diverged { .. });
+        let up_restarted = restarted(up.iter().map(lost));
+        let mut down_restarted = restarted(down.iter().rev().map(lost));
+        down_restarted.reverse();
         let mut same = 0;
+        let mut restarted_values = 0;
         let mut same_regime = 0;
         let mut largest: Option<BranchDistance> = None;
         let mut closest: Option<BranchDistance> = None;
         for (i, (u, d)) in up_sig.iter().zip(&down_sig).enumerate() {
+            if up_restarted[i] || down_restarted[i] {
+                restarted_values += 1;
+                continue;
+            }
             let (Some(u), Some(d)) = (u, d) else { continue };
             if same_attractor(u, d, &tol) {
                 same += 1;
@@ -103,6 +115,7 @@ impl BranchSweep {
             down,
             intervals,
             same,
+            restarted: restarted_values,
             same_regime,
             largest,
             closest,
