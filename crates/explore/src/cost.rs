@@ -23,8 +23,8 @@
 //!   of at most G live groups; every point's set held until the end, per point an id, per
 //!   attractor its set.
 //! - `/basins` ([`crate::BasinSummary`]): the same per sample within its value (at most
-//!   min(G, K) attractors a value), and per value the basin overlaps of its attractors with
-//!   the previous value's (G x G passes over K samples); one value's samples held at a time,
+//!   min(G, K) attractors a value), and per value its attractors' sets against the previous
+//!   value's (G x G comparisons) and the basin overlaps (G x G passes over K samples); one value's samples held at a time,
 //!   every value's attractors and their sets in the answer.
 //! - `/boundaries` ([`crate::BoundarySummary`]): a tuple per point, a sort, a boundary per
 //!   point at most.
@@ -196,7 +196,12 @@ pub fn analysis_cost(analysis: Analysis, spec: &JobSpec, attractors: u64) -> Ana
                 .saturating_add(grouping_work(r, g))
                 // The overlaps: two passes over the samples per (attractor, previous one).
                 .saturating_add(2u64.saturating_mul(g.saturating_mul(g)));
-            let per_value = g.saturating_mul(compare_work(r));
+            // Per value: every (attractor, previous one) pair's sets compared (`same_attractor`
+            // from scratch, and the distance), then a cover test per vanished attractor.
+            let per_value = g
+                .saturating_mul(g)
+                .saturating_mul(same_attractor_work(r).saturating_add(compare_work(r)))
+                .saturating_add(g.saturating_mul(compare_work(r)));
             let work = n
                 .saturating_mul(per_sample)
                 .saturating_add(values.saturating_mul(per_value.saturating_add(sort_work(k, r))));

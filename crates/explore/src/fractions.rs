@@ -1,11 +1,14 @@
 //! Basin fractions along a parameter: at each value of the swept parameter the same K initial
 //! conditions are computed (the spec draws sample j's start from the seed and j only), grouped
 //! into attractors, and each attractor's share of the samples reported. Attractors are matched
-//! across neighbouring values by their basins: sample j's start is the same at every value, so
-//! an attractor continues the previous value's attractor that most of its samples went to
-//! (ties to the lower id). That is what lets an attractor keep its id while its orbit moves
+//! across neighbouring values by their sets, then by their basins: sample j's start is the
+//! same at every value, so an attractor continues the previous value's attractor that most of
+//! its samples went to (ties to the lower id). That is what lets an attractor keep its id while its orbit moves
 //! with the parameter, where a match by Poincare set alone would see a new attractor at every
-//! step. What cannot be matched is an event:
+//! step. The sets come first: an attractor whose set is one attractor ([`same_attractor`])
+//! with a previous one continues it (the nearest pairs first) whatever its basin did, so a
+//! basin that moves while its set stays is no event; the basins then match the rest. What
+//! cannot be matched is an event:
 //! - born: an attractor that continues none (its samples went to an attractor that another,
 //!   larger overlap continues, or to several);
 //! - merged: a previous attractor continued by none whose samples went mostly to an attractor
@@ -16,7 +19,7 @@
 use rotorsweep_kernel::RegimeKind;
 
 use crate::grouping::Attractors;
-use crate::identity::{Signature, Tolerance};
+use crate::identity::{same_attractor, set_distance, Signature, Tolerance};
 
 /// One attractor at one value of the parameter.
 #[derive(Clone, Debug, PartialEq)]
@@ -160,11 +163,32 @@ impl BasinTracker {
             reps: prev_reps,
         }) = &*prev
         {
-            // overlap[a][b]: samples now at local a that were at previous global b.
+            // First the sets: a pair one attractor by its sets (`same_attractor`) is one,
+            // whatever its basins did; the nearest pairs first (ties to the lower ids).
+            let mut taken: Vec<usize> = Vec::new();
+            let mut by_set: Vec<(f64, usize, usize)> = Vec::new(); // (distance, local, prev id)
+            for (a, att) in list.iter().enumerate() {
+                for (b, r) in prev_reps {
+                    if same_attractor(&att.representative, r, tol) {
+                        let d =
+                            set_distance(&att.representative, r, tol).map_or(0.0, |d| d.hausdorff);
+                        by_set.push((d, a, *b));
+                    }
+                }
+            }
+            by_set.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+            for (_, a, b) in by_set {
+                if global[a].is_none() && !taken.contains(&b) {
+                    taken.push(b);
+                    global[a] = Some(b);
+                }
+            }
+            // Then the basins, for orbits that moved: overlap[a][b], samples now at local a
+            // that were at previous global b, among the pairs the sets left.
             let mut claims: Vec<(usize, usize, usize)> = Vec::new(); // (overlap, local, prev id)
-            for a in 0..n_local {
+            for a in (0..n_local).filter(|&a| global[a].is_none()) {
                 let mut best: Option<(usize, usize)> = None; // (overlap, id)
-                for (b, _) in prev_reps {
+                for (b, _) in prev_reps.iter().filter(|(b, _)| !taken.contains(b)) {
                     let overlap = local
                         .iter()
                         .zip(prev_ids)
@@ -182,7 +206,6 @@ impl BasinTracker {
             }
             // The largest overlap wins a contested id; ties to the lower local id.
             claims.sort_by(|x, y| y.0.cmp(&x.0).then(x.1.cmp(&y.1)));
-            let mut taken: Vec<usize> = Vec::new();
             for (_, a, b) in claims {
                 if !taken.contains(&b) {
                     taken.push(b);
@@ -372,6 +395,27 @@ mod tests {
                 kind: EventKind::Merged { into: 0 }
             }]
         );
+    }
+
+    #[test]
+    fn a_set_that_stays_is_no_event_when_its_basin_moves() {
+        let tol = Tolerance::default();
+        // Value 0: samples 0..5 on X = 1, 5..10 on X = 3. Value 1: the basins move (samples
+        // 0..4 now go to X = 3), the two sets stay: the overlaps alone would give each
+        // attractor the other's id; the sets keep the ids and report nothing.
+        let v0: Vec<_> = (0..10)
+            .map(|j| if j < 5 { at(1.0) } else { at(3.0) })
+            .collect();
+        let v1: Vec<_> = (0..10)
+            .map(|j| if j < 4 { at(3.0) } else { at(1.0) })
+            .collect();
+        let f = basin_fractions([(0.0, v0), (1.0, v1)], &tol);
+        let x_of = |a: &ValueAttractor| a.representative.rows()[0][0];
+        for v in &f.values {
+            let ids: Vec<(usize, f64)> = v.attractors.iter().map(|a| (a.id, x_of(a))).collect();
+            assert_eq!(ids, vec![(0, 1.0), (1, 3.0)], "{}", v.value);
+        }
+        assert!(f.events.is_empty(), "{:?}", f.events);
     }
 
     #[test]
