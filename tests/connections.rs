@@ -205,6 +205,82 @@ fn a_half_sent_header_a_silent_connection_and_an_idle_keep_alive_close_after_the
     assert!(s.terminate(Duration::from_secs(30)).success());
 }
 
+/// The head of the answer on `stream`: its bytes up to the blank line, lower-cased.
+fn answer_head(stream: &mut TcpStream) -> String {
+    stream
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
+    let mut head = Vec::new();
+    let mut b = [0u8; 1];
+    while !head.ends_with(b"\r\n\r\n") {
+        assert_eq!(stream.read(&mut b).unwrap(), 1, "closed before the head ended");
+        head.push(b[0]);
+    }
+    String::from_utf8(head).unwrap().to_ascii_lowercase()
+}
+
+/// An answer given before the request's body was read (here the guard's 401, and a 400 for a
+/// report past its lease's bound) says `Connection: close` and the server closes the
+/// connection, so that no client sends its next request on a connection whose unread body would
+/// be taken for that request; an answer to a request whose body was read keeps the connection.
+#[test]
+fn an_answer_before_the_body_is_read_closes_the_connection_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("unread.db");
+    let token = user_add(&db, "alice", false);
+    let mut s = Server::start(&db, 0);
+    let to = address(&s);
+
+    // No token: 401 before a byte of the 5,000 declared is read (100 are sent).
+    let mut refused = TcpStream::connect(to).unwrap();
+    refused
+        .write_all(
+            b"POST /api/v1/jobs HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\n\
+              Content-Length: 5000\r\n\r\n",
+        )
+        .unwrap();
+    refused.write_all(&[b' '; 100]).unwrap();
+    let head = answer_head(&mut refused);
+    assert!(head.starts_with("http/1.1 401"), "{head}");
+    assert!(head.contains("\r\nconnection: close\r\n"), "{head}");
+    assert!(
+        tcp_closed_at(&mut refused, Instant::now(), Duration::from_secs(5)).is_some(),
+        "the connection of the refused request is still open"
+    );
+
+    // With the token and the whole body sent (a spec that is not valid: 400 after reading it):
+    // no `Connection: close`, and the connection answers the next request.
+    let body = br#"{"sweep": 1}"#;
+    let mut read = TcpStream::connect(to).unwrap();
+    read.write_all(
+        format!(
+            "POST /api/v1/jobs HTTP/1.1\r\nHost: t\r\nAuthorization: Bearer {token}\r\n\
+             Content-Type: application/json\r\nContent-Length: {}\r\n\r\n",
+            body.len()
+        )
+        .as_bytes(),
+    )
+    .unwrap();
+    read.write_all(body).unwrap();
+    let head = answer_head(&mut read);
+    assert!(head.starts_with("http/1.1 400"), "{head}");
+    assert!(!head.contains("connection: close"), "{head}");
+    let length: usize = head
+        .lines()
+        .find_map(|l| l.strip_prefix("content-length: "))
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    let mut rest = vec![0u8; length];
+    read.read_exact(&mut rest).unwrap();
+    read.write_all(b"GET /healthz HTTP/1.1\r\nHost: t\r\n\r\n")
+        .unwrap();
+    let head = answer_head(&mut read);
+    assert!(head.starts_with("http/1.1 200"), "{head}");
+    assert!(s.terminate(Duration::from_secs(30)).success());
+}
+
 #[test]
 fn an_idle_connection_closes_after_the_idle_timeout_but_a_long_poll_does_not() {
     let dir = tempfile::tempdir().unwrap();

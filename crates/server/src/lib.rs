@@ -59,6 +59,7 @@
 //!   them (a chain point from its chain's state), [`VerifyCounters`] feed /metrics.
 //! - `connections`: the accept loop (plain and TLS), the connection caps and timeouts of
 //!   [`ConnectionLimits`].
+//! - `unread`: `Connection: close` on any answer given before its request's body was read.
 //! - `serve`: [`ServeConfig`], [`serve`], the lease reaper, graceful shutdown.
 //! - [`process`]: logging and the stop signals, shared with the remote worker's binary.
 #![deny(missing_docs)]
@@ -77,6 +78,7 @@ pub mod process;
 mod serve;
 mod state;
 mod verify;
+mod unread;
 
 use std::convert::Infallible;
 
@@ -160,6 +162,9 @@ pub fn router(state: AppState) -> Router {
         // Outermost: the security headers go on every answer, the fallback's 404, the
         // layers' 405 and 413 and the guard's 401 included.
         .layer(axum::middleware::from_fn(http::security::add_headers))
+        // And around everything, so that no answer given before its request's body was read
+        // leaves the connection open for a client to send its next request on.
+        .layer(axum::middleware::from_fn(unread::close_if_unread))
 }
 
 /// The span of a request: its method and path, never its query (an old dashboard link signs

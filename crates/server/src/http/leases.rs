@@ -296,7 +296,7 @@ async fn complete(
         .and_then(|v| v.to_str().ok())
         .and_then(|v| v.parse::<u64>().ok());
     if declared.is_some_and(|n| n > limit as u64) {
-        return Ok(unread(too_large()));
+        return Err(too_large());
     }
     let mut bytes = Vec::with_capacity(declared.map_or(0, |n| n as usize));
     let mut stream = body.into_data_stream();
@@ -307,7 +307,7 @@ async fn complete(
             field: None,
         })?;
         if bytes.len() + chunk.len() > limit {
-            return Ok(unread(too_large()));
+            return Err(too_large());
         }
         bytes.extend_from_slice(&chunk);
     }
@@ -359,18 +359,6 @@ async fn complete(
         stored: done.stored as u64,
     })
     .into_response())
-}
-
-/// The answer to a request whose body is left unread: the connection closes after it (and
-/// says so), since the rest of the body would be read as the next request; a client that
-/// reused it would see its next call fail.
-fn unread(e: ApiError) -> Response {
-    let mut r = e.into_response();
-    r.headers_mut().insert(
-        axum::http::header::CONNECTION,
-        axum::http::HeaderValue::from_static("close"),
-    );
-    r
 }
 
 /// Recomputes the report's chosen points (crate::verify) on a blocking thread, before the
