@@ -134,3 +134,46 @@ fn the_same_spec_is_computed_once_for_two_users_and_any_change_misses() {
     assert_eq!(b_again["state"], "done", "{b_again}");
     assert_eq!(b_again["progress"]["done"], POINTS, "{b_again}");
 }
+
+/// A job larger than a slice of point rows (the first written at creation, the rest by the
+/// server's expander after it, crate::expand of the store) resubmitted to a server with no
+/// worker at all: the creation answers with the first slice's points cached, and the expander
+/// serves the rest from the cache until the job is done, bitwise the results of the first.
+#[test]
+fn a_large_resubmitted_job_is_served_from_the_cache_slice_by_slice_with_no_worker() {
+    let points = rotorsweep_store::EXPAND_SLICE as usize + 3_000;
+    let spec = json!({
+        "numerics": {"steps_per_period": 16, "discard": 1, "keep": 2},
+        "sweep": [{"param": "s", "start": 0.5, "step": 0.0001,
+                   "stop": 0.5 + 0.0001 * (points as f64 - 1.0) + 0.00001}]
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("large.db");
+    let alice = user_add(&db, "alice", false);
+    let bob = user_add(&db, "bob", false);
+    let timeout = Duration::from_secs(600);
+
+    let mut computing = Server::start(&db, 2);
+    let a = post(&computing, &spec, &alice);
+    assert_eq!(a["progress"]["queued"], points, "{a}");
+    let a_id = a["id"].as_str().unwrap().to_owned();
+    computing.wait_done(&a_id, &alice, timeout);
+    let a_points = computing.all_points(&a_id, &alice, 1000);
+    assert_eq!(a_points.len(), points);
+    assert!(computing.terminate(Duration::from_secs(60)).success());
+
+    let server = Server::start(&db, 0);
+    let b = post(&server, &spec, &bob);
+    assert_eq!(
+        b["progress"]["cached"],
+        rotorsweep_store::EXPAND_SLICE,
+        "{b}"
+    );
+    let b_id = b["id"].as_str().unwrap().to_owned();
+    let done = server.wait_done(&b_id, &bob, timeout);
+    assert_eq!(done["progress"]["cached"], points, "{done}");
+    let b_points = server.all_points(&b_id, &bob, 1000);
+    assert_eq!(results(&b_points), results(&a_points));
+    assert_eq!(server.metric("rotorsweep_cache_hits_total"), points as f64);
+    assert_eq!(server.metric("rotorsweep_point_compute_count"), 0.0);
+}

@@ -77,8 +77,8 @@ mod pool;
 pub mod process;
 mod serve;
 mod state;
-mod verify;
 mod unread;
+mod verify;
 
 use std::convert::Infallible;
 

@@ -1,5 +1,5 @@
-//! `rotorsweep serve`: start-up, the in-process worker pool, the lease reaper, and graceful
-//! shutdown.
+//! `rotorsweep serve`: start-up, the in-process worker pool, the lease reaper, the expander of
+//! large jobs' point rows, and graceful shutdown.
 //!
 //! Connections are accepted and served by `connections` (the caps and timeouts of
 //! [`ConnectionLimits`]); at start the soft open-file limit is raised to the hard one.
@@ -209,6 +209,35 @@ async fn reap_expired(store: Store, period: Duration, mut stop: watch::Receiver<
     }
 }
 
+/// Writes the point rows of large jobs a slice a transaction ([`Store::expand_next`]) until
+/// none is left, then waits for a new job (the work signal) or a second, until `stop` turns
+/// true. Between slices the writer is free for everyone's reports and leases.
+async fn expand_jobs(store: Store, mut stop: watch::Receiver<bool>) {
+    let work = store.work_signal();
+    loop {
+        let wait = match store.expand_next().await {
+            Ok(0) => Duration::from_secs(1),
+            Ok(_) => Duration::ZERO,
+            Err(e) => {
+                tracing::warn!(error = %e, "writing the point rows of a job failed");
+                Duration::from_secs(1)
+            }
+        };
+        if wait.is_zero() {
+            if *stop.borrow() {
+                return;
+            }
+            tokio::task::yield_now().await;
+            continue;
+        }
+        tokio::select! {
+            _ = tokio::time::sleep(wait) => {}
+            _ = work.notified() => {}
+            _ = stop.changed() => return,
+        }
+    }
+}
+
 /// Runs the service until SIGTERM or SIGINT (module docs). Errors: the store does not open,
 /// the address does not bind, or the server fails.
 pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
@@ -257,6 +286,8 @@ pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
         reaper_period(cfg.lease_seconds),
         stop_rx.clone(),
     ));
+
+    let expander = tokio::spawn(expand_jobs(store.clone(), stop_rx.clone()));
 
     // The certificate is read before binding, so that a bad file is an error at once.
     let tls = match &cfg.tls {
@@ -309,6 +340,7 @@ pub async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
     let http = async move { tokio::time::timeout(grace, server).await };
     let (served, ()) = tokio::join!(http, pool.shutdown(grace));
     let _ = reaper.await;
+    let _ = expander.await;
     match served {
         Ok(served) => served.context("the HTTP server task panicked")?,
         Err(_) => tracing::warn!(

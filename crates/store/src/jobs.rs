@@ -7,12 +7,11 @@ use rotorsweep_spec::JobSpec;
 use sqlx::sqlite::SqliteRow;
 use sqlx::{Row, SqliteConnection};
 
-use crate::cache::{cache_key, CACHE_KEY_LEN};
 use crate::db::NOW_SQL;
 use crate::ledger::{self, count, Transition, STATE_SQL};
 use crate::points::{set_result_from, PointState};
 use crate::quota::{check_quota, owner_use, OwnerUse};
-use crate::records;
+use crate::{expand, records};
 use crate::{Quota, Store, StoreError, User};
 
 /// A job's state (docs/api.md).
@@ -171,11 +170,14 @@ pub(crate) async fn job_on(conn: &mut SqliteConnection, id: i64) -> Result<JobIn
     }
 }
 
-/// The statement that copies, into every point of job ?1 whose key equals a done point's,
-/// that point's result and where it came from. The origin is a computed point when there is one (the oldest job's),
-/// so that `source` names the job that computed it; the key's index (every keyed point,
-/// migration 0011) makes each lookup one probe, the done ones read from it. A cached point's completion number is its index + 1 (unique in the job; the
-/// points computed later number on from the job's counter, set above them).
+/// The statement that copies, into every point `?3 <= idx < ?4` of job ?1 whose key equals a
+/// done point's, that point's result and where it came from. The origin is a computed point
+/// when there is one (the oldest job's), so that `source` names the job that computed it; the
+/// key's index (every keyed point, migration 0011) makes each lookup one probe, the done ones
+/// read from it. A cached point's completion number is `?5` (the job's counter when the slice
+/// is written, crate::expand) plus its place in the slice, plus one: unique in the job and
+/// above every result readable before; at creation its index + 1. The points computed later
+/// number on from the job's counter, set above them.
 ///
 /// Only trusted results are shared (crate::trust): the server's own and verified ones with
 /// everyone, a result the owner's own worker reported only with the same owner (`?2`), pool
@@ -187,9 +189,10 @@ pub(crate) fn cache_fill_sql() -> String {
          source_job = COALESCE(o.source_job, o.job_id), source_idx = COALESCE(o.source_idx, o.idx), \
          worker = o.worker, completed_by = o.completed_by, reporter_id = o.reporter_id, \
          reporter = o.reporter, trust = o.trust, \
-         result_seq = p.idx + 1 \
+         result_seq = ?5 + p.idx - ?3 + 1 \
          FROM points AS o \
-         WHERE p.job_id = ?1 AND o.rowid = (SELECT c.rowid FROM points AS c \
+         WHERE p.job_id = ?1 AND p.idx >= ?3 AND p.idx < ?4 \
+           AND o.rowid = (SELECT c.rowid FROM points AS c \
              WHERE c.cache_key = p.cache_key AND c.state = 'done' AND c.job_id <> ?1 \
                AND (c.trust IN ('local', 'verified') \
                  OR (c.trust = 'owner' AND c.reporter_id = ?2)) \
@@ -234,6 +237,13 @@ impl Store {
         // it has no key (NULL), so it is neither served from the cache nor a cache entry.
         // Instead each has its chain and position, as JSON [[chain, position], ...].
         let chained = spec.continuation().is_some();
+        // A plain job's rows are written a slice at a time (crate::expand): its creation writes
+        // the first slice; others' are written whole.
+        let written = if expand::expands_later(spec) {
+            total.min(expand::EXPAND_SLICE as i64)
+        } else {
+            total
+        };
         let (keys, chains) = {
             let spec = spec.clone();
             tokio::task::spawn_blocking(move || {
@@ -246,11 +256,7 @@ impl Store {
                         .collect();
                     return (None, Some(serde_json::to_string(&chains).expect("numbers")));
                 }
-                let mut keys = Vec::with_capacity(spec.point_count() * CACHE_KEY_LEN);
-                for i in 0..spec.point_count() {
-                    keys.extend_from_slice(&cache_key(&spec.point(i)));
-                }
-                (Some(keys), None)
+                (Some(expand::keys_of(&spec, 0, written as u64)), None)
             })
             .await
             .map_err(|e| StoreError::Corrupt(format!("hashing the points' keys: {e}")))?
@@ -283,39 +289,44 @@ impl Store {
             sqlx::Error::Database(d) if d.is_foreign_key_violation() => StoreError::NotFound,
             _ => StoreError::Database(e),
         })?;
-        // The points are generated inside SQLite (a recursive series), each key cut from one
-        // blob of them all: one statement and one bound value whatever the job's size.
-        sqlx::query(
-            "INSERT INTO points (job_id, idx, cache_key) \
-             WITH RECURSIVE series(i) AS (SELECT 0 WHERE ?2 > 0 \
-                 UNION ALL SELECT i + 1 FROM series WHERE i + 1 < ?2) \
-             SELECT ?1, i, substr(?3, i * ?4 + 1, ?4) FROM series",
-        )
-        .bind(id)
-        .bind(total)
-        .bind(keys.as_deref())
-        .bind(CACHE_KEY_LEN as i64)
-        .execute(&mut *tx)
-        .await?;
-        if let Some(chains) = &chains {
-            // json_each's key of an array element is its position: the point's index.
-            sqlx::query(
-                "UPDATE points AS p SET chain = json_extract(c.value, '$[0]'), \
-                   chain_pos = json_extract(c.value, '$[1]') \
-                 FROM json_each(?2) AS c WHERE p.job_id = ?1 AND p.idx = c.key",
-            )
-            .bind(id)
-            .bind(chains)
-            .execute(&mut *tx)
-            .await?;
+        match (&keys, &chains) {
+            (Some(keys), _) => {
+                expand::write_slice(
+                    &mut tx,
+                    id,
+                    owner.id,
+                    (0, written as u64, total as u64),
+                    keys,
+                )
+                .await?;
+            }
+            (None, chains) => {
+                // Continuation points have no key: they neither take from the cache nor are
+                // entries of it.
+                sqlx::query(
+                    "INSERT INTO points (job_id, idx) \
+                     WITH RECURSIVE series(i) AS (SELECT 0 WHERE ?2 > 0 \
+                         UNION ALL SELECT i + 1 FROM series WHERE i + 1 < ?2) \
+                     SELECT ?1, i FROM series",
+                )
+                .bind(id)
+                .bind(total)
+                .execute(&mut *tx)
+                .await?;
+                if let Some(chains) = chains {
+                    // json_each's key of an array element is its position: the point's index.
+                    sqlx::query(
+                        "UPDATE points AS p SET chain = json_extract(c.value, '$[0]'), \
+                           chain_pos = json_extract(c.value, '$[1]') \
+                         FROM json_each(?2) AS c WHERE p.job_id = ?1 AND p.idx = c.key",
+                    )
+                    .bind(id)
+                    .bind(chains)
+                    .execute(&mut *tx)
+                    .await?;
+                }
+            }
         }
-        let hits = sqlx::query(&cache_fill_sql())
-            .bind(id)
-            .bind(owner.id)
-            .execute(&mut *tx)
-            .await?
-            .rows_affected() as i64;
-        ledger::record_cached_at_creation(&mut tx, id, hits).await?;
         // A refine job whose grid came whole from the cache starts with its first round.
         // (The spec is cached only once committed, so the test is on the one in hand.)
         if spec.refine().is_some() {
@@ -323,7 +334,11 @@ impl Store {
         }
         let info = job_on(&mut tx, id).await?;
         tx.commit().await?;
-        self.count_cache(info.cached, info.progress.total - info.cached);
+        // Continuation points have no key: neither hits nor misses. The slices written later
+        // count their own.
+        if !chained {
+            self.count_cache(info.cached, written as u64 - info.cached);
+        }
         self.cache_spec(id, Arc::new(spec.clone()));
         if info.progress.queued > 0 {
             self.signal_work();
@@ -513,6 +528,13 @@ impl Store {
                 PointState::Failed => p.failed = n,
             }
         }
+        // Points from `expanded` on are queued without a row yet (crate::expand).
+        let unwritten: Option<i64> =
+            sqlx::query_scalar("SELECT total - expanded FROM jobs WHERE id = ?")
+                .bind(job_id)
+                .fetch_one(&mut *conn)
+                .await?;
+        p.queued += unwritten.unwrap_or(0).max(0) as u64;
         p.total = p.queued + p.running + p.done + p.failed;
         Ok(p)
     }
@@ -541,6 +563,9 @@ mod plans {
         let rows = sqlx::query(&format!("EXPLAIN QUERY PLAN {}", cache_fill_sql()))
             .bind(job)
             .bind(alice.id)
+            .bind(0)
+            .bind(101)
+            .bind(0)
             .fetch_all(store.read_pool())
             .await
             .unwrap();

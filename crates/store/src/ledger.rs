@@ -172,24 +172,29 @@ pub(crate) async fn record_ended(
     Ok(n)
 }
 
-/// The counters of a job just created, after `hits` of its queued points took a cached result:
-/// they count as done and as cached. Its `updated_at` stays its creation time, and its
-/// completion counter starts above the cached points' numbers.
-pub(crate) async fn record_cached_at_creation(
+/// The counters of a job after `hits` of its queued points took a cached result as their rows
+/// were written (crate::expand): they count as done and as cached, and its completion counter
+/// goes above the cached points' numbers. At its creation (`later` false) its `updated_at`
+/// stays its creation time; a slice written later moves it (results became readable).
+pub(crate) async fn record_cached(
     conn: &mut SqliteConnection,
     job_id: i64,
     hits: i64,
+    later: bool,
 ) -> Result<(), StoreError> {
     if hits == 0 {
         return Ok(());
     }
-    sqlx::query(
-        "UPDATE jobs SET done = done + ?1, queued = queued - ?1, cached = ?1, \
-         result_seq = (SELECT COALESCE(MAX(result_seq), 0) FROM points WHERE job_id = ?2) \
-         WHERE id = ?2",
-    )
+    sqlx::query(&format!(
+        "UPDATE jobs SET done = done + ?1, queued = queued - ?1, cached = cached + ?1, \
+         result_seq = MAX(result_seq, \
+           (SELECT COALESCE(MAX(result_seq), 0) FROM points WHERE job_id = ?2)), \
+         updated_at = CASE WHEN ?3 THEN {NOW_SQL} ELSE updated_at END \
+         WHERE id = ?2"
+    ))
     .bind(hits)
     .bind(job_id)
+    .bind(later)
     .execute(conn)
     .await?;
     Ok(())

@@ -9,7 +9,9 @@
 //!   [`Store::tokens`], [`Store::revoke_token_id`], [`Store::authenticate_token`] (an
 //!   [`Identity`]); users: [`Store::set_user_disabled`], [`Store::user_infos`].
 //! - The audit log: [`Store::record_audit`], [`Store::audit`]; backups: [`Store::backup_to`].
-//! - Jobs: [`Store::create_job`] (or [`Store::create_job_within`] a [`Quota`]) stores a validated [`JobSpec`] with all its points queued;
+//! - Jobs: [`Store::create_job`] (or [`Store::create_job_within`] a [`Quota`]) stores a validated [`JobSpec`] with all its points queued
+//!   (a large plain job's point rows are written [`EXPAND_SLICE`] at a time afterwards:
+//!   [`Store::expand_next`]);
 //!   [`Store::job`] / [`Store::list_jobs`] give [`JobInfo`] (state and [`Progress`] come from
 //!   counters in the job row, never from counting points); [`Store::change_job`] applies a
 //!   [`JobAction`]; [`Store::retry_failed`], [`Store::delete_job`].
@@ -49,6 +51,7 @@
 //! - `jobs`: creating, reading and changing jobs ([`JobInfo`], [`JobState`], [`JobAction`]);
 //!   `quota`: the per-user limits checked when they are created; `results`: reading their
 //!   finished points; `metrics`: the queue-wide numbers of /metrics.
+//! - `expand`: a plain job's point rows written a slice a transaction after its creation.
 //! - `queue`: leasing and renewing points (fenced by the lease); `report`: storing what a
 //!   lease's holder reports; `reclaim`: points back to the queue (released, expired, given
 //!   back, a chain's tail).
@@ -70,6 +73,7 @@ mod audit;
 mod cache;
 pub mod codec;
 mod db;
+mod expand;
 mod fence;
 mod jobs;
 mod ledger;
@@ -90,6 +94,7 @@ mod users;
 pub use audit::{AuditAction, AuditEntry, AuditFilter, SERVER_ACTOR};
 pub use cache::{cache_key, cache_key_with_version, CACHE_KEY_LEN};
 pub use db::SECRET_LEN;
+pub use expand::EXPAND_SLICE;
 pub use jobs::{JobAction, JobFilter, JobInfo, JobState, Progress};
 pub use metrics::QueueMetrics;
 pub use points::{ComputedBy, PointSource, PointState, StoredOutcome, StoredPoint, Trust};

@@ -151,9 +151,9 @@ async fn open_lease(
     Ok((seq, token))
 }
 
-/// Claims the points of the lease `seq` (an attempt counted each): the chain segments of a
-/// continuation job, or else the job's lowest `max` queued indices. Returns their indices.
-async fn claim_points(
+/// Claims the lowest `max` queued indices of `pick`'s job for the lease `seq` (an attempt
+/// counted each). Returns their indices.
+async fn claim_lowest(
     tx: &mut SqliteConnection,
     pick: &Pick,
     seq: i64,
@@ -161,28 +161,65 @@ async fn claim_points(
     worker: &str,
     max: usize,
 ) -> Result<Vec<i64>, StoreError> {
+    Ok(sqlx::query_scalar(
+        "UPDATE points SET state = 'running', lease_token = ?1, \
+           lease_expires_at = ?2, worker = ?3, attempts = attempts + 1 \
+         WHERE job_id = ?4 AND idx IN (SELECT idx FROM points \
+           WHERE job_id = ?4 AND state = 'queued' ORDER BY idx LIMIT ?5) \
+         RETURNING idx",
+    )
+    .bind(seq)
+    .bind(expires)
+    .bind(worker)
+    .bind(pick.job_id)
+    .bind(i64::try_from(max).unwrap_or(i64::MAX))
+    .fetch_all(&mut *tx)
+    .await?)
+}
+
+/// Claims the points of the lease `seq` (an attempt counted each): the chain segments of a
+/// continuation job, or else the job's lowest `max` queued indices, writing the rows of its
+/// next points first when too few are written (crate::expand; every unwritten index is above
+/// every written one, so they are still the lowest). Returns their indices, and whether rows
+/// were written.
+async fn claim_points(
+    store: &Store,
+    tx: &mut SqliteConnection,
+    pick: &Pick,
+    seq: i64,
+    expires: i64,
+    worker: &str,
+    max: usize,
+) -> Result<(Vec<i64>, bool), StoreError> {
     Ok(match &pick.segments {
         None => {
-            sqlx::query_scalar(
-                "UPDATE points SET state = 'running', lease_token = ?1, \
-                   lease_expires_at = ?2, worker = ?3, attempts = attempts + 1 \
-                 WHERE job_id = ?4 AND idx IN (SELECT idx FROM points \
-                   WHERE job_id = ?4 AND state = 'queued' ORDER BY idx LIMIT ?5) \
-                 RETURNING idx",
-            )
-            .bind(seq)
-            .bind(expires)
-            .bind(worker)
-            .bind(pick.job_id)
-            .bind(i64::try_from(max).unwrap_or(i64::MAX))
-            .fetch_all(&mut *tx)
-            .await?
+            let mut claimed = claim_lowest(tx, pick, seq, expires, worker, max).await?;
+            let mut written = 0u64;
+            while claimed.len() < max {
+                let want = (max - claimed.len()) as u64;
+                let wrote = store
+                    .expand_for_lease(
+                        tx,
+                        pick.job_id,
+                        pick.owner_id,
+                        &pick.spec,
+                        want,
+                        &mut written,
+                    )
+                    .await?;
+                if !wrote {
+                    break;
+                }
+                let more = max - claimed.len();
+                claimed.extend(claim_lowest(tx, pick, seq, expires, worker, more).await?);
+            }
+            (claimed, written > 0)
         }
         Some(segments) => {
             let wanted: Vec<u64> = segments.iter().flat_map(|s| s.indices.clone()).collect();
             let list = serde_json::to_string(&wanted)
                 .map_err(|e| StoreError::Corrupt(format!("segment list: {e}")))?;
-            sqlx::query_scalar(
+            let claimed = sqlx::query_scalar(
                 "UPDATE points SET state = 'running', lease_token = ?1, \
                    lease_expires_at = ?2, worker = ?3, attempts = attempts + 1 \
                  WHERE job_id = ?4 AND state = 'queued' \
@@ -195,7 +232,8 @@ async fn claim_points(
             .bind(pick.job_id)
             .bind(list)
             .fetch_all(&mut *tx)
-            .await?
+            .await?;
+            (claimed, false)
         }
     })
 }
@@ -317,16 +355,20 @@ impl Store {
         };
         let (seq, token) =
             open_lease(&mut tx, &pick, holder, worker, lease_seconds, expires).await?;
-        let claimed = claim_points(&mut tx, &pick, seq, expires, worker, max).await?;
+        let (claimed, expanded) =
+            claim_points(self, &mut tx, &pick, seq, expires, worker, max).await?;
         record_lease(&mut tx, &pick, seq, claimed.len()).await?;
         tx.commit().await?;
         if claimed.is_empty() {
-            // The counter said queued but no row was: the counters are off. Report no work
-            // rather than an empty lease.
-            tracing::warn!(
-                job_id = pick.job_id,
-                "job counter says queued but no queued point was found"
-            );
+            // Rows written that all took cached results (the job may be done now; the next
+            // attempt writes on), or else the counter said queued but no row was: the counters
+            // are off. Either way no work rather than an empty lease.
+            if !expanded {
+                tracing::warn!(
+                    job_id = pick.job_id,
+                    "job counter says queued but no queued point was found"
+                );
+            }
             return Ok(None);
         }
         let mut indices: Vec<u64> = claimed.into_iter().map(|i| i as u64).collect();

@@ -1,0 +1,193 @@
+//! A plain job's point rows, written a slice at a time (migration 0013).
+//!
+//! Creating a job once inserted a row for each of its points, with its random cache key into
+//! `points_cache_key`, and looked each key up in the cache, all in the creating transaction: a
+//! job of a million points held the one writer for tens of seconds (37 s on a 2-core machine),
+//! and no report of anyone's was stored meanwhile. Now the creation of a plain job (no
+//! continuation, no refinement) writes the rows of its first [`EXPAND_SLICE`] points and sets
+//! `jobs.expanded` where the rest begins; points from there on are queued without a row. The
+//! rest is written a slice a transaction: by the server's expander ([`Store::expand_next`],
+//! between any other writes), and by a lease that finds fewer queued rows than it wants, which
+//! writes the next slice itself in its own transaction (so workers never wait for the
+//! expander). Each slice takes what the cache holds for its points as the creation did.
+//!
+//! What stays true: the job counters count an unwritten point as queued (so progress, quotas
+//! and the job's state are as before), a lease still takes the lowest queued indices (every
+//! unwritten index is above every written one), a cached result found later takes completion
+//! numbers above every result already readable (the cursor of `results_since` misses nothing),
+//! and a slice is one transaction (a crash leaves the job's rows a prefix, and `expanded` its
+//! end). Continuation and refine jobs are written whole at creation: their chains and rounds
+//! read every point's row.
+
+use rotorsweep_spec::JobSpec;
+use sqlx::{Row, SqliteConnection};
+
+use crate::cache::{cache_key, CACHE_KEY_LEN};
+use crate::jobs::{cache_fill_sql, to_i64};
+use crate::ledger;
+use crate::{Store, StoreError};
+
+/// The points whose rows one transaction writes: about 50 ms of the writer on a 2-core
+/// machine (rows, keys, cache lookups), so a report waits at most that long behind a slice.
+/// A job this small is written whole when it is created, as every job was before.
+pub const EXPAND_SLICE: u64 = 16_384;
+
+/// Most points a lease writes while it looks for points to claim: a lease of a job whose
+/// next points are all in the cache writes slices until it finds work, but not without end.
+const LEASE_EXPAND_MAX: u64 = 4 * EXPAND_SLICE;
+
+/// Whether the rows of `spec`'s points may be written after its creation: a plain job's
+/// (continuation chains and refinement rounds read every point's row).
+pub(crate) fn expands_later(spec: &JobSpec) -> bool {
+    spec.continuation().is_none() && spec.refine().is_none()
+}
+
+/// The cache keys of points `from..to` of `spec`, one after the other.
+pub(crate) fn keys_of(spec: &JobSpec, from: u64, to: u64) -> Vec<u8> {
+    let mut keys = Vec::with_capacity((to - from) as usize * CACHE_KEY_LEN);
+    for i in from..to {
+        keys.extend_from_slice(&cache_key(&spec.point(i as usize)));
+    }
+    keys
+}
+
+/// Writes the rows of points `from..to` of job `job_id` (owned by `owner_id`; `total` points)
+/// with their cache `keys` ([`keys_of`]), gives each the result the cache holds for it, moves
+/// the job's counters by the hits and its `expanded` to `to` (NULL once that is every point).
+/// Returns the cache hits. The caller holds the write transaction and has checked that
+/// `expanded` is `from` in it.
+pub(crate) async fn write_slice(
+    conn: &mut SqliteConnection,
+    job_id: i64,
+    owner_id: i64,
+    (from, to, total): (u64, u64, u64),
+    keys: &[u8],
+) -> Result<i64, StoreError> {
+    // The rows come from a series inside SQLite, each key cut from one blob of them all: one
+    // statement and one bound value whatever the slice's size.
+    sqlx::query(
+        "INSERT INTO points (job_id, idx, cache_key) \
+         WITH RECURSIVE series(i) AS (SELECT ?2 WHERE ?2 < ?3 \
+             UNION ALL SELECT i + 1 FROM series WHERE i + 1 < ?3) \
+         SELECT ?1, i, substr(?4, (i - ?2) * ?5 + 1, ?5) FROM series",
+    )
+    .bind(job_id)
+    .bind(to_i64(from))
+    .bind(to_i64(to))
+    .bind(keys)
+    .bind(CACHE_KEY_LEN as i64)
+    .execute(&mut *conn)
+    .await?;
+    // A hit's completion number comes after every result of the job readable now, so that a
+    // reader at the job's cursor finds it (at creation: the index + 1, as ever).
+    let base: i64 = sqlx::query_scalar("SELECT result_seq FROM jobs WHERE id = ?")
+        .bind(job_id)
+        .fetch_one(&mut *conn)
+        .await?;
+    let hits = sqlx::query(&cache_fill_sql())
+        .bind(job_id)
+        .bind(owner_id)
+        .bind(to_i64(from))
+        .bind(to_i64(to))
+        .bind(base)
+        .execute(&mut *conn)
+        .await?
+        .rows_affected() as i64;
+    ledger::record_cached(&mut *conn, job_id, hits, from > 0).await?;
+    sqlx::query("UPDATE jobs SET expanded = ? WHERE id = ?")
+        .bind((to < total).then(|| to_i64(to)))
+        .bind(job_id)
+        .execute(&mut *conn)
+        .await?;
+    Ok(hits)
+}
+
+/// Where job `job_id`'s unwritten points begin and how many it has, if some are unwritten.
+async fn unwritten(
+    conn: &mut SqliteConnection,
+    job_id: i64,
+) -> Result<Option<(u64, u64)>, StoreError> {
+    let row = sqlx::query("SELECT expanded, total FROM jobs WHERE id = ?")
+        .bind(job_id)
+        .fetch_optional(&mut *conn)
+        .await?;
+    let Some(row) = row else {
+        return Ok(None);
+    };
+    let expanded: Option<i64> = row.try_get("expanded")?;
+    let total: i64 = row.try_get("total")?;
+    Ok(expanded.map(|e| (e.max(0) as u64, total.max(0) as u64)))
+}
+
+impl Store {
+    /// In a lease's write transaction: writes the next slice of job `job_id` if it has
+    /// unwritten points and this lease has not written [`LEASE_EXPAND_MAX`] points yet
+    /// (`written` so far, moved); at least `want` points when it can. Returns whether it wrote
+    /// any.
+    pub(crate) async fn expand_for_lease(
+        &self,
+        conn: &mut SqliteConnection,
+        job_id: i64,
+        owner_id: i64,
+        spec: &JobSpec,
+        want: u64,
+        written: &mut u64,
+    ) -> Result<bool, StoreError> {
+        if *written >= LEASE_EXPAND_MAX {
+            return Ok(false);
+        }
+        let Some((from, total)) = unwritten(&mut *conn, job_id).await? else {
+            return Ok(false);
+        };
+        // A slice of at least a thousand, so that small leases do not write a slice each.
+        let to = total.min(from + want.clamp(1024, EXPAND_SLICE));
+        // The keys are hashed with the writer held: about a microsecond a point, a few ms.
+        let keys = keys_of(spec, from, to);
+        let hits = write_slice(conn, job_id, owner_id, (from, to, total), &keys).await?;
+        self.count_cache(hits as u64, to - from - hits as u64);
+        *written += to - from;
+        Ok(true)
+    }
+
+    /// Writes the next slice of [`EXPAND_SLICE`] point rows of the oldest job that still has
+    /// unwritten points (not a cancelled one: its points never run), in a write transaction of
+    /// its own, the keys hashed before it off the async threads. Returns how many points it
+    /// wrote: 0 when no job has any left. The server calls it until then, between any other
+    /// writes.
+    pub async fn expand_next(&self) -> Result<u64, StoreError> {
+        let row = sqlx::query(
+            "SELECT id, owner_id, expanded, total FROM jobs \
+             WHERE expanded IS NOT NULL AND (flag IS NULL OR flag <> 'cancelled') \
+             ORDER BY id LIMIT 1",
+        )
+        .fetch_optional(self.read_pool())
+        .await?;
+        let Some(row) = row else {
+            return Ok(0);
+        };
+        let job_id: i64 = row.try_get("id")?;
+        let owner_id: i64 = row.try_get("owner_id")?;
+        let from = row.try_get::<i64, _>("expanded")?.max(0) as u64;
+        let total = row.try_get::<i64, _>("total")?.max(0) as u64;
+        let to = total.min(from + EXPAND_SLICE);
+        let spec = match self.job_spec(job_id).await {
+            Ok(spec) => spec,
+            Err(StoreError::NotFound) => return Ok(0),
+            Err(e) => return Err(e),
+        };
+        let keys = tokio::task::spawn_blocking(move || keys_of(&spec, from, to))
+            .await
+            .map_err(|e| StoreError::Corrupt(format!("hashing the points' keys: {e}")))?;
+        let mut tx = self.begin_write().await?;
+        // A lease may have written the slice meanwhile, or the job gone: then this one is
+        // someone else's work, and the next call finds the job's new end.
+        if unwritten(&mut tx, job_id).await? != Some((from, total)) {
+            tx.commit().await?;
+            return Ok(to - from);
+        }
+        let hits = write_slice(&mut tx, job_id, owner_id, (from, to, total), &keys).await?;
+        tx.commit().await?;
+        self.count_cache(hits as u64, to - from - hits as u64);
+        Ok(to - from)
+    }
+}
