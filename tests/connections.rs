@@ -213,7 +213,11 @@ fn answer_head(stream: &mut TcpStream) -> String {
     let mut head = Vec::new();
     let mut b = [0u8; 1];
     while !head.ends_with(b"\r\n\r\n") {
-        assert_eq!(stream.read(&mut b).unwrap(), 1, "closed before the head ended");
+        assert_eq!(
+            stream.read(&mut b).unwrap(),
+            1,
+            "closed before the head ended"
+        );
         head.push(b[0]);
     }
     String::from_utf8(head).unwrap().to_ascii_lowercase()
