@@ -1134,7 +1134,10 @@ paths:
       x-access: read-costly
       summary: Every finished point's attractor (a two-axis sweep over initial conditions gives the basin map)
       description: |
-        Points are grouped into attractors by their Poincare sets (the last 64 rows): two
+        Points are grouped into attractors by their Poincare sets (the last 64 rows; a job too
+        large to hold those within `--max-analysis-bytes` keeps the most rows that fit, at
+        least 16, each set's tolerance then its 64-row window's plus the window's distance to
+        the rows kept): two
         points are one attractor when the Hausdorff distance of their sets is within the sum of
         the sets' own tolerances (each the larger of its drift between its two halves and its
         largest nearest-neighbour distance) plus 1e-6 of the orbit's scale; the attractors are
@@ -2109,8 +2112,8 @@ components:
         The analysis does not apply to this job (code `not_a_basins_job`,
         `not_a_continuation_both_job`, `not_one_axis`) or the job is too large for it
         (`too_many_points`; `analysis_too_expensive`: the cost model puts the answer past
-        `--max-analysis-work` or `--max-analysis-bytes` even with a single attractor, refused
-        before any work; `too_many_attractors`: the points form more attractors than the
+        `--max-analysis-work` or `--max-analysis-bytes` even with a single attractor (for
+        `/attractors`, with sets cut to 16 rows), refused before any work; `too_many_attractors`: the points form more attractors than the
         analysis may, at most `--max-attractors`, fewer for a large job).
       content:
         application/json:
@@ -2194,7 +2197,7 @@ components:
               id: {type: integer, description: "0-based, in the canonical order of the attractors' first sets (sorted by their bounding boxes, then their rows): not the order of the points."}
               regime: {type: string, description: "Its points' most common regime label: period-p, quasi-periodic, chaotic, diverged."}
               count: {type: integer}
-              poincare: {type: array, items: {type: array, items: {type: number}, minItems: 4, maxItems: 4}, description: "The representative's Poincare set (its first set in the canonical order), (X, X', Y, Y') rows: the last 64 (fewer if fewer kept)."}
+              poincare: {type: array, items: {type: array, items: {type: number}, minItems: 4, maxItems: 4}, description: "The representative's Poincare set (its first set in the canonical order), (X, X', Y, Y') rows: the last 64 (fewer if fewer kept; for a job too large to hold 64 a point, the rows it keeps, at least 16)."}
         points:
           type: array
           description: Point i's attractor id; null while not done, or failed.

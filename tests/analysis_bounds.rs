@@ -32,9 +32,9 @@ fn analysis(s: &Server, path: &str, token: &str) -> (u16, Option<String>, Value)
 }
 
 /// A job at the 250,000-point cap of the analyses: with a work limit that not even one
-/// attractor fits in, /attractors is refused at once (no point is read); with the default
-/// bytes too (it holds every set); with more bytes it is planned with a cap and answered,
-/// within its bound.
+/// attractor fits in, /attractors is refused at once (no point is read); under the default
+/// limits it is planned with its sets cut to the rows that fit (it holds every set) and
+/// answered, within its bound; with too few bytes for even 16 rows a set it is refused again.
 #[test]
 fn an_analysis_at_the_point_cap_is_refused_before_work_or_answered_within_its_bound() {
     let dir = tempfile::tempdir().unwrap();
@@ -54,18 +54,20 @@ fn an_analysis_at_the_point_cap_is_refused_before_work_or_answered_within_its_bo
         assert!(took < Duration::from_secs(2), "refused after {took:?}");
         id
     };
-    // Under the default limits too: the grouping holds every point's Poincare set until it
-    // groups them (so that the groups do not depend on the order of the points), 250,000 sets
-    // of 64 rows are more than the default --max-analysis-bytes, refused before work.
+    // 150 MiB: 250,000 sets of even 16 rows (about 190 MB held) do not fit, refused before
+    // work, the message naming the fewest rows.
     {
-        let s = Server::start(&db, 0);
+        let s = Server::start_with(&db, 0, &["--max-analysis-bytes", "157286400"]);
         let (status, _, body) = analysis(&s, &format!("/api/v1/jobs/{id}/attractors"), &token);
         assert_eq!(status, 409, "{body}");
         assert_error(&body, "analysis_too_expensive", None);
+        let message = body["error"]["message"].as_str().unwrap();
+        assert!(message.contains("sets of 16 rows"), "{message}");
     }
-    // The same database on a server given 1 GiB for an answer: planned, read, answered
-    // (nothing computed yet: every point null).
-    let s = Server::start_with(&db, 0, &["--max-analysis-bytes", "1073741824"]);
+    // Under the default limits: the sets are cut to the rows that fit in the default
+    // --max-analysis-bytes (25 of 64), planned, read, answered (nothing computed yet: every
+    // point null).
+    let s = Server::start(&db, 0);
     let t = Instant::now();
     let (status, cache, body) = analysis(&s, &format!("/api/v1/jobs/{id}/attractors"), &token);
     let took = t.elapsed();

@@ -21,7 +21,11 @@
 //!   its place in the canonical sort, and at most G pair tests (`crate::grouping`: the pass
 //!   refuses a set that needs more) of one distance per pair of rows each, plus a test of each
 //!   of at most G live groups; every point's set held until the end, per point an id, per
-//!   attractor its set.
+//!   attractor its set. A job whose whole sets do not fit has its sets cut to the most rows
+//!   that do, down to [`MIN_SET_ROWS`] ([`attractor_set_rows`]): then per point the whole
+//!   window's shape, its coverage by the kept rows (a distance per pair) and the kept rows'
+//!   box ([`cut_work`]), and only the kept rows held. Under the default limits a 250,000-point
+//!   map keeps 25 rows a set; it is refused only when not even 16 fit.
 //! - `/basins` ([`crate::BasinSummary`]): the same per sample within its value (at most
 //!   min(G, K) attractors a value), and per value its attractors' sets against the previous
 //!   value's (G x G comparisons) and the basin overlaps (G x G passes over K samples); one value's samples held at a time,
@@ -34,8 +38,8 @@
 
 use rotorsweep_spec::{JobSpec, Limits};
 
-use crate::identity::SET_ROWS;
-use crate::summary::SummaryError;
+use crate::error::SummaryError;
+use crate::identity::{MIN_SET_ROWS, SET_ROWS};
 
 /// Work of one distance between two (X, X', Y, Y') rows: 4 differences, 4 products, 3 sums,
 /// a square root, and the minimum and maximum it feeds.
@@ -92,7 +96,8 @@ impl Analysis {
 pub struct AnalysisCost {
     /// The job's index bound (refined points included).
     pub points: u64,
-    /// Rows of one Poincare set, at most (`min(keep, 64)`).
+    /// Rows of one Poincare set held, at most: `min(keep, 64)`, or for `/attractors` of a job
+    /// too large for that, what the limits allow ([`plan`], at least [`MIN_SET_ROWS`]).
     pub set_rows: u64,
     /// The most attractors the grouping may form (0 for the analyses that do not group).
     pub attractors: u64,
@@ -106,6 +111,18 @@ pub struct AnalysisCost {
 /// never more than the `keep` recorded.
 pub fn set_rows(spec: &JobSpec) -> u64 {
     (spec.numerics.resolve().keep as u64).min(SET_ROWS as u64)
+}
+
+/// Work of cutting a set of `window` rows to `rows` (`crate::Signature::kept`): its
+/// window's drift and sampling scale, the window's coverage by the kept rows (a distance per
+/// pair), and the kept rows' box. Nothing beyond the window's shape when nothing is cut.
+pub fn cut_work(window: u64, rows: u64) -> u64 {
+    if rows >= window {
+        return shape_work(window);
+    }
+    shape_work(window)
+        .saturating_add(DISTANCE_WORK.saturating_mul(window.saturating_mul(rows)))
+        .saturating_add(12 * rows)
 }
 
 /// Work of one pair test of the grouping (`crate::grouping`): the bounding boxes, then both
@@ -163,23 +180,41 @@ fn read_work(spec: &JobSpec) -> u64 {
 }
 
 /// The modelled cost of `analysis` of `spec` forming at most `attractors` attractors (ignored
-/// by the analyses that do not group).
+/// by the analyses that do not group), with whole sets ([`set_rows`]).
 pub fn analysis_cost(analysis: Analysis, spec: &JobSpec, attractors: u64) -> AnalysisCost {
+    analysis_cost_with_rows(analysis, spec, attractors, set_rows(spec))
+}
+
+/// [`analysis_cost`] with `/attractors`' sets cut to `rows` rows (at most [`set_rows`]; the
+/// other analyses hold whole sets whatever `rows` is).
+pub fn analysis_cost_with_rows(
+    analysis: Analysis,
+    spec: &JobSpec,
+    attractors: u64,
+    rows: u64,
+) -> AnalysisCost {
     let n = spec.max_index();
-    let r = set_rows(spec);
+    let window = set_rows(spec);
+    let r = match analysis {
+        Analysis::Attractors => rows.clamp(1, window.max(1)).min(window),
+        _ => window,
+    };
     let read = read_work(spec);
     let sig = signature_bytes(r);
     let set_json = ROW_JSON_BYTES.saturating_mul(r);
     let (work, bytes, g) = match analysis {
         Analysis::Attractors => {
             let g = attractors.min(n);
+            // Its set cut (or its shape, when whole), then its pass through the grouping.
             let per_point = read
-                .saturating_add(shape_work(r))
+                .saturating_add(cut_work(window, r))
                 .saturating_add(grouping_work(r, g));
             // Every point's set (and its index, id, shape and place in the sort) until the
-            // grouping ends, then per point an id and per attractor its set in the answer.
+            // grouping ends, one whole set while it is cut, then per point an id and per
+            // attractor its set in the answer.
             let bytes = n
                 .saturating_mul(sig.saturating_add(SHAPE_BYTES) + 8 + ENTRY_JSON_BYTES)
+                .saturating_add(signature_bytes(window))
                 .saturating_add(g.saturating_mul(sig.saturating_add(set_json) + 64));
             (
                 n.saturating_mul(per_point).saturating_add(sort_work(n, r)),
@@ -252,22 +287,63 @@ fn fits(c: &AnalysisCost, limits: &Limits) -> bool {
     c.work <= limits.max_analysis_work && c.bytes <= limits.max_analysis_bytes
 }
 
-/// The cost `analysis` of `spec` is planned at under `limits`: for a grouping, with the most
+/// The most rows a set of `/attractors` of `spec` may keep under `limits`: whole sets
+/// ([`set_rows`]) when they fit with one attractor, else the most rows down to
+/// [`MIN_SET_ROWS`] that fit (None when not even those do). The rows only shrink what every
+/// point holds (a large basin map's memory), and the sets' tolerances are derived from their
+/// whole windows (`crate::Signature::kept`).
+pub fn attractor_set_rows(spec: &JobSpec, limits: &Limits) -> Option<u64> {
+    let window = set_rows(spec);
+    let floor = (MIN_SET_ROWS as u64).min(window);
+    let fit = |r| {
+        fits(
+            &analysis_cost_with_rows(Analysis::Attractors, spec, 1, r),
+            limits,
+        )
+    };
+    if fit(window) {
+        return Some(window);
+    }
+    if !fit(floor) {
+        return None;
+    }
+    // The cost grows with the rows: the most that fit (binary search).
+    let (mut lo, mut hi) = (floor, window);
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        if fit(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(lo)
+}
+
+/// The cost `analysis` of `spec` is planned at under `limits`: for `/attractors`, with its
+/// sets cut to the most rows that fit ([`attractor_set_rows`]); for a grouping, with the most
 /// attractors (at least one) whose modelled cost fits; an `analysis_too_expensive` error when
-/// nothing fits, before any work.
+/// nothing fits (for `/attractors`: not even sets of [`MIN_SET_ROWS`] rows with one
+/// attractor), before any work.
 pub fn plan(
     analysis: Analysis,
     spec: &JobSpec,
     limits: &Limits,
 ) -> Result<AnalysisCost, SummaryError> {
-    let cost = |g| analysis_cost(analysis, spec, g);
+    let rows = match analysis {
+        Analysis::Attractors => {
+            attractor_set_rows(spec, limits).unwrap_or((MIN_SET_ROWS as u64).min(set_rows(spec)))
+        }
+        _ => set_rows(spec),
+    };
+    let cost = |g| analysis_cost_with_rows(analysis, spec, g, rows);
     let least = cost(1);
     if !fits(&least, limits) {
         return Err(SummaryError {
             code: "analysis_too_expensive",
             message: format!(
                 "/{} of this job would cost {} units of work and {} bytes{} ({} points, \
-                 Poincare sets of {} rows); the limits are {} units and {} bytes",
+                 Poincare sets of {} rows{}); the limits are {} units and {} bytes",
                 analysis.route(),
                 least.work,
                 least.bytes,
@@ -278,6 +354,11 @@ pub fn plan(
                 },
                 least.points,
                 least.set_rows,
+                if analysis == Analysis::Attractors && least.set_rows < set_rows(spec) {
+                    ", the fewest a set may keep"
+                } else {
+                    ""
+                },
                 limits.max_analysis_work,
                 limits.max_analysis_bytes
             ),
@@ -319,14 +400,52 @@ mod tests {
         );
         assert_eq!(map.max_index(), 250_000);
         // Every point's set is held until the grouping ends: 250,000 sets of 64 rows are more
-        // than the default 256 MiB, refused before work; a server given 1 GiB plans it.
-        let e = plan(Analysis::Attractors, &map, &Limits::default()).unwrap_err();
+        // than the default 256 MiB, so they are cut to the most rows that fit (25: 250,000 x
+        // (64 + 32 x 25 + 184) bytes is 262 MB, 26 rows would be 270 MB), and planned.
+        let whole = analysis_cost(Analysis::Attractors, &map, 1);
+        assert_eq!(whole.set_rows, 64);
+        assert!(
+            whole.bytes > Limits::default().max_analysis_bytes,
+            "{whole:?}"
+        );
+        let p = plan(Analysis::Attractors, &map, &Limits::default()).unwrap();
+        assert_eq!(p.set_rows, 25, "{p:?}");
+        assert_eq!(attractor_set_rows(&map, &Limits::default()), Some(25));
+        assert!(p.attractors >= 1, "{p:?}");
+        assert!(fits(&p, &Limits::default()));
+        let more = analysis_cost_with_rows(Analysis::Attractors, &map, 1, 26);
+        assert!(!fits(&more, &Limits::default()), "{more:?}");
+        // Refused only when not even 16 rows fit: 250,000 x 760 bytes is 190 MB.
+        let small_bytes = Limits {
+            max_analysis_bytes: 150 << 20,
+            ..Limits::default()
+        };
+        assert_eq!(attractor_set_rows(&map, &small_bytes), None);
+        let e = plan(Analysis::Attractors, &map, &small_bytes).unwrap_err();
         assert_eq!(e.code, "analysis_too_expensive");
+        assert!(e.message.contains("sets of 16 rows, the fewest"), "{e}");
+        let floor = Limits {
+            max_analysis_bytes: 195_000_000,
+            ..Limits::default()
+        };
+        assert_eq!(
+            plan(Analysis::Attractors, &map, &floor).unwrap().set_rows,
+            16
+        );
+        // The other analyses hold whole sets.
+        let basins = spec(json!({"basins": {"samples": 64, "x0": [-1, 1]},
+                                 "sweep": [{"param": "s", "start": 1, "stop": 2, "step": 0.1}]}));
+        assert_eq!(
+            plan(Analysis::Basins, &basins, &floor).unwrap().set_rows,
+            64
+        );
+        // A server given 1 GiB keeps whole sets.
         let limits = Limits {
             max_analysis_bytes: 1 << 30,
             ..Limits::default()
         };
         let p = plan(Analysis::Attractors, &map, &limits).unwrap();
+        assert_eq!(p.set_rows, 64);
         assert!(
             p.attractors >= 1 && p.attractors < limits.max_attractors,
             "{p:?}"

@@ -33,6 +33,24 @@
 //! gap are one here), or join two samples of one set still far from it (a transient longer than
 //! the window: converge first, `rotorsweep_kernel`'s convergence mode).
 //!
+//! # Sets cut to fewer rows
+//!
+//! A basin map of many points cannot hold 64 rows a point within its memory budget
+//! (`crate::cost::plan`), so it keeps each point's last r rows (r at least [`MIN_SET_ROWS`]),
+//! [`Signature::kept`]. The tolerance of such a cut set C of the window W (its 64 rows) is
+//! derived from the whole window, not from C's own rows: C is part of W, so
+//! d_H(C, W) is the directed distance from W to C (the window's **coverage** by the kept
+//! rows), and by the triangle inequality d_H(C, K) <= d_H(W, K) + d_H(W, C): the window's
+//! tolerance (its drift and sampling scale over all 64 rows) plus its coverage. Its own rows
+//! would give worse terms: the drift of two halves of 8 rows misses a transient slower than 8
+//! periods, and the nearest other row of a period-p cycle cut to fewer than 2p rows is another
+//! point of the cycle. A settled cycle of period at most 16 cut to 16 rows or more keeps all
+//! its points, so its coverage is its return distance (rounding); a torus or chaotic sample
+//! cut to r rows has a coverage near the gap of an r-point sample, so two cut samples of one
+//! set are still one attractor, and attractors closer than that gap are no longer told apart
+//! (the price of the budget). Tested in `crates/explore/tests/identity.rs`: the README's
+//! basins example groups the same from 16 rows as from 64.
+//!
 //! The grouping of many sets into attractors is `crate::grouping`'s.
 //!
 //! All diverged points are one "attractor" (escape to infinity); points without rows are one
@@ -42,6 +60,13 @@ use rotorsweep_kernel::{PointResult, RegimeKind, Status};
 
 /// Rows of a point's Poincare set (its last ones).
 pub const SET_ROWS: usize = 64;
+
+/// The fewest rows a set may be cut to ([`Signature::kept`], a large basin map's sets): every
+/// cycle the regime test can name (period at most `rotorsweep_kernel::regime::MAX_PERIOD`,
+/// 16) still has each of its points among 16 consecutive rows, so a settled cycle cut to them
+/// keeps a tolerance of rounding (its window's coverage by the kept rows is its return
+/// distance).
+pub const MIN_SET_ROWS: usize = 16;
 
 /// The constants of the identity threshold (module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -68,6 +93,21 @@ impl Default for Tolerance {
 pub struct Signature {
     pub(crate) kind: RegimeKind,
     pub(crate) rows: Vec<[f64; 4]>,
+    /// For a set cut from a longer window ([`Signature::kept`]): what its tolerance is
+    /// derived from. None: from its own rows.
+    pub(crate) window: Option<Window>,
+}
+
+/// What a set cut from a longer window keeps of that window for its tolerance (module docs,
+/// "Sets cut to fewer rows").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Window {
+    /// The window's drift (between its halves).
+    drift: f64,
+    /// The window's sampling scale.
+    sampling: f64,
+    /// The directed distance from the window's rows to the kept ones.
+    coverage: f64,
 }
 
 impl Signature {
@@ -83,12 +123,49 @@ impl Signature {
             _ => SET_ROWS.min(n),
         };
         let rows = (n - take..n).map(|i| r.poincare.row(i)).collect();
-        Signature { kind, rows }
+        Signature {
+            kind,
+            rows,
+            window: None,
+        }
+    }
+
+    /// The signature of a computed point holding only the last `rows` rows of its
+    /// [`Signature::of`] set (at least one; all of them when it has no more), its tolerance
+    /// derived from the whole window (module docs, "Sets cut to fewer rows"). A large basin
+    /// map keeps sets cut so (`crate::cost::plan`), at least [`MIN_SET_ROWS`] rows each.
+    pub fn kept(r: &PointResult, rows: usize) -> Signature {
+        Signature::of(r).cut(rows)
+    }
+
+    /// This set cut to its last `rows` rows (at least one), its tolerance derived from the
+    /// whole of it; itself if it has no more rows or is already cut.
+    pub fn cut(self, rows: usize) -> Signature {
+        let rows = rows.max(1);
+        if self.rows.len() <= rows || self.window.is_some() {
+            return self;
+        }
+        let (drift, sampling) = spread(&self.rows);
+        let kept = self.rows[self.rows.len() - rows..].to_vec();
+        let coverage = directed(&self.rows, &kept);
+        Signature {
+            kind: self.kind,
+            rows: kept,
+            window: Some(Window {
+                drift,
+                sampling,
+                coverage,
+            }),
+        }
     }
 
     /// A signature from its parts (rows as (X, X', Y, Y')).
     pub fn new(kind: RegimeKind, rows: Vec<[f64; 4]>) -> Signature {
-        Signature { kind, rows }
+        Signature {
+            kind,
+            rows,
+            window: None,
+        }
     }
 
     /// The regime (a label: identity does not depend on it).
@@ -179,6 +256,32 @@ pub(crate) fn directed_within(from: &[[f64; 4]], to: &[[f64; 4]], bound: f64) ->
         .all(|p| to.iter().any(|q| distance(p, q) <= bound))
 }
 
+/// A set's drift (the Hausdorff distance between its halves) and its sampling scale (its
+/// largest nearest-neighbour distance), module docs.
+fn spread(rows: &[[f64; 4]]) -> (f64, f64) {
+    // The sampling scale: each row's nearest other row, one distance a pair.
+    let mut nearest = vec![f64::INFINITY; rows.len()];
+    for i in 0..rows.len() {
+        for j in i + 1..rows.len() {
+            let d = distance(&rows[i], &rows[j]);
+            nearest[i] = nearest[i].min(d);
+            nearest[j] = nearest[j].min(d);
+        }
+    }
+    let sampling = if rows.len() < 2 {
+        0.0
+    } else {
+        nearest.iter().fold(0.0f64, |m, &d| m.max(d))
+    };
+    let half = rows.len() / 2;
+    let drift = if half == 0 {
+        0.0
+    } else {
+        hausdorff(&rows[..half], &rows[half..])
+    };
+    (drift, sampling)
+}
+
 /// What the grouping keeps of a set besides its rows.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Shape {
@@ -204,31 +307,19 @@ impl Shape {
                 scale = scale.max(r[c].abs());
             }
         }
-        // The sampling scale: each row's nearest other row, one distance a pair.
-        let mut nearest = vec![f64::INFINITY; rows.len()];
-        for i in 0..rows.len() {
-            for j in i + 1..rows.len() {
-                let d = distance(&rows[i], &rows[j]);
-                nearest[i] = nearest[i].min(d);
-                nearest[j] = nearest[j].min(d);
+        let tolerance = match s.window {
+            // The window's tolerance, plus how far the window lies from the rows kept.
+            Some(w) => w.drift.max(tol.sampling * w.sampling) + w.coverage,
+            None => {
+                let (drift, sampling) = spread(rows);
+                drift.max(tol.sampling * sampling)
             }
-        }
-        let sampling = if rows.len() < 2 {
-            0.0
-        } else {
-            nearest.iter().fold(0.0f64, |m, &d| m.max(d))
-        };
-        let half = rows.len() / 2;
-        let drift = if half == 0 {
-            0.0
-        } else {
-            hausdorff(&rows[..half], &rows[half..])
         };
         Shape {
             lo,
             hi,
             scale,
-            tolerance: drift.max(tol.sampling * sampling),
+            tolerance,
         }
     }
 
@@ -364,5 +455,56 @@ mod tests {
         let drift = hausdorff(&settling[..32], &settling[32..]);
         let s = Signature::new(RegimeKind::Periodic(1), settling);
         assert!((s.tolerance(&tol) - drift).abs() < 1e-15 && drift > 0.05);
+    }
+
+    #[test]
+    fn a_cut_set_keeps_its_windows_tolerance_and_its_coverage() {
+        let tol = Tolerance::default();
+        // A settled period-16 cycle, 64 rows: cut to 16 rows it keeps every cycle point, so
+        // its tolerance stays rounding (its own 16 rows would have a sampling scale of a
+        // cycle step: each point appears once).
+        let cycle: Vec<[f64; 4]> = (0..64)
+            .map(|i| {
+                let t = (i % 16) as f64 * std::f64::consts::TAU / 16.0;
+                [t.cos(), t.sin(), 0.5, 0.0]
+            })
+            .collect();
+        let full = Signature::new(RegimeKind::Periodic(16), cycle.clone());
+        let cut = full.clone().cut(MIN_SET_ROWS);
+        assert_eq!(cut.rows().len(), 16);
+        assert_eq!(cut.rows(), &cycle[48..]);
+        assert!(cut.tolerance(&tol) < 1e-12, "{}", cut.tolerance(&tol));
+        assert!(same_attractor(&full, &cut, &tol));
+        let own = Signature::new(RegimeKind::Periodic(16), cycle[48..].to_vec());
+        assert!(own.tolerance(&tol) > 0.3, "{}", own.tolerance(&tol));
+        // Cutting to the whole set, or twice, changes nothing.
+        assert_eq!(full.clone().cut(64), full);
+        assert_eq!(cut.clone().cut(8), cut);
+        // A torus sample (golden-angle rotation) cut to 16 rows: the window's tolerance plus
+        // the coverage, computed here the naive way; two cuts of one run are one attractor.
+        // The price of 16 rows: the coverage is 0.27 of the radius (against a sampling scale
+        // of 0.13 for 64 rows), so a ring twice as large is no longer told apart (thresholds
+        // 0.4 and 0.8 of a unit radius); one three times as large still is.
+        let w = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        let ring = |r: f64, from: usize| -> Signature {
+            Signature::new(
+                RegimeKind::QuasiPeriodic,
+                (from..from + 64)
+                    .map(|k| {
+                        let t = w * k as f64;
+                        [r * t.cos(), r * t.sin(), 0.0, 0.0]
+                    })
+                    .collect(),
+            )
+        };
+        let a = ring(1.0, 0);
+        let a16 = a.clone().cut(16);
+        let coverage = directed(a.rows(), a16.rows());
+        assert_eq!(a16.tolerance(&tol), a.tolerance(&tol) + coverage);
+        assert!(same_attractor(&a16, &ring(1.0, 64).cut(16), &tol));
+        assert!(same_attractor(&a16, &ring(1.0, 64), &tol));
+        assert!(coverage > 0.2 && coverage < 0.3, "{coverage}");
+        assert!(same_attractor(&a16, &ring(2.0, 64).cut(16), &tol));
+        assert!(!same_attractor(&a16, &ring(3.0, 64).cut(16), &tol));
     }
 }

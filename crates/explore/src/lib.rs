@@ -13,6 +13,7 @@
 //!   order of the points).
 //! - [`boundary`]: regime [`Boundary`]s along one axis.
 //! - [`cost`]: what an analysis costs before it runs, and its plan under the limits.
+//! - [`error`]: [`SummaryError`], why an analysis does not apply to a job or costs too much.
 //! - [`branches`]: the intervals where a continuation's up and down branches differ.
 //! - [`fractions`]: basin fractions along a parameter, attractors matched across its values.
 //! - [`summary`]: the JSON answers of the analyses (the server's routes and `rotorsweep sweep
@@ -39,6 +40,7 @@
 pub mod boundary;
 pub mod branches;
 pub mod cost;
+pub mod error;
 pub mod fractions;
 pub mod grouping;
 pub mod identity;

@@ -9,7 +9,8 @@
 //!
 //! Memory: [`AttractorMap`] keeps every finished point's Poincare set until it groups them
 //! all at the end (a grouping that does not depend on the order of the points needs them
-//! all); [`BasinSummary`] one value's samples at a time and the fractions per value;
+//! all), cut to fewer rows for a map too large for whole sets ([`AttractorMap::with_rows`],
+//! `crate::cost::attractor_set_rows`); [`BasinSummary`] one value's samples at a time and the fractions per value;
 //! [`BoundarySummary`] an (axis position, regime) pair a point; [`BranchSummary`] the up
 //! branch's signatures (its last 64 rows) until the down branch pairs them. The point limit
 //! bounds all four, and `crate::cost` models each one's work and bytes: the server plans an
@@ -18,37 +19,21 @@
 //! [`SummaryError`] `too_many_attractors`.
 
 use rotorsweep_kernel::{PointResult, RegimeKind, Status};
-use rotorsweep_spec::{AxisParam, Branch, Continuation, JobSpec};
+use rotorsweep_spec::{AxisParam, Branch, Continuation, JobSpec, Limits};
 use serde_json::{json, Value};
 
 use crate::boundary::boundaries;
 use crate::branches::{differences_of, restarted as restarted_of, Compared};
+use crate::cost::{attractor_set_rows, set_rows};
 use crate::fractions::{BasinTracker, EventKind};
 use crate::grouping::Attractors;
-use crate::identity::{same_attractor, Signature, Tolerance};
+use crate::identity::{same_attractor, Signature, Tolerance, MIN_SET_ROWS, SET_ROWS};
 
 /// The most points a job may have (its index bound, [`JobSpec::max_index`]) for a summary: a
 /// per-point answer of 250,000 entries is a few MB of JSON.
 pub const MAX_SUMMARY_POINTS: u64 = 250_000;
 
-/// Why a summary does not apply to a job.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct SummaryError {
-    /// The machine-readable code: `not_a_basins_job`, `not_a_continuation_both_job`,
-    /// `not_one_axis`, `too_many_points`; `analysis_too_expensive` (the cost model's plan,
-    /// `crate::cost::plan`) and `too_many_attractors` (a grouping's cap).
-    pub code: &'static str,
-    /// What is wrong, in a sentence.
-    pub message: String,
-}
-
-impl std::fmt::Display for SummaryError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.message)
-    }
-}
-
-impl std::error::Error for SummaryError {}
+pub use crate::error::SummaryError;
 
 /// A summary of a job's points, fed in ascending index order.
 pub trait Summary {
@@ -124,10 +109,14 @@ pub struct AttractorMap {
     /// The index of each set pushed to `groups`, in order.
     indices: Vec<u32>,
     points: usize,
+    /// Rows each set keeps ([`Signature::kept`]).
+    rows: usize,
 }
 
 impl AttractorMap {
-    /// Any job up to [`MAX_SUMMARY_POINTS`].
+    /// Any job up to [`MAX_SUMMARY_POINTS`], its sets cut to the rows the default limits allow
+    /// (`crate::cost::attractor_set_rows`: whole sets up to about 110,000 points), as a server
+    /// with the default limits does.
     pub fn new(spec: &JobSpec) -> Result<AttractorMap, SummaryError> {
         AttractorMap::grouped(spec, Attractors::new(Tolerance::default()))
     }
@@ -137,12 +126,23 @@ impl AttractorMap {
         AttractorMap::grouped(spec, Attractors::with_cap(Tolerance::default(), cap))
     }
 
+    /// This map keeping `rows` rows a set (at least one; a plan's
+    /// [`set_rows`](crate::cost::AnalysisCost::set_rows)).
+    pub fn with_rows(mut self, rows: usize) -> AttractorMap {
+        self.rows = rows.max(1);
+        self
+    }
+
     fn grouped(spec: &JobSpec, groups: Attractors) -> Result<AttractorMap, SummaryError> {
         too_large(spec)?;
+        let rows = attractor_set_rows(spec, &Limits::default())
+            .unwrap_or(MIN_SET_ROWS as u64)
+            .min(set_rows(spec));
         Ok(AttractorMap {
             groups,
             indices: Vec::new(),
             points: spec.point_count(),
+            rows: usize::try_from(rows).unwrap_or(SET_ROWS).max(1),
         })
     }
 }
@@ -154,7 +154,7 @@ impl Summary for AttractorMap {
         // `new`, so the index fits).
         self.points = self.points.max(index as usize + 1);
         self.indices.push(index as u32);
-        self.groups.push(Signature::of(r));
+        self.groups.push(Signature::kept(r, self.rows));
         Ok(())
     }
 

@@ -4,7 +4,8 @@
 
 use rayon::prelude::*;
 use rotorsweep_explore::{
-    basin_fractions, same_attractor, AttractorMap, Attractors, Signature, Summary, Tolerance,
+    basin_fractions, identity::MIN_SET_ROWS, same_attractor, AttractorMap, Attractors, Signature,
+    Summary, Tolerance,
 };
 use rotorsweep_kernel::{compute_point, PointResult};
 use rotorsweep_spec::JobSpec;
@@ -69,6 +70,22 @@ fn groups_are_what_far_longer_runs_say() {
         for e in &ends {
             assert!(e.tolerance(&tol) < 1e-6, "s = {s}: {}", e.tolerance(&tol));
         }
+        // Sets cut to the fewest rows a large basin map keeps (16, their tolerances from their
+        // whole 64-row windows): the same groups, with the same ids and counts.
+        let cut: Vec<Signature> = short[v * k..(v + 1) * k]
+            .iter()
+            .map(|r| Signature::kept(r, MIN_SET_ROWS))
+            .collect();
+        assert!(cut.iter().all(|c| c.rows().len() == MIN_SET_ROWS));
+        let c = Attractors::group(&cut, &tol);
+        assert_eq!(c.ids, g.ids, "s = {s}: 16 rows against 64");
+        let counts = |g: &rotorsweep_explore::Grouping| -> Vec<(u64, String)> {
+            g.attractors
+                .iter()
+                .map(|a| (a.count, a.kind.label()))
+                .collect()
+        };
+        assert_eq!(counts(&c), counts(&g), "s = {s}");
         // Permuted starts: the same groups, ids and representatives.
         let perm: Vec<usize> = (0..k).map(|i| (i * 37 + 11) % k).collect();
         let shuffled: Vec<Signature> = perm.iter().map(|&i| sigs[i].clone()).collect();
@@ -106,8 +123,22 @@ fn a_basin_map_with_its_axes_swapped_is_grouped_the_same() {
             .map(|i| compute_point(&job.point(i)))
             .collect();
         let mut m = AttractorMap::new(&job).unwrap();
+        // The same map keeping 16 rows a set, as a map of 250,000 points would.
+        let mut m16 = AttractorMap::new(&job).unwrap().with_rows(MIN_SET_ROWS);
         for (i, r) in results.iter().enumerate() {
             m.add(i as u64, Some(r)).unwrap();
+            m16.add(i as u64, Some(r)).unwrap();
+        }
+        let (whole, cut) = (m.finish().unwrap(), m16.finish().unwrap());
+        assert_eq!(whole["points"], cut["points"], "16 rows against 64");
+        for (a, b) in whole["attractors"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(cut["attractors"].as_array().unwrap())
+        {
+            assert_eq!((&a["id"], &a["count"]), (&b["id"], &b["count"]));
+            assert_eq!(b["poincare"].as_array().unwrap().len(), MIN_SET_ROWS);
         }
         let starts: Vec<(f64, f64)> = (0..job.point_count())
             .map(|i| {
@@ -115,7 +146,7 @@ fn a_basin_map_with_its_axes_swapped_is_grouped_the_same() {
                 (ic.x, ic.y)
             })
             .collect();
-        (m.finish().unwrap(), starts)
+        (whole, starts)
     };
     let (a, a_starts) = map(["x0", "y0"]);
     let (b, b_starts) = map(["y0", "x0"]);

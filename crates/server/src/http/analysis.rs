@@ -87,14 +87,16 @@ fn unsuitable(e: SummaryError) -> ApiError {
     }
 }
 
-/// The summary of `analysis` for `spec`, with the cap on attractors `cap`.
+/// The summary of `analysis` for `spec`, with the cap on attractors `cap` and, for
+/// `/attractors`, sets of `rows` rows.
 fn summary_of(
     analysis: Analysis,
     spec: &JobSpec,
     cap: usize,
+    rows: usize,
 ) -> Result<Box<dyn DynSummary + Send>, SummaryError> {
     Ok(match analysis {
-        Analysis::Attractors => Box::new(AttractorMap::with_cap(spec, cap)?),
+        Analysis::Attractors => Box::new(AttractorMap::with_cap(spec, cap)?.with_rows(rows)),
         Analysis::Basins => Box::new(BasinSummary::with_cap(spec, cap)?),
         Analysis::Boundaries => Box::new(BoundarySummary::new(spec)?),
         Analysis::Branches => Box::new(BranchSummary::new(spec)?),
@@ -134,13 +136,14 @@ async fn answer(
         return Ok(json_response(body, "hit"));
     }
     let spec = state.store().job_spec(id).await?;
-    let mut summary = summary_of(analysis, &spec, usize::MAX).map_err(unsuitable)?;
-    // The cost model, before any work: refused at once, or the cap on attractors that keeps
-    // the work within the limits.
+    let mut summary = summary_of(analysis, &spec, usize::MAX, usize::MAX).map_err(unsuitable)?;
+    // The cost model, before any work: refused at once, or the cap on attractors (and the
+    // rows a set of /attractors keeps) that keeps the work and memory within the limits.
     let planned = plan(analysis, &spec, state.limits()).map_err(unsuitable)?;
     if analysis.groups() {
         let cap = usize::try_from(planned.attractors).unwrap_or(usize::MAX);
-        summary = summary_of(analysis, &spec, cap).map_err(unsuitable)?;
+        let rows = usize::try_from(planned.set_rows).unwrap_or(usize::MAX);
+        summary = summary_of(analysis, &spec, cap, rows).map_err(unsuitable)?;
     }
     let result_bytes = rotorsweep_kernel::cost::point_cost(&spec.point(0)).result_bytes;
     let page = (PAGE_BYTES / result_bytes.max(1)).clamp(1, PAGE);
