@@ -1190,7 +1190,8 @@ paths:
         computed at that value (failed and pending ones are not counted). Attractors keep their
         id from value to value by their sets first (one whose Poincare set is one attractor
         with a previous value's keeps its id, the nearest pairs first), then by their basins
-        (the previous value's attractor most of their samples went to); `events` lists where one is born, vanishes (its basin taken `into`
+        (the previous value's attractor most of their samples went to, the largest overlaps
+        first, equal ones to the nearer sets); `events` lists where one is born, vanishes (its basin taken `into`
         another) or merges into one whose Poincare set covers its own. 409
         `not_a_basins_job` for a job without `basins`.
         The job's finished points are read in index order from the database page by page and

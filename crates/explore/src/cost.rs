@@ -28,7 +28,8 @@
 //!   map keeps 25 rows a set; it is refused only when not even 16 fit.
 //! - `/basins` ([`crate::BasinSummary`]): the same per sample within its value (at most
 //!   min(G, K) attractors a value), and per value its attractors' sets against the previous
-//!   value's (G x G comparisons) and the basin overlaps (G x G passes over K samples); one value's samples held at a time,
+//!   value's (G x G comparisons, twice: the sets, then the distances that order equal basin
+//!   overlaps) and the basin overlaps (G x G passes over K samples); one value's samples held at a time,
 //!   every value's attractors and their sets in the answer.
 //! - `/boundaries` ([`crate::BoundarySummary`]): a tuple per point, a sort, a boundary per
 //!   point at most.
@@ -232,10 +233,14 @@ pub fn analysis_cost_with_rows(
                 // The overlaps: two passes over the samples per (attractor, previous one).
                 .saturating_add(2u64.saturating_mul(g.saturating_mul(g)));
             // Per value: every (attractor, previous one) pair's sets compared (`same_attractor`
-            // from scratch, and the distance), then a cover test per vanished attractor.
+            // from scratch, and the distance; once more the distance of a pair whose basins
+            // overlap, for equal overlaps), then a cover test per vanished attractor.
             let per_value = g
                 .saturating_mul(g)
-                .saturating_mul(same_attractor_work(r).saturating_add(compare_work(r)))
+                .saturating_mul(
+                    2u64.saturating_mul(same_attractor_work(r))
+                        .saturating_add(compare_work(r)),
+                )
                 .saturating_add(g.saturating_mul(compare_work(r)));
             let work = n
                 .saturating_mul(per_sample)

@@ -3,14 +3,16 @@
 //! into attractors, and each attractor's share of the samples reported. Attractors are matched
 //! across neighbouring values by their sets, then by their basins: sample j's start is the
 //! same at every value, so an attractor continues the previous value's attractor that most of
-//! its samples went to (ties to the lower id). That is what lets an attractor keep its id while its orbit moves
+//! its samples went to: greedily over all the pairs the sets left, the largest overlap first,
+//! equal overlaps to the nearer sets (their Hausdorff distance), then the lower ids; an
+//! attractor that loses its best match to a larger overlap takes its next best. That is what lets an attractor keep its id while its orbit moves
 //! with the parameter, where a match by Poincare set alone would see a new attractor at every
 //! step. The sets come first: an attractor whose set is one attractor ([`same_attractor`])
 //! with a previous one continues it (the nearest pairs first) whatever its basin did, so a
 //! basin that moves while its set stays is no event; the basins then match the rest. What
 //! cannot be matched is an event:
-//! - born: an attractor that continues none (its samples went to an attractor that another,
-//!   larger overlap continues, or to several);
+//! - born: an attractor that continues none (none of its samples went to a previous attractor
+//!   left unmatched);
 //! - merged: a previous attractor continued by none whose samples went mostly to an attractor
 //!   whose Poincare set covers its own (an attractor merging crisis);
 //! - vanished: continued by none otherwise (its basin was absorbed by `into`, if any sample
@@ -184,30 +186,35 @@ impl BasinTracker {
                 }
             }
             // Then the basins, for orbits that moved: overlap[a][b], samples now at local a
-            // that were at previous global b, among the pairs the sets left.
-            let mut claims: Vec<(usize, usize, usize)> = Vec::new(); // (overlap, local, prev id)
+            // that were at previous global b, among the pairs the sets left. Greedy over all
+            // such pairs, the largest overlap first (ties to the lower local, then the lower
+            // id), so that an attractor that loses its best previous one to a larger overlap
+            // still takes its next best (before, it was born anew and that one vanished).
+            // Equal overlaps go to the nearer sets (their Hausdorff distance): with few samples
+            // two pairs often overlap by as many, and the nearer pair is the orbit that moved.
+            let mut claims: Vec<(usize, f64, usize, usize)> = Vec::new(); // (overlap, distance, local, prev id)
             for a in (0..n_local).filter(|&a| global[a].is_none()) {
-                let mut best: Option<(usize, usize)> = None; // (overlap, id)
-                for (b, _) in prev_reps.iter().filter(|(b, _)| !taken.contains(b)) {
+                for (b, rep) in prev_reps.iter().filter(|(b, _)| !taken.contains(b)) {
                     let overlap = local
                         .iter()
                         .zip(prev_ids)
                         .filter(|(l, p)| **l == Some(a) && **p == Some(*b))
                         .count();
-                    if overlap > 0
-                        && best.is_none_or(|(o, id)| overlap > o || (overlap == o && *b < id))
-                    {
-                        best = Some((overlap, *b));
+                    if overlap > 0 {
+                        let d = set_distance(&list[a].representative, rep, tol)
+                            .map_or(f64::INFINITY, |d| d.hausdorff);
+                        claims.push((overlap, d, a, *b));
                     }
                 }
-                if let Some((o, b)) = best {
-                    claims.push((o, a, b));
-                }
             }
-            // The largest overlap wins a contested id; ties to the lower local id.
-            claims.sort_by(|x, y| y.0.cmp(&x.0).then(x.1.cmp(&y.1)));
-            for (_, a, b) in claims {
-                if !taken.contains(&b) {
+            claims.sort_by(|x, y| {
+                y.0.cmp(&x.0)
+                    .then(x.1.total_cmp(&y.1))
+                    .then(x.2.cmp(&y.2))
+                    .then(x.3.cmp(&y.3))
+            });
+            for (_, _, a, b) in claims {
+                if global[a].is_none() && !taken.contains(&b) {
                     taken.push(b);
                     global[a] = Some(b);
                 }
