@@ -16,7 +16,18 @@ impl HysteresisStudy {
     /// The conclusions, from the numbers.
     pub fn conclusions(&self) -> Vec<String> {
         let mut out = Vec::new();
-        let compared: usize = self.sweeps.iter().map(|s| s.xs.len()).sum();
+        // The values whose two branches are compared: a value where either chain restarted
+        // after a lost branch is not (the table's restarted column).
+        let values: usize = self.sweeps.iter().map(|s| s.xs.len()).sum();
+        let restarted: usize = self.sweeps.iter().map(|s| s.restarted).sum();
+        let compared = values - restarted;
+        let left_out = if restarted == 0 {
+            String::new()
+        } else {
+            format!(
+                " ({restarted} more of the {values} values are not compared: a chain diverged or failed before them and restarted from rest)"
+            )
+        };
         let differing: usize = self.sweeps.iter().map(BranchSweep::differing).sum();
         let intervals: usize = self.sweeps.iter().map(|s| s.intervals.len()).sum();
         let names: Vec<String> = self.sweeps.iter().map(|s| figure_label(s.preset)).collect();
@@ -27,7 +38,7 @@ impl HysteresisStudy {
                 .filter_map(|s| s.largest.map(|l| (s, l)))
                 .max_by(|a, b| a.1.distance.hausdorff.total_cmp(&b.1.distance.hausdorff));
             let mut s = format!(
-                "No hysteresis: over the {compared} values of s of {} the up and down branches went to the same attractor at every value",
+                "No hysteresis: over the {compared} values of s of {} whose branches are compared{left_out}, the up and down branches went to the same attractor at every one",
                 names.join(", ")
             );
             if let Some((sw, l)) = largest {
@@ -64,14 +75,14 @@ impl HysteresisStudy {
                 )
             };
             out.push(format!(
-                "The up and down branches differ at {differing} of {compared} values of s, in {intervals} intervals ({}); {firm}.",
+                "The up and down branches differ at {differing} of the {compared} values of s whose branches are compared{left_out}, in {intervals} intervals ({}); {firm}.",
                 self.sweeps
                     .iter()
                     .map(|s| format!(
-                        "{} at {} of {} values in {} interval{}",
+                        "{} at {} of {} values compared in {} interval{}",
                         figure_label(s.preset),
                         s.differing(),
-                        s.xs.len(),
+                        s.xs.len() - s.restarted,
                         s.intervals.len(),
                         if s.intervals.len() == 1 { "" } else { "s" }
                     ))
@@ -88,7 +99,7 @@ impl HysteresisStudy {
                     .map(BranchInterval::same_regime_count)
                     .sum::<usize>();
                 out.push(format!(
-                    "In {} ({}) the branches differ at {} values, {} of them with a branch on a cycle and {same} with the same regime on another Poincare set; the longest interval is s = {} .. {} ({} values: {}).",
+                    "In {} ({}) the branches differ at {} values, {} of them with a branch on a cycle and {same} with the same regime on another Poincare set; the longest interval is s = {} .. {} ({} values: {}){}.",
                     figure_label(s.preset),
                     s.label(),
                     s.differing(),
@@ -97,6 +108,14 @@ impl HysteresisStudy {
                     fmt_x(longest.last),
                     longest.pairs.len(),
                     pair_counts(longest),
+                    if s.restarted == 0 {
+                        String::new()
+                    } else {
+                        format!(
+                            "; {} values where a chain restarted after a divergence are left out of the intervals",
+                            s.restarted
+                        )
+                    },
                 ));
             }
         }
@@ -166,7 +185,10 @@ impl HysteresisStudy {
             "Each diagram over s is recomputed as two continuation chains on its own grid and \
              numerics: up the grid and down it, every point starting from the full discrete \
              state (X, X', Y, Y' and both operators' histories) its neighbour ended in, the \
-             first from rest. At each value the two branches' points are compared as \
+             first from rest. A chain whose point diverges (or fails) has lost its branch: its \
+             next point starts from rest again, so every value after it on that chain is \
+             counted as restarted and not compared (`rotorsweep_explore::restarted`), and the \
+             table's same, differing and restarted columns add up to its values. At each value the two branches' points are compared as \
              attractors (`rotorsweep_explore::same_attractor`: Poincare sets, the last 64 rows, \
              within the sum of their own tolerances, each the larger of the set's drift \
              between its two halves and its sampling scale, plus 1e-6 of the orbit's scale; \
