@@ -11,11 +11,14 @@ use rotorsweep_store::Store;
 
 /// A grid of `rows` x 2,000 points over (alpha, s).
 fn grid(rows: u64) -> JobSpec {
-    JobSpec::parse(&format!(
-        r#"{{"sweep": [{{"param": "alpha", "start": 0.1, "stop": {}, "step": 0.0001}},
+    JobSpec::parse_with_limits(
+        &format!(
+            r#"{{"sweep": [{{"param": "alpha", "start": 0.1, "stop": {}, "step": 0.0001}},
                        {{"param": "s", "start": 0.5, "stop": 2.49951, "step": 0.001}}]}}"#,
-        0.1 + 0.0001 * (rows as f64 - 1.0) + 0.00001
-    ))
+            0.1 + 0.0001 * (rows as f64 - 1.0) + 0.00001
+        ),
+        &rotorsweep_spec::Limits::unlimited(),
+    )
     .expect("spec")
 }
 

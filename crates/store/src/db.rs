@@ -283,3 +283,8 @@ pub(crate) async fn verify_secret(conn: &mut SqliteConnection) -> Result<Vec<u8>
     }
     Ok(secret)
 }
+
+/// A count or index as SQLite's integer (past i64::MAX, which no count reaches: the largest).
+pub(crate) fn to_i64(v: u64) -> i64 {
+    i64::try_from(v).unwrap_or(i64::MAX)
+}

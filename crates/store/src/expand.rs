@@ -7,7 +7,9 @@
 //! continuation, no refinement) writes the rows of its first [`EXPAND_SLICE`] points and sets
 //! `jobs.expanded` where the rest begins; points from there on are queued without a row. The
 //! rest is written a slice a transaction: by the server's expander ([`Store::expand_next`],
-//! between any other writes), and by a lease that finds fewer queued rows than it wants, which
+//! between any other writes, while the job has fewer than [`EXPAND_AHEAD`] queued rows, so
+//! that rows are written as leases come to need them and cached results as far as the cache
+//! serves), and by a lease that finds fewer queued rows than it wants, which
 //! writes the next slice itself in its own transaction (so workers never wait for the
 //! expander). Each slice takes what the cache holds for its points as the creation did.
 //!
@@ -23,18 +25,57 @@ use rotorsweep_spec::JobSpec;
 use sqlx::{Row, SqliteConnection};
 
 use crate::cache::{cache_key, CACHE_KEY_LEN};
-use crate::jobs::{cache_fill_sql, to_i64};
+use crate::db::to_i64;
 use crate::ledger;
+use crate::points::set_result_from;
 use crate::{Store, StoreError};
 
-/// The points whose rows one transaction writes: about 50 ms of the writer on a 2-core
-/// machine (rows, keys, cache lookups), so a report waits at most that long behind a slice.
-/// A job this small is written whole when it is created, as every job was before.
-pub const EXPAND_SLICE: u64 = 16_384;
+/// The points whose rows one transaction writes: 80-250 ms of the writer on a loaded 2-core
+/// machine (rows and their random cache keys, 20-25 us a point; the cache lookups, about 8),
+/// the most a report waits behind a slice (`create_job_time` example). A job this small is
+/// written whole when it is created, as every job was before.
+pub const EXPAND_SLICE: u64 = 4_096;
+
+/// The expander writes a job's next slice only while fewer of its points than this are queued
+/// with a row: it keeps ahead of the job's leases (and takes the cache as far as it serves), but
+/// it does not spend the writer on rows that no lease needs yet (a job of ten million points
+/// would otherwise take minutes of the writer from everyone's reports).
+pub const EXPAND_AHEAD: u64 = 16 * EXPAND_SLICE;
 
 /// Most points a lease writes while it looks for points to claim: a lease of a job whose
 /// next points are all in the cache writes slices until it finds work, but not without end.
 const LEASE_EXPAND_MAX: u64 = 4 * EXPAND_SLICE;
+
+/// The statement that copies, into every point `?3 <= idx < ?4` of job ?1 whose key equals a
+/// done point's, that point's result and where it came from. The origin is a computed point
+/// when there is one (the oldest job's), so that `source` names the job that computed it; the
+/// key's index (every keyed point, migration 0011) makes each lookup one probe, the done ones
+/// read from it. A cached point's completion number is `?5` (the job's counter when the slice
+/// is written, crate::expand) plus its place in the slice, plus one: unique in the job and
+/// above every result readable before; at creation its index + 1. The points computed later
+/// number on from the job's counter, set above them.
+///
+/// Only trusted results are shared (crate::trust): the server's own and verified ones with
+/// everyone, a result the owner's own worker reported only with the same owner (`?2`), pool
+/// results never. A copy keeps its origin's provenance (worker, reporter, trust, holder), so
+/// that a catch of its reporter finds the copy too.
+pub(crate) fn cache_fill_sql() -> String {
+    format!(
+        "UPDATE points AS p SET state = 'done', {}, \
+         source_job = COALESCE(o.source_job, o.job_id), source_idx = COALESCE(o.source_idx, o.idx), \
+         worker = o.worker, completed_by = o.completed_by, reporter_id = o.reporter_id, \
+         reporter = o.reporter, trust = o.trust, \
+         result_seq = ?5 + p.idx - ?3 + 1 \
+         FROM points AS o \
+         WHERE p.job_id = ?1 AND p.idx >= ?3 AND p.idx < ?4 \
+           AND o.rowid = (SELECT c.rowid FROM points AS c \
+             WHERE c.cache_key = p.cache_key AND c.state = 'done' AND c.job_id <> ?1 \
+               AND (c.trust IN ('local', 'verified') \
+                 OR (c.trust = 'owner' AND c.reporter_id = ?2)) \
+             ORDER BY c.source_job IS NOT NULL, c.job_id, c.idx LIMIT 1)",
+        set_result_from("o")
+    )
+}
 
 /// Whether the rows of `spec`'s points may be written after its creation: a plain job's
 /// (continuation chains and refinement rounds read every point's row).
@@ -150,16 +191,19 @@ impl Store {
     }
 
     /// Writes the next slice of [`EXPAND_SLICE`] point rows of the oldest job that still has
-    /// unwritten points (not a cancelled one: its points never run), in a write transaction of
-    /// its own, the keys hashed before it off the async threads. Returns how many points it
-    /// wrote: 0 when no job has any left. The server calls it until then, between any other
-    /// writes.
+    /// unwritten points and fewer than [`EXPAND_AHEAD`] queued with a row (not a cancelled one:
+    /// its points never run), in a write transaction of its own, the keys hashed before it off
+    /// the async threads. Returns how many points it wrote: 0 when no job needs any now. The
+    /// server calls it until then, between any other writes, and again on the work signal or
+    /// a second later.
     pub async fn expand_next(&self) -> Result<u64, StoreError> {
         let row = sqlx::query(
             "SELECT id, owner_id, expanded, total FROM jobs \
              WHERE expanded IS NOT NULL AND (flag IS NULL OR flag <> 'cancelled') \
+               AND queued - (total - expanded) < ? \
              ORDER BY id LIMIT 1",
         )
+        .bind(to_i64(EXPAND_AHEAD))
         .fetch_optional(self.read_pool())
         .await?;
         let Some(row) = row else {
@@ -189,5 +233,45 @@ impl Store {
         tx.commit().await?;
         self.count_cache(hits as u64, to - from - hits as u64);
         Ok(to - from)
+    }
+}
+
+#[cfg(test)]
+mod plans {
+    use super::cache_fill_sql;
+    use crate::Store;
+    use sqlx::Row;
+
+    /// A cache fill probes the key's index once a point (migration 0011 made it cover every
+    /// keyed point, so that storing a result does not write it): the plan must search
+    /// points_cache_key by key, never scan points for the origin.
+    #[tokio::test]
+    async fn a_cache_fill_probes_the_key_index() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(&dir.path().join("db.sqlite")).await.unwrap();
+        let (alice, _) = store.add_user("alice", false).await.unwrap();
+        let spec = rotorsweep_spec::JobSpec::parse(
+            r#"{"numerics": {"discard": 1, "keep": 2, "steps_per_period": 16},
+                "sweep": [{"param": "s", "start": 0.5, "step": 0.001, "stop": 0.6}]}"#,
+        )
+        .unwrap();
+        let job = store.create_job(&alice, &spec).await.unwrap().id;
+        let rows = sqlx::query(&format!("EXPLAIN QUERY PLAN {}", cache_fill_sql()))
+            .bind(job)
+            .bind(alice.id)
+            .bind(0)
+            .bind(101)
+            .bind(0)
+            .fetch_all(store.read_pool())
+            .await
+            .unwrap();
+        let steps: Vec<String> = rows.iter().map(|r| r.get("detail")).collect();
+        assert!(
+            steps
+                .iter()
+                .any(|s| s.contains("USING INDEX points_cache_key (cache_key=?)")),
+            "{steps:?}"
+        );
+        assert!(!steps.iter().any(|s| s.starts_with("SCAN")), "{steps:?}");
     }
 }

@@ -7,9 +7,9 @@ use rotorsweep_spec::JobSpec;
 use sqlx::sqlite::SqliteRow;
 use sqlx::{Row, SqliteConnection};
 
-use crate::db::NOW_SQL;
+use crate::db::{to_i64, NOW_SQL};
 use crate::ledger::{self, count, Transition, STATE_SQL};
-use crate::points::{set_result_from, PointState};
+use crate::points::PointState;
 use crate::quota::{check_quota, owner_use, OwnerUse};
 use crate::{expand, records};
 use crate::{Quota, Store, StoreError, User};
@@ -168,41 +168,6 @@ pub(crate) async fn job_on(conn: &mut SqliteConnection, id: i64) -> Result<JobIn
         Some(row) => job_from_row(&row),
         None => Err(StoreError::NotFound),
     }
-}
-
-/// The statement that copies, into every point `?3 <= idx < ?4` of job ?1 whose key equals a
-/// done point's, that point's result and where it came from. The origin is a computed point
-/// when there is one (the oldest job's), so that `source` names the job that computed it; the
-/// key's index (every keyed point, migration 0011) makes each lookup one probe, the done ones
-/// read from it. A cached point's completion number is `?5` (the job's counter when the slice
-/// is written, crate::expand) plus its place in the slice, plus one: unique in the job and
-/// above every result readable before; at creation its index + 1. The points computed later
-/// number on from the job's counter, set above them.
-///
-/// Only trusted results are shared (crate::trust): the server's own and verified ones with
-/// everyone, a result the owner's own worker reported only with the same owner (`?2`), pool
-/// results never. A copy keeps its origin's provenance (worker, reporter, trust, holder), so
-/// that a catch of its reporter finds the copy too.
-pub(crate) fn cache_fill_sql() -> String {
-    format!(
-        "UPDATE points AS p SET state = 'done', {}, \
-         source_job = COALESCE(o.source_job, o.job_id), source_idx = COALESCE(o.source_idx, o.idx), \
-         worker = o.worker, completed_by = o.completed_by, reporter_id = o.reporter_id, \
-         reporter = o.reporter, trust = o.trust, \
-         result_seq = ?5 + p.idx - ?3 + 1 \
-         FROM points AS o \
-         WHERE p.job_id = ?1 AND p.idx >= ?3 AND p.idx < ?4 \
-           AND o.rowid = (SELECT c.rowid FROM points AS c \
-             WHERE c.cache_key = p.cache_key AND c.state = 'done' AND c.job_id <> ?1 \
-               AND (c.trust IN ('local', 'verified') \
-                 OR (c.trust = 'owner' AND c.reporter_id = ?2)) \
-             ORDER BY c.source_job IS NOT NULL, c.job_id, c.idx LIMIT 1)",
-        set_result_from("o")
-    )
-}
-
-pub(crate) fn to_i64(v: u64) -> i64 {
-    i64::try_from(v).unwrap_or(i64::MAX)
 }
 
 pub(crate) async fn job_exists(conn: &mut SqliteConnection, id: i64) -> Result<(), StoreError> {
@@ -537,45 +502,5 @@ impl Store {
         p.queued += unwritten.unwrap_or(0).max(0) as u64;
         p.total = p.queued + p.running + p.done + p.failed;
         Ok(p)
-    }
-}
-
-#[cfg(test)]
-mod plans {
-    use super::cache_fill_sql;
-    use crate::Store;
-    use sqlx::Row;
-
-    /// A cache fill probes the key's index once a point (migration 0011 made it cover every
-    /// keyed point, so that storing a result does not write it): the plan must search
-    /// points_cache_key by key, never scan points for the origin.
-    #[tokio::test]
-    async fn a_cache_fill_probes_the_key_index() {
-        let dir = tempfile::tempdir().unwrap();
-        let store = Store::open(&dir.path().join("db.sqlite")).await.unwrap();
-        let (alice, _) = store.add_user("alice", false).await.unwrap();
-        let spec = rotorsweep_spec::JobSpec::parse(
-            r#"{"numerics": {"discard": 1, "keep": 2, "steps_per_period": 16},
-                "sweep": [{"param": "s", "start": 0.5, "step": 0.001, "stop": 0.6}]}"#,
-        )
-        .unwrap();
-        let job = store.create_job(&alice, &spec).await.unwrap().id;
-        let rows = sqlx::query(&format!("EXPLAIN QUERY PLAN {}", cache_fill_sql()))
-            .bind(job)
-            .bind(alice.id)
-            .bind(0)
-            .bind(101)
-            .bind(0)
-            .fetch_all(store.read_pool())
-            .await
-            .unwrap();
-        let steps: Vec<String> = rows.iter().map(|r| r.get("detail")).collect();
-        assert!(
-            steps
-                .iter()
-                .any(|s| s.contains("USING INDEX points_cache_key (cache_key=?)")),
-            "{steps:?}"
-        );
-        assert!(!steps.iter().any(|s| s.starts_with("SCAN")), "{steps:?}");
     }
 }

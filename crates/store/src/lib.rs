@@ -94,7 +94,7 @@ mod users;
 pub use audit::{AuditAction, AuditEntry, AuditFilter, SERVER_ACTOR};
 pub use cache::{cache_key, cache_key_with_version, CACHE_KEY_LEN};
 pub use db::SECRET_LEN;
-pub use expand::EXPAND_SLICE;
+pub use expand::{EXPAND_AHEAD, EXPAND_SLICE};
 pub use jobs::{JobAction, JobFilter, JobInfo, JobState, Progress};
 pub use metrics::QueueMetrics;
 pub use points::{ComputedBy, PointSource, PointState, StoredOutcome, StoredPoint, Trust};

@@ -6,7 +6,8 @@
 use futures_util::Stream;
 use sqlx::Row;
 
-use crate::jobs::{job_exists, to_i64};
+use crate::db::to_i64;
+use crate::jobs::job_exists;
 use crate::ledger::count;
 use crate::points::{point_columns, point_from_row, PointState};
 use crate::records::Slots;

@@ -219,3 +219,39 @@ async fn written_rows(pool: &SqlitePool) -> i64 {
         .await
         .unwrap()
 }
+
+#[tokio::test]
+async fn the_expander_stays_a_bounded_distance_ahead_of_the_leases() {
+    use rotorsweep_store::EXPAND_AHEAD;
+    let d = db().await;
+    let pool = rows_pool(&d).await;
+    let alice = user(&d.store, "alice").await;
+    let points = EXPAND_AHEAD + 3 * EXPAND_SLICE;
+    let job = d
+        .store
+        .create_job(&alice, &cheap_spec(points))
+        .await
+        .unwrap();
+    while d.store.expand_next().await.unwrap() > 0 {}
+    // Rows for EXPAND_AHEAD queued points, and no more: none of them is leased yet.
+    assert_eq!(
+        written(&pool, job.id).await,
+        (EXPAND_AHEAD as i64, Some(EXPAND_AHEAD as i64))
+    );
+    // Leases take points (here, and the lease's points stay running): the expander writes on
+    // until EXPAND_AHEAD are queued with a row again.
+    let lease = d
+        .store
+        .lease("w", 2 * EXPAND_SLICE as usize, 60)
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!(lease.indices, (0..2 * EXPAND_SLICE).collect::<Vec<_>>());
+    while d.store.expand_next().await.unwrap() > 0 {}
+    let ahead = EXPAND_AHEAD + 2 * EXPAND_SLICE;
+    assert_eq!(
+        written(&pool, job.id).await,
+        (ahead as i64, Some(ahead as i64))
+    );
+    counters_agree(&d.store, job.id).await;
+}
