@@ -8,3 +8,6 @@
 -- every point has its row (every job before this migration, and every job once expanded).
 ALTER TABLE jobs ADD COLUMN expanded INTEGER;
 CREATE INDEX jobs_expanding ON jobs (id) WHERE expanded IS NOT NULL;
+-- The jobs a lease may take points from: an idle worker's poll and every lease read them, and
+-- without this they read every job the server ever ran.
+CREATE INDEX jobs_with_work ON jobs (owner_id, priority DESC, id) WHERE flag IS NULL AND queued > 0;

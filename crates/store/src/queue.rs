@@ -103,6 +103,19 @@ async fn leasable_segments(
     Ok(segments)
 }
 
+/// Whether a job in scope (`?1`: its owner, NULL: any) has queued points, and the earliest
+/// lease expiry: what every lease attempt and idle poll reads first. Both terms come from
+/// indexes (jobs_with_work of 0013, points_running), not from every job the server ran.
+const MAY_HAVE_WORK: &str = "SELECT EXISTS (SELECT 1 FROM jobs WHERE flag IS NULL AND queued > 0 \
+         AND (?1 IS NULL OR owner_id = ?1)) AS queued, \
+       (SELECT MIN(lease_expires_at) FROM points WHERE state = 'running') AS next_expiry";
+
+/// The candidate jobs of a lease in lease order (the user whose last lease is oldest, then
+/// priority, then age), from jobs_with_work.
+const PICK_JOBS: &str = "SELECT j.id, j.owner_id FROM jobs j JOIN users u ON u.id = j.owner_id \
+     WHERE j.flag IS NULL AND j.queued > 0 AND (?1 IS NULL OR j.owner_id = ?1) \
+     ORDER BY u.last_lease_seq, u.id, j.priority DESC, j.id LIMIT 64";
+
 /// The job a lease attempt takes its points from ([`Store::pick_job`]).
 struct Pick {
     job_id: i64,
@@ -397,14 +410,10 @@ impl Store {
         if self.known_idle(scope, generation, now) {
             return Ok(None);
         }
-        let row = sqlx::query(
-            "SELECT EXISTS (SELECT 1 FROM jobs WHERE flag IS NULL AND queued > 0 \
-                 AND (?1 IS NULL OR owner_id = ?1)) AS queued, \
-               (SELECT MIN(lease_expires_at) FROM points WHERE state = 'running') AS next_expiry",
-        )
-        .bind(scope_owner(scope))
-        .fetch_one(self.read_pool())
-        .await?;
+        let row = sqlx::query(MAY_HAVE_WORK)
+            .bind(scope_owner(scope))
+            .fetch_one(self.read_pool())
+            .await?;
         let queued: bool = row.try_get("queued")?;
         let next_expiry: i64 = row
             .try_get::<Option<i64>, _>("next_expiry")?
@@ -426,14 +435,10 @@ impl Store {
         scope: LeaseScope,
         max: usize,
     ) -> Result<Option<Pick>, StoreError> {
-        let picks = sqlx::query(
-            "SELECT j.id, j.owner_id FROM jobs j JOIN users u ON u.id = j.owner_id \
-             WHERE j.flag IS NULL AND j.queued > 0 AND (?1 IS NULL OR j.owner_id = ?1) \
-             ORDER BY u.last_lease_seq, u.id, j.priority DESC, j.id LIMIT 64",
-        )
-        .bind(scope_owner(scope))
-        .fetch_all(&mut *tx)
-        .await?;
+        let picks = sqlx::query(PICK_JOBS)
+            .bind(scope_owner(scope))
+            .fetch_all(&mut *tx)
+            .await?;
         for row in &picks {
             let job_id: i64 = row.try_get("id")?;
             let owner_id: i64 = row.try_get("owner_id")?;
@@ -567,5 +572,39 @@ impl Store {
                 ))
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod plans {
+    use super::{MAY_HAVE_WORK, PICK_JOBS};
+    use crate::Store;
+    use sqlx::Row;
+
+    /// Lease attempts once read every job the server ever ran (with 10,000 finished jobs,
+    /// 2.5-3 ms an idle poll, 10-14 ms a lease of 16: the lease_time example): both queries
+    /// must find the jobs with work from jobs_with_work, for any user and for one.
+    #[tokio::test]
+    async fn lease_attempts_find_the_jobs_with_work_from_their_index() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(&dir.path().join("db.sqlite")).await.unwrap();
+        for sql in [MAY_HAVE_WORK, PICK_JOBS] {
+            for owner in [None, Some(1i64)] {
+                let rows = sqlx::query(&format!("EXPLAIN QUERY PLAN {sql}"))
+                    .bind(owner)
+                    .fetch_all(store.read_pool())
+                    .await
+                    .unwrap();
+                let steps: Vec<String> = rows.iter().map(|r| r.get("detail")).collect();
+                assert!(
+                    steps.iter().any(|s| s.contains("jobs_with_work")),
+                    "{sql}: {steps:?}"
+                );
+                assert!(
+                    !steps.iter().any(|s| s == "SCAN jobs" || s == "SCAN j"),
+                    "{sql}: {steps:?}"
+                );
+            }
+        }
     }
 }
