@@ -422,3 +422,88 @@ fn the_attractors_are_the_closed_forms_stable_whirls_born_and_vanishing_at_its_e
         .unwrap();
     assert_eq!(gone.attractor, big.id);
 }
+
+/// The basins job of this case at `values`, K = 64 starts drawn from `seed` over positions and
+/// velocities in [-2, 2].
+fn basins_job(values: &[f64], seed: u64) -> JobSpec {
+    let range = json!([-2, 2]);
+    let spec = json!({
+        "model": {"alpha": 1.0, "f": 0.0, "G": 0.0},
+        "numerics": {"discard": 400, "keep": 64},
+        "basins": {"samples": 64, "seed": seed, "x0": range, "y0": range,
+                   "xdot0": range, "ydot0": range},
+        "sweep": [{"param": "s", "values": values}]
+    });
+    JobSpec::parse_with_limit(&spec.to_string(), 100_000_000).unwrap()
+}
+
+/// Two seeds of 64 starts each at three values inside the bistable interval: every attractor
+/// either finds is one of the two stable whirls (nothing else), both whirls are found by the
+/// two seeds together, and each whirl's share of the starts agrees between the seeds within
+/// their sampling error: a difference of two binomial shares of K = 64 has a standard
+/// deviation of sqrt(2 p (1 - p) / K) (at most 0.088), and the test allows three of them
+/// around the pooled share p. (In [-2, 2]^4 the free whirl's basin is small, 3% to 19% of the
+/// starts, so at s = 2 one seed may miss it; three deviations of a share that small are a
+/// loose bound, the normal approximation being poor there.)
+#[test]
+fn two_seeds_share_the_basins_within_their_sampling_error() {
+    let values = [2.0, 2.5, 3.0];
+    let k = 64usize;
+    let shares: Vec<Vec<Vec<f64>>> = [1u64, 2]
+        .iter()
+        .map(|&seed| {
+            let job = basins_job(&values, seed);
+            let results: Vec<PointResult> = (0..job.point_count())
+                .into_par_iter()
+                .map(|i| compute_point(&job.point(i)))
+                .collect();
+            let per_value = (0..values.len()).map(|v| {
+                let sigs = results[v * k..(v + 1) * k]
+                    .iter()
+                    .map(|r| Some(Signature::of(r)))
+                    .collect();
+                (values[v], sigs)
+            });
+            let f = basin_fractions(per_value, &Tolerance::default());
+            f.values
+                .iter()
+                .enumerate()
+                .map(|(v, fr)| {
+                    let stable = Closed::of(&job.point(v * k), true).stable();
+                    assert_eq!(stable.len(), 2);
+                    // Each attractor is a stable whirl; its share goes to that whirl.
+                    let mut share = vec![0.0; stable.len()];
+                    for a in &fr.attractors {
+                        let (i, d) = stable
+                            .iter()
+                            .enumerate()
+                            .map(|(i, w)| (i, off(a.representative.rows(), w)))
+                            .min_by(|x, y| x.1.total_cmp(&y.1))
+                            .unwrap();
+                        assert!(d < 1e-5, "seed {seed}, s = {}: off by {d:e}", fr.value);
+                        share[i] += a.share;
+                    }
+                    share
+                })
+                .collect()
+        })
+        .collect();
+    for (v, &s) in values.iter().enumerate() {
+        for (w, (&a, &b)) in shares[0][v].iter().zip(&shares[1][v]).enumerate() {
+            let p = 0.5 * (a + b);
+            let sd = (2.0 * p * (1.0 - p) / k as f64).sqrt();
+            eprintln!(
+                "s = {s}, whirl {w}: shares {a} and {b} (3 sd = {})",
+                3.0 * sd
+            );
+            assert!(
+                p > 0.0 && p < 1.0,
+                "s = {s}: whirl {w} found by neither or by every start"
+            );
+            assert!(
+                (a - b).abs() <= 3.0 * sd,
+                "s = {s}, whirl {w}: {a} against {b}"
+            );
+        }
+    }
+}
