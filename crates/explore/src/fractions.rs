@@ -336,6 +336,35 @@ mod tests {
     }
 
     #[test]
+    fn an_attractor_that_loses_its_best_basin_match_takes_its_next_best() {
+        // Two moving cycles (their sets never one attractor across values). At value 0,
+        // samples 0..5 are on the cycle at X = 1, sample 5 on the one at X = 5. At value 1,
+        // the cycles are at 1.5 and 4.5; samples 2, 3, 4 on the first, 0, 1, 5 on the second:
+        // both overlap most with the first cycle's basin (3 and 2 samples). The larger overlap
+        // continues it; the second continues the cycle its one remaining sample came from,
+        // rather than being born while that one vanishes.
+        let tol = Tolerance::default();
+        let v0: Vec<_> = (0..6)
+            .map(|j| if j < 5 { at(1.0) } else { at(5.0) })
+            .collect();
+        let v1: Vec<_> = (0..6)
+            .map(|j| {
+                if (2..5).contains(&j) {
+                    at(1.5)
+                } else {
+                    at(4.5)
+                }
+            })
+            .collect();
+        let f = basin_fractions([(0.0, v0), (1.0, v1)], &tol);
+        assert!(f.events.is_empty(), "{:?}", f.events);
+        assert_eq!(ids(&f.values[0]), vec![(0, 5), (1, 1)]);
+        assert_eq!(ids(&f.values[1]), vec![(0, 3), (1, 3)]);
+        let x = |v: &ValueFractions, id: usize| v.attractors[id].representative.rows()[0][0];
+        assert_eq!((x(&f.values[1], 0), x(&f.values[1], 1)), (1.5, 4.5));
+    }
+
+    #[test]
     fn births_vanishings_and_merges() {
         let tol = Tolerance::default();
         // value 0: one attractor; value 1: samples 6.. go to a new one (born); value 2: the new
