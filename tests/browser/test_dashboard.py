@@ -111,6 +111,49 @@ LONE_JS = """([sel, rgb]) => {
 }"""
 
 
+# Issue 20: the colour of every pixel of a figure route's PNG (0xRRGGBB -> count), decoded by
+# the browser without colour management.
+PNG_COLOURS_JS = """async ([url, token]) => {
+  const r = await fetch(url, { headers: { Authorization: 'Bearer ' + token } });
+  if (!r.ok) return { error: r.status };
+  const bmp = await createImageBitmap(await r.blob(), { colorSpaceConversion: 'none', premultiplyAlpha: 'none' });
+  const c = new OffscreenCanvas(bmp.width, bmp.height);
+  const x = c.getContext('2d');
+  x.drawImage(bmp, 0, 0);
+  const d = x.getImageData(0, 0, bmp.width, bmp.height).data;
+  const m = {};
+  for (let i = 0; i < d.length; i += 4) {
+    const k = (d[i] << 16) | (d[i + 1] << 8) | d[i + 2];
+    m[k] = (m[k] || 0) + 1;
+  }
+  return m;
+}"""
+
+
+def same_palette(page, canvas, legend, job, token):
+    """Every regime of the page's legend: its swatch is the palette's colour of the class, the
+    canvas has pixels of exactly that colour, and the job's diagram.png (the figure a reader
+    downloads) has pixels of it too; the page's palette is the one palette.js serves."""
+    palette = dict(page.evaluate(
+        "async () => (await import('/assets/regimes.js')).REGIME_CLASSES.map((c) => [c.key, c.colour])"))
+    assert len(palette) == 19 and len(set(palette.values())) == 11, palette
+    entries = page.eval_on_selector_all(
+        f"{legend} .entry", "es => es.map((e) => [e.dataset.key, e.dataset.colour])")
+    assert entries, f"no legend entries in {legend}"
+    png = page.evaluate(PNG_COLOURS_JS, [f"/api/v1/jobs/{job}/diagram.png", token])
+    assert "error" not in png, png
+    png = {int(k): v for k, v in png.items()}
+    for key, colour in entries:
+        assert palette[key] == colour, (key, colour, palette[key])
+        rgb = int(colour[1:], 16)
+        on_page = page.evaluate(COLOUR_JS, [canvas, rgb])
+        print(f"palette {key} {colour}: page {on_page} px, PNG {png.get(rgb, 0)} px")
+        # Diverged points have no sample in the plot: the page ticks them under the axis,
+        # the PNG crosses them along the bottom, both in the diverged colour.
+        assert (on_page > 0 or key == "diverged") and png.get(rgb, 0) > 0, (key, colour, on_page, png.get(rgb, 0))
+    return len(entries)
+
+
 def api(path, token, body=None, method=None, base=None):
     req = urllib.request.Request((base or BASE) + path, method=method or ("POST" if body else "GET"))
     req.add_header("Authorization", "Bearer " + token)
@@ -523,6 +566,8 @@ def main():
         assert nx > 1000 and ny > 1000
         assert page.query_selector('button[data-action="pause"]').is_disabled()
         shot(page, "job.png")
+        n = same_palette(page, xs, "#d-legend", jid, ALICE)
+        print(f"one palette: {n} regimes of the diagram as in its PNG")
 
         # Wheel zoom narrows s; a drag box narrows the panel's value range.
         box = page.query_selector(xs).bounding_box()
@@ -580,6 +625,7 @@ def main():
         print(f"two-axis maps: regime {nr} pixels, LLE {nl} pixels")
         assert nr > 1000 and nl > 1000
         shot(bob, "map.png")
+        same_palette(bob, "#m-regime", "#m-legend", gid, BOB)
 
         # Beyond the grid: a continuation "both" job draws its branches in two colours with a
         # legend entry each; a basin map over (X0, Y0) and a basins job draw from /attractors

@@ -2,17 +2,19 @@
 //!
 //! A diagram reads its points twice: the first pass finds the axis ranges, the sample count and
 //! the regimes present; the second draws. Few samples (coarse grids) are drawn as dots that can
-//! be seen; the paper's resolution as single pixels, as its own diagrams are. In an SVG, single
-//! pixels are first collected into a grid of the plotting area and written as one rectangle per
-//! vertical run of equal colour, so that 25 million samples make at most one element per run
-//! of pixels, not one each.
+//! be seen; the paper's resolution as single pixels, as its own diagrams are. Single pixels are
+//! first collected into a grid of the plotting area, where the highest regime class of the
+//! palette wins a pixel (the page's rule: a dense column's colour does not depend on the order
+//! its points finished), and written as one rectangle per vertical run of equal colour, so
+//! that 25 million samples make at most one SVG element per run of pixels, not one each.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rotorsweep_kernel::RegimeKind;
 
+use crate::palette::Marker;
 use crate::style::{
-    draw_legend, large_chart, range_of, regime_class, Extent, RegimeClass, CLASSES,
+    draw_legend, large_chart, range_of, regime_class, Extent, Present, RegimeClass,
 };
 use crate::{pass, DrawResult, Figure, Format, PointSource, Results, Sample};
 
@@ -133,7 +135,7 @@ struct Survey {
     x: Scan,
     y: Scan,
     diverged: usize,
-    classes: [bool; CLASSES.len()],
+    classes: Present,
 }
 
 fn survey<S: PointSource + ?Sized>(source: &mut S) -> Result<Survey, Box<dyn std::error::Error>> {
@@ -156,8 +158,7 @@ struct PanelSpec<'s> {
     var: Var,
     coloring: Coloring,
     /// Draw a legend of these classes (the first panel of a coloured diagram).
-    legend: Option<&'s [bool; CLASSES.len()]>,
-    format: Format,
+    legend: Option<&'s Present>,
 }
 
 /// A grid of the plotting area's pixels, one colour code each (0: empty), for an SVG's runs.
@@ -182,10 +183,23 @@ impl PixelGrid {
         }
     }
 
+    /// Marks a pixel with `code` unless it holds a higher one: the highest class wins a
+    /// pixel whatever the order the points are drawn in (the page's rule too).
     fn set(&mut self, (px, py): (i32, i32), code: u8) {
         let (cx, cy) = (px - self.x0, py - self.y0);
         if cx >= 0 && cy >= 0 && (cx as usize) < self.w && (cy as usize) < self.h {
-            self.cells[cy as usize * self.w + cx as usize] = code;
+            let cell = &mut self.cells[cy as usize * self.w + cx as usize];
+            *cell = (*cell).max(code);
+        }
+    }
+
+    /// [`PixelGrid::set`] at the pixels of `marker` centred on `p`.
+    fn mark(&mut self, (px, py): (i32, i32), code: u8, marker: Marker) {
+        self.set((px, py), code);
+        if marker == Marker::Plus {
+            for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
+                self.set((px + dx, py + dy), code);
+            }
         }
     }
 
@@ -217,10 +231,13 @@ impl PixelGrid {
     }
 }
 
-fn sample_color(coloring: Coloring, s: &Sample<'_>) -> RGBColor {
-    match coloring {
-        Coloring::Black => BLACK,
-        Coloring::Regime => regime_class(s.kind).color(),
+/// The marker of a grid code (1: black, as printed, always dots; 2 + a class's code).
+fn marker_of(code: u8) -> Marker {
+    match code {
+        0 | 1 => Marker::Dot,
+        c => RegimeClass::all()
+            .nth(c as usize - 2)
+            .map_or(Marker::Dot, |c| c.marker()),
     }
 }
 
@@ -252,12 +269,17 @@ where
     )?;
     let big = scan.samples < DOT_SAMPLES;
     let inside = |y: f64| y >= y0 && y <= y1;
-    let mut grid = (!big && spec.format == Format::Svg).then(|| {
+    // Dense: every sample a pixel (a plus of five for the long periods) of a grid of the
+    // plotting area, where the highest class wins a pixel, written as one rectangle per
+    // vertical run. Sparse: the samples sorted by class and drawn as discs (pluses) in that
+    // order, so that the highest class is on top. Either way the picture does not depend on
+    // the order the points come in.
+    let mut grid = (!big).then(|| {
         let (xr, yr) = chart.plotting_area().get_pixel_range();
         PixelGrid::new(xr, yr)
     });
+    let mut sparse: Vec<(u8, f64, f64)> = Vec::new();
     let mut diverged: Vec<f64> = Vec::new();
-    let mut failure: Option<Box<dyn std::error::Error>> = None;
     pass(source, &mut |s| {
         let x = match (xs.get(s.index), beyond) {
             (Some(&x), _) => x,
@@ -267,61 +289,61 @@ where
         if !s.bounded {
             diverged.push(x);
         }
-        if failure.is_some() {
-            return;
-        }
-        let color = sample_color(spec.coloring, s);
+        let code = match spec.coloring {
+            Coloring::Black => 1,
+            Coloring::Regime => regime_class(s.kind).code() as u8 + 2,
+        };
         let pts = spec
             .var
             .pick(s)
             .iter()
             .filter(|y| inside(**y))
             .map(|&y| (x, y));
-        let drawn = if let Some(grid) = grid.as_mut() {
-            let code = match spec.coloring {
-                Coloring::Black => 1,
-                Coloring::Regime => regime_class(s.kind).code() as u8 + 2,
-            };
+        if let Some(grid) = grid.as_mut() {
+            let marker = marker_of(code);
             for p in pts {
-                grid.set(chart.backend_coord(&p), code);
+                grid.mark(chart.backend_coord(&p), code, marker);
             }
-            Ok(())
-        } else if big {
-            chart
-                .draw_series(pts.map(|p| Circle::new(p, 2, color.filled())))
-                .map(|_| ())
         } else {
-            chart
-                .draw_series(pts.map(|p| Pixel::new(p, color)))
-                .map(|_| ())
-        };
-        if let Err(e) = drawn {
-            failure = Some(Box::new(e));
+            sparse.extend(pts.map(|(x, y)| (code, x, y)));
         }
     })?;
-    if let Some(e) = failure {
-        return Err(e);
-    }
+    let color_of = |code: u8| {
+        if code == 1 {
+            BLACK
+        } else {
+            RegimeClass::all()
+                .nth(code as usize - 2)
+                .map_or(BLACK, |c| c.color())
+        }
+    };
     if let Some(grid) = grid {
         let (xr, yr) = chart.plotting_area().get_pixel_range();
         let pixels = chart.plotting_area().strip_coord_spec();
         for (px, top, bottom, code) in grid.runs() {
-            let color = if code == 1 {
-                BLACK
-            } else {
-                CLASSES[code as usize - 2].color()
-            };
             let (cx, cy0, cy1) = (px - xr.start, top - yr.start, bottom - yr.start);
             pixels.draw(&Rectangle::new(
                 [(cx, cy0), (cx + 1, cy1 + 1)],
-                color.filled(),
+                color_of(code).filled(),
             ))?;
         }
+    }
+    sparse.sort_by_key(|s| s.0);
+    for (code, x, y) in sparse {
+        let color = color_of(code).filled();
+        match marker_of(code) {
+            Marker::Dot => chart.draw_series(std::iter::once(Circle::new((x, y), 2, color)))?,
+            Marker::Plus => chart.draw_series(std::iter::once(
+                EmptyElement::at((x, y))
+                    + Rectangle::new([(-3, -1), (4, 2)], color)
+                    + Rectangle::new([(-1, -3), (2, 4)], color),
+            ))?,
+        };
     }
     let mark_y = y0 + 0.02 * (y1 - y0);
     let cross = match spec.coloring {
         Coloring::Black => RED,
-        Coloring::Regime => RegimeClass::Diverged.color(),
+        Coloring::Regime => regime_class(RegimeKind::Diverged).color(),
     };
     chart.draw_series(diverged.iter().map(|&x| Cross::new((x, mark_y), 3, cross)))?;
     if let Some(present) = spec.legend {
@@ -344,11 +366,7 @@ impl<S: PointSource> Figure for Diagram<'_, S> {
         self.size
     }
 
-    fn draw<DB: DrawingBackend>(
-        &mut self,
-        root: &DrawingArea<DB, Shift>,
-        format: Format,
-    ) -> DrawResult
+    fn draw<DB: DrawingBackend>(&mut self, root: &DrawingArea<DB, Shift>, _: Format) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
@@ -382,7 +400,6 @@ impl<S: PointSource> Figure for Diagram<'_, S> {
                 var,
                 coloring: self.coloring,
                 legend,
-                format,
             };
             panel(area, &spec, self.xs, self.x_beyond, &sv, &mut self.source)?;
         }
@@ -402,11 +419,7 @@ impl Figure for Stack<'_> {
         (1200, self.height())
     }
 
-    fn draw<DB: DrawingBackend>(
-        &mut self,
-        root: &DrawingArea<DB, Shift>,
-        format: Format,
-    ) -> DrawResult
+    fn draw<DB: DrawingBackend>(&mut self, root: &DrawingArea<DB, Shift>, _: Format) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
@@ -426,7 +439,6 @@ impl Figure for Stack<'_> {
                 var: Var::X,
                 coloring: Coloring::Black,
                 legend: None,
-                format,
             };
             panel(area, &spec, xs, None, &sv, &mut source)?;
         }

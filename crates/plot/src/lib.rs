@@ -43,7 +43,9 @@
 //! # Layout
 //!
 //! - `font`: the embedded font, registered once per process.
-//! - `style`: regime colours, axis ranges.
+//! - [`palette`]: the regime classes, their colours and markers (the page's too), and the
+//!   colour-vision simulation they are checked under.
+//! - `style`: the palette for plotters, axis ranges.
 //! - `diagram`: bifurcation diagrams and stacks of them.
 //! - `map`: regime maps and LLE heat maps.
 //! - `point`: a point's panels.
@@ -54,6 +56,7 @@ mod attractor;
 mod diagram;
 mod font;
 mod map;
+pub mod palette;
 mod point;
 mod style;
 
@@ -67,8 +70,8 @@ pub use attractor::{attractor_color, BasinMap, BranchDiagram, BRANCH_COLORS};
 pub use diagram::{Coloring, Diagram, Stack, Vars};
 pub use font::init_fonts;
 pub use map::RegimeMap;
+pub use palette::{regime_class, RegimeClass};
 pub use point::{Panel, PointFigure, SPECTRUM_MAX_ORDER};
-pub use style::{regime_class, RegimeClass};
 
 /// What can go wrong drawing a figure.
 #[derive(Debug, thiserror::Error)]

@@ -6,7 +6,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::style::{axis, draw_legend, large_chart, regime_class, Extent, CLASSES};
+use crate::style::{axis, draw_legend, large_chart, regime_class, Extent, Present};
 use crate::{pass, DrawResult, Figure, Format, PointSource};
 
 /// A regime map (and LLE heat map) of a two-axis sweep.
@@ -79,7 +79,7 @@ impl<S: PointSource> RegimeMap<'_, S> {
         xcells: &[(f64, f64)],
         ycells: &[(f64, f64)],
         color: &dyn Fn(&crate::Sample<'_>) -> Option<RGBColor>,
-        legend: Option<&[bool; CLASSES.len()]>,
+        legend: Option<&Present>,
     ) -> DrawResult
     where
         DB::ErrorType: 'static,
@@ -160,7 +160,7 @@ impl<S: PointSource> Figure for RegimeMap<'_, S> {
         DB::ErrorType: 'static,
     {
         // First pass: the regimes present and the LLE's extent.
-        let mut present = [false; CLASSES.len()];
+        let mut present: Present = [false; crate::palette::CLASS_COUNT];
         let mut lle = Extent::default();
         pass(&mut self.source, &mut |s| {
             present[regime_class(s.kind).code()] = true;

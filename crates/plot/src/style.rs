@@ -3,88 +3,18 @@
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::RGBColor;
-use rotorsweep_kernel::RegimeKind;
 
-/// The colour classes of regimes: periods 1 to 4 each (the period-doubling cascade the paper
-/// follows), longer periods together, then the non-periodic kinds.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum RegimeClass {
-    /// Period 1.
-    Period1,
-    /// Period 2.
-    Period2,
-    /// Period 3.
-    Period3,
-    /// Period 4.
-    Period4,
-    /// Periods 5 to 16.
-    PeriodLong,
-    /// Quasi-periodic.
-    QuasiPeriodic,
-    /// Chaotic.
-    Chaotic,
-    /// Diverged.
-    Diverged,
-}
+use crate::palette::CLASS_COUNT;
+pub use crate::palette::{regime_class, RegimeClass};
 
-/// Every class, in legend order.
-pub(crate) const CLASSES: [RegimeClass; 8] = [
-    RegimeClass::Period1,
-    RegimeClass::Period2,
-    RegimeClass::Period3,
-    RegimeClass::Period4,
-    RegimeClass::PeriodLong,
-    RegimeClass::QuasiPeriodic,
-    RegimeClass::Chaotic,
-    RegimeClass::Diverged,
-];
-
-/// The colour class of a regime.
-pub fn regime_class(kind: RegimeKind) -> RegimeClass {
-    match kind {
-        RegimeKind::Periodic(1) => RegimeClass::Period1,
-        RegimeKind::Periodic(2) => RegimeClass::Period2,
-        RegimeKind::Periodic(3) => RegimeClass::Period3,
-        RegimeKind::Periodic(4) => RegimeClass::Period4,
-        RegimeKind::Periodic(_) => RegimeClass::PeriodLong,
-        RegimeKind::QuasiPeriodic => RegimeClass::QuasiPeriodic,
-        RegimeKind::Chaotic => RegimeClass::Chaotic,
-        RegimeKind::Diverged => RegimeClass::Diverged,
-    }
-}
+/// Presence flags of the regime classes, indexed by [`RegimeClass::code`].
+pub(crate) type Present = [bool; CLASS_COUNT];
 
 impl RegimeClass {
-    /// The legend's words.
-    pub fn label(self) -> &'static str {
-        match self {
-            RegimeClass::Period1 => "period-1",
-            RegimeClass::Period2 => "period-2",
-            RegimeClass::Period3 => "period-3",
-            RegimeClass::Period4 => "period-4",
-            RegimeClass::PeriodLong => "period-5..16",
-            RegimeClass::QuasiPeriodic => "quasi-periodic",
-            RegimeClass::Chaotic => "chaotic",
-            RegimeClass::Diverged => "diverged",
-        }
-    }
-
-    /// The colour (a categorical palette that stays distinct on white).
+    /// The colour, for plotters.
     pub fn color(self) -> RGBColor {
-        match self {
-            RegimeClass::Period1 => RGBColor(31, 119, 180),
-            RegimeClass::Period2 => RGBColor(44, 160, 44),
-            RegimeClass::Period3 => RGBColor(140, 86, 75),
-            RegimeClass::Period4 => RGBColor(148, 103, 189),
-            RegimeClass::PeriodLong => RGBColor(227, 119, 194),
-            RegimeClass::QuasiPeriodic => RGBColor(255, 127, 14),
-            RegimeClass::Chaotic => RGBColor(214, 39, 40),
-            RegimeClass::Diverged => RGBColor(127, 127, 127),
-        }
-    }
-
-    /// The class's position in [`CLASSES`].
-    pub(crate) fn code(self) -> usize {
-        CLASSES.iter().position(|c| *c == self).unwrap_or(0)
+        let [r, g, b] = self.rgb();
+        RGBColor(r, g, b)
     }
 }
 
@@ -184,17 +114,27 @@ impl Extent {
 /// chart's upper right corner.
 pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a>(
     chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
-    present: &[bool; CLASSES.len()],
+    present: &Present,
 ) -> crate::DrawResult
 where
     DB::ErrorType: 'static,
 {
-    for class in CLASSES.iter().filter(|c| present[c.code()]) {
+    for class in RegimeClass::all().filter(|c| present[c.code()]) {
         let color = class.color();
-        chart
+        let series = chart
             .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-            .label(class.label())
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled()));
+            .label(class.label());
+        // The swatch shows the marker: a plus for the periods that share a colour.
+        match class.marker() {
+            crate::palette::Marker::Dot => series.legend(move |(x, y)| {
+                EmptyElement::at((x, y)) + Rectangle::new([(-0, -5), (10, 5)], color.filled())
+            }),
+            crate::palette::Marker::Plus => series.legend(move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + Rectangle::new([(4, -5), (6, 5)], color.filled())
+                    + Rectangle::new([(0, -1), (10, 1)], color.filled())
+            }),
+        };
     }
     series_legend(chart)
 }

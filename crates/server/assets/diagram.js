@@ -14,7 +14,7 @@
 
 import { BACKGROUND, drawAxes, fitCanvas, fmt, padded, plotArea } from './plot.js';
 import { h, NBSP } from './dom.js';
-import { regimeColour, regimeKey, regimeLabel, regimeOrder, rgbaWord, REGIME } from './regimes.js';
+import { regimeColour, regimeKey, regimeLabel, regimeMarker, regimeOrder, rgbaWord, REGIME } from './regimes.js';
 
 const BG_WORD = rgbaWord(BACKGROUND);
 const BLACK = rgbaWord('#000000');
@@ -138,7 +138,7 @@ class Store {
  * from + step, ..., each sample is one multiply-add, one compare and one store into `words`
  * (the image as little-endian RGBA words), in pixel column (param - x0) * sx.
  */
-function drawSamples(words, W, H, d, vals, lut, x0, sx, y1, sy, from, step, dot) {
+function drawSamples(words, ranks, W, H, d, vals, lut, rk, plus, x0, sx, y1, sy, from, step, dot) {
   const param = d.param, start = d.start, rows = d.rows, keyOf = d.key, dodge = d.dodge, n = d.n;
   for (let i = from; i < n; i += step) {
     const fx = (param[i] - x0) * sx;
@@ -146,10 +146,32 @@ function drawSamples(words, W, H, d, vals, lut, x0, sx, y1, sy, from, step, dot)
     const c = lut[keyOf[i]];
     const e = start[i] + rows[i];
     if (dodge[i] === 0) {
+      // A regime's sample: its pixel unless a higher class holds it (the figures' rule:
+      // the picture does not depend on the order the points finished); a long period's is a
+      // plus of five pixels.
       const px = fx | 0;
+      const r = rk[keyOf[i]];
+      if (plus[keyOf[i]]) {
+        for (let k = start[i]; k < e; k++) {
+          const fy = (y1 - vals[k]) * sy;
+          if (!(fy >= 0 && fy < H)) continue;
+          const py = fy | 0;
+          for (let m = 0; m < 5; m++) {
+            const qx = px + (m === 1 ? -1 : m === 2 ? 1 : 0);
+            const qy = py + (m === 3 ? -1 : m === 4 ? 1 : 0);
+            if (qx < 0 || qx >= W || qy < 0 || qy >= H) continue;
+            const j = qy * W + qx;
+            if (r >= ranks[j]) { ranks[j] = r; words[j] = c; }
+          }
+        }
+        continue;
+      }
       for (let k = start[i]; k < e; k++) {
         const fy = (y1 - vals[k]) * sy;
-        if (fy >= 0 && fy < H) words[(fy | 0) * W + px] = c;
+        if (fy >= 0 && fy < H) {
+          const j = (fy | 0) * W + px;
+          if (r >= ranks[j]) { ranks[j] = r; words[j] = c; }
+        }
       }
       continue;
     }
@@ -304,6 +326,13 @@ export class Diagram {
     const step = this.stride(this.xRange());
     const lut = new Uint32Array(d.keys.length);
     d.keys.forEach((k, i) => (lut[i] = this.black ? BLACK : rgbaWord(keyColour(k))));
+    // Draw rank (1 + the palette's; 0 is the background) and marker of every key.
+    const rk = new Uint8Array(d.keys.length);
+    const plus = new Uint8Array(d.keys.length);
+    d.keys.forEach((k, i) => {
+      rk[i] = this.black || BRANCH[k] ? 1 : 1 + regimeOrder(k);
+      plus[i] = !this.black && !BRANCH[k] && regimeMarker(k) === 'plus' ? 1 : 0;
+    });
     for (const panel of this.panels) {
       const { ctx, dpr, width, height } = fitCanvas(panel.canvas);
       this.dpr = dpr;
@@ -320,12 +349,13 @@ export class Diagram {
         panel.image = new ImageData(W, H);
         panel.words = new Uint32Array(panel.image.data.buffer);
         panel.words.fill(BG_WORD);
+        panel.ranks = new Uint8Array(W * H);
         panel.viewKey = key;
         from = 0;
       }
       const vals = panel.key === 'x' ? d.xs : d.ys;
       const dot = BRANCH_DOT * Math.max(1, Math.round(dpr));
-      drawSamples(panel.words, W, H, d, vals, lut, xr[0], W / (xr[1] - xr[0]), yr[1], H / (yr[1] - yr[0]), from, step, dot);
+      drawSamples(panel.words, panel.ranks, W, H, d, vals, lut, rk, plus, xr[0], W / (xr[1] - xr[0]), yr[1], H / (yr[1] - yr[0]), from, step, dot);
       ctx.fillStyle = BACKGROUND;
       ctx.fillRect(0, 0, width, height);
       ctx.putImageData(panel.image, Math.round(area.left * dpr), Math.round(area.top * dpr));
@@ -352,11 +382,11 @@ export class Diagram {
     }
   }
 
-  /** Diverged points: a grey tick under the axis at their parameter. */
+  /** Diverged points: a tick under the axis at their parameter, in the diverged colour. */
   markDiverged(ctx, area, xr) {
     const d = this.data;
     const sx = area.width / (xr[1] - xr[0]);
-    ctx.fillStyle = '#b2182b';
+    ctx.fillStyle = regimeColour('diverged');
     const y = area.top + area.height + 1;
     for (let i = 0; i < d.n; i++) {
       if (!d.diverged[i]) continue;
@@ -378,8 +408,17 @@ export class Diagram {
         const s = document.createElement('span');
         s.className = 'entry';
         const sw = document.createElement('i');
-        sw.style.background = this.black ? '#000' : keyColour(k);
+        const colour = this.black ? '#000000' : keyColour(k);
+        if (!this.black && !BRANCH[k] && regimeMarker(k) === 'plus') {
+          // The marker as the figure draws it: a plus, not a square of one more hue.
+          sw.className = 'plus';
+          sw.style.color = colour;
+          sw.textContent = '+';
+        } else {
+          sw.style.background = colour;
+        }
         s.dataset.key = k;
+        s.dataset.colour = colour;
         s.append(sw, `${keyLabel(k)} (${n})`);
         if (k === 'diverged') s.title = 'diverged points are also marked under the axis';
         return s;

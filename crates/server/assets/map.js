@@ -137,6 +137,8 @@ export class RegimeMaps {
         s.className = 'entry';
         const sw = document.createElement('i');
         sw.style.background = regimeColour(key);
+        s.dataset.key = key;
+        s.dataset.colour = regimeColour(key);
         s.append(sw, `${regimeLabel(key)} (${n})`);
         return s;
       }),

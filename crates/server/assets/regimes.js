@@ -1,30 +1,37 @@
-// Regime colours, shared by the diagram, the maps and their legends. One home for them: a
-// regime looks the same on every view.
+// Regime colours, shared by the diagram, the maps and their legends. One home for them: the
+// server's figures' palette (rotorsweep_plot::palette), served as the generated palette.js, so
+// that a regime looks the same on every view and in every downloaded figure.
+
+import { CLASSES } from './palette.js';
 
 export const REGIME = { PERIODIC: 0, QUASI: 1, CHAOTIC: 2, DIVERGED: 3 };
 
-// Periods 1..16: distinct hues for the common low periods, a neutral for the rest.
-const PERIOD_COLOURS = [
-  null, '#1f5fbf', '#1a9850', '#8c6d1f', '#e08214', '#35978f', '#c51b7d', '#7570b3', '#e7298a',
-];
+const BY_KEY = new Map(CLASSES.map((c) => [c.key, c]));
+const LAST_PERIOD = CLASSES.filter((c) => c.key[0] === 'p').length;
+
+/** The palette's classes, in legend (and draw rank) order. */
+export const REGIME_CLASSES = CLASSES;
 
 /** The regime's key: 'p1'..'p16', 'quasi', 'chaotic', 'diverged'. */
 export function regimeKey(regime, period) {
-  if (regime === REGIME.PERIODIC) return 'p' + period;
+  if (regime === REGIME.PERIODIC) return 'p' + Math.max(1, Math.min(LAST_PERIOD, period));
   return ['p', 'quasi', 'chaotic', 'diverged'][regime];
 }
 
 export function regimeLabel(key) {
-  if (key[0] === 'p' && key !== 'p') return 'period-' + key.slice(1);
-  return { quasi: 'quasi-periodic', chaotic: 'chaotic', diverged: 'diverged' }[key] || key;
+  const c = BY_KEY.get(key);
+  return c ? c.label : key;
 }
 
 export function regimeColour(key) {
-  if (key === 'quasi') return '#6a3d9a';
-  if (key === 'chaotic') return '#d7191c';
-  if (key === 'diverged') return '#808080';
-  const p = Number(key.slice(1));
-  return PERIOD_COLOURS[p] || '#4d4d4d';
+  const c = BY_KEY.get(key);
+  return c ? c.colour : '#000000';
+}
+
+/** 'dot' or 'plus' (the periods that share a colour with the period eight below). */
+export function regimeMarker(key) {
+  const c = BY_KEY.get(key);
+  return c ? c.marker : 'dot';
 }
 
 /** A CSS colour as a little-endian RGBA word for a Uint32Array view of ImageData. */
@@ -34,8 +41,11 @@ export function rgbaWord(css) {
   return ((255 << 24) | (b << 16) | (g << 8) | r) >>> 0;
 }
 
-/** Sorting legend entries: periods in order, then quasi-periodic, chaotic, diverged. */
+/**
+ * Sorting legend entries, and the draw rank: where classes share a pixel the highest is
+ * drawn (the figures' rule). Periods in order, then quasi-periodic, chaotic, diverged.
+ */
 export function regimeOrder(key) {
-  if (key[0] === 'p') return Number(key.slice(1));
-  return { quasi: 100, chaotic: 101, diverged: 102 }[key];
+  const c = BY_KEY.get(key);
+  return c ? c.rank : 0;
 }

@@ -419,3 +419,61 @@ async fn every_view_serves_the_page_and_assets_revalidate_by_etag() {
     let body: Value = r.json().await.unwrap();
     assert_eq!(body["error"]["code"], "not_found");
 }
+
+#[tokio::test]
+async fn the_page_palette_is_the_figures_palette() {
+    // /assets/palette.js, which regimes.js imports, is generated from the figures' table:
+    // every class's key, label, colour and marker, at its rank, and nothing else.
+    let s = Service::start().await;
+    let r = s.get("/assets/palette.js", None).await;
+    assert_eq!(r.status(), StatusCode::OK);
+    assert!(r.headers()["content-type"]
+        .to_str()
+        .unwrap()
+        .starts_with("text/javascript"));
+    let etag = r.headers()["etag"].clone();
+    let js = r.text().await.unwrap();
+    let entries: Vec<&str> = js
+        .lines()
+        .filter(|l| l.trim_start().starts_with("{ key:"))
+        .collect();
+    let classes: Vec<rotorsweep_plot::RegimeClass> = rotorsweep_plot::RegimeClass::all().collect();
+    assert_eq!(entries.len(), classes.len());
+    for (line, c) in entries.iter().zip(&classes) {
+        let want = format!(
+            "{{ key: '{}', label: '{}', colour: '{}', marker: '{}', rank: {} }},",
+            c.key(),
+            c.label(),
+            c.css(),
+            c.marker().name(),
+            c.code()
+        );
+        assert_eq!(line.trim(), want);
+    }
+    let again = s
+        .http
+        .get(format!("{}/assets/palette.js", s.base))
+        .header("If-None-Match", etag)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(again.status(), StatusCode::NOT_MODIFIED);
+    let regimes = s
+        .get("/assets/regimes.js", None)
+        .await
+        .text()
+        .await
+        .unwrap();
+    assert!(regimes.contains("from './palette.js'"));
+    // No colour of its own but black, for a key no class has.
+    let own: Vec<&str> = regimes
+        .split("'#")
+        .skip(1)
+        .map(|t| t.split('\'').next().unwrap_or(""))
+        .filter(|c| *c != "000000")
+        .collect();
+    assert!(
+        own.is_empty(),
+        "regimes.js holds colours of its own: {own:?}"
+    );
+}

@@ -123,8 +123,23 @@ async fn page(headers: HeaderMap) -> Response {
     cached(&headers, "text/html; charset=utf-8", &etags()[0], PAGE)
 }
 
+/// `/assets/palette.js`: the regime palette of the figures (`rotorsweep_plot::palette`) as the
+/// module the page's regimes.js imports, generated once from the one table, with its ETag.
+fn palette() -> &'static (String, String) {
+    static PALETTE: OnceLock<(String, String)> = OnceLock::new();
+    PALETTE.get_or_init(|| {
+        let body = rotorsweep_plot::palette::js_module();
+        let tag = format!("\"{:016x}\"", fnv1a(body.as_bytes()));
+        (body, tag)
+    })
+}
+
 /// GET /assets/{file}.
 async fn asset(headers: HeaderMap, Path(file): Path<String>) -> Result<Response, ApiError> {
+    if file == "palette.js" {
+        let (body, tag) = palette();
+        return Ok(cached(&headers, JS, tag, body));
+    }
     let (k, (_, content_type, body)) = ASSETS
         .iter()
         .enumerate()
