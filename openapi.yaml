@@ -831,8 +831,20 @@ paths:
         m f32 Poincare Y (rounded to single precision; the exact values are in the point
         objects). Every record is a multiple of 4 bytes long. In numpy:
         `np.frombuffer(body, "<f4", m, offset + 40)`.
+
+        Sent gzip-encoded to a client that accepts it (`Accept-Encoding: gzip`; so are the
+        other downloads), with a weak `ETag` made of the job, the query and the answer's
+        cursor, and `Cache-Control: private, no-cache`: asked again with `If-None-Match`
+        holding that tag, the answer is a body-less 304 until a result past it arrives (a
+        reload of a finished job costs no transfer of its results).
       x-access: read
       parameters:
+        - name: If-None-Match
+          in: header
+          required: false
+          description: An ETag of an earlier answer (or a list of them, or `*`).
+          schema:
+            type: string
         - name: after
           in: query
           required: false
@@ -862,8 +874,19 @@ paths:
           $ref: '#/components/responses/Forbidden'
         '429':
           $ref: '#/components/responses/TooManyRequests'
+        '304':
+          description: The client's copy (If-None-Match) is current.
+          headers:
+            ETag:
+              schema:
+                type: string
         '200':
           description: The page.
+          headers:
+            ETag:
+              description: 'A weak tag of this answer: `W/"r{id}-{after}-{limit}-{samples}-{cursor}-{n}-{more}"`.'
+              schema:
+                type: string
           content:
             application/octet-stream:
               schema:

@@ -477,3 +477,89 @@ async fn the_page_palette_is_the_figures_palette() {
         "regimes.js holds colours of its own: {own:?}"
     );
 }
+
+#[tokio::test]
+async fn results_bin_is_gzipped_when_accepted_and_a_reload_is_a_304_until_a_result_arrives() {
+    let s = Service::start().await;
+    let id = s.submit(&spec(12)).await;
+    s.compute(3, Some(2)).await;
+    let url = format!("{}/api/v1/jobs/{id}/results.bin?after=0", s.base);
+    let get = |etag: Option<&str>, gzip: bool| {
+        let mut r = s.http.get(&url).bearer_auth(&s.alice);
+        if let Some(t) = etag {
+            r = r.header("If-None-Match", t);
+        }
+        if gzip {
+            r = r.header("Accept-Encoding", "gzip");
+        }
+        r.send()
+    };
+    // Without Accept-Encoding: the plain layout, a weak ETag, revalidated on every use.
+    let plain = get(None, false).await.unwrap();
+    assert_eq!(plain.status(), StatusCode::OK);
+    assert!(plain.headers().get("content-encoding").is_none());
+    assert_eq!(plain.headers()["cache-control"], "private, no-cache");
+    let etag = plain.headers()["etag"].to_str().unwrap().to_owned();
+    assert!(etag.starts_with("W/\""), "{etag}");
+    let plain = plain.bytes().await.unwrap();
+    assert_eq!(parse_results(&plain).3.len(), 6);
+
+    // With it: gzip, which decodes to the same bytes, under the same ETag.
+    let zipped = get(None, true).await.unwrap();
+    assert_eq!(zipped.headers()["content-encoding"], "gzip");
+    assert_eq!(zipped.headers()["etag"].to_str().unwrap(), etag);
+    let zipped = zipped.bytes().await.unwrap();
+    let mut unzipped = Vec::new();
+    std::io::Read::read_to_end(
+        &mut flate2::read::GzDecoder::new(&zipped[..]),
+        &mut unzipped,
+    )
+    .unwrap();
+    assert_eq!(unzipped, plain);
+    assert!(
+        zipped.len() < plain.len(),
+        "{} >= {}",
+        zipped.len(),
+        plain.len()
+    );
+    println!("results.bin: {} bytes, gzip {}", plain.len(), zipped.len());
+
+    // A reload: 304 with no body, for the tag as sent, bare, or in a list.
+    for tag in [
+        etag.clone(),
+        etag.trim_start_matches("W/").to_owned(),
+        format!("\"x\", {etag}"),
+    ] {
+        let again = get(Some(&tag), true).await.unwrap();
+        assert_eq!(again.status(), StatusCode::NOT_MODIFIED, "{tag}");
+        assert_eq!(again.headers()["etag"].to_str().unwrap(), etag);
+        assert!(again.bytes().await.unwrap().is_empty());
+    }
+    // Another query is another answer; so is the same one once a result has arrived.
+    let other = s
+        .http
+        .get(format!("{url}&samples=0"))
+        .bearer_auth(&s.alice)
+        .header("If-None-Match", &etag)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(other.status(), StatusCode::OK);
+    s.compute(3, Some(1)).await;
+    let after = get(Some(&etag), false).await.unwrap();
+    assert_eq!(after.status(), StatusCode::OK);
+    assert_ne!(after.headers()["etag"].to_str().unwrap(), etag);
+    assert_eq!(parse_results(&after.bytes().await.unwrap()).3.len(), 9);
+
+    // The other downloads are compressed too.
+    let csv = s
+        .http
+        .get(format!("{}/api/v1/jobs/{id}/samples.csv", s.base))
+        .bearer_auth(&s.alice)
+        .header("Accept-Encoding", "gzip")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(csv.status(), StatusCode::OK);
+    assert_eq!(csv.headers()["content-encoding"], "gzip");
+}

@@ -26,9 +26,15 @@
 //! Every record's length is a multiple of 4, so a reader can view the sample arrays in place
 //! as `Float32Array`s. The samples are rounded to single precision: enough for any drawing,
 //! half the bytes; the points listing and the downloads have the exact values.
+//!
+//! Caching: an answer is fixed by its job, its query and the completion number of its last
+//! point (results are only ever appended, a job's id is never reused), so it carries a weak
+//! ETag made of those and `Cache-Control: private, no-cache`: a browser that reloads a job
+//! asks again with `If-None-Match` and gets a body-less 304 unless a result arrived. (Weak:
+//! the compression layer may send the same answer gzip-encoded or not.)
 
 use axum::extract::State;
-use axum::http::{header, Method};
+use axum::http::{header, HeaderMap, HeaderValue, Method, StatusCode};
 use axum::response::{IntoResponse, Response};
 use rotorsweep_kernel::{PointResult, RegimeKind, Status};
 use rotorsweep_spec::JobSpec;
@@ -119,6 +125,7 @@ fn encode(
 async fn results(
     State(state): State<AppState>,
     JobId(id): JobId,
+    headers: HeaderMap,
     params: Params,
 ) -> Result<Response, ApiError> {
     // Completion numbers are exact in the header's f64 up to 2^53.
@@ -127,15 +134,44 @@ async fn results(
     let samples = params.int("samples", 1, 0, 1)? == 1;
     let spec = state.store().job_spec(id).await?;
     let (page, more) = state.store().results_since(id, after, limit).await?;
+    let cursor = page.last().map_or(after, |(seq, _)| *seq);
+    let etag = format!(
+        "W/\"r{id}-{after}-{limit}-{}-{cursor}-{}-{}\"",
+        u8::from(samples),
+        page.len(),
+        u8::from(more)
+    );
+    let tag = HeaderValue::from_str(&etag).map_err(|e| ApiError::Internal(e.into()))?;
+    let cache = [
+        (
+            header::CACHE_CONTROL,
+            HeaderValue::from_static("private, no-cache"),
+        ),
+        (header::ETAG, tag),
+    ];
+    if matches(&headers, &etag) {
+        return Ok((StatusCode::NOT_MODIFIED, cache).into_response());
+    }
     let body = tokio::task::spawn_blocking(move || encode(&spec, &page, after, more, samples))
         .await
         .map_err(|e| ApiError::Internal(e.into()))?;
     Ok((
-        [
-            (header::CONTENT_TYPE, "application/octet-stream"),
-            (header::CACHE_CONTROL, "no-store"),
-        ],
+        cache,
+        [(header::CONTENT_TYPE, "application/octet-stream")],
         body,
     )
         .into_response())
+}
+
+/// Whether `If-None-Match` names `etag` (or is `*`), by the weak comparison RFC 9110 asks of
+/// it: `W/` prefixes aside. A header that is not text matches nothing.
+fn matches(headers: &HeaderMap, etag: &str) -> bool {
+    let bare = |t: &str| t.trim().trim_start_matches("W/").to_owned();
+    let want = bare(etag);
+    headers
+        .get_all(header::IF_NONE_MATCH)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .flat_map(|v| v.split(','))
+        .any(|t| t.trim() == "*" || bare(t) == want)
 }
