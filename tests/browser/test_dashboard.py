@@ -568,6 +568,23 @@ def main():
         shot(page, "job.png")
         n = same_palette(page, xs, "#d-legend", jid, ALICE)
         print(f"one palette: {n} regimes of the diagram as in its PNG")
+        # Issue 20: results.bin arrives gzip-encoded, and a reload of the finished job
+        # revalidates it: the browser's cache answers from a body-less 304 (the first reload
+        # fetches the finished job's pages, the second finds them current).
+        timing = """() => performance.getEntriesByType('resource').filter((e) => e.name.includes('results.bin'))
+          .map((e) => [e.name, e.transferSize, e.encodedBodySize, e.decodedBodySize])"""
+        for k in range(2):
+            page.reload()
+            page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+            got = page.evaluate(timing)
+            print(f"reload {k + 1}: results.bin " + ", ".join(
+                f"{urllib.parse.urlparse(u).query}: {t} B transferred of {e} B encoded, {d} B decoded" for u, t, e, d in got))
+            if k == 0:
+                big = max(got, key=lambda g: g[3])
+                assert big[2] < big[3] * 0.9, f"results.bin not compressed: {big}"
+        assert got and max(g[3] for g in got) > 10_000, got
+        assert all(t < 1_000 for _, t, _, _ in got), f"a reload fetched results.bin again: {got}"
+        assert count(page, xs) > 1000
 
         # Wheel zoom narrows s; a drag box narrows the panel's value range.
         box = page.query_selector(xs).bounding_box()
