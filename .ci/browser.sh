@@ -2,6 +2,7 @@
 # The dashboard in a real headless Chromium (Debian's package, driven by Python playwright with
 # executable_path; nothing downloads a browser) against a real `rotorsweep serve` with its
 # in-process workers on a temporary database: tests/browser/*.py. Screenshots: target/browser/.
+# The accessibility audit's axe-core is installed from the npm registry into target/axe.
 #
 # Usage: bash .ci/browser.sh          (from anywhere; builds the debug binary if needed)
 # Env:   BROWSER_VENV  where playwright is installed when the system has none
@@ -27,6 +28,15 @@ if ! "$PY" -c 'import playwright.sync_api' 2>/dev/null; then
     "$VENV/bin/pip" install -q --disable-pip-version-check playwright
   fi
   PY="$VENV/bin/python"
+fi
+
+# axe-core, the accessibility audit the test injects into every page (from the npm registry,
+# into target/; nothing of it reaches the product).
+AXE_DIR=target/axe
+if [ ! -f "$AXE_DIR/node_modules/axe-core/axe.min.js" ]; then
+  command -v npm >/dev/null || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq npm; }
+  mkdir -p "$AXE_DIR"
+  npm install --silent --no-audit --no-fund --prefix "$AXE_DIR" axe-core@4 >/dev/null
 fi
 
 cargo build -q -p rotorsweep
@@ -63,6 +73,7 @@ status=0
 for test in tests/browser/*.py; do
   echo "--> $test"
   BASE_URL="$URL" TOKEN_ALICE="$TOKEN_ALICE" TOKEN_BOB="$TOKEN_BOB" OUT="$OUT" ROTORSWEEP_BIN="$BIN" \
+    AXE_JS="$AXE_DIR/node_modules/axe-core/axe.min.js" \
     timeout 300 "$PY" "$test" || status=1
 done
 if grep -q "internal error" "$TMP/server.log"; then

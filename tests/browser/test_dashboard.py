@@ -400,9 +400,30 @@ def hostile_workers(browser):
                 url = line.split()[-1]
                 break
         assert url, "the private server did not start"
+        # Issue 20, on this server without jobs nor workers: the empty list says how to submit
+        # one; a queued job says it waits, with its figure downloads disabled (not a 409).
+        actx = browser.new_context(viewport={"width": 1280, "height": 900}, bypass_csp=True)
+        apage = actx.new_page()
+        awatch = Watch(apage, "empty and queued")
+        apage.goto(f"{url}/#token={tok}")
+        apage.wait_for_selector("#jobs-empty:not([hidden]) pre")
+        guide = apage.inner_text("#jobs-empty")
+        assert "curl" in guide and f"{url}/api/v1/jobs" in guide and "fig1" in guide, guide
+        assert apage.inner_text("#jobs-status") == "No jobs yet."
+        audit(apage, "the empty list")
+        shot(apage, "empty-list.png")
         aid = api("/api/v1/jobs", tok, {"name": "computed by a hostile worker", "model": {"alpha": 0.5},
                                          "numerics": TINY, "sweep": [{"param": "s", "values": [0.5, 0.6]}]},
                   base=url)["id"]
+        apage.goto(f"{url}/jobs/{aid}")
+        apage.wait_for_selector("#j-waiting:not([hidden])")
+        assert "Queued" in apage.inner_text("#j-waiting"), apage.inner_text("#j-waiting")
+        figs = apage.query_selector_all('#j-downloads button[data-download^="diagram"]')
+        assert len(figs) == 2 and all(b.is_disabled() for b in figs), "figure downloads enabled while nothing is drawn"
+        audit(apage, "a queued job")
+        shot(apage, "queued-job.png")
+        awatch.check()
+        actx.close()
         subprocess.run([BIN, "worker", "--server", url, "--token", tok, "--name", XSS, "--threads", "1",
                         "--exit-when-idle", "1"], check=True, timeout=120, capture_output=True)
         assert api(f"/api/v1/jobs/{aid}", tok, base=url)["state"] == "done"
@@ -489,6 +510,140 @@ def api_reference(browser):
     watch.check()
     ctx.close()
     print(f"API reference: {len(expected)} operations shown")
+
+
+AXE = os.environ.get("AXE_JS", "target/axe/node_modules/axe-core/axe.min.js")
+AXE_RUN = """async () => {
+  const r = await axe.run(document, { resultTypes: ['violations'] });
+  return r.violations.map((v) => [v.id, v.impact, v.help, v.nodes.length,
+    v.nodes.slice(0, 3).map((n) => n.target.join(' '))]);
+}"""
+
+
+def audit(page, what):
+    """axe-core (from the npm registry, injected: the page's context bypasses its CSP for it)
+    on the page as it is: no serious or critical violation."""
+    page.add_script_tag(path=AXE)
+    found = page.evaluate(AXE_RUN)
+    bad = [v for v in found if v[1] in ("serious", "critical")]
+    print(f"axe {what}: {len(found)} violation(s), {len(bad)} serious or critical"
+          + "".join(f"\n    {v[1]} {v[0]}: {v[2]} ({v[3]} nodes: {v[4]})" for v in found))
+    assert not bad, f"axe on {what}: {bad}"
+
+
+def no_horizontal_scroll(page, what, width=390):
+    """The document is no wider than the phone's screen (a mobile browser would otherwise widen
+    its layout viewport to the content, and the reader scrolls sideways)."""
+    w = page.evaluate("[document.documentElement.scrollWidth, window.innerWidth, screen.width]")
+    print(f"{what}: {w[0]} px wide, window {w[1]} px, screen {w[2]} px")
+    assert w[0] <= width and w[1] <= width, f"{what} scrolls sideways: {w}"
+
+
+def issue20_pages(browser, jid, gid, cid, mid, bid):
+    """Issue 20's page checks over the finished jobs: an axe-core audit of every page, light and
+    dark; a title per page; the canvases are images with text alternatives; keyboard alone
+    reaches the inspector from the job page; the 390 px phone layout does not scroll sideways
+    (the inspector in one column); an unknown address is the page's 404, not JSON."""
+    pages = [
+        ("/", f'tr[data-job="{jid}"]', "Jobs"),
+        (f"/jobs/{jid}", "main[data-complete='1']", "job"),
+        (f"/jobs/{jid}/points/5", "main[data-complete='1']", "Point 5"),
+        (f"/jobs/{gid}", "main[data-complete='1']", "job"),
+        (f"/jobs/{cid}", "main[data-complete='1']", "job"),
+        (f"/jobs/{mid}", "#a-map[data-cells='49']", "job"),
+        (f"/jobs/{bid}", "#b-chart[data-bars='3']", "job"),
+        ("/api/docs", "main[data-operations]", "API reference"),
+    ]
+    for scheme in ("light", "dark"):
+        ctx = browser.new_context(viewport={"width": 1280, "height": 900}, bypass_csp=True, color_scheme=scheme)
+        page = ctx.new_page()
+        if scheme == "light":
+            # The audit can fail: an unlabelled field on a blank page is a critical violation.
+            page.set_content("<!doctype html><html lang=en><title>t</title><main><input></main></html>")
+            try:
+                audit(page, "a page with an unlabelled field (must fail)")
+            except AssertionError as e:
+                assert "label" in str(e), e
+            else:
+                raise AssertionError("axe found nothing wrong with an unlabelled field")
+        watch = Watch(page, f"audit {scheme}")
+        page.goto(f"{BASE}/#token={ALICE}")
+        page.wait_for_selector(pages[0][1])
+        for path, ready, title in pages:
+            page.goto(BASE + path)
+            page.wait_for_selector(ready, timeout=60_000)
+            t = page.title()
+            assert title in t and t != "rotorsweep", (path, t)
+            for c in page.query_selector_all("canvas"):
+                if c.is_visible():
+                    assert c.get_attribute("role") == "img" and len(c.get_attribute("aria-label") or "") > 10, (path, c.get_attribute("id"))
+            audit(page, f"{path} ({scheme}, title {t!r})")
+        if scheme == "dark":
+            bg = page.evaluate("getComputedStyle(document.body).backgroundColor")
+            assert bg != "rgb(250, 250, 250)", bg
+            page.goto(f"{BASE}/jobs/{jid}")
+            page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+            shot(page, "dark-job.png")
+        # The sign-in form: its field labelled.
+        page.evaluate("localStorage.removeItem('rotorsweep.token')")
+        page.goto(f"{BASE}/")
+        page.wait_for_selector("#signin")
+        assert page.query_selector("label[for='token']"), "the token field has no label"
+        audit(page, f"sign-in ({scheme})")
+        watch.check()
+        ctx.close()
+
+    # Keyboard only: from the top of the job page, Tab to a diagram and Enter: the inspector.
+    ctx = browser.new_context(viewport={"width": 1280, "height": 900})
+    page = ctx.new_page()
+    watch = Watch(page, "keyboard")
+    page.goto(f"{BASE}/jobs/{jid}#token={ALICE}")
+    page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+    for k in range(60):
+        page.keyboard.press("Tab")
+        if page.evaluate("document.activeElement.matches('canvas.diagram')"):
+            break
+    else:
+        raise AssertionError("Tab never reached a diagram")
+    label = page.evaluate("document.activeElement.getAttribute('aria-label')")
+    print(f"keyboard: the diagram after {k + 1} Tabs: {label[:120]}...")
+    x0 = float(page.evaluate("document.activeElement.dataset.x1 - document.activeElement.dataset.x0"))
+    page.keyboard.press("+")
+    wait_until(lambda: float(page.evaluate("document.activeElement.dataset.x1 - document.activeElement.dataset.x0")) < x0 * 0.9,
+               10, "+ to zoom in")
+    page.keyboard.press("0")
+    page.keyboard.press("Enter")
+    page.wait_for_url(f"**/jobs/{jid}/points/*")
+    page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+    print(f"keyboard: Enter opened {page.url.split(BASE)[-1]}")
+    watch.check()
+    # An unknown address: the page, with its 404 text (a 404 answer is expected here).
+    r = page.goto(f"{BASE}/no/such/page")
+    assert r.status == 404 and "text/html" in r.headers["content-type"], (r.status, r.headers)
+    page.wait_for_selector("#not-found")
+    assert "No such page" in page.inner_text("#not-found")
+    ctx.close()
+
+    # The phone: 390 px, no sideways scroll on the list, a job and the inspector (one column).
+    ctx = browser.new_context(viewport={"width": 390, "height": 844}, device_scale_factor=2, is_mobile=True, has_touch=True)
+    page = ctx.new_page()
+    watch = Watch(page, "phone")
+    page.goto(f"{BASE}/#token={ALICE}")
+    page.wait_for_selector(f'tr[data-job="{jid}"]')
+    no_horizontal_scroll(page, "phone list")
+    shot(page, "phone-list.png")
+    page.goto(f"{BASE}/jobs/{jid}")
+    page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+    no_horizontal_scroll(page, "phone job")
+    shot(page, "phone-job.png")
+    page.goto(f"{BASE}/jobs/{jid}/points/5")
+    page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+    no_horizontal_scroll(page, "phone inspector")
+    boxes = [page.query_selector(f'canvas[data-panel="{p}"]').bounding_box() for p in ("orbit", "phase")]
+    assert boxes[1]["y"] >= boxes[0]["y"] + boxes[0]["height"] - 1, f"the inspector is not one column: {boxes}"
+    shot(page, "phone-inspector.png")
+    watch.check()
+    ctx.close()
 
 
 def main():
@@ -720,6 +875,8 @@ def main():
         wrong.click("#signin button")
         wrong.wait_for_selector(f'tr[data-job="{jid}"]')
         wwatch.check()
+
+        issue20_pages(browser, jid, gid, cid, mid, bid)
 
         # Issue 18: hostile strings, sign-in links, the policy.
         hostile_links(browser, jid)

@@ -71,7 +71,8 @@ class Refresher {
 class AnalysisView {
   constructor(root, { prefix, title, canvasId, extra = null, path, what }) {
     this.legend = h('div', { class: 'legend', id: `${prefix}-legend` });
-    this.canvas = h('canvas', { class: 'map', id: `${prefix}-${canvasId}` });
+    this.canvas = h('canvas', { class: 'map', id: `${prefix}-${canvasId}`, role: 'img', 'aria-label': `${title}: loading` });
+    this.title = title;
     this.error = h('p', { class: 'error', id: `${prefix}-error` });
     const section = h('section', {}, h('h2', {}, title), this.legend, this.canvas, extra, this.error);
     root.append(section);
@@ -92,7 +93,10 @@ class AnalysisView {
     }
     this.error.textContent = '';
     this.data = d;
-    legend(this.legend, this.entries(d));
+    const entries = this.entries(d);
+    legend(this.legend, entries);
+    // The text alternative: the title and what the legend lists.
+    this.canvas.setAttribute('aria-label', `${this.title}: ${entries.map((e) => e[1]).join(', ') || 'nothing yet'}`);
     this.draw();
   }
 

@@ -11,7 +11,7 @@
 // be submitted under that account).
 
 import { api, ApiError, clearToken, onUnauthorized, setToken, token } from './api.js';
-import { h, link } from './dom.js';
+import { h, link, setTitle } from './dom.js';
 import { showList } from './list.js';
 import { showJob } from './job.js';
 import { showInspector } from './inspector.js';
@@ -60,6 +60,7 @@ function navigate(url, { replace = false } = {}) {
 
 /** The not-found view: `text` (which may hold what the address said) as text. */
 function notFound(text) {
+  setTitle('Not found');
   main.replaceChildren(h('p', { class: 'error', id: 'not-found' }, text, ' ', link('/', 'All jobs')));
   return null;
 }
@@ -68,6 +69,7 @@ function render() {
   if (view) view.destroy();
   view = null;
   main.replaceChildren();
+  setTitle('');
   if (!ctx.me) return;
   const path = location.pathname;
   for (const [re, show] of ROUTES) {
@@ -106,6 +108,7 @@ function signInForm(message) {
     { class: 'signin', id: 'signin' },
     h('h1', {}, 'Sign in'),
     h('p', {}, 'Paste your API token (', h('code', {}, 'rotorsweep user add NAME'), ' prints one).'),
+    h('label', { for: 'token' }, 'API token'),
     input,
     h('button', { type: 'submit' }, 'Sign in'),
     h('p', { class: 'error', id: 'signin-error', role: 'alert' }, message || ''),
@@ -116,6 +119,7 @@ function signInForm(message) {
     say('');
     start(null);
   });
+  setTitle('Sign in');
   main.replaceChildren(form);
 }
 

@@ -235,6 +235,11 @@ export class Diagram {
       const canvas = document.createElement('canvas');
       canvas.className = 'diagram';
       canvas.dataset.var = p.key;
+      // An image to assistive technology, with a text alternative kept current (render), and
+      // a keyboard stop: arrows pan, + and - zoom, Enter inspects the point nearest the middle.
+      canvas.setAttribute('role', 'img');
+      canvas.setAttribute('aria-label', `bifurcation diagram of ${p.label}: loading`);
+      canvas.tabIndex = 0;
       const sel = document.createElement('div');
       sel.className = 'selection';
       sel.hidden = true;
@@ -371,6 +376,7 @@ export class Diagram {
       c.y0 = yr[0];
       c.y1 = yr[1];
       c.points = d.n;
+      panel.canvas.setAttribute('aria-label', this.describe(panel, xr, yr));
     }
     this.drawLegend();
     this.lastRenderMs = performance.now() - t0;
@@ -380,6 +386,23 @@ export class Diagram {
       p.canvas.dataset.stride = step;
       if (step === 1) p.canvas.dataset.fullRenderMs = this.lastRenderMs.toFixed(2);
     }
+  }
+
+  /** The text alternative of a panel: what it plots, over which ranges, and its regimes. */
+  describe(panel, xr, yr) {
+    const d = this.data;
+    const regimes = d.keys
+      .map((k, i) => [k, d.counts[i]])
+      .sort((a, b) => keyOrder(a[0]) - keyOrder(b[0]))
+      .map(([k, n]) => `${keyLabel(k)} ${n}`)
+      .join(', ');
+    return (
+      `bifurcation diagram: Poincaré samples of ${panel.label} against ${this.axis.param}, ` +
+      `${this.axis.param} ${fmt(xr[0], (xr[1] - xr[0]) / 10)} to ${fmt(xr[1], (xr[1] - xr[0]) / 10)}, ` +
+      `${panel.label} ${fmt(yr[0], (yr[1] - yr[0]) / 10)} to ${fmt(yr[1], (yr[1] - yr[0]) / 10)}; ` +
+      `${d.n} points` + (regimes ? `: ${regimes}` : '') +
+      '. Keys: arrows pan, + and - zoom, 0 resets, Enter inspects the point nearest the middle.'
+    );
   }
 
   /** Diverged points: a tick under the axis at their parameter, in the diverged colour. */
@@ -546,6 +569,43 @@ export class Diagram {
       }
     });
     c.addEventListener('mouseleave', () => (this.readout.textContent = NBSP));
+    c.addEventListener('keydown', (e) => {
+      if (!panel.area || e.ctrlKey || e.metaKey || e.altKey) return;
+      const xr = panel.xr, yr = panel.yr;
+      const w = xr[1] - xr[0], hgt = yr[1] - yr[0];
+      const mid = (xr[0] + xr[1]) / 2;
+      const key = e.key;
+      if (key === 'ArrowLeft' || key === 'ArrowRight') {
+        const dx = (key === 'ArrowLeft' ? -0.1 : 0.1) * w;
+        this.view.x = [xr[0] + dx, xr[1] + dx];
+      } else if (key === 'ArrowUp' || key === 'ArrowDown') {
+        const dy = (key === 'ArrowDown' ? -0.1 : 0.1) * hgt;
+        this.view[panel.key + '_y'] = [yr[0] + dy, yr[1] + dy];
+      } else if (key === '+' || key === '=' || key === '-') {
+        const f = key === '-' ? 1.25 : 0.8;
+        this.view.x = [mid - (w / 2) * f, mid + (w / 2) * f];
+      } else if (key === '0') {
+        this.reset();
+        e.preventDefault();
+        return;
+      } else if (key === 'Enter') {
+        // The point nearest the middle of the view, by parameter: the inspector of it.
+        const d = this.data;
+        let best = -1, bestD = Infinity;
+        for (let i = 0; i < d.n; i++) {
+          const dd = Math.abs(d.param[i] - mid);
+          if (dd < bestD && d.param[i] >= xr[0] && d.param[i] <= xr[1]) {
+            bestD = dd;
+            best = i;
+          }
+        }
+        if (best >= 0) this.onPick(d.index[best]);
+        e.preventDefault();
+        return;
+      } else return;
+      e.preventDefault();
+      this.interact();
+    });
     c.addEventListener('dblclick', () => this.reset());
   }
 

@@ -52,3 +52,8 @@ export function facts(rows) {
 
 /** A non-breaking space: what an empty readout line holds, so that it keeps its height. */
 export const NBSP = '\u00a0';
+
+/** The tab's title: what the view shows, then the service (each view sets its own). */
+export function setTitle(what) {
+  document.title = what ? `${what} · rotorsweep` : 'rotorsweep';
+}

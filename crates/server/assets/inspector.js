@@ -4,7 +4,7 @@
 // the evidence it was decided on.
 
 import { api, download } from './api.js';
-import { facts as factList, h, link } from './dom.js';
+import { facts as factList, h, link, setTitle } from './dom.js';
 import { plotXY } from './plot.js';
 
 /** Rows of trajectory to ask for: enough for a smooth orbit, little to send. */
@@ -43,8 +43,14 @@ export function computedByText(c) {
 
 export function showInspector(main, ctx, id, indexText) {
   const index = Number(indexText);
+  setTitle(`Point ${index} of job ${id}`);
   const panel = (name, caption) =>
-    h('figure', {}, h('canvas', { class: 'small', id: `i-${name}`, dataset: { panel: name } }), h('figcaption', {}, caption));
+    h(
+      'figure',
+      {},
+      h('canvas', { class: 'small', id: `i-${name}`, dataset: { panel: name }, role: 'img', 'aria-label': caption, 'aria-describedby': 'i-facts' }),
+      h('figcaption', {}, caption),
+    );
   main.replaceChildren(
     h(
       'p',

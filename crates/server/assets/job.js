@@ -2,7 +2,7 @@
 // diagram (one axis) or the maps (two axes), fed incrementally from results.bin.
 
 import { api, download, parseResults } from './api.js';
-import { facts, h, link } from './dom.js';
+import { facts, h, link, setTitle } from './dom.js';
 import { AttractorMap, BasinChart, isBasinMap } from './analysis.js';
 import { Diagram } from './diagram.js';
 import { duration, progressBar, Rates } from './list.js';
@@ -53,7 +53,8 @@ export function showJob(main, ctx, id) {
     h('div', { class: 'actions', id: 'j-actions' }),
     h('div', { class: 'downloads', id: 'j-downloads' }),
     h('p', { class: 'error', id: 'j-error', role: 'alert' }),
-    h('section', { id: 'j-plot' }),
+    h('p', { class: 'waiting', id: 'j-waiting', role: 'status', hidden: true }),
+    h('section', { id: 'j-plot' }, h('p', { class: 'muted' }, 'Loading the job…')),
   );
   const $ = (s) => main.querySelector(s);
   const rates = new Rates();
@@ -73,6 +74,7 @@ export function showJob(main, ctx, id) {
   function setup(j) {
     const s = j.spec;
     $('#j-title').textContent = j.name || `Job ${j.id}`;
+    setTitle(`${j.name || 'Job ' + j.id} (job ${j.id})`);
     const rows = [
       ['owner', j.owner],
       ['sweep', s.preset ? `preset ${s.preset}; ` + s.sweep.map(axisText).join(' × ') : s.sweep.map(axisText).join(' × ')],
@@ -97,6 +99,7 @@ export function showJob(main, ctx, id) {
         b.type = 'button';
         b.className = 'link';
         b.textContent = label;
+        b.dataset.download = label.split(' ')[0];
         b.addEventListener('click', () =>
           download(path, name).catch((e) => ($('#j-error').textContent = `${label}: ${e.message}`)),
         );
@@ -127,6 +130,29 @@ export function showJob(main, ctx, id) {
         extra = new AttractorMap(root, id, s.sweep.map((a) => ({ param: a.param, values: axisValues(a) })));
       }
     }
+  }
+
+  // The numerics as the points run them (the defaults filled in): the parameters of the
+  // first finished point, once there is one.
+  let numericsShown = false;
+  function showNumerics(j) {
+    numericsShown = true;
+    api(`/api/v1/jobs/${id}/points?limit=1`)
+      .then((page) => {
+        const q = page.points && page.points[0] && page.points[0].params;
+        if (stopped || !q) {
+          numericsShown = false;
+          return;
+        }
+        const full = ['operator', 'steps_per_period', 'discard', 'keep', 'divergence_radius']
+          .filter((k) => q[k] !== undefined && q[k] !== null)
+          .map((k) => `${k} ${q[k]}`);
+        const n = j.spec.numerics || {};
+        if (n.memory) full.push(`memory ${n.memory}`);
+        const dd = $('#j-spec [data-fact="numerics"]');
+        if (dd) dd.textContent = full.join(', ');
+      })
+      .catch(() => (numericsShown = false));
   }
 
   function actions(j) {
@@ -185,6 +211,20 @@ export function showJob(main, ctx, id) {
       (rate !== null ? ` · ${rate.toFixed(1)} points/s` : '') +
       (rate > 0 && left ? ` · ETA ${duration(left / rate)}` : '');
     actions(j);
+    if (p.done + p.failed > 0 && !numericsShown) showNumerics(j);
+    // The figures need a finished point (the server answers 409 before): disabled until then.
+    const none = p.done === 0;
+    for (const b of main.querySelectorAll('#j-downloads button[data-download^="diagram"]')) {
+      b.disabled = none;
+      b.title = none ? 'available once a point has finished' : '';
+    }
+    // A job that has not started: say so where the plot will be.
+    const waiting = $('#j-waiting');
+    if (waiting) {
+      waiting.hidden = !(p.done === 0 && p.failed === 0);
+      waiting.textContent = j.state === 'queued' ? 'Queued: waiting for a worker to take its first points.'
+        : j.state === 'paused' ? 'Paused before any point finished.' : 'Running: no point has finished yet.';
+    }
   }
 
   const resultsPage = (samples) =>

@@ -5,7 +5,7 @@
 // (smoothed), because the rate that matters is the one now, not the average since creation.
 
 import { api } from './api.js';
-import { h } from './dom.js';
+import { h, setTitle } from './dom.js';
 
 const POLL_MS = 1500;
 const STATES = ['', 'queued', 'running', 'paused', 'done', 'cancelled'];
@@ -51,8 +51,9 @@ export class Rates {
 }
 
 export function showList(main, ctx) {
+  setTitle('Jobs');
   const q = new URLSearchParams(location.search);
-  const owner = h('input', { name: 'owner', id: 'f-owner', placeholder: 'anyone', value: '' });
+  const owner = h('input', { name: 'owner', id: 'f-owner', placeholder: 'anyone', value: '', autocomplete: 'off' });
   const state = h(
     'select',
     { name: 'state', id: 'f-state' },
@@ -83,12 +84,26 @@ export function showList(main, ctx) {
       ),
       h('tbody'),
     ),
-    h('p', { class: 'muted', id: 'jobs-status' }),
+    h('p', { class: 'muted', id: 'jobs-status', role: 'status' }),
+    h('div', { id: 'jobs-empty', hidden: true }),
   );
   owner.value = q.get('owner') || '';
   state.value = q.get('state') || '';
   const tbody = main.querySelector('tbody');
   const status = main.querySelector('#jobs-status');
+  // With no job at all: how to submit one, with this page's own address and the reader's
+  // name in the example (the token stays out of the page's text).
+  const empty = main.querySelector('#jobs-empty');
+  empty.append(
+    h('p', {}, 'Submit a job to the API, for example the paper\'s fig. 1 (a one-axis sweep of s):'),
+    h(
+      'pre',
+      { class: 'example', id: 'submit-example', tabindex: 0 },
+      `curl -s -H "Authorization: Bearer $TOKEN" -H "Content-Type: application/json" \\\n` +
+        `  -d '{"name": "fig. 1", "preset": "fig1"}' ${location.origin}/api/v1/jobs`,
+    ),
+    h('p', { class: 'muted' }, 'It appears here as it runs. ', h('a', { href: '/api/docs' }, 'The API reference'), ' lists every field of a job.'),
+  );
   const rates = new Rates();
   let timer = null;
   let stopped = false;
@@ -153,7 +168,8 @@ export function showList(main, ctx) {
       const body = await api('/api/v1/jobs?limit=200' + (f ? '&' + f : ''));
       if (stopped || mine !== generation) return;
       tbody.replaceChildren(...body.jobs.map(row));
-      status.textContent = body.jobs.length ? '' : 'No jobs match.';
+      status.textContent = body.jobs.length ? '' : f ? 'No jobs match these filters.' : 'No jobs yet.';
+      empty.hidden = body.jobs.length > 0 || !!f;
     } catch (e) {
       if (stopped || mine !== generation) return;
       status.textContent = 'Could not load the jobs: ' + e.message;

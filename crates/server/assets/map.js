@@ -37,8 +37,9 @@ export class RegimeMaps {
     this.lleMax = 0;
     this.legend = h('div', { class: 'legend', id: 'm-legend' });
     this.readout = h('div', { class: 'readout', id: 'm-readout' }, NBSP);
-    this.canvases = [h('canvas', { class: 'map', id: 'm-regime', dataset: { var: 'regime' } })];
-    if (lle) this.canvases.push(h('canvas', { class: 'map', id: 'm-lle', dataset: { var: 'lle' } }));
+    const img = (what) => ({ role: 'img', 'aria-label': `${what}: loading` });
+    this.canvases = [h('canvas', { class: 'map', id: 'm-regime', dataset: { var: 'regime' }, ...img('regime map') })];
+    if (lle) this.canvases.push(h('canvas', { class: 'map', id: 'm-lle', dataset: { var: 'lle' }, ...img('LLE heat map') }));
     root.replaceChildren(
       h('h2', {}, 'Regime map'),
       this.legend,
@@ -131,6 +132,13 @@ export class RegimeMaps {
     const entries = this.keys
       .map((key, i) => [key, this.counts[i]])
       .sort((a, b) => regimeOrder(a[0]) - regimeOrder(b[0]));
+    // The text alternatives: the axes and the regimes' counts; the LLE's range.
+    const [p1, p2] = [this.axes[0].param, this.axes[1].param];
+    const counts = entries.map(([key, n]) => `${regimeLabel(key)} ${n}`).join(', ');
+    this.canvases[0].setAttribute('aria-label', `regime map over ${p1} and ${p2}: ${counts || 'no point yet'}`);
+    if (this.canvases[1]) {
+      this.canvases[1].setAttribute('aria-label', `largest Lyapunov exponent over ${p1} and ${p2}, up to ${this.lleMax.toPrecision(3)} in magnitude`);
+    }
     this.legend.replaceChildren(
       ...entries.map(([key, n]) => {
         const s = document.createElement('span');

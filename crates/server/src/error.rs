@@ -261,7 +261,8 @@ pub(crate) async fn ensure_error_shape(request: Request, next: Next) -> Response
         .headers()
         .get(header::CONTENT_TYPE)
         .and_then(|v| v.to_str().ok())
-        .is_some_and(|v| v.starts_with("application/json"));
+        .is_some_and(|v| v.starts_with("application/json") || v.starts_with("text/html"));
+    // JSON has the shape already; HTML is the dashboard's own 404 page for a browser.
     if is_json {
         return response;
     }

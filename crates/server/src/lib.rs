@@ -148,7 +148,7 @@ pub fn router(state: AppState) -> Router {
             .layer::<_, Infallible>(axum::middleware::from_fn_with_state(guard, auth::authorize));
         app = app.route(route.path, handler);
     }
-    app.fallback(|| async { ApiError::NotFound("no such route".into()) })
+    app.fallback(http::dashboard::fallback)
         .with_state(state)
         // Layers run outside in: the last added sees the request first. The shape middleware
         // sits outside the routes' body limits so that their plain-text 413 gets the shape.

@@ -563,3 +563,37 @@ async fn results_bin_is_gzipped_when_accepted_and_a_reload_is_a_304_until_a_resu
     assert_eq!(csv.status(), StatusCode::OK);
     assert_eq!(csv.headers()["content-encoding"], "gzip");
 }
+
+#[tokio::test]
+async fn an_unknown_address_is_the_page_with_404_for_a_browser_and_json_for_the_api() {
+    let s = Service::start().await;
+    let html = "text/html,application/xhtml+xml,application/xml;q=0.9,*/*;q=0.8";
+    for path in ["/nothing", "/jobs/1/nothing/else", "/assets"] {
+        let r = s
+            .http
+            .get(format!("{}{path}", s.base))
+            .header("Accept", html)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), StatusCode::NOT_FOUND, "{path}");
+        assert!(r.headers()["content-type"]
+            .to_str()
+            .unwrap()
+            .starts_with("text/html"));
+        assert!(r.text().await.unwrap().contains("/assets/app.js"));
+    }
+    // Not a navigation: the API's error shape, whatever the path.
+    for (path, accept) in [("/nothing", "*/*"), ("/api/v1/nothing", html)] {
+        let r = s
+            .http
+            .get(format!("{}{path}", s.base))
+            .header("Accept", accept)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), StatusCode::NOT_FOUND, "{path}");
+        let body: Value = r.json().await.unwrap();
+        assert_eq!(body["error"]["code"], "not_found", "{path}");
+    }
+}

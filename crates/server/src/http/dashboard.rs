@@ -123,6 +123,30 @@ async fn page(headers: HeaderMap) -> Response {
     cached(&headers, "text/html; charset=utf-8", &etags()[0], PAGE)
 }
 
+/// Any address no route serves. A browser's navigation (a GET that accepts HTML, outside
+/// `/api/`) gets the page with status 404, whose script says "No such page." with a link to
+/// the jobs; anything else, the API's JSON 404.
+pub(crate) async fn fallback(method: Method, uri: axum::http::Uri, headers: HeaderMap) -> Response {
+    let navigation = method == Method::GET
+        && !uri.path().starts_with("/api/")
+        && headers
+            .get(header::ACCEPT)
+            .and_then(|v| v.to_str().ok())
+            .is_some_and(|v| v.contains("text/html"));
+    if navigation {
+        return (
+            StatusCode::NOT_FOUND,
+            [
+                (header::CONTENT_TYPE, "text/html; charset=utf-8"),
+                (header::CACHE_CONTROL, "no-cache"),
+            ],
+            PAGE,
+        )
+            .into_response();
+    }
+    ApiError::NotFound("no such route".into()).into_response()
+}
+
 /// `/assets/palette.js`: the regime palette of the figures (`rotorsweep_plot::palette`) as the
 /// module the page's regimes.js imports, generated once from the one table, with its ETag.
 fn palette() -> &'static (String, String) {

@@ -10,7 +10,7 @@ use crate::state::AppState;
 
 mod analysis;
 mod audit;
-mod dashboard;
+pub(crate) mod dashboard;
 mod detail;
 mod figures;
 mod health;
