@@ -21,6 +21,7 @@ job should run; ROTORSWEEP_BIN (default target/debug/rotorsweep), for the privat
 
 import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -79,6 +80,14 @@ FIND_JS = """(sel) => {
   return [r.left + window.scrollX + (x0 + best[0]) / dpr, r.top + window.scrollY + (y0 + best[1]) / dpr];
 }"""
 
+# FIND_JS for a pixel of a colour (not a grey: the frame, the LLE panel's zero line), in
+# viewport coordinates (what the mouse takes once the canvas is scrolled into view).
+FIND_COLOURED_JS = FIND_JS.replace(
+    "if (d[i] === 255 && d[i + 1] === 255 && d[i + 2] === 255) continue;",
+    "if (d[i] === d[i + 1] && d[i + 1] === d[i + 2]) continue;").replace(
+    "r.left + window.scrollX + ", "r.left + ").replace("r.top + window.scrollY + ", "r.top + ")
+assert FIND_COLOURED_JS.count("scroll") == 0
+
 WHITE = 0xFFFFFF
 UNFINISHED = 0xEEEEEE
 
@@ -133,7 +142,7 @@ PNG_COLOURS_JS = """async ([url, token]) => {
 def same_palette(page, canvas, legend, job, token):
     """Every regime of the page's legend: its swatch is the palette's colour of the class, the
     canvas has pixels of exactly that colour, and the job's diagram.png (the figure a reader
-    downloads) has pixels of it too; the page's palette is the one palette.js serves."""
+    downloads) has pixels of it too; the page's palette is the one /assets/palette.js serves."""
     palette = dict(page.evaluate(
         "async () => (await import('/assets/regimes.js')).REGIME_CLASSES.map((c) => [c.key, c.colour])"))
     assert len(palette) == 19 and len(set(palette.values())) == 11, palette
@@ -152,6 +161,33 @@ def same_palette(page, canvas, legend, job, token):
         # the PNG crosses them along the bottom, both in the diverged colour.
         assert (on_page > 0 or key == "diverged") and png.get(rgb, 0) > 0, (key, colour, on_page, png.get(rgb, 0))
     return len(entries)
+
+
+LABELS_JS = """(sel) => [...document.querySelectorAll(sel)].filter((c) => c.dataset.labels)
+  .map((c) => [c.id || c.dataset.var || c.dataset.panel, c.clientWidth, c.clientHeight, JSON.parse(c.dataset.labels)])"""
+
+
+def labels_fit(page, sel, what):
+    """Every axis label of the canvases `sel` (their data-labels: text and box as drawn) lies
+    inside its canvas; the y axis name is clear of the y tick labels and the x axis name below
+    the x tick labels; tick labels read as numbers in order (a cut sign or digit, or labels
+    that all read the same, would break the order) and the x ones do not overlap."""
+    found = page.evaluate(LABELS_JS, sel)
+    assert found, f"no labelled canvas for {sel}"
+    for name, w, h, boxes in found:
+        for b in boxes:
+            assert b[1] >= 0 and b[3] <= w and b[2] >= 0 and b[4] <= h, f"{what} {name}: {b} outside {w}x{h}"
+        ys = [b for b in boxes if b[5] == "y"]
+        xs = [b for b in boxes if b[5] == "x"]
+        yname = next(b for b in boxes if b[5] == "yname")
+        xname = next(b for b in boxes if b[5] == "xname")
+        assert all(yname[3] <= b[1] for b in ys), f"{what} {name}: the y name {yname} overlaps {ys}"
+        assert all(xname[2] >= b[4] for b in xs), f"{what} {name}: the x name {xname} overlaps {xs}"
+        for group in (ys, xs):
+            vals = [float(b[0]) for b in group]
+            assert all(a < b for a, b in zip(vals, vals[1:])), f"{what} {name}: tick labels {[b[0] for b in group]}"
+        assert all(a[3] <= b[1] for a, b in zip(xs, xs[1:])), f"{what} {name}: x labels overlap {xs}"
+    return [[b[0] for b in boxes if b[5] == "y"] for _, _, _, boxes in found]
 
 
 def api(path, token, body=None, method=None, base=None):
@@ -184,11 +220,13 @@ class Watch:
             return
         self.problems.append(f"request failed: {r.url} {r.failure}")
 
-    def __init__(self, page, name, allow_401=False, allow_dialogs=False):
+    def __init__(self, page, name, allow_401=False, allow_dialogs=False, allow_400=False):
         self.problems = []
         self.name = name
         self.page = page
         self.allow_401 = allow_401
+        # The new-job form's test posts a bad spec on purpose: its 400 is the answer it wants.
+        self.allow_400 = allow_400
         page.on("console", self.console)
         page.on("pageerror", lambda e: self.problems.append(f"page error: {e}"))
         page.on("requestfailed", self.request_failed)
@@ -207,10 +245,12 @@ class Watch:
             return
         if self.allow_401 and "401" in msg.text:
             return
+        if self.allow_400 and "400" in msg.text:
+            return
         self.problems.append(f"console error: {msg.text}")
 
     def response(self, r):
-        if r.status >= 400 and not (self.allow_401 and r.status == 401):
+        if r.status >= 400 and not (self.allow_401 and r.status == 401) and not (self.allow_400 and r.status == 400):
             self.problems.append(f"HTTP {r.status}: {r.url}")
 
     def check(self):
@@ -578,6 +618,10 @@ def issue20_pages(browser, jid, gid, cid, mid, bid):
                 if c.is_visible():
                     assert c.get_attribute("role") == "img" and len(c.get_attribute("aria-label") or "") > 10, (path, c.get_attribute("id"))
             audit(page, f"{path} ({scheme}, title {t!r})")
+            if scheme == "light" and page.query_selector("canvas[data-labels]"):
+                ylabels = labels_fit(page, "canvas[data-labels]", path)
+                if path.endswith("/points/5"):
+                    print(f"a period-1 point's panels: y labels {ylabels}")
         if scheme == "dark":
             bg = page.evaluate("getComputedStyle(document.body).backgroundColor")
             assert bg != "rgb(250, 250, 250)", bg
@@ -642,6 +686,53 @@ def issue20_pages(browser, jid, gid, cid, mid, bid):
     boxes = [page.query_selector(f'canvas[data-panel="{p}"]').bounding_box() for p in ("orbit", "phase")]
     assert boxes[1]["y"] >= boxes[0]["y"] + boxes[0]["height"] - 1, f"the inspector is not one column: {boxes}"
     shot(page, "phone-inspector.png")
+    watch.check()
+    ctx.close()
+
+
+def new_job_form(browser):
+    """The new-job form: a bad step answers the API's 400, shown at the step field (the form
+    stays); fixed, the job is created with what was typed and opens; an axe audit of the form."""
+    ctx = browser.new_context(viewport={"width": 1280, "height": 900}, bypass_csp=True)
+    page = ctx.new_page()
+    watch = Watch(page, "new-job form", allow_400=True)
+    page.goto(f"{BASE}/#token={ALICE}")
+    page.click("#new-job")
+    page.wait_for_url("**/jobs/new")
+    page.wait_for_selector("#n-submit")
+    assert "New job" in page.title()
+    presets = page.eval_on_selector_all("#n-preset option", "os => os.map((o) => o.value)")
+    assert "fig1" in presets, presets
+    audit(page, "the new-job form")
+    page.fill("#n-name", "made by the form")
+    page.fill("#n-start0", "0.5")
+    page.fill("#n-stop0", "0.8")
+    page.fill("#n-step0", "0")
+    page.fill("#n-steps", "64")
+    page.fill("#n-discard", "5")
+    page.fill("#n-keep", "16")
+    page.check("#n-lle")
+    page.click("#n-submit")
+    page.wait_for_selector("#n-step0-error:not(:empty)")
+    message = page.inner_text("#n-step0-error")
+    print(f"new-job form, step 0: at the step field: {message!r}")
+    assert page.get_attribute("#n-step0", "aria-invalid") == "true"
+    assert page.url.endswith("/jobs/new")
+    audit(page, "the new-job form with a field error")
+    page.fill("#n-step0", "0.1")
+    page.click("#n-submit")
+    page.wait_for_url(re.compile(r".*/jobs/[0-9]+$"))
+    jid = page.url.rsplit("/", 1)[1]
+    job = api(f"/api/v1/jobs/{jid}", ALICE)
+    assert job["name"] == "made by the form", job
+    sweep = job["spec"]["sweep"][0]
+    assert sweep["param"] == "s" and sweep["step"] == 0.1 and job["spec"]["numerics"]["keep"] == 16, job["spec"]
+    assert job["spec"]["outputs"]["lyapunov"] is True, job["spec"]
+    page.wait_for_selector("main[data-complete='1']", timeout=120_000)
+    n = count(page, 'canvas.diagram[data-var="lle"]')
+    print(f"new-job form: created job {jid} and opened it; its LLE panel has {n} pixels (4 points)")
+    assert n >= 8, n
+    shot(page, "new-job.png")
     watch.check()
     ctx.close()
 
@@ -757,6 +848,18 @@ def main():
         wait_until(lambda: float(page.get_attribute(ys, "data-y1")) - float(page.get_attribute(ys, "data-y0")) < y_before * 0.9,
                    10, "the Y range to shrink after a box zoom")
         shot(page, "job-zoomed.png")
+        labels_fit(page, "canvas.diagram", "the box-zoomed diagram")
+        # A narrow box in the lower (negative) half of X: the labels keep their signs and
+        # every digit (the margin is measured, not a fixed 62 px).
+        xb = page.query_selector(xs).bounding_box()
+        page.mouse.move(xb["x"] + 500, xb["y"] + 230)
+        page.mouse.down()
+        page.mouse.move(xb["x"] + 520, xb["y"] + 236, steps=4)
+        page.mouse.up()
+        wait_until(lambda: float(page.get_attribute(xs, "data-y1")) < 0, 10, "a zoom into negative X")
+        narrow = labels_fit(page, xs, "the narrow negative zoom")
+        print(f"narrow negative zoom: y labels {narrow[0]}")
+        assert all(t.startswith("-") for t in narrow[0]), narrow
         page.click("#d-reset")
         wait_until(lambda: abs(float(page.get_attribute(xs, "data-x1")) - float(page.get_attribute(xs, "data-x0")) - before) < 1e-9,
                    10, "reset to restore the range")
@@ -772,6 +875,7 @@ def main():
             n = count(page, f'canvas[data-panel="{panel}"]')
             print(f"inspector {panel}: {n} pixels")
             assert n > 50, panel
+        labels_fit(page, "canvas[data-panel]", "the inspector")
         assert "x" in page.get_attribute('canvas[data-panel="spectrum"]', "data-peaks")
         shot(page, "inspector.png")
 
@@ -792,6 +896,7 @@ def main():
         assert bob.query_selector("[data-action]") is None, "bob must not see owner actions"
         bob.goto(f"{BASE}/jobs/{gid}")
         bob.wait_for_selector("main[data-complete='1']", timeout=120_000)
+        labels_fit(bob, "canvas.map", "the maps")
         nr = count(bob, "#m-regime", (WHITE, UNFINISHED))
         nl = count(bob, "#m-lle", (WHITE, UNFINISHED))
         print(f"two-axis maps: regime {nr} pixels, LLE {nl} pixels")
@@ -814,7 +919,11 @@ def main():
             "name": "basins", "model": {"alpha": 0.5}, "numerics": small,
             "basins": {"samples": 8, "seed": 3, "x0": [-0.6, 0.6], "y0": [-0.6, 0.6]},
             "sweep": [{"param": "s", "values": [0.4, 0.5, 0.6]}]})["id"]
-        for j in (cid, mid, bid):
+        # A one-axis job with Lyapunov exponents: the LLE panel under the diagram.
+        lid = api("/api/v1/jobs", ALICE, {
+            "name": "lle diagram", "model": {"alpha": 0.5}, "numerics": small, "outputs": {"lyapunov": True},
+            "sweep": [{"param": "s", "start": 0.5, "stop": 3.5, "step": 0.1}]})["id"]
+        for j in (cid, mid, bid, lid):
             wait_until(lambda: api(f"/api/v1/jobs/{j}", ALICE)["state"] == "done", 120, f"job {j} to finish")
         bob.goto(f"{BASE}/jobs/{cid}")
         bob.wait_for_selector("main[data-complete='1']", timeout=60_000)
@@ -828,6 +937,34 @@ def main():
         print(f"continuation: lone pixels up {lone[0]}, down {lone[1]}")
         assert lone == [0, 0], lone
         shot(bob, "continuation.png")
+        # Issue 20: the continuation's analysis in view: its hysteresis intervals and regime
+        # boundaries as tables (what /branches and /boundaries return), a row's button zooms
+        # the diagram there.
+        branches = api(f"/api/v1/jobs/{cid}/branches", BOB)
+        bounds = api(f"/api/v1/jobs/{cid}/boundaries", BOB)
+        for name, want in (("intervals", branches["intervals"]), ("boundaries", bounds["boundaries"])):
+            sel = f"#c-{name}-table tbody tr"
+            if want:
+                bob.wait_for_selector(sel)
+                rows = bob.eval_on_selector_all(sel, "rs => rs.map((r) => [Number(r.dataset.lo), Number(r.dataset.hi)])")
+                got = [[iv["first"], iv["last"]] if name == "intervals" else [iv["lo"], iv["hi"]] for iv in want]
+                assert rows == got, (name, rows, got)
+            else:
+                bob.wait_for_selector(f"#c-{name}-table-empty")
+            print(f"continuation {name}: {len(want)} row(s) as the route lists them")
+        if bounds["boundaries"]:
+            lo, hi = bounds["boundaries"][0]["lo"], bounds["boundaries"][0]["hi"]
+            bob.click("#c-boundaries-table tbody tr:first-child button")
+            wait_until(lambda: float(bob.get_attribute(xs, "data-x0")) <= lo and float(bob.get_attribute(xs, "data-x1")) >= hi
+                       and float(bob.get_attribute(xs, "data-x1")) - float(bob.get_attribute(xs, "data-x0")) < 0.5,
+                       10, "the zoom to the first boundary")
+            shot(bob, "continuation-tables.png")
+            full = float(bob.get_attribute(xs, "data-x1")) - float(bob.get_attribute(xs, "data-x0"))
+            bob.click("#d-reset")
+            wait_until(lambda: float(bob.get_attribute(xs, "data-x1")) - float(bob.get_attribute(xs, "data-x0")) > 2 * full,
+                       10, "the reset after the table's zoom")
+            # FIND_JS gives page coordinates; the mouse takes the viewport's: back to the top.
+            bob.evaluate("window.scrollTo(0, 0)")
         # A chain point in the middle of a branch: the inspector draws its trajectory (recomputed
         # from its predecessor's end state), not an error.
         bob.mouse.move(0, 0)
@@ -858,6 +995,32 @@ def main():
         bob.wait_for_selector("#b-chart[data-bars='3']", timeout=30_000)
         assert count(bob, "#b-chart") > 1000
         shot(bob, "basins.png")
+        # Issue 20: the LLE panel of a one-axis Lyapunov job has its points; the readout names
+        # the point under the pointer (index, regime, LLE, max R) and a click inspects it.
+        bob.goto(f"{BASE}/jobs/{lid}")
+        bob.wait_for_selector("main[data-complete='1']", timeout=60_000)
+        lle_sel = 'canvas.diagram[data-var="lle"]'
+        nlle = count(bob, lle_sel)
+        print(f"LLE panel: {nlle} pixels")
+        assert nlle > 50, nlle
+        labels_fit(bob, "canvas.diagram", "the LLE diagram")
+        bob.mouse.move(0, 0)
+        bob.query_selector(lle_sel).scroll_into_view_if_needed()
+        at = bob.evaluate(FIND_COLOURED_JS, lle_sel)
+        assert at, "a drawn LLE point to point at"
+        bob.mouse.move(at[0], at[1])
+        bob.wait_for_selector("#d-readout[data-point]")
+        readout = bob.inner_text("#d-readout")
+        print(f"readout: {readout}")
+        assert "point " in readout and "LLE " in readout and "max R " in readout, readout
+        shown = bob.get_attribute("#d-readout", "data-point")
+        bob.mouse.click(at[0], at[1])
+        bob.wait_for_url(f"**/jobs/{lid}/points/{shown}")
+        shot(bob, "lle-point.png")
+        bob.go_back()
+        bob.wait_for_selector("main[data-complete='1']", timeout=60_000)
+        shot(bob, "lle-diagram.png")
+        bob.evaluate("window.scrollTo(0, 0)")
         # Sign-out forgets the token.
         bob.click("#signout")
         bob.wait_for_selector("#signin")
@@ -877,6 +1040,7 @@ def main():
         wwatch.check()
 
         issue20_pages(browser, jid, gid, cid, mid, bid)
+        new_job_form(browser)
 
         # Issue 18: hostile strings, sign-in links, the policy.
         hostile_links(browser, jid)

@@ -213,3 +213,89 @@ export class BasinChart extends AnalysisView {
     this.canvas.dataset.bars = bars;
   }
 }
+
+/**
+ * A one-axis job's analysis as tables under its diagram: the regime boundaries
+ * (/boundaries: between which two parameter values the regime changes) and, for a
+ * continuation "both" job, the hysteresis intervals (/branches: runs of values where the up
+ * and down branches differ). Each row's button zooms the diagram there (`zoom(lo, hi)`).
+ */
+/** A parameter value as a table shows it: six significant digits, no trailing zeros. */
+const value = (v) => (Number.isFinite(v) ? String(Number(v.toPrecision(6))) : String(v));
+
+export class AnalysisTables {
+  constructor(root, id, param, { branches, zoom }) {
+    this.param = param;
+    this.zoom = zoom;
+    this.section = h('section', { class: 'tables', id: 'c-tables' });
+    root.append(this.section);
+    this.parts = [];
+    if (branches) {
+      this.parts.push(this.part('intervals', 'Hysteresis intervals (the up and down branches differ)',
+        `/api/v1/jobs/${id}/branches`, (d) => this.intervals(d)));
+    }
+    this.parts.push(this.part('boundaries', 'Regime boundaries', `/api/v1/jobs/${id}/boundaries`, (d) => this.boundaries(d)));
+  }
+
+  part(name, title, path, rows) {
+    const body = h('div', { id: `c-${name}` }, h('p', { class: 'muted' }, 'Computed once the job has settled.'));
+    this.section.append(h('h2', {}, title), body);
+    return new Refresher(path, (d, e) => {
+      if (!d) {
+        body.replaceChildren(h('p', { class: 'error' }, `${name}: ${e.message}`));
+        return;
+      }
+      body.replaceChildren(rows(d));
+    });
+  }
+
+  refresh() {
+    return Promise.all(this.parts.map((p) => p.refresh()));
+  }
+
+  /** A table of `head` and `rows` ([cells, lo, hi] each), a zoom button per row. */
+  table(id, head, rows, empty) {
+    if (!rows.length) return h('p', { class: 'muted', id: `${id}-empty` }, empty);
+    return h(
+      'table',
+      { class: 'analysis', id },
+      h('thead', {}, h('tr', {}, head.map((t) => h('th', { scope: 'col' }, t)), h('th', {}, h('span', { class: 'sr-only' }, 'zoom')))),
+      h(
+        'tbody',
+        {},
+        rows.map(([cells, lo, hi]) =>
+          h(
+            'tr',
+            { dataset: { lo: String(lo), hi: String(hi) } },
+            cells.map((c) => h('td', {}, c)),
+            h('td', {}, h('button', { type: 'button', class: 'link', on: { click: () => this.zoom(lo, hi) } }, 'zoom')),
+          ),
+        ),
+      ),
+    );
+  }
+
+  intervals(d) {
+    const rows = d.intervals.map((iv) => {
+      const first = iv.pairs[0];
+      return [
+        [value(iv.first), value(iv.last), String(iv.pairs.length), String(iv.same_regime),
+          first ? `${first.up} / ${first.down}` : '–'],
+        iv.first,
+        iv.last,
+      ];
+    });
+    return this.table('c-intervals-table', [`from ${this.param}`, `to ${this.param}`, 'values', 'same regime', 'first (up / down)'],
+      rows, 'No interval: the two branches agree at every value.');
+  }
+
+  boundaries(d) {
+    const rows = d.boundaries.map((b) => [
+      [b.from, b.to, `${value(b.lo)} … ${value(b.hi)}`, b.branch || '–'],
+      b.lo,
+      b.hi,
+    ]);
+    return this.table('c-boundaries-table', ['from', 'to', `between (${this.param})`, 'branch'], rows,
+      'No boundary: one regime over the whole sweep.');
+  }
+}

@@ -17,10 +17,13 @@ export function clearToken() {
 
 /** An API error answer: its HTTP status and the body's {error: {code, message}}. */
 export class ApiError extends Error {
-  constructor(status, code, message) {
+  /** `field`: the part of the request at fault, as the error names it (`sweep[0].step`), or
+   * null. */
+  constructor(status, code, message, field = null) {
     super(message);
     this.status = status;
     this.code = code;
+    this.field = field;
   }
 }
 
@@ -50,16 +53,18 @@ export async function api(path, { method = 'GET', body, as = 'json', signal, aut
   if (!res.ok) {
     let code = 'http_' + res.status;
     let message = `${res.status} ${res.statusText}`;
+    let field = null;
     try {
       const e = (await res.json()).error;
       if (e) {
         code = e.code;
         message = e.message;
+        field = e.field ?? null;
       }
     } catch {
       // Not the error shape (a proxy's page): keep the status line.
     }
-    const err = new ApiError(res.status, code, message);
+    const err = new ApiError(res.status, code, message, field);
     if (res.status === 401 && auth === undefined) unauthorized.forEach((f) => f(err));
     throw err;
   }

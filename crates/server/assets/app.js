@@ -14,6 +14,7 @@ import { api, ApiError, clearToken, onUnauthorized, setToken, token } from './ap
 import { h, link, setTitle } from './dom.js';
 import { showList } from './list.js';
 import { showJob } from './job.js';
+import { showNewJob } from './newjob.js';
 import { showInspector } from './inspector.js';
 
 const main = document.getElementById('main');
@@ -38,6 +39,7 @@ function segment(s) {
 
 const ROUTES = [
   [/^\/$/, () => showList(main, ctx)],
+  [/^\/jobs\/new$/, () => showNewJob(main, ctx)],
   [/^\/jobs\/([^/]+)$/, (job) => (ID.test(job) ? showJob(main, ctx, job) : notFound(`No such job: ${job}`))],
   [
     /^\/jobs\/([^/]+)\/points\/([^/]+)$/,

@@ -12,7 +12,7 @@
 // drawing follows once the interaction pauses (FULL_AFTER_MS). At 250,000 points a pixel
 // column holds hundreds of points, so the preview looks almost the same.
 
-import { BACKGROUND, drawAxes, fitCanvas, fmt, padded, plotArea } from './plot.js';
+import { BACKGROUND, drawAxes, fitCanvas, fmt, marginFor, padded, plotArea } from './plot.js';
 import { h, NBSP } from './dom.js';
 import { regimeColour, regimeKey, regimeLabel, regimeMarker, regimeOrder, rgbaWord, REGIME } from './regimes.js';
 
@@ -57,13 +57,17 @@ class Store {
     // The side of its place a branch point's dot is drawn on (BRANCH's `side`: -1 left,
     // 1 right); 0 for a point drawn by regime (one pixel at its place).
     this.dodge = new Int8Array(1024);
+    // Per point: its largest Lyapunov exponent (NaN when not computed) and max R, for the LLE
+    // panel and the readout.
+    this.lle = new Float32Array(1024);
+    this.maxR = new Float32Array(1024);
     this.xs = new Float32Array(65536);
     this.ys = new Float32Array(65536);
     this.keys = [];
     this.keyId = new Map();
     this.counts = [];
-    this.min = { x: Infinity, y: Infinity };
-    this.max = { x: -Infinity, y: -Infinity };
+    this.min = { x: Infinity, y: Infinity, lle: Infinity };
+    this.max = { x: -Infinity, y: -Infinity, lle: -Infinity };
     this.pmin = Infinity;
     this.pmax = -Infinity;
   }
@@ -92,7 +96,7 @@ class Store {
   add(points) {
     const from = this.n;
     const n = this.n + points.length;
-    for (const f of ['param', 'index', 'key', 'start', 'rows', 'diverged', 'dodge']) {
+    for (const f of ['param', 'index', 'key', 'start', 'rows', 'diverged', 'dodge', 'lle', 'maxR']) {
       this[f] = Store.grow(this[f], n);
     }
     let m = this.m;
@@ -109,6 +113,12 @@ class Store {
       this.key[i] = id;
       this.counts[id]++;
       this.diverged[i] = p.regime === REGIME.DIVERGED ? 1 : 0;
+      this.lle[i] = p.lle;
+      this.maxR[i] = p.maxR;
+      if (isFinite(p.lle)) {
+        if (p.lle < this.min.lle) this.min.lle = p.lle;
+        if (p.lle > this.max.lle) this.max.lle = p.lle;
+      }
       this.start[i] = this.m;
       this.rows[i] = p.rows;
       this.xs.set(p.x, this.m);
@@ -188,6 +198,29 @@ function drawSamples(words, ranks, W, H, d, vals, lut, rk, plus, x0, sx, y1, sy,
   }
 }
 
+/**
+ * The LLE panel's points: one dot x dot square per point at (parameter, LLE) in its key's
+ * colour, the higher rank winning a shared pixel (as the samples).
+ */
+function drawLle(words, ranks, W, H, d, lut, rk, x0, sx, y1, sy, from, step, dot) {
+  const param = d.param, lle = d.lle, keyOf = d.key, n = d.n;
+  for (let i = from; i < n; i += step) {
+    const v = lle[i];
+    if (!isFinite(v)) continue;
+    const fx = (param[i] - x0) * sx, fy = (y1 - v) * sy;
+    if (!(fx >= 0 && fx < W && fy >= 0 && fy < H)) continue;
+    const c = lut[keyOf[i]], r = rk[keyOf[i]];
+    const cx = Math.min(W - dot, Math.max(0, (fx | 0) - (dot >> 1)));
+    const cy = Math.min(H - dot, Math.max(0, (fy | 0) - (dot >> 1)));
+    for (let yy = cy; yy < cy + dot; yy++) {
+      for (let xx = cx; xx < cx + dot; xx++) {
+        const j = yy * W + xx;
+        if (r >= ranks[j]) { ranks[j] = r; words[j] = c; }
+      }
+    }
+  }
+}
+
 export class Diagram {
   /**
    * `root`: the element to build in; `axis`: {param, range: [min, max]}; `onPick(index)`:
@@ -229,11 +262,14 @@ export class Diagram {
     });
     root.querySelector('#d-reset').addEventListener('click', () => this.reset());
     const box = root.querySelector('.panels');
-    this.panels = PANELS.map((p) => {
+    // A job with Lyapunov exponents: the LLE against the parameter under the two panels (the
+    // paper's figures 13-21).
+    const panels = axis.lle ? [...PANELS, { key: 'lle', label: 'LLE' }] : PANELS;
+    this.panels = panels.map((p) => {
       const wrap = document.createElement('div');
       wrap.className = 'panel';
       const canvas = document.createElement('canvas');
-      canvas.className = 'diagram';
+      canvas.className = p.key === 'lle' ? 'diagram lle' : 'diagram';
       canvas.dataset.var = p.key;
       // An image to assistive technology, with a text alternative kept current (render), and
       // a keyboard stop: arrows pan, + and - zoom, Enter inspects the point nearest the middle.
@@ -263,6 +299,15 @@ export class Diagram {
     if (!points.length) return;
     const range = this.data.add(points);
     this.schedule(range);
+  }
+
+  /** Shows the parameter range [lo, hi] with a little air (a single value: a tenth of the
+   * sweep around it). */
+  zoomTo(lo, hi) {
+    const [a, b] = this.axis.range;
+    const air = hi > lo ? (hi - lo) * 0.25 : Math.abs(b - a) * 0.05 || 1;
+    this.view.x = [lo - air, hi + air];
+    this.invalidate();
   }
 
   reset() {
@@ -338,10 +383,17 @@ export class Diagram {
       rk[i] = this.black || BRANCH[k] ? 1 : 1 + regimeOrder(k);
       plus[i] = !this.black && !BRANCH[k] && regimeMarker(k) === 'plus' ? 1 : 0;
     });
+    // One left margin for both panels, wide enough for either's y labels (measured), so that
+    // their s axes line up.
+    let left = 0;
+    for (const panel of this.panels) {
+      const { ctx, height } = fitCanvas(panel.canvas);
+      left = Math.max(left, marginFor(ctx, height, this.yRange(panel.key)).left);
+    }
     for (const panel of this.panels) {
       const { ctx, dpr, width, height } = fitCanvas(panel.canvas);
       this.dpr = dpr;
-      const area = plotArea(width, height);
+      const area = plotArea(width, height, { ...marginFor(ctx, height, this.yRange(panel.key)), left });
       const W = Math.round(area.width * dpr);
       const H = Math.round(area.height * dpr);
       const xr = this.xRange();
@@ -360,11 +412,16 @@ export class Diagram {
       }
       const vals = panel.key === 'x' ? d.xs : d.ys;
       const dot = BRANCH_DOT * Math.max(1, Math.round(dpr));
-      drawSamples(panel.words, panel.ranks, W, H, d, vals, lut, rk, plus, xr[0], W / (xr[1] - xr[0]), yr[1], H / (yr[1] - yr[0]), from, step, dot);
+if (panel.key === 'lle') {
+        drawLle(panel.words, panel.ranks, W, H, d, lut, rk, xr[0], W / (xr[1] - xr[0]), yr[1], H / (yr[1] - yr[0]), from, step, 2 * Math.max(1, Math.round(dpr)));
+      } else {
+        drawSamples(panel.words, panel.ranks, W, H, d, vals, lut, rk, plus, xr[0], W / (xr[1] - xr[0]), yr[1], H / (yr[1] - yr[0]), from, step, dot);
+      }
       ctx.fillStyle = BACKGROUND;
       ctx.fillRect(0, 0, width, height);
       ctx.putImageData(panel.image, Math.round(area.left * dpr), Math.round(area.top * dpr));
       this.markDiverged(ctx, area, xr);
+      if (panel.key === 'lle') this.zeroLine(ctx, area, yr);
       drawAxes(ctx, area, xr, yr, this.axis.param, panel.label);
       panel.area = area;
       panel.xr = xr;
@@ -388,6 +445,20 @@ export class Diagram {
     }
   }
 
+  /** The LLE panel's zero: chaos above it, regular motion at or below. */
+  zeroLine(ctx, area, yr) {
+    if (!(yr[0] < 0 && yr[1] > 0)) return;
+    const y = Math.round(area.top + area.height - (0 - yr[0]) * (area.height / (yr[1] - yr[0]))) + 0.5;
+    ctx.save();
+    ctx.strokeStyle = '#555555';
+    ctx.setLineDash([4, 3]);
+    ctx.beginPath();
+    ctx.moveTo(area.left, y);
+    ctx.lineTo(area.left + area.width, y);
+    ctx.stroke();
+    ctx.restore();
+  }
+
   /** The text alternative of a panel: what it plots, over which ranges, and its regimes. */
   describe(panel, xr, yr) {
     const d = this.data;
@@ -396,8 +467,9 @@ export class Diagram {
       .sort((a, b) => keyOrder(a[0]) - keyOrder(b[0]))
       .map(([k, n]) => `${keyLabel(k)} ${n}`)
       .join(', ');
+    const what = panel.key === 'lle' ? `largest Lyapunov exponent (1/period)` : `Poincaré samples of ${panel.label}`;
     return (
-      `bifurcation diagram: Poincaré samples of ${panel.label} against ${this.axis.param}, ` +
+      `bifurcation diagram: ${what} against ${this.axis.param}, ` +
       `${this.axis.param} ${fmt(xr[0], (xr[1] - xr[0]) / 10)} to ${fmt(xr[1], (xr[1] - xr[0]) / 10)}, ` +
       `${panel.label} ${fmt(yr[0], (yr[1] - yr[0]) / 10)} to ${fmt(yr[1], (yr[1] - yr[0]) / 10)}; ` +
       `${d.n} points` + (regimes ? `: ${regimes}` : '') +
@@ -467,15 +539,31 @@ export class Diagram {
 
   /** The point whose sample is nearest (in pixels) to a click, within a few pixels. */
   pick(panel, p) {
+    const i = this.nearest(panel, p, 36);
+    return i < 0 ? null : this.data.index[i];
+  }
+
+  /** The position in the store of the point drawn nearest to `p` within sqrt(r2) pixels
+   * (a sample, or on the LLE panel the point's exponent), or -1. */
+  nearest(panel, p, r2) {
     const d = this.data;
     const a = panel.area, xr = panel.xr, yr = panel.yr;
     const sx = a.width / (xr[1] - xr[0]);
     const sy = a.height / (yr[1] - yr[0]);
     const vals = panel.key === 'x' ? d.xs : d.ys;
-    let best = -1, bestD = 36;
+    let best = -1, bestD = r2;
     for (let i = 0; i < d.n; i++) {
       const dx = (d.param[i] - xr[0]) * sx - p.cx;
       if (dx * dx > bestD) continue;
+      if (panel.key === 'lle') {
+        if (!isFinite(d.lle[i])) continue;
+        const dy = (yr[1] - d.lle[i]) * sy - p.cy;
+        if (dx * dx + dy * dy < bestD) {
+          bestD = dx * dx + dy * dy;
+          best = i;
+        }
+        continue;
+      }
       for (let k = d.start[i]; k < d.start[i] + d.rows[i]; k++) {
         const dy = (yr[1] - vals[k]) * sy - p.cy;
         const dd = dx * dx + dy * dy;
@@ -485,7 +573,7 @@ export class Diagram {
         }
       }
     }
-    return best < 0 ? null : d.index[best];
+    return best;
   }
 
   attach(panel) {
@@ -615,8 +703,19 @@ export class Diagram {
       return;
     }
     const xr = panel.xr, yr = panel.yr;
-    this.readout.textContent =
+    let text =
       `${this.axis.param} = ${fmt(p.x, (xr[1] - xr[0]) / 100)}   ` +
       `${panel.label} = ${fmt(p.y, (yr[1] - yr[0]) / 100)}`;
+    // The point under the pointer (within 8 px): what the inspector would open.
+    const i = this.nearest(panel, p, 64);
+    if (i >= 0) {
+      const d = this.data;
+      const num = (v, k) => (isFinite(v) ? v.toPrecision(k) : '–');
+      text +=
+        `   · point ${d.index[i]}: ${this.axis.param} ${d.param[i]}, ${keyLabel(d.keys[d.key[i]])}, ` +
+        `LLE ${num(d.lle[i], 4)}, max R ${num(d.maxR[i], 4)} (click to inspect)`;
+      this.readout.dataset.point = d.index[i];
+    } else delete this.readout.dataset.point;
+    this.readout.textContent = text;
   }
 }

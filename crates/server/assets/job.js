@@ -3,7 +3,7 @@
 
 import { api, download, parseResults } from './api.js';
 import { facts, h, link, setTitle } from './dom.js';
-import { AttractorMap, BasinChart, isBasinMap } from './analysis.js';
+import { AnalysisTables, AttractorMap, BasinChart, isBasinMap } from './analysis.js';
 import { Diagram } from './diagram.js';
 import { duration, progressBar, Rates } from './list.js';
 import { RegimeMaps } from './map.js';
@@ -63,6 +63,8 @@ export function showJob(main, ctx, id) {
   let plot = null;
   // An analysis view beside the plot (basin map, basin fractions), refreshed with new results.
   let extra = null;
+  // A one-axis job's boundary (and hysteresis) tables, computed once the job has settled.
+  let tables = null;
   let extraAt = 0;
   let cursor = 0;
   let fetching = false;
@@ -117,8 +119,19 @@ export function showJob(main, ctx, id) {
       // A continuation "both" numbers its grid twice: indices below G are the up branch.
       const both = s.sweep[0].continuation === 'both';
       const branchGrid = both ? axisValues(s.sweep[0]).length : 0;
-      plot = new Diagram(root, { param: s.sweep[0].param, range: [lo, hi], branchGrid }, pick);
+      const lle = !!(s.outputs && s.outputs.lyapunov);
+      plot = new Diagram(root, { param: s.sweep[0].param, range: [lo, hi], branchGrid, lle }, pick);
       if (s.basins) extra = new BasinChart(root, id, s.sweep[0].param);
+      else {
+        const diagram = plot;
+        tables = new AnalysisTables(root, id, s.sweep[0].param, {
+          branches: both,
+          zoom: (lo, hi) => {
+            diagram.zoomTo(lo, hi);
+            root.scrollIntoView({ block: 'start' });
+          },
+        });
+      }
     } else {
       plot = new RegimeMaps(
         root,
@@ -259,6 +272,7 @@ export function showJob(main, ctx, id) {
     const settled = !['queued', 'running'].includes(job.state) && cursor >= job.result_seq;
     if (settled && !complete) {
       complete = true;
+      if (tables) await tables.refresh();
       // A flag a test or a measurement can wait for: everything the job has is drawn.
       requestAnimationFrame(() => requestAnimationFrame(() => (main.dataset.complete = '1')));
     }

@@ -61,6 +61,7 @@ export function showList(main, ctx) {
   );
   main.replaceChildren(
     h('h1', {}, 'Jobs'),
+    h('p', {}, h('a', { href: '/jobs/new', id: 'new-job', dataset: { link: '' } }, '+ New job')),
     h(
       'form',
       { class: 'filters', id: 'filters' },
@@ -95,7 +96,7 @@ export function showList(main, ctx) {
   // name in the example (the token stays out of the page's text).
   const empty = main.querySelector('#jobs-empty');
   empty.append(
-    h('p', {}, 'Submit a job to the API, for example the paper\'s fig. 1 (a one-axis sweep of s):'),
+    h('p', {}, 'Create one with ', h('a', { href: '/jobs/new', dataset: { link: '' } }, 'the new-job form'), ', or submit it to the API, for example the paper\'s fig. 1 (a one-axis sweep of s):'),
     h(
       'pre',
       { class: 'example', id: 'submit-example', tabindex: 0 },

@@ -3,7 +3,7 @@
 // offscreen canvas (one pixel per point) scaled up without smoothing, so a 500 x 500 map is
 // one drawImage.
 
-import { BACKGROUND, drawAxes, fitCanvas, fmt, plotArea } from './plot.js';
+import { BACKGROUND, drawAxes, fitCanvas, fmt, marginFor, plotArea } from './plot.js';
 import { h, NBSP } from './dom.js';
 import { regimeColour, regimeKey, regimeLabel, regimeOrder, rgbaWord } from './regimes.js';
 
@@ -121,7 +121,7 @@ export class RegimeMaps {
       const { ctx, width, height } = fitCanvas(canvas);
       ctx.fillStyle = BACKGROUND;
       ctx.fillRect(0, 0, width, height);
-      const area = plotArea(width, height, MARGIN);
+      const area = plotArea(width, height, marginFor(ctx, height, this.range(1), MARGIN));
       ctx.imageSmoothingEnabled = false;
       ctx.drawImage(this.cells(layers[k]), area.left, area.top, area.width, area.height);
       drawAxes(ctx, area, this.range(0), this.range(1), this.axes[0].param, this.axes[1].param);

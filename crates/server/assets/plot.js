@@ -52,12 +52,24 @@ export function fmt(v, span) {
   return v.toFixed(digits);
 }
 
-/** A range with a little air around [min, max] (and a unit one around a single value). */
+/** The least span of an axis about values near `mag` in magnitude: a thousandth of it. A
+ * near-constant set (a period-1 point's Poincare samples agree to rounding noise, 1e-10 apart)
+ * is drawn as the one value it is, in a range with readable ticks, not scaled up to its noise
+ * (a cloud under ticks that all read "0.00668045"). */
+export function leastSpan(mag) {
+  return Math.max(1e-3 * mag, 1e-9);
+}
+
+/** A range with a little air around [min, max], at least leastSpan wide about its middle (a
+ * unit one around zero). */
 export function padded(min, max, frac = 0.04) {
   if (!isFinite(min) || !isFinite(max)) return [0, 1];
-  if (max <= min) {
-    const d = Math.abs(min) * 0.1 || 1;
-    return [min - d, max + d];
+  if (max < min) [min, max] = [max, min];
+  const least = leastSpan(Math.max(Math.abs(min), Math.abs(max)));
+  if (max - min < least) {
+    const mid = (min + max) / 2;
+    const half = mid === 0 && max === min ? 1 : least / 2;
+    return [mid - half, mid + half];
   }
   const d = (max - min) * frac;
   return [min - d, max + d];
@@ -83,15 +95,19 @@ function yTicks(yr, height) {
 /** MARGIN, with the left side widened to hold the y tick labels of the range yr on a canvas
  * `height` tall (a narrow range far from zero, like a Poincare set, needs many digits: cut
  * off at the fixed margin they read as other numbers). */
-export function marginFor(ctx, height, yr) {
+export function marginFor(ctx, height, yr, base = MARGIN) {
   ctx.save();
   ctx.font = FONT;
-  const labels = yTicks(yr, Math.max(1, height - MARGIN.top - MARGIN.bottom));
+  const labels = yTicks(yr, Math.max(1, height - base.top - base.bottom));
   const widest = Math.max(0, ...labels.map(([, label]) => ctx.measureText(label).width));
   ctx.restore();
-  // The labels end 7 px before the frame; the rotated axis name takes the 22 px at the edge.
-  return { ...MARGIN, left: Math.max(MARGIN.left, Math.ceil(widest) + 7 + 22) };
+  // The labels end 7 px before the frame; the rotated axis name takes the 22 px at the edge
+  // (AXIS_NAME_X, a 13 px font, plus air).
+  return { ...base, left: Math.max(base.left, Math.ceil(widest) + 7 + 24) };
 }
+
+/** Where the rotated y axis name is centred, CSS px from the canvas's left edge. */
+const AXIS_NAME_X = 12;
 
 /** The frame, ticks and labels around `area` for ranges xr = [x0, x1], yr = [y0, y1]; a label
  * that names a sweep parameter is written as the paper's symbol. */
@@ -104,7 +120,11 @@ export function drawAxes(ctx, area, xr, yr, xlabel, ylabel) {
   ctx.lineWidth = 1;
   ctx.font = FONT;
   ctx.strokeRect(area.left - 0.5, area.top - 0.5, area.width + 1, area.height + 1);
-  ctx.textAlign = 'center';
+  // Every label's box (CSS px: text, left, top, right, bottom, kind), measured as drawn, for
+  // the canvas's data-labels: a test checks that none is clipped or overlaps another.
+  const boxes = [];
+  const canvasWidth = ctx.canvas.clientWidth || area.left + area.width;
+  ctx.textAlign = 'left';
   ctx.textBaseline = 'top';
   const sx = area.width / (xr[1] - xr[0]);
   for (const t of ticks(xr[0], xr[1], Math.max(2, Math.floor(area.width / 90)))) {
@@ -113,7 +133,12 @@ export function drawAxes(ctx, area, xr, yr, xlabel, ylabel) {
     ctx.moveTo(x, area.top + area.height);
     ctx.lineTo(x, area.top + area.height + 5);
     ctx.stroke();
-    ctx.fillText(fmt(t, xr[1] - xr[0]), x, area.top + area.height + 7);
+    // Centred under its tick, but moved inside the canvas at either end.
+    const label = fmt(t, xr[1] - xr[0]);
+    const w = ctx.measureText(label).width;
+    const left = Math.max(1, Math.min(canvasWidth - 1 - w, x - w / 2));
+    ctx.fillText(label, left, area.top + area.height + 7);
+    boxes.push([label, left, area.top + area.height + 7, left + w, area.top + area.height + 20, 'x']);
   }
   ctx.textAlign = 'right';
   ctx.textBaseline = 'middle';
@@ -125,17 +150,26 @@ export function drawAxes(ctx, area, xr, yr, xlabel, ylabel) {
     ctx.lineTo(area.left, y);
     ctx.stroke();
     ctx.fillText(label, area.left - 7, y);
+    const w = ctx.measureText(label).width;
+    boxes.push([label, area.left - 7 - w, y - 7, area.left - 7, y + 7, 'y']);
   }
   ctx.textAlign = 'center';
   ctx.textBaseline = 'bottom';
   ctx.font = 'italic 13px serif';
+  const xw = ctx.measureText(xlabel).width;
   ctx.fillText(xlabel, area.left + area.width / 2, area.top + area.height + 38);
+  boxes.push([xlabel, area.left + area.width / 2 - xw / 2, area.top + area.height + 25,
+    area.left + area.width / 2 + xw / 2, area.top + area.height + 38, 'xname']);
+  const yw = ctx.measureText(ylabel).width;
   ctx.save();
-  ctx.translate(14, area.top + area.height / 2);
+  ctx.translate(AXIS_NAME_X, area.top + area.height / 2);
   ctx.rotate(-Math.PI / 2);
   ctx.textBaseline = 'middle';
   ctx.fillText(ylabel, 0, 0);
   ctx.restore();
+  boxes.push([ylabel, AXIS_NAME_X - 7, area.top + area.height / 2 - yw / 2,
+    AXIS_NAME_X + 7, area.top + area.height / 2 + yw / 2, 'yname']);
+  ctx.canvas.dataset.labels = JSON.stringify(boxes.map((b) => b.map((v) => (typeof v === 'number' ? Math.round(v * 10) / 10 : v))));
   ctx.restore();
 }
 

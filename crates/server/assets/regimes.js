@@ -1,8 +1,8 @@
 // Regime colours, shared by the diagram, the maps and their legends. One home for them: the
-// server's figures' palette (rotorsweep_plot::palette), served as the generated palette.js, so
+// server's figures' palette (rotorsweep_plot::palette), served at /assets/palette.js, so
 // that a regime looks the same on every view and in every downloaded figure.
 
-import { CLASSES } from './palette.js';
+import { CLASSES } from './palette.js'; // refs: not a file (the server generates it)
 
 export const REGIME = { PERIODIC: 0, QUASI: 1, CHAOTIC: 2, DIVERGED: 3 };
 

@@ -38,6 +38,7 @@ const ASSETS: &[(&str, &str, &str)] = &[
     ("dom.js", JS, include_str!("../../assets/dom.js")),
     ("list.js", JS, include_str!("../../assets/list.js")),
     ("job.js", JS, include_str!("../../assets/job.js")),
+    ("newjob.js", JS, include_str!("../../assets/newjob.js")),
     ("diagram.js", JS, include_str!("../../assets/diagram.js")),
     ("map.js", JS, include_str!("../../assets/map.js")),
     ("analysis.js", JS, include_str!("../../assets/analysis.js")),
