@@ -897,6 +897,13 @@ def main():
         bob.goto(f"{BASE}/jobs/{gid}")
         bob.wait_for_selector("main[data-complete='1']", timeout=120_000)
         labels_fit(bob, "canvas.map", "the maps")
+        # The heat map's scale: a weakly chaotic cell (+0.05 of the scale) is a clear colour on
+        # the signed square root (on the old linear scale it was within 12 of white), and the
+        # bar names its unit.
+        pink = bob.evaluate("async () => (await import('/assets/map.js')).lleColour(0.05, 1)")
+        print(f"LLE +0.05 of the scale: rgb{tuple(pink)}")
+        assert min(pink) < 215 and pink[0] > pink[2], pink
+        assert bob.get_attribute("#m-lle", "data-unit") == "1/T"
         nr = count(bob, "#m-regime", (WHITE, UNFINISHED))
         nl = count(bob, "#m-lle", (WHITE, UNFINISHED))
         print(f"two-axis maps: regime {nr} pixels, LLE {nl} pixels")

@@ -264,7 +264,7 @@ export class Diagram {
     const box = root.querySelector('.panels');
     // A job with Lyapunov exponents: the LLE against the parameter under the two panels (the
     // paper's figures 13-21).
-    const panels = axis.lle ? [...PANELS, { key: 'lle', label: 'LLE' }] : PANELS;
+    const panels = axis.lle ? [...PANELS, { key: 'lle', label: 'LLE (1/T)' }] : PANELS;
     this.panels = panels.map((p) => {
       const wrap = document.createElement('div');
       wrap.className = 'panel';

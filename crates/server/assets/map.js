@@ -10,6 +10,16 @@ import { regimeColour, regimeKey, regimeLabel, regimeOrder, rgbaWord } from './r
 const MARGIN = { left: 62, right: 90, top: 12, bottom: 40 };
 
 /** A diverging blue-white-red scale for t in [-1, 1]. */
+/**
+ * The heat map's colour of an exponent v on a scale of +-scale: diverging (blue below zero,
+ * red above) on a signed square root, so that a weakly chaotic cell (+0.05 of a scale of 1)
+ * is a clear pink (a fifth of the way to full red), not near white as on a linear scale.
+ */
+export function lleColour(v, scale) {
+  const u = Math.max(-1, Math.min(1, v / (scale || 1)));
+  return diverging(Math.sign(u) * Math.sqrt(Math.abs(u)));
+}
+
 function diverging(t) {
   const u = Math.max(-1, Math.min(1, t));
   const a = Math.abs(u);
@@ -108,12 +118,16 @@ export class RegimeMaps {
   render() {
     const lut = this.keys.map((k) => rgbaWord(regimeColour(k)));
     const scale = this.lleMax || 1;
+    const divergedWord = rgbaWord(regimeColour('diverged'));
     const layers = [
       (i) => (this.regime[i] === 255 ? null : lut[this.regime[i]]),
       (i) => {
+        // A diverged point has no exponent: its cell is the diverged colour, not the grey
+        // of an unfinished one.
+        if (this.regime[i] !== 255 && this.keys[this.regime[i]] === 'diverged') return divergedWord;
         const v = this.lle[i];
         if (!isFinite(v)) return null;
-        const [r, g, b] = diverging(v / scale);
+        const [r, g, b] = lleColour(v, scale);
         return ((255 << 24) | (b << 16) | (g << 8) | r) >>> 0;
       },
     ];
@@ -125,7 +139,7 @@ export class RegimeMaps {
       ctx.imageSmoothingEnabled = false;
       ctx.drawImage(this.cells(layers[k]), area.left, area.top, area.width, area.height);
       drawAxes(ctx, area, this.range(0), this.range(1), this.axes[0].param, this.axes[1].param);
-      if (k === 1) this.colourBar(ctx, area, scale);
+      if (k === 1) this.colourBar(ctx, area, scale, canvas);
       canvas.dataset.plot = [area.left, area.top, area.width, area.height].join(',');
       canvas.area = area;
     });
@@ -137,7 +151,7 @@ export class RegimeMaps {
     const counts = entries.map(([key, n]) => `${regimeLabel(key)} ${n}`).join(', ');
     this.canvases[0].setAttribute('aria-label', `regime map over ${p1} and ${p2}: ${counts || 'no point yet'}`);
     if (this.canvases[1]) {
-      this.canvases[1].setAttribute('aria-label', `largest Lyapunov exponent over ${p1} and ${p2}, up to ${this.lleMax.toPrecision(3)} in magnitude`);
+      this.canvases[1].setAttribute('aria-label', `largest Lyapunov exponent (1/T) over ${p1} and ${p2}, up to ${this.lleMax.toPrecision(3)} in magnitude, diverged cells in the diverged colour`);
     }
     this.legend.replaceChildren(
       ...entries.map(([key, n]) => {
@@ -153,7 +167,7 @@ export class RegimeMaps {
     );
   }
 
-  colourBar(ctx, area, scale) {
+  colourBar(ctx, area, scale, canvas) {
     const x = area.left + area.width + 16, w = 14;
     for (let j = 0; j < area.height; j++) {
       const t = 1 - (2 * j) / area.height;
@@ -167,10 +181,13 @@ export class RegimeMaps {
     ctx.font = '11px system-ui, sans-serif';
     ctx.textAlign = 'left';
     ctx.textBaseline = 'middle';
-    for (const [t, v] of [[0, scale], [0.5, 0], [1, -scale]]) {
+    // Ticks where the signed square root puts them: +-scale, +-scale/4, 0.
+    for (const [t, v] of [[0, scale], [0.25, scale / 4], [0.5, 0], [0.75, -scale / 4], [1, -scale]]) {
       ctx.fillText(fmt(v, scale), x + w + 4, area.top + t * area.height);
     }
-    ctx.fillText('LLE', x - 2, area.top + area.height + 14);
+    // The exponent is per unit of the dimensionless time T (a forcing period is 2 pi).
+    ctx.fillText('LLE (1/T)', x - 8, area.top + area.height + 14);
+    canvas.dataset.unit = '1/T';
   }
 
   cellAt(canvas, e) {
