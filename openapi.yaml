@@ -1340,8 +1340,9 @@ paths:
       summary: A finished point's four panels, as PNG
       description: |
         The rotor orbit X-Y over the kept window (with the contact circle R = 1), the phase
-        plane X-X', the Poincare map and the power spectrum of X up to 3x the rotation frequency
-        with its strongest peaks labelled: the paper's single-point figures for any point, from
+        plane X-X', the Poincare map X-X' and the power spectrum of X in dB below its strongest
+        bin (floored at -80 dB) up to 3x the rotation frequency with its strongest peaks
+        labelled, as the dashboard's inspector draws them: the paper's single-point figures for any point, from
         its trajectory recomputed on demand (as `trajectory` and `spectrum`; the same cost cap:
         400 with field `numerics` when the point is too costly). 400 names `width` or `height`
         outside 200..=4096; 409 when the point has not finished, or failed, or is a continuation
@@ -1384,8 +1385,9 @@ paths:
       summary: A finished point's four panels, as SVG
       description: |
         The rotor orbit X-Y over the kept window (with the contact circle R = 1), the phase
-        plane X-X', the Poincare map and the power spectrum of X up to 3x the rotation frequency
-        with its strongest peaks labelled: the paper's single-point figures for any point, from
+        plane X-X', the Poincare map X-X' and the power spectrum of X in dB below its strongest
+        bin (floored at -80 dB) up to 3x the rotation frequency with its strongest peaks
+        labelled, as the dashboard's inspector draws them: the paper's single-point figures for any point, from
         its trajectory recomputed on demand (as `trajectory` and `spectrum`; the same cost cap:
         400 with field `numerics` when the point is too costly). 400 names `width` or `height`
         outside 200..=4096; 409 when the point has not finished, or failed, or is a continuation

@@ -71,7 +71,7 @@ pub use diagram::{Coloring, Diagram, Stack, Vars};
 pub use font::init_fonts;
 pub use map::RegimeMap;
 pub use palette::{regime_class, RegimeClass};
-pub use point::{Panel, PointFigure, SPECTRUM_MAX_ORDER};
+pub use point::{Panel, PointFigure, SPECTRUM_FLOOR_DB, SPECTRUM_MAX_ORDER};
 
 /// What can go wrong drawing a figure.
 #[derive(Debug, thiserror::Error)]

@@ -1,6 +1,8 @@
 //! One point's panels: the rotor orbit X-Y over the kept window (with the contact circle
-//! R = 1), the phase plane X-X', the Poincare map (X, Y samples) and the power spectrum of X
-//! with its strongest peaks labelled in multiples of the rotation frequency.
+//! R = 1), the phase plane X-X', the Poincare map (X-X' samples) and the power spectrum of X
+//! in dB below its strongest bin, with its strongest peaks labelled in multiples of the
+//! rotation frequency: the panels of the dashboard's inspector, drawn the same way (the same
+//! planes, scales and floor), so that a downloaded figure is the one the reader looked at.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -13,6 +15,12 @@ use crate::{DrawResult, Figure, Format};
 /// show; the paper reads peaks up to 1x).
 pub const SPECTRUM_MAX_ORDER: f64 = 3.0;
 
+/// The spectrum's floor, dB below its strongest bin (the inspector's).
+pub const SPECTRUM_FLOOR_DB: f64 = -80.0;
+
+/// The Poincare samples' colour (the inspector's).
+const POINCARE: RGBColor = RGBColor(0xd7, 0x19, 0x1c);
+
 /// At most this many trajectory rows are drawn as a line (more only repeat pixels).
 const LINE_ROWS: usize = 25_000;
 
@@ -23,14 +31,19 @@ pub enum Panel {
     Orbit,
     /// X' against X.
     PhasePlane,
-    /// The Poincare samples, Y against X.
+    /// The Poincare samples, X' against X (the inspector's plane).
     Poincare,
-    /// The power spectrum of X, log10, against the frequency in multiples of the rotation's.
+    /// The power spectrum of X in dB (10 log10 of the power over the strongest bin's, floored
+    /// at [`SPECTRUM_FLOOR_DB`]) against the frequency in multiples of the rotation's.
     Spectrum,
+    /// The report's Poincare map (`rotorsweep reproduce`, figs. 4-11): Y against X.
+    PoincareXY,
+    /// The report's spectrum: log10 of the power, floored at 1e-8.
+    SpectrumLog10,
 }
 
 impl Panel {
-    /// All four, in the order the service draws them.
+    /// All four of the service's figure (the inspector's panels), in its order.
     pub const ALL: [Panel; 4] = [
         Panel::Orbit,
         Panel::PhasePlane,
@@ -79,6 +92,8 @@ impl Figure for PointFigure<'_> {
                 Panel::PhasePlane => self.phase_plane(area)?,
                 Panel::Poincare => self.poincare_map(area)?,
                 Panel::Spectrum => self.spectrum_panel(area)?,
+                Panel::PoincareXY => self.poincare_xy(area)?,
+                Panel::SpectrumLog10 => self.spectrum_log10(area)?,
             }
         }
         Ok(())
@@ -151,6 +166,59 @@ impl PointFigure<'_> {
     {
         let pc = self.poincare;
         let (px0, px1) = range_of(pc.x.iter());
+        let (py0, py1) = range_of(pc.xdot.iter());
+        let mut chart = chart_in(
+            area,
+            &format!("Poincare map X-X' ({} samples)", pc.len()),
+            px0..px1,
+            py0..py1,
+            ("X", "X'"),
+            &PANEL,
+        )?;
+        chart.draw_series(
+            pc.x.iter()
+                .zip(&pc.xdot)
+                .filter_map(|(&x, &y)| Some((on(x, px0, px1)?, on(y, py0, py1)?)))
+                .map(|p| Circle::new(p, 3, POINCARE.filled())),
+        )?;
+        Ok(())
+    }
+
+    fn spectrum_panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let sp = self.spectrum;
+        let db = |p: f64| (10.0 * p.max(1e-12).log10()).max(SPECTRUM_FLOOR_DB);
+        let mut chart = chart_in(
+            area,
+            "power spectrum of X",
+            0.0..self.max_order,
+            SPECTRUM_FLOOR_DB..6.0,
+            ("frequency / rotation frequency", "power (dB)"),
+            &PANEL,
+        )?;
+        chart.draw_series(LineSeries::new(
+            sp.order.iter().zip(&sp.power).map(|(&o, &p)| (o, db(p))),
+            BLACK,
+        ))?;
+        for pk in sp.peaks.iter().take(4) {
+            chart.draw_series(std::iter::once(Text::new(
+                format!("{:.2}x", pk.order),
+                (pk.order, db(pk.power) + 2.5),
+                ("sans-serif", 14).into_font().color(&POINCARE),
+            )))?;
+        }
+        Ok(())
+    }
+
+    /// The report's Poincare map: Y against X.
+    fn poincare_xy<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let pc = self.poincare;
+        let (px0, px1) = range_of(pc.x.iter());
         let (py0, py1) = range_of(pc.y.iter());
         let mut chart = chart_in(
             area,
@@ -169,7 +237,8 @@ impl PointFigure<'_> {
         Ok(())
     }
 
-    fn spectrum_panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult
+    /// The report's spectrum: log10 of the power.
+    fn spectrum_log10<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult
     where
         DB::ErrorType: 'static,
     {

@@ -139,7 +139,14 @@ fn regime_map_and_point_figure_render_with_their_axes() {
     assert_eq!((w, h), (800, 800));
     assert!(coloured(&px) > 1000);
     let t = texts(&render(&mut figure, Format::Svg).unwrap());
-    for name in ["X", "Y", "X'", "log10 power"] {
+    // The inspector's planes and scale: X' against X for the Poincare map, dB for the power.
+    for name in [
+        "X",
+        "Y",
+        "X'",
+        "power (dB)",
+        "Poincare map X-X' (10 samples)",
+    ] {
         assert!(t.iter().any(|s| s == name), "{name} not in {t:?}");
     }
 }

@@ -66,7 +66,8 @@ pub fn single(path: &Path, title: &str, point: &Single) -> Result<(), ReproduceE
         poincare: &point.result.poincare,
         spectrum: &point.spectrum,
         max_order: rotorsweep_plot::SPECTRUM_MAX_ORDER,
-        panels: vec![Panel::Orbit, Panel::Poincare, Panel::Spectrum],
+        // The report's own forms of the map and the spectrum (X-Y, log10), as it always drew.
+        panels: vec![Panel::Orbit, Panel::PoincareXY, Panel::SpectrumLog10],
         size: (1500, 540),
     };
     render_file(&mut figure, path).map_err(plot_error(path))
