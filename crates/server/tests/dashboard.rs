@@ -597,3 +597,48 @@ async fn an_unknown_address_is_the_page_with_404_for_a_browser_and_json_for_the_
         assert_eq!(body["error"]["code"], "not_found", "{path}");
     }
 }
+
+#[tokio::test]
+async fn every_streamed_download_arrives_whole_when_gzipped() {
+    // The downloads are streams of pages; gzip-encoded, each must still end cleanly (an
+    // unfused stream polled after its end panicked in the compression layer and cut them).
+    let s = Service::start().await;
+    let id = s.submit(&spec(12)).await;
+    s.compute(4, None).await;
+    for file in [
+        "points.csv",
+        "points.json",
+        "samples.csv",
+        "points.parquet",
+        "samples.parquet",
+    ] {
+        let url = format!("{}/api/v1/jobs/{id}/{file}", s.base);
+        let plain = s.http.get(&url).bearer_auth(&s.alice).send().await.unwrap();
+        assert_eq!(plain.status(), StatusCode::OK, "{file}");
+        let plain = plain.bytes().await.unwrap();
+        let zipped = s
+            .http
+            .get(&url)
+            .bearer_auth(&s.alice)
+            .header("Accept-Encoding", "gzip")
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(zipped.status(), StatusCode::OK, "{file}");
+        let gzip = zipped
+            .headers()
+            .get("content-encoding")
+            .is_some_and(|v| v == "gzip");
+        let body = zipped.bytes().await.expect(file);
+        let body = if gzip {
+            let mut out = Vec::new();
+            std::io::Read::read_to_end(&mut flate2::read::GzDecoder::new(&body[..]), &mut out)
+                .expect(file);
+            out
+        } else {
+            body.to_vec()
+        };
+        assert_eq!(body, plain.to_vec(), "{file}");
+        println!("{file}: {} bytes, gzip {gzip}", plain.len());
+    }
+}

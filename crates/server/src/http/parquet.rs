@@ -14,7 +14,7 @@ use axum::body::{Body, Bytes};
 use axum::extract::State;
 use axum::http::{header, Method};
 use axum::response::{IntoResponse, Response};
-use futures_util::stream;
+use futures_util::stream::{self, StreamExt};
 use rotorsweep_parquet::{ComputedBy, Options, Point, Table, Writer, CONTENT_TYPE};
 use rotorsweep_spec::JobSpec;
 use rotorsweep_store::{StoredOutcome, StoredPoint};
@@ -146,7 +146,9 @@ async fn download(state: AppState, id: i64, table: Table) -> Result<Response, Ap
             (header::CONTENT_TYPE, CONTENT_TYPE.to_owned()),
             (header::CONTENT_DISPOSITION, filename),
         ],
-        Body::from_stream(chunks),
+        // Fused: the compression layer may poll the body once more after its end, which an
+        // unfold stream answers with a panic ("must not be polled after it returned None").
+        Body::from_stream(chunks.fuse()),
     )
         .into_response())
 }

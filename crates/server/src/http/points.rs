@@ -8,7 +8,7 @@ use axum::body::{Body, Bytes};
 use axum::extract::State;
 use axum::http::{header, Method};
 use axum::response::{IntoResponse, Response};
-use futures_util::stream;
+use futures_util::stream::{self, StreamExt};
 use rotorsweep_spec::output::{
     csv_header, csv_row, failed_point_json_tagged, point_json_tagged, tidy_header, tidy_rows,
 };
@@ -241,7 +241,9 @@ async fn download(state: AppState, id: i64, format: Format) -> Result<Response, 
             (header::CONTENT_TYPE, format.content_type.to_owned()),
             (header::CONTENT_DISPOSITION, filename),
         ],
-        Body::from_stream(chunks),
+        // Fused: the compression layer may poll the body once more after its end, which an
+        // unfold stream answers with a panic ("must not be polled after it returned None").
+        Body::from_stream(chunks.fuse()),
     )
         .into_response())
 }
