@@ -190,6 +190,27 @@ def labels_fit(page, sel, what):
     return [[b[0] for b in boxes if b[5] == "y"] for _, _, _, boxes in found]
 
 
+# [pixels of a colour (not grey) whose left and right neighbours are both of another colour,
+# all pixels of a colour] in a canvas's plot area.
+LONE_ANY_JS = """(sel) => {
+  const c = document.querySelector(sel);
+  const [l, t, w, h] = c.dataset.plot.split(',').map(Number);
+  const dpr = c.width / c.clientWidth;
+  const W = Math.floor(w * dpr), H = Math.floor(h * dpr);
+  const d = c.getContext('2d').getImageData(Math.round(l * dpr), Math.round(t * dpr), W, H).data;
+  const at = (x, y) => (x < 0 || x >= W) ? -1 : ((d[4 * (y * W + x)] << 16) | (d[4 * (y * W + x) + 1] << 8) | d[4 * (y * W + x) + 2]);
+  let lone = 0, all = 0;
+  for (let y = 1; y < H - 1; y++) for (let x = 1; x < W - 1; x++) {
+    const i = 4 * (y * W + x);
+    if (d[i] === d[i + 1] && d[i + 1] === d[i + 2]) continue;
+    all++;
+    const v = at(x, y);
+    if (at(x - 1, y) !== v && at(x + 1, y) !== v) lone++;
+  }
+  return [lone, all];
+}"""
+
+
 def api(path, token, body=None, method=None, base=None):
     req = urllib.request.Request((base or BASE) + path, method=method or ("POST" if body else "GET"))
     req.add_header("Authorization", "Bearer " + token)
@@ -1011,6 +1032,11 @@ def main():
         print(f"LLE panel: {nlle} pixels")
         assert nlle > 50, nlle
         labels_fit(bob, "canvas.diagram", "the LLE diagram")
+        # Sparse (31 points x 30 samples): every sample a square, no lone pixel of a colour.
+        assert bob.get_attribute(xs, "data-sparse") == "1"
+        lone = bob.evaluate(LONE_ANY_JS, xs)
+        print(f"sparse diagram: {lone[1]} coloured pixels, {lone[0]} alone in their row")
+        assert lone[1] > 500 and lone[0] == 0, lone
         bob.mouse.move(0, 0)
         bob.query_selector(lle_sel).scroll_into_view_if_needed()
         at = bob.evaluate(FIND_COLOURED_JS, lle_sel)

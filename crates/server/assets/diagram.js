@@ -34,6 +34,10 @@ const BRANCH = {
   down: { colour: '#e08214', label: 'down branch (descending, dots right)', order: -1, side: 1 },
 };
 const BRANCH_DOT = 2;
+// Below this many samples in view, a regime's samples are squares of SPARSE_DOT CSS pixels, not
+// single pixels (crates/plot's DOT_SAMPLES: the figures draw discs below it too).
+const DOT_SAMPLES = 20000;
+const SPARSE_DOT = 3;
 const keyColour = (k) => (BRANCH[k] ? BRANCH[k].colour : regimeColour(k));
 const keyLabel = (k) => (BRANCH[k] ? BRANCH[k].label : regimeLabel(k));
 const keyOrder = (k) => (BRANCH[k] ? BRANCH[k].order : regimeOrder(k));
@@ -148,7 +152,7 @@ class Store {
  * from + step, ..., each sample is one multiply-add, one compare and one store into `words`
  * (the image as little-endian RGBA words), in pixel column (param - x0) * sx.
  */
-function drawSamples(words, ranks, W, H, d, vals, lut, rk, plus, x0, sx, y1, sy, from, step, dot) {
+function drawSamples(words, ranks, W, H, d, vals, lut, rk, plus, x0, sx, y1, sy, from, step, dot, sz) {
   const param = d.param, start = d.start, rows = d.rows, keyOf = d.key, dodge = d.dodge, n = d.n;
   for (let i = from; i < n; i += step) {
     const fx = (param[i] - x0) * sx;
@@ -172,6 +176,23 @@ function drawSamples(words, ranks, W, H, d, vals, lut, rk, plus, x0, sx, y1, sy,
             if (qx < 0 || qx >= W || qy < 0 || qy >= H) continue;
             const j = qy * W + qx;
             if (r >= ranks[j]) { ranks[j] = r; words[j] = c; }
+          }
+        }
+        continue;
+      }
+      if (sz > 1) {
+        // Sparse: a square of sz x sz pixels, so that a sample is seen (the figures' discs).
+        const half = sz >> 1;
+        const c0 = Math.max(0, px - half), c1 = Math.min(W, px - half + sz);
+        for (let k = start[i]; k < e; k++) {
+          const fy = (y1 - vals[k]) * sy;
+          if (!(fy >= 0 && fy < H)) continue;
+          const r0 = Math.max(0, (fy | 0) - half), r1 = Math.min(H, (fy | 0) - half + sz);
+          for (let yy = r0; yy < r1; yy++) {
+            for (let xx = c0; xx < c1; xx++) {
+              const j = yy * W + xx;
+              if (r >= ranks[j]) { ranks[j] = r; words[j] = c; }
+            }
           }
         }
         continue;
@@ -374,6 +395,12 @@ export class Diagram {
     const t0 = performance.now();
     const d = this.data;
     const step = this.stride(this.xRange());
+    // How many samples the view will hold once the job is done (its share of the job's
+    // expected samples): few, and each is drawn large enough to see. From the expected count,
+    // not the arrived one, so that a running job does not switch from squares to pixels.
+    const [a0, b0] = this.axis.range, [a, b] = this.xRange();
+    const share = b0 > a0 ? Math.min(1, (b - a) / (b0 - a0)) : 1;
+    const sparse = (this.axis.expectedSamples || Infinity) * share < DOT_SAMPLES;
     const lut = new Uint32Array(d.keys.length);
     d.keys.forEach((k, i) => (lut[i] = this.black ? BLACK : rgbaWord(keyColour(k))));
     // Draw rank (1 + the palette's; 0 is the background) and marker of every key.
@@ -398,7 +425,7 @@ export class Diagram {
       const H = Math.round(area.height * dpr);
       const xr = this.xRange();
       const yr = this.yRange(panel.key);
-      const key = this.viewKey(panel, area) + step;
+      const key = this.viewKey(panel, area) + step + (sparse ? 's' : 'd');
       let from = 0;
       if (panel.image && panel.viewKey === key && range && panel.image.width === W && step === 1) {
         from = range[0];
@@ -415,7 +442,9 @@ export class Diagram {
 if (panel.key === 'lle') {
         drawLle(panel.words, panel.ranks, W, H, d, lut, rk, xr[0], W / (xr[1] - xr[0]), yr[1], H / (yr[1] - yr[0]), from, step, 2 * Math.max(1, Math.round(dpr)));
       } else {
-        drawSamples(panel.words, panel.ranks, W, H, d, vals, lut, rk, plus, xr[0], W / (xr[1] - xr[0]), yr[1], H / (yr[1] - yr[0]), from, step, dot);
+        const sz = sparse ? SPARSE_DOT * Math.max(1, Math.round(dpr)) : 1;
+        drawSamples(panel.words, panel.ranks, W, H, d, vals, lut, rk, plus, xr[0], W / (xr[1] - xr[0]), yr[1], H / (yr[1] - yr[0]), from, step, dot, sz);
+        panel.canvas.dataset.sparse = sparse ? '1' : '0';
       }
       ctx.fillStyle = BACKGROUND;
       ctx.fillRect(0, 0, width, height);

@@ -120,7 +120,11 @@ export function showJob(main, ctx, id) {
       const both = s.sweep[0].continuation === 'both';
       const branchGrid = both ? axisValues(s.sweep[0]).length : 0;
       const lle = !!(s.outputs && s.outputs.lyapunov);
-      plot = new Diagram(root, { param: s.sweep[0].param, range: [lo, hi], branchGrid, lle }, pick);
+      // The samples the job will have: its points times the periods each keeps (100 when the
+      // spec leaves it to the default, docs/model.md).
+      const keep = (s.numerics && s.numerics.keep) || 100;
+      const expectedSamples = j.progress.total * keep;
+      plot = new Diagram(root, { param: s.sweep[0].param, range: [lo, hi], branchGrid, lle, expectedSamples }, pick);
       if (s.basins) extra = new BasinChart(root, id, s.sweep[0].param);
       else {
         const diagram = plot;
