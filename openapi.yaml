@@ -831,8 +831,20 @@ paths:
         m f32 Poincare Y (rounded to single precision; the exact values are in the point
         objects). Every record is a multiple of 4 bytes long. In numpy:
         `np.frombuffer(body, "<f4", m, offset + 40)`.
+
+        Sent gzip-encoded to a client that accepts it (`Accept-Encoding: gzip`; so are the
+        other downloads), with a weak `ETag` made of the job, the query and the answer's
+        cursor, and `Cache-Control: private, no-cache`: asked again with `If-None-Match`
+        holding that tag, the answer is a body-less 304 until a result past it arrives (a
+        reload of a finished job costs no transfer of its results).
       x-access: read
       parameters:
+        - name: If-None-Match
+          in: header
+          required: false
+          description: An ETag of an earlier answer (or a list of them, or `*`).
+          schema:
+            type: string
         - name: after
           in: query
           required: false
@@ -862,8 +874,19 @@ paths:
           $ref: '#/components/responses/Forbidden'
         '429':
           $ref: '#/components/responses/TooManyRequests'
+        '304':
+          description: The client's copy (If-None-Match) is current.
+          headers:
+            ETag:
+              schema:
+                type: string
         '200':
           description: The page.
+          headers:
+            ETag:
+              description: 'A weak tag of this answer: `W/"r{id}-{after}-{limit}-{samples}-{cursor}-{n}-{more}"`.'
+              schema:
+                type: string
           content:
             application/octet-stream:
               schema:
@@ -1329,8 +1352,9 @@ paths:
       summary: A finished point's four panels, as PNG
       description: |
         The rotor orbit X-Y over the kept window (with the contact circle R = 1), the phase
-        plane X-X', the Poincare map and the power spectrum of X up to 3x the rotation frequency
-        with its strongest peaks labelled: the paper's single-point figures for any point, from
+        plane X-X', the Poincare map X-X' and the power spectrum of X in dB below its strongest
+        bin (floored at -80 dB) up to 3x the rotation frequency with its strongest peaks
+        labelled, as the dashboard's inspector draws them: the paper's single-point figures for any point, from
         its trajectory recomputed on demand (as `trajectory` and `spectrum`; the same cost cap:
         400 with field `numerics` when the point is too costly). 400 names `width` or `height`
         outside 200..=4096; 409 when the point has not finished, or failed, or is a continuation
@@ -1373,8 +1397,9 @@ paths:
       summary: A finished point's four panels, as SVG
       description: |
         The rotor orbit X-Y over the kept window (with the contact circle R = 1), the phase
-        plane X-X', the Poincare map and the power spectrum of X up to 3x the rotation frequency
-        with its strongest peaks labelled: the paper's single-point figures for any point, from
+        plane X-X', the Poincare map X-X' and the power spectrum of X in dB below its strongest
+        bin (floored at -80 dB) up to 3x the rotation frequency with its strongest peaks
+        labelled, as the dashboard's inspector draws them: the paper's single-point figures for any point, from
         its trajectory recomputed on demand (as `trajectory` and `spectrum`; the same cost cap:
         400 with field `numerics` when the point is too costly). 400 names `width` or `height`
         outside 200..=4096; 409 when the point has not finished, or failed, or is a continuation

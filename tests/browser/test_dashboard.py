@@ -21,6 +21,7 @@ job should run; ROTORSWEEP_BIN (default target/debug/rotorsweep), for the privat
 
 import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -79,6 +80,14 @@ FIND_JS = """(sel) => {
   return [r.left + window.scrollX + (x0 + best[0]) / dpr, r.top + window.scrollY + (y0 + best[1]) / dpr];
 }"""
 
+# FIND_JS for a pixel of a colour (not a grey: the frame, the LLE panel's zero line), in
+# viewport coordinates (what the mouse takes once the canvas is scrolled into view).
+FIND_COLOURED_JS = FIND_JS.replace(
+    "if (d[i] === 255 && d[i + 1] === 255 && d[i + 2] === 255) continue;",
+    "if (d[i] === d[i + 1] && d[i + 1] === d[i + 2]) continue;").replace(
+    "r.left + window.scrollX + ", "r.left + ").replace("r.top + window.scrollY + ", "r.top + ")
+assert FIND_COLOURED_JS.count("scroll") == 0
+
 WHITE = 0xFFFFFF
 UNFINISHED = 0xEEEEEE
 
@@ -108,6 +117,97 @@ LONE_JS = """([sel, rgb]) => {
   let n = 0;
   for (let y = 0; y < H; y++) for (let x = 0; x < W; x++) if (is(x, y) && !is(x - 1, y) && !is(x + 1, y)) n++;
   return n;
+}"""
+
+
+# Issue 20: the colour of every pixel of a figure route's PNG (0xRRGGBB -> count), decoded by
+# the browser without colour management.
+PNG_COLOURS_JS = """async ([url, token]) => {
+  const r = await fetch(url, { headers: { Authorization: 'Bearer ' + token } });
+  if (!r.ok) return { error: r.status };
+  const bmp = await createImageBitmap(await r.blob(), { colorSpaceConversion: 'none', premultiplyAlpha: 'none' });
+  const c = new OffscreenCanvas(bmp.width, bmp.height);
+  const x = c.getContext('2d');
+  x.drawImage(bmp, 0, 0);
+  const d = x.getImageData(0, 0, bmp.width, bmp.height).data;
+  const m = {};
+  for (let i = 0; i < d.length; i += 4) {
+    const k = (d[i] << 16) | (d[i + 1] << 8) | d[i + 2];
+    m[k] = (m[k] || 0) + 1;
+  }
+  return m;
+}"""
+
+
+def same_palette(page, canvas, legend, job, token):
+    """Every regime of the page's legend: its swatch is the palette's colour of the class, the
+    canvas has pixels of exactly that colour, and the job's diagram.png (the figure a reader
+    downloads) has pixels of it too; the page's palette is the one /assets/palette.js serves."""
+    palette = dict(page.evaluate(
+        "async () => (await import('/assets/regimes.js')).REGIME_CLASSES.map((c) => [c.key, c.colour])"))
+    assert len(palette) == 19 and len(set(palette.values())) == 11, palette
+    entries = page.eval_on_selector_all(
+        f"{legend} .entry", "es => es.map((e) => [e.dataset.key, e.dataset.colour])")
+    assert entries, f"no legend entries in {legend}"
+    png = page.evaluate(PNG_COLOURS_JS, [f"/api/v1/jobs/{job}/diagram.png", token])
+    assert "error" not in png, png
+    png = {int(k): v for k, v in png.items()}
+    for key, colour in entries:
+        assert palette[key] == colour, (key, colour, palette[key])
+        rgb = int(colour[1:], 16)
+        on_page = page.evaluate(COLOUR_JS, [canvas, rgb])
+        print(f"palette {key} {colour}: page {on_page} px, PNG {png.get(rgb, 0)} px")
+        # Diverged points have no sample in the plot: the page ticks them under the axis,
+        # the PNG crosses them along the bottom, both in the diverged colour.
+        assert (on_page > 0 or key == "diverged") and png.get(rgb, 0) > 0, (key, colour, on_page, png.get(rgb, 0))
+    return len(entries)
+
+
+LABELS_JS = """(sel) => [...document.querySelectorAll(sel)].filter((c) => c.dataset.labels)
+  .map((c) => [c.id || c.dataset.var || c.dataset.panel, c.clientWidth, c.clientHeight, JSON.parse(c.dataset.labels)])"""
+
+
+def labels_fit(page, sel, what):
+    """Every axis label of the canvases `sel` (their data-labels: text and box as drawn) lies
+    inside its canvas; the y axis name is clear of the y tick labels and the x axis name below
+    the x tick labels; tick labels read as numbers in order (a cut sign or digit, or labels
+    that all read the same, would break the order) and the x ones do not overlap."""
+    found = page.evaluate(LABELS_JS, sel)
+    assert found, f"no labelled canvas for {sel}"
+    for name, w, h, boxes in found:
+        for b in boxes:
+            assert b[1] >= 0 and b[3] <= w and b[2] >= 0 and b[4] <= h, f"{what} {name}: {b} outside {w}x{h}"
+        ys = [b for b in boxes if b[5] == "y"]
+        xs = [b for b in boxes if b[5] == "x"]
+        yname = next(b for b in boxes if b[5] == "yname")
+        xname = next(b for b in boxes if b[5] == "xname")
+        assert all(yname[3] <= b[1] for b in ys), f"{what} {name}: the y name {yname} overlaps {ys}"
+        assert all(xname[2] >= b[4] for b in xs), f"{what} {name}: the x name {xname} overlaps {xs}"
+        for group in (ys, xs):
+            vals = [float(b[0]) for b in group]
+            assert all(a < b for a, b in zip(vals, vals[1:])), f"{what} {name}: tick labels {[b[0] for b in group]}"
+        assert all(a[3] <= b[1] for a, b in zip(xs, xs[1:])), f"{what} {name}: x labels overlap {xs}"
+    return [[b[0] for b in boxes if b[5] == "y"] for _, _, _, boxes in found]
+
+
+# [pixels of a colour (not grey) whose left and right neighbours are both of another colour,
+# all pixels of a colour] in a canvas's plot area.
+LONE_ANY_JS = """(sel) => {
+  const c = document.querySelector(sel);
+  const [l, t, w, h] = c.dataset.plot.split(',').map(Number);
+  const dpr = c.width / c.clientWidth;
+  const W = Math.floor(w * dpr), H = Math.floor(h * dpr);
+  const d = c.getContext('2d').getImageData(Math.round(l * dpr), Math.round(t * dpr), W, H).data;
+  const at = (x, y) => (x < 0 || x >= W) ? -1 : ((d[4 * (y * W + x)] << 16) | (d[4 * (y * W + x) + 1] << 8) | d[4 * (y * W + x) + 2]);
+  let lone = 0, all = 0;
+  for (let y = 1; y < H - 1; y++) for (let x = 1; x < W - 1; x++) {
+    const i = 4 * (y * W + x);
+    if (d[i] === d[i + 1] && d[i + 1] === d[i + 2]) continue;
+    all++;
+    const v = at(x, y);
+    if (at(x - 1, y) !== v && at(x + 1, y) !== v) lone++;
+  }
+  return [lone, all];
 }"""
 
 
@@ -141,11 +241,13 @@ class Watch:
             return
         self.problems.append(f"request failed: {r.url} {r.failure}")
 
-    def __init__(self, page, name, allow_401=False, allow_dialogs=False):
+    def __init__(self, page, name, allow_401=False, allow_dialogs=False, allow_400=False):
         self.problems = []
         self.name = name
         self.page = page
         self.allow_401 = allow_401
+        # The new-job form's test posts a bad spec on purpose: its 400 is the answer it wants.
+        self.allow_400 = allow_400
         page.on("console", self.console)
         page.on("pageerror", lambda e: self.problems.append(f"page error: {e}"))
         page.on("requestfailed", self.request_failed)
@@ -164,10 +266,12 @@ class Watch:
             return
         if self.allow_401 and "401" in msg.text:
             return
+        if self.allow_400 and "400" in msg.text:
+            return
         self.problems.append(f"console error: {msg.text}")
 
     def response(self, r):
-        if r.status >= 400 and not (self.allow_401 and r.status == 401):
+        if r.status >= 400 and not (self.allow_401 and r.status == 401) and not (self.allow_400 and r.status == 400):
             self.problems.append(f"HTTP {r.status}: {r.url}")
 
     def check(self):
@@ -357,9 +461,30 @@ def hostile_workers(browser):
                 url = line.split()[-1]
                 break
         assert url, "the private server did not start"
+        # Issue 20, on this server without jobs nor workers: the empty list says how to submit
+        # one; a queued job says it waits, with its figure downloads disabled (not a 409).
+        actx = browser.new_context(viewport={"width": 1280, "height": 900}, bypass_csp=True)
+        apage = actx.new_page()
+        awatch = Watch(apage, "empty and queued")
+        apage.goto(f"{url}/#token={tok}")
+        apage.wait_for_selector("#jobs-empty:not([hidden]) pre")
+        guide = apage.inner_text("#jobs-empty")
+        assert "curl" in guide and f"{url}/api/v1/jobs" in guide and "fig1" in guide, guide
+        assert apage.inner_text("#jobs-status") == "No jobs yet."
+        audit(apage, "the empty list")
+        shot(apage, "empty-list.png")
         aid = api("/api/v1/jobs", tok, {"name": "computed by a hostile worker", "model": {"alpha": 0.5},
                                          "numerics": TINY, "sweep": [{"param": "s", "values": [0.5, 0.6]}]},
                   base=url)["id"]
+        apage.goto(f"{url}/jobs/{aid}")
+        apage.wait_for_selector("#j-waiting:not([hidden])")
+        assert "Queued" in apage.inner_text("#j-waiting"), apage.inner_text("#j-waiting")
+        figs = apage.query_selector_all('#j-downloads button[data-download^="diagram"]')
+        assert len(figs) == 2 and all(b.is_disabled() for b in figs), "figure downloads enabled while nothing is drawn"
+        audit(apage, "a queued job")
+        shot(apage, "queued-job.png")
+        awatch.check()
+        actx.close()
         subprocess.run([BIN, "worker", "--server", url, "--token", tok, "--name", XSS, "--threads", "1",
                         "--exit-when-idle", "1"], check=True, timeout=120, capture_output=True)
         assert api(f"/api/v1/jobs/{aid}", tok, base=url)["state"] == "done"
@@ -448,6 +573,191 @@ def api_reference(browser):
     print(f"API reference: {len(expected)} operations shown")
 
 
+AXE = os.environ.get("AXE_JS", "target/axe/node_modules/axe-core/axe.min.js")
+AXE_RUN = """async () => {
+  const r = await axe.run(document, { resultTypes: ['violations'] });
+  return r.violations.map((v) => [v.id, v.impact, v.help, v.nodes.length,
+    v.nodes.slice(0, 3).map((n) => n.target.join(' '))]);
+}"""
+
+
+def audit(page, what):
+    """axe-core (from the npm registry, injected: the page's context bypasses its CSP for it)
+    on the page as it is: no serious or critical violation."""
+    page.add_script_tag(path=AXE)
+    found = page.evaluate(AXE_RUN)
+    bad = [v for v in found if v[1] in ("serious", "critical")]
+    print(f"axe {what}: {len(found)} violation(s), {len(bad)} serious or critical"
+          + "".join(f"\n    {v[1]} {v[0]}: {v[2]} ({v[3]} nodes: {v[4]})" for v in found))
+    assert not bad, f"axe on {what}: {bad}"
+
+
+def no_horizontal_scroll(page, what, width=390):
+    """The document is no wider than the phone's screen (a mobile browser would otherwise widen
+    its layout viewport to the content, and the reader scrolls sideways)."""
+    w = page.evaluate("[document.documentElement.scrollWidth, window.innerWidth, screen.width]")
+    print(f"{what}: {w[0]} px wide, window {w[1]} px, screen {w[2]} px")
+    assert w[0] <= width and w[1] <= width, f"{what} scrolls sideways: {w}"
+
+
+def issue20_pages(browser, jid, gid, cid, mid, bid):
+    """Issue 20's page checks over the finished jobs: an axe-core audit of every page, light and
+    dark; a title per page; the canvases are images with text alternatives; keyboard alone
+    reaches the inspector from the job page; the 390 px phone layout does not scroll sideways
+    (the inspector in one column); an unknown address is the page's 404, not JSON."""
+    pages = [
+        ("/", f'tr[data-job="{jid}"]', "Jobs"),
+        (f"/jobs/{jid}", "main[data-complete='1']", "job"),
+        (f"/jobs/{jid}/points/5", "main[data-complete='1']", "Point 5"),
+        (f"/jobs/{gid}", "main[data-complete='1']", "job"),
+        (f"/jobs/{cid}", "main[data-complete='1']", "job"),
+        (f"/jobs/{mid}", "#a-map[data-cells='49']", "job"),
+        (f"/jobs/{bid}", "#b-chart[data-bars='3']", "job"),
+        ("/api/docs", "main[data-operations]", "API reference"),
+    ]
+    for scheme in ("light", "dark"):
+        ctx = browser.new_context(viewport={"width": 1280, "height": 900}, bypass_csp=True, color_scheme=scheme)
+        page = ctx.new_page()
+        if scheme == "light":
+            # The audit can fail: an unlabelled field on a blank page is a critical violation.
+            page.set_content("<!doctype html><html lang=en><title>t</title><main><input></main></html>")
+            try:
+                audit(page, "a page with an unlabelled field (must fail)")
+            except AssertionError as e:
+                assert "label" in str(e), e
+            else:
+                raise AssertionError("axe found nothing wrong with an unlabelled field")
+        watch = Watch(page, f"audit {scheme}")
+        page.goto(f"{BASE}/#token={ALICE}")
+        page.wait_for_selector(pages[0][1])
+        for path, ready, title in pages:
+            page.goto(BASE + path)
+            page.wait_for_selector(ready, timeout=60_000)
+            t = page.title()
+            assert title in t and t != "rotorsweep", (path, t)
+            for c in page.query_selector_all("canvas"):
+                if c.is_visible():
+                    assert c.get_attribute("role") == "img" and len(c.get_attribute("aria-label") or "") > 10, (path, c.get_attribute("id"))
+            audit(page, f"{path} ({scheme}, title {t!r})")
+            if scheme == "light" and page.query_selector("canvas[data-labels]"):
+                ylabels = labels_fit(page, "canvas[data-labels]", path)
+                if path.endswith("/points/5"):
+                    print(f"a period-1 point's panels: y labels {ylabels}")
+        if scheme == "dark":
+            bg = page.evaluate("getComputedStyle(document.body).backgroundColor")
+            assert bg != "rgb(250, 250, 250)", bg
+            page.goto(f"{BASE}/jobs/{jid}")
+            page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+            shot(page, "dark-job.png")
+        # The sign-in form: its field labelled.
+        page.evaluate("localStorage.removeItem('rotorsweep.token')")
+        page.goto(f"{BASE}/")
+        page.wait_for_selector("#signin")
+        assert page.query_selector("label[for='token']"), "the token field has no label"
+        audit(page, f"sign-in ({scheme})")
+        watch.check()
+        ctx.close()
+
+    # Keyboard only: from the top of the job page, Tab to a diagram and Enter: the inspector.
+    ctx = browser.new_context(viewport={"width": 1280, "height": 900})
+    page = ctx.new_page()
+    watch = Watch(page, "keyboard")
+    page.goto(f"{BASE}/jobs/{jid}#token={ALICE}")
+    page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+    for k in range(60):
+        page.keyboard.press("Tab")
+        if page.evaluate("document.activeElement.matches('canvas.diagram')"):
+            break
+    else:
+        raise AssertionError("Tab never reached a diagram")
+    label = page.evaluate("document.activeElement.getAttribute('aria-label')")
+    print(f"keyboard: the diagram after {k + 1} Tabs: {label[:120]}...")
+    x0 = float(page.evaluate("document.activeElement.dataset.x1 - document.activeElement.dataset.x0"))
+    page.keyboard.press("+")
+    wait_until(lambda: float(page.evaluate("document.activeElement.dataset.x1 - document.activeElement.dataset.x0")) < x0 * 0.9,
+               10, "+ to zoom in")
+    page.keyboard.press("0")
+    page.keyboard.press("Enter")
+    page.wait_for_url(f"**/jobs/{jid}/points/*")
+    page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+    print(f"keyboard: Enter opened {page.url.split(BASE)[-1]}")
+    watch.check()
+    # An unknown address: the page, with its 404 text (a 404 answer is expected here).
+    r = page.goto(f"{BASE}/no/such/page")
+    assert r.status == 404 and "text/html" in r.headers["content-type"], (r.status, r.headers)
+    page.wait_for_selector("#not-found")
+    assert "No such page" in page.inner_text("#not-found")
+    ctx.close()
+
+    # The phone: 390 px, no sideways scroll on the list, a job and the inspector (one column).
+    ctx = browser.new_context(viewport={"width": 390, "height": 844}, device_scale_factor=2, is_mobile=True, has_touch=True)
+    page = ctx.new_page()
+    watch = Watch(page, "phone")
+    page.goto(f"{BASE}/#token={ALICE}")
+    page.wait_for_selector(f'tr[data-job="{jid}"]')
+    no_horizontal_scroll(page, "phone list")
+    shot(page, "phone-list.png")
+    page.goto(f"{BASE}/jobs/{jid}")
+    page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+    no_horizontal_scroll(page, "phone job")
+    shot(page, "phone-job.png")
+    page.goto(f"{BASE}/jobs/{jid}/points/5")
+    page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+    no_horizontal_scroll(page, "phone inspector")
+    boxes = [page.query_selector(f'canvas[data-panel="{p}"]').bounding_box() for p in ("orbit", "phase")]
+    assert boxes[1]["y"] >= boxes[0]["y"] + boxes[0]["height"] - 1, f"the inspector is not one column: {boxes}"
+    shot(page, "phone-inspector.png")
+    watch.check()
+    ctx.close()
+
+
+def new_job_form(browser):
+    """The new-job form: a bad step answers the API's 400, shown at the step field (the form
+    stays); fixed, the job is created with what was typed and opens; an axe audit of the form."""
+    ctx = browser.new_context(viewport={"width": 1280, "height": 900}, bypass_csp=True)
+    page = ctx.new_page()
+    watch = Watch(page, "new-job form", allow_400=True)
+    page.goto(f"{BASE}/#token={ALICE}")
+    page.click("#new-job")
+    page.wait_for_url("**/jobs/new")
+    page.wait_for_selector("#n-submit")
+    assert "New job" in page.title()
+    presets = page.eval_on_selector_all("#n-preset option", "os => os.map((o) => o.value)")
+    assert "fig1" in presets, presets
+    audit(page, "the new-job form")
+    page.fill("#n-name", "made by the form")
+    page.fill("#n-start0", "0.5")
+    page.fill("#n-stop0", "0.8")
+    page.fill("#n-step0", "0")
+    page.fill("#n-steps", "64")
+    page.fill("#n-discard", "5")
+    page.fill("#n-keep", "16")
+    page.check("#n-lle")
+    page.click("#n-submit")
+    page.wait_for_selector("#n-step0-error:not(:empty)")
+    message = page.inner_text("#n-step0-error")
+    print(f"new-job form, step 0: at the step field: {message!r}")
+    assert page.get_attribute("#n-step0", "aria-invalid") == "true"
+    assert page.url.endswith("/jobs/new")
+    audit(page, "the new-job form with a field error")
+    page.fill("#n-step0", "0.1")
+    page.click("#n-submit")
+    page.wait_for_url(re.compile(r".*/jobs/[0-9]+$"))
+    jid = page.url.rsplit("/", 1)[1]
+    job = api(f"/api/v1/jobs/{jid}", ALICE)
+    assert job["name"] == "made by the form", job
+    sweep = job["spec"]["sweep"][0]
+    assert sweep["param"] == "s" and sweep["step"] == 0.1 and job["spec"]["numerics"]["keep"] == 16, job["spec"]
+    assert job["spec"]["outputs"]["lyapunov"] is True, job["spec"]
+    page.wait_for_selector("main[data-complete='1']", timeout=120_000)
+    n = count(page, 'canvas.diagram[data-var="lle"]')
+    print(f"new-job form: created job {jid} and opened it; its LLE panel has {n} pixels (4 points)")
+    assert n >= 8, n
+    shot(page, "new-job.png")
+    watch.check()
+    ctx.close()
+
+
 def main():
     steps = 3000
     numerics = {"steps_per_period": steps, "discard": 10, "keep": 40}
@@ -523,6 +833,25 @@ def main():
         assert nx > 1000 and ny > 1000
         assert page.query_selector('button[data-action="pause"]').is_disabled()
         shot(page, "job.png")
+        n = same_palette(page, xs, "#d-legend", jid, ALICE)
+        print(f"one palette: {n} regimes of the diagram as in its PNG")
+        # Issue 20: results.bin arrives gzip-encoded, and a reload of the finished job
+        # revalidates it: the browser's cache answers from a body-less 304 (the first reload
+        # fetches the finished job's pages, the second finds them current).
+        timing = """() => performance.getEntriesByType('resource').filter((e) => e.name.includes('results.bin'))
+          .map((e) => [e.name, e.transferSize, e.encodedBodySize, e.decodedBodySize])"""
+        for k in range(2):
+            page.reload()
+            page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+            got = page.evaluate(timing)
+            print(f"reload {k + 1}: results.bin " + ", ".join(
+                f"{urllib.parse.urlparse(u).query}: {t} B transferred of {e} B encoded, {d} B decoded" for u, t, e, d in got))
+            if k == 0:
+                big = max(got, key=lambda g: g[3])
+                assert big[2] < big[3] * 0.9, f"results.bin not compressed: {big}"
+        assert got and max(g[3] for g in got) > 10_000, got
+        assert all(t < 1_000 for _, t, _, _ in got), f"a reload fetched results.bin again: {got}"
+        assert count(page, xs) > 1000
 
         # Wheel zoom narrows s; a drag box narrows the panel's value range.
         box = page.query_selector(xs).bounding_box()
@@ -540,6 +869,18 @@ def main():
         wait_until(lambda: float(page.get_attribute(ys, "data-y1")) - float(page.get_attribute(ys, "data-y0")) < y_before * 0.9,
                    10, "the Y range to shrink after a box zoom")
         shot(page, "job-zoomed.png")
+        labels_fit(page, "canvas.diagram", "the box-zoomed diagram")
+        # A narrow box in the lower (negative) half of X: the labels keep their signs and
+        # every digit (the margin is measured, not a fixed 62 px).
+        xb = page.query_selector(xs).bounding_box()
+        page.mouse.move(xb["x"] + 500, xb["y"] + 230)
+        page.mouse.down()
+        page.mouse.move(xb["x"] + 520, xb["y"] + 236, steps=4)
+        page.mouse.up()
+        wait_until(lambda: float(page.get_attribute(xs, "data-y1")) < 0, 10, "a zoom into negative X")
+        narrow = labels_fit(page, xs, "the narrow negative zoom")
+        print(f"narrow negative zoom: y labels {narrow[0]}")
+        assert all(t.startswith("-") for t in narrow[0]), narrow
         page.click("#d-reset")
         wait_until(lambda: abs(float(page.get_attribute(xs, "data-x1")) - float(page.get_attribute(xs, "data-x0")) - before) < 1e-9,
                    10, "reset to restore the range")
@@ -555,6 +896,7 @@ def main():
             n = count(page, f'canvas[data-panel="{panel}"]')
             print(f"inspector {panel}: {n} pixels")
             assert n > 50, panel
+        labels_fit(page, "canvas[data-panel]", "the inspector")
         assert "x" in page.get_attribute('canvas[data-panel="spectrum"]', "data-peaks")
         shot(page, "inspector.png")
 
@@ -575,11 +917,20 @@ def main():
         assert bob.query_selector("[data-action]") is None, "bob must not see owner actions"
         bob.goto(f"{BASE}/jobs/{gid}")
         bob.wait_for_selector("main[data-complete='1']", timeout=120_000)
+        labels_fit(bob, "canvas.map", "the maps")
+        # The heat map's scale: a weakly chaotic cell (+0.05 of the scale) is a clear colour on
+        # the signed square root (on the old linear scale it was within 12 of white), and the
+        # bar names its unit.
+        pink = bob.evaluate("async () => (await import('/assets/map.js')).lleColour(0.05, 1)")
+        print(f"LLE +0.05 of the scale: rgb{tuple(pink)}")
+        assert min(pink) < 215 and pink[0] > pink[2], pink
+        assert bob.get_attribute("#m-lle", "data-unit") == "1/T"
         nr = count(bob, "#m-regime", (WHITE, UNFINISHED))
         nl = count(bob, "#m-lle", (WHITE, UNFINISHED))
         print(f"two-axis maps: regime {nr} pixels, LLE {nl} pixels")
         assert nr > 1000 and nl > 1000
         shot(bob, "map.png")
+        same_palette(bob, "#m-regime", "#m-legend", gid, BOB)
 
         # Beyond the grid: a continuation "both" job draws its branches in two colours with a
         # legend entry each; a basin map over (X0, Y0) and a basins job draw from /attractors
@@ -596,7 +947,11 @@ def main():
             "name": "basins", "model": {"alpha": 0.5}, "numerics": small,
             "basins": {"samples": 8, "seed": 3, "x0": [-0.6, 0.6], "y0": [-0.6, 0.6]},
             "sweep": [{"param": "s", "values": [0.4, 0.5, 0.6]}]})["id"]
-        for j in (cid, mid, bid):
+        # A one-axis job with Lyapunov exponents: the LLE panel under the diagram.
+        lid = api("/api/v1/jobs", ALICE, {
+            "name": "lle diagram", "model": {"alpha": 0.5}, "numerics": small, "outputs": {"lyapunov": True},
+            "sweep": [{"param": "s", "start": 0.5, "stop": 3.5, "step": 0.1}]})["id"]
+        for j in (cid, mid, bid, lid):
             wait_until(lambda: api(f"/api/v1/jobs/{j}", ALICE)["state"] == "done", 120, f"job {j} to finish")
         bob.goto(f"{BASE}/jobs/{cid}")
         bob.wait_for_selector("main[data-complete='1']", timeout=60_000)
@@ -610,6 +965,34 @@ def main():
         print(f"continuation: lone pixels up {lone[0]}, down {lone[1]}")
         assert lone == [0, 0], lone
         shot(bob, "continuation.png")
+        # Issue 20: the continuation's analysis in view: its hysteresis intervals and regime
+        # boundaries as tables (what /branches and /boundaries return), a row's button zooms
+        # the diagram there.
+        branches = api(f"/api/v1/jobs/{cid}/branches", BOB)
+        bounds = api(f"/api/v1/jobs/{cid}/boundaries", BOB)
+        for name, want in (("intervals", branches["intervals"]), ("boundaries", bounds["boundaries"])):
+            sel = f"#c-{name}-table tbody tr"
+            if want:
+                bob.wait_for_selector(sel)
+                rows = bob.eval_on_selector_all(sel, "rs => rs.map((r) => [Number(r.dataset.lo), Number(r.dataset.hi)])")
+                got = [[iv["first"], iv["last"]] if name == "intervals" else [iv["lo"], iv["hi"]] for iv in want]
+                assert rows == got, (name, rows, got)
+            else:
+                bob.wait_for_selector(f"#c-{name}-table-empty")
+            print(f"continuation {name}: {len(want)} row(s) as the route lists them")
+        if bounds["boundaries"]:
+            lo, hi = bounds["boundaries"][0]["lo"], bounds["boundaries"][0]["hi"]
+            bob.click("#c-boundaries-table tbody tr:first-child button")
+            wait_until(lambda: float(bob.get_attribute(xs, "data-x0")) <= lo and float(bob.get_attribute(xs, "data-x1")) >= hi
+                       and float(bob.get_attribute(xs, "data-x1")) - float(bob.get_attribute(xs, "data-x0")) < 0.5,
+                       10, "the zoom to the first boundary")
+            shot(bob, "continuation-tables.png")
+            full = float(bob.get_attribute(xs, "data-x1")) - float(bob.get_attribute(xs, "data-x0"))
+            bob.click("#d-reset")
+            wait_until(lambda: float(bob.get_attribute(xs, "data-x1")) - float(bob.get_attribute(xs, "data-x0")) > 2 * full,
+                       10, "the reset after the table's zoom")
+            # FIND_JS gives page coordinates; the mouse takes the viewport's: back to the top.
+            bob.evaluate("window.scrollTo(0, 0)")
         # A chain point in the middle of a branch: the inspector draws its trajectory (recomputed
         # from its predecessor's end state), not an error.
         bob.mouse.move(0, 0)
@@ -640,6 +1023,37 @@ def main():
         bob.wait_for_selector("#b-chart[data-bars='3']", timeout=30_000)
         assert count(bob, "#b-chart") > 1000
         shot(bob, "basins.png")
+        # Issue 20: the LLE panel of a one-axis Lyapunov job has its points; the readout names
+        # the point under the pointer (index, regime, LLE, max R) and a click inspects it.
+        bob.goto(f"{BASE}/jobs/{lid}")
+        bob.wait_for_selector("main[data-complete='1']", timeout=60_000)
+        lle_sel = 'canvas.diagram[data-var="lle"]'
+        nlle = count(bob, lle_sel)
+        print(f"LLE panel: {nlle} pixels")
+        assert nlle > 50, nlle
+        labels_fit(bob, "canvas.diagram", "the LLE diagram")
+        # Sparse (31 points x 30 samples): every sample a square, no lone pixel of a colour.
+        assert bob.get_attribute(xs, "data-sparse") == "1"
+        lone = bob.evaluate(LONE_ANY_JS, xs)
+        print(f"sparse diagram: {lone[1]} coloured pixels, {lone[0]} alone in their row")
+        assert lone[1] > 500 and lone[0] == 0, lone
+        bob.mouse.move(0, 0)
+        bob.query_selector(lle_sel).scroll_into_view_if_needed()
+        at = bob.evaluate(FIND_COLOURED_JS, lle_sel)
+        assert at, "a drawn LLE point to point at"
+        bob.mouse.move(at[0], at[1])
+        bob.wait_for_selector("#d-readout[data-point]")
+        readout = bob.inner_text("#d-readout")
+        print(f"readout: {readout}")
+        assert "point " in readout and "LLE " in readout and "max R " in readout, readout
+        shown = bob.get_attribute("#d-readout", "data-point")
+        bob.mouse.click(at[0], at[1])
+        bob.wait_for_url(f"**/jobs/{lid}/points/{shown}")
+        shot(bob, "lle-point.png")
+        bob.go_back()
+        bob.wait_for_selector("main[data-complete='1']", timeout=60_000)
+        shot(bob, "lle-diagram.png")
+        bob.evaluate("window.scrollTo(0, 0)")
         # Sign-out forgets the token.
         bob.click("#signout")
         bob.wait_for_selector("#signin")
@@ -657,6 +1071,9 @@ def main():
         wrong.click("#signin button")
         wrong.wait_for_selector(f'tr[data-job="{jid}"]')
         wwatch.check()
+
+        issue20_pages(browser, jid, gid, cid, mid, bid)
+        new_job_form(browser)
 
         # Issue 18: hostile strings, sign-in links, the policy.
         hostile_links(browser, jid)

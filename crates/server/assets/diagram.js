@@ -12,9 +12,9 @@
 // drawing follows once the interaction pauses (FULL_AFTER_MS). At 250,000 points a pixel
 // column holds hundreds of points, so the preview looks almost the same.
 
-import { BACKGROUND, drawAxes, fitCanvas, fmt, padded, plotArea } from './plot.js';
+import { BACKGROUND, drawAxes, fitCanvas, fmt, marginFor, padded, plotArea } from './plot.js';
 import { h, NBSP } from './dom.js';
-import { regimeColour, regimeKey, regimeLabel, regimeOrder, rgbaWord, REGIME } from './regimes.js';
+import { regimeColour, regimeKey, regimeLabel, regimeMarker, regimeOrder, rgbaWord, REGIME } from './regimes.js';
 
 const BG_WORD = rgbaWord(BACKGROUND);
 const BLACK = rgbaWord('#000000');
@@ -34,6 +34,10 @@ const BRANCH = {
   down: { colour: '#e08214', label: 'down branch (descending, dots right)', order: -1, side: 1 },
 };
 const BRANCH_DOT = 2;
+// Below this many samples in view, a regime's samples are squares of SPARSE_DOT CSS pixels, not
+// single pixels (crates/plot's DOT_SAMPLES: the figures draw discs below it too).
+const DOT_SAMPLES = 20000;
+const SPARSE_DOT = 3;
 const keyColour = (k) => (BRANCH[k] ? BRANCH[k].colour : regimeColour(k));
 const keyLabel = (k) => (BRANCH[k] ? BRANCH[k].label : regimeLabel(k));
 const keyOrder = (k) => (BRANCH[k] ? BRANCH[k].order : regimeOrder(k));
@@ -57,13 +61,17 @@ class Store {
     // The side of its place a branch point's dot is drawn on (BRANCH's `side`: -1 left,
     // 1 right); 0 for a point drawn by regime (one pixel at its place).
     this.dodge = new Int8Array(1024);
+    // Per point: its largest Lyapunov exponent (NaN when not computed) and max R, for the LLE
+    // panel and the readout.
+    this.lle = new Float32Array(1024);
+    this.maxR = new Float32Array(1024);
     this.xs = new Float32Array(65536);
     this.ys = new Float32Array(65536);
     this.keys = [];
     this.keyId = new Map();
     this.counts = [];
-    this.min = { x: Infinity, y: Infinity };
-    this.max = { x: -Infinity, y: -Infinity };
+    this.min = { x: Infinity, y: Infinity, lle: Infinity };
+    this.max = { x: -Infinity, y: -Infinity, lle: -Infinity };
     this.pmin = Infinity;
     this.pmax = -Infinity;
   }
@@ -92,7 +100,7 @@ class Store {
   add(points) {
     const from = this.n;
     const n = this.n + points.length;
-    for (const f of ['param', 'index', 'key', 'start', 'rows', 'diverged', 'dodge']) {
+    for (const f of ['param', 'index', 'key', 'start', 'rows', 'diverged', 'dodge', 'lle', 'maxR']) {
       this[f] = Store.grow(this[f], n);
     }
     let m = this.m;
@@ -109,6 +117,12 @@ class Store {
       this.key[i] = id;
       this.counts[id]++;
       this.diverged[i] = p.regime === REGIME.DIVERGED ? 1 : 0;
+      this.lle[i] = p.lle;
+      this.maxR[i] = p.maxR;
+      if (isFinite(p.lle)) {
+        if (p.lle < this.min.lle) this.min.lle = p.lle;
+        if (p.lle > this.max.lle) this.max.lle = p.lle;
+      }
       this.start[i] = this.m;
       this.rows[i] = p.rows;
       this.xs.set(p.x, this.m);
@@ -138,7 +152,7 @@ class Store {
  * from + step, ..., each sample is one multiply-add, one compare and one store into `words`
  * (the image as little-endian RGBA words), in pixel column (param - x0) * sx.
  */
-function drawSamples(words, W, H, d, vals, lut, x0, sx, y1, sy, from, step, dot) {
+function drawSamples(words, ranks, W, H, d, vals, lut, rk, plus, x0, sx, y1, sy, from, step, dot, sz) {
   const param = d.param, start = d.start, rows = d.rows, keyOf = d.key, dodge = d.dodge, n = d.n;
   for (let i = from; i < n; i += step) {
     const fx = (param[i] - x0) * sx;
@@ -146,10 +160,49 @@ function drawSamples(words, W, H, d, vals, lut, x0, sx, y1, sy, from, step, dot)
     const c = lut[keyOf[i]];
     const e = start[i] + rows[i];
     if (dodge[i] === 0) {
+      // A regime's sample: its pixel unless a higher class holds it (the figures' rule:
+      // the picture does not depend on the order the points finished); a long period's is a
+      // plus of five pixels.
       const px = fx | 0;
+      const r = rk[keyOf[i]];
+      if (plus[keyOf[i]]) {
+        for (let k = start[i]; k < e; k++) {
+          const fy = (y1 - vals[k]) * sy;
+          if (!(fy >= 0 && fy < H)) continue;
+          const py = fy | 0;
+          for (let m = 0; m < 5; m++) {
+            const qx = px + (m === 1 ? -1 : m === 2 ? 1 : 0);
+            const qy = py + (m === 3 ? -1 : m === 4 ? 1 : 0);
+            if (qx < 0 || qx >= W || qy < 0 || qy >= H) continue;
+            const j = qy * W + qx;
+            if (r >= ranks[j]) { ranks[j] = r; words[j] = c; }
+          }
+        }
+        continue;
+      }
+      if (sz > 1) {
+        // Sparse: a square of sz x sz pixels, so that a sample is seen (the figures' discs).
+        const half = sz >> 1;
+        const c0 = Math.max(0, px - half), c1 = Math.min(W, px - half + sz);
+        for (let k = start[i]; k < e; k++) {
+          const fy = (y1 - vals[k]) * sy;
+          if (!(fy >= 0 && fy < H)) continue;
+          const r0 = Math.max(0, (fy | 0) - half), r1 = Math.min(H, (fy | 0) - half + sz);
+          for (let yy = r0; yy < r1; yy++) {
+            for (let xx = c0; xx < c1; xx++) {
+              const j = yy * W + xx;
+              if (r >= ranks[j]) { ranks[j] = r; words[j] = c; }
+            }
+          }
+        }
+        continue;
+      }
       for (let k = start[i]; k < e; k++) {
         const fy = (y1 - vals[k]) * sy;
-        if (fy >= 0 && fy < H) words[(fy | 0) * W + px] = c;
+        if (fy >= 0 && fy < H) {
+          const j = (fy | 0) * W + px;
+          if (r >= ranks[j]) { ranks[j] = r; words[j] = c; }
+        }
       }
       continue;
     }
@@ -162,6 +215,29 @@ function drawSamples(words, W, H, d, vals, lut, x0, sx, y1, sy, from, step, dot)
       if (!(fy >= 0 && fy < H)) continue;
       const r1 = Math.min(H, (fy | 0) + dot);
       for (let r = fy | 0; r < r1; r++) words.fill(c, r * W + c0, r * W + c1);
+    }
+  }
+}
+
+/**
+ * The LLE panel's points: one dot x dot square per point at (parameter, LLE) in its key's
+ * colour, the higher rank winning a shared pixel (as the samples).
+ */
+function drawLle(words, ranks, W, H, d, lut, rk, x0, sx, y1, sy, from, step, dot) {
+  const param = d.param, lle = d.lle, keyOf = d.key, n = d.n;
+  for (let i = from; i < n; i += step) {
+    const v = lle[i];
+    if (!isFinite(v)) continue;
+    const fx = (param[i] - x0) * sx, fy = (y1 - v) * sy;
+    if (!(fx >= 0 && fx < W && fy >= 0 && fy < H)) continue;
+    const c = lut[keyOf[i]], r = rk[keyOf[i]];
+    const cx = Math.min(W - dot, Math.max(0, (fx | 0) - (dot >> 1)));
+    const cy = Math.min(H - dot, Math.max(0, (fy | 0) - (dot >> 1)));
+    for (let yy = cy; yy < cy + dot; yy++) {
+      for (let xx = cx; xx < cx + dot; xx++) {
+        const j = yy * W + xx;
+        if (r >= ranks[j]) { ranks[j] = r; words[j] = c; }
+      }
     }
   }
 }
@@ -207,12 +283,20 @@ export class Diagram {
     });
     root.querySelector('#d-reset').addEventListener('click', () => this.reset());
     const box = root.querySelector('.panels');
-    this.panels = PANELS.map((p) => {
+    // A job with Lyapunov exponents: the LLE against the parameter under the two panels (the
+    // paper's figures 13-21).
+    const panels = axis.lle ? [...PANELS, { key: 'lle', label: 'LLE (1/T)' }] : PANELS;
+    this.panels = panels.map((p) => {
       const wrap = document.createElement('div');
       wrap.className = 'panel';
       const canvas = document.createElement('canvas');
-      canvas.className = 'diagram';
+      canvas.className = p.key === 'lle' ? 'diagram lle' : 'diagram';
       canvas.dataset.var = p.key;
+      // An image to assistive technology, with a text alternative kept current (render), and
+      // a keyboard stop: arrows pan, + and - zoom, Enter inspects the point nearest the middle.
+      canvas.setAttribute('role', 'img');
+      canvas.setAttribute('aria-label', `bifurcation diagram of ${p.label}: loading`);
+      canvas.tabIndex = 0;
       const sel = document.createElement('div');
       sel.className = 'selection';
       sel.hidden = true;
@@ -236,6 +320,15 @@ export class Diagram {
     if (!points.length) return;
     const range = this.data.add(points);
     this.schedule(range);
+  }
+
+  /** Shows the parameter range [lo, hi] with a little air (a single value: a tenth of the
+   * sweep around it). */
+  zoomTo(lo, hi) {
+    const [a, b] = this.axis.range;
+    const air = hi > lo ? (hi - lo) * 0.25 : Math.abs(b - a) * 0.05 || 1;
+    this.view.x = [lo - air, hi + air];
+    this.invalidate();
   }
 
   reset() {
@@ -302,17 +395,37 @@ export class Diagram {
     const t0 = performance.now();
     const d = this.data;
     const step = this.stride(this.xRange());
+    // How many samples the view will hold once the job is done (its share of the job's
+    // expected samples): few, and each is drawn large enough to see. From the expected count,
+    // not the arrived one, so that a running job does not switch from squares to pixels.
+    const [a0, b0] = this.axis.range, [a, b] = this.xRange();
+    const share = b0 > a0 ? Math.min(1, (b - a) / (b0 - a0)) : 1;
+    const sparse = (this.axis.expectedSamples || Infinity) * share < DOT_SAMPLES;
     const lut = new Uint32Array(d.keys.length);
     d.keys.forEach((k, i) => (lut[i] = this.black ? BLACK : rgbaWord(keyColour(k))));
+    // Draw rank (1 + the palette's; 0 is the background) and marker of every key.
+    const rk = new Uint8Array(d.keys.length);
+    const plus = new Uint8Array(d.keys.length);
+    d.keys.forEach((k, i) => {
+      rk[i] = this.black || BRANCH[k] ? 1 : 1 + regimeOrder(k);
+      plus[i] = !this.black && !BRANCH[k] && regimeMarker(k) === 'plus' ? 1 : 0;
+    });
+    // One left margin for both panels, wide enough for either's y labels (measured), so that
+    // their s axes line up.
+    let left = 0;
+    for (const panel of this.panels) {
+      const { ctx, height } = fitCanvas(panel.canvas);
+      left = Math.max(left, marginFor(ctx, height, this.yRange(panel.key)).left);
+    }
     for (const panel of this.panels) {
       const { ctx, dpr, width, height } = fitCanvas(panel.canvas);
       this.dpr = dpr;
-      const area = plotArea(width, height);
+      const area = plotArea(width, height, { ...marginFor(ctx, height, this.yRange(panel.key)), left });
       const W = Math.round(area.width * dpr);
       const H = Math.round(area.height * dpr);
       const xr = this.xRange();
       const yr = this.yRange(panel.key);
-      const key = this.viewKey(panel, area) + step;
+      const key = this.viewKey(panel, area) + step + (sparse ? 's' : 'd');
       let from = 0;
       if (panel.image && panel.viewKey === key && range && panel.image.width === W && step === 1) {
         from = range[0];
@@ -320,16 +433,24 @@ export class Diagram {
         panel.image = new ImageData(W, H);
         panel.words = new Uint32Array(panel.image.data.buffer);
         panel.words.fill(BG_WORD);
+        panel.ranks = new Uint8Array(W * H);
         panel.viewKey = key;
         from = 0;
       }
       const vals = panel.key === 'x' ? d.xs : d.ys;
       const dot = BRANCH_DOT * Math.max(1, Math.round(dpr));
-      drawSamples(panel.words, W, H, d, vals, lut, xr[0], W / (xr[1] - xr[0]), yr[1], H / (yr[1] - yr[0]), from, step, dot);
+if (panel.key === 'lle') {
+        drawLle(panel.words, panel.ranks, W, H, d, lut, rk, xr[0], W / (xr[1] - xr[0]), yr[1], H / (yr[1] - yr[0]), from, step, 2 * Math.max(1, Math.round(dpr)));
+      } else {
+        const sz = sparse ? SPARSE_DOT * Math.max(1, Math.round(dpr)) : 1;
+        drawSamples(panel.words, panel.ranks, W, H, d, vals, lut, rk, plus, xr[0], W / (xr[1] - xr[0]), yr[1], H / (yr[1] - yr[0]), from, step, dot, sz);
+        panel.canvas.dataset.sparse = sparse ? '1' : '0';
+      }
       ctx.fillStyle = BACKGROUND;
       ctx.fillRect(0, 0, width, height);
       ctx.putImageData(panel.image, Math.round(area.left * dpr), Math.round(area.top * dpr));
       this.markDiverged(ctx, area, xr);
+      if (panel.key === 'lle') this.zeroLine(ctx, area, yr);
       drawAxes(ctx, area, xr, yr, this.axis.param, panel.label);
       panel.area = area;
       panel.xr = xr;
@@ -341,6 +462,7 @@ export class Diagram {
       c.y0 = yr[0];
       c.y1 = yr[1];
       c.points = d.n;
+      panel.canvas.setAttribute('aria-label', this.describe(panel, xr, yr));
     }
     this.drawLegend();
     this.lastRenderMs = performance.now() - t0;
@@ -352,11 +474,43 @@ export class Diagram {
     }
   }
 
-  /** Diverged points: a grey tick under the axis at their parameter. */
+  /** The LLE panel's zero: chaos above it, regular motion at or below. */
+  zeroLine(ctx, area, yr) {
+    if (!(yr[0] < 0 && yr[1] > 0)) return;
+    const y = Math.round(area.top + area.height - (0 - yr[0]) * (area.height / (yr[1] - yr[0]))) + 0.5;
+    ctx.save();
+    ctx.strokeStyle = '#555555';
+    ctx.setLineDash([4, 3]);
+    ctx.beginPath();
+    ctx.moveTo(area.left, y);
+    ctx.lineTo(area.left + area.width, y);
+    ctx.stroke();
+    ctx.restore();
+  }
+
+  /** The text alternative of a panel: what it plots, over which ranges, and its regimes. */
+  describe(panel, xr, yr) {
+    const d = this.data;
+    const regimes = d.keys
+      .map((k, i) => [k, d.counts[i]])
+      .sort((a, b) => keyOrder(a[0]) - keyOrder(b[0]))
+      .map(([k, n]) => `${keyLabel(k)} ${n}`)
+      .join(', ');
+    const what = panel.key === 'lle' ? `largest Lyapunov exponent (1/period)` : `Poincaré samples of ${panel.label}`;
+    return (
+      `bifurcation diagram: ${what} against ${this.axis.param}, ` +
+      `${this.axis.param} ${fmt(xr[0], (xr[1] - xr[0]) / 10)} to ${fmt(xr[1], (xr[1] - xr[0]) / 10)}, ` +
+      `${panel.label} ${fmt(yr[0], (yr[1] - yr[0]) / 10)} to ${fmt(yr[1], (yr[1] - yr[0]) / 10)}; ` +
+      `${d.n} points` + (regimes ? `: ${regimes}` : '') +
+      '. Keys: arrows pan, + and - zoom, 0 resets, Enter inspects the point nearest the middle.'
+    );
+  }
+
+  /** Diverged points: a tick under the axis at their parameter, in the diverged colour. */
   markDiverged(ctx, area, xr) {
     const d = this.data;
     const sx = area.width / (xr[1] - xr[0]);
-    ctx.fillStyle = '#b2182b';
+    ctx.fillStyle = regimeColour('diverged');
     const y = area.top + area.height + 1;
     for (let i = 0; i < d.n; i++) {
       if (!d.diverged[i]) continue;
@@ -378,8 +532,17 @@ export class Diagram {
         const s = document.createElement('span');
         s.className = 'entry';
         const sw = document.createElement('i');
-        sw.style.background = this.black ? '#000' : keyColour(k);
+        const colour = this.black ? '#000000' : keyColour(k);
+        if (!this.black && !BRANCH[k] && regimeMarker(k) === 'plus') {
+          // The marker as the figure draws it: a plus, not a square of one more hue.
+          sw.className = 'plus';
+          sw.style.color = colour;
+          sw.textContent = '+';
+        } else {
+          sw.style.background = colour;
+        }
         s.dataset.key = k;
+        s.dataset.colour = colour;
         s.append(sw, `${keyLabel(k)} (${n})`);
         if (k === 'diverged') s.title = 'diverged points are also marked under the axis';
         return s;
@@ -405,15 +568,31 @@ export class Diagram {
 
   /** The point whose sample is nearest (in pixels) to a click, within a few pixels. */
   pick(panel, p) {
+    const i = this.nearest(panel, p, 36);
+    return i < 0 ? null : this.data.index[i];
+  }
+
+  /** The position in the store of the point drawn nearest to `p` within sqrt(r2) pixels
+   * (a sample, or on the LLE panel the point's exponent), or -1. */
+  nearest(panel, p, r2) {
     const d = this.data;
     const a = panel.area, xr = panel.xr, yr = panel.yr;
     const sx = a.width / (xr[1] - xr[0]);
     const sy = a.height / (yr[1] - yr[0]);
     const vals = panel.key === 'x' ? d.xs : d.ys;
-    let best = -1, bestD = 36;
+    let best = -1, bestD = r2;
     for (let i = 0; i < d.n; i++) {
       const dx = (d.param[i] - xr[0]) * sx - p.cx;
       if (dx * dx > bestD) continue;
+      if (panel.key === 'lle') {
+        if (!isFinite(d.lle[i])) continue;
+        const dy = (yr[1] - d.lle[i]) * sy - p.cy;
+        if (dx * dx + dy * dy < bestD) {
+          bestD = dx * dx + dy * dy;
+          best = i;
+        }
+        continue;
+      }
       for (let k = d.start[i]; k < d.start[i] + d.rows[i]; k++) {
         const dy = (yr[1] - vals[k]) * sy - p.cy;
         const dd = dx * dx + dy * dy;
@@ -423,7 +602,7 @@ export class Diagram {
         }
       }
     }
-    return best < 0 ? null : d.index[best];
+    return best;
   }
 
   attach(panel) {
@@ -507,6 +686,43 @@ export class Diagram {
       }
     });
     c.addEventListener('mouseleave', () => (this.readout.textContent = NBSP));
+    c.addEventListener('keydown', (e) => {
+      if (!panel.area || e.ctrlKey || e.metaKey || e.altKey) return;
+      const xr = panel.xr, yr = panel.yr;
+      const w = xr[1] - xr[0], hgt = yr[1] - yr[0];
+      const mid = (xr[0] + xr[1]) / 2;
+      const key = e.key;
+      if (key === 'ArrowLeft' || key === 'ArrowRight') {
+        const dx = (key === 'ArrowLeft' ? -0.1 : 0.1) * w;
+        this.view.x = [xr[0] + dx, xr[1] + dx];
+      } else if (key === 'ArrowUp' || key === 'ArrowDown') {
+        const dy = (key === 'ArrowDown' ? -0.1 : 0.1) * hgt;
+        this.view[panel.key + '_y'] = [yr[0] + dy, yr[1] + dy];
+      } else if (key === '+' || key === '=' || key === '-') {
+        const f = key === '-' ? 1.25 : 0.8;
+        this.view.x = [mid - (w / 2) * f, mid + (w / 2) * f];
+      } else if (key === '0') {
+        this.reset();
+        e.preventDefault();
+        return;
+      } else if (key === 'Enter') {
+        // The point nearest the middle of the view, by parameter: the inspector of it.
+        const d = this.data;
+        let best = -1, bestD = Infinity;
+        for (let i = 0; i < d.n; i++) {
+          const dd = Math.abs(d.param[i] - mid);
+          if (dd < bestD && d.param[i] >= xr[0] && d.param[i] <= xr[1]) {
+            bestD = dd;
+            best = i;
+          }
+        }
+        if (best >= 0) this.onPick(d.index[best]);
+        e.preventDefault();
+        return;
+      } else return;
+      e.preventDefault();
+      this.interact();
+    });
     c.addEventListener('dblclick', () => this.reset());
   }
 
@@ -516,8 +732,19 @@ export class Diagram {
       return;
     }
     const xr = panel.xr, yr = panel.yr;
-    this.readout.textContent =
+    let text =
       `${this.axis.param} = ${fmt(p.x, (xr[1] - xr[0]) / 100)}   ` +
       `${panel.label} = ${fmt(p.y, (yr[1] - yr[0]) / 100)}`;
+    // The point under the pointer (within 8 px): what the inspector would open.
+    const i = this.nearest(panel, p, 64);
+    if (i >= 0) {
+      const d = this.data;
+      const num = (v, k) => (isFinite(v) ? v.toPrecision(k) : '–');
+      text +=
+        `   · point ${d.index[i]}: ${this.axis.param} ${d.param[i]}, ${keyLabel(d.keys[d.key[i]])}, ` +
+        `LLE ${num(d.lle[i], 4)}, max R ${num(d.maxR[i], 4)} (click to inspect)`;
+      this.readout.dataset.point = d.index[i];
+    } else delete this.readout.dataset.point;
+    this.readout.textContent = text;
   }
 }

@@ -2,8 +2,8 @@
 // diagram (one axis) or the maps (two axes), fed incrementally from results.bin.
 
 import { api, download, parseResults } from './api.js';
-import { facts, h, link } from './dom.js';
-import { AttractorMap, BasinChart, isBasinMap } from './analysis.js';
+import { facts, h, link, setTitle } from './dom.js';
+import { AnalysisTables, AttractorMap, BasinChart, isBasinMap } from './analysis.js';
 import { Diagram } from './diagram.js';
 import { duration, progressBar, Rates } from './list.js';
 import { RegimeMaps } from './map.js';
@@ -53,7 +53,8 @@ export function showJob(main, ctx, id) {
     h('div', { class: 'actions', id: 'j-actions' }),
     h('div', { class: 'downloads', id: 'j-downloads' }),
     h('p', { class: 'error', id: 'j-error', role: 'alert' }),
-    h('section', { id: 'j-plot' }),
+    h('p', { class: 'waiting', id: 'j-waiting', role: 'status', hidden: true }),
+    h('section', { id: 'j-plot' }, h('p', { class: 'muted' }, 'Loading the job…')),
   );
   const $ = (s) => main.querySelector(s);
   const rates = new Rates();
@@ -62,6 +63,8 @@ export function showJob(main, ctx, id) {
   let plot = null;
   // An analysis view beside the plot (basin map, basin fractions), refreshed with new results.
   let extra = null;
+  // A one-axis job's boundary (and hysteresis) tables, computed once the job has settled.
+  let tables = null;
   let extraAt = 0;
   let cursor = 0;
   let fetching = false;
@@ -73,6 +76,7 @@ export function showJob(main, ctx, id) {
   function setup(j) {
     const s = j.spec;
     $('#j-title').textContent = j.name || `Job ${j.id}`;
+    setTitle(`${j.name || 'Job ' + j.id} (job ${j.id})`);
     const rows = [
       ['owner', j.owner],
       ['sweep', s.preset ? `preset ${s.preset}; ` + s.sweep.map(axisText).join(' × ') : s.sweep.map(axisText).join(' × ')],
@@ -97,6 +101,7 @@ export function showJob(main, ctx, id) {
         b.type = 'button';
         b.className = 'link';
         b.textContent = label;
+        b.dataset.download = label.split(' ')[0];
         b.addEventListener('click', () =>
           download(path, name).catch((e) => ($('#j-error').textContent = `${label}: ${e.message}`)),
         );
@@ -114,8 +119,23 @@ export function showJob(main, ctx, id) {
       // A continuation "both" numbers its grid twice: indices below G are the up branch.
       const both = s.sweep[0].continuation === 'both';
       const branchGrid = both ? axisValues(s.sweep[0]).length : 0;
-      plot = new Diagram(root, { param: s.sweep[0].param, range: [lo, hi], branchGrid }, pick);
+      const lle = !!(s.outputs && s.outputs.lyapunov);
+      // The samples the job will have: its points times the periods each keeps (100 when the
+      // spec leaves it to the default, docs/model.md).
+      const keep = (s.numerics && s.numerics.keep) || 100;
+      const expectedSamples = j.progress.total * keep;
+      plot = new Diagram(root, { param: s.sweep[0].param, range: [lo, hi], branchGrid, lle, expectedSamples }, pick);
       if (s.basins) extra = new BasinChart(root, id, s.sweep[0].param);
+      else {
+        const diagram = plot;
+        tables = new AnalysisTables(root, id, s.sweep[0].param, {
+          branches: both,
+          zoom: (lo, hi) => {
+            diagram.zoomTo(lo, hi);
+            root.scrollIntoView({ block: 'start' });
+          },
+        });
+      }
     } else {
       plot = new RegimeMaps(
         root,
@@ -127,6 +147,29 @@ export function showJob(main, ctx, id) {
         extra = new AttractorMap(root, id, s.sweep.map((a) => ({ param: a.param, values: axisValues(a) })));
       }
     }
+  }
+
+  // The numerics as the points run them (the defaults filled in): the parameters of the
+  // first finished point, once there is one.
+  let numericsShown = false;
+  function showNumerics(j) {
+    numericsShown = true;
+    api(`/api/v1/jobs/${id}/points?limit=1`)
+      .then((page) => {
+        const q = page.points && page.points[0] && page.points[0].params;
+        if (stopped || !q) {
+          numericsShown = false;
+          return;
+        }
+        const full = ['operator', 'steps_per_period', 'discard', 'keep', 'divergence_radius']
+          .filter((k) => q[k] !== undefined && q[k] !== null)
+          .map((k) => `${k} ${q[k]}`);
+        const n = j.spec.numerics || {};
+        if (n.memory) full.push(`memory ${n.memory}`);
+        const dd = $('#j-spec [data-fact="numerics"]');
+        if (dd) dd.textContent = full.join(', ');
+      })
+      .catch(() => (numericsShown = false));
   }
 
   function actions(j) {
@@ -185,6 +228,20 @@ export function showJob(main, ctx, id) {
       (rate !== null ? ` · ${rate.toFixed(1)} points/s` : '') +
       (rate > 0 && left ? ` · ETA ${duration(left / rate)}` : '');
     actions(j);
+    if (p.done + p.failed > 0 && !numericsShown) showNumerics(j);
+    // The figures need a finished point (the server answers 409 before): disabled until then.
+    const none = p.done === 0;
+    for (const b of main.querySelectorAll('#j-downloads button[data-download^="diagram"]')) {
+      b.disabled = none;
+      b.title = none ? 'available once a point has finished' : '';
+    }
+    // A job that has not started: say so where the plot will be.
+    const waiting = $('#j-waiting');
+    if (waiting) {
+      waiting.hidden = !(p.done === 0 && p.failed === 0);
+      waiting.textContent = j.state === 'queued' ? 'Queued: waiting for a worker to take its first points.'
+        : j.state === 'paused' ? 'Paused before any point finished.' : 'Running: no point has finished yet.';
+    }
   }
 
   const resultsPage = (samples) =>
@@ -219,6 +276,7 @@ export function showJob(main, ctx, id) {
     const settled = !['queued', 'running'].includes(job.state) && cursor >= job.result_seq;
     if (settled && !complete) {
       complete = true;
+      if (tables) await tables.refresh();
       // A flag a test or a measurement can wait for: everything the job has is drawn.
       requestAnimationFrame(() => requestAnimationFrame(() => (main.dataset.complete = '1')));
     }

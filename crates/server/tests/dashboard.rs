@@ -419,3 +419,226 @@ async fn every_view_serves_the_page_and_assets_revalidate_by_etag() {
     let body: Value = r.json().await.unwrap();
     assert_eq!(body["error"]["code"], "not_found");
 }
+
+#[tokio::test]
+async fn the_page_palette_is_the_figures_palette() {
+    // /assets/palette.js, which regimes.js imports, is generated from the figures' table:
+    // every class's key, label, colour and marker, at its rank, and nothing else.
+    let s = Service::start().await;
+    let r = s.get("/assets/palette.js", None).await;
+    assert_eq!(r.status(), StatusCode::OK);
+    assert!(r.headers()["content-type"]
+        .to_str()
+        .unwrap()
+        .starts_with("text/javascript"));
+    let etag = r.headers()["etag"].clone();
+    let js = r.text().await.unwrap();
+    let entries: Vec<&str> = js
+        .lines()
+        .filter(|l| l.trim_start().starts_with("{ key:"))
+        .collect();
+    let classes: Vec<rotorsweep_plot::RegimeClass> = rotorsweep_plot::RegimeClass::all().collect();
+    assert_eq!(entries.len(), classes.len());
+    for (line, c) in entries.iter().zip(&classes) {
+        let want = format!(
+            "{{ key: '{}', label: '{}', colour: '{}', marker: '{}', rank: {} }},",
+            c.key(),
+            c.label(),
+            c.css(),
+            c.marker().name(),
+            c.code()
+        );
+        assert_eq!(line.trim(), want);
+    }
+    let again = s
+        .http
+        .get(format!("{}/assets/palette.js", s.base))
+        .header("If-None-Match", etag)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(again.status(), StatusCode::NOT_MODIFIED);
+    let regimes = s
+        .get("/assets/regimes.js", None)
+        .await
+        .text()
+        .await
+        .unwrap();
+    assert!(regimes.contains("from './palette.js'"));
+    // No colour of its own but black, for a key no class has.
+    let own: Vec<&str> = regimes
+        .split("'#")
+        .skip(1)
+        .map(|t| t.split('\'').next().unwrap_or(""))
+        .filter(|c| *c != "000000")
+        .collect();
+    assert!(
+        own.is_empty(),
+        "regimes.js holds colours of its own: {own:?}"
+    );
+}
+
+#[tokio::test]
+async fn results_bin_is_gzipped_when_accepted_and_a_reload_is_a_304_until_a_result_arrives() {
+    let s = Service::start().await;
+    let id = s.submit(&spec(12)).await;
+    s.compute(3, Some(2)).await;
+    let url = format!("{}/api/v1/jobs/{id}/results.bin?after=0", s.base);
+    let get = |etag: Option<&str>, gzip: bool| {
+        let mut r = s.http.get(&url).bearer_auth(&s.alice);
+        if let Some(t) = etag {
+            r = r.header("If-None-Match", t);
+        }
+        if gzip {
+            r = r.header("Accept-Encoding", "gzip");
+        }
+        r.send()
+    };
+    // Without Accept-Encoding: the plain layout, a weak ETag, revalidated on every use.
+    let plain = get(None, false).await.unwrap();
+    assert_eq!(plain.status(), StatusCode::OK);
+    assert!(plain.headers().get("content-encoding").is_none());
+    assert_eq!(plain.headers()["cache-control"], "private, no-cache");
+    let etag = plain.headers()["etag"].to_str().unwrap().to_owned();
+    assert!(etag.starts_with("W/\""), "{etag}");
+    let plain = plain.bytes().await.unwrap();
+    assert_eq!(parse_results(&plain).3.len(), 6);
+
+    // With it: gzip, which decodes to the same bytes, under the same ETag.
+    let zipped = get(None, true).await.unwrap();
+    assert_eq!(zipped.headers()["content-encoding"], "gzip");
+    assert_eq!(zipped.headers()["etag"].to_str().unwrap(), etag);
+    let zipped = zipped.bytes().await.unwrap();
+    let mut unzipped = Vec::new();
+    std::io::Read::read_to_end(
+        &mut flate2::read::GzDecoder::new(&zipped[..]),
+        &mut unzipped,
+    )
+    .unwrap();
+    assert_eq!(unzipped, plain);
+    assert!(
+        zipped.len() < plain.len(),
+        "{} >= {}",
+        zipped.len(),
+        plain.len()
+    );
+    println!("results.bin: {} bytes, gzip {}", plain.len(), zipped.len());
+
+    // A reload: 304 with no body, for the tag as sent, bare, or in a list.
+    for tag in [
+        etag.clone(),
+        etag.trim_start_matches("W/").to_owned(),
+        format!("\"x\", {etag}"),
+    ] {
+        let again = get(Some(&tag), true).await.unwrap();
+        assert_eq!(again.status(), StatusCode::NOT_MODIFIED, "{tag}");
+        assert_eq!(again.headers()["etag"].to_str().unwrap(), etag);
+        assert!(again.bytes().await.unwrap().is_empty());
+    }
+    // Another query is another answer; so is the same one once a result has arrived.
+    let other = s
+        .http
+        .get(format!("{url}&samples=0"))
+        .bearer_auth(&s.alice)
+        .header("If-None-Match", &etag)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(other.status(), StatusCode::OK);
+    s.compute(3, Some(1)).await;
+    let after = get(Some(&etag), false).await.unwrap();
+    assert_eq!(after.status(), StatusCode::OK);
+    assert_ne!(after.headers()["etag"].to_str().unwrap(), etag);
+    assert_eq!(parse_results(&after.bytes().await.unwrap()).3.len(), 9);
+
+    // The other downloads are compressed too.
+    let csv = s
+        .http
+        .get(format!("{}/api/v1/jobs/{id}/samples.csv", s.base))
+        .bearer_auth(&s.alice)
+        .header("Accept-Encoding", "gzip")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(csv.status(), StatusCode::OK);
+    assert_eq!(csv.headers()["content-encoding"], "gzip");
+}
+
+#[tokio::test]
+async fn an_unknown_address_is_the_page_with_404_for_a_browser_and_json_for_the_api() {
+    let s = Service::start().await;
+    let html = "text/html,application/xhtml+xml,application/xml;q=0.9,*/*;q=0.8";
+    for path in ["/nothing", "/jobs/1/nothing/else", "/assets"] {
+        let r = s
+            .http
+            .get(format!("{}{path}", s.base))
+            .header("Accept", html)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), StatusCode::NOT_FOUND, "{path}");
+        assert!(r.headers()["content-type"]
+            .to_str()
+            .unwrap()
+            .starts_with("text/html"));
+        assert!(r.text().await.unwrap().contains("/assets/app.js"));
+    }
+    // Not a navigation: the API's error shape, whatever the path.
+    for (path, accept) in [("/nothing", "*/*"), ("/api/v1/nothing", html)] {
+        let r = s
+            .http
+            .get(format!("{}{path}", s.base))
+            .header("Accept", accept)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), StatusCode::NOT_FOUND, "{path}");
+        let body: Value = r.json().await.unwrap();
+        assert_eq!(body["error"]["code"], "not_found", "{path}");
+    }
+}
+
+#[tokio::test]
+async fn every_streamed_download_arrives_whole_when_gzipped() {
+    // The downloads are streams of pages; gzip-encoded, each must still end cleanly (an
+    // unfused stream polled after its end panicked in the compression layer and cut them).
+    let s = Service::start().await;
+    let id = s.submit(&spec(12)).await;
+    s.compute(4, None).await;
+    for file in [
+        "points.csv",
+        "points.json",
+        "samples.csv",
+        "points.parquet",
+        "samples.parquet",
+    ] {
+        let url = format!("{}/api/v1/jobs/{id}/{file}", s.base);
+        let plain = s.http.get(&url).bearer_auth(&s.alice).send().await.unwrap();
+        assert_eq!(plain.status(), StatusCode::OK, "{file}");
+        let plain = plain.bytes().await.unwrap();
+        let zipped = s
+            .http
+            .get(&url)
+            .bearer_auth(&s.alice)
+            .header("Accept-Encoding", "gzip")
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(zipped.status(), StatusCode::OK, "{file}");
+        let gzip = zipped
+            .headers()
+            .get("content-encoding")
+            .is_some_and(|v| v == "gzip");
+        let body = zipped.bytes().await.expect(file);
+        let body = if gzip {
+            let mut out = Vec::new();
+            std::io::Read::read_to_end(&mut flate2::read::GzDecoder::new(&body[..]), &mut out)
+                .expect(file);
+            out
+        } else {
+            body.to_vec()
+        };
+        assert_eq!(body, plain.to_vec(), "{file}");
+        println!("{file}: {} bytes, gzip {gzip}", plain.len());
+    }
+}

@@ -38,6 +38,7 @@ const ASSETS: &[(&str, &str, &str)] = &[
     ("dom.js", JS, include_str!("../../assets/dom.js")),
     ("list.js", JS, include_str!("../../assets/list.js")),
     ("job.js", JS, include_str!("../../assets/job.js")),
+    ("newjob.js", JS, include_str!("../../assets/newjob.js")),
     ("diagram.js", JS, include_str!("../../assets/diagram.js")),
     ("map.js", JS, include_str!("../../assets/map.js")),
     ("analysis.js", JS, include_str!("../../assets/analysis.js")),
@@ -123,8 +124,47 @@ async fn page(headers: HeaderMap) -> Response {
     cached(&headers, "text/html; charset=utf-8", &etags()[0], PAGE)
 }
 
+/// Any address no route serves. A browser's navigation (a GET that accepts HTML, outside
+/// `/api/`) gets the page with status 404, whose script says "No such page." with a link to
+/// the jobs; anything else, the API's JSON 404.
+pub(crate) async fn fallback(method: Method, uri: axum::http::Uri, headers: HeaderMap) -> Response {
+    let navigation = method == Method::GET
+        && !uri.path().starts_with("/api/")
+        && headers
+            .get(header::ACCEPT)
+            .and_then(|v| v.to_str().ok())
+            .is_some_and(|v| v.contains("text/html"));
+    if navigation {
+        return (
+            StatusCode::NOT_FOUND,
+            [
+                (header::CONTENT_TYPE, "text/html; charset=utf-8"),
+                (header::CACHE_CONTROL, "no-cache"),
+            ],
+            PAGE,
+        )
+            .into_response();
+    }
+    ApiError::NotFound("no such route".into()).into_response()
+}
+
+/// `/assets/palette.js`: the regime palette of the figures (`rotorsweep_plot::palette`) as the
+/// module the page's regimes.js imports, generated once from the one table, with its ETag.
+fn palette() -> &'static (String, String) {
+    static PALETTE: OnceLock<(String, String)> = OnceLock::new();
+    PALETTE.get_or_init(|| {
+        let body = rotorsweep_plot::palette::js_module();
+        let tag = format!("\"{:016x}\"", fnv1a(body.as_bytes()));
+        (body, tag)
+    })
+}
+
 /// GET /assets/{file}.
 async fn asset(headers: HeaderMap, Path(file): Path<String>) -> Result<Response, ApiError> {
+    if file == "palette.js" {
+        let (body, tag) = palette();
+        return Ok(cached(&headers, JS, tag, body));
+    }
     let (k, (_, content_type, body)) = ASSETS
         .iter()
         .enumerate()
