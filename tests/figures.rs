@@ -196,7 +196,7 @@ fn diagram_and_point_figures_are_images_of_the_requested_size_with_the_papers_sy
     assert_eq!(status, 200);
     let (texts, w, h) = svg_texts(&svg);
     assert_eq!((w.as_str(), h.as_str()), ("1000", "900"));
-    for name in ["X", "Y", "X'", "log10 power"] {
+    for name in ["X", "Y", "X'", "power (dB)"] {
         assert!(texts.iter().any(|t| t == name), "no {name:?} in {texts:?}");
     }
 

@@ -156,8 +156,8 @@ pub fn router(state: AppState) -> Router {
         // sits outside the routes' body limits so that their plain-text 413 gets the shape.
         .layer(axum::middleware::from_fn(error::ensure_error_shape))
         // Answers gzip-encoded when the client accepts it (results.bin, the downloads, the
-        // page's modules; never images or tiny bodies), at the fastest level: the bytes of a
-        // job's results shrink by about 40% for a few ms a megabyte.
+        // page's modules; never images or tiny bodies), at the fastest level: a job's
+        // results.bin shrank by a fifth in the browser test, for a few ms a megabyte.
         .layer(
             CompressionLayer::new()
                 .gzip(true)
