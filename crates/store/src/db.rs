@@ -288,3 +288,17 @@ pub(crate) async fn verify_secret(conn: &mut SqliteConnection) -> Result<Vec<u8>
 pub(crate) fn to_i64(v: u64) -> i64 {
     i64::try_from(v).unwrap_or(i64::MAX)
 }
+
+/// SQLite's plan of `sql` with `binds` as `?1`, `?2`, ...: one line a step (the plan tests of
+/// fence, expand and queue hold the hot statements to their indexes).
+#[cfg(test)]
+pub(crate) async fn query_plan(store: &Store, sql: &str, binds: &[Option<i64>]) -> Vec<String> {
+    use sqlx::Row;
+    let text = format!("EXPLAIN QUERY PLAN {sql}");
+    let mut q = sqlx::query(&text);
+    for b in binds {
+        q = q.bind(*b);
+    }
+    let rows = q.fetch_all(store.read_pool()).await.unwrap();
+    rows.iter().map(|r| r.get("detail")).collect()
+}

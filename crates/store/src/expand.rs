@@ -240,7 +240,6 @@ impl Store {
 mod plans {
     use super::cache_fill_sql;
     use crate::Store;
-    use sqlx::Row;
 
     /// A cache fill probes the key's index once a point (migration 0011 made it cover every
     /// keyed point, so that storing a result does not write it): the plan must search
@@ -256,16 +255,8 @@ mod plans {
         )
         .unwrap();
         let job = store.create_job(&alice, &spec).await.unwrap().id;
-        let rows = sqlx::query(&format!("EXPLAIN QUERY PLAN {}", cache_fill_sql()))
-            .bind(job)
-            .bind(alice.id)
-            .bind(0)
-            .bind(101)
-            .bind(0)
-            .fetch_all(store.read_pool())
-            .await
-            .unwrap();
-        let steps: Vec<String> = rows.iter().map(|r| r.get("detail")).collect();
+        let binds = [Some(job), Some(alice.id), Some(0), Some(101), Some(0)];
+        let steps = crate::db::query_plan(&store, &cache_fill_sql(), &binds).await;
         assert!(
             steps
                 .iter()

@@ -33,17 +33,10 @@ pub(crate) fn expiry(now: i64, lease_seconds: u64) -> i64 {
 mod plans {
     use super::*;
     use crate::{Store, LOCAL_HOLDER};
-    use sqlx::Row;
 
     /// SQLite's plan of `sql` with `job` and `seq` bound as `?1`, `?2`: one line per step.
     async fn plan(store: &Store, sql: &str, job: i64, seq: i64) -> Vec<String> {
-        let rows = sqlx::query(&format!("EXPLAIN QUERY PLAN {sql}"))
-            .bind(job)
-            .bind(seq)
-            .fetch_all(store.read_pool())
-            .await
-            .unwrap();
-        rows.iter().map(|r| r.get("detail")).collect()
+        crate::db::query_plan(store, sql, &[Some(job), Some(seq)]).await
     }
 
     fn spec(n: usize) -> rotorsweep_spec::JobSpec {

@@ -579,7 +579,6 @@ impl Store {
 mod plans {
     use super::{MAY_HAVE_WORK, PICK_JOBS};
     use crate::Store;
-    use sqlx::Row;
 
     /// Lease attempts once read every job the server ever ran (with 10,000 finished jobs,
     /// 2.5-3 ms an idle poll, 10-14 ms a lease of 16: the lease_time example): both queries
@@ -590,12 +589,7 @@ mod plans {
         let store = Store::open(&dir.path().join("db.sqlite")).await.unwrap();
         for sql in [MAY_HAVE_WORK, PICK_JOBS] {
             for owner in [None, Some(1i64)] {
-                let rows = sqlx::query(&format!("EXPLAIN QUERY PLAN {sql}"))
-                    .bind(owner)
-                    .fetch_all(store.read_pool())
-                    .await
-                    .unwrap();
-                let steps: Vec<String> = rows.iter().map(|r| r.get("detail")).collect();
+                let steps = crate::db::query_plan(&store, sql, &[owner]).await;
                 assert!(
                     steps.iter().any(|s| s.contains("jobs_with_work")),
                     "{sql}: {steps:?}"
