@@ -164,6 +164,21 @@ async fn open_lease(
     Ok((seq, token))
 }
 
+/// The statement that claims queued points of job `?4` for the lease `?1` (expiry `?2`, worker
+/// `?3`, an attempt counted each): those whose index is in `$points`, a subquery. Returns their
+/// indices.
+macro_rules! claim_sql {
+    ($points:literal) => {
+        concat!(
+            "UPDATE points SET state = 'running', lease_token = ?1, ",
+            "lease_expires_at = ?2, worker = ?3, attempts = attempts + 1 ",
+            "WHERE job_id = ?4 AND state = 'queued' AND idx IN ",
+            $points,
+            " RETURNING idx"
+        )
+    };
+}
+
 /// Claims the lowest `max` queued indices of `pick`'s job for the lease `seq` (an attempt
 /// counted each). Returns their indices.
 async fn claim_lowest(
@@ -174,13 +189,9 @@ async fn claim_lowest(
     worker: &str,
     max: usize,
 ) -> Result<Vec<i64>, StoreError> {
-    Ok(sqlx::query_scalar(
-        "UPDATE points SET state = 'running', lease_token = ?1, \
-           lease_expires_at = ?2, worker = ?3, attempts = attempts + 1 \
-         WHERE job_id = ?4 AND idx IN (SELECT idx FROM points \
-           WHERE job_id = ?4 AND state = 'queued' ORDER BY idx LIMIT ?5) \
-         RETURNING idx",
-    )
+    Ok(sqlx::query_scalar(claim_sql!(
+        "(SELECT idx FROM points WHERE job_id = ?4 AND state = 'queued' ORDER BY idx LIMIT ?5)"
+    ))
     .bind(seq)
     .bind(expires)
     .bind(worker)
@@ -232,20 +243,14 @@ async fn claim_points(
             let wanted: Vec<u64> = segments.iter().flat_map(|s| s.indices.clone()).collect();
             let list = serde_json::to_string(&wanted)
                 .map_err(|e| StoreError::Corrupt(format!("segment list: {e}")))?;
-            let claimed = sqlx::query_scalar(
-                "UPDATE points SET state = 'running', lease_token = ?1, \
-                   lease_expires_at = ?2, worker = ?3, attempts = attempts + 1 \
-                 WHERE job_id = ?4 AND state = 'queued' \
-                   AND idx IN (SELECT value FROM json_each(?5)) \
-                 RETURNING idx",
-            )
-            .bind(seq)
-            .bind(expires)
-            .bind(worker)
-            .bind(pick.job_id)
-            .bind(list)
-            .fetch_all(&mut *tx)
-            .await?;
+            let claimed = sqlx::query_scalar(claim_sql!("(SELECT value FROM json_each(?5))"))
+                .bind(seq)
+                .bind(expires)
+                .bind(worker)
+                .bind(pick.job_id)
+                .bind(list)
+                .fetch_all(&mut *tx)
+                .await?;
             (claimed, false)
         }
     })
