@@ -124,6 +124,7 @@ impl Store {
                 cache_misses: std::sync::atomic::AtomicU64::new(0),
                 work_gen: std::sync::atomic::AtomicU64::new(0),
                 no_work: Mutex::new(HashMap::new()),
+                probed: Mutex::new(HashMap::new()),
                 verify_secret,
             }),
             max_attempts: DEFAULT_MAX_ATTEMPTS,

@@ -25,6 +25,7 @@ use rotorsweep_spec::JobSpec;
 use sqlx::{Row, SqliteConnection};
 
 use crate::cache::{cache_key, CACHE_KEY_LEN};
+use crate::chunk::{any_cached, claim_range, shared_origin};
 use crate::db::to_i64;
 use crate::ledger;
 use crate::points::set_result_from;
@@ -41,6 +42,11 @@ pub const EXPAND_SLICE: u64 = 4_096;
 /// it does not spend the writer on rows that no lease needs yet (a job of ten million points
 /// would otherwise take minutes of the writer from everyone's reports).
 pub const EXPAND_AHEAD: u64 = 16 * EXPAND_SLICE;
+
+/// How long the expander trusts that a job's next slice has no cache hit: another job's
+/// results stored since may be hits. A probe is a key's hash and an index probe a point of
+/// the slice, off the writer.
+const PROBE_AGAIN: std::time::Duration = std::time::Duration::from_secs(5);
 
 /// Most points a lease writes while it looks for points to claim: a lease of a job whose
 /// next points are all in the cache writes slices until it finds work, but not without end.
@@ -69,11 +75,10 @@ pub(crate) fn cache_fill_sql() -> String {
          FROM points AS o \
          WHERE p.job_id = ?1 AND p.idx >= ?3 AND p.idx < ?4 \
            AND o.rowid = (SELECT c.rowid FROM points AS c \
-             WHERE c.cache_key = p.cache_key AND c.state = 'done' AND c.job_id <> ?1 \
-               AND (c.trust IN ('local', 'verified') \
-                 OR (c.trust = 'owner' AND c.reporter_id = ?2)) \
+             WHERE c.cache_key = p.cache_key AND c.job_id <> ?1 AND {} \
              ORDER BY c.source_job IS NOT NULL, c.job_id, c.idx LIMIT 1)",
-        set_result_from("o")
+        set_result_from("o"),
+        shared_origin("?2")
     )
 }
 
@@ -160,79 +165,128 @@ async fn unwritten(
     Ok(expanded.map(|e| (e.max(0) as u64, total.max(0) as u64)))
 }
 
+/// What a lease found past a job's written points ([`Store::extend_lease`]).
+pub(crate) enum Extension {
+    /// Nothing more to claim: every point is written or leased, or this lease has written
+    /// [`LEASE_EXPAND_MAX`] points looking for work.
+    Nothing,
+    /// Rows written (some from the cache): the lease claims the queued ones among them.
+    Rows,
+    /// The points `from..to`, none in the cache, are the lease's range now (crate::chunk).
+    Range(u64, u64),
+}
+
 impl Store {
-    /// In a lease's write transaction: writes the next slice of job `job_id` if it has
-    /// unwritten points and this lease has not written [`LEASE_EXPAND_MAX`] points yet
-    /// (`written` so far, moved); at least `want` points when it can. Returns whether it wrote
-    /// any.
-    pub(crate) async fn expand_for_lease(
+    /// In a lease's write transaction (the lease `seq` of job `job_id`, owned by `owner_id`):
+    /// what the lease takes past the job's written points, if it has unwritten ones. The next
+    /// `want` of them become the lease's range when the cache has none of them (crate::chunk);
+    /// else their rows are written with what the cache gives them (a slice of at least a
+    /// thousand, so that small leases do not write a slice each), for the lease to claim the
+    /// rest, until this lease has written [`LEASE_EXPAND_MAX`] (`written` so far, moved).
+    pub(crate) async fn extend_lease(
         &self,
         conn: &mut SqliteConnection,
-        job_id: i64,
-        owner_id: i64,
+        (job_id, owner_id, seq): (i64, i64, i64),
         spec: &JobSpec,
         want: u64,
         written: &mut u64,
-    ) -> Result<bool, StoreError> {
-        if *written >= LEASE_EXPAND_MAX {
-            return Ok(false);
-        }
+    ) -> Result<Extension, StoreError> {
         let Some((from, total)) = unwritten(&mut *conn, job_id).await? else {
-            return Ok(false);
+            return Ok(Extension::Nothing);
         };
-        // A slice of at least a thousand, so that small leases do not write a slice each.
+        // The keys are hashed with the writer held: about a microsecond a point.
+        let to = total.min(from + want.max(1));
+        let keys = keys_of(spec, from, to);
+        if !any_cached(&mut *conn, job_id, owner_id, &keys).await? {
+            claim_range(&mut *conn, job_id, seq, (from, to, total)).await?;
+            self.count_cache(0, to - from);
+            return Ok(Extension::Range(from, to));
+        }
+        if *written >= LEASE_EXPAND_MAX {
+            return Ok(Extension::Nothing);
+        }
         let to = total.min(from + want.clamp(1024, EXPAND_SLICE));
-        // The keys are hashed with the writer held: about a microsecond a point, a few ms.
         let keys = keys_of(spec, from, to);
         let hits = write_slice(conn, job_id, owner_id, (from, to, total), &keys).await?;
         self.count_cache(hits as u64, to - from - hits as u64);
         *written += to - from;
-        Ok(true)
+        Ok(Extension::Rows)
     }
 
-    /// Writes the next slice of [`EXPAND_SLICE`] point rows of the oldest job that still has
-    /// unwritten points and fewer than [`EXPAND_AHEAD`] queued with a row (not a cancelled one:
-    /// its points never run), in a write transaction of its own, the keys hashed before it off
-    /// the async threads. Returns how many points it wrote: 0 when no job needs any now. The
-    /// server calls it until then, between any other writes, and again on the work signal or
-    /// a second later.
+    /// Writes the next slice of [`EXPAND_SLICE`] point rows of the oldest job whose next
+    /// unwritten points the cache serves in part (not a cancelled job's: its points never
+    /// run; not while the job has [`EXPAND_AHEAD`] queued rows), in a write transaction of its
+    /// own, the keys hashed and the cache probed before it, off the writer. Points the cache
+    /// does not serve are left to leases, which take them as ranges without rows
+    /// (crate::chunk); a job whose next slice had no hit is probed again only once its
+    /// unwritten part has moved. Returns how many points it wrote: 0 when no job needs any
+    /// now. The server calls it until then, between any other writes, and again on the work
+    /// signal or a second later.
     pub async fn expand_next(&self) -> Result<u64, StoreError> {
-        let row = sqlx::query(
+        let rows = sqlx::query(
             "SELECT id, owner_id, expanded, total FROM jobs \
              WHERE expanded IS NOT NULL AND (flag IS NULL OR flag <> 'cancelled') \
                AND queued - (total - expanded) < ? \
-             ORDER BY id LIMIT 1",
+             ORDER BY id LIMIT 64",
         )
         .bind(to_i64(EXPAND_AHEAD))
-        .fetch_optional(self.read_pool())
+        .fetch_all(self.read_pool())
         .await?;
-        let Some(row) = row else {
-            return Ok(0);
-        };
-        let job_id: i64 = row.try_get("id")?;
-        let owner_id: i64 = row.try_get("owner_id")?;
-        let from = row.try_get::<i64, _>("expanded")?.max(0) as u64;
-        let total = row.try_get::<i64, _>("total")?.max(0) as u64;
-        let to = total.min(from + EXPAND_SLICE);
-        let spec = match self.job_spec(job_id).await {
-            Ok(spec) => spec,
-            Err(StoreError::NotFound) => return Ok(0),
-            Err(e) => return Err(e),
-        };
-        let keys = tokio::task::spawn_blocking(move || keys_of(&spec, from, to))
-            .await
-            .map_err(|e| StoreError::Corrupt(format!("hashing the points' keys: {e}")))?;
-        let mut tx = self.begin_write().await?;
-        // A lease may have written the slice meanwhile, or the job gone: then this one is
-        // someone else's work, and the next call finds the job's new end.
-        if unwritten(&mut tx, job_id).await? != Some((from, total)) {
+        for row in &rows {
+            let job_id: i64 = row.try_get("id")?;
+            let owner_id: i64 = row.try_get("owner_id")?;
+            let from = row.try_get::<i64, _>("expanded")?.max(0) as u64;
+            let total = row.try_get::<i64, _>("total")?.max(0) as u64;
+            if self.probed_without_hit(job_id, from) {
+                continue;
+            }
+            let to = total.min(from + EXPAND_SLICE);
+            let spec = match self.job_spec(job_id).await {
+                Ok(spec) => spec,
+                Err(StoreError::NotFound) => continue,
+                Err(e) => return Err(e),
+            };
+            let keys = tokio::task::spawn_blocking(move || keys_of(&spec, from, to))
+                .await
+                .map_err(|e| StoreError::Corrupt(format!("hashing the points' keys: {e}")))?;
+            let mut conn = self.read_pool().acquire().await?;
+            if !any_cached(&mut conn, job_id, owner_id, &keys).await? {
+                self.note_probed_without_hit(job_id, from);
+                continue;
+            }
+            drop(conn);
+            let mut tx = self.begin_write().await?;
+            // A lease may have taken the slice meanwhile, or the job gone: then this one is
+            // someone else's work, and the next call finds the job's new end.
+            if unwritten(&mut tx, job_id).await? != Some((from, total)) {
+                tx.commit().await?;
+                return Ok(to - from);
+            }
+            let hits = write_slice(&mut tx, job_id, owner_id, (from, to, total), &keys).await?;
             tx.commit().await?;
+            self.count_cache(hits as u64, to - from - hits as u64);
             return Ok(to - from);
         }
-        let hits = write_slice(&mut tx, job_id, owner_id, (from, to, total), &keys).await?;
-        tx.commit().await?;
-        self.count_cache(hits as u64, to - from - hits as u64);
-        Ok(to - from)
+        Ok(0)
+    }
+
+    /// Whether the expander found no cache hit in job `job_id`'s slice at `from` less than
+    /// [`PROBE_AGAIN`] ago (results computed since, by other jobs, may be hits now).
+    fn probed_without_hit(&self, job_id: i64, from: u64) -> bool {
+        let memo = self.inner.probed.lock().unwrap_or_else(|e| e.into_inner());
+        memo.get(&job_id)
+            .is_some_and(|&(at, when)| at == from && when.elapsed() < PROBE_AGAIN)
+    }
+
+    /// Records that job `job_id`'s slice at `from` had no cache hit.
+    fn note_probed_without_hit(&self, job_id: i64, from: u64) {
+        let mut memo = self.inner.probed.lock().unwrap_or_else(|e| e.into_inner());
+        // One entry a job still being written; finished and deleted jobs' entries are
+        // dropped all at once past a bound.
+        if memo.len() >= 10_000 {
+            memo.clear();
+        }
+        memo.insert(job_id, (from, std::time::Instant::now()));
     }
 }
 

@@ -11,7 +11,7 @@ use crate::db::{to_i64, NOW_SQL};
 use crate::ledger::{self, count, Transition, STATE_SQL};
 use crate::points::PointState;
 use crate::quota::{check_quota, owner_use, OwnerUse};
-use crate::{expand, records};
+use crate::{chunk, expand, records};
 use crate::{Quota, Store, StoreError, User};
 
 /// A job's state (docs/api.md).
@@ -226,6 +226,20 @@ impl Store {
             .await
             .map_err(|e| StoreError::Corrupt(format!("hashing the points' keys: {e}")))?
         };
+        // A plain job whose first slice the cache has nothing for writes no row at all: its
+        // points are leased as ranges (crate::chunk). Probed before the writer is taken; a
+        // result stored meanwhile is computed again rather than copied, bitwise the same.
+        let written = match &keys {
+            Some(keys) if expand::expands_later(spec) => {
+                let mut conn = self.read_pool().acquire().await?;
+                if chunk::any_cached(&mut conn, 0, owner.id, keys).await? {
+                    written
+                } else {
+                    0
+                }
+            }
+            _ => written,
+        };
         let mut tx = self.begin_write().await?;
         if quota.max_queued_points.is_some() || quota.max_running_jobs.is_some() {
             let current = owner_use(&mut tx, owner.id).await?;
@@ -255,6 +269,12 @@ impl Store {
             _ => StoreError::Database(e),
         })?;
         match (&keys, &chains) {
+            (Some(_), _) if written == 0 => {
+                sqlx::query("UPDATE jobs SET expanded = 0 WHERE id = ? AND total > 0")
+                    .bind(id)
+                    .execute(&mut *tx)
+                    .await?;
+            }
             (Some(keys), _) => {
                 expand::write_slice(
                     &mut tx,
@@ -500,6 +520,8 @@ impl Store {
                 .fetch_one(&mut *conn)
                 .await?;
         p.queued += unwritten.unwrap_or(0).max(0) as u64;
+        // And the points leases hold as ranges have none yet either (crate::chunk).
+        p.running += self.range_running(&mut conn, job_id).await?;
         p.total = p.queued + p.running + p.done + p.failed;
         Ok(p)
     }

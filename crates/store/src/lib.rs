@@ -51,7 +51,8 @@
 //! - `jobs`: creating, reading and changing jobs ([`JobInfo`], [`JobState`], [`JobAction`]);
 //!   `quota`: the per-user limits checked when they are created; `results`: reading their
 //!   finished points; `metrics`: the queue-wide numbers of /metrics.
-//! - `expand`: a plain job's point rows written a slice a transaction after its creation.
+//! - `expand`: a plain job's point rows written a slice a transaction after its creation, as
+//!   far as the cache serves them; `chunk`: the rest leased as ranges without a row a point.
 //! - `queue`: leasing and renewing points (fenced by the lease); `report`: storing what a
 //!   lease's holder reports; `reclaim`: points back to the queue (released, expired, given
 //!   back, a chain's tail).
@@ -71,6 +72,7 @@ use sqlx::SqlitePool;
 
 mod audit;
 mod cache;
+mod chunk;
 pub mod codec;
 mod db;
 mod expand;
@@ -174,6 +176,9 @@ struct Inner {
     /// and the earliest lease expiry then (unix ms; i64::MAX: none): until either moves, another
     /// attempt of that scope answers "no work" without a query (parked long polls).
     no_work: Mutex<HashMap<trust::LeaseScope, (u64, i64)>>,
+    /// Per job still being written, where its unwritten points began when the expander last
+    /// found none of its next slice in the cache, and when ([`Store::expand_next`]).
+    probed: Mutex<HashMap<i64, (u64, std::time::Instant)>>,
     /// The key of the spot-check choice ([`Store::verify_secret`]).
     verify_secret: Vec<u8>,
 }

@@ -18,7 +18,9 @@ use rotorsweep_lease::Segment;
 use rotorsweep_spec::JobSpec;
 use sqlx::{Row, SqliteConnection};
 
-use crate::db::now_ms;
+use crate::chunk::range_points;
+use crate::db::{now_ms, to_i64};
+use crate::expand::Extension;
 use crate::fence::{expiry, lease_seq, LEASE_POINTS};
 use crate::ledger::{self, Transition};
 use crate::reclaim::requeue_expired_on;
@@ -104,11 +106,15 @@ async fn leasable_segments(
 }
 
 /// Whether a job in scope (`?1`: its owner, NULL: any) has queued points, and the earliest
-/// lease expiry: what every lease attempt and idle poll reads first. Both terms come from
-/// indexes (jobs_with_work of 0013, points_running), not from every job the server ran.
+/// lease expiry (of a running point's row or of a lease's range, crate::chunk): what every
+/// lease attempt and idle poll reads first. Every term comes from an index (jobs_with_work
+/// of 0013, points_running, leases_chunk_expiry of 0014), not from every job the server ran.
 const MAY_HAVE_WORK: &str = "SELECT EXISTS (SELECT 1 FROM jobs WHERE flag IS NULL AND queued > 0 \
          AND (?1 IS NULL OR owner_id = ?1)) AS queued, \
-       (SELECT MIN(lease_expires_at) FROM points WHERE state = 'running') AS next_expiry";
+       MIN(COALESCE((SELECT MIN(lease_expires_at) FROM points WHERE state = 'running'), \
+                    9223372036854775807), \
+           COALESCE((SELECT MIN(expires_at) FROM leases WHERE chunk_start IS NOT NULL), \
+                    9223372036854775807)) AS next_expiry";
 
 /// The candidate jobs of a lease in lease order (the user whose last lease is oldest, then
 /// priority, then age), from jobs_with_work.
@@ -202,10 +208,11 @@ async fn claim_lowest(
 }
 
 /// Claims the points of the lease `seq` (an attempt counted each): the chain segments of a
-/// continuation job, or else the job's lowest `max` queued indices, writing the rows of its
-/// next points first when too few are written (crate::expand; every unwritten index is above
-/// every written one, so they are still the lowest). Returns their indices, and whether rows
-/// were written.
+/// continuation job, or else the job's lowest `max` queued indices, going on past its written
+/// points when they are too few (crate::expand): the next unwritten ones become the lease's
+/// range when the cache has none of them (crate::chunk), else their rows are written first.
+/// Every unwritten index is above every written one, so they are still the lowest. Returns
+/// their indices, and whether rows were written.
 async fn claim_points(
     store: &Store,
     tx: &mut SqliteConnection,
@@ -221,21 +228,21 @@ async fn claim_points(
             let mut written = 0u64;
             while claimed.len() < max {
                 let want = (max - claimed.len()) as u64;
-                let wrote = store
-                    .expand_for_lease(
-                        tx,
-                        pick.job_id,
-                        pick.owner_id,
-                        &pick.spec,
-                        want,
-                        &mut written,
-                    )
-                    .await?;
-                if !wrote {
-                    break;
+                let job = (pick.job_id, pick.owner_id, seq);
+                match store
+                    .extend_lease(tx, job, &pick.spec, want, &mut written)
+                    .await?
+                {
+                    Extension::Nothing => break,
+                    Extension::Range(from, to) => {
+                        claimed.extend(to_i64(from)..to_i64(to));
+                        break;
+                    }
+                    Extension::Rows => {
+                        let more = max - claimed.len();
+                        claimed.extend(claim_lowest(tx, pick, seq, expires, worker, more).await?);
+                    }
                 }
-                let more = max - claimed.len();
-                claimed.extend(claim_lowest(tx, pick, seq, expires, worker, more).await?);
             }
             (claimed, written > 0)
         }
@@ -486,11 +493,15 @@ impl Store {
         }
         let seq: i64 = row.try_get("seq")?;
         let job_id: i64 = row.try_get("job_id")?;
-        let indices: Vec<i64> = sqlx::query_scalar(LEASE_POINTS)
+        let mut conn = self.read_pool().acquire().await?;
+        let mut indices: Vec<i64> = sqlx::query_scalar(LEASE_POINTS)
             .bind(job_id)
             .bind(seq)
-            .fetch_all(self.read_pool())
+            .fetch_all(&mut *conn)
             .await?;
+        indices.extend(range_points(&mut conn, job_id, seq).await?);
+        indices.sort_unstable();
+        drop(conn);
         let spec = match self.job_spec(job_id).await {
             Ok(spec) => spec,
             // Deleted since: its lease rows went with it.
@@ -531,8 +542,10 @@ impl Store {
             .bind(seq)
             .execute(&mut *tx)
             .await?;
+        // A range ends once every point of it has a row: while it lasts it holds points.
+        let ranged = crate::chunk::range_of(&mut tx, seq).await?.is_some();
         tx.commit().await?;
-        Ok(n > 0)
+        Ok(n > 0 || ranged)
     }
 
     /// When the lease named `token` expires (unix milliseconds), if it exists: for diagnosis
@@ -557,17 +570,20 @@ impl Store {
             .collect()
     }
 
-    /// The points currently leased, as (job id, index, worker, lease token), for diagnosis.
+    /// The points currently leased, as (job id, index, worker, lease token), in job and index
+    /// order, for diagnosis: running rows and the points leases hold as ranges.
     pub async fn running_points(&self) -> Result<Vec<(i64, u64, String, String)>, StoreError> {
+        let mut conn = self.read_pool().acquire().await?;
         let rows = sqlx::query(
             "SELECT p.job_id, p.idx, COALESCE(p.worker, '') AS worker, \
                COALESCE(l.token, '') AS lease_token \
              FROM points p LEFT JOIN leases l ON l.seq = p.lease_token \
              WHERE p.state = 'running' ORDER BY p.job_id, p.idx",
         )
-        .fetch_all(self.read_pool())
+        .fetch_all(&mut *conn)
         .await?;
-        rows.iter()
+        let mut out = rows
+            .iter()
             .map(|r| {
                 Ok((
                     r.try_get("job_id")?,
@@ -576,7 +592,22 @@ impl Store {
                     r.try_get("lease_token")?,
                 ))
             })
-            .collect()
+            .collect::<Result<Vec<_>, StoreError>>()?;
+        let ranges = sqlx::query(
+            "SELECT seq, job_id, worker, token FROM leases WHERE chunk_start IS NOT NULL",
+        )
+        .fetch_all(&mut *conn)
+        .await?;
+        for r in &ranges {
+            let job_id: i64 = r.try_get("job_id")?;
+            let worker: String = r.try_get("worker")?;
+            let token: String = r.try_get("token")?;
+            for idx in range_points(&mut conn, job_id, r.try_get("seq")?).await? {
+                out.push((job_id, idx as u64, worker.clone(), token.clone()));
+            }
+        }
+        out.sort();
+        Ok(out)
     }
 }
 

@@ -5,17 +5,12 @@
 
 use sqlx::{Row, SqliteConnection};
 
+use crate::chunk::{write_out, Param};
 use crate::db::now_ms;
 use crate::fence::lease_seq;
 use crate::ledger::{self, Transition};
 use crate::points::clear_result;
 use crate::{Lease, Store, StoreError};
-
-/// The one parameter (`?2`) of an [`end_leases_counted`] condition.
-enum Param {
-    Int(i64),
-    Text(String),
-}
 
 /// Ends leases matched by `condition` (SQL over `points` with one parameter `?2`), counting
 /// them as attempts: back to the queue, or failed when the attempts are used up. A refine job
@@ -59,6 +54,7 @@ pub(crate) async fn requeue_expired_on(
     conn: &mut SqliteConnection,
     now: i64,
 ) -> Result<u64, StoreError> {
+    write_out(store, conn, "expires_at <= ?1", Param::Int(now)).await?;
     let n = end_leases_counted(
         store,
         conn,
@@ -162,6 +158,7 @@ impl Store {
         let Some(seq) = lease_seq(&mut tx, &lease.token).await? else {
             return Ok(());
         };
+        write_out(self, &mut tx, "seq = ?1", Param::Int(seq)).await?;
         let n = sqlx::query(&format!(
             "UPDATE points SET {GIVE_BACK} \
              WHERE job_id = ? AND lease_token = ? AND state = 'running'"
@@ -201,6 +198,8 @@ impl Store {
     /// many points.
     pub async fn give_back_workers(&self, prefix: &str) -> Result<u64, StoreError> {
         let mut tx = self.begin_write().await?;
+        let by_worker = "worker LIKE ?1 ESCAPE '\\'";
+        write_out(self, &mut tx, by_worker, Param::Text(like_prefix(prefix))).await?;
         let rows = sqlx::query(&format!(
             "UPDATE points SET {GIVE_BACK} \
              WHERE state = 'running' AND worker LIKE ? ESCAPE '\\' RETURNING job_id, state"
@@ -223,6 +222,8 @@ impl Store {
     pub async fn release_workers(&self, prefix: &str) -> Result<u64, StoreError> {
         let pattern = like_prefix(prefix);
         let mut tx = self.begin_write().await?;
+        let by_worker = "worker LIKE ?1 ESCAPE '\\'";
+        write_out(self, &mut tx, by_worker, Param::Text(pattern.clone())).await?;
         let n = end_leases_counted(
             self,
             &mut tx,

@@ -7,6 +7,8 @@ use std::collections::HashSet;
 use rotorsweep_kernel::PointResult;
 use sqlx::{Row, SqliteConnection};
 
+use crate::cache::{cache_key, CACHE_KEY_LEN};
+use crate::chunk::{self, insert_done_sql};
 use crate::fence::LEASE_POINTS;
 use crate::ledger::{self, Ledger, Transition};
 use crate::points::{
@@ -33,24 +35,27 @@ fn index_i64(i: u64) -> Option<i64> {
 }
 
 /// Stores results of points the lease `seq` holds (checked by the caller in this
-/// transaction): appends them as chunk records ([`records::append`]), then marks their rows done
-/// with the columns SQL reads and their record slots, a few hundred rows a statement. The
+/// transaction): appends them as chunk records ([`records::append`]), then marks the rows of
+/// those held by row done with the columns SQL reads and their record slots, and inserts the
+/// rows of those its range holds (crate::chunk), done, a few hundred rows a statement. The
 /// statements are of power-of-two sizes, so that a handful of statement texts serve every
 /// report and stay prepared in sqlx's cache.
 async fn store_results(
     conn: &mut SqliteConnection,
-    job_id: i64,
-    seq: i64,
-    holder: &str,
-    reporter: Option<&Reporter>,
+    (job_id, seq): (i64, i64),
+    by: &By<'_>,
     results: Vec<ResultRow<'_>>,
+    ranged: Vec<(ResultRow<'_>, [u8; CACHE_KEY_LEN])>,
 ) -> Result<(), StoreError> {
     let appended: Vec<records::Appended<'_>> = results
         .iter()
+        .chain(ranged.iter().map(|(r, _)| r))
         .map(|(idx, _, _, _, r, t)| (*idx, *r, *t))
         .collect();
-    let placed = records::append(conn, job_id, &appended).await?;
-    let mut rest = results.into_iter().zip(placed);
+    let mut placed = records::append(conn, job_id, &appended).await?.into_iter();
+    let mut rest = results
+        .into_iter()
+        .zip(placed.by_ref().take(appended.len() - ranged.len()));
     let mut left = rest.len();
     while left > 0 {
         let rows = STORE_CHUNK.min(1 << left.ilog2());
@@ -67,9 +72,9 @@ async fn store_results(
             );
         }
         let n = q
-            .bind(holder)
-            .bind(reporter.map(|r| r.user_id))
-            .bind(reporter.map(|r| r.user.as_str()))
+            .bind(by.holder)
+            .bind(by.reporter.map(|r| r.user_id))
+            .bind(by.reporter.map(|r| r.user.as_str()))
             .bind(job_id)
             .bind(seq)
             .execute(&mut *conn)
@@ -84,7 +89,41 @@ async fn store_results(
         }
         left -= rows;
     }
+    let mut rest = ranged.into_iter().zip(placed);
+    let mut left = rest.len();
+    while left > 0 {
+        let rows = STORE_CHUNK.min(1 << left.ilog2());
+        let sql = insert_done_sql(rows);
+        let mut q = sqlx::query(&sql);
+        for (((idx, result_seq, end_state, trust, r, _), key), at) in rest.by_ref().take(rows) {
+            q = bind_stored_row(
+                q,
+                idx,
+                result_seq,
+                end_state,
+                trust,
+                StoredColumns::of(r, at),
+            )
+            .bind(key.to_vec());
+        }
+        q.bind(job_id)
+            .bind(by.worker)
+            .bind(by.holder)
+            .bind(by.reporter.map(|r| r.user_id))
+            .bind(by.reporter.map(|r| r.user.as_str()))
+            .execute(&mut *conn)
+            .await?;
+        left -= rows;
+    }
     Ok(())
+}
+
+/// Who stored a report's results: the lease's holder and worker, and the remote worker's
+/// user (None: the server's own workers).
+struct By<'a> {
+    holder: &'a str,
+    worker: &'a str,
+    reporter: Option<&'a Reporter>,
 }
 
 impl Store {
@@ -113,7 +152,7 @@ impl Store {
         reporter: Option<&Reporter>,
     ) -> Result<Completed, StoreError> {
         let mut tx = self.begin_write().await?;
-        let row = sqlx::query("SELECT seq, holder, errors FROM leases WHERE token = ?")
+        let row = sqlx::query("SELECT seq, holder, worker, errors FROM leases WHERE token = ?")
             .bind(&lease.token)
             .fetch_optional(&mut *tx)
             .await?;
@@ -124,6 +163,18 @@ impl Store {
         // Who reported each result (0005), so that a holder caught cheating has its results
         // found again ([`Store::reject_reporter`]).
         let holder: String = row.try_get("holder")?;
+        let worker: String = row.try_get("worker")?;
+        // A range whose report has errors is written out first (crate::chunk): error reports
+        // and give-backs then move rows, as they do for every lease.
+        let mut range = chunk::range_of(&mut tx, seq).await?;
+        if range.is_some()
+            && outcomes
+                .iter()
+                .any(|(_, o)| matches!(o, PointOutcome::Error(_)))
+        {
+            chunk::write_out(self, &mut tx, "seq = ?1", chunk::Param::Int(seq)).await?;
+            range = None;
+        }
         let mut errors_left = match reporter {
             None => i64::MAX,
             Some(_) => MAX_ERRORS_PER_LEASE - row.try_get::<i64, _>("errors")?,
@@ -168,8 +219,17 @@ impl Store {
             .await?
             .into_iter()
             .collect();
+        // And those its range holds, which have no row yet.
+        let mut held_range: HashSet<i64> = match range {
+            Some(range) => chunk::rowless(&mut tx, lease.job_id, range)
+                .await?
+                .into_iter()
+                .collect(),
+            None => HashSet::new(),
+        };
         // The results to store, with their seqs in report order; written together below.
         let mut results: Vec<ResultRow<'_>> = Vec::new();
+        let mut ranged: Vec<(ResultRow<'_>, [u8; CACHE_KEY_LEN])> = Vec::new();
         let mut broken: HashSet<u64> = HashSet::new();
         let mut given_back = 0i64;
         let mut requeued_by_error = false;
@@ -195,7 +255,8 @@ impl Store {
             match outcome {
                 PointOutcome::Computed(result, elapsed)
                 | PointOutcome::Continued(result, elapsed, _) => {
-                    if !held.remove(&idx) {
+                    let by_row = held.remove(&idx);
+                    if !by_row && !held_range.remove(&idx) {
                         continue;
                     }
                     let end_state = match outcome {
@@ -203,14 +264,19 @@ impl Store {
                         _ => None,
                     };
                     result_seq += 1;
-                    results.push((
+                    let row = (
                         idx,
                         result_seq,
                         end_state,
                         trust_of(*index),
                         result,
                         *elapsed,
-                    ));
+                    );
+                    if by_row {
+                        results.push(row);
+                    } else {
+                        ranged.push((row, cache_key(&lease.spec.point(*index as usize))));
+                    }
                     moved.record(lease.job_id, Transition::Complete, 1);
                 }
                 PointOutcome::Error(message) => {
@@ -270,9 +336,18 @@ impl Store {
                 }
             }
         }
-        stored += results.len();
-        let results_stored = !results.is_empty();
-        store_results(&mut tx, lease.job_id, seq, &holder, reporter, results).await?;
+        stored += results.len() + ranged.len();
+        let results_stored = !results.is_empty() || !ranged.is_empty();
+        let by = By {
+            holder: &holder,
+            worker: &worker,
+            reporter,
+        };
+        store_results(&mut tx, (lease.job_id, seq), &by, results, ranged).await?;
+        if range.is_some() && held_range.is_empty() {
+            // Every point of the range has its row: the range is over.
+            chunk::clear_range(&mut tx, seq).await?;
+        }
         if errors_taken > 0 && reporter.is_some() {
             sqlx::query("UPDATE leases SET errors = errors + ? WHERE seq = ?")
                 .bind(errors_taken)

@@ -181,6 +181,8 @@ impl Store {
         }
         // Every live lease of the user's tokens: it can no longer report them.
         let holders = "SELECT 'token:' || hash FROM tokens WHERE user_id = ?";
+        let of_user = "holder IN (SELECT 'token:' || hash FROM tokens WHERE user_id = ?1)";
+        crate::chunk::write_out(self, &mut tx, of_user, crate::chunk::Param::Int(user_id)).await?;
         let rows = sqlx::query(&format!(
             "UPDATE points SET {GIVE_BACK} \
              WHERE state = 'running' AND lease_token IN \

@@ -39,7 +39,9 @@ async fn ten_thousand_lease_tokens_are_distinct_random_and_not_sequential() {
     let alice = user(&store, "alice").await;
     store.create_job(&alice, &spec(10_000, "")).await.unwrap();
     let mut tokens = Vec::with_capacity(10_000);
-    while let Some(lease) = store.lease("w-0", 1, 60).await.unwrap() {
+    // Leases that outlast the test (10,000 of them take a minute or more on a loaded
+    // machine; an expired one would hand its point out again).
+    while let Some(lease) = store.lease("w-0", 1, 3_600).await.unwrap() {
         tokens.push(lease.token);
     }
     assert_eq!(tokens.len(), 10_000);

@@ -482,7 +482,11 @@ async fn concurrent_workers_never_double_lease() {
             *count.entry(k).or_default() += 1;
         }
     }
-    assert_eq!(count.len(), 240);
+    // The two jobs share a few points (s = 0.5, ...): one computed first gives its result to
+    // the other's when a lease of that one finds it done, so that one is never leased.
+    let cached =
+        d.store.job(ja.id).await.unwrap().cached + d.store.job(jb.id).await.unwrap().cached;
+    assert_eq!(count.len() as u64 + cached, 240);
     assert!(count.values().all(|&n| n == 1));
     for (job, n) in [(ja.id, 150), (jb.id, 90)] {
         let info = d.store.job(job).await.unwrap();
