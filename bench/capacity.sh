@@ -29,6 +29,8 @@
 #        WORKERS  simulated workers (default 256); BATCH points a lease (default 16)
 #        SECONDS_RUN  length of each run (default 10); RUNS (default 3); KEEP (default 100)
 #        BASE_BIN an earlier build to compare with, run for run (see below)
+#        BASE_REPORTS the report bodies the earlier build sends (default json; "chunk" for a
+#                 build that takes the binary report)
 #        REPORTS  the report bodies to compare (default "json chunk"; one of them alone is fine)
 #        PREFILL  results stored before the runs (default 0: an empty database)
 #        PREFILL_DB  keep the prefilled template at this path and reuse it when it exists. A
@@ -135,7 +137,7 @@ builds="new"
 [ -n "$BASE_BIN" ] && builds="base new"
 for run in $(seq 1 "$RUNS"); do
 for build in $builds; do
-if [ "$build" = base ]; then BIN="$BASE_BIN"; forms=json; template="$TEMPLATE"
+if [ "$build" = base ]; then BIN="$BASE_BIN"; forms="${BASE_REPORTS:-json}"; template="$TEMPLATE"
 else BIN="$NEW_BIN"; forms="$REPORTS"; template="$NEW_TEMPLATE"; fi
 for report in $forms; do
   label="$report"

@@ -49,9 +49,18 @@ fn points_table(db: &Path, id: &str) -> BTreeMap<u64, (String, String, i64)> {
     block_on(async {
         use sqlx::{Connection, Row};
         let mut conn = sqlx::SqliteConnection::connect(&url).await.unwrap();
+        // With the points a lease holds as a range, which have no row yet (migration 0014):
+        // running, with the lease's worker and their one attempt.
         let rows = sqlx::query(
-            "SELECT idx, state, COALESCE(worker, '') AS worker, attempts FROM points \
-             WHERE job_id = ? ORDER BY idx",
+            "WITH RECURSIVE r(idx, worker, stop) AS ( \
+               SELECT chunk_start, worker, chunk_stop FROM leases \
+               WHERE job_id = ?1 AND chunk_start IS NOT NULL \
+               UNION ALL SELECT idx + 1, worker, stop FROM r WHERE idx + 1 < stop) \
+             SELECT idx, state, COALESCE(worker, '') AS worker, attempts FROM points \
+             WHERE job_id = ?1 \
+             UNION ALL SELECT idx, 'running', worker, 1 FROM r WHERE NOT EXISTS \
+               (SELECT 1 FROM points p WHERE p.job_id = ?1 AND p.idx = r.idx) \
+             ORDER BY idx",
         )
         .bind(id.parse::<i64>().unwrap())
         .fetch_all(&mut conn)

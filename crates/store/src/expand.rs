@@ -1,25 +1,24 @@
-//! A plain job's point rows, written a slice at a time (migration 0013).
+//! A plain job's points without rows until they are needed (migrations 0013, 0014).
 //!
 //! Creating a job once inserted a row for each of its points, with its random cache key into
 //! `points_cache_key`, and looked each key up in the cache, all in the creating transaction: a
 //! job of a million points held the one writer for tens of seconds (37 s on a 2-core machine),
-//! and no report of anyone's was stored meanwhile. Now the creation of a plain job (no
-//! continuation, no refinement) writes the rows of its first [`EXPAND_SLICE`] points and sets
-//! `jobs.expanded` where the rest begins; points from there on are queued without a row. The
-//! rest is written a slice a transaction: by the server's expander ([`Store::expand_next`],
-//! between any other writes, while the job has fewer than [`EXPAND_AHEAD`] queued rows, so
-//! that rows are written as leases come to need them and cached results as far as the cache
-//! serves), and by a lease that finds fewer queued rows than it wants, which
-//! writes the next slice itself in its own transaction (so workers never wait for the
-//! expander). Each slice takes what the cache holds for its points as the creation did.
+//! and no report of anyone's was stored meanwhile. Now a plain job's points from
+//! `jobs.expanded` on are queued without a row. Rows are written a slice at a time where the
+//! cache serves a slice's points: by the creation for its first [`EXPAND_SLICE`], by the
+//! server's expander ([`Store::expand_next`], between any other writes, while the job has fewer
+//! than [`EXPAND_AHEAD`] queued rows, so that a resubmitted job is served whole without a
+//! worker) and by a lease that finds some of its next points in the cache
+//! ([`Store::extend_lease`]). The points the cache does not serve are taken by leases as
+//! ranges without rows (crate::chunk), and get their rows as they are reported.
 //!
 //! What stays true: the job counters count an unwritten point as queued (so progress, quotas
 //! and the job's state are as before), a lease still takes the lowest queued indices (every
 //! unwritten index is above every written one), a cached result found later takes completion
 //! numbers above every result already readable (the cursor of `results_since` misses nothing),
-//! and a slice is one transaction (a crash leaves the job's rows a prefix, and `expanded` its
-//! end). Continuation and refine jobs are written whole at creation: their chains and rounds
-//! read every point's row.
+//! and a slice is one transaction (a crash leaves the job's rows and ranges below `expanded`,
+//! and nothing above it). Continuation and refine jobs are written whole at creation: their
+//! chains and rounds read every point's row.
 
 use rotorsweep_spec::JobSpec;
 use sqlx::{Row, SqliteConnection};
@@ -33,14 +32,14 @@ use crate::{Store, StoreError};
 
 /// The points whose rows one transaction writes: 80-250 ms of the writer on a loaded 2-core
 /// machine (rows and their random cache keys, 20-25 us a point; the cache lookups, about 8),
-/// the most a report waits behind a slice (`create_job_time` example). A job this small is
-/// written whole when it is created, as every job was before.
+/// the most a report waits behind a slice (`create_job_time` example). A job this small whose
+/// points the cache serves in part is written whole when it is created.
 pub const EXPAND_SLICE: u64 = 4_096;
 
 /// The expander writes a job's next slice only while fewer of its points than this are queued
-/// with a row: it keeps ahead of the job's leases (and takes the cache as far as it serves), but
-/// it does not spend the writer on rows that no lease needs yet (a job of ten million points
-/// would otherwise take minutes of the writer from everyone's reports).
+/// with a row: it takes the cache as far as it serves, but it does not spend the writer on the
+/// queued rows of slices the cache serves in part beyond what leases need soon (a job of ten
+/// million points would otherwise take minutes of the writer from everyone's reports).
 pub const EXPAND_AHEAD: u64 = 16 * EXPAND_SLICE;
 
 /// How long the expander trusts that a job's next slice has no cache hit: another job's

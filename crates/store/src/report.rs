@@ -2,13 +2,14 @@
 //! results of the points the lease still holds, in one write transaction fenced by the lease,
 //! each with who reported it and how far it is trusted; error reports become attempts.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 
 use rotorsweep_kernel::PointResult;
 use sqlx::{Row, SqliteConnection};
 
 use crate::cache::{cache_key, CACHE_KEY_LEN};
 use crate::chunk::{self, insert_done_sql};
+use crate::expand::expands_later;
 use crate::fence::LEASE_POINTS;
 use crate::ledger::{self, Ledger, Transition};
 use crate::points::{
@@ -151,6 +152,18 @@ impl Store {
         outcomes: &[(u64, PointOutcome)],
         reporter: Option<&Reporter>,
     ) -> Result<Completed, StoreError> {
+        // The cache keys of the results, which a point a range holds is inserted with (crate::
+        // chunk), hashed before the writer is taken: about a microsecond a point.
+        let keys: HashMap<u64, [u8; CACHE_KEY_LEN]> = if expands_later(&lease.spec) {
+            outcomes
+                .iter()
+                .filter(|(_, o)| !matches!(o, PointOutcome::Error(_)))
+                .filter(|(i, _)| (*i as usize) < lease.spec.point_count())
+                .map(|(i, _)| (*i, cache_key(&lease.spec.point(*i as usize))))
+                .collect()
+        } else {
+            HashMap::new()
+        };
         let mut tx = self.begin_write().await?;
         let row = sqlx::query("SELECT seq, holder, worker, errors FROM leases WHERE token = ?")
             .bind(&lease.token)
@@ -275,7 +288,10 @@ impl Store {
                     if by_row {
                         results.push(row);
                     } else {
-                        ranged.push((row, cache_key(&lease.spec.point(*index as usize))));
+                        let key = keys.get(index).copied().ok_or_else(|| {
+                            StoreError::Corrupt(format!("no key for point {index} of a range"))
+                        })?;
+                        ranged.push((row, key));
                     }
                     moved.record(lease.job_id, Transition::Complete, 1);
                 }
