@@ -2778,8 +2778,8 @@ components:
         `continuation` on at most one axis, a model parameter's (not x0, xdot0, y0, ydot0),
         explicit values increasing, not with full-memory GL (give `numerics.memory`), the chain
         no longer than the server's `max_chain_points`, not with `refine` or `basins`;
-        `refine` on a one-axis grid (start/stop/step) with 0 < tolerance <= step and
-        step / tolerance <= 2^20; `basins` on a one-axis sweep over a model parameter, samples
+        `refine` on a one-axis grid (start/stop/step) with 0 < tolerance <= step,
+        step / tolerance <= 2^20 and a `jump`, if given, > 0; `basins` on a one-axis sweep over a model parameter, samples
         in 1..=4096, at least one range, each [lo, hi] finite with lo <= hi, and the grid's
         points times `samples` within the point limit.
       anyOf:
@@ -2842,12 +2842,25 @@ components:
         midpoints as queued points of the job (progress.total grows), computed by the same
         workers, until a round adds nothing; the points equal `rotorsweep sweep`'s. Each round
         counts against the owner's queued-points limit; a round that would pass it is left
-        out and the job ends with `refinement.cut_by_quota`.
+        out and the job ends with `refinement.cut_by_quota`. With `jump`, brackets between
+        neighbours of one regime whose attractors lie more than `jump` apart are bisected too
+        (docs/analysis.md).
       properties:
         tolerance:
           type: number
           minimum: 0
           exclusiveMinimum: true
+        jump:
+          type: number
+          minimum: 0
+          exclusiveMinimum: true
+          description: |
+            Also bisect a bracket between neighbours of one regime whose attractors lie more
+            than this apart, in the units of X and Y (the clearance): two cycles whose max R
+            differ by more, or two Poincare sets farther apart (Hausdorff distance in
+            (X, X', Y, Y')) than their identity threshold (`/attractors`) plus this. A jump
+            between two orbits of one regime, which a regime change does not show. Absent:
+            regime changes only. 400 `out_of_range` on `refine.jump` unless finite and > 0.
 
     Basins:
       type: object

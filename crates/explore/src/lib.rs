@@ -11,7 +11,8 @@
 //!   [`same_attractor`], with the threshold each set derives from itself.
 //! - [`grouping`]: [`Attractors`], the grouping of points into attractors (the same in any
 //!   order of the points).
-//! - [`boundary`]: regime [`Boundary`]s along one axis.
+//! - [`boundary`]: regime [`Boundary`]s along one axis, and [`is_jump`], when neighbours of one
+//!   regime are on attractors apart (what `refine.jump` bisects).
 //! - [`cost`]: what an analysis costs before it runs, and its plan under the limits.
 //! - [`error`]: [`SummaryError`], why an analysis does not apply to a job or costs too much.
 //! - [`branches`]: the intervals where a continuation's up and down branches differ.
@@ -47,7 +48,7 @@ pub mod identity;
 pub mod local;
 pub mod summary;
 
-pub use boundary::{boundaries, Boundary};
+pub use boundary::{boundaries, is_jump, Boundary, Orbit};
 pub use branches::{
     branch_differences, differences_of, restarted, BranchInterval, BranchPair, Compared,
 };

@@ -1,8 +1,9 @@
 //! A whole job computed on this machine, every sweep kind included: the grid (or the basin
 //! samples) in parallel, continuation chains in parallel and each in order, then refinement
-//! rounds until no bracket is wider than the tolerance. `rotorsweep sweep` and the reproduction
-//! report run jobs through it; the server's store applies the same [`refinement_round`] to its
-//! stored results, so a job gives the same points and results either way.
+//! rounds until no bracket of a change (of regime, or with `refine.jump` of attractor) is wider
+//! than the tolerance. `rotorsweep sweep` and the reproduction report run jobs through it; the
+//! server's store applies the same [`refinement_round`] to its stored results, so a job gives
+//! the same points and results either way.
 //!
 //! Parallelism is rayon's: run it inside a pool (`pool.install(|| local::run(&spec))`) to choose
 //! the threads. Results never depend on the thread count (the kernel's determinism).
@@ -12,6 +13,8 @@ use rotorsweep_kernel::{
     compute_chain, compute_points_parallel, PointParams, PointResult, RegimeKind, StateError,
 };
 use rotorsweep_spec::JobSpec;
+
+use crate::boundary::{is_jump, Orbit};
 
 /// One computed point of a job: its index (grid, chain or refined) and result.
 pub type IndexedResult = (u64, PointResult);
@@ -52,14 +55,20 @@ pub fn run_with_progress(
         results
     };
     if spec.refine().is_some() {
+        // What a round compares of each point, kept from round to round (a point's orbit is
+        // derived once).
+        let mut compared: Vec<RefinePoint> = done
+            .iter()
+            .map(|(i, r)| RefinePoint::of(spec, *i, r))
+            .collect();
         loop {
-            let kinds: Vec<(u64, RegimeKind)> =
-                done.iter().map(|(i, r)| (*i, r.regime.kind)).collect();
-            let new = refinement_round(spec, kinds);
+            let new = refinement_round(spec, compared.clone());
             if new.is_empty() {
                 break;
             }
-            done.extend(compute_indices(spec, &new));
+            let computed = compute_indices(spec, &new);
+            compared.extend(computed.iter().map(|(i, r)| RefinePoint::of(spec, *i, r)));
+            done.extend(computed);
             progress(done.len());
         }
     }
@@ -76,27 +85,75 @@ fn compute_indices(spec: &JobSpec, indices: &[u64]) -> Vec<IndexedResult> {
         .collect()
 }
 
+/// What a refinement round compares of one computed point: its index, its regime, and for a
+/// job that refines on jumps (`refine.jump`) its [`Orbit`].
+#[derive(Clone, Debug)]
+pub struct RefinePoint {
+    /// The point's index (grid or refined).
+    pub index: u64,
+    /// Its regime (`PointResult::regime.kind`).
+    pub kind: RegimeKind,
+    /// Its max R and Poincare set; None for a job without `refine.jump` (nothing reads it).
+    pub orbit: Option<Orbit>,
+}
+
+impl RefinePoint {
+    /// What a round of `spec` compares of point `index`'s result `r`: the orbit only when the
+    /// job refines on jumps.
+    pub fn of(spec: &JobSpec, index: u64, r: &PointResult) -> RefinePoint {
+        let jumps = spec.refine().is_some_and(|f| f.jump.is_some());
+        RefinePoint {
+            index,
+            kind: r.regime.kind,
+            orbit: jumps.then(|| Orbit::of(r)),
+        }
+    }
+
+    /// A point compared by its regime alone (all a job without `refine.jump` needs).
+    pub fn regime(index: u64, kind: RegimeKind) -> RefinePoint {
+        RefinePoint {
+            index,
+            kind,
+            orbit: None,
+        }
+    }
+}
+
+/// Whether the bracket between neighbours `a` and `b` is still to be bisected: their regimes
+/// differ, or (with `refine.jump` J) they are of one regime but jump by more than J
+/// ([`is_jump`]; a point without its orbit is compared by regime only).
+fn brackets_a_change(a: &RefinePoint, b: &RefinePoint, jump: Option<f64>) -> bool {
+    if a.kind != b.kind {
+        return true;
+    }
+    match (jump, &a.orbit, &b.orbit) {
+        (Some(j), Some(oa), Some(ob)) => is_jump(a.kind, oa, ob, j),
+        _ => false,
+    }
+}
+
 /// One round of boundary refinement of a `refine` job: `points` are its computed points
-/// (index, regime; failed points left out, so that their neighbours bracket across them), in
-/// any order. Returns the indices to compute next, ascending: for each pair of neighbours in
-/// axis order whose regimes differ, the lattice point between them, unless the bracket is
+/// (failed points left out, so that their neighbours bracket across them), in any order.
+/// Returns the indices to compute next, ascending: for each pair of neighbours in axis order
+/// whose regimes differ, or (with `refine.jump`) that are one regime but jump
+/// ([`crate::boundary`] module docs), the lattice point between them, unless the bracket is
 /// already one lattice step (at most the tolerance) or that point is already computed.
 ///
 /// The final set of points does not depend on how rounds are cut (the store runs a round
 /// whenever a job has nothing queued, the local runner after each batch): the only point ever
 /// inserted between two neighbours is their midpoint, so the set grows towards one fixed point
 /// whatever the order.
-pub fn refinement_round(spec: &JobSpec, mut points: Vec<(u64, RegimeKind)>) -> Vec<u64> {
-    if spec.refine().is_none() {
+pub fn refinement_round(spec: &JobSpec, mut points: Vec<RefinePoint>) -> Vec<u64> {
+    let Some(refine) = spec.refine() else {
         return Vec::new();
-    }
-    points.sort_by_key(|(i, _)| spec.axis_position(*i));
-    let mut have: Vec<u64> = points.iter().map(|(i, _)| *i).collect();
+    };
+    points.sort_by_key(|p| spec.axis_position(p.index));
+    let mut have: Vec<u64> = points.iter().map(|p| p.index).collect();
     have.sort_unstable();
     let mut new: Vec<u64> = points
         .windows(2)
-        .filter(|w| w[0].1 != w[1].1)
-        .filter_map(|w| spec.refine_midpoint(w[0].0, w[1].0))
+        .filter(|w| brackets_a_change(&w[0], &w[1], refine.jump))
+        .filter_map(|w| spec.refine_midpoint(w[0].index, w[1].index))
         .filter(|m| have.binary_search(m).is_err())
         .collect();
     new.sort_unstable();

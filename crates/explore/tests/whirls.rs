@@ -73,7 +73,9 @@
 
 use rayon::prelude::*;
 use rotorsweep_explore::{basin_fractions, EventKind, Signature, Tolerance};
-use rotorsweep_kernel::{compute_point, InitialState, PointParams, PointResult, Status};
+use rotorsweep_kernel::{
+    compute_point, InitialState, PointParams, PointResult, RegimeKind, Status,
+};
 use rotorsweep_spec::JobSpec;
 use serde_json::json;
 
@@ -504,6 +506,157 @@ fn two_seeds_share_the_basins_within_their_sampling_error() {
                 (a - b).abs() <= 3.0 * sd,
                 "s = {s}, whirl {w}: {a} against {b}"
             );
+        }
+    }
+}
+
+// ---- refinement on a jump ---------------------------------------------------------------
+
+/// The grid of the refine job around the fold: s = 2.75045 .. 3.75045 step 1/8, the tolerance
+/// 1/1024 (M = 128 lattice steps a grid step). The start 2.75045 puts the two lattice values
+/// next to the fold (3.31051) about half a lattice step (0.0005) either side of it, so that
+/// neither sits on the fold's critical slowing down (the upper whirl's contraction rate
+/// vanishes there like sqrt(s_f - s), and a value past the fold lingers near its ghost):
+/// both ends of the bracket settle within the 400 discarded periods.
+const FOLD_GRID: (f64, f64, f64) = (2.75045, 3.75045, 0.125);
+const FOLD_TOLERANCE: f64 = 0.125 / 128.0;
+/// The jump, relative to the orbits' size: far below the drop at the fold (from the contact
+/// whirl's radius, about 5.6 clearances, to the free whirl's, 0.55) and above the motion of
+/// either branch across the brackets that bisection leaves.
+const FOLD_JUMP: f64 = 0.2;
+
+/// The refine job from `start` (refining on jumps of `jump`, or on regime changes only).
+fn fold_job(start: InitialState, jump: Option<f64>) -> JobSpec {
+    let (lo, hi, step) = FOLD_GRID;
+    let mut refine = json!({"tolerance": FOLD_TOLERANCE});
+    if let Some(j) = jump {
+        refine["jump"] = json!(j);
+    }
+    let spec = json!({
+        "model": {"alpha": 1.0, "f": 0.0, "G": 0.0,
+                  "initial": {"x": start.x, "xdot": start.xdot, "y": start.y, "ydot": start.ydot}},
+        "numerics": {"discard": 400, "keep": 64},
+        "sweep": [{"param": "s", "start": lo, "stop": hi, "step": step}],
+        "refine": refine
+    });
+    JobSpec::parse_with_limit(&spec.to_string(), 100_000_000).unwrap()
+}
+
+/// The bits of what a point's orbit is (its Poincare rows and max R).
+fn orbit_bits(r: &PointResult) -> Vec<u64> {
+    (0..r.poincare.len())
+        .flat_map(|i| r.poincare.row(i))
+        .chain([r.max_r])
+        .map(f64::to_bits)
+        .collect()
+}
+
+/// A refine job whose start (the upper contact whirl's state at the fold, compensated for the
+/// operator's empty history) stays on that whirl up to the fold and falls onto the free whirl
+/// past it: every point is period-1, so refinement on regime changes adds nothing, while
+/// refinement on jumps (`refine.jump`) brackets the drop of max R to one lattice step (the
+/// tolerance). The references: the uniform sweep of every lattice value of the grid interval
+/// holding the jump, computed point by point with the kernel, has its only jump exactly there,
+/// with bitwise the refined job's results at the same values; the orbits at the bracket's ends
+/// are the closed form's upper and free whirls; and the bracket holds the closed form's fold.
+/// The same job through the store and through the server: `crates/store/tests/refine.rs`,
+/// `tests/refine.rs` (which take this start, printed by this test).
+#[test]
+fn refinement_on_jumps_brackets_the_drop_at_the_fold_to_the_tolerance() {
+    let base = fold_job(InitialState::REST, None).point(0);
+    let (_, fold) = ends(&base, true);
+    let at_fold = at(&base, fold);
+    let upper = Closed::of(&at_fold, true)
+        .whirls()
+        .into_iter()
+        .find(|w| w.contact)
+        .unwrap();
+    let start = state_of(&at_fold, &upper, 1.0);
+    eprintln!("fold {fold}, start {start:?}");
+
+    // Regime changes only: every grid point is period-1, nothing to refine.
+    let plain = fold_job(start, None);
+    let grid = rotorsweep_explore::local::run(&plain).unwrap();
+    assert_eq!(grid.len(), plain.point_count());
+    for (i, r) in &grid {
+        assert_eq!(r.regime.kind, RegimeKind::Periodic(1), "grid point {i}");
+    }
+
+    // On jumps: still period-1 everywhere, one drop of max R, one lattice step wide.
+    let spec = fold_job(start, Some(FOLD_JUMP));
+    let m = spec.refine_steps().unwrap();
+    assert_eq!(m, 128);
+    let refined = rotorsweep_explore::local::run(&spec).unwrap();
+    let mut by_axis: Vec<(u64, f64, &PointResult)> = refined
+        .iter()
+        .map(|(i, r)| (spec.axis_position(*i), spec.point(*i as usize).model.s, r))
+        .collect();
+    by_axis.sort_by_key(|p| p.0);
+    for (q, s, r) in &by_axis {
+        assert_eq!(r.regime.kind, RegimeKind::Periodic(1), "q = {q}, s = {s}");
+    }
+    let drops: Vec<_> = by_axis
+        .windows(2)
+        .filter(|w| (w[0].2.max_r - w[1].2.max_r).abs() > 1.0)
+        .collect();
+    assert_eq!(drops.len(), 1, "one jump");
+    let (lo, hi) = (drops[0][0], drops[0][1]);
+    eprintln!(
+        "{} points ({} grid, {} lattice values); jump bracket [{}, {}], max R {} -> {}",
+        refined.len(),
+        spec.point_count(),
+        (spec.point_count() as u64 - 1) * m + 1,
+        lo.1,
+        hi.1,
+        lo.2.max_r,
+        hi.2.max_r
+    );
+    assert_eq!(hi.0 - lo.0, 1, "one lattice step");
+    assert!(hi.1 - lo.1 <= FOLD_TOLERANCE * (1.0 + 1e-9));
+    assert!(
+        lo.1 < fold && fold < hi.1,
+        "the fold {fold} is in the bracket"
+    );
+    // Below: the closed form's upper contact whirl; above: its free whirl. Half a lattice step
+    // below the fold the upper whirl contracts slowly, so its rows are still 3e-4 of its
+    // radius off it after 400 periods (1e-6 for the free whirl above): 1e-3 allows that, and
+    // is far below the distance between the two whirls.
+    let below = Closed::of(&at(&base, lo.1), true)
+        .whirls()
+        .into_iter()
+        .find(|w| w.contact)
+        .unwrap();
+    let above = Closed::of(&at(&base, hi.1), true).stable();
+    assert_eq!(above.len(), 1);
+    let rows = |r: &PointResult| -> Vec<[f64; 4]> {
+        (0..r.poincare.len()).map(|i| r.poincare.row(i)).collect()
+    };
+    let (d_below, d_above) = (off(&rows(lo.2), &below), off(&rows(hi.2), &above[0]));
+    eprintln!("off the whirls: {d_below:e} below, {d_above:e} above");
+    assert!(d_below < 1e-3 && d_above < 1e-5, "{d_below:e} {d_above:e}");
+    // Bisection, not a sweep: a small fraction of the lattice.
+    assert!(
+        refined.len() * 10 < ((spec.point_count() - 1) * m as usize),
+        "{}",
+        refined.len()
+    );
+
+    // The uniform sweep of the grid interval holding the jump: every lattice value computed.
+    let first = lo.0 / m * m;
+    let from_start = spec.point(0);
+    let uniform: Vec<(u64, PointResult)> = (first..=first + m)
+        .into_par_iter()
+        .map(|q| (q, compute_point(&at(&from_start, spec.lattice_value(q)))))
+        .collect();
+    let uniform_drops: Vec<(u64, u64)> = uniform
+        .windows(2)
+        .filter(|w| (w[0].1.max_r - w[1].1.max_r).abs() > 1.0)
+        .map(|w| (w[0].0, w[1].0))
+        .collect();
+    assert_eq!(uniform_drops, [(lo.0, hi.0)], "the uniform sweep's jump");
+    for (q, s, r) in &by_axis {
+        if let Some((_, u)) = uniform.iter().find(|(uq, _)| uq == q) {
+            assert_eq!(orbit_bits(r), orbit_bits(u), "q = {q}, s = {s}");
         }
     }
 }

@@ -422,7 +422,8 @@ fn check_continuation(spec: &JobSpec, limits: &Limits) -> Result<(), SpecError> 
     Ok(())
 }
 
-/// Refinement: a one-axis grid, a tolerance in (0, step] and a lattice of bounded fineness.
+/// Refinement: a one-axis grid, a tolerance in (0, step] and a lattice of bounded fineness; a
+/// jump, if given, finite and > 0.
 fn check_refine(spec: &JobSpec) -> Result<(), SpecError> {
     let Some(refine) = spec.refine else {
         return Ok(());
@@ -449,6 +450,9 @@ fn check_refine(spec: &JobSpec) -> Result<(), SpecError> {
             "refine.tolerance",
             format!("must be at most the grid step ({step}), got {t}"),
         ));
+    }
+    if let Some(jump) = refine.jump {
+        check_value("refine.jump", jump, &POSITIVE)?;
     }
     let m = spec.refine_steps().unwrap_or(u64::MAX);
     if m > MAX_REFINE_STEPS {

@@ -20,7 +20,10 @@
 //! `i M` is grid point i (index i, its value computed by the grid's own formula, so bitwise
 //! the grid's), and a position `q = i M + r` with `0 < r < M` is index `n + i (M-1) + r - 1`.
 //! So the indices `0 .. n + (n-1)(M-1)` ([`JobSpec::max_index`]) are a bijection onto the
-//! lattice.
+//! lattice. A bracket is bisected while its ends differ in regime, or, with
+//! `"jump": J`, while they are of one regime but on attractors more than J times their size
+//! apart (a jump of max R between two cycles, or Poincare sets apart by more than their
+//! identity threshold plus that).
 //!
 //! # Basins
 //!
@@ -60,6 +63,12 @@ impl Branch {
 pub struct Refine {
     /// The widest bracket a boundary is left in, in the axis's units; in (0, step].
     pub tolerance: f64,
+    /// Also refine between neighbours of one regime whose attractors lie farther apart than
+    /// this fraction of their size (a magnitude jump between two cycles; the size is the
+    /// larger max R, at least the clearance); `rotorsweep_explore::boundary` says exactly when.
+    /// Absent: regime changes only, as before the field existed (the spec's JSON unchanged).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jump: Option<f64>,
 }
 
 /// The most refinement sub-steps per grid interval (a tolerance finer than step / 2^20 would

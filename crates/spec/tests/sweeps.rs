@@ -513,6 +513,9 @@ fn every_bad_combination_names_its_field() {
         (format!(r#"{{"sweep": [{GRID}], "refine": {{"tolerance": 0.6}}}}"#), "refine.tolerance"),
         (format!(r#"{{"sweep": [{GRID}], "refine": {{"tolerance": 1e-7}}}}"#), "refine.tolerance"),
         (format!(r#"{{"sweep": [{GRID}], "refine": {{"tol": 0.1}}}}"#), "refine.tol"),
+        (format!(r#"{{"sweep": [{GRID}], "refine": {{"tolerance": 0.1, "jump": 0.0}}}}"#), "refine.jump"),
+        (format!(r#"{{"sweep": [{GRID}], "refine": {{"tolerance": 0.1, "jump": -0.5}}}}"#), "refine.jump"),
+        (format!(r#"{{"sweep": [{GRID}], "refine": {{"tolerance": 0.1, "jump": "big"}}}}"#), "refine.jump"),
         (
             format!(r#"{{"sweep": [{GRID}], "refine": {{"tolerance": 0.1}}, "basins": {{"samples": 2, "x0": [0.0, 1.0]}}}}"#),
             "refine",

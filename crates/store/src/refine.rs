@@ -6,13 +6,15 @@
 //! round: [`refinement_round`] over the job's done points (the rule the local runner applies,
 //! in one home), each new lattice point a queued point whose index the spec's lattice gives,
 //! counted in the job's total and queue through the ledger. The job is done when a round adds
-//! nothing: every bracket between points of different regimes is one lattice step, at most the
+//! nothing: every bracket between points of different regimes (or, with `refine.jump`, of one
+//! regime on attractors apart: `rotorsweep_explore::boundary`) is one lattice step, at most the
 //! tolerance. Since the round is inserted in the transaction that ends the previous one, a
 //! crash never loses a round: after a restart the job has either the round's points queued, or
 //! the previous round still running (and its completion inserts the round then).
 //!
-//! Determinism: a round is a function of the set of done points and their regimes only, and it
-//! runs only when nothing is queued or running, so each round sees all of the previous round's
+//! Determinism: a round is a function of the set of done points and their regimes only (with
+//! `refine.jump`, their results: max R and Poincare sets, decoded from their records as the
+//! points routes read them), and it runs only when nothing is queued or running, so each round sees all of the previous round's
 //! results whatever the number of workers, their batch sizes or the order results arrive in.
 //! The final set of points (and each point's result, a function of its parameters) therefore
 //! depends only on the results, as in `rotorsweep_explore::local::run`.
@@ -28,15 +30,78 @@
 
 use std::collections::HashSet;
 
-use rotorsweep_explore::local::refinement_round;
-use rotorsweep_kernel::RegimeKind;
+use rotorsweep_explore::local::{refinement_round, RefinePoint};
+use rotorsweep_spec::JobSpec;
 use sqlx::{Row, SqliteConnection};
 
 use crate::cache::{cache_key, CACHE_KEY_LEN};
 use crate::codec::regime_kind_of;
 use crate::db::NOW_SQL;
 use crate::ledger::{Ledger, OWNER_QUEUED_SQL};
-use crate::{Store, StoreError};
+use crate::points::{point_columns, point_from_row};
+use crate::records::Slots;
+use crate::{Store, StoreError, StoredOutcome};
+
+/// The indices of every point of the job (whatever its state), and its done points as a round
+/// compares them by regime: the regime columns only, no result decoded.
+async fn done_regimes(
+    conn: &mut SqliteConnection,
+    job_id: i64,
+) -> Result<(HashSet<u64>, Vec<RefinePoint>), StoreError> {
+    let rows =
+        sqlx::query("SELECT idx, state, regime_kind, regime_period FROM points WHERE job_id = ?")
+            .bind(job_id)
+            .fetch_all(&mut *conn)
+            .await?;
+    let mut existing = HashSet::with_capacity(rows.len());
+    let mut done = Vec::with_capacity(rows.len());
+    for row in &rows {
+        let idx = row.try_get::<i64, _>("idx")? as u64;
+        existing.insert(idx);
+        let state: String = row.try_get("state")?;
+        if state == "done" {
+            let kind: String = row.try_get("regime_kind")?;
+            let period: Option<i64> = row.try_get("regime_period")?;
+            done.push(RefinePoint::regime(idx, regime_kind_of(&kind, period)?));
+        }
+    }
+    Ok((existing, done))
+}
+
+/// [`done_regimes`] for a job that refines on jumps (`refine.jump`): each done point's whole
+/// result decoded (from its record, as the points routes read it), so that the round compares
+/// the max R and Poincare sets the local runner compares, bitwise the same results.
+async fn done_orbits(
+    conn: &mut SqliteConnection,
+    spec: &JobSpec,
+    job_id: i64,
+) -> Result<(HashSet<u64>, Vec<RefinePoint>), StoreError> {
+    let mut existing: HashSet<u64> =
+        sqlx::query_scalar::<_, i64>("SELECT idx FROM points WHERE job_id = ?")
+            .bind(job_id)
+            .fetch_all(&mut *conn)
+            .await?
+            .into_iter()
+            .map(|i| i as u64)
+            .collect();
+    existing.shrink_to_fit();
+    let rows = sqlx::query(&format!(
+        "SELECT {columns} FROM points WHERE job_id = ? AND state = 'done'",
+        columns = point_columns()
+    ))
+    .bind(job_id)
+    .fetch_all(&mut *conn)
+    .await?;
+    let mut slots = Slots::of_rows(conn, &rows).await?;
+    let mut done = Vec::with_capacity(rows.len());
+    for row in &rows {
+        let point = point_from_row(row, &mut slots)?;
+        if let StoredOutcome::Result(r, _) = &point.outcome {
+            done.push(RefinePoint::of(spec, point.index, r));
+        }
+    }
+    Ok((existing, done))
+}
 
 impl Store {
     /// Inserts the next refinement round of each job in `job_ids` that has come to rest (see
@@ -89,24 +154,12 @@ impl Store {
         if queued + running > 0 || flag.as_deref() == Some("cancelled") {
             return Ok(0);
         }
-        let rows = sqlx::query(
-            "SELECT idx, state, regime_kind, regime_period FROM points WHERE job_id = ?",
-        )
-        .bind(job_id)
-        .fetch_all(&mut *conn)
-        .await?;
-        let mut existing = HashSet::with_capacity(rows.len());
-        let mut done: Vec<(u64, RegimeKind)> = Vec::with_capacity(rows.len());
-        for row in &rows {
-            let idx = row.try_get::<i64, _>("idx")? as u64;
-            existing.insert(idx);
-            let state: String = row.try_get("state")?;
-            if state == "done" {
-                let kind: String = row.try_get("regime_kind")?;
-                let period: Option<i64> = row.try_get("regime_period")?;
-                done.push((idx, regime_kind_of(&kind, period)?));
-            }
-        }
+        let jumps = spec.refine().is_some_and(|r| r.jump.is_some());
+        let (existing, done) = if jumps {
+            done_orbits(conn, &spec, job_id).await?
+        } else {
+            done_regimes(conn, job_id).await?
+        };
         let mut new = refinement_round(&spec, done);
         new.retain(|i| !existing.contains(i));
         if new.is_empty() {

@@ -1,7 +1,9 @@
 //! Refinement rounds run by the store: a refine job computed through leases ends with the
 //! points and results of the local runner (`rotorsweep_explore::local::run`, the independent
 //! reference), whatever the lease sizes; a failed point and an expired lease end a round as a
-//! completion does; the owner's queued-points limit cuts refinement instead of passing it.
+//! completion does; the owner's queued-points limit cuts refinement instead of passing it; a
+//! job that refines on jumps (`refine.jump`) brackets a magnitude jump between two period-1
+//! orbits to the tolerance from the results it stores.
 
 use std::time::Duration;
 
@@ -190,4 +192,82 @@ async fn a_refine_job_whose_grid_is_cached_starts_with_its_first_round() {
     drain(&store, 1000).await;
     let local = rotorsweep_explore::local::run(&spec).unwrap();
     assert_eq!(stored(&store, info.id).await.len(), local.len());
+}
+
+/// The refine job of `crates/explore/tests/whirls.rs` around the fold of the analytic case
+/// (alpha 1, f 0, G 0; the fold at s = 3.31051 by its closed form), from the upper contact
+/// whirl's state at the fold (the start that test derives and prints): every point is
+/// period-1, the orbit drops from the contact whirl (max R about 5.6) to the free one (0.55)
+/// at the fold.
+fn jump_spec(jump: Option<f64>) -> JobSpec {
+    let mut refine = serde_json::json!({"tolerance": 0.125 / 128.0});
+    if let Some(j) = jump {
+        refine["jump"] = serde_json::json!(j);
+    }
+    let spec = serde_json::json!({
+        "model": {"alpha": 1.0, "f": 0.0, "G": 0.0,
+                  "initial": {"x": -2.56711615711994, "xdot": 4.585423612554026,
+                              "y": -4.793531589648172, "ydot": -2.955712582525851}},
+        "numerics": {"discard": 400, "keep": 64},
+        "sweep": [{"param": "s", "start": 2.75045, "stop": 3.75045, "step": 0.125}],
+        "refine": refine
+    });
+    JobSpec::parse(&spec.to_string()).unwrap()
+}
+
+#[tokio::test]
+async fn a_jump_between_two_cycles_is_bracketed_to_the_tolerance_through_the_store() {
+    // On regime changes only: the grid, nothing more (every point is period-1).
+    let (_dir, store, alice) = open().await;
+    let plain = jump_spec(None);
+    let job = store.create_job(&alice, &plain).await.unwrap().id;
+    drain(&store, 1000).await;
+    assert_eq!(stored(&store, job).await.len(), plain.point_count());
+
+    // On jumps: the local runner's points bitwise, whatever the lease sizes.
+    let spec = jump_spec(Some(0.2));
+    let local = rotorsweep_explore::local::run(&spec).unwrap();
+    assert!(local.len() > spec.point_count(), "the spec refines nothing");
+    for batch in [1, 5, 1000] {
+        let (_dir, store, alice) = open().await;
+        let job = store.create_job(&alice, &spec).await.unwrap().id;
+        drain(&store, batch).await;
+        let points = stored(&store, job).await;
+        assert_eq!(points.len(), local.len(), "batch {batch}");
+        let mut by_axis = Vec::new();
+        for ((i, outcome), (j, want)) in points.iter().zip(&local) {
+            assert_eq!(i, j, "batch {batch}");
+            match outcome {
+                StoredOutcome::Result(r, _) => {
+                    assert!(results_bitwise_eq(r, want), "point {i}");
+                    by_axis.push((spec.axis_position(*i), spec.point(*i as usize).model.s, r));
+                }
+                StoredOutcome::Failed(m) => panic!("point {i} failed: {m}"),
+            }
+        }
+        let info = store.job(job).await.unwrap();
+        assert_eq!(info.state, JobState::Done);
+        assert_eq!(info.progress.total, local.len() as u64);
+        assert_eq!(info.progress, store.recount(job).await.unwrap());
+        // From the stored results: one drop of max R, between two period-1 points one lattice
+        // step (at most the tolerance) apart, holding the closed form's fold.
+        by_axis.sort_by_key(|p| p.0);
+        for (_, s, r) in &by_axis {
+            assert_eq!(
+                r.regime.kind,
+                rotorsweep_kernel::RegimeKind::Periodic(1),
+                "s = {s}"
+            );
+        }
+        let drops: Vec<_> = by_axis
+            .windows(2)
+            .filter(|w| (w[0].2.max_r - w[1].2.max_r).abs() > 1.0)
+            .map(|w| (w[0].0, w[0].1, w[1].0, w[1].1))
+            .collect();
+        assert_eq!(drops.len(), 1, "batch {batch}: {drops:?}");
+        let (qa, lo, qb, hi) = drops[0];
+        assert_eq!(qb - qa, 1);
+        assert!(hi - lo <= 0.125 / 128.0 * (1.0 + 1e-9));
+        assert!(lo < 3.31051 && 3.31051 < hi, "[{lo}, {hi}]");
+    }
 }

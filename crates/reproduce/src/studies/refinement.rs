@@ -70,6 +70,7 @@ pub fn refine_spec(settings: Settings, range: RefineRange) -> Result<JobSpec, Re
     )];
     spec.refine = Some(Refine {
         tolerance: range.tolerance,
+        jump: None,
     });
     spec.outputs.lyapunov = Some(true);
     let n = settings.numerics(spec.numerics.resolve());
