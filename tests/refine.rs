@@ -1,7 +1,9 @@
 //! Boundary refinement through the service: the real server inserts refinement rounds as a
 //! job's points complete (in-process workers, remote worker processes, and across a kill -9),
 //! and ends with exactly the points of `rotorsweep sweep` (the local runner), whose boundaries
-//! are brackets of the uniform sweep at the lattice spacing, at a fraction of its points.
+//! are brackets of the uniform sweep at the lattice spacing, at a fraction of its points; and a
+//! job that refines on jumps (`refine.jump`) brackets a jump between two period-1 orbits to the
+//! tolerance, with the CLI's points.
 //!
 //! The grid step (0.125) and the tolerance (0.125 / 16) are powers of two, so that a lattice
 //! point's value (grid value + r sub-steps) and the uniform grid's value (start + k sub-steps)
@@ -224,4 +226,69 @@ fn a_server_killed_mid_refinement_resumes_its_rounds() {
     let job = server.wait_done(&id, &token, Duration::from_secs(300));
     assert_eq!(job["progress"]["total"], reference.points.len(), "{job}");
     assert_same_points(&server, &id, &token, &reference.points);
+}
+
+/// The refine job of `crates/explore/tests/whirls.rs` around the fold of the analytic case
+/// (alpha 1, f 0, G 0; the fold at s = 3.31051 by its closed form, computed there), from the
+/// upper contact whirl's state at the fold (the start that test derives and prints): every
+/// point is period-1, and the orbit drops from the contact whirl (max R about 5.6) to the free
+/// one (0.55) at the fold, which a regime change does not show.
+fn jump_spec() -> Value {
+    json!({
+        "model": {"alpha": 1.0, "f": 0.0, "G": 0.0,
+                  "initial": {"x": -2.56711615711994, "xdot": 4.585423612554026,
+                              "y": -4.793531589648172, "ydot": -2.955712582525851}},
+        "numerics": {"discard": 400, "keep": 64},
+        "sweep": [{"param": "s", "start": 2.75045, "stop": 3.75045, "step": 0.125}],
+        "refine": {"tolerance": 0.125 / 128.0, "jump": 0.2}
+    })
+}
+
+#[test]
+fn the_server_brackets_a_jump_between_two_cycles_to_the_tolerance() {
+    let dir = tempfile::tempdir().unwrap();
+    let (want, summary) = cli(dir.path(), &jump_spec(), "jump");
+    let db = dir.path().join("lab.db");
+    let token = user_add(&db, "ada", false);
+    let server = Server::start(&db, 2);
+    let id = server.submit(&jump_spec(), &token);
+    let job = server.wait_done(&id, &token, Duration::from_secs(300));
+    assert_eq!(job["spec"]["refine"]["jump"], 0.2, "{job}");
+    assert_eq!(job["progress"]["total"], want.len(), "{job}");
+    assert!(want.len() > 9, "the grid only: nothing refined");
+    assert_same_points(&server, &id, &token, &want);
+    // No regime changes to list: the jump is between two period-1 orbits.
+    let (_, boundaries) = server.get(&format!("/api/v1/jobs/{id}/boundaries"), &token);
+    assert_eq!(boundaries, summary);
+    assert_eq!(boundaries["boundaries"], json!([]), "{boundaries}");
+    // The served points in axis order: one drop of max R, one lattice step wide, at the fold.
+    let mut served = server.all_points(&id, &token, 7);
+    served.sort_by(|a, b| {
+        let s = |p: &Value| p["params"]["s"].as_f64().unwrap();
+        s(a).total_cmp(&s(b))
+    });
+    let at = |p: &Value| {
+        assert_eq!(p["regime"]["label"], "period-1", "{p}");
+        (
+            p["params"]["s"].as_f64().unwrap(),
+            p["max_r"].as_f64().unwrap(),
+        )
+    };
+    let drops: Vec<((f64, f64), (f64, f64))> = served
+        .windows(2)
+        .map(|w| (at(&w[0]), at(&w[1])))
+        .filter(|(a, b)| (a.1 - b.1).abs() > 1.0)
+        .collect();
+    assert_eq!(drops.len(), 1, "{drops:?}");
+    let ((lo, r_lo), (hi, r_hi)) = drops[0];
+    println!(
+        "jump bracket [{lo}, {hi}]: max R {r_lo} -> {r_hi}, {} points",
+        served.len()
+    );
+    assert!(hi - lo <= 0.125 / 128.0 * (1.0 + 1e-9), "[{lo}, {hi}]");
+    assert!(lo < 3.31051 && 3.31051 < hi, "[{lo}, {hi}]");
+    assert!(
+        r_lo > 1.0 && r_hi < 1.0,
+        "contact whirl below, free whirl above"
+    );
 }
