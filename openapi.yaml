@@ -2843,8 +2843,8 @@ components:
         workers, until a round adds nothing; the points equal `rotorsweep sweep`'s. Each round
         counts against the owner's queued-points limit; a round that would pass it is left
         out and the job ends with `refinement.cut_by_quota`. With `jump`, brackets between
-        neighbours of one regime whose attractors lie more than `jump` apart are bisected too
-        (docs/analysis.md).
+        neighbours of one regime whose attractors lie more than `jump` times their size apart
+        are bisected too (docs/analysis.md).
       properties:
         tolerance:
           type: number
@@ -2856,11 +2856,12 @@ components:
           exclusiveMinimum: true
           description: |
             Also bisect a bracket between neighbours of one regime whose attractors lie more
-            than this apart, in the units of X and Y (the clearance): two cycles whose max R
-            differ by more, or two Poincare sets farther apart (Hausdorff distance in
-            (X, X', Y, Y')) than their identity threshold (`/attractors`) plus this. A jump
-            between two orbits of one regime, which a regime change does not show. Absent:
-            regime changes only. 400 `out_of_range` on `refine.jump` unless finite and > 0.
+            than `jump` times their size L apart (L the larger max R of the two, at least 1,
+            the clearance): two cycles whose max R differ by more than jump L, or two Poincare
+            sets farther apart (Hausdorff distance in (X, X', Y, Y')) than their identity
+            threshold (`/attractors`) plus jump L. A jump between two orbits of one regime,
+            which a regime change does not show. Absent: regime changes only. 400
+            `out_of_range` on `refine.jump` unless finite and > 0.
 
     Basins:
       type: object
