@@ -28,7 +28,7 @@
 
 use rotorsweep_kernel::{PointResult, RegimeKind};
 
-use crate::identity::{set_distance, Signature, Tolerance};
+use crate::identity::{set_distance, Signature, Tolerance, MIN_SET_ROWS};
 
 /// A change of regime between two neighbouring points of an axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -75,11 +75,15 @@ pub struct Orbit {
 }
 
 impl Orbit {
-    /// The orbit of a computed point.
+    /// The orbit of a computed point: its max R and its Poincare set cut to its last
+    /// [`MIN_SET_ROWS`] rows, the tolerance still derived from its whole 64-row window
+    /// ([`Signature::kept`]). A round holds every done point's orbit (the store's in its write
+    /// transaction), so 16 rows keep that to about 0.6 KB a point; a jump is many times a set's
+    /// sampling, so the coarser sets lose nothing here.
     pub fn of(r: &PointResult) -> Orbit {
         Orbit {
             max_r: r.max_r,
-            set: Signature::of(r),
+            set: Signature::kept(r, MIN_SET_ROWS),
         }
     }
 }

@@ -8,7 +8,7 @@ use crate::error::{SpecError, SpecErrorKind};
 use crate::limits::Limits;
 use crate::sections::MAX_ORDER;
 use crate::spec::{JobSpec, PRIORITY_RANGE};
-use crate::sweeps::{MAX_BASIN_SAMPLES, MAX_REFINE_STEPS};
+use crate::sweeps::{MAX_BASIN_SAMPLES, MAX_JUMP_POINTS, MAX_REFINE_STEPS};
 
 /// A range rule: the predicate and the words that say what it allows ("in (0, 2)").
 struct Rule {
@@ -461,6 +461,16 @@ fn check_refine(spec: &JobSpec) -> Result<(), SpecError> {
             format!(
                 "gives {m} sub-steps per grid step, more than {MAX_REFINE_STEPS}; give a larger \
                  tolerance"
+            ),
+        ));
+    }
+    if refine.jump.is_some() && spec.max_index() > MAX_JUMP_POINTS {
+        return Err(out_of_range(
+            "refine.jump",
+            format!(
+                "needs a lattice of at most {MAX_JUMP_POINTS} points, this one has {}; give a \
+                 larger tolerance or a coarser grid",
+                spec.max_index()
             ),
         ));
     }

@@ -94,4 +94,6 @@ pub use sections::{
     MAX_ORDER,
 };
 pub use spec::{JobSpec, PRIORITY_RANGE};
-pub use sweeps::{splitmix64, Basins, Branch, Refine, MAX_BASIN_SAMPLES, MAX_REFINE_STEPS};
+pub use sweeps::{
+    splitmix64, Basins, Branch, Refine, MAX_BASIN_SAMPLES, MAX_JUMP_POINTS, MAX_REFINE_STEPS,
+};

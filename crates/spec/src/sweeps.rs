@@ -75,6 +75,11 @@ pub struct Refine {
 /// number more lattice points than bisection can sensibly reach).
 pub const MAX_REFINE_STEPS: u64 = 1 << 20;
 
+/// The most points (lattice positions, [`JobSpec::max_index`](crate::JobSpec::max_index)) of a
+/// job that refines on jumps (`refine.jump`): each of its rounds compares every done point's
+/// Poincare set, held at once, as the analysis routes hold at most this many points.
+pub const MAX_JUMP_POINTS: u64 = 250_000;
+
 /// The most samples of a basin job per value.
 pub const MAX_BASIN_SAMPLES: u32 = 4096;
 

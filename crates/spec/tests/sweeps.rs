@@ -517,6 +517,10 @@ fn every_bad_combination_names_its_field() {
         (format!(r#"{{"sweep": [{GRID}], "refine": {{"tolerance": 0.1, "jump": -0.5}}}}"#), "refine.jump"),
         (format!(r#"{{"sweep": [{GRID}], "refine": {{"tolerance": 0.1, "jump": "big"}}}}"#), "refine.jump"),
         (
+            r#"{"preset": "fig1", "refine": {"tolerance": 1e-5, "jump": 0.2}}"#.into(),
+            "refine.jump",
+        ),
+        (
             format!(r#"{{"sweep": [{GRID}], "refine": {{"tolerance": 0.1}}, "basins": {{"samples": 2, "x0": [0.0, 1.0]}}}}"#),
             "refine",
         ),

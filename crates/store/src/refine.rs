@@ -40,7 +40,7 @@ use crate::db::NOW_SQL;
 use crate::ledger::{Ledger, OWNER_QUEUED_SQL};
 use crate::points::{point_columns, point_from_row};
 use crate::records::Slots;
-use crate::{Store, StoreError, StoredOutcome};
+use crate::{Store, StoreError, StoredOutcome, STREAM_PAGE};
 
 /// The indices of every point of the job (whatever its state), and its done points as a round
 /// compares them by regime: the regime columns only, no result decoded.
@@ -70,13 +70,15 @@ async fn done_regimes(
 
 /// [`done_regimes`] for a job that refines on jumps (`refine.jump`): each done point's whole
 /// result decoded (from its record, as the points routes read it), so that the round compares
-/// the max R and Poincare sets the local runner compares, bitwise the same results.
+/// the max R and Poincare sets the local runner compares, bitwise the same results. Read a page
+/// of [`STREAM_PAGE`] points at a time, so that only their orbits (16 rows each) are held, not
+/// every result; the spec bounds the points of such a job (`MAX_JUMP_POINTS`).
 async fn done_orbits(
     conn: &mut SqliteConnection,
     spec: &JobSpec,
     job_id: i64,
 ) -> Result<(HashSet<u64>, Vec<RefinePoint>), StoreError> {
-    let mut existing: HashSet<u64> =
+    let existing: HashSet<u64> =
         sqlx::query_scalar::<_, i64>("SELECT idx FROM points WHERE job_id = ?")
             .bind(job_id)
             .fetch_all(&mut *conn)
@@ -84,20 +86,27 @@ async fn done_orbits(
             .into_iter()
             .map(|i| i as u64)
             .collect();
-    existing.shrink_to_fit();
-    let rows = sqlx::query(&format!(
-        "SELECT {columns} FROM points WHERE job_id = ? AND state = 'done'",
-        columns = point_columns()
-    ))
-    .bind(job_id)
-    .fetch_all(&mut *conn)
-    .await?;
-    let mut slots = Slots::of_rows(conn, &rows).await?;
-    let mut done = Vec::with_capacity(rows.len());
-    for row in &rows {
-        let point = point_from_row(row, &mut slots)?;
-        if let StoredOutcome::Result(r, _) = &point.outcome {
-            done.push(RefinePoint::of(spec, point.index, r));
+    let mut done = Vec::with_capacity(existing.len());
+    let mut after = -1i64;
+    loop {
+        let rows = sqlx::query(&format!(
+            "SELECT {columns} FROM points WHERE job_id = ? AND state = 'done' AND idx > ? \
+             ORDER BY idx LIMIT ?",
+            columns = point_columns()
+        ))
+        .bind(job_id)
+        .bind(after)
+        .bind(STREAM_PAGE as i64)
+        .fetch_all(&mut *conn)
+        .await?;
+        let Some(last) = rows.last() else { break };
+        after = last.try_get("idx")?;
+        let mut slots = Slots::of_rows(conn, &rows).await?;
+        for row in &rows {
+            let point = point_from_row(row, &mut slots)?;
+            if let StoredOutcome::Result(r, _) = &point.outcome {
+                done.push(RefinePoint::of(spec, point.index, r));
+            }
         }
     }
     Ok((existing, done))
