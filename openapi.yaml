@@ -2779,7 +2779,8 @@ components:
         explicit values increasing, not with full-memory GL (give `numerics.memory`), the chain
         no longer than the server's `max_chain_points`, not with `refine` or `basins`;
         `refine` on a one-axis grid (start/stop/step) with 0 < tolerance <= step,
-        step / tolerance <= 2^20 and a `jump`, if given, > 0; `basins` on a one-axis sweep over a model parameter, samples
+        step / tolerance <= 2^20 and a `jump`, if given, > 0 on a lattice of at most 250,000
+        points; `basins` on a one-axis sweep over a model parameter, samples
         in 1..=4096, at least one range, each [lo, hi] finite with lo <= hi, and the grid's
         points times `samples` within the point limit.
       anyOf:
@@ -2861,7 +2862,8 @@ components:
             sets farther apart (Hausdorff distance in (X, X', Y, Y')) than their identity
             threshold (`/attractors`) plus jump L. A jump between two orbits of one regime,
             which a regime change does not show. Absent: regime changes only. 400
-            `out_of_range` on `refine.jump` unless finite and > 0.
+            `out_of_range` on `refine.jump` unless finite and > 0, or when the lattice has more
+            than 250,000 points (each round compares every done point's Poincare set).
 
     Basins:
       type: object
