@@ -8,7 +8,7 @@ use crate::error::{SpecError, SpecErrorKind};
 use crate::limits::Limits;
 use crate::sections::MAX_ORDER;
 use crate::spec::{JobSpec, PRIORITY_RANGE};
-use crate::sweeps::{MAX_BASIN_SAMPLES, MAX_REFINE_STEPS};
+use crate::sweeps::{MAX_BASIN_SAMPLES, MAX_JUMP_POINTS, MAX_REFINE_STEPS};
 
 /// A range rule: the predicate and the words that say what it allows ("in (0, 2)").
 struct Rule {
@@ -422,7 +422,8 @@ fn check_continuation(spec: &JobSpec, limits: &Limits) -> Result<(), SpecError> 
     Ok(())
 }
 
-/// Refinement: a one-axis grid, a tolerance in (0, step] and a lattice of bounded fineness.
+/// Refinement: a one-axis grid, a tolerance in (0, step] and a lattice of bounded fineness; a
+/// jump, if given, finite and > 0.
 fn check_refine(spec: &JobSpec) -> Result<(), SpecError> {
     let Some(refine) = spec.refine else {
         return Ok(());
@@ -450,6 +451,9 @@ fn check_refine(spec: &JobSpec) -> Result<(), SpecError> {
             format!("must be at most the grid step ({step}), got {t}"),
         ));
     }
+    if let Some(jump) = refine.jump {
+        check_value("refine.jump", jump, &POSITIVE)?;
+    }
     let m = spec.refine_steps().unwrap_or(u64::MAX);
     if m > MAX_REFINE_STEPS {
         return Err(out_of_range(
@@ -457,6 +461,16 @@ fn check_refine(spec: &JobSpec) -> Result<(), SpecError> {
             format!(
                 "gives {m} sub-steps per grid step, more than {MAX_REFINE_STEPS}; give a larger \
                  tolerance"
+            ),
+        ));
+    }
+    if refine.jump.is_some() && spec.max_index() > MAX_JUMP_POINTS {
+        return Err(out_of_range(
+            "refine.jump",
+            format!(
+                "needs a lattice of at most {MAX_JUMP_POINTS} points, this one has {}; give a \
+                 larger tolerance or a coarser grid",
+                spec.max_index()
             ),
         ));
     }
