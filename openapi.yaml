@@ -832,6 +832,13 @@ paths:
         objects). Every record is a multiple of 4 bytes long. In numpy:
         `np.frombuffer(body, "<f4", m, offset + 40)`.
 
+        `samples=2` is the drawing form the dashboard asks for: the magic is `"RSR2"`, the
+        heads are the same, and a record with m > 0 has after its head f32 X low, f32 X step,
+        f32 Y low, f32 Y step, then m u16 X codes and m u16 Y codes (a sample is low + code x
+        step; code 65535: not a finite number; a record is 56 + 4m bytes, 40 when m = 0). The
+        codes span each point's own range in 65,534 steps, so a sample is within half a step
+        of its value (plus f32 rounding); a periodic orbit's equal codes compress well.
+
         Sent gzip-encoded to a client that accepts it (`Accept-Encoding: gzip`; so are the
         other downloads), with a weak `ETag` made of the job, the query and the answer's
         cursor, and `Cache-Control: private, no-cache`: asked again with `If-None-Match`
@@ -864,11 +871,11 @@ paths:
         - name: samples
           in: query
           required: false
-          description: 0 to leave the samples out (m = 0; for regime and LLE maps), 1 (default) to send them.
+          description: 0 to leave the samples out (m = 0; for regime and LLE maps), 1 (default) to send them as f32, 2 as 16-bit codes for drawing ("RSR2").
           schema:
             type: integer
             minimum: 0
-            maximum: 1
+            maximum: 2
       responses:
         '403':
           $ref: '#/components/responses/Forbidden'

@@ -87,11 +87,26 @@ export async function download(path, filename) {
   setTimeout(() => URL.revokeObjectURL(url), 10000);
 }
 
-/** Reads one page of results.bin (the layout is in openapi.yaml). */
+/** One variable's samples of a drawing-form record: low + code x step (65535: not finite). */
+function drawn(dv, codes, rows, low, step) {
+  const out = new Float32Array(rows);
+  for (let k = 0; k < rows; k++) {
+    const c = dv.getUint16(codes + 2 * k, true);
+    out[k] = c === 65535 ? NaN : low + c * step;
+  }
+  return out;
+}
+
+/**
+ * Reads one page of results.bin (the layout is in openapi.yaml): "RSR1", the samples as f32
+ * (viewed in place), or "RSR2", samples=2's drawing form (16-bit codes over each point's
+ * range, decoded here into the same Float32Arrays).
+ */
 export function parseResults(buffer) {
   const dv = new DataView(buffer);
   const magic = String.fromCharCode(dv.getUint8(0), dv.getUint8(1), dv.getUint8(2), dv.getUint8(3));
-  if (magic !== 'RSR1') throw new Error('results.bin: bad magic ' + magic);
+  if (magic !== 'RSR1' && magic !== 'RSR2') throw new Error('results.bin: bad magic ' + magic);
+  const coded = magic === 'RSR2';
   const n = dv.getUint32(4, true);
   const more = dv.getUint32(8, true) === 1;
   const axes = dv.getUint32(12, true);
@@ -100,6 +115,7 @@ export function parseResults(buffer) {
   let off = 24;
   for (let k = 0; k < n; k++) {
     const rows = dv.getUint32(off + 4, true);
+    const codes = off + 56;
     points.push({
       index: dv.getUint32(off, true),
       rows,
@@ -111,10 +127,12 @@ export function parseResults(buffer) {
       p2: dv.getFloat64(off + 24, true),
       maxR: dv.getFloat32(off + 32, true),
       divergedPeriod: dv.getUint32(off + 36, true),
-      x: new Float32Array(buffer, off + 40, rows),
-      y: new Float32Array(buffer, off + 40 + 4 * rows, rows),
+      x: !coded ? new Float32Array(buffer, off + 40, rows)
+        : rows ? drawn(dv, codes, rows, dv.getFloat32(off + 40, true), dv.getFloat32(off + 44, true)) : new Float32Array(0),
+      y: !coded ? new Float32Array(buffer, off + 40 + 4 * rows, rows)
+        : rows ? drawn(dv, codes + 2 * rows, rows, dv.getFloat32(off + 48, true), dv.getFloat32(off + 52, true)) : new Float32Array(0),
     });
-    off += 40 + 8 * rows;
+    off += coded ? 40 + (rows ? 16 + 4 * rows : 0) : 40 + 8 * rows;
   }
   return { more, axes, cursor, points };
 }

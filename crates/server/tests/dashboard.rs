@@ -130,6 +130,10 @@ fn spec(n: usize) -> Value {
 /// One parsed results.bin record.
 #[derive(Debug)]
 struct Record {
+    /// The 40-byte head as sent.
+    head: Vec<u8>,
+    /// The drawing form's (samples=2) X and Y steps; None in "RSR1".
+    steps: Option<(f32, f32)>,
     index: u64,
     status: u8,
     regime: u8,
@@ -141,11 +145,17 @@ struct Record {
 }
 
 /// Parses a results.bin body: (more, axes, cursor, records). Checks the layout's lengths.
+/// "RSR2" (samples=2) is decoded as the page does: low + code x step, rounded to f32.
 fn parse_results(b: &[u8]) -> (bool, u32, u64, Vec<Record>) {
     let u32_at = |o: usize| u32::from_le_bytes(b[o..o + 4].try_into().unwrap());
     let f64_at = |o: usize| f64::from_le_bytes(b[o..o + 8].try_into().unwrap());
     let f32_at = |o: usize| f32::from_le_bytes(b[o..o + 4].try_into().unwrap());
-    assert_eq!(&b[0..4], b"RSR1");
+    let u16_at = |o: usize| u16::from_le_bytes(b[o..o + 2].try_into().unwrap());
+    let drawn = match &b[0..4] {
+        b"RSR1" => false,
+        b"RSR2" => true,
+        m => panic!("bad magic {m:?}"),
+    };
     let n = u32_at(4) as usize;
     let more = u32_at(8) == 1;
     let axes = u32_at(12);
@@ -154,9 +164,29 @@ fn parse_results(b: &[u8]) -> (bool, u32, u64, Vec<Record>) {
     let mut out = Vec::new();
     for _ in 0..n {
         let m = u32_at(off + 4) as usize;
-        let x = (0..m).map(|k| f32_at(off + 40 + 4 * k)).collect();
-        let y = (0..m).map(|k| f32_at(off + 40 + 4 * (m + k))).collect();
+        let decode = |at: usize, low: f32, step: f32| -> Vec<f32> {
+            (0..m)
+                .map(|k| match u16_at(at + 2 * k) {
+                    u16::MAX => f32::NAN,
+                    c => (f64::from(low) + f64::from(c) * f64::from(step)) as f32,
+                })
+                .collect()
+        };
+        let (x, y, steps, len) = if !drawn {
+            let x = (0..m).map(|k| f32_at(off + 40 + 4 * k)).collect();
+            let y = (0..m).map(|k| f32_at(off + 40 + 4 * (m + k))).collect();
+            (x, y, None, 40 + 8 * m)
+        } else if m == 0 {
+            (Vec::new(), Vec::new(), None, 40)
+        } else {
+            let (xs, ys) = (f32_at(off + 44), f32_at(off + 52));
+            let x = decode(off + 56, f32_at(off + 40), xs);
+            let y = decode(off + 56 + 2 * m, f32_at(off + 48), ys);
+            (x, y, Some((xs, ys)), 56 + 4 * m)
+        };
         out.push(Record {
+            head: b[off..off + 40].to_vec(),
+            steps,
             index: u64::from(u32_at(off)),
             status: b[off + 8],
             regime: b[off + 9],
@@ -166,7 +196,7 @@ fn parse_results(b: &[u8]) -> (bool, u32, u64, Vec<Record>) {
             x,
             y,
         });
-        off += 40 + 8 * m;
+        off += len;
     }
     assert_eq!(off, b.len(), "the records fill the body exactly");
     (more, axes, cursor as u64, out)
@@ -182,6 +212,12 @@ async fn results(s: &Service, id: &str, query: &str) -> (bool, u32, u64, Vec<Rec
     assert_eq!(r.status(), StatusCode::OK);
     assert_eq!(r.headers()["content-type"], "application/octet-stream");
     parse_results(&r.bytes().await.unwrap())
+}
+
+/// The length of the "RSR1" answer of every result.
+async fn results_len(s: &Service, id: &str) -> usize {
+    let url = format!("/api/v1/jobs/{id}/results.bin?after=0&limit=20000");
+    s.get(&url, Some(&s.alice)).await.bytes().await.unwrap().len()
 }
 
 #[tokio::test]
@@ -256,7 +292,52 @@ async fn results_bin_sends_only_new_results_in_completion_order() {
     assert_eq!(recs.len(), 12);
     assert!(recs.iter().all(|r| r.x.is_empty()));
 
-    for q in ["after=-1", "limit=0", "limit=20001", "samples=2"] {
+    // samples=2, the page's drawing form: the same heads byte for byte, every sample within
+    // half a step of its point's range (a 65,534th of it) plus f32 rounding, in fewer bytes.
+    let single = results(&s, &id, "after=0&limit=20000").await.3;
+    let r = s
+        .get(
+            &format!("/api/v1/jobs/{id}/results.bin?after=0&limit=20000&samples=2"),
+            Some(&s.alice),
+        )
+        .await;
+    assert_eq!(r.status(), StatusCode::OK);
+    let body = r.bytes().await.unwrap();
+    assert_eq!(&body[0..4], b"RSR2");
+    let drawn = parse_results(&body).3;
+    assert_eq!(drawn.len(), single.len());
+    let mut worst: f64 = 0.0;
+    for (d, one) in drawn.iter().zip(&single) {
+        assert_eq!(d.head, one.head, "point {}: the head differs", d.index);
+        let r = &stored.iter().find(|(i, _)| *i == d.index).unwrap().1;
+        let (sx, sy) = d.steps.unwrap_or((0.0, 0.0));
+        for (got, exact, step) in [(&d.x, &r.poincare.x, sx), (&d.y, &r.poincare.y, sy)] {
+            assert_eq!(got.len(), exact.len());
+            if exact.is_empty() {
+                // A point that diverged before its first sample: the head alone.
+                assert!(d.steps.is_none());
+                continue;
+            }
+            let (lo, hi) = exact.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            let spread = hi - lo;
+            // The step is the spread's 65,534th (from the low end rounded to f32), rounded up.
+            let bound = (spread + f64::from(f32::EPSILON) * lo.abs()) / 65534.0 * (1.0 + 1e-6) + 1e-45;
+            assert!(f64::from(step) <= bound, "step {step} of spread {spread}");
+            for (&g, &v) in got.iter().zip(exact.iter()) {
+                let err = (f64::from(g) - v).abs();
+                let tol = 0.5 * f64::from(step) + 2.0 * f64::from(f32::EPSILON) * v.abs().max(1.0);
+                assert!(err <= tol, "point {}: {g} for {v} (step {step})", d.index);
+                if spread > 1e-3 {
+                    worst = worst.max(err / spread);
+                }
+            }
+        }
+    }
+    let f32_len = results_len(&s, &id).await;
+    println!("samples=2: {} bytes (f32: {f32_len}); worst error {worst:.2e} of a point's spread (of the spreads above 1e-3)", body.len());
+    assert!(body.len() < f32_len);
+
+    for q in ["after=-1", "limit=0", "limit=20001", "samples=3"] {
         let r = s
             .get(
                 &format!("/api/v1/jobs/{id}/results.bin?{q}"),
