@@ -217,7 +217,12 @@ async fn results(s: &Service, id: &str, query: &str) -> (bool, u32, u64, Vec<Rec
 /// The length of the "RSR1" answer of every result.
 async fn results_len(s: &Service, id: &str) -> usize {
     let url = format!("/api/v1/jobs/{id}/results.bin?after=0&limit=20000");
-    s.get(&url, Some(&s.alice)).await.bytes().await.unwrap().len()
+    s.get(&url, Some(&s.alice))
+        .await
+        .bytes()
+        .await
+        .unwrap()
+        .len()
 }
 
 #[tokio::test]
@@ -318,10 +323,15 @@ async fn results_bin_sends_only_new_results_in_completion_order() {
                 assert!(d.steps.is_none());
                 continue;
             }
-            let (lo, hi) = exact.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            let (lo, hi) = exact
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                });
             let spread = hi - lo;
             // The step is the spread's 65,534th (from the low end rounded to f32), rounded up.
-            let bound = (spread + f64::from(f32::EPSILON) * lo.abs()) / 65534.0 * (1.0 + 1e-6) + 1e-45;
+            let bound =
+                (spread + f64::from(f32::EPSILON) * lo.abs()) / 65534.0 * (1.0 + 1e-6) + 1e-45;
             assert!(f64::from(step) <= bound, "step {step} of spread {spread}");
             for (&g, &v) in got.iter().zip(exact.iter()) {
                 let err = (f64::from(g) - v).abs();

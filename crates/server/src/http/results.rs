@@ -297,7 +297,10 @@ mod tests {
             .map(|i| -1.273_812_345_678 + 0.029_6 * ((i * 7919) % 500) as f64 / 499.0)
             .collect();
         let q = Quantised::of(&vs);
-        let (lo, hi) = (vs.iter().copied().fold(f64::INFINITY, f64::min), vs.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        let (lo, hi) = (
+            vs.iter().copied().fold(f64::INFINITY, f64::min),
+            vs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        );
         assert!(f64::from(q.low) + DRAWN_STEPS * f64::from(q.step) >= hi);
         assert!(f64::from(q.step) <= (hi - lo) / DRAWN_STEPS * (1.0 + 1e-5));
         for &v in &vs {
