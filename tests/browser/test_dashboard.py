@@ -835,6 +835,32 @@ def main():
         shot(page, "job.png")
         n = same_palette(page, xs, "#d-legend", jid, ALICE)
         print(f"one palette: {n} regimes of the diagram as in its PNG")
+        # The regime boundaries: a long table shows its first 10 rows and a button, reached
+        # by Tab and pressed by key, that shows every row (and hides them again).
+        bounds = api(f"/api/v1/jobs/{jid}/boundaries", ALICE)["boundaries"]
+        assert len(bounds) > 12, f"the diagram job has {len(bounds)} boundaries: too few to collapse"
+        rows = "#c-boundaries-table tbody tr"
+        toggle = "#c-boundaries-table-toggle"
+        shown = f"() => [...document.querySelectorAll('{rows}')].filter((r) => r.offsetParent !== null).length"
+        page.wait_for_selector(toggle)
+        assert page.eval_on_selector_all(rows, "rs => rs.length") == len(bounds)
+        assert page.evaluate(shown) == 10, page.evaluate(shown)
+        assert page.get_attribute(toggle, "aria-expanded") == "false"
+        assert page.text_content(toggle) == f"Show all {len(bounds)} boundaries", page.text_content(toggle)
+        tall = page.evaluate("document.documentElement.scrollHeight")
+        page.focus("#d-reset")
+        for _ in range(80):
+            page.keyboard.press("Tab")
+            if page.evaluate("document.activeElement.id") == toggle[1:]:
+                break
+        assert page.evaluate("document.activeElement.id") == toggle[1:], "Tab never reached the table's button"
+        page.keyboard.press("Enter")
+        assert page.evaluate(shown) == len(bounds) and page.get_attribute(toggle, "aria-expanded") == "true"
+        taller = page.evaluate("document.documentElement.scrollHeight")
+        page.keyboard.press("Space")
+        assert page.evaluate(shown) == 10 and page.get_attribute(toggle, "aria-expanded") == "false"
+        print(f"boundaries table: {len(bounds)} rows, 10 shown; page {tall} px tall, {taller} px with every row")
+        assert taller > tall + 100, (tall, taller)
         # Issue 20: results.bin arrives gzip-encoded, and a reload of the finished job
         # revalidates it: the browser's cache answers from a body-less 304 (the first reload
         # fetches the finished job's pages, the second finds them current).
@@ -899,6 +925,28 @@ def main():
         labels_fit(page, "canvas[data-panel]", "the inspector")
         assert "x" in page.get_attribute('canvas[data-panel="spectrum"]', "data-peaks")
         shot(page, "inspector.png")
+        # The period evidence names the regime's period for a periodic point and a "closest"
+        # one for the others (best_period is only the p of the smallest residual: a period-1
+        # orbit's may be 5).
+        kinds = {}
+        for q in api(f"/api/v1/jobs/{jid}/points?limit=1000", ALICE)["points"]:
+            if q["regime"] and q["regime"]["kind"] not in kinds:
+                kinds[q["regime"]["kind"]] = q
+        assert "periodic" in kinds and ({"chaotic", "quasi-periodic"} & set(kinds)), sorted(kinds)
+        ev = ctx.new_page()
+        for kind, q in sorted(kinds.items()):
+            if kind == "diverged":
+                continue
+            ev.goto(f"{BASE}/jobs/{jid}/points/{q['index']}")
+            ev.wait_for_selector("main[data-complete='1']", timeout=60_000)
+            text = ev.text_content('dd[data-fact="evidence"]')
+            print(f"inspector evidence of point {q['index']} ({q['regime']['label']}): {text}")
+            assert "best period" not in text, text
+            if kind == "periodic":
+                assert re.search(rf"(repeats with|converging onto) period {q['regime']['period']}\b", text), text
+            else:
+                assert f"closest period {q['regime']['best_period']}," in text and "repeats" not in text, text
+        ev.close()
 
         # Back returns to the job page, which draws again.
         page.go_back()

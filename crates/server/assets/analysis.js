@@ -15,6 +15,8 @@ const ATTRACTOR_COLOURS = [
 export const attractorColour = (id) => ATTRACTOR_COLOURS[id % ATTRACTOR_COLOURS.length];
 
 const INITIAL = ['x0', 'xdot0', 'y0', 'ydot0'];
+// The rows a long analysis table shows before its "show all" button is pressed.
+const FIRST_ROWS = 10;
 
 /** Whether a spec's two axes are both initial conditions (a basin map). */
 export function isBasinMap(spec) {
@@ -253,10 +255,14 @@ export class AnalysisTables {
     return Promise.all(this.parts.map((p) => p.refresh()));
   }
 
-  /** A table of `head` and `rows` ([cells, lo, hi] each), a zoom button per row. */
-  table(id, head, rows, empty) {
+  /**
+   * A table of `head` and `rows` ([cells, lo, hi] each), a zoom button per row. A long one
+   * (fig. 1 has about 250 boundaries: a page 6,000 px tall) shows its first FIRST_ROWS rows
+   * and a button that shows the rest (and hides them again); `what` names the rows in it.
+   */
+  table(id, head, rows, empty, what) {
     if (!rows.length) return h('p', { class: 'muted', id: `${id}-empty` }, empty);
-    return h(
+    const table = h(
       'table',
       { class: 'analysis', id },
       h('thead', {}, h('tr', {}, head.map((t) => h('th', { scope: 'col' }, t)), h('th', {}, h('span', { class: 'sr-only' }, 'zoom')))),
@@ -273,6 +279,19 @@ export class AnalysisTables {
         ),
       ),
     );
+    if (rows.length <= FIRST_ROWS + 2) return table;
+    const rest = [...table.tBodies[0].rows].slice(FIRST_ROWS);
+    const toggle = h('button', { type: 'button', class: 'more', id: `${id}-toggle`, 'aria-controls': id });
+    const show = (all) => {
+      for (const r of rest) r.hidden = !all;
+      toggle.setAttribute('aria-expanded', String(all));
+      toggle.textContent = all ? `Show the first ${FIRST_ROWS} only` : `Show all ${rows.length} ${what}`;
+      table.dataset.collapsed = all ? '0' : '1';
+    };
+    toggle.addEventListener('click', () => show(toggle.getAttribute('aria-expanded') !== 'true'));
+    show(false);
+    return h('div', { class: 'collapsible' }, table,
+      h('p', { class: 'table-more' }, toggle));
   }
 
   intervals(d) {
@@ -286,7 +305,7 @@ export class AnalysisTables {
       ];
     });
     return this.table('c-intervals-table', [`from ${this.param}`, `to ${this.param}`, 'values', 'same regime', 'first (up / down)'],
-      rows, 'No interval: the two branches agree at every value.');
+      rows, 'No interval: the two branches agree at every value.', 'intervals');
   }
 
   boundaries(d) {
@@ -296,6 +315,6 @@ export class AnalysisTables {
       b.hi,
     ]);
     return this.table('c-boundaries-table', ['from', 'to', `between (${this.param})`, 'branch'], rows,
-      'No boundary: one regime over the whole sweep.');
+      'No boundary: one regime over the whole sweep.', 'boundaries');
   }
 }

@@ -14,6 +14,30 @@ function num(v, digits = 6) {
   return v === null || v === undefined ? '–' : Number(v).toPrecision(digits);
 }
 
+// The kernel's period test (crates/kernel/src/regime.rs): PERIOD_TOLERANCE and MAX_PERIOD.
+const PERIOD_TOLERANCE = 1e-5;
+const MAX_PERIOD = 16;
+
+/**
+ * The period test's evidence in words. `best_period` is only the p of the smallest residual
+ * over 1..16, so it is not the point's period: a period-1 orbit repeats at every p and its
+ * smallest residual may fall at p = 5, and a chaotic orbit has a "best" p too. The text names
+ * the regime's period for a periodic point, and says "closest" for the others.
+ */
+export function periodEvidence(r) {
+  const res = r.period_residual;
+  if (r.kind === 'diverged') return 'period test: not applied (the run diverged)';
+  if (res === null || res === undefined || r.best_period === null || r.best_period === undefined) {
+    return 'period test: too few samples';
+  }
+  if (r.kind === 'periodic') {
+    return res <= PERIOD_TOLERANCE
+      ? `repeats with period ${r.period}: period residual ${num(res, 3)} (tolerance 1e-5)`
+      : `converging onto period ${r.period}, not yet repeating: period residual ${num(res, 3)} (above 1e-5)`;
+  }
+  return `no period up to ${MAX_PERIOD}: closest period ${r.best_period}, residual ${num(res, 3)}`;
+}
+
 /** "1x", "0.5x", "1/3x": a peak's order as a readable multiple of the rotation frequency. */
 export function orderLabel(o) {
   for (const q of [1, 2, 3, 4, 5, 6, 8]) {
@@ -116,8 +140,7 @@ export function showInspector(main, ctx, id, indexText) {
       ['parameters', `s ${pr.s}, alpha ${pr.alpha}, beta ${pr.beta}, zeta ${num(pr.zeta)}, f ${pr.f}`],
       ['status', point.status + (point.diverged_at_period !== null && point.diverged_at_period !== undefined ? ` at period ${point.diverged_at_period}` : '')],
       ['regime', r.label || '–'],
-      ['evidence', `best period ${r.best_period ?? '–'}, period residual ${num(r.period_residual, 3)}, ` +
-        `stretching ${num(r.stretching, 3)}, LLE used ${num(r.lle, 4)}`],
+      ['evidence', `${periodEvidence(r)}, stretching ${num(r.stretching, 3)}, LLE used ${num(r.lle, 4)}`],
       ['LLE', num(point.lle, 5)],
       ['max R', num(point.max_r, 5)],
       ['rub fraction', num(point.rub_fraction, 4)],

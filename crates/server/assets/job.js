@@ -41,6 +41,7 @@ export function mayChange(me, job) {
 
 export function showJob(main, ctx, id) {
   delete main.dataset.complete;
+  delete main.dataset.drawnMs;
   main.replaceChildren(
     h('p', {}, link('/', '← all jobs')),
     h('h1', { id: 'j-title' }, `Job ${id}`),
@@ -181,7 +182,7 @@ export function showJob(main, ctx, id) {
     const p = j.progress;
     const list = [
       ['pause', j.state === 'queued' || j.state === 'running'],
-      ['resume', j.state === 'paused'],
+      ['resume', j.state === 'paused', j.state === 'paused' && p.queued + p.running === 0 ? 'resume (mark done)' : 'resume'],
       ['cancel', ['queued', 'running', 'paused'].includes(j.state)],
       ['retry', p.failed > 0],
       ['delete', true],
@@ -190,11 +191,11 @@ export function showJob(main, ctx, id) {
     if (box.dataset.sig === sig) return;
     box.dataset.sig = sig;
     box.replaceChildren(
-      ...list.map(([name, enabled]) => {
+      ...list.map(([name, enabled, label]) => {
         const b = document.createElement('button');
         b.type = 'button';
         b.dataset.action = name;
-        b.textContent = name === 'retry' ? 'retry failed' : name;
+        b.textContent = label || (name === 'retry' ? 'retry failed' : name);
         b.disabled = !enabled;
         b.addEventListener('click', () => act(name));
         return b;
@@ -223,8 +224,12 @@ export function showJob(main, ctx, id) {
     $('#j-progress').replaceChildren(progressBar(p));
     const rate = rates.observe(j);
     const left = p.queued + p.running;
+    // A job paused after its last points were leased: they finished, nothing is left to
+    // run, yet it stays paused until resumed (a resume makes it done). Say so, not "paused".
+    const settledPaused = j.state === 'paused' && left === 0;
     $('#j-counts').textContent =
-      `${j.state}: ${p.done} done, ${p.failed} failed, ${p.running} running, ${p.queued} queued of ${p.total}` +
+      (settledPaused ? 'paused with every point finished (resume to mark it done)' : j.state) +
+      `: ${p.done} done, ${p.failed} failed, ${p.running} running, ${p.queued} queued of ${p.total}` +
       (rate !== null ? ` · ${rate.toFixed(1)} points/s` : '') +
       (rate > 0 && left ? ` · ETA ${duration(left / rate)}` : '');
     actions(j);
@@ -245,7 +250,9 @@ export function showJob(main, ctx, id) {
   }
 
   const resultsPage = (samples) =>
-    api(`/api/v1/jobs/${id}/results.bin?after=${cursor}&limit=${PAGE}` + (samples ? '' : '&samples=0'), {
+    // samples=2: the drawing form (16-bit codes over each point's range), half the bytes of
+    // f32 and far fewer once gzipped; the downloads keep the exact values.
+    api(`/api/v1/jobs/${id}/results.bin?after=${cursor}&limit=${PAGE}&samples=${samples ? 2 : 0}`, {
       as: 'buffer',
     });
 
@@ -276,6 +283,9 @@ export function showJob(main, ctx, id) {
     const settled = !['queued', 'running'].includes(job.state) && cursor >= job.result_seq;
     if (settled && !complete) {
       complete = true;
+      // When every result is drawn (the tables below may take longer): what bench/dashboard.py
+      // reads as "drawn", in ms since the navigation began.
+      requestAnimationFrame(() => requestAnimationFrame(() => (main.dataset.drawnMs = performance.now().toFixed(1))));
       if (tables) await tables.refresh();
       // A flag a test or a measurement can wait for: everything the job has is drawn.
       requestAnimationFrame(() => requestAnimationFrame(() => (main.dataset.complete = '1')));
