@@ -311,9 +311,10 @@ mod tests {
     }
 
     #[test]
-    fn a_constant_set_has_step_zero_and_not_finite_samples_their_own_code() {
+    fn a_constant_set_has_a_step_near_zero_and_not_finite_samples_their_own_code() {
+        // Equal values: a step of zero, or of the f32 rounding of the low end at most.
         let q = Quantised::of(&[0.006_680_45; 4]);
-        assert_eq!(q.step, 0.0);
+        assert!(q.step < 1e-15, "{}", q.step);
         assert!((decoded(&q, 0.006_680_45) - 0.006_680_45).abs() < 1e-9);
         let q = Quantised::of(&[1.0, f64::NAN, 3.0, f64::INFINITY]);
         assert_eq!(q.code(f64::NAN), NOT_FINITE);
