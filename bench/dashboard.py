@@ -3,18 +3,25 @@
 computes the jobs with its in-process workers, then measures in headless Chromium (Debian's,
 driven by playwright; never `playwright install`) and prints medians:
 
-  1. navigation to the finished fig. 1 diagram (preset fig1: 1,467 points x 100 samples, both
-     panels drawn, results already computed), goal < 1 s, over RUNS fresh page loads;
-  2. the bytes transferred for it (the results.bin pages; and everything the page loads);
+  1. fig. 1 cold (preset fig1: 1,467 points x 100 samples, results already computed): a fresh
+     browser context each run (empty cache; the token put in its localStorage, so nothing is
+     loaded before), navigation to the diagram drawn (every result drawn: the page's
+     data-drawn-ms) and to the page complete (the boundary table too), goal < 300 ms; the bytes
+     on the wire (Resource Timing's transferSize: compressed bodies and headers) of results.bin
+     and of everything, goal <= 800 KB;
+  2. fig. 1 reloaded in the same context: the same times, goal < 150 ms, the statuses the
+     server answered results.bin with (304 expected) and the bytes on the wire;
   3. the frame time of a wheel zoom on a 250,000-point job (x 100 samples, tiny numerics),
-     goal < 50 ms, over ZOOMS zoom steps: the frame drawn at once (a preview of every k-th
-     point, both panels; the diagram's own timer), dispatch to the next frame
-     (requestAnimationFrame after it), and the full redraw that follows when the wheel pauses.
+     goal < 16.7 ms (one frame at 60 Hz), over ZOOMS zoom steps: the frame drawn at once (a
+     preview of every k-th point, both panels; the diagram's own timer), dispatch to the next
+     frame (requestAnimationFrame after it), and the full redraw that follows when the wheel
+     pauses.
 
 Usage: python3 bench/dashboard.py     (from the workspace root)
 Env:   BIN     the rotorsweep binary (default target/release/rotorsweep, else target/debug)
-       RUNS    page loads of fig. 1 (default 5); ZOOMS  zoom steps (default 15)
-       BIG     points of the big job (default 250000); WORKERS  in-process workers (default 2)
+       RUNS    cold loads and reloads of fig. 1 (default 5); ZOOMS  zoom steps (default 15)
+       BIG     points of the big job (default 250000; 0 skips it); WORKERS  in-process workers
+               (default 2)
        DB      a database file to keep between runs (its finished jobs named "fig1" and "big"
                are reused; computing the big job takes minutes here)
 """
@@ -71,6 +78,31 @@ def wait_done(base, token, jid, what):
         time.sleep(1)
 
 
+# Resource Timing of the navigation and everything it loaded: bytes on the wire (transferSize:
+# headers and the body as sent, compressed or not; about 300 B for a 304) and decoded.
+TIMING_JS = """() => performance.getEntriesByType('navigation').concat(performance.getEntriesByType('resource'))
+  .map((e) => [e.name, e.transferSize, e.encodedBodySize, e.decodedBodySize])"""
+
+
+def load(page, go):
+    """Loads fig. 1's job page with `go` (a goto or a reload); its times and bytes."""
+    go(page)
+    page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+    page.wait_for_selector("main[data-drawn-ms]", timeout=60_000)
+    complete = page.evaluate("performance.now()")
+    drawn = float(page.get_attribute("main", "data-drawn-ms"))
+    entries = page.evaluate(TIMING_JS)
+    res = [e for e in entries if "results.bin" in e[0]]
+    # The browser hands a revalidated answer to the page as its cached 200; what the server
+    # sent shows in the bytes: headers alone (a 304) against a whole body (a 200).
+    status = [304 if t < min(1000, enc) else 200 for _, t, enc, _ in res]
+    return {
+        "drawn": drawn, "complete": complete, "status": status, "requests": len(entries),
+        "all": sum(e[1] for e in entries), "results": sum(e[1] for e in res),
+        "results_body": sum(e[3] for e in res),
+    }
+
+
 def main():
     bin_ = binary()
     tmp = tempfile.mkdtemp()
@@ -87,47 +119,48 @@ def main():
         have = {j["name"]: j["id"] for j in api(base, "/api/v1/jobs?state=done", token)["jobs"]}
         fig1 = have.get("fig1") or api(base, "/api/v1/jobs", token, {"preset": "fig1", "name": "fig1"})["id"]
         wait_done(base, token, fig1, "fig. 1")
-        step = 4.4 / BIG
-        big = have.get("big") or api(base, "/api/v1/jobs", token, {
-            "name": "big", "model": {"alpha": 0.5},
-            "numerics": {"steps_per_period": 8, "discard": 1, "keep": 100},
-            "sweep": [{"param": "s", "start": 0.1, "stop": 0.1 + step * (BIG - 0.5), "step": step}],
-        })["id"]
-        wait_done(base, token, big, f"{BIG}-point job")
+        big = None
+        if BIG:
+            step = 4.4 / BIG
+            big = have.get("big") or api(base, "/api/v1/jobs", token, {
+                "name": "big", "model": {"alpha": 0.5},
+                "numerics": {"steps_per_period": 8, "discard": 1, "keep": 100},
+                "sweep": [{"param": "s", "start": 0.1, "stop": 0.1 + step * (BIG - 0.5), "step": step}],
+            })["id"]
+            wait_done(base, token, big, f"{BIG}-point job")
 
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path="/usr/bin/chromium", headless=True, args=ARGS)
-            ctx = browser.new_context(viewport={"width": 1280, "height": 900})
-            page = ctx.new_page()
-            page.goto(f"{base}/#token={token}")
-            page.wait_for_selector("table.jobs")
-            loads, results_bytes, all_bytes = [], [], []
+            state = {"cookies": [], "origins": [
+                {"origin": base, "localStorage": [{"name": "rotorsweep.token", "value": token}]}]}
+            print(f"load before: {os.getloadavg()[0]:.2f}")
+            cold, reload = [], []
+            page = None
             for _ in range(RUNS):
-                sizes = {"results": 0, "all": 0}
-
-                def on_response(r, sizes=sizes):
-                    try:
-                        n = len(r.body())
-                    except Exception:
-                        n = 0
-                    sizes["all"] += n
-                    if "results.bin" in r.url:
-                        sizes["results"] += n
-
-                page.on("response", on_response)
-                page.goto(f"{base}/jobs/{fig1}")
-                page.wait_for_selector("main[data-complete='1']", timeout=60_000)
-                loads.append(page.evaluate("performance.now()"))
-                page.remove_listener("response", on_response)
-                results_bytes.append(sizes["results"])
-                all_bytes.append(sizes["all"])
+                if page is not None:
+                    page.context.close()
+                ctx = browser.new_context(viewport={"width": 1280, "height": 900}, storage_state=state)
+                page = ctx.new_page()
+                cold.append(load(page, lambda pg: pg.goto(f"{base}/jobs/{fig1}")))
+                reload.append(load(page, lambda pg: pg.reload()))
             pts = page.get_attribute('canvas.diagram[data-var="x"]', "data-points")
-            print(f"fig. 1 ({pts} points): navigation to finished diagram, median of {RUNS}: "
-                  f"{statistics.median(loads):.0f} ms (runs: {', '.join(f'{v:.0f}' for v in loads)})")
-            print(f"fig. 1 bytes: results.bin {statistics.median(results_bytes) / 1e6:.2f} MB, "
-                  f"all responses {statistics.median(all_bytes) / 1e6:.2f} MB "
-                  f"(page and assets revalidate: 304s)")
-
+            rows = page.eval_on_selector_all("#c-boundaries-table tbody tr", "rs => rs.length")
+            for what, runs, goal in (("cold", cold, 300), ("reload", reload, 150)):
+                med = {k: statistics.median(r[k] for r in runs) for k in runs[0] if k != "status"}
+                each = ", ".join(f"{r['drawn']:.0f}" for r in runs)
+                print(f"fig. 1 ({pts} points, {rows} boundaries) {what}, median of {RUNS}: drawn "
+                      f"{med['drawn']:.0f} ms (goal < {goal}; runs {each}), "
+                      f"complete {med['complete']:.0f} ms; on the wire: results.bin {med['results'] / 1e3:.1f} KB "
+                      f"({med['results_body'] / 1e3:.1f} KB decoded), everything {med['all'] / 1e3:.1f} KB "
+                      f"in {med['requests']:.0f} requests; results.bin answered "
+                      f"{sorted({s for r in runs for s in r['status']})} (from its bytes on the wire)")
+            print(f"load: {os.getloadavg()[0]:.2f}")
+            page.context.close()
+            if not BIG:
+                browser.close()
+                return
+            ctx = browser.new_context(viewport={"width": 1280, "height": 900}, storage_state=state)
+            page = ctx.new_page()
             t0 = time.time()
             page.goto(f"{base}/jobs/{big}")
             page.wait_for_selector("main[data-complete='1']", timeout=600_000)
@@ -143,21 +176,33 @@ def main():
                   const t0 = performance.now();
                   c.dispatchEvent(new WheelEvent('wheel', {deltaY: dy, clientX: b.left + b.width / 2,
                     clientY: b.top + b.height / 2, bubbles: true, cancelable: true}));
-                  requestAnimationFrame(() => requestAnimationFrame(() =>
-                    done([Number(c.dataset.renderMs), performance.now() - t0])));
+                  // The diagram's frame callback was asked for before this one: by the first
+                  // callback the preview is drawn (read it then: on a slow machine the full
+                  // drawing's timer may fire before the next frame); the next frame is when it
+                  // shows.
+                  requestAnimationFrame(() => {
+                    const preview = [Number(c.dataset.renderMs), Number(c.dataset.stride)];
+                    requestAnimationFrame(() => done([...preview, performance.now() - t0]));
+                  });
                 })""", dy)
                 renders.append(r[0])
-                frames.append(r[1])
-                strides.append(int(page.get_attribute('canvas.diagram[data-var="x"]', "data-stride") or 1))
+                strides.append(int(r[1]))
+                frames.append(r[2])
                 # The full drawing that follows once the wheel pauses.
-                page.wait_for_function(
-                    "document.querySelector('canvas.diagram[data-var=\"x\"]').dataset.stride === '1'")
+                # (Polled from here: wait_for_function would evaluate a string, which the page's
+                # Content-Security-Policy forbids.)
+                t1 = time.time()
+                while page.get_attribute('canvas.diagram[data-var="x"]', "data-stride") != "1":
+                    if time.time() - t1 > 60:
+                        sys.exit("the full drawing did not follow the preview within 60 s")
+                    time.sleep(0.02)
                 fulls.append(float(page.get_attribute('canvas.diagram[data-var="x"]', "data-full-render-ms")))
             print(f"{BIG}-point zoom, median of {ZOOMS}: frame (preview of every "
                   f"{int(statistics.median(strides))}th point) {statistics.median(renders):.1f} ms, "
                   f"dispatch to next frame {statistics.median(frames):.1f} ms; "
                   f"full redraw once the wheel pauses {statistics.median(fulls):.1f} ms "
-                  f"(min {min(fulls):.1f}, max {max(fulls):.1f})")
+                  f"(min {min(fulls):.1f}, max {max(fulls):.1f}); goal < 16.7 ms a frame")
+            print(f"load after: {os.getloadavg()[0]:.2f}")
             browser.close()
     finally:
         server.terminate()

@@ -843,7 +843,8 @@ def main():
         toggle = "#c-boundaries-table-toggle"
         shown = f"() => [...document.querySelectorAll('{rows}')].filter((r) => r.offsetParent !== null).length"
         page.wait_for_selector(toggle)
-        assert page.eval_on_selector_all(rows, "rs => rs.length") == len(bounds)
+        # (The other rows are built when first shown.)
+        assert page.eval_on_selector_all(rows, "rs => rs.length") == 10
         assert page.evaluate(shown) == 10, page.evaluate(shown)
         assert page.get_attribute(toggle, "aria-expanded") == "false"
         assert page.text_content(toggle) == f"Show all {len(bounds)} boundaries", page.text_content(toggle)
@@ -856,6 +857,8 @@ def main():
         assert page.evaluate("document.activeElement.id") == toggle[1:], "Tab never reached the table's button"
         page.keyboard.press("Enter")
         assert page.evaluate(shown) == len(bounds) and page.get_attribute(toggle, "aria-expanded") == "true"
+        got = page.eval_on_selector_all(rows, "rs => rs.map((r) => [Number(r.dataset.lo), Number(r.dataset.hi)])")
+        assert got == [[b["lo"], b["hi"]] for b in bounds], "the table's rows are not what /boundaries lists"
         taller = page.evaluate("document.documentElement.scrollHeight")
         page.keyboard.press("Space")
         assert page.evaluate(shown) == 10 and page.get_attribute(toggle, "aria-expanded") == "false"

@@ -257,41 +257,44 @@ export class AnalysisTables {
 
   /**
    * A table of `head` and `rows` ([cells, lo, hi] each), a zoom button per row. A long one
-   * (fig. 1 has about 250 boundaries: a page 6,000 px tall) shows its first FIRST_ROWS rows
+   * (fig. 1 has 188 boundaries: a page 6,000 px tall) shows its first FIRST_ROWS rows
    * and a button that shows the rest (and hides them again); `what` names the rows in it.
    */
   table(id, head, rows, empty, what) {
     if (!rows.length) return h('p', { class: 'muted', id: `${id}-empty` }, empty);
+    const row = ([cells, lo, hi]) =>
+      h(
+        'tr',
+        { dataset: { lo: String(lo), hi: String(hi) } },
+        cells.map((c) => h('td', {}, c)),
+        h('td', {}, h('button', { type: 'button', class: 'link', on: { click: () => this.zoom(lo, hi) } }, 'zoom')),
+      );
+    const long = rows.length > FIRST_ROWS + 2;
+    // A long table's other rows are built when first shown: a 250,000-point job has tens of
+    // thousands of boundaries, and as many hidden rows would still weigh on the page.
+    const body = h('tbody', {}, (long ? rows.slice(0, FIRST_ROWS) : rows).map(row));
     const table = h(
       'table',
       { class: 'analysis', id },
       h('thead', {}, h('tr', {}, head.map((t) => h('th', { scope: 'col' }, t)), h('th', {}, h('span', { class: 'sr-only' }, 'zoom')))),
-      h(
-        'tbody',
-        {},
-        rows.map(([cells, lo, hi]) =>
-          h(
-            'tr',
-            { dataset: { lo: String(lo), hi: String(hi) } },
-            cells.map((c) => h('td', {}, c)),
-            h('td', {}, h('button', { type: 'button', class: 'link', on: { click: () => this.zoom(lo, hi) } }, 'zoom')),
-          ),
-        ),
-      ),
+      body,
     );
-    if (rows.length <= FIRST_ROWS + 2) return table;
-    const rest = [...table.tBodies[0].rows].slice(FIRST_ROWS);
+    if (!long) return table;
+    let rest = null;
     const toggle = h('button', { type: 'button', class: 'more', id: `${id}-toggle`, 'aria-controls': id });
     const show = (all) => {
-      for (const r of rest) r.hidden = !all;
+      if (all && !rest) {
+        rest = rows.slice(FIRST_ROWS).map(row);
+        body.append(...rest);
+      }
+      for (const r of rest || []) r.hidden = !all;
       toggle.setAttribute('aria-expanded', String(all));
       toggle.textContent = all ? `Show the first ${FIRST_ROWS} only` : `Show all ${rows.length} ${what}`;
       table.dataset.collapsed = all ? '0' : '1';
     };
     toggle.addEventListener('click', () => show(toggle.getAttribute('aria-expanded') !== 'true'));
     show(false);
-    return h('div', { class: 'collapsible' }, table,
-      h('p', { class: 'table-more' }, toggle));
+    return h('div', { class: 'collapsible' }, table, h('p', { class: 'table-more' }, toggle));
   }
 
   intervals(d) {

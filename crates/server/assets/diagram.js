@@ -8,9 +8,11 @@
 // (zoom, pan, reset, a colour toggle, a range that grew) redraws everything.
 //
 // A wheel zoom or a pan on a huge job first draws a preview: every k-th point, so that at
-// most PREVIEW_SAMPLES samples are drawn and the frame keeps up with the wheel; the full
-// drawing follows once the interaction pauses (FULL_AFTER_MS). At 250,000 points a pixel
-// column holds hundreds of points, so the preview looks almost the same.
+// most PREVIEW_SAMPLES samples are drawn, and no more than the last drawings' cost per
+// sample lets fit in PREVIEW_BUDGET_MS, so that the frame keeps up with the wheel on a slow
+// or busy machine too; the full drawing follows once the interaction pauses (FULL_AFTER_MS).
+// At 250,000 points a pixel column holds hundreds of points, so the preview looks almost
+// the same.
 
 import { BACKGROUND, drawAxes, fitCanvas, fmt, marginFor, padded, plotArea } from './plot.js';
 import { h, NBSP } from './dom.js';
@@ -19,6 +21,12 @@ import { regimeColour, regimeKey, regimeLabel, regimeMarker, regimeOrder, rgbaWo
 const BG_WORD = rgbaWord(BACKGROUND);
 const BLACK = rgbaWord('#000000');
 const PREVIEW_SAMPLES = 3_000_000;
+// What a preview may spend drawing samples: about half a 60 Hz frame (16.7 ms), the rest left
+// to the canvas's own work (the image's allocation and copy, the axes, the compositor).
+const PREVIEW_BUDGET_MS = 8;
+// The fewest samples of a drawing whose time is taken as a measure of the cost per sample
+// (below, the fixed costs dominate it).
+const COST_SAMPLES = 200_000;
 const FULL_AFTER_MS = 150;
 const PANELS = [
   { key: 'x', label: 'X' },
@@ -257,6 +265,9 @@ export class Diagram {
     this.previewing = false;
     this.fullTimer = 0;
     this.lastRenderMs = 0;
+    // The last sizeable drawing's milliseconds per sample (0: none measured yet).
+    this.msPerSample = 0;
+    this.viewSamples = 0;
     this.pending = undefined;
     this.legend = h('div', { class: 'legend', id: 'd-legend' });
     this.readout = h('div', { class: 'readout', id: 'd-readout' }, NBSP);
@@ -382,13 +393,16 @@ export class Diagram {
 
   /** The point stride of a preview: 1 (every point) unless the view holds too many samples. */
   stride(xr) {
-    if (!this.previewing) return 1;
     const d = this.data;
     let n = 0;
     for (let i = 0; i < d.n; i++) {
       if (d.param[i] >= xr[0] && d.param[i] <= xr[1]) n += d.rows[i];
     }
-    return Math.max(1, Math.ceil((2 * n) / PREVIEW_SAMPLES));
+    // Both sample panels draw them (the LLE panel one per point, not counted).
+    this.viewSamples = 2 * n;
+    if (!this.previewing) return 1;
+    const fit = this.msPerSample > 0 ? PREVIEW_BUDGET_MS / this.msPerSample : PREVIEW_SAMPLES;
+    return Math.max(1, Math.ceil(this.viewSamples / Math.min(PREVIEW_SAMPLES, fit)));
   }
 
   render(range) {
@@ -417,6 +431,7 @@ export class Diagram {
       const { ctx, height } = fitCanvas(panel.canvas);
       left = Math.max(left, marginFor(ctx, height, this.yRange(panel.key)).left);
     }
+    let whole = true;
     for (const panel of this.panels) {
       const { ctx, dpr, width, height } = fitCanvas(panel.canvas);
       this.dpr = dpr;
@@ -430,13 +445,20 @@ export class Diagram {
       if (panel.image && panel.viewKey === key && range && panel.image.width === W && step === 1) {
         from = range[0];
       } else {
-        panel.image = new ImageData(W, H);
-        panel.words = new Uint32Array(panel.image.data.buffer);
+        if (panel.image && panel.image.width === W && panel.image.height === H) {
+          // The same size: the image and its ranks cleared in place. A new pair each frame
+          // (megabytes at every wheel step) made the garbage collector pause inside previews.
+          panel.ranks.fill(0);
+        } else {
+          panel.image = new ImageData(W, H);
+          panel.words = new Uint32Array(panel.image.data.buffer);
+          panel.ranks = new Uint8Array(W * H);
+        }
         panel.words.fill(BG_WORD);
-        panel.ranks = new Uint8Array(W * H);
         panel.viewKey = key;
         from = 0;
       }
+      if (from !== 0) whole = false;
       const vals = panel.key === 'x' ? d.xs : d.ys;
       const dot = BRANCH_DOT * Math.max(1, Math.round(dpr));
 if (panel.key === 'lle') {
@@ -466,6 +488,10 @@ if (panel.key === 'lle') {
     }
     this.drawLegend();
     this.lastRenderMs = performance.now() - t0;
+    // Only a whole drawing (not new points added to the image) of enough samples measures
+    // the cost per sample; it includes the fixed costs, so the preview errs on the short side.
+    const drawnSamples = this.viewSamples / step;
+    if (whole && drawnSamples >= COST_SAMPLES) this.msPerSample = this.lastRenderMs / drawnSamples;
     for (const p of this.panels) {
       // For measurements: how long the last drawing took, and whether it was a preview.
       p.canvas.dataset.renderMs = this.lastRenderMs.toFixed(2);
