@@ -144,7 +144,7 @@ def main():
                 cold.append(load(page, lambda pg: pg.goto(f"{base}/jobs/{fig1}")))
                 reload.append(load(page, lambda pg: pg.reload()))
             pts = page.get_attribute('canvas.diagram[data-var="x"]', "data-points")
-            rows = page.eval_on_selector_all("#c-boundaries-table tbody tr", "rs => rs.length")
+            rows = len(api(base, f"/api/v1/jobs/{fig1}/boundaries", token)["boundaries"])
             for what, runs, goal in (("cold", cold, 300), ("reload", reload, 150)):
                 med = {k: statistics.median(r[k] for r in runs) for k in runs[0] if k != "status"}
                 each = ", ".join(f"{r['drawn']:.0f}" for r in runs)

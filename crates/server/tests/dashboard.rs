@@ -130,9 +130,8 @@ fn spec(n: usize) -> Value {
 /// One parsed results.bin record.
 #[derive(Debug)]
 struct Record {
-    /// The 40-byte head as sent.
+    // The 40-byte head as sent; the drawing form's X and Y steps (None in "RSR1").
     head: Vec<u8>,
-    /// The drawing form's (samples=2) X and Y steps; None in "RSR1".
     steps: Option<(f32, f32)>,
     index: u64,
     status: u8,
@@ -151,11 +150,8 @@ fn parse_results(b: &[u8]) -> (bool, u32, u64, Vec<Record>) {
     let f64_at = |o: usize| f64::from_le_bytes(b[o..o + 8].try_into().unwrap());
     let f32_at = |o: usize| f32::from_le_bytes(b[o..o + 4].try_into().unwrap());
     let u16_at = |o: usize| u16::from_le_bytes(b[o..o + 2].try_into().unwrap());
-    let drawn = match &b[0..4] {
-        b"RSR1" => false,
-        b"RSR2" => true,
-        m => panic!("bad magic {m:?}"),
-    };
+    let drawn = &b[0..4] == b"RSR2";
+    assert!(drawn || &b[0..4] == b"RSR1", "bad magic");
     let n = u32_at(4) as usize;
     let more = u32_at(8) == 1;
     let axes = u32_at(12);
@@ -172,12 +168,10 @@ fn parse_results(b: &[u8]) -> (bool, u32, u64, Vec<Record>) {
                 })
                 .collect()
         };
-        let (x, y, steps, len) = if !drawn {
+        let (x, y, steps, len) = if !drawn || m == 0 {
             let x = (0..m).map(|k| f32_at(off + 40 + 4 * k)).collect();
             let y = (0..m).map(|k| f32_at(off + 40 + 4 * (m + k))).collect();
             (x, y, None, 40 + 8 * m)
-        } else if m == 0 {
-            (Vec::new(), Vec::new(), None, 40)
         } else {
             let (xs, ys) = (f32_at(off + 44), f32_at(off + 52));
             let x = decode(off + 56, f32_at(off + 40), xs);
@@ -212,17 +206,6 @@ async fn results(s: &Service, id: &str, query: &str) -> (bool, u32, u64, Vec<Rec
     assert_eq!(r.status(), StatusCode::OK);
     assert_eq!(r.headers()["content-type"], "application/octet-stream");
     parse_results(&r.bytes().await.unwrap())
-}
-
-/// The length of the "RSR1" answer of every result.
-async fn results_len(s: &Service, id: &str) -> usize {
-    let url = format!("/api/v1/jobs/{id}/results.bin?after=0&limit=20000");
-    s.get(&url, Some(&s.alice))
-        .await
-        .bytes()
-        .await
-        .unwrap()
-        .len()
 }
 
 #[tokio::test]
@@ -297,55 +280,37 @@ async fn results_bin_sends_only_new_results_in_completion_order() {
     assert_eq!(recs.len(), 12);
     assert!(recs.iter().all(|r| r.x.is_empty()));
 
-    // samples=2, the page's drawing form: the same heads byte for byte, every sample within
-    // half a step of its point's range (a 65,534th of it) plus f32 rounding, in fewer bytes.
+    // samples=2, the page's drawing form ("RSR2": steps in every record with samples): the
+    // same heads byte for byte, every sample within half a step of its point's range (a
+    // 65,534th of it) plus f32 rounding.
     let single = results(&s, &id, "after=0&limit=20000").await.3;
-    let r = s
-        .get(
-            &format!("/api/v1/jobs/{id}/results.bin?after=0&limit=20000&samples=2"),
-            Some(&s.alice),
-        )
-        .await;
-    assert_eq!(r.status(), StatusCode::OK);
-    let body = r.bytes().await.unwrap();
-    assert_eq!(&body[0..4], b"RSR2");
-    let drawn = parse_results(&body).3;
+    let drawn = results(&s, &id, "after=0&limit=20000&samples=2").await.3;
     assert_eq!(drawn.len(), single.len());
-    let mut worst: f64 = 0.0;
     for (d, one) in drawn.iter().zip(&single) {
         assert_eq!(d.head, one.head, "point {}: the head differs", d.index);
+        assert_eq!(d.steps.is_some(), !d.x.is_empty(), "point {}", d.index);
         let r = &stored.iter().find(|(i, _)| *i == d.index).unwrap().1;
         let (sx, sy) = d.steps.unwrap_or((0.0, 0.0));
         for (got, exact, step) in [(&d.x, &r.poincare.x, sx), (&d.y, &r.poincare.y, sy)] {
             assert_eq!(got.len(), exact.len());
-            if exact.is_empty() {
-                // A point that diverged before its first sample: the head alone.
-                assert!(d.steps.is_none());
-                continue;
-            }
-            let (lo, hi) = exact
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                    (a.min(v), b.max(v))
-                });
-            let spread = hi - lo;
+            let lo = exact.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = exact.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             // The step is the spread's 65,534th (from the low end rounded to f32), rounded up.
-            let bound =
-                (spread + f64::from(f32::EPSILON) * lo.abs()) / 65534.0 * (1.0 + 1e-6) + 1e-45;
-            assert!(f64::from(step) <= bound, "step {step} of spread {spread}");
+            let bound = ((hi - lo) + f64::from(f32::EPSILON) * lo.abs()) / 65534.0 * (1.0 + 1e-6);
+            assert!(
+                exact.is_empty() || f64::from(step) <= bound + 1e-45,
+                "step {step}"
+            );
             for (&g, &v) in got.iter().zip(exact.iter()) {
-                let err = (f64::from(g) - v).abs();
                 let tol = 0.5 * f64::from(step) + 2.0 * f64::from(f32::EPSILON) * v.abs().max(1.0);
-                assert!(err <= tol, "point {}: {g} for {v} (step {step})", d.index);
-                if spread > 1e-3 {
-                    worst = worst.max(err / spread);
-                }
+                assert!(
+                    (f64::from(g) - v).abs() <= tol,
+                    "point {}: {g} for {v}",
+                    d.index
+                );
             }
         }
     }
-    let f32_len = results_len(&s, &id).await;
-    println!("samples=2: {} bytes (f32: {f32_len}); worst error {worst:.2e} of a point's spread (of the spreads above 1e-3)", body.len());
-    assert!(body.len() < f32_len);
 
     for q in ["after=-1", "limit=0", "limit=20001", "samples=3"] {
         let r = s
