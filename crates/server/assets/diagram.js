@@ -538,11 +538,15 @@ if (panel.key === 'lle') {
     const sx = area.width / (xr[1] - xr[0]);
     ctx.fillStyle = regimeColour('diverged');
     const y = area.top + area.height + 1;
+    // One tick per pixel column that holds a diverged point, not one per point: a
+    // 250,000-point job with many diverged points spent 2 s of a zoom's frames in fillRect.
+    const cols = new Uint8Array(Math.ceil(area.width) + 1);
     for (let i = 0; i < d.n; i++) {
       if (!d.diverged[i]) continue;
-      const x = area.left + (d.param[i] - xr[0]) * sx;
-      if (x >= area.left && x <= area.left + area.width) ctx.fillRect(x - 1, y, 2, 4);
+      const x = (d.param[i] - xr[0]) * sx;
+      if (x >= 0 && x <= area.width) cols[Math.round(x)] = 1;
     }
+    for (let c = 0; c < cols.length; c++) if (cols[c]) ctx.fillRect(area.left + c - 1, y, 2, 4);
   }
 
   drawLegend() {
