@@ -119,7 +119,8 @@ if [ -n "$TEMPLATE" ] && [ -n "$BASE_BIN" ]; then
   if [ ! -f "$NEW_TEMPLATE" ] || [ "$NEW_TEMPLATE" -ot "$TEMPLATE" ]; then
     cp "$TEMPLATE" "$NEW_TEMPLATE.partial"
     t0="$(now)"
-    "$NEW_BIN" user add migrate --db "$NEW_TEMPLATE.partial" >/dev/null
+    # Any command that opens the database migrates it; a fresh user name each time.
+    "$NEW_BIN" user add "migrate-$(date +%s%N)" --db "$NEW_TEMPLATE.partial" >/dev/null
     sqlite3 "$NEW_TEMPLATE.partial" "PRAGMA wal_checkpoint(TRUNCATE);" >/dev/null
     echo "template migrated by $NEW_BIN in $(python3 -c "print(f'{$(now) - $t0:.1f}')") s"
     mv "$NEW_TEMPLATE.partial" "$NEW_TEMPLATE"

@@ -53,6 +53,15 @@ pub(crate) fn create_private(path: &Path) -> std::io::Result<()> {
     }
 }
 
+/// The writer's page cache, KiB. SQLite's default (2 MiB, 125 pages of 16 KiB) is smaller
+/// than one report's working set once the database holds results: a report of 256 points
+/// inserts 256 random keys into `points_cache_key`, each on its own leaf, and probes as many;
+/// with the default the writer spilled dirty pages into the WAL in the middle of its
+/// transactions and read every index page back through the kernel (a profile of the capacity
+/// bench on 1,000,000 results: most of the writer's time in `readDbPage` and `pagerStress`).
+/// 128 MiB holds the key index of a few million results.
+const WRITER_CACHE_KIB: u64 = 128 * 1024;
+
 static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("../../migrations");
 
 impl Store {
@@ -101,7 +110,8 @@ impl Store {
                 base.clone()
                     .page_size(PAGE_BYTES)
                     .create_if_missing(true)
-                    .journal_mode(SqliteJournalMode::Wal),
+                    .journal_mode(SqliteJournalMode::Wal)
+                    .pragma("cache_size", format!("-{WRITER_CACHE_KIB}")),
             )
             .await?;
         MIGRATOR.run(&write).await?;
