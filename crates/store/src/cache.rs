@@ -5,10 +5,20 @@
 use rotorsweep_kernel::{
     DampingScale, LyapunovOptions, Model, Numerics, Operator, PointParams, RESULT_VERSION,
 };
+use rotorsweep_spec::JobSpec;
 use sha2::{Digest, Sha256};
 
 /// The length of a key (SHA-256).
 pub const CACHE_KEY_LEN: usize = 32;
+
+/// The cache keys of points `from..to` of `spec`, one after the other.
+pub(crate) fn keys_of(spec: &JobSpec, from: u64, to: u64) -> Vec<u8> {
+    let mut keys = Vec::with_capacity((to - from) as usize * CACHE_KEY_LEN);
+    for i in from..to {
+        keys.extend_from_slice(&cache_key(&spec.point(i as usize)));
+    }
+    keys
+}
 
 /// The cache key of a point under the current kernel ([`RESULT_VERSION`]).
 pub fn cache_key(params: &PointParams) -> [u8; CACHE_KEY_LEN] {

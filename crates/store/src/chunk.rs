@@ -18,9 +18,8 @@
 use rotorsweep_spec::JobSpec;
 use sqlx::{Row, SqliteConnection};
 
-use crate::cache::CACHE_KEY_LEN;
+use crate::cache::{keys_of, CACHE_KEY_LEN};
 use crate::db::to_i64;
-use crate::expand::keys_of;
 use crate::points::STORED_COLUMNS;
 use crate::{Store, StoreError};
 

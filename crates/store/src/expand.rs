@@ -23,7 +23,7 @@
 use rotorsweep_spec::JobSpec;
 use sqlx::{Row, SqliteConnection};
 
-use crate::cache::{cache_key, CACHE_KEY_LEN};
+use crate::cache::{keys_of, CACHE_KEY_LEN};
 use crate::chunk::{any_cached, claim_range, shared_origin};
 use crate::db::to_i64;
 use crate::ledger;
@@ -85,15 +85,6 @@ pub(crate) fn cache_fill_sql() -> String {
 /// (continuation chains and refinement rounds read every point's row).
 pub(crate) fn expands_later(spec: &JobSpec) -> bool {
     spec.continuation().is_none() && spec.refine().is_none()
-}
-
-/// The cache keys of points `from..to` of `spec`, one after the other.
-pub(crate) fn keys_of(spec: &JobSpec, from: u64, to: u64) -> Vec<u8> {
-    let mut keys = Vec::with_capacity((to - from) as usize * CACHE_KEY_LEN);
-    for i in from..to {
-        keys.extend_from_slice(&cache_key(&spec.point(i as usize)));
-    }
-    keys
 }
 
 /// Writes the rows of points `from..to` of job `job_id` (owned by `owner_id`; `total` points)

@@ -221,7 +221,7 @@ impl Store {
                         .collect();
                     return (None, Some(serde_json::to_string(&chains).expect("numbers")));
                 }
-                (Some(expand::keys_of(&spec, 0, written as u64)), None)
+                (Some(crate::cache::keys_of(&spec, 0, written as u64)), None)
             })
             .await
             .map_err(|e| StoreError::Corrupt(format!("hashing the points' keys: {e}")))?
