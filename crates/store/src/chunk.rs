@@ -18,7 +18,7 @@
 use rotorsweep_spec::JobSpec;
 use sqlx::{Row, SqliteConnection};
 
-use crate::cache::{keys_of, CACHE_KEY_LEN};
+use crate::cache::{cache_key, CACHE_KEY_LEN};
 use crate::db::to_i64;
 use crate::points::STORED_COLUMNS;
 use crate::{Store, StoreError};
@@ -34,7 +34,7 @@ pub(crate) fn shared_origin(owner: &str) -> String {
     )
 }
 
-/// Whether some point whose key is in `keys` ([`keys_of`]) has a result in another job that
+/// Whether some point whose key is in `keys` ([`crate::cache::keys_of`]) has a result in another job that
 /// the cache would give it: if none has, its range may be leased without rows.
 pub(crate) async fn any_cached(
     conn: &mut SqliteConnection,
@@ -221,8 +221,7 @@ fn write_out_sql(condition: &str) -> String {
 pub(crate) fn keys_at(spec: &JobSpec, points: &[i64]) -> Vec<u8> {
     let mut keys = Vec::with_capacity(points.len() * CACHE_KEY_LEN);
     for &i in points {
-        let i = i.max(0) as u64;
-        keys.extend_from_slice(&keys_of(spec, i, i + 1));
+        keys.extend_from_slice(&cache_key(&spec.point(i.max(0) as usize)));
     }
     keys
 }
@@ -318,11 +317,7 @@ mod tests {
                 "{sql}"
             );
             for c in STORED_COLUMNS {
-                let n = sql
-                    .split(|ch: char| !(ch.is_alphanumeric() || ch == '_'))
-                    .filter(|w| *w == c)
-                    .count();
-                assert_eq!(n, 3, "{c} in {sql}");
+                assert_eq!(crate::points::word_count(&sql, c), 3, "{c} in {sql}");
             }
         }
     }

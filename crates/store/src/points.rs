@@ -286,6 +286,15 @@ pub(crate) fn bind_stored_row<'q>(
         .bind(c.record_slot)
 }
 
+/// How many times `word` stands as a whole identifier in `sql` (the statement tests count
+/// the places a column is named).
+#[cfg(test)]
+pub(crate) fn word_count(sql: &str, word: &str) -> usize {
+    sql.split(|ch: char| !(ch.is_alphanumeric() || ch == '_'))
+        .filter(|w| *w == word)
+        .count()
+}
+
 /// `status = NULL, ...`: the result columns cleared.
 pub(crate) fn clear_result() -> String {
     assignments(|_| "NULL".to_owned())
@@ -476,12 +485,8 @@ mod tests {
         for rows in [1, 7, STORE_CHUNK] {
             let sql = store_results_sql(rows);
             for c in STORED_COLUMNS {
-                let n = sql
-                    .split(|ch: char| !(ch.is_alphanumeric() || ch == '_'))
-                    .filter(|w| *w == c)
-                    .count();
                 // In the CTE's column list, as the target of SET and as v's column.
-                assert_eq!(n, 3, "{c} in {sql}");
+                assert_eq!(word_count(&sql, c), 3, "{c} in {sql}");
             }
             let params = sql.matches('?').count();
             // Per row idx, result_seq, end_state, trust and the columns; then completed_by,

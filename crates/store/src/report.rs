@@ -5,7 +5,9 @@
 use std::collections::{HashMap, HashSet};
 
 use rotorsweep_kernel::PointResult;
-use sqlx::{Row, SqliteConnection};
+use sqlx::query::Query;
+use sqlx::sqlite::SqliteArguments;
+use sqlx::{Row, Sqlite, SqliteConnection};
 
 use crate::cache::{cache_key, CACHE_KEY_LEN};
 use crate::chunk::{self, insert_done_sql};
@@ -62,15 +64,8 @@ async fn store_results(
         let rows = STORE_CHUNK.min(1 << left.ilog2());
         let sql = store_results_sql(rows);
         let mut q = sqlx::query(&sql);
-        for ((idx, result_seq, end_state, trust, r, _), at) in rest.by_ref().take(rows) {
-            q = bind_stored_row(
-                q,
-                idx,
-                result_seq,
-                end_state,
-                trust,
-                StoredColumns::of(r, at),
-            );
+        for (row, at) in rest.by_ref().take(rows) {
+            q = bind_result(q, row, at);
         }
         let n = q
             .bind(by.holder)
@@ -96,16 +91,8 @@ async fn store_results(
         let rows = STORE_CHUNK.min(1 << left.ilog2());
         let sql = insert_done_sql(rows);
         let mut q = sqlx::query(&sql);
-        for (((idx, result_seq, end_state, trust, r, _), key), at) in rest.by_ref().take(rows) {
-            q = bind_stored_row(
-                q,
-                idx,
-                result_seq,
-                end_state,
-                trust,
-                StoredColumns::of(r, at),
-            )
-            .bind(key.to_vec());
+        for ((row, key), at) in rest.by_ref().take(rows) {
+            q = bind_result(q, row, at).bind(key.to_vec());
         }
         q.bind(job_id)
             .bind(by.worker)
@@ -117,6 +104,23 @@ async fn store_results(
         left -= rows;
     }
     Ok(())
+}
+
+/// Binds one result of [`store_results`]'s statements (both take a row of
+/// [`bind_stored_row`] first), stored in record slot `at`.
+fn bind_result<'q>(
+    q: Query<'q, Sqlite, SqliteArguments<'q>>,
+    (idx, result_seq, end_state, trust, r, _): ResultRow<'q>,
+    at: (i64, i64),
+) -> Query<'q, Sqlite, SqliteArguments<'q>> {
+    bind_stored_row(
+        q,
+        idx,
+        result_seq,
+        end_state,
+        trust,
+        StoredColumns::of(r, at),
+    )
 }
 
 /// Who stored a report's results: the lease's holder and worker, and the remote worker's

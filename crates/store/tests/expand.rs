@@ -101,6 +101,16 @@ fn computed(lease: &rotorsweep_store::Lease) -> Vec<(u64, PointOutcome)> {
         .collect()
 }
 
+/// The points `lease` still holds, as its holder finds them.
+async fn held(store: &Store, lease: &rotorsweep_store::Lease) -> Vec<u64> {
+    store
+        .lease_of(&lease.token, rotorsweep_store::LOCAL_HOLDER)
+        .await
+        .unwrap()
+        .unwrap()
+        .indices
+}
+
 /// The leases that still hold a range: (start, stop) each.
 async fn ranges(pool: &SqlitePool) -> Vec<(i64, i64)> {
     sqlx::query_as("SELECT chunk_start, chunk_stop FROM leases WHERE chunk_start IS NOT NULL")
@@ -140,13 +150,7 @@ async fn leases_take_ranges_without_rows_and_every_point_once_in_index_order() {
     );
     counters_agree(&d.store, job.id).await;
     // What the lease holds, to its holder and in the diagnosis, are the range's points.
-    let found = d
-        .store
-        .lease_of(&first.token, rotorsweep_store::LOCAL_HOLDER)
-        .await
-        .unwrap()
-        .unwrap();
-    assert_eq!(found.indices, first.indices);
+    assert_eq!(held(&d.store, &first).await, first.indices);
     assert_eq!(d.store.running_points().await.unwrap().len(), 5_000);
 
     // A report of a part stores those rows, done; the rest stays the lease's.
@@ -154,13 +158,10 @@ async fn leases_take_ranges_without_rows_and_every_point_once_in_index_order() {
     let (part, rest) = outcomes.split_at(1_234);
     assert_eq!(d.store.complete(&first, part).await.unwrap(), part.len());
     assert_eq!(written(&pool, job.id).await, (1_234, Some(5_000)));
-    let found = d
-        .store
-        .lease_of(&first.token, rotorsweep_store::LOCAL_HOLDER)
-        .await
-        .unwrap()
-        .unwrap();
-    assert_eq!(found.indices, (1_234..5_000).collect::<Vec<_>>());
+    assert_eq!(
+        held(&d.store, &first).await,
+        (1_234..5_000).collect::<Vec<_>>()
+    );
     assert!(d.store.renew(&first, 60).await.unwrap());
     counters_agree(&d.store, job.id).await;
     // A point reported twice is stored once.
