@@ -402,6 +402,8 @@ paths:
           $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
+        '503':
+          $ref: '#/components/responses/Unavailable'
     get:
       operationId: listJobs
       x-access: read
@@ -477,6 +479,12 @@ paths:
       operationId: deleteJob
       x-access: owner
       summary: Delete a job and its points (owner or admin)
+      description: |
+        From the 204 on, the job answers 404 everywhere, its leases stop holding (their reports
+        store nothing) and it no longer counts against its owner's quota. Its stored points and
+        records are removed afterwards, a slice at a time between the server's other writes, so
+        that deleting a large job never holds up anyone's reports; a restart takes up a deletion
+        cut short. Cached copies of its results in other jobs stay.
       responses:
         '204':
           description: Deleted.
@@ -490,6 +498,8 @@ paths:
           $ref: '#/components/responses/TooManyRequests'
         '500':
           $ref: '#/components/responses/InternalError'
+        '503':
+          $ref: '#/components/responses/Unavailable'
 
   /api/v1/jobs/{id}/pause:
     parameters:
@@ -2183,7 +2193,14 @@ components:
           schema:
             $ref: '#/components/schemas/Error'
     Unavailable:
-      description: The server is shutting down.
+      description: |
+        `unavailable`: the server is shutting down, or the database stayed busy past the
+        server's wait (a request may come back after `Retry-After` seconds).
+      headers:
+        Retry-After:
+          description: Seconds to wait before trying again.
+          schema:
+            type: integer
       content:
         application/json:
           schema:

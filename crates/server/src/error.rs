@@ -200,6 +200,10 @@ impl From<StoreError> for ApiError {
             StoreError::NotFound => ApiError::no_job(),
             StoreError::Conflict(m) => ApiError::Conflict(m),
             StoreError::QuotaExceeded(q) => ApiError::Quota(q),
+            // Contention, not a fault: the client may come back (503 with Retry-After).
+            e if e.is_busy() => {
+                ApiError::Unavailable("the database is busy; try again shortly".into())
+            }
             other => ApiError::Internal(other.into()),
         }
     }
@@ -239,6 +243,12 @@ impl IntoResponse for ApiError {
             response
                 .headers_mut()
                 .insert(header::RETRY_AFTER, HeaderValue::from(*retry_after));
+        }
+        if let ApiError::Unavailable(_) = &self {
+            // Shutting down, busy, or a client gone: a second is the right order for all three.
+            response
+                .headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
         }
         if status == StatusCode::UNAUTHORIZED {
             response

@@ -209,21 +209,33 @@ async fn reap_expired(store: Store, period: Duration, mut stop: watch::Receiver<
     }
 }
 
-/// Writes the point rows of large jobs a slice a transaction ([`Store::expand_next`]) until
-/// none is left, then waits for a new job (the work signal) or a second, until `stop` turns
-/// true. Between slices the writer is free for everyone's reports and leases.
+/// Writes the point rows of large jobs a slice a transaction ([`Store::expand_next`]) and
+/// deletes the rows of deleted jobs a slice a transaction ([`Store::purge_next`]) until neither
+/// has work, then waits for a new job or a deletion (the work signal) or a second, until `stop`
+/// turns true. Between slices the writer is free for everyone's reports and leases.
 async fn expand_jobs(store: Store, mut stop: watch::Receiver<bool>) {
     let work = store.work_signal();
     loop {
-        let wait = match store.expand_next().await {
-            Ok(0) => Duration::from_secs(1),
-            Ok(_) => Duration::ZERO,
+        let expanded = match store.expand_next().await {
+            Ok(n) => n > 0,
             Err(e) => {
                 tracing::warn!(error = %e, "writing the point rows of a job failed");
-                Duration::from_secs(1)
+                false
             }
         };
-        if wait.is_zero() {
+        let purged = match store.purge_next().await {
+            Ok(p) => {
+                if p.jobs > 0 {
+                    tracing::info!("a deleted job's last rows purged");
+                }
+                !p.is_idle()
+            }
+            Err(e) => {
+                tracing::warn!(error = %e, "deleting the rows of a deleted job failed");
+                false
+            }
+        };
+        if expanded || purged {
             if *stop.borrow() {
                 return;
             }
@@ -231,7 +243,7 @@ async fn expand_jobs(store: Store, mut stop: watch::Receiver<bool>) {
             continue;
         }
         tokio::select! {
-            _ = tokio::time::sleep(wait) => {}
+            _ = tokio::time::sleep(Duration::from_secs(1)) => {}
             _ = work.notified() => {}
             _ = stop.changed() => return,
         }

@@ -11,7 +11,7 @@ use crate::db::{to_i64, NOW_SQL};
 use crate::ledger::{self, count, Transition, STATE_SQL};
 use crate::points::PointState;
 use crate::quota::{check_quota, owner_use, OwnerUse};
-use crate::{chunk, expand, records};
+use crate::{chunk, expand};
 use crate::{Quota, Store, StoreError, User};
 
 /// A job's state (docs/api.md).
@@ -130,7 +130,8 @@ fn job_select() -> String {
         "SELECT j.id, j.name, u.name AS owner, j.owner_id, {STATE_SQL} AS state, j.total, j.done, \
          j.failed, j.running, j.queued, j.cached, j.created_at, j.updated_at, j.result_seq, \
          j.refine_cut \
-         FROM jobs j JOIN users u ON u.id = j.owner_id"
+         FROM jobs j JOIN users u ON u.id = j.owner_id \
+           AND NOT EXISTS (SELECT 1 FROM deletions d WHERE d.job_id = j.id)"
     )
 }
 
@@ -171,7 +172,10 @@ pub(crate) async fn job_on(conn: &mut SqliteConnection, id: i64) -> Result<JobIn
 }
 
 pub(crate) async fn job_exists(conn: &mut SqliteConnection, id: i64) -> Result<(), StoreError> {
-    let found: Option<i64> = sqlx::query_scalar("SELECT id FROM jobs WHERE id = ?")
+    // A deleted job is gone at once, while its rows are purged (crate::purge).
+    let found: Option<i64> = sqlx::query_scalar(
+        "SELECT id FROM jobs WHERE id = ?1 AND NOT EXISTS (SELECT 1 FROM deletions WHERE job_id = ?1)",
+    )
         .bind(id)
         .fetch_optional(conn)
         .await?;
@@ -472,25 +476,6 @@ impl Store {
         tx.commit().await?;
         self.signal_work();
         Ok(info)
-    }
-
-    /// Deletes a job and its points. Leases on its points stop holding.
-    pub async fn delete_job(&self, id: i64) -> Result<(), StoreError> {
-        let mut tx = self.begin_write().await?;
-        // Its records first, while its points still say which they are.
-        records::delete_for_job(&mut tx, id).await?;
-        let n = sqlx::query("DELETE FROM jobs WHERE id = ?")
-            .bind(id)
-            .execute(&mut *tx)
-            .await?
-            .rows_affected();
-        tx.commit().await?;
-        self.forget_spec(id);
-        if n == 0 {
-            Err(StoreError::NotFound)
-        } else {
-            Ok(())
-        }
     }
 
     /// The job's point counts by state, counted from the points themselves (slow for big

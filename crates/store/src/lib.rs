@@ -14,7 +14,8 @@
 //!   [`Store::expand_next`]);
 //!   [`Store::job`] / [`Store::list_jobs`] give [`JobInfo`] (state and [`Progress`] come from
 //!   counters in the job row, never from counting points); [`Store::change_job`] applies a
-//!   [`JobAction`]; [`Store::retry_failed`], [`Store::delete_job`].
+//!   [`JobAction`]; [`Store::retry_failed`], [`Store::delete_job`] (the job is gone at once; its rows are
+//!   deleted a slice at a time afterwards: [`Store::purge_next`]).
 //! - Results: [`Store::points`] pages through finished points ([`StoredPoint`]),
 //!   [`Store::stream_points`] streams them all with flat memory, [`Store::results_since`] reads
 //!   them in completion order from a cursor (what a live diagram fetches).
@@ -81,6 +82,7 @@ mod jobs;
 mod ledger;
 mod metrics;
 mod points;
+mod purge;
 mod queue;
 mod quota;
 mod reclaim;
@@ -100,6 +102,7 @@ pub use expand::{EXPAND_AHEAD, EXPAND_SLICE};
 pub use jobs::{JobAction, JobFilter, JobInfo, JobState, Progress};
 pub use metrics::QueueMetrics;
 pub use points::{ComputedBy, PointSource, PointState, StoredOutcome, StoredPoint, Trust};
+pub use purge::{Purged, PURGE_SLICE};
 pub use queue::{remote_holder, LOCAL_HOLDER};
 pub use quota::{Quota, QuotaExceeded, QuotaKind};
 /// The lease vocabulary, defined below the store so that workers need not link it.
@@ -137,6 +140,23 @@ pub enum StoreError {
     /// A per-user limit would be passed (API: 429 `quota_exceeded`); nothing was created.
     #[error("{0}")]
     QuotaExceeded(QuotaExceeded),
+}
+
+impl StoreError {
+    /// Whether this is contention, not a fault: no connection came free within the pool's wait,
+    /// or SQLite's lock stayed taken past the busy timeout (another process on the file, a long
+    /// write). Trying again later may succeed (the API answers 503 with `Retry-After`).
+    pub fn is_busy(&self) -> bool {
+        match self {
+            StoreError::Database(sqlx::Error::PoolTimedOut) => true,
+            // SQLITE_BUSY (5) and SQLITE_LOCKED (6), with their extended codes (low byte).
+            StoreError::Database(sqlx::Error::Database(d)) => d
+                .code()
+                .and_then(|c| c.parse::<i32>().ok())
+                .is_some_and(|c| matches!(c & 0xff, 5 | 6)),
+            _ => false,
+        }
+    }
 }
 
 impl From<codec::CodecError> for StoreError {

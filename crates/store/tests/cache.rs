@@ -96,6 +96,7 @@ async fn overlapping_jobs_take_the_done_points_and_queue_the_rest() {
 
     // Deleting a leaves b's copies, bitwise.
     store.delete_job(a.id).await.unwrap();
+    store.purge_all().await.unwrap();
     let (after, _) = store.points(b.id, 0, 100).await.unwrap();
     assert_eq!(after, b_points);
     assert!(matches!(after[0].outcome, StoredOutcome::Result(..)));

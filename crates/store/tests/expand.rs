@@ -355,8 +355,10 @@ async fn a_cancelled_job_is_not_written_on() {
     );
     counters_agree(&d.store, big.id).await;
     d.store.delete_job(big.id).await.unwrap();
+    d.store.purge_all().await.unwrap();
     assert_eq!(written_rows(&pool).await, POINTS as i64);
     d.store.delete_job(first.id).await.unwrap();
+    d.store.purge_all().await.unwrap();
     assert_eq!(written_rows(&pool).await, 0);
 }
 

@@ -183,9 +183,11 @@ async fn a_database_of_the_previous_schema_is_migrated_and_served() {
     };
     assert_eq!((from(new_job), from(old_job)), (8, 1));
     store.delete_job(new_job).await.unwrap();
+    store.purge_all().await.unwrap();
     assert_results_are_the_kernels(&store, new_copy, &new_spec).await;
     store.delete_job(new_copy).await.unwrap();
     store.delete_job(old_job).await.unwrap();
+    store.purge_all().await.unwrap();
     assert_results_are_the_kernels(&store, copy, &old_spec).await;
     let records = record_count(&db).await;
     assert_eq!(records, 0, "no record outlives every point that named it");
