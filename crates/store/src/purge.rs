@@ -13,11 +13,11 @@ use sqlx::Row;
 use crate::db::{to_i64, NOW_SQL};
 use crate::{Store, StoreError};
 
-/// Point indices a purge transaction covers. A stored point costs SQLite about 25 us to delete
-/// on a database of a million results (its row, four or five index entries, one of them the
-/// random cache key): 2,048 hold the writer about 50 ms, short against a lease or a report's
-/// wait, and a job of a million results is gone in under a minute.
-pub const PURGE_SLICE: u64 = 2_048;
+/// Point indices a purge transaction covers. A stored point costs SQLite 40-75 us to delete on
+/// a database of a million results (its row and four or five index entries, one of them the
+/// random cache key; `delete_job_time`): 512 hold the writer for about 20-40 ms, short against
+/// a lease's or a report's own time, and a job of 250,000 results is gone in well under a minute.
+pub const PURGE_SLICE: u64 = 512;
 
 /// What one call of [`Store::purge_next`] did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
