@@ -9,9 +9,13 @@ use sqlx::SqliteConnection;
 
 use crate::{Store, StoreError};
 
-/// The stored JSON text of job `id`'s spec, read on `conn`.
+/// The stored JSON text of job `id`'s spec, read on `conn`; a deleted job has none (its rows
+/// are still being purged, crate::purge).
 async fn spec_json_on(conn: &mut SqliteConnection, id: i64) -> Result<String, StoreError> {
-    let json: Option<String> = sqlx::query_scalar("SELECT spec_json FROM jobs WHERE id = ?")
+    let json: Option<String> = sqlx::query_scalar(
+        "SELECT spec_json FROM jobs WHERE id = ?1 \
+           AND NOT EXISTS (SELECT 1 FROM deletions WHERE job_id = ?1)",
+    )
         .bind(id)
         .fetch_optional(conn)
         .await?;

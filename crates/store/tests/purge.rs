@@ -88,6 +88,10 @@ async fn a_deleted_job_is_gone_at_once_and_its_rows_a_slice_at_a_time() {
         store.points(a.id, 0, 10).await,
         Err(StoreError::NotFound)
     ));
+    assert!(matches!(
+        store.job_spec(a.id).await,
+        Err(StoreError::NotFound)
+    ));
     let listed: Vec<i64> = store
         .list_jobs(&JobFilter::default())
         .await
