@@ -1041,8 +1041,9 @@ paths:
       summary: The job's bifurcation diagram (one axis) or regime map (two axes), as PNG
       description: |
         One axis: the X and Y Poincare samples of every finished point against the swept
-        parameter (`var` picks the panels), coloured by regime with a legend or black as the
-        paper prints (`color`); diverged points are crosses along the bottom of the first panel.
+        parameter (`var` picks the panels), coloured by regime with a legend, a continuation
+        "both" job's by branch as the dashboard draws it (up blue, dots left; down orange, dots
+        right), or black as the paper prints (`color`); diverged points are crosses along the bottom of the first panel.
         Two axes: one cell per finished point coloured by regime, first axis along x, and beside
         it the heat map of the largest Lyapunov exponent when the job computed it (`var` and
         `color` do not apply). Axes are labelled in the paper's symbols (s, α, β, ζ, f; X, Y).
@@ -1064,11 +1065,10 @@ paths:
         - name: color
           in: query
           required: false
-          description: Colour samples by regime (with a legend), or draw them black.
+          description: Colour samples by regime (with a legend), by branch (a continuation both job's up and down branches in the page's two colours, its default; any other job is drawn by regime), or black.
           schema:
             type: string
-            enum: [regime, black]
-            default: regime
+            enum: [regime, branch, black]
       responses:
         '403':
           $ref: '#/components/responses/Forbidden'
@@ -1103,8 +1103,9 @@ paths:
       summary: The job's bifurcation diagram (one axis) or regime map (two axes), as SVG
       description: |
         One axis: the X and Y Poincare samples of every finished point against the swept
-        parameter (`var` picks the panels), coloured by regime with a legend or black as the
-        paper prints (`color`); diverged points are crosses along the bottom of the first panel.
+        parameter (`var` picks the panels), coloured by regime with a legend, a continuation
+        "both" job's by branch as the dashboard draws it (up blue, dots left; down orange, dots
+        right), or black as the paper prints (`color`); diverged points are crosses along the bottom of the first panel.
         Two axes: one cell per finished point coloured by regime, first axis along x, and beside
         it the heat map of the largest Lyapunov exponent when the job computed it (`var` and
         `color` do not apply). Axes are labelled in the paper's symbols (s, α, β, ζ, f; X, Y).
@@ -1126,11 +1127,10 @@ paths:
         - name: color
           in: query
           required: false
-          description: Colour samples by regime (with a legend), or draw them black.
+          description: Colour samples by regime (with a legend), by branch (a continuation both job's up and down branches in the page's two colours, its default; any other job is drawn by regime), or black.
           schema:
             type: string
-            enum: [regime, black]
-            default: regime
+            enum: [regime, branch, black]
       responses:
         '403':
           $ref: '#/components/responses/Forbidden'

@@ -7,6 +7,7 @@
 # Usage: bash .ci/browser.sh          (from anywhere; builds the debug binary if needed)
 # Env:   BROWSER_VENV  where playwright is installed when the system has none
 #                      (default target/browser-venv)
+#        BROWSER_TESTS which test files to run (default tests/browser/test_*.py)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -70,7 +71,7 @@ echo "server: $URL (pid $PID)"
 
 mkdir -p "$OUT"
 status=0
-for test in tests/browser/*.py; do
+for test in ${BROWSER_TESTS:-tests/browser/test_*.py}; do
   echo "--> $test"
   BASE_URL="$URL" TOKEN_ALICE="$TOKEN_ALICE" TOKEN_BOB="$TOKEN_BOB" OUT="$OUT" ROTORSWEEP_BIN="$BIN" \
     AXE_JS="$AXE_DIR/node_modules/axe-core/axe.min.js" \

@@ -9,29 +9,30 @@ use rotorsweep_kernel::{PointResult, Status};
 
 use crate::diagram::DOT_SAMPLES;
 use crate::map::{cells, extent};
+use crate::palette::{attractor_style, ATTRACTOR_COLOURS, BRANCH_COLOURS};
 use crate::style::{large_chart, series_legend, Extent};
 use crate::{DrawResult, Figure, Format};
 
-/// The two branches' colours: blue for the first (up), orange for the second (down).
-pub const BRANCH_COLORS: [RGBColor; 2] = [RGBColor(31, 119, 180), RGBColor(255, 127, 14)];
+/// The two branches' colours: blue for the first (up), orange for the second (down), the
+/// palette's ([`crate::palette::BRANCH_COLOURS`], the dashboard's too).
+pub const BRANCH_COLORS: [RGBColor; 2] = [rgb(BRANCH_COLOURS[0]), rgb(BRANCH_COLOURS[1])];
 
-/// The attractors' colours in order of their ids (ids past the palette are grey).
-const PALETTE: [RGBColor; 10] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(188, 189, 34),
-    RGBColor(23, 190, 207),
-    RGBColor(0, 0, 0),
-];
+const fn rgb([r, g, b]: [u8; 3]) -> RGBColor {
+    RGBColor(r, g, b)
+}
 
-/// The colour of attractor `id` in a [`BasinMap`].
+/// The attractors with a colour of their own in a [`BasinMap`] (the page patterns the later
+/// ones; a figure greys them).
+const COLOURED: usize = ATTRACTOR_COLOURS.len();
+
+/// The colour of attractor `id` in a [`BasinMap`]: the palette's for the first eight (the
+/// page's colours), grey past them.
 pub fn attractor_color(id: usize) -> RGBColor {
-    PALETTE.get(id).copied().unwrap_or(RGBColor(160, 160, 160))
+    if id < COLOURED {
+        rgb(attractor_style(id).0)
+    } else {
+        RGBColor(160, 160, 160)
+    }
 }
 
 /// Two branches of a continuation over the same values, X above Y, each branch's Poincare
@@ -201,14 +202,14 @@ impl Figure for BasinMap<'_> {
             ))
         }))?;
         // One legend entry per colour of the palette; the attractors past it share grey.
-        let more = self.labels.len().saturating_sub(PALETTE.len());
+        let more = self.labels.len().saturating_sub(COLOURED);
         let extra = (more > 0).then(|| format!("{more} more attractors"));
         let entries = self
             .labels
             .iter()
-            .take(PALETTE.len())
+            .take(COLOURED)
             .enumerate()
-            .chain(extra.iter().map(|l| (PALETTE.len(), l)));
+            .chain(extra.iter().map(|l| (COLOURED, l)));
         for (id, label) in entries {
             let color = attractor_color(id);
             chart

@@ -12,9 +12,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use rotorsweep_kernel::RegimeKind;
 
-use crate::palette::Marker;
+use crate::palette::{Marker, BRANCH_COLOURS, BRANCH_KEYS, CLASS_COUNT};
 use crate::style::{
-    draw_legend, large_chart, range_of, regime_class, Extent, Present, RegimeClass,
+    draw_legend, large_chart, range_of, regime_class, series_legend, Extent, Present, RegimeClass,
 };
 use crate::{pass, DrawResult, Figure, Format, PointSource, Results, Sample};
 
@@ -39,7 +39,20 @@ pub enum Coloring {
     Regime,
     /// Black, as the paper prints; diverged points' crosses red.
     Black,
+    /// A continuation "both" job's two branches in a colour each ([`BRANCH_COLOURS`], as the
+    /// dashboard draws them): points with an index below `grid` are the up branch, the others
+    /// the down branch (the spec's numbering); each sample a 2 x 2 dot, the up branch's just
+    /// left of its parameter's column and the down branch's just right of it, so that both
+    /// show where they coincide. Diverged points' crosses in the diverged colour.
+    Branches {
+        /// The grid's point count G.
+        grid: usize,
+    },
 }
+
+/// The grid codes of the two branches' samples (past 2 + every class's code).
+const UP: u8 = 2 + CLASS_COUNT as u8;
+const DOWN: u8 = UP + 1;
 
 /// A bifurcation diagram.
 pub struct Diagram<'a, S: PointSource> {
@@ -183,6 +196,17 @@ impl PixelGrid {
         }
     }
 
+    /// A branch sample: a 2 x 2 dot beside its column (the up branch's ending at it, the
+    /// down branch's starting just after it), as the page draws it.
+    fn dodge(&mut self, (px, py): (i32, i32), code: u8) {
+        let left = if code == UP { px - 1 } else { px + 1 };
+        for dx in 0..2 {
+            for dy in 0..2 {
+                self.set((left + dx, py + dy), code);
+            }
+        }
+    }
+
     /// Marks a pixel with `code` unless it holds a higher one: the highest class wins a
     /// pixel whatever the order the points are drawn in (the page's rule too).
     fn set(&mut self, (px, py): (i32, i32), code: u8) {
@@ -274,7 +298,8 @@ where
     // vertical run. Sparse: the samples sorted by class and drawn as discs (pluses) in that
     // order, so that the highest class is on top. Either way the picture does not depend on
     // the order the points come in.
-    let mut grid = (!big).then(|| {
+    let branches = matches!(spec.coloring, Coloring::Branches { .. });
+    let mut grid = (!big || branches).then(|| {
         let (xr, yr) = chart.plotting_area().get_pixel_range();
         PixelGrid::new(xr, yr)
     });
@@ -292,6 +317,8 @@ where
         let code = match spec.coloring {
             Coloring::Black => 1,
             Coloring::Regime => regime_class(s.kind).code() as u8 + 2,
+            Coloring::Branches { grid } if s.index < grid => UP,
+            Coloring::Branches { .. } => DOWN,
         };
         let pts = spec
             .var
@@ -302,7 +329,11 @@ where
         if let Some(grid) = grid.as_mut() {
             let marker = marker_of(code);
             for p in pts {
-                grid.mark(chart.backend_coord(&p), code, marker);
+                if code >= UP {
+                    grid.dodge(chart.backend_coord(&p), code);
+                } else {
+                    grid.mark(chart.backend_coord(&p), code, marker);
+                }
             }
         } else {
             sparse.extend(pts.map(|(x, y)| (code, x, y)));
@@ -311,6 +342,9 @@ where
     let color_of = |code: u8| {
         if code == 1 {
             BLACK
+        } else if code >= UP {
+            let [r, g, b] = BRANCH_COLOURS[usize::from(code - UP)];
+            RGBColor(r, g, b)
         } else {
             RegimeClass::all()
                 .nth(code as usize - 2)
@@ -343,11 +377,23 @@ where
     let mark_y = y0 + 0.02 * (y1 - y0);
     let cross = match spec.coloring {
         Coloring::Black => RED,
-        Coloring::Regime => regime_class(RegimeKind::Diverged).color(),
+        _ => regime_class(RegimeKind::Diverged).color(),
     };
     chart.draw_series(diverged.iter().map(|&x| Cross::new((x, mark_y), 3, cross)))?;
     if let Some(present) = spec.legend {
-        draw_legend(&mut chart, present)?;
+        if branches {
+            for ((_, label), [r, g, b]) in BRANCH_KEYS.iter().zip(BRANCH_COLOURS) {
+                chart
+                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+                    .label(*label)
+                    .legend(move |(x, y)| {
+                        Rectangle::new([(x, y - 5), (x + 10, y + 5)], RGBColor(r, g, b).filled())
+                    });
+            }
+            series_legend(&mut chart)?;
+        } else {
+            draw_legend(&mut chart, present)?;
+        }
     }
     Ok(())
 }
@@ -357,7 +403,7 @@ fn caption(var: Var, diverged: usize, coloring: Coloring) -> String {
     match (diverged, coloring) {
         (0, _) => var.label().to_owned(),
         (n, Coloring::Black) => format!("{} (red x: {n} diverged points)", var.label()),
-        (n, Coloring::Regime) => format!("{} (grey x: {n} diverged points)", var.label()),
+        (n, _) => format!("{} (grey x: {n} diverged points)", var.label()),
     }
 }
 
@@ -393,7 +439,7 @@ impl<S: PointSource> Figure for Diagram<'_, S> {
             } else {
                 var.label().to_owned()
             };
-            let legend = (i == 0 && self.coloring == Coloring::Regime).then_some(&sv.classes);
+            let legend = (i == 0 && self.coloring != Coloring::Black).then_some(&sv.classes);
             let spec = PanelSpec {
                 caption: &caption,
                 xlabel: &self.param,

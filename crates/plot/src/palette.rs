@@ -52,6 +52,56 @@ pub const COLOURS: [[u8; 3]; COLOURED_PERIODS + 3] = [
     [0x6e, 0x5e, 0x5a],
 ];
 
+/// A continuation "both" job's two branches (up, then down), drawn in a colour each instead
+/// of by regime: on the page and in its diagram.png/svg alike.
+pub const BRANCH_COLOURS: [[u8; 3]; 2] = [[0x1f, 0x5f, 0xbf], [0xe0, 0x82, 0x14]];
+
+/// The page's keys and legend words of the two branches.
+pub const BRANCH_KEYS: [(&str, &str); 2] = [
+    ("up", "up branch (ascending, dots left)"),
+    ("down", "down branch (descending, dots right)"),
+];
+
+/// The attractors' colours (a basin map, a basins job's shares): attractor `id` has colour
+/// `id % 8` and fill pattern `id / 8 % ATTRACTOR_PATTERNS.len()` ([`attractor_style`]), so
+/// that 40 ids look different before one repeats. Chosen by a search like the regime
+/// palette's: every pair at least [`MIN_ATTRACTOR_DIFFERENCE`] apart (CIEDE2000) under normal
+/// vision and the three simulated dichromacies, each at least [`MIN_BACKGROUND_DIFFERENCE`]
+/// from white and [`MIN_ATTRACTOR_REGIME_DIFFERENCE`] from every regime colour (an attractor
+/// is not mistaken for a regime on the map beside it); the unit tests hold them to it.
+pub const ATTRACTOR_COLOURS: [[u8; 3]; 8] = [
+    [0x3d, 0x82, 0x81],
+    [0x00, 0x00, 0xfe],
+    [0x91, 0x69, 0xff],
+    [0xb0, 0x00, 0x00],
+    [0x50, 0x3f, 0x79],
+    [0x7e, 0x39, 0x44],
+    [0x81, 0x93, 0x6c],
+    [0x86, 0xd2, 0x67],
+];
+
+/// The smallest difference of two [`ATTRACTOR_COLOURS`] under any of the four visions.
+pub const MIN_ATTRACTOR_DIFFERENCE: f64 = 16.0;
+
+/// The smallest difference of an attractor colour from a regime colour, any vision.
+pub const MIN_ATTRACTOR_REGIME_DIFFERENCE: f64 = 6.0;
+
+/// The fill patterns of attractors past the eighth (white lines over the colour): none, then
+/// diagonal, anti-diagonal, horizontal and vertical stripes.
+pub const ATTRACTOR_PATTERNS: [&str; 5] = [
+    "solid",
+    "diagonal",
+    "antidiagonal",
+    "horizontal",
+    "vertical",
+];
+
+/// Attractor `id`'s colour and pattern (an index into [`ATTRACTOR_PATTERNS`]).
+pub fn attractor_style(id: usize) -> ([u8; 3], usize) {
+    let n = ATTRACTOR_COLOURS.len();
+    (ATTRACTOR_COLOURS[id % n], id / n % ATTRACTOR_PATTERNS.len())
+}
+
 /// How a class's samples are drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Marker {
@@ -160,6 +210,21 @@ pub fn js_module() -> String {
             c.marker().name(),
             c.code()
         ));
+    }
+    out.push_str("];\n");
+    out.push_str("export const BRANCHES = [\n");
+    for ((key, label), [r, g, b]) in BRANCH_KEYS.iter().zip(BRANCH_COLOURS) {
+        out.push_str(&format!(
+            "  {{ key: '{key}', label: '{label}', colour: '#{r:02x}{g:02x}{b:02x}' }},\n"
+        ));
+    }
+    out.push_str("];\nexport const ATTRACTOR_COLOURS = [");
+    for [r, g, b] in ATTRACTOR_COLOURS {
+        out.push_str(&format!("'#{r:02x}{g:02x}{b:02x}', "));
+    }
+    out.push_str("];\nexport const ATTRACTOR_PATTERNS = [");
+    for p in ATTRACTOR_PATTERNS {
+        out.push_str(&format!("'{p}', "));
     }
     out.push_str("];\n");
     out
@@ -375,6 +440,34 @@ mod tests {
             worst.0,
             worst.1
         );
+    }
+
+    #[test]
+    fn attractor_colours_are_told_apart_from_each_other_white_and_the_regimes() {
+        let mut worst = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        for v in VISIONS {
+            for (i, a) in ATTRACTOR_COLOURS.iter().enumerate() {
+                worst.1 = worst.1.min(difference(*a, [255, 255, 255], v));
+                for b in ATTRACTOR_COLOURS.iter().take(i) {
+                    worst.0 = worst.0.min(difference(*a, *b, v));
+                }
+                for r in COLOURS.iter().chain(&BRANCH_COLOURS) {
+                    worst.2 = worst.2.min(difference(*a, *r, v));
+                }
+            }
+        }
+        println!("attractors: pairs {:.2}, white {:.2}, regimes {:.2}", worst.0, worst.1, worst.2);
+        assert!(worst.0 >= MIN_ATTRACTOR_DIFFERENCE, "pairs {:.2}", worst.0);
+        assert!(worst.1 >= MIN_BACKGROUND_DIFFERENCE, "white {:.2}", worst.1);
+        assert!(worst.2 >= MIN_ATTRACTOR_REGIME_DIFFERENCE, "regimes {:.2}", worst.2);
+        // 40 ids before a look repeats, and the page's module lists the same table.
+        let looks: std::collections::HashSet<_> = (0..40).map(attractor_style).collect();
+        assert_eq!(looks.len(), 40);
+        assert_eq!(attractor_style(40), attractor_style(0));
+        let js = js_module();
+        for [r, g, b] in ATTRACTOR_COLOURS.iter().chain(&BRANCH_COLOURS) {
+            assert!(js.contains(&format!("'#{r:02x}{g:02x}{b:02x}'")));
+        }
     }
 
     #[test]

@@ -70,6 +70,6 @@ fn basin_map_cells_take_their_attractors_colours() {
     // is whole: the legend sits in the upper right).
     assert!(3 * cells[1] < 2 * cells[0] + cells[0] / 10, "{cells:?}");
     let svg = String::from_utf8(render(&mut figure, Format::Svg).unwrap()).unwrap();
-    assert!(svg.contains("4 more attractors"));
-    assert!(!svg.contains("attractor 12"));
+    assert!(svg.contains("6 more attractors"));
+    assert!(svg.contains("attractor 7") && !svg.contains("attractor 8"));
 }

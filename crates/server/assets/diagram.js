@@ -16,6 +16,7 @@
 
 import { BACKGROUND, drawAxes, fitCanvas, fmt, marginFor, padded, plotArea } from './plot.js';
 import { h, NBSP } from './dom.js';
+import { BRANCHES } from './palette.js'; // refs: not a file (the server generates it)
 import { regimeColour, regimeKey, regimeLabel, regimeMarker, regimeOrder, rgbaWord, REGIME } from './regimes.js';
 
 const BG_WORD = rgbaWord(BACKGROUND);
@@ -36,10 +37,13 @@ const PANELS = [
 // A continuation "both" job's two branches, drawn in a colour each instead of by regime, as
 // dots BRANCH_DOT pixels square (one pixel is too thin to tell blue from orange), the up
 // branch's just left of its parameter and the down branch's just right of it, so that where
-// the branches coincide (most of a sweep) both show side by side. The legend says so.
+// the branches coincide (most of a sweep) both show side by side. The legend says so. Colours
+// and words are the server's palette's (rotorsweep_plot::palette::BRANCH_COLOURS): its
+// diagram.png/svg draws the branches the same way.
+const LOOK = Object.fromEntries(BRANCHES.map((b) => [b.key, b]));
 const BRANCH = {
-  up: { colour: '#1f5fbf', label: 'up branch (ascending, dots left)', order: -2, side: -1 },
-  down: { colour: '#e08214', label: 'down branch (descending, dots right)', order: -1, side: 1 },
+  up: { colour: LOOK.up.colour, label: LOOK.up.label, order: -2, side: -1 },
+  down: { colour: LOOK.down.colour, label: LOOK.down.label, order: -1, side: 1 },
 };
 const BRANCH_DOT = 2;
 // Below this many samples in view, a regime's samples are squares of SPARSE_DOT CSS pixels, not
@@ -281,12 +285,14 @@ export class Diagram {
           'span',
           { class: 'muted' },
           'wheel: zoom s (shift: the value) · drag: zoom to box · shift-drag: pan · ' +
-            'double-click: reset · click a sample: inspect its point',
+            'double-click: reset · click a sample: inspect its point · touch: pinch to zoom, one finger pans',
         ),
       ),
-      this.legend,
+      // The legend under the panels and their readout: it grows as regimes arrive during a
+      // run, and above them it pushed the plot down under the reader's pointer.
       h('div', { class: 'panels' }),
       this.readout,
+      this.legend,
     );
     root.querySelector('#d-black').addEventListener('change', (e) => {
       this.black = e.target.checked;
@@ -754,6 +760,73 @@ if (panel.key === 'lle') {
       this.interact();
     });
     c.addEventListener('dblclick', () => this.reset());
+    this.attachTouch(panel);
+  }
+
+  /**
+   * Touch, by pointer events: one finger pans both axes, two pinch the parameter axis (the
+   * value under the fingers' middle stays under it), a tap without a move inspects the point
+   * under it as a click does. Each gesture is measured from where its fingers went down and
+   * the view they found (a finger more or less starts a new one), so that a slow redraw loses
+   * no movement. The canvas's touch-action is none (style.css): the page scrolls elsewhere.
+   */
+  attachTouch(panel) {
+    const c = panel.canvas;
+    const touches = new Map();
+    let gesture = null;
+    const begin = (moved) => {
+      gesture = touches.size
+        ? { start: new Map(touches), xr: this.xRange(), yr: this.yRange(panel.key), moved }
+        : null;
+    };
+    c.addEventListener('pointerdown', (e) => {
+      if (e.pointerType !== 'touch' || !panel.area) return;
+      // No mouse events after it: the mouse handlers would take the finger for a drag box.
+      e.preventDefault();
+      touches.set(e.pointerId, this.at(panel, e));
+      begin(touches.size > 1 || (gesture !== null && gesture.moved));
+    });
+    c.addEventListener('pointermove', (e) => {
+      if (e.pointerType !== 'touch' || !gesture || !touches.has(e.pointerId)) return;
+      e.preventDefault();
+      touches.set(e.pointerId, this.at(panel, e));
+      const a = panel.area;
+      const ids = [...gesture.start.keys()].filter((k) => touches.has(k)).slice(0, 2);
+      const { xr, yr } = gesture;
+      if (ids.length === 2) {
+        const [p0, p1] = ids.map((k) => gesture.start.get(k));
+        const [q0, q1] = ids.map((k) => touches.get(k));
+        const d0 = Math.abs(p1.cx - p0.cx), d1 = Math.abs(q1.cx - q0.cx);
+        // Fingers one above the other say nothing about the parameter axis.
+        if (d0 < 10 || d1 < 10) return;
+        const w = ((xr[1] - xr[0]) * d0) / d1;
+        const mid = xr[0] + ((p0.cx + p1.cx) / 2 / a.width) * (xr[1] - xr[0]);
+        const left = mid - ((q0.cx + q1.cx) / 2 / a.width) * w;
+        this.view.x = [left, left + w];
+      } else if (ids.length === 1) {
+        const p = gesture.start.get(ids[0]), q = touches.get(ids[0]);
+        if (!gesture.moved && Math.abs(q.cx - p.cx) + Math.abs(q.cy - p.cy) <= 6) return;
+        const dx = ((q.cx - p.cx) / a.width) * (xr[1] - xr[0]);
+        const dy = ((q.cy - p.cy) / a.height) * (yr[1] - yr[0]);
+        this.view.x = [xr[0] - dx, xr[1] - dx];
+        this.view[panel.key + '_y'] = [yr[0] + dy, yr[1] + dy];
+      } else return;
+      gesture.moved = true;
+      this.interact();
+    });
+    const end = (e) => {
+      if (e.pointerType !== 'touch' || !touches.has(e.pointerId)) return;
+      const p = touches.get(e.pointerId);
+      const tap = gesture && !gesture.moved && touches.size === 1 && e.type === 'pointerup';
+      touches.delete(e.pointerId);
+      if (tap && p.inside) {
+        const index = this.pick(panel, p);
+        if (index !== null) this.onPick(index);
+      }
+      begin(true);
+    };
+    c.addEventListener('pointerup', end);
+    c.addEventListener('pointercancel', end);
   }
 
   showReadout(panel, p) {

@@ -87,6 +87,7 @@ export function showInspector(main, ctx, id, indexText) {
     ),
     h('h1', {}, `Point ${index} of job ${id}`),
     h('p', { class: 'error', id: 'i-error', role: 'alert' }),
+    h('p', { class: 'waiting', id: 'i-waiting', role: 'status', hidden: true }),
     h(
       'div',
       { class: 'inspector-head' },
@@ -128,12 +129,32 @@ export function showInspector(main, ctx, id, indexText) {
     dl.append(b);
   }
 
-  (async () => {
-    const point = await api(`/api/v1/jobs/${id}/points/${index}`);
-    if (stopped) return;
+  // An unfinished point: the page says so and asks again until it has finished (or its job
+  // stopped), then draws it. The point is read as the page of one from its index (200 with no
+  // point while it is not finished; the point route would answer 404 on every try).
+  let timer = 0;
+  const load = async () => {
     const job = await api(`/api/v1/jobs/${id}`);
     if (stopped) return;
     if (index + 1 >= job.progress.total) $('#i-next').hidden = true;
+    const page = await api(`/api/v1/jobs/${id}/points?offset=${index}&limit=1`);
+    if (stopped) return;
+    const point = page.points.length && page.points[0].index === index ? page.points[0] : null;
+    const waiting = $('#i-waiting');
+    if (!point) {
+      const active = ['queued', 'running', 'paused'].includes(job.state);
+      main.dataset.status = 'waiting';
+      waiting.hidden = false;
+      waiting.textContent = index >= job.progress.total
+        ? `Job ${id} has ${job.progress.total} points: there is no point ${index}.`
+        : active
+          ? `Point ${index} has not finished yet (the job is ${job.state}): this page shows it once it has.`
+          : `Point ${index} has no result: the job is ${job.state}.`;
+      if (active && index < job.progress.total) timer = setTimeout(() => load().catch(fail), job.state === 'paused' ? 4000 : 1000);
+      return;
+    }
+    waiting.hidden = true;
+    main.dataset.status = point.status;
     const r = point.regime || {};
     const pr = point.params;
     const rows = [
@@ -184,11 +205,13 @@ export function showInspector(main, ctx, id, indexText) {
       done('spectrum');
     });
     await Promise.all([tr, sp]);
-  })().catch(fail);
+  };
+  load().catch(fail);
 
   return {
     destroy() {
       stopped = true;
+      clearTimeout(timer);
     },
   };
 }

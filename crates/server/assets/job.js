@@ -145,7 +145,10 @@ export function showJob(main, ctx, id) {
         pick,
       );
       if (isBasinMap(s)) {
-        extra = new AttractorMap(root, id, s.sweep.map((a) => ({ param: a.param, values: axisValues(a) })));
+        // Under the regime map, on its plot area (the two line up cell for cell).
+        const maps = plot;
+        extra = new AttractorMap(root, id, s.sweep.map((a) => ({ param: a.param, values: axisValues(a) })),
+          () => maps.canvases[0].area || null);
       }
     }
   }
@@ -324,6 +327,7 @@ export function showJob(main, ctx, id) {
       stopped = true;
       clearTimeout(timer);
       plot?.destroy();
+      extra?.destroy();
     },
   };
 }

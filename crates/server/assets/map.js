@@ -7,9 +7,17 @@ import { BACKGROUND, drawAxes, fitCanvas, fmt, marginFor, plotArea } from './plo
 import { h, NBSP } from './dom.js';
 import { regimeColour, regimeKey, regimeLabel, regimeOrder, rgbaWord } from './regimes.js';
 
-const MARGIN = { left: 62, right: 90, top: 12, bottom: 40 };
+// The right side holds the LLE map's colour bar; the basin map under them (analysis.js) takes
+// the same margins, so that its cells line up with these.
+export const MAP_MARGIN = { left: 62, right: 90, top: 12, bottom: 40 };
 
-/** A diverging blue-white-red scale for t in [-1, 1]. */
+/** An axis's range over its cells: half a step beyond the first and last values. */
+export function cellRange(v) {
+  const n = v.length;
+  const d = n > 1 ? (v[n - 1] - v[0]) / (n - 1) : Math.abs(v[0]) * 0.1 || 1;
+  return [v[0] - d / 2, v[n - 1] + d / 2];
+}
+
 /**
  * The heat map's colour of an exponent v on a scale of +-scale: diverging (blue below zero,
  * red above) on a signed square root, so that a weakly chaotic cell (+0.05 of a scale of 1)
@@ -50,12 +58,14 @@ export class RegimeMaps {
     const img = (what) => ({ role: 'img', 'aria-label': `${what}: loading` });
     this.canvases = [h('canvas', { class: 'map', id: 'm-regime', dataset: { var: 'regime' }, ...img('regime map') })];
     if (lle) this.canvases.push(h('canvas', { class: 'map', id: 'm-lle', dataset: { var: 'lle' }, ...img('LLE heat map') }));
+    // The legend under the maps and their readout: it grows as regimes arrive during a run,
+    // and above them it pushed the maps down.
     root.replaceChildren(
       h('h2', {}, 'Regime map'),
-      this.legend,
       this.canvases[0],
       ...(lle ? [h('h2', {}, 'Largest Lyapunov exponent'), this.canvases[1]] : []),
       this.readout,
+      this.legend,
     );
     for (const c of this.canvases) this.attach(c);
     this.onResize = () => this.schedule();
@@ -90,10 +100,7 @@ export class RegimeMaps {
   }
 
   range(k) {
-    const v = this.axes[k].values;
-    const n = v.length;
-    const d = n > 1 ? (v[n - 1] - v[0]) / (n - 1) : Math.abs(v[0]) * 0.1 || 1;
-    return [v[0] - d / 2, v[n - 1] + d / 2];
+    return cellRange(this.axes[k].values);
   }
 
   /** The cells as an offscreen canvas, one pixel each, second axis upwards. */
@@ -135,7 +142,7 @@ export class RegimeMaps {
       const { ctx, width, height } = fitCanvas(canvas);
       ctx.fillStyle = BACKGROUND;
       ctx.fillRect(0, 0, width, height);
-      const area = plotArea(width, height, marginFor(ctx, height, this.range(1), MARGIN));
+      const area = plotArea(width, height, marginFor(ctx, height, this.range(1), MAP_MARGIN));
       ctx.imageSmoothingEnabled = false;
       ctx.drawImage(this.cells(layers[k]), area.left, area.top, area.width, area.height);
       drawAxes(ctx, area, this.range(0), this.range(1), this.axes[0].param, this.axes[1].param);

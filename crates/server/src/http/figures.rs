@@ -20,7 +20,7 @@ use rotorsweep_plot::{
     render, Coloring, Diagram, Format, Panel, PlotError, PointFigure, PointSource, RegimeMap,
     Sample, Vars, SPECTRUM_MAX_ORDER,
 };
-use rotorsweep_spec::JobSpec;
+use rotorsweep_spec::{Continuation, JobSpec};
 use rotorsweep_store::{Store, StoredOutcome};
 use tokio::runtime::Handle;
 
@@ -90,14 +90,32 @@ fn vars(params: &Params) -> Result<Vars, ApiError> {
     }
 }
 
-fn coloring(params: &Params) -> Result<Coloring, ApiError> {
+/// The `color` query word: regime, branch or black (None: absent).
+fn color_word(params: &Params) -> Result<Option<&'static str>, ApiError> {
     match params.text("color") {
-        None | Some("regime") => Ok(Coloring::Regime),
-        Some("black") => Ok(Coloring::Black),
+        None => Ok(None),
+        Some("regime") => Ok(Some("regime")),
+        Some("branch") => Ok(Some("branch")),
+        Some("black") => Ok(Some("black")),
         Some(other) => Err(ApiError::invalid_parameter(
             "color",
-            format!("color must be regime or black, not {other:?}"),
+            format!("color must be regime, branch or black, not {other:?}"),
         )),
+    }
+}
+
+/// How a diagram colours its samples. A continuation "both" job draws its two branches in
+/// their colours, as the page does (the default, and `branch`); `branch` on any other job,
+/// which has no branches, is by regime.
+fn coloring(word: Option<&str>, spec: &JobSpec) -> Coloring {
+    let both = match spec.sweep.as_slice() {
+        [a] if a.continuation == Some(Continuation::Both) => Some(a.len()),
+        _ => None,
+    };
+    match (word, both) {
+        (Some("black"), _) => Coloring::Black,
+        (None | Some("branch"), Some(grid)) => Coloring::Branches { grid },
+        _ => Coloring::Regime,
     }
 }
 
@@ -162,7 +180,7 @@ async fn diagram(
 ) -> Result<Response, ApiError> {
     let size = size(&params, (1200, 900))?;
     let vars = vars(&params)?;
-    let coloring = coloring(&params)?;
+    let color = color_word(&params)?;
     let job = state.store().job(id).await?;
     if job.progress.done == 0 {
         return Err(ApiError::Conflict(format!(
@@ -170,6 +188,7 @@ async fn diagram(
         )));
     }
     let spec = state.store().job_spec(id).await?;
+    let coloring = coloring(color, &spec);
     let source = StorePoints {
         store: state.store().clone(),
         handle: Handle::current(),
