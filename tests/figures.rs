@@ -252,3 +252,68 @@ fn figures_of_a_job_with_nothing_finished_are_conflicts() {
     assert_eq!(status, 409, "{body}");
     assert_error(&body, "conflict", None);
 }
+
+#[test]
+fn a_continuation_both_diagram_draws_its_branches_in_the_pages_colours() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("branches.db");
+    let token = user_add(&db, "alice", false);
+    let server = Server::start(&db, 1);
+    let both = server.submit(
+        &json!({"numerics": numerics(),
+                "sweep": [{"param": "s", "start": 0.5, "stop": 2.0, "step": 0.05, "continuation": "both"}]}),
+        &token,
+    );
+    let plain = server.submit(
+        &json!({"numerics": numerics(), "sweep": [{"param": "s", "start": 0.5, "stop": 2.0, "step": 0.05}]}),
+        &token,
+    );
+    server.wait_done(&both, &token, Duration::from_secs(120));
+    server.wait_done(&plain, &token, Duration::from_secs(120));
+    let png = |path: String| {
+        let (status, ct, bytes) = fetch(&server, &path, &token);
+        assert_eq!((status, ct.as_str()), (200, "image/png"), "{path}");
+        bytes
+    };
+    let of = |pixels: &[[u8; 3]], c: [u8; 3]| pixels.iter().filter(|p| **p == c).count();
+    // The branch colours of the page's served palette (generated from the figures' table).
+    let (status, _, js) = fetch(&server, "/assets/palette.js", &token);
+    assert_eq!(status, 200);
+    let js = String::from_utf8(js).unwrap();
+    let colour_of = |key: &str| {
+        let at = js.find(&format!("key: '{key}'")).expect(key);
+        let hex = js[at..].split("colour: '#").nth(1).expect("a colour");
+        let v = u32::from_str_radix(&hex[..6], 16).unwrap();
+        [(v >> 16) as u8, (v >> 8) as u8, v as u8]
+    };
+    let (up, down) = (colour_of("up"), colour_of("down"));
+    assert_ne!(up, down);
+    // By default (and with color=branch) both branches in those colours; by regime, neither.
+    let (_, _, branch) = decode_png(&png(format!("/api/v1/jobs/{both}/diagram.png")));
+    let (_, _, named) = decode_png(&png(format!(
+        "/api/v1/jobs/{both}/diagram.png?color=branch"
+    )));
+    let (_, _, regime) = decode_png(&png(format!(
+        "/api/v1/jobs/{both}/diagram.png?color=regime"
+    )));
+    assert!(
+        of(&branch, up) > 200 && of(&branch, down) > 200,
+        "{} {}",
+        of(&branch, up),
+        of(&branch, down)
+    );
+    assert_eq!(branch, named);
+    assert_eq!((of(&regime, up), of(&regime, down)), (0, 0));
+    // The SVG's legend names the branches as the page's legend does.
+    let (_, _, svg) = fetch(&server, &format!("/api/v1/jobs/{both}/diagram.svg"), &token);
+    let (texts, _, _) = svg_texts(&svg);
+    assert!(
+        texts.iter().any(|t| t.starts_with("up branch")),
+        "{texts:?}"
+    );
+    // A job without branches: color=branch is by regime.
+    assert_eq!(
+        png(format!("/api/v1/jobs/{plain}/diagram.png?color=branch")),
+        png(format!("/api/v1/jobs/{plain}/diagram.png"))
+    );
+}

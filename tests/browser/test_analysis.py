@@ -21,6 +21,7 @@ Env: as test_dashboard.py (BASE_URL, TOKEN_ALICE, TOKEN_BOB, OUT, AXE_JS).
 """
 
 import os
+import re
 import sys
 import time
 
@@ -93,7 +94,9 @@ def basins(browser, bid, mid):
             wait_until(lambda: page.get_attribute("#b-readout", "data-attractor") == str(a["id"]), 5,
                        f"the readout of attractor {a['id']} at {v['value']}")
             text = page.inner_text("#b-readout")
-            assert f"attractor {a['id']} ({a['regime']}): share {a['share']:.3f} ({a['count']} of {data['samples']})" in text, text
+            m = re.search(r"attractor (\d+) \((.+?)\): share ([0-9.]+) \((\d+) of (\d+)\)", text)
+            assert m and (int(m[1]), m[2], int(m[4]), int(m[5])) == (a["id"], a["regime"], a["count"], data["samples"]), text
+            assert abs(float(m[3]) - a["share"]) < 1e-3, text
             stacked += below < 0.999
             if len(v["attractors"]) > 1:
                 print(f"basin chart hover: {text}")
@@ -171,8 +174,10 @@ def continuation_png(browser, cid, branches):
 
 def running(browser, sid, last):
     """The running job: the legend grows below the diagram without moving it; the inspector of
-    an unfinished point waits and then draws it by itself."""
-    ctx = browser.new_context(viewport={"width": 1280, "height": 900})
+    an unfinished point waits and then draws it by itself. Narrow (560 px), so that the
+    legend's entries wrap onto more lines as regimes arrive: above the plot they pushed it
+    down."""
+    ctx = browser.new_context(viewport={"width": 560, "height": 900})
     page = ctx.new_page()
     watch = Watch(page, "running job")
     page.goto(f"{BASE}/jobs/{sid}#token={ALICE}")
@@ -181,6 +186,7 @@ def running(browser, sid, last):
     page.wait_for_timeout(300)
     y0 = page.query_selector(xs).bounding_box()["y"]
     n0 = len(page.query_selector_all("#d-legend .entry"))
+    h0 = page.query_selector("#d-legend").bounding_box()["height"]
     insp = ctx.new_page()
     iwatch = Watch(insp, "unfinished point")
     insp.goto(f"{BASE}/jobs/{sid}/points/{last}")
@@ -199,8 +205,9 @@ def running(browser, sid, last):
     page.wait_for_selector("main[data-complete='1']", timeout=180_000)
     y1 = page.query_selector(xs).bounding_box()["y"]
     n1 = len(page.query_selector_all("#d-legend .entry"))
-    print(f"legend: {n0} -> {n1} entries during the run; the diagram's top at {y0} -> {y1}")
-    assert n1 > n0, (n0, n1)
+    h1 = page.query_selector("#d-legend").bounding_box()["height"]
+    print(f"legend: {n0} -> {n1} entries, {h0} -> {h1} px tall during the run; the diagram's top at {y0} -> {y1}")
+    assert n1 > n0 and h1 > h0, (n0, n1, h0, h1)
     assert abs(y1 - y0) < 0.5, (y0, y1)
     watch.check()
     iwatch.check()

@@ -456,10 +456,17 @@ mod tests {
                 }
             }
         }
-        println!("attractors: pairs {:.2}, white {:.2}, regimes {:.2}", worst.0, worst.1, worst.2);
+        println!(
+            "attractors: pairs {:.2}, white {:.2}, regimes {:.2}",
+            worst.0, worst.1, worst.2
+        );
         assert!(worst.0 >= MIN_ATTRACTOR_DIFFERENCE, "pairs {:.2}", worst.0);
         assert!(worst.1 >= MIN_BACKGROUND_DIFFERENCE, "white {:.2}", worst.1);
-        assert!(worst.2 >= MIN_ATTRACTOR_REGIME_DIFFERENCE, "regimes {:.2}", worst.2);
+        assert!(
+            worst.2 >= MIN_ATTRACTOR_REGIME_DIFFERENCE,
+            "regimes {:.2}",
+            worst.2
+        );
         // 40 ids before a look repeats, and the page's module lists the same table.
         let looks: std::collections::HashSet<_> = (0..40).map(attractor_style).collect();
         assert_eq!(looks.len(), 40);
