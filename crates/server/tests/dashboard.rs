@@ -479,7 +479,7 @@ async fn every_view_serves_the_page_and_assets_revalidate_by_etag() {
 #[tokio::test]
 async fn the_page_palette_is_the_figures_palette() {
     // /assets/palette.js, which regimes.js imports, is generated from the figures' table:
-    // every class's key, label, colour and marker, at its rank, and nothing else.
+    // every class's key, label, colour and marker, at its rank (the branches' have none).
     let s = Service::start().await;
     let r = s.get("/assets/palette.js", None).await;
     assert_eq!(r.status(), StatusCode::OK);
@@ -491,7 +491,7 @@ async fn the_page_palette_is_the_figures_palette() {
     let js = r.text().await.unwrap();
     let entries: Vec<&str> = js
         .lines()
-        .filter(|l| l.trim_start().starts_with("{ key:"))
+        .filter(|l| l.trim_start().starts_with("{ key:") && l.contains("rank:"))
         .collect();
     let classes: Vec<rotorsweep_plot::RegimeClass> = rotorsweep_plot::RegimeClass::all().collect();
     assert_eq!(entries.len(), classes.len());
