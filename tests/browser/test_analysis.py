@@ -146,8 +146,14 @@ def basins(browser, bid, mid):
         want_id = amap["points"][i * n2 + j]
         wait_until(lambda: page.get_attribute("#a-readout", "data-attractor") == str(want_id), 5, f"the readout of start {i * n2 + j}")
     print(f"basin map hover: {page.inner_text('#a-readout')}")
-    audit(page, f"basin map job {mid}")
     shot(page, "analysis-basin-map.png")
+    # A click on the last start pointed at opens its inspector.
+    page.mouse.click(ba["x"] + left + 6.5 * w / 7, ba["y"] + top + (n2 - 1 - 2 + 0.5) * h / n2)
+    page.wait_for_url(f"**/jobs/{mid}/points/{6 * n2 + 2}")
+    page.wait_for_selector("main[data-complete='1']", timeout=60_000)
+    page.go_back()
+    page.wait_for_selector(f"#a-map[data-cells='{len(amap['points'])}']", timeout=30_000)
+    audit(page, f"basin map job {mid}")
     watch.check()
     ctx.close()
     return looks["branches"]
@@ -174,10 +180,10 @@ def continuation_png(browser, cid, branches):
 
 def running(browser, sid, last):
     """The running job: the legend grows below the diagram without moving it; the inspector of
-    an unfinished point waits and then draws it by itself. Narrow (560 px), so that the
+    an unfinished point waits and then draws it by itself. Narrow (480 px), so that the
     legend's entries wrap onto more lines as regimes arrive: above the plot they pushed it
     down."""
-    ctx = browser.new_context(viewport={"width": 560, "height": 900})
+    ctx = browser.new_context(viewport={"width": 480, "height": 900})
     page = ctx.new_page()
     watch = Watch(page, "running job")
     page.goto(f"{BASE}/jobs/{sid}#token={ALICE}")
@@ -190,7 +196,12 @@ def running(browser, sid, last):
     insp = ctx.new_page()
     iwatch = Watch(insp, "unfinished point")
     insp.goto(f"{BASE}/jobs/{sid}/points/{last}")
-    insp.wait_for_selector("main[data-status='waiting']", timeout=30_000)
+    try:
+        insp.wait_for_selector("main[data-status='waiting']", timeout=30_000)
+    except Exception:
+        raise AssertionError(f"the inspector of point {last} never waited: status "
+                             f"{insp.get_attribute('main', 'data-status')!r}, error {insp.inner_text('#i-error')!r}, "
+                             f"job {api(f'/api/v1/jobs/{sid}', ALICE)['progress']}")
     waiting = insp.inner_text("#i-waiting")
     print(f"inspector of point {last} while the job runs: {waiting!r}")
     assert "not finished" in waiting, waiting
@@ -206,8 +217,14 @@ def running(browser, sid, last):
     y1 = page.query_selector(xs).bounding_box()["y"]
     n1 = len(page.query_selector_all("#d-legend .entry"))
     h1 = page.query_selector("#d-legend").bounding_box()["height"]
-    print(f"legend: {n0} -> {n1} entries, {h0} -> {h1} px tall during the run; the diagram's top at {y0} -> {y1}")
-    assert n1 > n0 and h1 > h0, (n0, n1, h0, h1)
+    panels = page.query_selector("#j-plot .panels").bounding_box()
+    legend = page.query_selector("#d-legend").bounding_box()
+    print(f"legend: {n0} -> {n1} entries, {h0} -> {h1} px tall during the run; the diagram's top at {y0} -> {y1}; "
+          f"the legend's top {legend['y']}, the panels' bottom {panels['y'] + panels['height']}")
+    assert n1 > n0, (n0, n1)
+    # Where it grows, it grows below the plot: the diagram did not move (and would have,
+    # with the legend above it, whenever its entries wrapped onto another line).
+    assert legend["y"] >= panels["y"] + panels["height"], (legend, panels)
     assert abs(y1 - y0) < 0.5, (y0, y1)
     watch.check()
     iwatch.check()

@@ -231,7 +231,7 @@ class AnalysisView {
  * cell edges are rounded to device pixels, so neighbouring cells meet without a seam.
  */
 export class AttractorMap extends AnalysisView {
-  constructor(root, id, axes, regimeArea = () => null) {
+  constructor(root, id, axes, regimeArea = () => null, onPick = null) {
     super(root, {
       prefix: 'a',
       title: 'Basin map: attractor of each start',
@@ -241,6 +241,24 @@ export class AttractorMap extends AnalysisView {
     });
     this.axes = axes;
     this.regimeArea = regimeArea;
+    // A click on a finished start opens its inspector, as on the regime map.
+    this.canvas.addEventListener('click', (e) => {
+      const a = this.plotArea;
+      if (!onPick || !a || !this.data) return;
+      const r = this.canvas.getBoundingClientRect();
+      const fx = (e.clientX - r.left - a.left) / a.width, fy = (e.clientY - r.top - a.top) / a.height;
+      if (!(fx >= 0 && fx < 1 && fy >= 0 && fy < 1)) return;
+      const { index, id } = this.cellAt(fx, fy);
+      if (id !== null && id !== undefined) onPick(index);
+    });
+  }
+
+  /** The start under the fractions (fx, fy) of the plot area: its index and attractor id. */
+  cellAt(fx, fy) {
+    const [a1, a2] = this.axes;
+    const n1 = a1.values.length, n2 = a2.values.length;
+    const i = Math.min(n1 - 1, Math.floor(fx * n1)), j = n2 - 1 - Math.min(n2 - 1, Math.floor(fy * n2));
+    return { i, j, index: i * n2 + j, id: this.data.points[i * n2 + j] };
   }
 
   entries(d) {
@@ -283,12 +301,11 @@ export class AttractorMap extends AnalysisView {
   describeAt(fx, fy) {
     const [a1, a2] = this.axes;
     const n1 = a1.values.length, n2 = a2.values.length;
-    const i = Math.min(n1 - 1, Math.floor(fx * n1)), j = n2 - 1 - Math.min(n2 - 1, Math.floor(fy * n2));
-    const id = this.data.points[i * n2 + j];
+    const { i, j, id } = this.cellAt(fx, fy);
     const where = `${a1.param} = ${fmt(a1.values[i], (a1.values[n1 - 1] - a1.values[0]) / 100)}   ` +
       `${a2.param} = ${fmt(a2.values[j], (a2.values[n2 - 1] - a2.values[0]) / 100)}   start ${i * n2 + j}: `;
     if (id === null || id === undefined) return { text: where + 'not finished', attractor: null };
-    return { text: where + `attractor ${id} (${this.regimes.get(id) ?? '?'})`, attractor: id };
+    return { text: where + `attractor ${id} (${this.regimes.get(id) ?? '?'}), click to inspect`, attractor: id };
   }
 }
 

@@ -148,7 +148,7 @@ export function showJob(main, ctx, id) {
         // Under the regime map, on its plot area (the two line up cell for cell).
         const maps = plot;
         extra = new AttractorMap(root, id, s.sweep.map((a) => ({ param: a.param, values: axisValues(a) })),
-          () => maps.canvases[0].area || null);
+          () => maps.canvases[0].area || null, pick);
       }
     }
   }
