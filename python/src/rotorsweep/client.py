@@ -458,11 +458,12 @@ class Job:
         width: int | None = None,
         height: int | None = None,
         var: Literal["x", "y", "both"] | None = None,
-        color: Literal["regime", "black"] | None = None,
+        color: Literal["regime", "branch", "black"] | None = None,
     ) -> Figure:
         """``GET .../diagram.png`` or ``.svg``: the bifurcation diagram (one axis) or the
-        regime map (two axes), as the job stands. 409 :class:`ApiError` before any point
-        has finished.
+        regime map (two axes), as the job stands; a continuation "both" job's branches in
+        the dashboard's two colours by default (``color="branch"``). 409 :class:`ApiError`
+        before any point has finished.
         """
         response = self.client.request(
             "GET",
