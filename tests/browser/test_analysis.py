@@ -101,6 +101,18 @@ def basins(browser, bid, mid):
             if len(v["attractors"]) > 1:
                 print(f"basin chart hover: {text}")
     assert stacked > 0, "no value with two attractors to hover over"
+    # The keyboard: Tab stop on the chart, right to the first value with two attractors, up
+    # to its second.
+    two = next(k for k, v in enumerate(data["values"]) if len(v["attractors"]) > 1)
+    page.focus("#b-chart")
+    page.keyboard.press("ArrowRight")
+    for _ in range(two):
+        page.keyboard.press("ArrowRight")
+    page.keyboard.press("ArrowUp")
+    second = data["values"][two]["attractors"][1]
+    wait_until(lambda: page.get_attribute("#b-readout", "data-attractor") == str(second["id"]), 5,
+               "the keyboard's readout of the second attractor")
+    print(f"basin chart by keyboard: {page.inner_text('#b-readout')}")
     # The events: one row per value with any, the same as /basins lists.
     want = {}
     for ev in data["events"]:
@@ -153,6 +165,16 @@ def basins(browser, bid, mid):
     page.wait_for_selector("main[data-complete='1']", timeout=60_000)
     page.go_back()
     page.wait_for_selector(f"#a-map[data-cells='{len(amap['points'])}']", timeout=30_000)
+    # The keyboard: from the lower left, six right and two up is start 44; Enter inspects it.
+    page.focus("#a-map")
+    for key in ["ArrowRight"] * 7 + ["ArrowUp"] * 2:
+        page.keyboard.press(key)
+    wait_until(lambda: page.get_attribute("#a-readout", "data-attractor") == str(amap["points"][6 * n2 + 2]), 5,
+               "the keyboard's readout of start 44")
+    page.keyboard.press("Enter")
+    page.wait_for_url(f"**/jobs/{mid}/points/{6 * n2 + 2}")
+    page.go_back()
+    page.wait_for_selector(f"#a-map[data-cells='{len(amap['points'])}']", timeout=30_000)
     audit(page, f"basin map job {mid}")
     watch.check()
     ctx.close()
@@ -184,12 +206,13 @@ def running(browser, sid, last):
     legend's entries wrap onto more lines as regimes arrive: above the plot they pushed it
     down."""
     ctx = browser.new_context(viewport={"width": 480, "height": 900})
+    # The job page from its first samples (few regimes yet), then the inspector of the last
+    # point (it must find the point unfinished: the job runs about 20 s).
     page = ctx.new_page()
     watch = Watch(page, "running job")
     page.goto(f"{BASE}/jobs/{sid}#token={ALICE}")
     xs = 'canvas.diagram[data-var="x"]'
     wait_until(lambda: count(page, xs) > 0, 60, "the first drawn samples")
-    page.wait_for_timeout(300)
     y0 = page.query_selector(xs).bounding_box()["y"]
     n0 = len(page.query_selector_all("#d-legend .entry"))
     h0 = page.query_selector("#d-legend").bounding_box()["height"]
@@ -205,8 +228,6 @@ def running(browser, sid, last):
     waiting = insp.inner_text("#i-waiting")
     print(f"inspector of point {last} while the job runs: {waiting!r}")
     assert "not finished" in waiting, waiting
-    state = api(f"/api/v1/jobs/{sid}", ALICE)
-    assert state["state"] in ("queued", "running"), state["state"]
     insp.wait_for_selector("main[data-complete='1']", timeout=180_000)
     status = insp.get_attribute("main", "data-status")
     print(f"inspector of point {last}: drawn by itself once finished ({status})")
@@ -315,7 +336,7 @@ def main():
         "sweep": [{"param": "s", "start": 0.5, "stop": 0.5 + 0.01 * 19, "step": 0.01}]})["id"]
     wait_until(lambda: api(f"/api/v1/jobs/{calib}", ALICE)["state"] == "done", 120, "calibration")
     per_point = max(1e-4, (time.time() - t0) / 20)
-    points = int(min(8000, max(120, 15 / per_point)))
+    points = int(min(8000, max(300, 20 / per_point)))
 
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)

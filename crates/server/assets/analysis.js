@@ -165,6 +165,16 @@ class AnalysisView {
     this.source = new Refresher(path, (d, e) => this.show(d, e));
     this.canvas.addEventListener('mousemove', (e) => this.hover(e));
     this.canvas.addEventListener('mouseleave', () => this.hover(null));
+    // The keyboard's pointer: arrows move it (a subclass's `step` says where), the readout
+    // says what it is on, as for the mouse's.
+    this.canvas.tabIndex = 0;
+    this.canvas.addEventListener('keydown', (e) => {
+      if (!this.data || !this.plotArea || e.ctrlKey || e.metaKey || e.altKey) return;
+      const f = this.step(e.key);
+      if (!f) return;
+      e.preventDefault();
+      this.showAt(f[0], f[1]);
+    });
     this.onResize = () => this.draw();
     window.addEventListener('resize', this.onResize);
   }
@@ -187,7 +197,8 @@ class AnalysisView {
     const entries = this.entries(d);
     legend(this.legend, entries);
     // The text alternative: the title and what the legend lists.
-    this.canvas.setAttribute('aria-label', `${this.title}: ${entries.map((e) => e[1]).join(', ') || 'nothing yet'}`);
+    this.canvas.setAttribute('aria-label', `${this.title}: ${entries.map((e) => e[1]).join(', ') || 'nothing yet'}. ` +
+      this.keys);
     this.draw();
   }
 
@@ -207,12 +218,17 @@ class AnalysisView {
   /** The pointer over the canvas (null: it left): the readout says what is under it. */
   hover(e) {
     const a = this.plotArea;
-    let text = null;
     if (e && a && this.data) {
       const r = this.canvas.getBoundingClientRect();
       const cx = e.clientX - r.left - a.left, cy = e.clientY - r.top - a.top;
-      if (cx >= 0 && cy >= 0 && cx < a.width && cy < a.height) text = this.describeAt(cx / a.width, cy / a.height);
+      if (cx >= 0 && cy >= 0 && cx < a.width && cy < a.height) return this.showAt(cx / a.width, cy / a.height);
     }
+    this.showAt(null);
+  }
+
+  /** The readout of the place at fractions (fx, fy) of the plot area (null: nowhere). */
+  showAt(fx, fy) {
+    const text = fx === null ? null : this.describeAt(fx, fy);
     if (!text) {
       this.readout.textContent = NBSP;
       delete this.readout.dataset.attractor;
@@ -241,6 +257,7 @@ export class AttractorMap extends AnalysisView {
     });
     this.axes = axes;
     this.regimeArea = regimeArea;
+    this.onPick = onPick;
     // A click on a finished start opens its inspector, as on the regime map.
     this.canvas.addEventListener('click', (e) => {
       const a = this.plotArea;
@@ -259,6 +276,29 @@ export class AttractorMap extends AnalysisView {
     const n1 = a1.values.length, n2 = a2.values.length;
     const i = Math.min(n1 - 1, Math.floor(fx * n1)), j = n2 - 1 - Math.min(n2 - 1, Math.floor(fy * n2));
     return { i, j, index: i * n2 + j, id: this.data.points[i * n2 + j] };
+  }
+
+  get keys() {
+    return 'Keys: arrows move between the starts, Enter inspects the start.';
+  }
+
+  /** Arrows move the keyboard's cell (from the lower left), Enter inspects it. */
+  step(key) {
+    const n1 = this.axes[0].values.length, n2 = this.axes[1].values.length;
+    const c = this.cursor || { i: 0, j: 0 };
+    if (key === 'Enter') {
+      const id = this.data.points[c.i * n2 + c.j];
+      if (this.cursor && this.onPick && id !== null && id !== undefined) this.onPick(c.i * n2 + c.j);
+      return null;
+    }
+    const move = { ArrowLeft: [-1, 0], ArrowRight: [1, 0], ArrowUp: [0, 1], ArrowDown: [0, -1] }[key];
+    if (!move) return null;
+    if (this.cursor) {
+      c.i = Math.max(0, Math.min(n1 - 1, c.i + move[0]));
+      c.j = Math.max(0, Math.min(n2 - 1, c.j + move[1]));
+    }
+    this.cursor = c;
+    return [(c.i + 0.5) / n1, (n2 - 1 - c.j + 0.5) / n2];
   }
 
   entries(d) {
@@ -327,6 +367,30 @@ export class BasinChart extends AnalysisView {
     });
     this.param = param;
     this.events = this.section.querySelector('#b-events');
+  }
+
+  get keys() {
+    return 'Keys: left and right move between the values, up and down between their attractors.';
+  }
+
+  /** Arrows move the keyboard's place: a value (left, right), an attractor in its bar (up,
+   * down); the middle of that segment. */
+  step(key) {
+    const n = this.data.values.length;
+    const c = this.cursor || { v: 0, a: 0 };
+    const move = { ArrowLeft: [-1, 0], ArrowRight: [1, 0], ArrowUp: [0, 1], ArrowDown: [0, -1] }[key];
+    if (!move || !n) return null;
+    if (this.cursor) {
+      c.v = Math.max(0, Math.min(n - 1, c.v + move[0]));
+      c.a = move[0] ? 0 : c.a + move[1];
+    }
+    const v = this.data.values[c.v];
+    c.a = Math.max(0, Math.min(v.attractors.length - 1, c.a));
+    this.cursor = c;
+    let below = 0;
+    for (let k = 0; k < c.a; k++) below += v.attractors[k].share;
+    const share = v.attractors.length ? v.attractors[c.a].share : 0;
+    return [(v.value - this.xr[0]) / (this.xr[1] - this.xr[0]), 1 - below - share / 2];
   }
 
   entries(d) {
