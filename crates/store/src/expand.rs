@@ -184,13 +184,13 @@ impl Store {
         let Some((from, total)) = unwritten(&mut *conn, job_id).await? else {
             return Ok(Extension::Nothing);
         };
-        // The range, and the slice written instead when the cache has some of it; their keys
-        // hashed once, with the writer held: about a microsecond a point.
+        // The range's keys, hashed with the writer held (about a microsecond a point): only
+        // the range's, since a range is what a lease takes nearly always; the larger slice
+        // written instead when the cache has some of it hashes its own (a lease of 256 had
+        // hashed 1,024 keys, four a leased point).
         let to = total.min(from + want.max(1));
-        let slice_to = total.min(from + want.clamp(1024, EXPAND_SLICE));
-        let keys = keys_of(spec, from, to.max(slice_to));
-        let key_bytes = |end: u64| &keys[..(end - from) as usize * CACHE_KEY_LEN];
-        if !any_cached(&mut *conn, job_id, owner_id, key_bytes(to)).await? {
+        let keys = keys_of(spec, from, to);
+        if !any_cached(&mut *conn, job_id, owner_id, &keys).await? {
             claim_range(&mut *conn, job_id, seq, (from, to, total)).await?;
             self.count_cache(0, to - from);
             return Ok(Extension::Range(from, to));
@@ -198,8 +198,14 @@ impl Store {
         if *written >= LEASE_EXPAND_MAX {
             return Ok(Extension::Nothing);
         }
-        let to = slice_to;
-        let hits = write_slice(conn, job_id, owner_id, (from, to, total), key_bytes(to)).await?;
+        let range_to = to;
+        let to = total.min(from + want.clamp(1024, EXPAND_SLICE));
+        let keys = if to == range_to {
+            keys
+        } else {
+            keys_of(spec, from, to)
+        };
+        let hits = write_slice(conn, job_id, owner_id, (from, to, total), &keys).await?;
         self.count_cache(hits as u64, to - from - hits as u64);
         *written += to - from;
         Ok(Extension::Rows)
