@@ -74,7 +74,9 @@ fn a_deleted_job_is_gone_at_once_and_purged_after_a_kill_9() {
     let big = server.submit(&spec(6_000, 0.5), &alice);
     let kept = server.submit(&spec(50, 0.7), &alice);
     server.wait_done(&big, &alice, Duration::from_secs(300));
+    server.wait_done(&kept, &alice, Duration::from_secs(300));
     let kept_before = server.all_points(&kept, &alice, 1000);
+    assert_eq!(kept_before.len(), 50);
     let pool = raw(&db);
     assert_eq!(
         count(
