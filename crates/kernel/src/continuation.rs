@@ -392,14 +392,14 @@ impl std::error::Error for StateError {}
 /// The encoded size of the state a point with these numerics ends in (for the cost model and
 /// limits), in saturating arithmetic: for CFE of order n, 4 n history numbers; for GL with
 /// memory L, the most a chain can hold, 2 (L + 1); for GL with full memory, what one point from
-/// rest holds, 2 (discard + keep) N (a chain grows it without bound).
+/// rest holds, 2 (discard + keep) N with the convergence phase at its cap (a chain grows it
+/// without bound).
 pub fn state_bytes(numerics: &Numerics) -> usize {
     let numbers = match numerics.operator {
         Operator::CfeEuler { order } => order.saturating_mul(4),
         Operator::Gl { memory: Some(m) } => m.saturating_add(1).saturating_mul(2),
         Operator::Gl { memory: None } => numerics
-            .discard
-            .saturating_add(numerics.keep)
+            .max_periods()
             .saturating_mul(numerics.steps_per_period)
             .saturating_mul(2),
     };

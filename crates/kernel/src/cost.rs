@@ -15,7 +15,8 @@
 //!
 //! The stages of a point ([`point_cost`]):
 //!
-//! 1. Integration: `(discard + keep) * N` RK4 steps, each feeding both fractional operators
+//! 1. Integration: `(discard + cap + keep) * N` RK4 steps (cap: the convergence phase at its
+//!    most, 0 without the mode), each feeding both fractional operators
 //!    (a CFE filter of order n: 2 (2n + 1) multiply-adds; GL: the sum over the history it holds,
 //!    at most `min(memory + 1, step)` terms, plus shifting that history).
 //! 2. The operators' memory: a CFE filter holds 4 (n + 1) numbers; GL its weights and history,
@@ -54,7 +55,7 @@ pub const TRAJECTORY_ROW_WORK: u64 = 5 * 200;
 /// The modelled cost of one point, stage by stage (module documentation).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PointCost {
-    /// RK4 steps of the reference trajectory, `(discard + keep) * N`.
+    /// RK4 steps of the reference trajectory, `(discard + cap + keep) * N`.
     pub steps: u64,
     /// RK4 steps of the perturbed trajectory (the kept window when the LLE is computed, else 0).
     pub lyapunov_steps: u64,
@@ -68,7 +69,8 @@ pub struct PointCost {
     pub operator_bytes: u64,
     /// Poincare rows recorded (`keep`).
     pub poincare_rows: u64,
-    /// Work of classifying the rows (period tests and the capped stretching test).
+    /// Work of classifying the rows (period tests and the capped stretching test) and of the
+    /// convergence phase's set comparisons.
     pub classify_work: u64,
     /// Peak bytes of the rows and of classifying them.
     pub rows_bytes: u64,
@@ -137,7 +139,8 @@ pub fn point_cost(p: &PointParams) -> PointCost {
     let nm = &p.numerics;
     let n = u(nm.steps_per_period);
     let keep = u(nm.keep);
-    let steps = u(nm.discard).saturating_add(keep).saturating_mul(n);
+    // The convergence phase counts at its cap (`Numerics::max_periods`): the most it runs.
+    let steps = u(nm.max_periods()).saturating_mul(n);
     let lyapunov_steps = if p.lyapunov.is_some() {
         keep.saturating_mul(n)
     } else {
@@ -219,15 +222,31 @@ pub fn point_cost(p: &PointParams) -> PointCost {
         .saturating_mul(3 * 4 * 2);
     let window = keep.min(MAX_STRETCH_ROWS as u64);
     let stretch_work = window.saturating_mul(window).saturating_mul(12);
+    // The convergence phase compares two blocks of B rows at each of its blocks: two directed
+    // distances and two sampling scales, B^2 pairs each (about 12 operations a pair); it holds
+    // two blocks of rows.
+    let (converge_work, converge_bytes) = match nm.converge {
+        Some(c) => {
+            let b = u(c.block_periods());
+            let blocks = u(c.max_periods()) / b.max(1);
+            let work = blocks
+                .saturating_mul(b.saturating_mul(b))
+                .saturating_mul(4 * 12);
+            (work, b.saturating_mul(2 * 4 * 8))
+        }
+        None => (0, 0),
+    };
     let classify_work = period_work
         .saturating_add(keep.saturating_mul(8))
-        .saturating_add(stretch_work);
+        .saturating_add(stretch_work)
+        .saturating_add(converge_work);
     // The rows (4 f64 each, grown by doubling: up to twice that), the converging test's
-    // residuals, the stretching's log-ratios.
+    // residuals, the stretching's log-ratios, the convergence phase's two blocks.
     let rows_bytes = keep
         .saturating_mul(4 * 8 * 2)
         .saturating_add(keep.saturating_mul(8))
-        .saturating_add(window.saturating_mul(8));
+        .saturating_add(window.saturating_mul(8))
+        .saturating_add(converge_bytes);
     let result_bytes = keep
         .saturating_mul(4 * 8)
         .saturating_add(RESULT_FIXED_BYTES);

@@ -40,6 +40,9 @@
 //!   state ([`compute_point_from`], [`compute_chain`]).
 //! - `benettin`: Benettin's accumulator (sum of logs, renormalisations, failure, exponent), one
 //!   for the scalar and the SIMD paths.
+//! - `converge`: the convergence mode ([`ConvergeOptions`], [`Convergence`]): blocks of
+//!   periods after the discard until the Poincare set stops changing, or a cap, before the kept
+//!   window; shared by the scalar and the SIMD paths.
 //! - `continuation`: a point started from its neighbour's final state ([`ContinuationState`]):
 //!   the semantics and the state's encoding.
 //! - `regime`: period-p / quasi-periodic / chaotic / diverged, with the evidence.
@@ -52,6 +55,7 @@
 mod batch;
 mod benettin;
 mod continuation;
+mod converge;
 pub mod cost;
 pub mod operator;
 mod params;
@@ -67,6 +71,7 @@ pub use batch::{
     compute_points_parallel_with, Engine,
 };
 pub use continuation::{state_bytes, ContinuationState, StateError, StateErrorKind};
+pub use converge::{ConvergeOptions, Convergence};
 pub use params::{
     DampingScale, InitialState, LyapunovOptions, Model, Numerics, Operator, Physical, PointParams,
     DEFAULT_FRICTION,

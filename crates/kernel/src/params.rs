@@ -1,5 +1,6 @@
 //! Parameters of one point: the physical set, its non-dimensional form (docs/model.md section 2),
 //! and the numerics (sections 3-4).
+use crate::converge::ConvergeOptions;
 
 /// The dimensional parameter set of the paper (section 4), SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -202,6 +203,10 @@ pub struct Numerics {
     pub keep: usize,
     /// A point whose R exceeds this bound is diverged.
     pub divergence_radius: f64,
+    /// `Some`: after the discard, run blocks of periods until the Poincare set stops changing
+    /// (or a cap) before the kept window (crate::converge's criterion); `None`: the fixed
+    /// discard (the paper's mode).
+    pub converge: Option<ConvergeOptions>,
 }
 
 impl Numerics {
@@ -212,6 +217,7 @@ impl Numerics {
         discard: 50,
         keep: 100,
         divergence_radius: 1e3,
+        converge: None,
     };
 
     /// The time step h = 2 pi / N.
@@ -219,9 +225,16 @@ impl Numerics {
         2.0 * std::f64::consts::PI / self.steps_per_period as f64
     }
 
-    /// Total RK4 steps of a point: (discard + keep) N.
+    /// Total RK4 steps of a point: (discard + keep) N, with the convergence phase at its
+    /// most (its cap in whole blocks) when the mode is on.
     pub fn total_steps(&self) -> usize {
-        (self.discard + self.keep) * self.steps_per_period
+        self.max_periods().saturating_mul(self.steps_per_period)
+    }
+
+    /// The most periods a point runs: discard + keep, plus the convergence phase's cap.
+    pub fn max_periods(&self) -> usize {
+        let phase = self.converge.map_or(0, |c| c.max_periods());
+        self.discard.saturating_add(phase).saturating_add(self.keep)
     }
 }
 

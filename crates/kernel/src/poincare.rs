@@ -5,7 +5,7 @@
 /// Whether a point ran to the end.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Status {
-    /// Ran all (discard + keep) periods inside the divergence bound.
+    /// Ran all its periods (discard, convergence phase, keep) inside the divergence bound.
     Ok,
     /// The state became non-finite or left the divergence radius during this period (0-based).
     Diverged {

@@ -2,6 +2,7 @@
 
 use crate::benettin::Benettin;
 use crate::continuation::{ContinuationState, StateError};
+use crate::converge::{Convergence, Converger};
 use crate::params::{LyapunovOptions, PointParams};
 use crate::poincare::{Poincare, Status};
 use crate::regime::{classify, Regime};
@@ -22,6 +23,8 @@ pub struct PointResult {
     pub max_r: f64,
     /// Fraction of the kept window's steps with R >= 1 (of the steps reached, if diverged).
     pub rub_fraction: f64,
+    /// How the convergence phase ended (None without the mode, `Numerics::converge`).
+    pub convergence: Option<Convergence>,
 }
 
 /// The raw outcome of running a point's trajectory, before classification.
@@ -32,22 +35,33 @@ pub(crate) struct Run {
     pub max_r2: f64,
     pub rub_steps: usize,
     pub kept_steps: usize,
+    pub convergence: Option<Convergence>,
 }
 
 /// Runs one point from `rotor` (its state at T_0 = 0, step counter 0: [`Rotor::new`] for the
-/// point's initial conditions, or a continuation state), calling `observe(k, state)` with the
-/// state at T_k for every step k of the kept window (before that step is taken). Returns the
-/// raw outcome and the rotor as the run left it (after the last step taken).
+/// point's initial conditions, or a continuation state), calling `observe(k, j, state)` with
+/// the state at T_k for every step k of the kept window (its j-th step, before that step is
+/// taken). Returns the raw outcome and the rotor as the run left it (after the last step
+/// taken).
+///
+/// The kept window starts after the discard, or with the convergence mode where the
+/// [`Converger`] says, at a period start; it lasts `keep` periods.
 pub(crate) fn run(
     p: &PointParams,
     mut rotor: Rotor,
-    mut observe: impl FnMut(usize, &[f64; 4]),
+    mut observe: impl FnMut(usize, usize, &[f64; 4]),
 ) -> (Run, Rotor) {
     let c = Coefficients::new(p);
     let n = p.numerics.steps_per_period;
     let table = ForcingTable::new(n);
-    let total = p.numerics.total_steps();
-    let first_kept = p.numerics.discard * n;
+    let discard_steps = p.numerics.discard.saturating_mul(n);
+    let kept_len = p.numerics.keep.saturating_mul(n);
+    // N = 0 runs no step: the mode has no periods to compare.
+    let mut converger = p.numerics.converge.filter(|_| n > 0).map(Converger::new);
+    let mut first_kept = match converger {
+        None => Some(discard_steps),
+        Some(_) => None,
+    };
     let mut poincare = Poincare::with_capacity(p.numerics.keep);
     let mut max_r2: f64 = 0.0;
     let mut rub_steps = 0usize;
@@ -55,18 +69,28 @@ pub(crate) fn run(
     let mut status = Status::Ok;
     let mut lyap = p.lyapunov.map(Lyapunov::new);
 
-    for k in 0..total {
-        if k >= first_kept {
+    let mut k = 0usize;
+    loop {
+        if first_kept.is_none() && k >= discard_steps && k.is_multiple_of(n) {
+            let conv = converger.as_mut().expect("converging");
+            if conv.at_boundary(&rotor.state) {
+                first_kept = Some(k);
+            }
+        }
+        if let Some(first) = first_kept.filter(|&f| k >= f) {
+            if k - first == kept_len {
+                break;
+            }
             let s = &rotor.state;
-            if k % n == 0 {
+            if k.is_multiple_of(n) {
                 poincare.push(s);
             }
             let r2 = s[0] * s[0] + s[2] * s[2];
             max_r2 = max_r2.max(r2);
             rub_steps += usize::from(r2 >= 1.0);
             kept_steps += 1;
-            observe(k, s);
-            if k == first_kept {
+            observe(k, k - first, s);
+            if k == first {
                 if let Some(l) = lyap.as_mut() {
                     l.start(&rotor);
                 }
@@ -77,8 +101,10 @@ pub(crate) fn run(
             break;
         }
         if let Some(l) = lyap.as_mut() {
-            l.step(&rotor, &c, &table, n, first_kept);
+            // Not started before the kept window (then `first_kept` is set).
+            l.step(&rotor, &c, &table, n, first_kept.unwrap_or(0));
         }
+        k += 1;
     }
     let lle = match (status, lyap) {
         (Status::Ok, Some(l)) => l.exponent(),
@@ -91,6 +117,7 @@ pub(crate) fn run(
         max_r2,
         rub_steps,
         kept_steps,
+        convergence: converger.map(|c| c.outcome()),
     };
     (run, rotor)
 }
@@ -152,7 +179,7 @@ impl Lyapunov {
 
 /// Computes one point with the scalar reference path.
 pub fn compute_point(p: &PointParams) -> PointResult {
-    let (run, _) = run(p, Rotor::new(p), |_, _| {});
+    let (run, _) = run(p, Rotor::new(p), |_, _, _| {});
     finish(run)
 }
 
@@ -170,6 +197,7 @@ pub(crate) fn finish(run: Run) -> PointResult {
         } else {
             run.rub_steps as f64 / run.kept_steps as f64
         },
+        convergence: run.convergence,
     }
 }
 
@@ -222,7 +250,7 @@ pub fn compute_point_from(
         Some(s) => s.rotor_for(p)?,
         None => Rotor::new(p),
     };
-    let (raw, rotor) = run(p, rotor, |_, _| {});
+    let (raw, rotor) = run(p, rotor, |_, _, _| {});
     let end = match raw.status {
         Status::Ok => Some(ContinuationState::of_rotor(&p.numerics, &rotor)),
         Status::Diverged { .. } => None,
@@ -253,10 +281,9 @@ pub fn compute_chain(
 fn sampled(p: &PointParams, rotor: Rotor, stride: usize) -> (Trajectory, PointResult) {
     let stride = stride.max(1);
     let h = p.numerics.h();
-    let first = p.numerics.discard * p.numerics.steps_per_period;
     let mut tr = Trajectory::default();
-    let (run, _) = run(p, rotor, |k, s| {
-        if (k - first).is_multiple_of(stride) {
+    let (run, _) = run(p, rotor, |k, j, s| {
+        if j.is_multiple_of(stride) {
             tr.t.push(k as f64 * h);
             tr.x.push(s[0]);
             tr.xdot.push(s[1]);

@@ -35,6 +35,7 @@ use super::layout::{DiscreteState, LaneLyapunov, Lanes, Row, Slot, Stats};
 use super::queue::Queue;
 use super::{step, Simd};
 use crate::benettin::Benettin;
+use crate::converge::Converger;
 use crate::operator::CfeFilter;
 use crate::params::{Operator, PointParams};
 use crate::poincare::{Poincare, Status};
@@ -55,7 +56,6 @@ impl<'q, 'a, const L: usize> Lanes<'q, 'a, L> {
             order,
             steps: nm.steps_per_period,
             discard: nm.discard,
-            total: nm.discard + nm.keep,
             keep: nm.keep,
             h: c.h,
             h2: c.h2,
@@ -137,9 +137,15 @@ impl<'q, 'a, const L: usize> Lanes<'q, 'a, L> {
         }
         self.active.0[i] = 1.0;
         let rows = self.keep;
+        let converger = p.numerics.converge.map(Converger::new);
         self.slots[i] = Some(Slot {
             index,
             period: 0,
+            first_kept: match converger {
+                None => Some(self.discard),
+                Some(_) => None,
+            },
+            converger,
             poincare: Poincare::with_capacity(rows),
             lyapunov: p.lyapunov.map(|options| LaneLyapunov {
                 benettin: Benettin::new(options),
@@ -174,6 +180,7 @@ impl<'q, 'a, const L: usize> Lanes<'q, 'a, L> {
             max_r2: self.max_r2.0[i],
             rub_steps: self.rub.0[i] as usize,
             kept_steps,
+            convergence: slot.converger.as_ref().map(|c| c.outcome()),
         };
         out.push((slot.index, finish(run)));
         self.park(i);
@@ -181,17 +188,16 @@ impl<'q, 'a, const L: usize> Lanes<'q, 'a, L> {
 
     /// Lanes in `bits` diverged on the step at `phase` of their current period.
     fn diverge(&mut self, bits: u64, phase: usize, out: &mut Vec<(usize, PointResult)>) {
-        let first_kept = self.discard * self.steps;
         for i in 0..self.width {
             if bits & (1 << i) == 0 {
                 continue;
             }
-            let period = self.slots[i].as_ref().expect("a live lane").period;
+            let slot = self.slots[i].as_ref().expect("a live lane");
+            let period = slot.period;
             let k = period * self.steps + phase;
-            let kept_steps = if k >= first_kept {
-                k - first_kept + 1
-            } else {
-                0
+            let kept_steps = match slot.first_kept {
+                Some(f) if k >= f * self.steps => k - f * self.steps + 1,
+                _ => 0,
             };
             self.finish_lane(i, Status::Diverged { period }, kept_steps, out);
             self.stats.divergences += 1;
@@ -241,11 +247,13 @@ impl<'q, 'a, const L: usize> Lanes<'q, 'a, L> {
             let Some(slot) = self.slots[i].as_mut() else {
                 continue;
             };
-            // Periods completed with this one (the kept window began at `discard`).
+            // Periods completed with this one (the kept window began at `first_kept`; a
+            // running Lyapunov lane is in it).
             let completed = slot.period + 1;
             slot.period += 1;
+            let first = slot.first_kept.unwrap_or(0);
             let due = match &slot.lyapunov {
-                Some(l) if l.running => l.benettin.due(completed - self.discard),
+                Some(l) if l.running => l.benettin.due(completed - first),
                 _ => false,
             };
             if !due {
@@ -272,17 +280,17 @@ impl<'q, 'a, const L: usize> Lanes<'q, 'a, L> {
     /// perturbed trajectories of lanes entering their kept window; then maybe a narrower width.
     fn boundary(&mut self, widths: &[usize; 3], out: &mut Vec<(usize, PointResult)>) {
         for i in 0..self.width {
-            self.refill(i, out);
+            self.refill_and_converge(i, out);
             let state = self.reference.state.map(|r| r.0[i]);
             let Some(slot) = self.slots[i].as_mut() else {
                 continue;
             };
-            if slot.period < self.discard {
+            let Some(first) = slot.first_kept.filter(|&f| slot.period >= f) else {
                 continue;
-            }
+            };
             self.kept.0[i] = 1.0;
             slot.poincare.push(&state);
-            if slot.period == self.discard {
+            if slot.period == first {
                 if let Some(l) = slot.lyapunov.as_mut() {
                     // `Lyapunov::start`: a copy of the reference displaced by d0 in X.
                     l.running = true;
@@ -361,7 +369,7 @@ impl<const L: usize> Lanes<'_, '_, L> {
     pub(super) fn refill(&mut self, i: usize, out: &mut Vec<(usize, PointResult)>) {
         loop {
             match &self.slots[i] {
-                Some(s) if s.period == self.total => {
+                Some(s) if s.first_kept.is_some_and(|f| s.period == f + self.keep) => {
                     let kept_steps = self.keep * self.steps;
                     self.finish_lane(i, Status::Ok, kept_steps, out);
                 }
@@ -374,6 +382,31 @@ impl<const L: usize> Lanes<'_, '_, L> {
                         break;
                     }
                 },
+            }
+        }
+    }
+
+    /// [`Lanes::refill`], then the convergence phase's step of lane i's point at this boundary
+    /// (`point::run`'s order: the converger sees the row before the kept window may start at
+    /// it). A point that starts a kept window of 0 periods here finishes at once, and the lane
+    /// takes the next point, so this loops.
+    fn refill_and_converge(&mut self, i: usize, out: &mut Vec<(usize, PointResult)>) {
+        loop {
+            self.refill(i, out);
+            let state = self.reference.state.map(|r| r.0[i]);
+            let Some(slot) = self.slots[i].as_mut() else {
+                return;
+            };
+            if slot.first_kept.is_some() || slot.period < self.discard {
+                return;
+            }
+            let conv = slot.converger.as_mut().expect("a converging lane");
+            if !conv.at_boundary(&state) {
+                return;
+            }
+            slot.first_kept = Some(slot.period);
+            if self.keep > 0 {
+                return;
             }
         }
     }

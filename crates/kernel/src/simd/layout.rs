@@ -6,6 +6,7 @@
 
 use super::queue::Queue;
 use crate::benettin::Benettin;
+use crate::converge::Converger;
 use crate::poincare::Poincare;
 use crate::rotor::ForcingTable;
 
@@ -78,6 +79,11 @@ pub(super) struct Slot {
     pub(super) index: usize,
     /// Periods completed: the lane is at k = period N + phase.
     pub(super) period: usize,
+    /// The period the kept window starts at: the discard, or (convergence mode) None until
+    /// the converger decides.
+    pub(super) first_kept: Option<usize>,
+    /// The convergence phase, for a point with the mode.
+    pub(super) converger: Option<Converger>,
     /// The rows recorded so far.
     pub(super) poincare: Poincare,
     /// The Lyapunov estimate, for a point that asks for one.
@@ -108,8 +114,6 @@ pub(super) struct Lanes<'q, 'a, const L: usize> {
     /// N, steps per period.
     pub(super) steps: usize,
     pub(super) discard: usize,
-    /// discard + keep.
-    pub(super) total: usize,
     pub(super) keep: usize,
     /// h, h / 2, h / 6 and the squared divergence radius (the same for every lane).
     pub(super) h: f64,
