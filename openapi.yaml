@@ -3016,7 +3016,7 @@ components:
       type: object
       description: >-
         docs/model.md sections 3-4. Beyond the per-field ranges, one point may take at most
-        100,000,000 RK4 steps ((discard + keep) * steps_per_period), and a full-memory GL point
+        100,000,000 RK4 steps ((discard + converge cap + keep) * steps_per_period), and a full-memory GL point
         (operator gl, memory null) at most 200,000: a 400 out_of_range with field `numerics`
         (or `numerics.memory`) otherwise.
       additionalProperties: false
@@ -3056,6 +3056,59 @@ components:
           nullable: true
           minimum: 1
           exclusiveMinimum: true
+        converge:
+          $ref: '#/components/schemas/ConvergeSpec'
+
+    ConvergeSpec:
+      type: object
+      nullable: true
+      additionalProperties: false
+      description: >-
+        docs/api.md `numerics.converge`, docs/model.md section 4: after the discard, run blocks
+        of `block` periods until the last two blocks' Poincare sets differ by at most
+        `tolerance` of the orbit's scale beyond their own sampling, or until `cap` periods; then
+        the kept window. Absent (or null): the paper's fixed discard. `{}` takes every default.
+        The cap counts in the job's cost (a point may run discard + cap + keep periods). Part of
+        the result cache key when set. Off by default for every kind of job, basins, basin maps
+        and continuation included (old specs keep their results and keys).
+      properties:
+        block:
+          type: integer
+          nullable: true
+          minimum: 2
+          maximum: 1024
+          description: Periods a block, default 64.
+        tolerance:
+          type: number
+          nullable: true
+          minimum: 1.0e-12
+          maximum: 0.5
+          description: The residual that counts as converged, relative to the orbit's scale; default 1e-4.
+        cap:
+          type: integer
+          nullable: true
+          minimum: 4
+          maximum: 100000
+          description: The most periods of the phase, at least two blocks; default 2000.
+
+    Convergence:
+      type: object
+      additionalProperties: false
+      required: [periods, residual, converged]
+      description: >-
+        How a point of the convergence mode (`numerics.converge`) ended its phase: the periods
+        it ran after the discard (whole blocks; fewer if it diverged in them), the last
+        residual (null if it diverged before two blocks ran), and whether the residual came
+        down to the tolerance (false: the cap was reached, or the point diverged first).
+      properties:
+        periods:
+          type: integer
+          minimum: 0
+        residual:
+          type: number
+          nullable: true
+        converged:
+          type: boolean
 
     OutputsSpec:
       type: object
@@ -3164,6 +3217,17 @@ components:
             d0:
               type: number
             renormalise_every:
+              type: integer
+        converge:
+          type: object
+          description: The point's numerics.converge, resolved (absent without the mode).
+          required: [block, tolerance, cap]
+          properties:
+            block:
+              type: integer
+            tolerance:
+              type: number
+            cap:
               type: integer
 
     Regime:
@@ -3285,6 +3349,8 @@ components:
         rub_fraction:
           type: number
           nullable: true
+        convergence:
+          $ref: '#/components/schemas/Convergence'
 
     Floats:
       type: array

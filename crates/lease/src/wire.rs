@@ -487,6 +487,38 @@ fn check_end_state(lease: &Lease, index: u64, outcome: &PointOutcome) -> Result<
 }
 
 /// Whether `r` can be point `index` of the lease's job: (field, message) when not.
+/// A point of the convergence mode reports its outcome, a plain point none; the periods are
+/// whole blocks within the cap (fewer, for a point that diverged in the phase), the residual a
+/// non-negative number (or NaN, a non-finite set), and converged only at or below the tolerance.
+fn check_convergence(
+    numerics: &rotorsweep_kernel::Numerics,
+    r: &rotorsweep_kernel::PointResult,
+    diverged: bool,
+) -> Result<(), (&'static str, String)> {
+    let bad = |m: &str| Err(("convergence", m.to_owned()));
+    let (opts, c) = match (numerics.converge, r.convergence) {
+        (None, None) => return Ok(()),
+        (None, Some(_)) => return bad("a point without numerics.converge has no convergence"),
+        (Some(_), None) => return bad("a point of numerics.converge reports its convergence"),
+        (Some(o), Some(c)) => (o, c),
+    };
+    if c.periods > opts.max_periods()
+        || (!diverged && !c.periods.is_multiple_of(opts.block_periods()))
+    {
+        return bad("the periods are whole blocks within the cap");
+    }
+    if c.residual.is_some_and(|v| v < 0.0 || v.is_infinite()) {
+        return bad("the residual is a non-negative number");
+    }
+    if c.converged && !c.residual.is_some_and(|v| v <= opts.tolerance) {
+        return bad("a converged point's residual is at most the tolerance");
+    }
+    if !diverged && c.residual.is_none() {
+        return bad("a point that ran its phase has a residual");
+    }
+    Ok(())
+}
+
 fn check_result(
     lease: &Lease,
     index: u64,
@@ -513,7 +545,7 @@ fn check_result(
                     format!("a diverged point has at most keep = {keep} rows, not {rows}"),
                 ));
             }
-            if period >= p.numerics.discard.saturating_add(keep) {
+            if period >= p.numerics.max_periods() {
                 return Err((
                     "diverged_at_period",
                     "past the last period of the job".to_owned(),
@@ -549,6 +581,7 @@ fn check_result(
     if !(0.0..=1.0).contains(&r.rub_fraction) {
         return Err(("rub_fraction", "rub_fraction is in 0..=1".to_owned()));
     }
+    check_convergence(&p.numerics, r, diverged)?;
     if diverged {
         if r.max_r.is_nan() || r.max_r < 0.0 {
             return Err(("max_r", "max_r is a non-negative number".to_owned()));

@@ -37,4 +37,13 @@ pub fn results_bitwise_eq(a: &PointResult, b: &PointResult) -> bool {
         && same_opt(a.lle, b.lle)
         && same_f64(a.max_r, b.max_r)
         && same_f64(a.rub_fraction, b.rub_fraction)
+        && match (a.convergence, b.convergence) {
+            (Some(x), Some(y)) => {
+                x.periods == y.periods
+                    && x.converged == y.converged
+                    && same_opt(x.residual, y.residual)
+            }
+            (None, None) => true,
+            _ => false,
+        }
 }

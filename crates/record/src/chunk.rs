@@ -5,7 +5,7 @@
 //! All numbers are little-endian. A record of `n` points is
 //!
 //! ```text
-//! header   "RSC1"  u32 n  u32 flags (0)
+//! header   "RSC1"  u32 n  u32 flags (0, or 1: the convergence columns follow the data)
 //! columns  n x u64 index          n x u8 outcome (0 ok, 1 diverged, 2 error)
 //!          n x u8 present bits (1 best period, 2 stretching, 4 regime LLE, 8 LLE, 16 end state)
 //!          n x u8 regime code (names::REGIME_NAMES; 255 for an error)
@@ -15,7 +15,12 @@
 //!          n x u32 error bytes
 //! data     each point's Poincare rows (poincare::ROW_BYTES a row, the layout of
 //!          [`crate::poincare`]), then each end state, then each error message (UTF-8)
+//! flags 1  n x u8 convergence bits (1 present, 2 converged, 4 residual)
+//!          n x u32 convergence periods   n x f64 convergence residual
 //! ```
+//!
+//! The flag is set exactly when a point of the record has a convergence outcome (the kernel's
+//! convergence mode), so a record of plain points is the same bytes as before the mode.
 //!
 //! The form is canonical: a value that is absent is written as zero, unknown bits and trailing
 //! bytes are refused, so a record read back and written again is the same bytes, and its
@@ -34,6 +39,14 @@ pub const MAGIC: [u8; 4] = *b"RSC1";
 pub const HEADER_BYTES: usize = 12;
 /// The bytes a point takes in the columns (its variable-length data apart).
 pub const POINT_COLUMN_BYTES: usize = 8 + 3 + 8 + 4 + 4 + 6 * 8 + 8 + 3 * 4;
+/// The bytes a point takes in the convergence columns (a record with flag 1).
+pub const CONVERGENCE_COLUMN_BYTES: usize = 1 + 4 + 8;
+/// The header flag of a record with convergence columns.
+pub const FLAG_CONVERGENCE: u32 = 1;
+
+use convergence::{CONV_CONVERGED, CONV_PRESENT, CONV_RESIDUAL};
+
+mod convergence;
 
 const BEST_PERIOD: u8 = 1;
 const STRETCHING: u8 = 2;
@@ -94,6 +107,9 @@ pub struct ChunkWriter {
     poincare: Vec<u8>,
     end_states: Vec<u8>,
     errors: Vec<u8>,
+    conv_bits: Vec<u8>,
+    conv_periods: Vec<u32>,
+    conv_residual: Vec<f64>,
 }
 
 fn small(n: usize) -> u32 {
@@ -169,6 +185,27 @@ impl ChunkWriter {
         self.end_len.push(small(end.len()));
         self.end_states.extend_from_slice(end);
         self.error_len.push(0);
+        match r.convergence {
+            Some(c) => {
+                let mut bits = CONV_PRESENT;
+                if c.converged {
+                    bits |= CONV_CONVERGED;
+                }
+                if c.residual.is_some() {
+                    bits |= CONV_RESIDUAL;
+                }
+                self.conv_bits.push(bits);
+                self.conv_periods.push(small(c.periods));
+                self.conv_residual.push(c.residual.unwrap_or(0.0));
+            }
+            None => self.push_no_convergence(),
+        }
+    }
+
+    fn push_no_convergence(&mut self) {
+        self.conv_bits.push(0);
+        self.conv_periods.push(0);
+        self.conv_residual.push(0.0);
     }
 
     /// Adds a failed point.
@@ -188,6 +225,7 @@ impl ChunkWriter {
         self.end_len.push(0);
         self.error_len.push(small(message.len()));
         self.errors.extend_from_slice(message.as_bytes());
+        self.push_no_convergence();
     }
 
     /// Adds a point of either kind.
@@ -205,16 +243,23 @@ impl ChunkWriter {
     /// The record's bytes.
     pub fn finish(self) -> Vec<u8> {
         let n = self.len();
+        let converging = self.conv_bits.iter().any(|b| b & CONV_PRESENT != 0);
         let mut out = Vec::with_capacity(
             HEADER_BYTES
                 + n * POINT_COLUMN_BYTES
                 + self.poincare.len()
                 + self.end_states.len()
-                + self.errors.len(),
+                + self.errors.len()
+                + if converging {
+                    n * CONVERGENCE_COLUMN_BYTES
+                } else {
+                    0
+                },
         );
         out.extend_from_slice(&MAGIC);
         out.extend_from_slice(&small(n).to_le_bytes());
-        out.extend_from_slice(&0u32.to_le_bytes());
+        let flags = if converging { FLAG_CONVERGENCE } else { 0 };
+        out.extend_from_slice(&flags.to_le_bytes());
         let u64s =
             |out: &mut Vec<u8>, v: &[u64]| v.iter().for_each(|x| out.extend(x.to_le_bytes()));
         let u32s =
@@ -236,6 +281,13 @@ impl ChunkWriter {
         out.extend_from_slice(&self.poincare);
         out.extend_from_slice(&self.end_states);
         out.extend_from_slice(&self.errors);
+        if converging {
+            out.extend_from_slice(&self.conv_bits);
+            u32s(&mut out, &self.conv_periods);
+            self.conv_residual
+                .iter()
+                .for_each(|x| out.extend(x.to_le_bytes()));
+        }
         out
     }
 }
@@ -258,6 +310,8 @@ pub struct ChunkView<'a> {
     data: &'a [u8],
     poincare_bytes: usize,
     end_bytes: usize,
+    /// The convergence columns (empty for a record without flag 1).
+    convergence: &'a [u8],
 }
 
 struct Cursor<'a> {
@@ -357,8 +411,9 @@ impl<'a> ChunkView<'a> {
             ));
         }
         let n = u32_at(header, 1) as usize;
-        if u32_at(header, 2) != 0 {
-            return Err(RecordError::new("a chunk record's flags are 0"));
+        let flags = u32_at(header, 2);
+        if flags & !FLAG_CONVERGENCE != 0 {
+            return Err(RecordError::new("a chunk record's flags are 0 or 1"));
         }
         if n > max_points {
             return Err(RecordError::new(format!(
@@ -372,6 +427,7 @@ impl<'a> ChunkView<'a> {
             data: &[],
             poincare_bytes: 0,
             end_bytes: 0,
+            convergence: &[],
         };
         let cols = view.cols();
         let (rows, ends, errors) = (
@@ -387,6 +443,15 @@ impl<'a> ChunkView<'a> {
         let data_len = usize::try_from(data_len)
             .map_err(|_| RecordError::new("the record's data lengths overflow"))?;
         view.data = c.take(data_len, "data")?;
+        if flags & FLAG_CONVERGENCE != 0 {
+            view.convergence = c.take(n * CONVERGENCE_COLUMN_BYTES, "convergence columns")?;
+            let bits = &view.convergence[..n];
+            if !bits.iter().any(|b| b & CONV_PRESENT != 0) {
+                return Err(RecordError::new(
+                    "a record with convergence columns has a point that converged or not",
+                ));
+            }
+        }
         if c.at != bytes.len() {
             return Err(RecordError::new(format!(
                 "{} bytes follow the record's data",
@@ -489,6 +554,7 @@ impl<'a> ChunkView<'a> {
                 if self.word(cols.error_len(), k) != 0 {
                     return Err(RecordError::at("error", "a computed point has no error"));
                 }
+                self.check_convergence(k)?;
             }
             ERROR => {
                 let blank = present == 0
@@ -500,7 +566,11 @@ impl<'a> ChunkView<'a> {
                     && self.long(cols.compute_ns(), k) == 0
                     && self.word(cols.rows(), k) == 0
                     && self.word(cols.end_len(), k) == 0;
-                if !blank {
+                if !blank
+                    || self
+                        .convergence_raw(k)
+                        .is_some_and(|(b, p, r)| b != 0 || p != 0 || r != 0)
+                {
                     return Err(RecordError::at("error", "a failed point has no result"));
                 }
             }
@@ -592,6 +662,7 @@ impl<'a> ChunkView<'a> {
                         lle: opt(LLE, 3),
                         max_r: self.float(4, k),
                         rub_fraction: self.float(5, k),
+                        convergence: self.convergence(k),
                     },
                     compute_ns: self.long(cols.compute_ns(), k),
                     end_state: (present & END_STATE != 0).then(|| self.data[e.0..e.1].to_vec()),

@@ -5,7 +5,8 @@
 //! "status": "ok" | "diverged", "diverged_at_period": n | null,
 //! "poincare": {"x": [...], "xdot": [...], "y": [...], "ydot": [...]},
 //! "regime": {"kind", "label", "period", "best_period", "period_residual", "stretching", "lle"},
-//! "lle": v | null, "max_r": v, "rub_fraction": v
+//! "lle": v | null, "max_r": v, "rub_fraction": v,
+//! "convergence": {"periods": n, "residual": v | null, "converged": b}   (convergence mode only)
 //! ```
 //!
 //! Floats are written by serde_json (shortest round-trip form) and read back with its
@@ -14,7 +15,7 @@
 //! written as null (and refused on reading). The readers of single fields ([`get`], [`as_f64`],
 //! ...) name the field at fault by its path; the spec crate reads a point's `params` with them.
 
-use rotorsweep_kernel::{Poincare, PointResult, Regime, Status};
+use rotorsweep_kernel::{Convergence, Poincare, PointResult, Regime, Status};
 use serde_json::{json, Map, Value};
 
 use crate::names::{regime_from_name, regime_name, regime_period, status_name};
@@ -73,6 +74,32 @@ pub fn result_fields(v: &mut Map<String, Value>, r: &PointResult) {
     v.insert("lle".into(), opt_num(r.lle));
     v.insert("max_r".into(), num(r.max_r));
     v.insert("rub_fraction".into(), num(r.rub_fraction));
+    // Only a point of the convergence mode has the field: a plain point's object is as before.
+    if let Some(c) = &r.convergence {
+        v.insert("convergence".into(), convergence_json(c));
+    }
+}
+
+/// The `convergence` object of a result of the convergence mode.
+pub fn convergence_json(c: &Convergence) -> Value {
+    json!({
+        "periods": c.periods,
+        "residual": opt_num(c.residual),
+        "converged": c.converged,
+    })
+}
+
+fn convergence_from_json(v: &Value) -> Result<Convergence, RecordError> {
+    let o = as_object(v, "convergence")?;
+    let p = "convergence";
+    let converged = get(o, p, "converged")?
+        .as_bool()
+        .ok_or_else(|| bad("convergence.converged", "expected true or false"))?;
+    Ok(Convergence {
+        periods: as_usize(get(o, p, "periods")?, "convergence.periods")?,
+        residual: opt_f64(get(o, p, "residual")?, "convergence.residual")?,
+        converged,
+    })
 }
 
 /// The result fields of a failed point: no rows, and nulls for the regime and the numbers.
@@ -224,6 +251,10 @@ pub fn result_from_json(v: &Value, given: Option<Poincare>) -> Result<PointResul
         lle: opt_f64(get(o, "", "lle")?, "lle")?,
         max_r: as_f64(get(o, "", "max_r")?, "max_r")?,
         rub_fraction: as_f64(get(o, "", "rub_fraction")?, "rub_fraction")?,
+        convergence: match o.get("convergence") {
+            None | Some(Value::Null) => None,
+            Some(c) => Some(convergence_from_json(c)?),
+        },
     })
 }
 

@@ -196,3 +196,83 @@ fn non_canonical_forms_are_refused() {
     b[at] = 0xff;
     assert!(decode(&b, n).is_err());
 }
+
+/// Points of the convergence mode (converged, capped, diverged in the phase) beside plain and
+/// failed points round-trip bitwise through flag 1's columns; a record of plain points keeps
+/// flag 0 and its old size; a convergence column that breaks the canonical form is refused.
+#[test]
+fn convergence_columns_round_trip_and_stay_canonical() {
+    let conv = |block, tolerance, cap, radius| {
+        let mut p = small(0.5, 1.9);
+        p.numerics.converge = Some(rotorsweep_kernel::ConvergeOptions {
+            block,
+            tolerance,
+            cap,
+        });
+        p.numerics.divergence_radius = radius;
+        compute_point(&p)
+    };
+    let converged = conv(4, 0.5, 40, 1e3);
+    let capped = conv(16, 1e-12, 32, 1e3);
+    let diverged = conv(16, 1e-12, 32, 0.2);
+    assert!(converged.convergence.unwrap().converged);
+    assert!(!capped.convergence.unwrap().converged);
+    assert_eq!(diverged.convergence.unwrap().residual, None);
+    let plain = compute_point(&small(0.5, 1.3));
+    let point = |index, result: &PointResult| ChunkPoint {
+        index,
+        outcome: Outcome::Computed {
+            result: result.clone(),
+            compute_ns: 9,
+            end_state: None,
+        },
+    };
+    let points = vec![
+        point(0, &converged),
+        point(1, &plain),
+        point(2, &capped),
+        ChunkPoint {
+            index: 3,
+            outcome: Outcome::Error("boom".into()),
+        },
+        point(4, &diverged),
+    ];
+    let bytes = encode(&points);
+    assert_eq!(bytes[8..12], 1u32.to_le_bytes());
+    let back = decode(&bytes, 10).unwrap();
+    for (a, b) in points.iter().zip(&back) {
+        match (&a.outcome, &b.outcome) {
+            (Outcome::Computed { result: x, .. }, Outcome::Computed { result: y, .. }) => {
+                assert!(results_bitwise_eq(x, y), "point {}", a.index)
+            }
+            (x, y) => assert_eq!(x, y),
+        }
+    }
+    assert_eq!(encode(&back), bytes);
+    // Plain points only: flag 0, no convergence columns.
+    let plain_only = encode(&points[1..2]);
+    assert_eq!(plain_only[8..12], 0u32.to_le_bytes());
+    let data = plain.poincare.len() * rotorsweep_record::poincare::ROW_BYTES;
+    assert_eq!(plain_only.len(), HEADER_BYTES + POINT_COLUMN_BYTES + data);
+    // Flag 1 without a point of the mode, an unknown bit, a residual without its bit.
+    let mut flagged = plain_only.clone();
+    flagged[8] = 1;
+    flagged.extend_from_slice(&[0u8; 13]);
+    assert!(ChunkView::parse(&flagged, 10).is_err());
+    let n = points.len();
+    let conv_at = bytes.len() - 13 * n;
+    let mut unknown = bytes.clone();
+    unknown[conv_at] |= 8;
+    assert!(ChunkView::parse(&unknown, 10).is_err());
+    let mut residual = bytes.clone();
+    // Point 4 diverged before two blocks: no residual bit, its residual column must be 0.
+    residual[conv_at + 5 * n + 8 * 4] = 1;
+    assert!(ChunkView::parse(&residual, 10).is_err());
+    let mut failed = bytes.clone();
+    failed[conv_at + 3] = 1;
+    assert!(ChunkView::parse(&failed, 10).is_err());
+    // Every truncation of the convergence columns is refused.
+    for cut in conv_at..bytes.len() {
+        assert!(ChunkView::parse(&bytes[..cut], 10).is_err());
+    }
+}

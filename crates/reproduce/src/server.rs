@@ -67,6 +67,14 @@ pub fn spec_for(param: AxisParam, params: &[PointParams]) -> Option<JobSpec> {
             discard: Some(u32::try_from(n.discard).ok()?),
             keep: Some(u32::try_from(n.keep).ok()?),
             divergence_radius: Some(n.divergence_radius),
+            converge: match n.converge {
+                None => None,
+                Some(c) => Some(rotorsweep_spec::ConvergeSpec {
+                    block: Some(u32::try_from(c.block).ok()?),
+                    tolerance: Some(c.tolerance),
+                    cap: Some(u32::try_from(c.cap).ok()?),
+                }),
+            },
         },
         outputs: OutputsSpec {
             lyapunov: Some(p0.lyapunov.is_some()),

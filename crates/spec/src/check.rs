@@ -199,16 +199,67 @@ fn check_numerics(spec: &JobSpec) -> Result<(), SpecError> {
         }
     }
     check_opt("numerics.divergence_radius", n.divergence_radius, &RADIUS)?;
-    // The kernel runs (discard + keep) * N steps in a usize.
+    if let Some(c) = &n.converge {
+        check_converge(c)?;
+    }
+    // The kernel runs (discard + cap + keep) * N steps in a usize.
     let r = n.resolve();
+    let phase = r.converge.map_or(0, |c| c.max_periods());
     let total = r
         .discard
-        .checked_add(r.keep)
+        .checked_add(phase)
+        .and_then(|p| p.checked_add(r.keep))
         .and_then(|p| p.checked_mul(r.steps_per_period));
     if total.is_none() {
         return Err(out_of_range(
             "numerics",
-            "(discard + keep) * steps_per_period overflows the step counter".into(),
+            "(discard + converge.cap + keep) * steps_per_period overflows the step counter".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// The largest block of `numerics.converge`: the phase compares two blocks pairwise
+/// (B^2 distances a block), and holds them.
+pub const MAX_CONVERGE_BLOCK: u32 = 1024;
+/// The largest cap of `numerics.converge`, periods.
+pub const MAX_CONVERGE_CAP: u32 = 100_000;
+
+fn check_converge(c: &crate::sections::ConvergeSpec) -> Result<(), SpecError> {
+    if let Some(block) = c.block {
+        if !(2..=MAX_CONVERGE_BLOCK).contains(&block) {
+            return Err(out_of_range(
+                "numerics.converge.block",
+                format!("must be in 2..={MAX_CONVERGE_BLOCK} periods, got {block}"),
+            ));
+        }
+    }
+    if let Some(t) = c.tolerance {
+        if !(1e-12..=0.5).contains(&t) {
+            return Err(out_of_range(
+                "numerics.converge.tolerance",
+                format!("must be in [1e-12, 0.5] (relative to the orbit's scale), got {t}"),
+            ));
+        }
+    }
+    let r = c.resolve();
+    if let Some(cap) = c.cap {
+        if cap > MAX_CONVERGE_CAP {
+            return Err(out_of_range(
+                "numerics.converge.cap",
+                format!("must be at most {MAX_CONVERGE_CAP} periods, got {cap}"),
+            ));
+        }
+    }
+    if r.cap < r.block.saturating_mul(2) {
+        return Err(out_of_range(
+            "numerics.converge.cap",
+            format!(
+                "must be at least two blocks ({} periods with block {}), got {}",
+                r.block.saturating_mul(2),
+                r.block,
+                r.cap
+            ),
         ));
     }
     Ok(())

@@ -90,8 +90,8 @@ pub use limits::{
     MAX_STEPS_PER_POINT,
 };
 pub use sections::{
-    InitialSpec, ModelSpec, NumericsSpec, OutputsSpec, PhysicalSpec, DEFAULT_ALPHA, DEFAULT_S,
-    MAX_ORDER,
+    ConvergeSpec, InitialSpec, ModelSpec, NumericsSpec, OutputsSpec, PhysicalSpec, DEFAULT_ALPHA,
+    DEFAULT_S, MAX_ORDER,
 };
 pub use spec::{JobSpec, PRIORITY_RANGE};
 pub use sweeps::{

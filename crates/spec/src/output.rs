@@ -8,7 +8,8 @@
 //!  "poincare": {"x": [...], "xdot": [...], "y": [...], "ydot": [...]},
 //!  "regime": {"kind", "label", "period", "best_period", "period_residual", "stretching", "lle"}
 //!            | null,
-//!  "lle": v | null, "max_r": v | null, "rub_fraction": v | null}
+//!  "lle": v | null, "max_r": v | null, "rub_fraction": v | null,
+//!  "convergence": {"periods", "residual", "converged"}}   (convergence mode only)
 //! ```
 //!
 //! A failed point (status "failed", with "error") has empty Poincare arrays and nulls for the
@@ -18,8 +19,8 @@
 //! finite, and any non-finite number would be written as null (and then refused on reading).
 
 use rotorsweep_kernel::{
-    DampingScale, InitialState, LyapunovOptions, Model, Numerics, Operator, Poincare, PointParams,
-    PointResult, RegimeKind,
+    ConvergeOptions, DampingScale, InitialState, LyapunovOptions, Model, Numerics, Operator,
+    Poincare, PointParams, PointResult, RegimeKind,
 };
 use rotorsweep_record::json::{
     self, as_f64, as_object, as_str, as_usize, get, join, num, opt_usize,
@@ -71,6 +72,14 @@ pub fn params_json(p: &PointParams) -> Value {
             "renormalise_every": l.renormalise_every,
         })),
     });
+    // Only a point of the convergence mode has the field (a plain point's params as before).
+    if let Some(c) = &n.converge {
+        v["converge"] = json!({
+            "block": c.block,
+            "tolerance": num(c.tolerance),
+            "cap": c.cap,
+        });
+    }
     if !m.initial.is_rest() {
         let i = &m.initial;
         v["initial"] = json!({
@@ -259,6 +268,18 @@ fn params_from_json(v: &Value) -> Result<PointParams, RecordError> {
             discard: u("discard")?,
             keep: u("keep")?,
             divergence_radius: f("divergence_radius")?,
+            converge: match o.get("converge") {
+                None | Some(Value::Null) => None,
+                Some(c) => {
+                    let cp = "params.converge";
+                    let co = as_object(c, cp)?;
+                    Some(ConvergeOptions {
+                        block: as_usize(get(co, cp, "block")?, "params.converge.block")?,
+                        tolerance: as_f64(get(co, cp, "tolerance")?, "params.converge.tolerance")?,
+                        cap: as_usize(get(co, cp, "cap")?, "params.converge.cap")?,
+                    })
+                }
+            },
         },
         lyapunov,
     })
@@ -284,12 +305,19 @@ pub fn csv_header_for(spec: &crate::JobSpec) -> String {
     if spec.basins().is_some() {
         h.push_str(",sample");
     }
+    if spec.numerics.converge.is_some() {
+        h.push_str(CONVERGENCE_COLUMNS);
+    }
     h
 }
 
+/// The columns a job of the convergence mode appends to its CSV (after the tag's): the
+/// periods the phase ran, its last residual, whether it converged ("true" / "false").
+pub const CONVERGENCE_COLUMNS: &str = ",converge_periods,converge_residual,converged";
+
 /// [`csv_row`] with the cells of the point's tag appended, matching [`csv_header_for`] (the tag
 /// of a job's point has a branch exactly when the job is a continuation, a sample exactly when
-/// it is a basin job).
+/// it is a basin job), then the convergence columns for a point of the convergence mode.
 pub fn csv_row_tagged(
     index: usize,
     p: &PointParams,
@@ -304,6 +332,16 @@ pub fn csv_row_tagged(
     if let Some(j) = tag.sample {
         row.push(',');
         row.push_str(&j.to_string());
+    }
+    if p.numerics.converge.is_some() {
+        // Empty cells for a failed point.
+        let c = r.and_then(|r| r.convergence);
+        row.push(',');
+        row.push_str(&c.map_or(String::new(), |c| c.periods.to_string()));
+        row.push(',');
+        row.push_str(&cell(c.and_then(|c| c.residual)));
+        row.push(',');
+        row.push_str(c.map_or("", |c| if c.converged { "true" } else { "false" }));
     }
     row
 }

@@ -3,8 +3,8 @@
 //! (`resolve`) and the preset merge (`merged_over`).
 
 use rotorsweep_kernel::{
-    DampingScale, InitialState, LyapunovOptions, Model, Numerics, Operator, Physical,
-    DEFAULT_FRICTION,
+    ConvergeOptions, DampingScale, InitialState, LyapunovOptions, Model, Numerics, Operator,
+    Physical, DEFAULT_FRICTION,
 };
 use serde::{Deserialize, Serialize};
 
@@ -141,6 +141,47 @@ pub struct NumericsSpec {
     /// Divergence bound on R, > 1, default 1000.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub divergence_radius: Option<f64>,
+    /// Converge before the kept window (docs/api.md `numerics.converge`); absent: the paper's
+    /// fixed discard.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub converge: Option<ConvergeSpec>,
+}
+
+/// docs/api.md `numerics.converge`: blocks of periods after the discard until the Poincare set
+/// stops changing (`rotorsweep_kernel::ConvergeOptions`); a field left out takes its default.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConvergeSpec {
+    /// Periods a block, 2..=1024, default 64.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub block: Option<u32>,
+    /// The residual (relative to the orbit's scale) that counts as converged, in
+    /// [1e-12, 0.5], default 1e-4.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
+    /// The most periods of the phase, at least two blocks and at most 100,000, default 2000.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cap: Option<u32>,
+}
+
+impl ConvergeSpec {
+    /// The kernel's options: the defaults overridden by the fields given.
+    pub fn resolve(&self) -> ConvergeOptions {
+        let d = ConvergeOptions::DEFAULT;
+        ConvergeOptions {
+            block: self.block.map_or(d.block, |b| b as usize),
+            tolerance: self.tolerance.unwrap_or(d.tolerance),
+            cap: self.cap.map_or(d.cap, |c| c as usize),
+        }
+    }
+
+    pub(crate) fn merged_over(self, base: ConvergeSpec) -> ConvergeSpec {
+        ConvergeSpec {
+            block: self.block.or(base.block),
+            tolerance: self.tolerance.or(base.tolerance),
+            cap: self.cap.or(base.cap),
+        }
+    }
 }
 
 /// docs/api.md `outputs`.
@@ -264,6 +305,7 @@ impl NumericsSpec {
             discard: self.discard.map_or(d.discard, |n| n as usize),
             keep: self.keep.map_or(d.keep, |n| n as usize),
             divergence_radius: self.divergence_radius.unwrap_or(d.divergence_radius),
+            converge: self.converge.as_ref().map(ConvergeSpec::resolve),
         }
     }
 
@@ -276,6 +318,10 @@ impl NumericsSpec {
             discard: self.discard.or(base.discard),
             keep: self.keep.or(base.keep),
             divergence_radius: self.divergence_radius.or(base.divergence_radius),
+            converge: match (self.converge, base.converge) {
+                (Some(u), Some(b)) => Some(u.merged_over(b)),
+                (u, b) => u.or(b),
+            },
         }
     }
 }

@@ -479,3 +479,67 @@ fn priority_is_an_integer_in_its_range() {
     let e = rotorsweep_spec::JobSpec::parse(&format!(r#"{{"priority": 1.5, {sweep}}}"#));
     assert!(e.is_err());
 }
+
+#[test]
+fn numerics_converge_is_checked_field_by_field() {
+    let out = SpecErrorKind::OutOfRange;
+    let conv = |c: &str| with_numerics(&format!(r#"{{"converge": {c}}}"#));
+    let e = expect(
+        &conv(r#"{"block": 1}"#),
+        out,
+        Some("numerics.converge.block"),
+    );
+    assert!(e.message.contains("2..=1024"), "{e}");
+    expect(
+        &conv(r#"{"block": 2000}"#),
+        out,
+        Some("numerics.converge.block"),
+    );
+    expect(
+        &conv(r#"{"tolerance": 0}"#),
+        out,
+        Some("numerics.converge.tolerance"),
+    );
+    expect(
+        &conv(r#"{"tolerance": 0.9}"#),
+        out,
+        Some("numerics.converge.tolerance"),
+    );
+    let e = expect(
+        &conv(r#"{"block": 64, "cap": 100}"#),
+        out,
+        Some("numerics.converge.cap"),
+    );
+    assert!(e.message.contains("two blocks"), "{e}");
+    expect(
+        &conv(r#"{"cap": 100001}"#),
+        out,
+        Some("numerics.converge.cap"),
+    );
+    // The default block (64) needs a cap of 128 at least.
+    expect(&conv(r#"{"cap": 100}"#), out, Some("numerics.converge.cap"));
+    let e = err(&conv(r#"{"blocks": 8}"#));
+    assert!(e.message.contains("unknown field `blocks`"), "{e}");
+    expect(
+        &conv(r#"{"block": -3}"#),
+        SpecErrorKind::Syntax,
+        Some("numerics.converge.block"),
+    );
+    // `{}` takes every default; the fields given override them; absent is the fixed discard.
+    let spec = JobSpec::parse(&conv("{}")).unwrap();
+    assert_eq!(
+        spec.point(0).numerics.converge,
+        Some(rotorsweep_kernel::ConvergeOptions::DEFAULT)
+    );
+    let spec = JobSpec::parse(&conv(r#"{"block": 8, "tolerance": 1e-6, "cap": 16}"#)).unwrap();
+    let c = spec.point(0).numerics.converge.unwrap();
+    assert_eq!((c.block, c.tolerance, c.cap), (8, 1e-6, 16));
+    let spec = JobSpec::parse(&format!("{{{SWEEP}}}")).unwrap();
+    assert_eq!(spec.point(0).numerics.converge, None);
+    // A cap that makes the point too long for the step limit is refused as the numerics.
+    expect(
+        &with_numerics(r#"{"steps_per_period": 4000, "converge": {"cap": 100000}}"#),
+        out,
+        Some("numerics"),
+    );
+}

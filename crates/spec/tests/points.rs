@@ -155,6 +155,7 @@ fn given_values_override_the_derivation() {
             discard: 10,
             keep: 20,
             divergence_radius: 50.0,
+            converge: None,
         }
     );
     assert_eq!(p.lyapunov, Some(LyapunovOptions::default()));

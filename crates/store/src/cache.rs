@@ -75,6 +75,7 @@ pub fn cache_key_with_version(params: &PointParams, version: u32) -> [u8; CACHE_
         discard,
         keep,
         divergence_radius,
+        converge,
     } = numerics;
     match operator {
         Operator::CfeEuler { order } => {
@@ -91,6 +92,14 @@ pub fn cache_key_with_version(params: &PointParams, version: u32) -> [u8; CACHE_
         h.update((*v as u64).to_le_bytes());
     }
     h.update(divergence_radius.to_bits().to_le_bytes());
+    // The fixed discard adds nothing, so that every key stored before the convergence mode
+    // existed stays valid; the mode is tagged and encoded by its values.
+    if let Some(c) = converge {
+        h.update([b'c']);
+        h.update((c.block as u64).to_le_bytes());
+        h.update(c.tolerance.to_bits().to_le_bytes());
+        h.update((c.cap as u64).to_le_bytes());
+    }
     match lyapunov {
         None => h.update([0u8]),
         Some(LyapunovOptions {
@@ -144,6 +153,26 @@ mod tests {
             p.lyapunov = Some(LyapunovOptions {
                 d0: 1e-9,
                 ..LyapunovOptions::default()
+            })
+        });
+        let converge = rotorsweep_kernel::ConvergeOptions::DEFAULT;
+        each(&|p| p.numerics.converge = Some(converge));
+        each(&|p| {
+            p.numerics.converge = Some(rotorsweep_kernel::ConvergeOptions {
+                block: 32,
+                ..converge
+            })
+        });
+        each(&|p| {
+            p.numerics.converge = Some(rotorsweep_kernel::ConvergeOptions {
+                tolerance: 1e-5,
+                ..converge
+            })
+        });
+        each(&|p| {
+            p.numerics.converge = Some(rotorsweep_kernel::ConvergeOptions {
+                cap: 1000,
+                ..converge
             })
         });
         let mut keys: Vec<[u8; 32]> = variants.iter().map(cache_key).collect();

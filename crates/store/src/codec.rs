@@ -172,6 +172,9 @@ impl ResultColumns {
                 lle: self.lle,
                 max_r: self.max_r,
                 rub_fraction: self.rub_fraction,
+                // The column form predates the convergence mode: its results ran the fixed
+                // discard (a result of the mode lives in a chunk record).
+                convergence: None,
             },
             elapsed,
         ))
