@@ -2233,8 +2233,14 @@ components:
               poincare: {type: array, items: {type: array, items: {type: number}, minItems: 4, maxItems: 4}, description: "The representative's Poincare set (its first set in the canonical order), (X, X', Y, Y') rows: the last 64 (fewer if fewer kept; for a job too large to hold 64 a point, the rows it keeps, at least 16)."}
         points:
           type: array
-          description: Point i's attractor id; null while not done, or failed.
+          description: Point i's attractor id; null while not done, failed, or unconverged.
           items: {type: integer, nullable: true}
+        unconverged:
+          type: integer
+          description: >-
+            Points of the convergence mode (numerics.converge) that reached their cap without
+            converging: in no attractor (their entries in `points` are null). 0 for a job
+            without the mode.
     BasinFractions:
       type: object
       required: [param, samples, values, events]
@@ -2250,6 +2256,7 @@ components:
               value: {type: number}
               failed: {type: integer, description: Samples that failed to compute.}
               pending: {type: integer, description: Samples not finished yet.}
+              unconverged: {type: integer, description: "Samples of the convergence mode (numerics.converge) that reached their cap without converging: in no attractor and no share."}
               attractors:
                 type: array
                 items:

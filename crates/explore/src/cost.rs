@@ -37,6 +37,12 @@
 //!   pairs them, one full set comparison per pair; per point its lost and restarted flags
 //!   and at most one `lost` entry.
 
+//!
+//! A job of the convergence mode (`numerics.converge`) costs no more here: its points keep
+//! `keep` rows as any other, and an unconverged point is counted, not grouped. Its cap is
+//! counted where the points are computed, in the job's cost at creation
+//! (`rotorsweep_kernel::cost::point_cost` counts discard + cap + keep periods).
+
 use rotorsweep_spec::{JobSpec, Limits};
 
 use crate::error::SummaryError;

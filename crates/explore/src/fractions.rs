@@ -48,6 +48,9 @@ pub struct ValueFractions {
     pub attractors: Vec<ValueAttractor>,
     /// Samples that failed to compute here.
     pub failed: usize,
+    /// Samples of the convergence mode that did not converge here
+    /// ([`Signature::is_unconverged`]): in no attractor and no share.
+    pub unconverged: usize,
 }
 
 /// What happened to an attractor between two values.
@@ -136,6 +139,23 @@ impl BasinTracker {
     /// no further use).
     pub fn push(&mut self, value: f64, samples: &[Option<Signature>]) -> Result<(), usize> {
         let tol = &self.tol;
+        // An unconverged sample is in no attractor (`crate::identity`, "Unconverged points"):
+        // grouped and matched as if it had not computed, counted apart.
+        let unconverged = samples
+            .iter()
+            .flatten()
+            .filter(|s| s.is_unconverged())
+            .count();
+        let owned: Vec<Option<Signature>>;
+        let samples = if unconverged > 0 {
+            owned = samples
+                .iter()
+                .map(|s| s.clone().filter(|s| !s.is_unconverged()))
+                .collect();
+            &owned[..]
+        } else {
+            samples
+        };
         let mut groups = match self.cap {
             Some(cap) => Attractors::with_cap(*tol, cap),
             None => Attractors::new(*tol),
@@ -286,7 +306,8 @@ impl BasinTracker {
         out.values.push(ValueFractions {
             value,
             attractors,
-            failed: samples.len() - computed,
+            failed: samples.len() - computed - unconverged,
+            unconverged,
         });
         *prev = Some(Previous { ids, reps });
         Ok(())

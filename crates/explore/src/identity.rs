@@ -51,6 +51,15 @@
 //! (the price of the budget). Tested in `crates/explore/tests/identity.rs`: the README's
 //! basins example groups the same from 16 rows as from 64.
 //!
+//! # Unconverged points
+//!
+//! A point of the kernel's convergence mode (`numerics.converge`) that reached its cap before
+//! its Poincare set stopped changing is still on its transient: its rows say where it was, not
+//! which attractor it goes to. Such a point is [`Signature::is_unconverged`]; the summaries
+//! (`crate::summary`) leave it out of every grouping and count it apart (`unconverged`), so it
+//! is neither merged with an attractor nor split off as one of its own. A point of the fixed
+//! discard has no such outcome and is grouped as it always was.
+//!
 //! The grouping of many sets into attractors is `crate::grouping`'s.
 //!
 //! All diverged points are one "attractor" (escape to infinity); points without rows are one
@@ -96,6 +105,9 @@ pub struct Signature {
     /// For a set cut from a longer window ([`Signature::kept`]): what its tolerance is
     /// derived from. None: from its own rows.
     pub(crate) window: Option<Window>,
+    /// The point ran the convergence mode and reached its cap (or diverged) before its set
+    /// stopped changing: its rows are a transient's (module docs, "Unconverged points").
+    pub(crate) unconverged: bool,
 }
 
 /// What a set cut from a longer window keeps of that window for its tolerance (module docs,
@@ -127,7 +139,16 @@ impl Signature {
             kind,
             rows,
             window: None,
+            // A diverged point is diverged whatever its phase said.
+            unconverged: kind != RegimeKind::Diverged
+                && r.convergence.is_some_and(|c| !c.converged),
         }
+    }
+
+    /// True for a point of the convergence mode that did not converge (module docs,
+    /// "Unconverged points"): the summaries count it apart and never group it.
+    pub fn is_unconverged(&self) -> bool {
+        self.unconverged
     }
 
     /// The signature of a computed point holding only the last `rows` rows of its
@@ -156,6 +177,7 @@ impl Signature {
                 sampling,
                 coverage,
             }),
+            unconverged: self.unconverged,
         }
     }
 
@@ -165,6 +187,7 @@ impl Signature {
             kind,
             rows,
             window: None,
+            unconverged: false,
         }
     }
 

@@ -100,10 +100,12 @@ fn axis_json(p: AxisParam) -> Value {
 // ---- attractors ----------------------------------------------------------------------------
 
 /// `{"attractors": [{"id", "regime", "count", "poincare": [[X, X', Y, Y'], ...]}], "points":
-/// [id | null, ...]}`: every finished point's attractor ([`Attractors`]: the same groups in
-/// any order of the points; `regime` is a group's most common regime), one
-/// entry per index below the job's index bound (null: not done or failed). For a two-axis sweep
-/// over initial conditions this is the basin map.
+/// [id | null, ...], "unconverged": n}`: every finished point's attractor ([`Attractors`]: the
+/// same groups in any order of the points; `regime` is a group's most common regime), one
+/// entry per index below the job's index bound (null: not done, failed, or unconverged). A
+/// point of the convergence mode that did not converge is in no attractor and counts in
+/// `unconverged` (`crate::identity`, "Unconverged points"). For a two-axis sweep over initial
+/// conditions this is the basin map.
 pub struct AttractorMap {
     groups: Attractors,
     /// The index of each set pushed to `groups`, in order.
@@ -111,6 +113,8 @@ pub struct AttractorMap {
     points: usize,
     /// Rows each set keeps ([`Signature::kept`]).
     rows: usize,
+    /// Points of the convergence mode that did not converge (grouped nowhere).
+    unconverged: usize,
 }
 
 impl AttractorMap {
@@ -143,6 +147,7 @@ impl AttractorMap {
             indices: Vec::new(),
             points: spec.point_count(),
             rows: usize::try_from(rows).unwrap_or(SET_ROWS).max(1),
+            unconverged: 0,
         })
     }
 }
@@ -153,8 +158,13 @@ impl Summary for AttractorMap {
         // A refined point may lie beyond the grid (bounded by the index bound checked in
         // `new`, so the index fits).
         self.points = self.points.max(index as usize + 1);
+        let s = Signature::kept(r, self.rows);
+        if s.is_unconverged() {
+            self.unconverged += 1;
+            return Ok(());
+        }
         self.indices.push(index as u32);
-        self.groups.push(Signature::kept(r, self.rows));
+        self.groups.push(s);
         Ok(())
     }
 
@@ -188,17 +198,22 @@ impl Summary for AttractorMap {
                 })
             })
             .collect();
-        Ok(Some(json!({ "attractors": attractors, "points": points })))
+        Ok(Some(json!({
+            "attractors": attractors,
+            "points": points,
+            "unconverged": self.unconverged,
+        })))
     }
 }
 
 // ---- basins --------------------------------------------------------------------------------
 
 /// `{"param", "samples": K, "values": [{"value", "attractors": [{"id", "share", "count",
-/// "regime", "poincare"}], "failed", "pending"}], "events": [{"value", "attractor", "kind":
-/// "born" | "vanished" | "merged", "into": id | null}]}`: [`basin_fractions`](crate::fractions::basin_fractions) of a `basins`
-/// job. `failed` samples failed to compute, `pending` have not finished; neither counts in a
-/// share.
+/// "regime", "poincare"}], "failed", "pending", "unconverged"}], "events": [{"value",
+/// "attractor", "kind": "born" | "vanished" | "merged", "into": id | null}]}`:
+/// [`basin_fractions`](crate::fractions::basin_fractions) of a `basins` job. `failed` samples
+/// failed to compute, `pending` have not finished, `unconverged` ran the convergence mode to
+/// its cap without converging; none of them counts in a share.
 pub struct BasinSummary {
     param: AxisParam,
     samples: u32,
@@ -303,6 +318,7 @@ impl Summary for BasinSummary {
                     "attractors": attractors,
                     "failed": self.failed[i],
                     "pending": k - self.done[i],
+                    "unconverged": v.unconverged,
                 })
             })
             .collect();
@@ -483,7 +499,11 @@ impl Summary for BranchSummary {
             let g = (index - self.grid) as usize;
             self.down_kind[g] = Some(s.kind());
             if let Some(u) = self.up[g].take() {
-                self.same[g] = Some(same_attractor(&u, &s, &Tolerance::default()));
+                // A branch point still on its transient (the convergence mode's cap reached)
+                // is compared with nothing: `same` stays null, the pair out of the intervals.
+                if !u.is_unconverged() && !s.is_unconverged() {
+                    self.same[g] = Some(same_attractor(&u, &s, &Tolerance::default()));
+                }
             }
         }
         Ok(())
