@@ -1559,17 +1559,21 @@ paths:
 
         The same report may go as binary, `application/vnd.rotorsweep.chunk` (what
         `rotorsweep worker` sends): the chunk record of the outcomes, with `job_id` in the query.
-        It is little-endian: a header `RSC1`, u32 n, u32 flags (0); then columns of n entries
+        It is little-endian: a header `RSC1`, u32 n, u32 flags (0, or 1 when a point has a
+        convergence outcome: `numerics.converge`); then columns of n entries
         each: u64 index; u8 outcome (0 ok, 1 diverged, 2 error); u8 presence bits (1 best
         period, 2 stretching, 4 regime LLE, 8 LLE, 16 end state); u8 regime (0 periodic, 1
         quasi-periodic, 2 chaotic, 3 diverged, 255 for an error); u64 diverged period; u32
         regime period; u32 best period; six f64 columns (best residual, stretching, regime LLE,
         LLE, max R, rub fraction); u64 compute ns; u32 Poincare rows; u32 end-state bytes; u32
         error bytes; then each point's Poincare rows (x, xdot, y, ydot, each rows f64), each end
-        state, each error message (UTF-8). An absent value is written as 0, unknown bits and
+        state, each error message (UTF-8); with flag 1, then n u8 convergence bits (1 present,
+        2 converged, 4 residual), n u32 periods, n f64 residuals. A point of the mode reports its
+        convergence, a plain point none. An absent value is written as 0, unknown bits and
         trailing bytes are refused, and the record passes the same checks as a JSON report (a
         400 `report_mismatch` naming `points[k]` and the field). Its bound is 12 bytes + (95 +
-        8000 + 32 * keep bytes, and a continuation's end state) per leased point.
+        8000 + 32 * keep bytes, 13 more with `numerics.converge`, and a continuation's end
+        state) per leased point.
 
         With `serve --verify-fraction F` (default 0), the server recomputes about a fraction F
         of the reported results (chosen by a hash of job id and index, so the same points in

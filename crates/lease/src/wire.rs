@@ -9,7 +9,9 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::{Lease, PointOutcome, Segment};
-use rotorsweep_record::chunk::{ChunkView, ChunkWriter, Outcome, HEADER_BYTES, POINT_COLUMN_BYTES};
+use rotorsweep_record::chunk::{
+    ChunkView, ChunkWriter, Outcome, CONVERGENCE_COLUMN_BYTES, HEADER_BYTES, POINT_COLUMN_BYTES,
+};
 use rotorsweep_record::poincare::{
     bytes_from_hex, hex_of, poincare_bytes, poincare_from_bytes, ROW_BYTES,
 };
@@ -337,7 +339,8 @@ pub fn chunk_report(outcomes: &[(u64, PointOutcome)]) -> Vec<u8> {
     w.finish()
 }
 
-/// An upper bound of the binary report of `points` points of `spec`: every point's columns,
+/// An upper bound of the binary report of `points` points of `spec`: every point's columns
+/// (the convergence columns too for a job of the mode),
 /// `keep` Poincare rows, a continuation end state and an error message of [`MAX_ERROR_CHARS`]
 /// four-byte characters. An honest worker's report never exceeds it.
 pub fn max_chunk_report_bytes(spec: &JobSpec, points: usize) -> usize {
@@ -346,7 +349,13 @@ pub fn max_chunk_report_bytes(spec: &JobSpec, points: usize) -> usize {
         Some(_) => rotorsweep_kernel::state_bytes(&numerics),
         None => 0,
     };
-    let per_point = (POINT_COLUMN_BYTES + 4 * MAX_ERROR_CHARS)
+    // A point of the convergence mode also has its convergence columns.
+    let converge = if numerics.converge.is_some() {
+        CONVERGENCE_COLUMN_BYTES
+    } else {
+        0
+    };
+    let per_point = (POINT_COLUMN_BYTES + converge + 4 * MAX_ERROR_CHARS)
         .saturating_add(numerics.keep.saturating_mul(ROW_BYTES))
         .saturating_add(end_state);
     HEADER_BYTES.saturating_add(points.saturating_mul(per_point))

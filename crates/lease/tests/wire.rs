@@ -139,3 +139,84 @@ fn a_workers_over_long_error_message_is_cut_to_the_servers_bound() {
         Some("no")
     );
 }
+
+/// A binary report of a job of the convergence mode passes with the kernel's outcomes and is
+/// refused (a `convergence` field at fault) when an outcome is missing, claims convergence
+/// above the tolerance, or runs part of a block; a plain job refuses an outcome it never asked
+/// for.
+#[test]
+fn convergence_outcomes_are_checked_against_the_lease() {
+    use rotorsweep_lease::wire::{chunk_outcomes_for, chunk_report};
+    let job = |converge: &str| {
+        std::sync::Arc::new(
+            JobSpec::parse(&format!(
+                r#"{{"numerics": {{"discard": 2, "keep": 6, "steps_per_period": 64{converge}}},
+                    "sweep": [{{"param": "s", "values": [1.9, 2.2]}}]}}"#
+            ))
+            .unwrap(),
+        )
+    };
+    let lease = |spec: std::sync::Arc<JobSpec>| rotorsweep_lease::Lease {
+        token: "t".into(),
+        job_id: 7,
+        spec,
+        indices: vec![0, 1],
+        segments: Vec::new(),
+        worker: "w".into(),
+        seconds: 60,
+    };
+    let converging = lease(job(
+        r#", "converge": {"block": 4, "tolerance": 1e-3, "cap": 16}"#,
+    ));
+    let honest: Vec<(u64, PointOutcome)> = (0..2u64)
+        .map(|i| {
+            let r = compute_point(&converging.spec.point(i as usize));
+            assert!(r.convergence.is_some());
+            (i, PointOutcome::Computed(r, Duration::from_nanos(1)))
+        })
+        .collect();
+    assert!(chunk_outcomes_for(&chunk_report(&honest), "7", &converging).is_ok());
+    let tampered = |f: &dyn Fn(&mut PointResult)| {
+        let mut o = honest.clone();
+        if let PointOutcome::Computed(r, _) = &mut o[1].1 {
+            f(r);
+        }
+        o
+    };
+    let refused = |o: &[(u64, PointOutcome)], lease: &rotorsweep_lease::Lease| {
+        let e = chunk_outcomes_for(&chunk_report(o), "7", lease).unwrap_err();
+        assert!(e.field.contains("convergence"), "{e:?}");
+    };
+    refused(&tampered(&|r| r.convergence = None), &converging);
+    refused(
+        &tampered(&|r| {
+            let c = r.convergence.as_mut().unwrap();
+            c.converged = true;
+            c.residual = Some(0.5);
+        }),
+        &converging,
+    );
+    refused(
+        &tampered(&|r| r.convergence.as_mut().unwrap().periods += 1),
+        &converging,
+    );
+    refused(
+        &tampered(&|r| r.convergence.as_mut().unwrap().periods = 20),
+        &converging,
+    );
+    let plain = lease(job(""));
+    let mut o = honest.clone();
+    for (i, (_, outcome)) in o.iter_mut().enumerate() {
+        let mut r = compute_point(&plain.spec.point(i));
+        r.convergence = honest_convergence(&honest[i].1);
+        *outcome = PointOutcome::Computed(r, Duration::from_nanos(1));
+    }
+    refused(&o, &plain);
+}
+
+fn honest_convergence(o: &PointOutcome) -> Option<rotorsweep_kernel::Convergence> {
+    match o {
+        PointOutcome::Computed(r, _) => r.convergence,
+        _ => None,
+    }
+}

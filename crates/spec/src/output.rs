@@ -333,17 +333,23 @@ pub fn csv_row_tagged(
         row.push(',');
         row.push_str(&j.to_string());
     }
-    if p.numerics.converge.is_some() {
-        // Empty cells for a failed point.
-        let c = r.and_then(|r| r.convergence);
-        row.push(',');
-        row.push_str(&c.map_or(String::new(), |c| c.periods.to_string()));
-        row.push(',');
-        row.push_str(&cell(c.and_then(|c| c.residual)));
-        row.push(',');
-        row.push_str(c.map_or("", |c| if c.converged { "true" } else { "false" }));
-    }
+    row.push_str(&convergence_cells(p, r));
     row
+}
+
+/// The cells of [`CONVERGENCE_COLUMNS`] for a point of the convergence mode, each after a comma
+/// (empty for a failed point); "" for a point without the mode.
+pub fn convergence_cells(p: &PointParams, r: Option<&PointResult>) -> String {
+    if p.numerics.converge.is_none() {
+        return String::new();
+    }
+    let c = r.and_then(|r| r.convergence);
+    format!(
+        ",{},{},{}",
+        c.map_or(String::new(), |c| c.periods.to_string()),
+        cell(c.and_then(|c| c.residual)),
+        c.map_or("", |c| if c.converged { "true" } else { "false" })
+    )
 }
 
 /// A float as a CSV cell: Rust's `{}` (the shortest string that reads back to the same f64);

@@ -154,7 +154,7 @@ pub(crate) struct Format {
     /// The file name's extension.
     extension: &'static str,
     /// The bytes before the first point.
-    head: fn() -> String,
+    head: fn(&JobSpec) -> String,
     /// The bytes of a page of points (`first`: the first page of the download).
     page: fn(&JobSpec, &[StoredPoint], bool) -> Bytes,
     /// The bytes after the last point.
@@ -165,7 +165,18 @@ pub(crate) struct Format {
 const CSV: Format = Format {
     content_type: "text/csv; charset=utf-8",
     extension: "csv",
-    head: || format!("{},computed_by_worker,computed_by_user\n", csv_header()),
+    head: |spec| {
+        // A job of the convergence mode adds its columns after the provenance.
+        let converge = if spec.numerics.converge.is_some() {
+            rotorsweep_spec::output::CONVERGENCE_COLUMNS
+        } else {
+            ""
+        };
+        format!(
+            "{},computed_by_worker,computed_by_user{converge}\n",
+            csv_header()
+        )
+    },
     page: |spec, points, _| csv_chunk(spec, points),
     tail: "",
 };
@@ -174,7 +185,7 @@ const CSV: Format = Format {
 const JSON: Format = Format {
     content_type: "application/json",
     extension: "json",
-    head: || "{\"points\":[".to_owned(),
+    head: |_| "{\"points\":[".to_owned(),
     page: json_chunk,
     tail: "]}\n",
 };
@@ -183,7 +194,7 @@ const JSON: Format = Format {
 const TIDY: Format = Format {
     content_type: "text/csv; charset=utf-8",
     extension: "samples.csv",
-    head: || format!("{}\n", tidy_header()),
+    head: |_| format!("{}\n", tidy_header()),
     page: |spec, points, _| tidy_chunk(spec, points),
     tail: "",
 };
@@ -200,7 +211,7 @@ async fn download(state: AppState, id: i64, format: Format) -> Result<Response, 
         async move {
             match cursor {
                 Cursor::Head => Some((
-                    Ok(Bytes::from((format.head)())),
+                    Ok(Bytes::from((format.head)(&spec))),
                     Cursor::Page {
                         offset: 0,
                         first: true,
@@ -285,6 +296,7 @@ fn csv_chunk(spec: &JobSpec, points: &[StoredPoint]) -> Bytes {
         out.push_str(&worker);
         out.push(',');
         out.push_str(user.as_deref().unwrap_or(""));
+        out.push_str(&rotorsweep_spec::output::convergence_cells(&params, result));
         out.push('\n');
     }
     Bytes::from(out)

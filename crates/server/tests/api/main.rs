@@ -139,6 +139,7 @@ fn without_provenance(p: &Value) -> Value {
     p
 }
 
+mod converge;
 mod leases;
 mod points;
 
