@@ -1569,17 +1569,21 @@ paths:
 
         The same report may go as binary, `application/vnd.rotorsweep.chunk` (what
         `rotorsweep worker` sends): the chunk record of the outcomes, with `job_id` in the query.
-        It is little-endian: a header `RSC1`, u32 n, u32 flags (0); then columns of n entries
+        It is little-endian: a header `RSC1`, u32 n, u32 flags (0, or 1 when a point has a
+        convergence outcome: `numerics.converge`); then columns of n entries
         each: u64 index; u8 outcome (0 ok, 1 diverged, 2 error); u8 presence bits (1 best
         period, 2 stretching, 4 regime LLE, 8 LLE, 16 end state); u8 regime (0 periodic, 1
         quasi-periodic, 2 chaotic, 3 diverged, 255 for an error); u64 diverged period; u32
         regime period; u32 best period; six f64 columns (best residual, stretching, regime LLE,
         LLE, max R, rub fraction); u64 compute ns; u32 Poincare rows; u32 end-state bytes; u32
         error bytes; then each point's Poincare rows (x, xdot, y, ydot, each rows f64), each end
-        state, each error message (UTF-8). An absent value is written as 0, unknown bits and
+        state, each error message (UTF-8); with flag 1, then n u8 convergence bits (1 present,
+        2 converged, 4 residual), n u32 periods, n f64 residuals. A point of the mode reports its
+        convergence, a plain point none. An absent value is written as 0, unknown bits and
         trailing bytes are refused, and the record passes the same checks as a JSON report (a
         400 `report_mismatch` naming `points[k]` and the field). Its bound is 12 bytes + (95 +
-        8000 + 32 * keep bytes, and a continuation's end state) per leased point.
+        8000 + 32 * keep bytes, 13 more with `numerics.converge`, and a continuation's end
+        state) per leased point.
 
         With `serve --verify-fraction F` (default 0), the server recomputes about a fraction F
         of the reported results (chosen by a hash of job id and index, so the same points in
@@ -2250,8 +2254,14 @@ components:
               poincare: {type: array, items: {type: array, items: {type: number}, minItems: 4, maxItems: 4}, description: "The representative's Poincare set (its first set in the canonical order), (X, X', Y, Y') rows: the last 64 (fewer if fewer kept; for a job too large to hold 64 a point, the rows it keeps, at least 16)."}
         points:
           type: array
-          description: Point i's attractor id; null while not done, or failed.
+          description: Point i's attractor id; null while not done, failed, or unconverged.
           items: {type: integer, nullable: true}
+        unconverged:
+          type: integer
+          description: >-
+            Points of the convergence mode (numerics.converge) that reached their cap without
+            converging: in no attractor (their entries in `points` are null). 0 for a job
+            without the mode.
     BasinFractions:
       type: object
       required: [param, samples, values, events]
@@ -2267,6 +2277,7 @@ components:
               value: {type: number}
               failed: {type: integer, description: Samples that failed to compute.}
               pending: {type: integer, description: Samples not finished yet.}
+              unconverged: {type: integer, description: "Samples of the convergence mode (numerics.converge) that reached their cap without converging: in no attractor and no share."}
               attractors:
                 type: array
                 items:
@@ -3033,7 +3044,7 @@ components:
       type: object
       description: >-
         docs/model.md sections 3-4. Beyond the per-field ranges, one point may take at most
-        100,000,000 RK4 steps ((discard + keep) * steps_per_period), and a full-memory GL point
+        100,000,000 RK4 steps ((discard + converge cap + keep) * steps_per_period), and a full-memory GL point
         (operator gl, memory null) at most 200,000: a 400 out_of_range with field `numerics`
         (or `numerics.memory`) otherwise.
       additionalProperties: false
@@ -3073,6 +3084,59 @@ components:
           nullable: true
           minimum: 1
           exclusiveMinimum: true
+        converge:
+          $ref: '#/components/schemas/ConvergeSpec'
+
+    ConvergeSpec:
+      type: object
+      nullable: true
+      additionalProperties: false
+      description: >-
+        docs/api.md `numerics.converge`, docs/model.md section 4: after the discard, run blocks
+        of `block` periods until the last two blocks' Poincare sets differ by at most
+        `tolerance` of the orbit's scale beyond their own sampling, or until `cap` periods; then
+        the kept window. Absent (or null): the paper's fixed discard. `{}` takes every default.
+        The cap counts in the job's cost (a point may run discard + cap + keep periods). Part of
+        the result cache key when set. Off by default for every kind of job, basins, basin maps
+        and continuation included (old specs keep their results and keys).
+      properties:
+        block:
+          type: integer
+          nullable: true
+          minimum: 2
+          maximum: 1024
+          description: Periods a block, default 64.
+        tolerance:
+          type: number
+          nullable: true
+          minimum: 1.0e-12
+          maximum: 0.5
+          description: The residual that counts as converged, relative to the orbit's scale; default 1e-4.
+        cap:
+          type: integer
+          nullable: true
+          minimum: 4
+          maximum: 100000
+          description: The most periods of the phase, at least two blocks; default 2000.
+
+    Convergence:
+      type: object
+      additionalProperties: false
+      required: [periods, residual, converged]
+      description: >-
+        How a point of the convergence mode (`numerics.converge`) ended its phase: the periods
+        it ran after the discard (whole blocks; fewer if it diverged in them), the last
+        residual (null if it diverged before two blocks ran), and whether the residual came
+        down to the tolerance (false: the cap was reached, or the point diverged first).
+      properties:
+        periods:
+          type: integer
+          minimum: 0
+        residual:
+          type: number
+          nullable: true
+        converged:
+          type: boolean
 
     OutputsSpec:
       type: object
@@ -3181,6 +3245,17 @@ components:
             d0:
               type: number
             renormalise_every:
+              type: integer
+        converge:
+          type: object
+          description: The point's numerics.converge, resolved (absent without the mode).
+          required: [block, tolerance, cap]
+          properties:
+            block:
+              type: integer
+            tolerance:
+              type: number
+            cap:
               type: integer
 
     Regime:
@@ -3302,6 +3377,8 @@ components:
         rub_fraction:
           type: number
           nullable: true
+        convergence:
+          $ref: '#/components/schemas/Convergence'
 
     Floats:
       type: array

@@ -9,7 +9,9 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::{Lease, PointOutcome, Segment};
-use rotorsweep_record::chunk::{ChunkView, ChunkWriter, Outcome, HEADER_BYTES, POINT_COLUMN_BYTES};
+use rotorsweep_record::chunk::{
+    ChunkView, ChunkWriter, Outcome, CONVERGENCE_COLUMN_BYTES, HEADER_BYTES, POINT_COLUMN_BYTES,
+};
 use rotorsweep_record::poincare::{
     bytes_from_hex, hex_of, poincare_bytes, poincare_from_bytes, ROW_BYTES,
 };
@@ -337,7 +339,8 @@ pub fn chunk_report(outcomes: &[(u64, PointOutcome)]) -> Vec<u8> {
     w.finish()
 }
 
-/// An upper bound of the binary report of `points` points of `spec`: every point's columns,
+/// An upper bound of the binary report of `points` points of `spec`: every point's columns
+/// (the convergence columns too for a job of the mode),
 /// `keep` Poincare rows, a continuation end state and an error message of [`MAX_ERROR_CHARS`]
 /// four-byte characters. An honest worker's report never exceeds it.
 pub fn max_chunk_report_bytes(spec: &JobSpec, points: usize) -> usize {
@@ -346,7 +349,13 @@ pub fn max_chunk_report_bytes(spec: &JobSpec, points: usize) -> usize {
         Some(_) => rotorsweep_kernel::state_bytes(&numerics),
         None => 0,
     };
-    let per_point = (POINT_COLUMN_BYTES + 4 * MAX_ERROR_CHARS)
+    // A point of the convergence mode also has its convergence columns.
+    let converge = if numerics.converge.is_some() {
+        CONVERGENCE_COLUMN_BYTES
+    } else {
+        0
+    };
+    let per_point = (POINT_COLUMN_BYTES + converge + 4 * MAX_ERROR_CHARS)
         .saturating_add(numerics.keep.saturating_mul(ROW_BYTES))
         .saturating_add(end_state);
     HEADER_BYTES.saturating_add(points.saturating_mul(per_point))
@@ -487,6 +496,38 @@ fn check_end_state(lease: &Lease, index: u64, outcome: &PointOutcome) -> Result<
 }
 
 /// Whether `r` can be point `index` of the lease's job: (field, message) when not.
+/// A point of the convergence mode reports its outcome, a plain point none; the periods are
+/// whole blocks within the cap (fewer, for a point that diverged in the phase), the residual a
+/// non-negative number (or NaN, a non-finite set), and converged only at or below the tolerance.
+fn check_convergence(
+    numerics: &rotorsweep_kernel::Numerics,
+    r: &rotorsweep_kernel::PointResult,
+    diverged: bool,
+) -> Result<(), (&'static str, String)> {
+    let bad = |m: &str| Err(("convergence", m.to_owned()));
+    let (opts, c) = match (numerics.converge, r.convergence) {
+        (None, None) => return Ok(()),
+        (None, Some(_)) => return bad("a point without numerics.converge has no convergence"),
+        (Some(_), None) => return bad("a point of numerics.converge reports its convergence"),
+        (Some(o), Some(c)) => (o, c),
+    };
+    if c.periods > opts.max_periods()
+        || (!diverged && !c.periods.is_multiple_of(opts.block_periods()))
+    {
+        return bad("the periods are whole blocks within the cap");
+    }
+    if c.residual.is_some_and(|v| v < 0.0 || v.is_infinite()) {
+        return bad("the residual is a non-negative number");
+    }
+    if c.converged && !c.residual.is_some_and(|v| v <= opts.tolerance) {
+        return bad("a converged point's residual is at most the tolerance");
+    }
+    if !diverged && c.residual.is_none() {
+        return bad("a point that ran its phase has a residual");
+    }
+    Ok(())
+}
+
 fn check_result(
     lease: &Lease,
     index: u64,
@@ -513,7 +554,7 @@ fn check_result(
                     format!("a diverged point has at most keep = {keep} rows, not {rows}"),
                 ));
             }
-            if period >= p.numerics.discard.saturating_add(keep) {
+            if period >= p.numerics.max_periods() {
                 return Err((
                     "diverged_at_period",
                     "past the last period of the job".to_owned(),
@@ -549,6 +590,7 @@ fn check_result(
     if !(0.0..=1.0).contains(&r.rub_fraction) {
         return Err(("rub_fraction", "rub_fraction is in 0..=1".to_owned()));
     }
+    check_convergence(&p.numerics, r, diverged)?;
     if diverged {
         if r.max_r.is_nan() || r.max_r < 0.0 {
             return Err(("max_r", "max_r is a non-negative number".to_owned()));
