@@ -16,9 +16,9 @@ async fn spec_json_on(conn: &mut SqliteConnection, id: i64) -> Result<String, St
         "SELECT spec_json FROM jobs WHERE id = ?1 \
            AND NOT EXISTS (SELECT 1 FROM deletions WHERE job_id = ?1)",
     )
-        .bind(id)
-        .fetch_optional(conn)
-        .await?;
+    .bind(id)
+    .fetch_optional(conn)
+    .await?;
     json.ok_or(StoreError::NotFound)
 }
 
