@@ -4,11 +4,9 @@
 //! closing the store (what a crash between two slices leaves) resumes on the next open.
 
 use std::path::Path;
-use std::time::Duration;
 
-use rotorsweep_kernel::compute_point;
 use rotorsweep_spec::JobSpec;
-use rotorsweep_store::{JobFilter, PointOutcome, Store, StoreError, PURGE_SLICE};
+use rotorsweep_store::{JobFilter, Store, StoreError, PURGE_SLICE};
 use sqlx::sqlite::{SqliteConnectOptions, SqlitePool};
 
 /// A job of `n` points at s = from/1000, (from+1)/1000, ... (cheap numerics: a point is well
@@ -25,18 +23,13 @@ fn spec(n: usize, from: usize) -> JobSpec {
     .unwrap()
 }
 
+mod support;
+
 /// Leases and completes every queued point, computing them for real.
 async fn run_all(store: &Store) -> usize {
     let mut n = 0;
     while let Some(lease) = store.lease("w", 1000, 60).await.unwrap() {
-        let outcomes: Vec<(u64, PointOutcome)> = lease
-            .indices
-            .iter()
-            .map(|&i| {
-                let r = compute_point(&lease.spec.point(i as usize));
-                (i, PointOutcome::Computed(r, Duration::from_micros(7)))
-            })
-            .collect();
+        let outcomes = support::computed(&lease);
         n += outcomes.len();
         store.complete(&lease, &outcomes).await.unwrap();
     }
@@ -155,14 +148,7 @@ async fn a_deleted_job_is_gone_at_once_and_its_rows_a_slice_at_a_time() {
         "{records_before} -> {records_after}"
     );
     // c goes on as if nothing happened.
-    let outcomes: Vec<(u64, PointOutcome)> = l
-        .indices
-        .iter()
-        .map(|&i| {
-            let r = compute_point(&l.spec.point(i as usize));
-            (i, PointOutcome::Computed(r, Duration::from_micros(7)))
-        })
-        .collect();
+    let outcomes = support::computed(&l);
     assert_eq!(store.complete(&l, &outcomes).await.unwrap(), 10);
     assert!(store.integrity_check().await.unwrap());
 }
@@ -177,14 +163,7 @@ async fn a_lease_out_on_a_deleted_job_stores_nothing() {
     let l = store.lease("w", 1000, 60).await.unwrap().unwrap();
     assert_eq!(l.job_id, a.id);
     store.delete_job(a.id).await.unwrap();
-    let outcomes: Vec<(u64, PointOutcome)> = l
-        .indices
-        .iter()
-        .map(|&i| {
-            let r = compute_point(&l.spec.point(i as usize));
-            (i, PointOutcome::Computed(r, Duration::from_micros(7)))
-        })
-        .collect();
+    let outcomes = support::computed(&l);
     assert_eq!(store.complete(&l, &outcomes).await.unwrap(), 0);
     assert!(!store.renew(&l, 60).await.unwrap());
     store.release(&l).await.unwrap();
