@@ -931,10 +931,16 @@ def main():
         # The period evidence names the regime's period for a periodic point and a "closest"
         # one for the others (best_period is only the p of the smallest residual: a period-1
         # orbit's may be 5).
+        # Every page: the job's size follows the machine's speed (the calibration), and on a
+        # quiet machine its first 1,000 points held no periodic one.
         kinds = {}
-        for q in api(f"/api/v1/jobs/{jid}/points?limit=1000", ALICE)["points"]:
-            if q["regime"] and q["regime"]["kind"] not in kinds:
-                kinds[q["regime"]["kind"]] = q
+        offset = 0
+        while offset is not None:
+            page_of = api(f"/api/v1/jobs/{jid}/points?offset={offset}&limit=1000", ALICE)
+            for q in page_of["points"]:
+                if q["regime"] and q["regime"]["kind"] not in kinds:
+                    kinds[q["regime"]["kind"]] = q
+            offset = page_of["next_offset"]
         assert "periodic" in kinds and ({"chaotic", "quasi-periodic"} & set(kinds)), sorted(kinds)
         ev = ctx.new_page()
         for kind, q in sorted(kinds.items()):
