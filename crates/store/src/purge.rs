@@ -8,8 +8,6 @@
 //! jobs, so a deleted job of a million results no longer keeps everyone's reports waiting for
 //! the 25 s its cascade took; a deletion cut short by a crash resumes when the server next runs.
 
-use sqlx::Row;
-
 use crate::db::{to_i64, NOW_SQL};
 use crate::{Store, StoreError};
 
@@ -35,6 +33,22 @@ impl Purged {
     pub fn is_idle(&self) -> bool {
         *self == Purged::default()
     }
+}
+
+/// Runs a purge statement over the indices `from..to` of `job_id` (`?1`, `?2`, `?3`); the rows
+/// it deleted.
+async fn delete_in_slice(
+    conn: &mut sqlx::SqliteConnection,
+    sql: &str,
+    (job_id, from, to): (i64, i64, i64),
+) -> Result<u64, StoreError> {
+    Ok(sqlx::query(sql)
+        .bind(job_id)
+        .bind(from)
+        .bind(to)
+        .execute(conn)
+        .await?
+        .rows_affected())
 }
 
 impl Store {
@@ -101,38 +115,33 @@ impl Store {
                 let to = from.saturating_add(to_i64(PURGE_SLICE));
                 // Records first, while the slice's points still name them: those no point
                 // outside the slice names (a record that spans two slices goes with the second).
-                done.records = sqlx::query(
+                done.records = delete_in_slice(
+                    &mut tx,
                     "DELETE FROM records WHERE id IN ( \
                        SELECT record_id FROM points \
                        WHERE job_id = ?1 AND idx >= ?2 AND idx < ?3 AND record_id IS NOT NULL) \
                      AND NOT EXISTS (SELECT 1 FROM points p WHERE p.record_id = records.id \
                        AND NOT (p.job_id = ?1 AND p.idx >= ?2 AND p.idx < ?3))",
+                    (job_id, from, to),
                 )
-                .bind(job_id)
-                .bind(from)
-                .bind(to)
-                .execute(&mut *tx)
-                .await?
-                .rows_affected();
-                done.points =
-                    sqlx::query("DELETE FROM points WHERE job_id = ? AND idx >= ? AND idx < ?")
-                        .bind(job_id)
-                        .bind(from)
-                        .bind(to)
-                        .execute(&mut *tx)
-                        .await?
-                        .rows_affected();
+                .await?;
+                done.points = delete_in_slice(
+                    &mut tx,
+                    "DELETE FROM points WHERE job_id = ?1 AND idx >= ?2 AND idx < ?3",
+                    (job_id, from, to),
+                )
+                .await?;
             }
             None => {
                 // No point left: the records its points never named (a report's record whose
                 // points were all refused) unless another job's copy names them, then the job
                 // row, whose cascade takes the deletion mark and anything else keyed by it.
                 done.records = crate::records::delete_for_job(&mut tx, job_id).await?;
-                let row = sqlx::query("DELETE FROM jobs WHERE id = ? RETURNING id")
+                done.jobs = sqlx::query("DELETE FROM jobs WHERE id = ?")
                     .bind(job_id)
-                    .fetch_optional(&mut *tx)
-                    .await?;
-                done.jobs = u64::from(row.map(|r| r.get::<i64, _>(0)).is_some());
+                    .execute(&mut *tx)
+                    .await?
+                    .rows_affected();
                 if done.jobs == 0 {
                     // A mark without its job (not possible through the store): drop it.
                     sqlx::query("DELETE FROM deletions WHERE job_id = ?")
