@@ -32,6 +32,9 @@
 #        BASE_REPORTS the report bodies the earlier build sends (default json; "chunk" for a
 #                 build that takes the binary report)
 #        REPORTS  the report bodies to compare (default "json chunk"; one of them alone is fine)
+#        FASTEST  the timed job's fastest axis: alpha (default; its axes are [s, alpha]) or s
+#                 ([alpha, s]: consecutive points differ in s, as in every diagram of the paper;
+#                 the cache keys of such a job lie together in the index)
 #        PREFILL  results stored before the runs (default 0: an empty database)
 #        PREFILL_DB  keep the prefilled template at this path and reuse it when it exists. A
 #                 template made by an older build is migrated on each run's copy as the server
@@ -64,14 +67,20 @@ machine_load
 # job_spec K: the capacity job, 500 x 500 points (more than a run uses up); K > 0 moves its s
 # axis by K x 0.0001 so that the prefill's jobs are other specs than the timed one (the result
 # cache would serve a spec stored before).
+# FASTEST=s swaps the timed job's axes (the prefill's jobs keep theirs).
 job_spec() {
-  python3 - "$1" "$KEEP" <<'PY'
+  python3 - "$1" "$KEEP" "${FASTEST:-alpha}" <<'PY'
 import json, sys
-k, keep = int(sys.argv[1]), int(sys.argv[2])
+k, keep, fastest = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
 start = round(0.1 + k * 0.0001, 6)
+axes = [{"param": "s", "start": start, "stop": round(start + 4.995, 6), "step": 0.01},
+        {"param": "alpha", "start": 0.1, "stop": 1.8965, "step": 0.0036}]
+if fastest == "s" and k == 0:
+    axes.reverse()
+elif fastest not in ("s", "alpha"):
+    sys.exit("FASTEST is alpha or s")
 print(json.dumps({"name": "capacity", "numerics": {"steps_per_period": 8, "discard": 0, "keep": keep},
-                  "sweep": [{"param": "s", "start": start, "stop": round(start + 4.995, 6), "step": 0.01},
-                            {"param": "alpha", "start": 0.1, "stop": 1.8965, "step": 0.0036}]}))
+                  "sweep": axes}))
 PY
 }
 

@@ -2,7 +2,7 @@
 
 use std::collections::HashMap;
 use std::path::Path;
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, Weak};
 use std::time::Duration;
 
 use rand::RngCore;
@@ -34,6 +34,43 @@ pub(crate) fn now_ms() -> i64 {
     i64::try_from(d.as_millis()).unwrap_or(i64::MAX)
 }
 
+/// Starts the task that checkpoints the WAL (`PRAGMA wal_checkpoint(PASSIVE)`) every
+/// [`CHECKPOINT_EVERY`] on the store's checkpoint connection, until the store is dropped or
+/// closed. A passive checkpoint takes no write lock: the writer appends to the WAL meanwhile,
+/// and restarts the WAL from its start at its next transaction once every frame is in the
+/// database file and no reader needs them. Durability is the same as SQLite's own
+/// autocheckpoint: a commit is in the WAL (and survives kill -9) before it returns; the
+/// checkpoint only moves it.
+fn spawn_checkpointer(inner: Weak<Inner>) {
+    tokio::spawn(async move {
+        let mut tick = tokio::time::interval(CHECKPOINT_EVERY);
+        tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+        loop {
+            tick.tick().await;
+            let Some(inner) = inner.upgrade() else {
+                return;
+            };
+            if inner.checkpoint.is_closed() {
+                return;
+            }
+            let done: Result<(i64, i64, i64), sqlx::Error> =
+                sqlx::query_as("PRAGMA wal_checkpoint(PASSIVE)")
+                    .fetch_one(&inner.checkpoint)
+                    .await;
+            match done {
+                Ok((_, log, moved)) if log > 0 => {
+                    tracing::trace!(log, moved, "checkpointed the WAL");
+                }
+                Ok(_) => {}
+                Err(_) if inner.checkpoint.is_closed() => return,
+                // Another process holding the checkpoint lock, a full disk: the next tick
+                // tries again, and the writer's backstop bounds the WAL meanwhile.
+                Err(e) => tracing::warn!(error = %e, "WAL checkpoint failed"),
+            }
+        }
+    });
+}
+
 /// Creates the database file `path`, empty and mode 0600, if it does not exist (an existing
 /// one keeps its mode). It holds token hashes and every user's results: SQLite would create it
 /// 0644 less the umask, world-readable under the usual 022, and it gives the `-wal` and `-shm`
@@ -61,6 +98,16 @@ pub(crate) fn create_private(path: &Path) -> std::io::Result<()> {
 /// bench on 1,000,000 results: most of the writer's time in `readDbPage` and `pagerStress`).
 /// 128 MiB holds the key index of a few million results.
 const WRITER_CACHE_KIB: u64 = 128 * 1024;
+
+/// WAL pages past which the writer checkpoints inside its own commit. SQLite's default
+/// (1,000 pages, 16 MiB here) made every commit that crossed it copy 16 MiB into the database
+/// file and fsync it while the writer was held, and every lease and report waited behind it.
+/// The checkpointer ([`spawn_checkpointer`]) does that work on its own connection instead;
+/// this is only the backstop that bounds the WAL if the checkpointer falls behind.
+const WRITER_AUTOCHECKPOINT_PAGES: u32 = 8192;
+
+/// How often the checkpointer copies the committed WAL into the database file.
+const CHECKPOINT_EVERY: Duration = Duration::from_millis(500);
 
 static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("../../migrations");
 
@@ -111,7 +158,11 @@ impl Store {
                     .page_size(PAGE_BYTES)
                     .create_if_missing(true)
                     .journal_mode(SqliteJournalMode::Wal)
-                    .pragma("cache_size", format!("-{WRITER_CACHE_KIB}")),
+                    .pragma("cache_size", format!("-{WRITER_CACHE_KIB}"))
+                    .pragma(
+                        "wal_autocheckpoint",
+                        WRITER_AUTOCHECKPOINT_PAGES.to_string(),
+                    ),
             )
             .await?;
         MIGRATOR.run(&write).await?;
@@ -121,12 +172,20 @@ impl Store {
         };
         let read = SqlitePoolOptions::new()
             .max_connections(READERS)
-            .connect_with(base.read_only(true))
+            .connect_with(base.clone().read_only(true))
             .await?;
-        Ok(Store {
+        let checkpoint = SqlitePoolOptions::new()
+            .max_connections(1)
+            .min_connections(1)
+            .idle_timeout(None)
+            .max_lifetime(None)
+            .connect_with(base)
+            .await?;
+        let store = Store {
             inner: Arc::new(Inner {
                 write,
                 read,
+                checkpoint,
                 specs: Mutex::new(HashMap::new()),
                 work: Arc::new(tokio::sync::Notify::new()),
                 auth_epoch: std::sync::atomic::AtomicU64::new(0),
@@ -138,7 +197,18 @@ impl Store {
                 verify_secret,
             }),
             max_attempts: DEFAULT_MAX_ATTEMPTS,
-        })
+        };
+        spawn_checkpointer(Arc::downgrade(&store.inner));
+        // Once, on the first open after migration 0016 (crate::rekey): the cache finds no
+        // result stored before it until its key is rewritten.
+        let rekeyed = store.rekey_all().await?;
+        if rekeyed > 0 {
+            tracing::info!(
+                rows = rekeyed,
+                "rewrote the cache keys of the results stored before migration 0016"
+            );
+        }
+        Ok(store)
     }
 
     /// Runs the embedded migrations again (a no-op when the database is current; `open`
@@ -171,6 +241,9 @@ impl Store {
 
     /// Closes the connections (checkpointing the WAL). Other clones fail afterwards.
     pub async fn close(&self) {
+        // The checkpointer's connection first, so that the writer's is the last one and its
+        // close checkpoints the WAL whole.
+        self.inner.checkpoint.close().await;
         self.inner.read.close().await;
         self.inner.write.close().await;
     }

@@ -88,6 +88,7 @@ mod quota;
 mod reclaim;
 mod records;
 mod refine;
+mod rekey;
 mod report;
 mod results;
 mod source;
@@ -96,7 +97,9 @@ mod trust;
 mod users;
 
 pub use audit::{AuditAction, AuditEntry, AuditFilter, SERVER_ACTOR};
-pub use cache::{cache_key, cache_key_with_version, CACHE_KEY_LEN};
+pub use cache::{
+    cache_key, cache_key_with_version, legacy_cache_key, CACHE_KEY_LEN, LEGACY_CACHE_KEY_LEN,
+};
 pub use db::SECRET_LEN;
 pub use expand::{EXPAND_AHEAD, EXPAND_SLICE};
 pub use jobs::{JobAction, JobFilter, JobInfo, JobState, Progress};
@@ -105,6 +108,7 @@ pub use points::{ComputedBy, PointSource, PointState, StoredOutcome, StoredPoint
 pub use purge::{Purged, PURGE_SLICE};
 pub use queue::{remote_holder, LOCAL_HOLDER};
 pub use quota::{Quota, QuotaExceeded, QuotaKind};
+pub use rekey::REKEY_SLICE;
 /// The lease vocabulary, defined below the store so that workers need not link it.
 pub use rotorsweep_lease::{Lease, PointOutcome};
 pub use rotorsweep_record::results_bitwise_eq;
@@ -178,6 +182,9 @@ struct Inner {
     write: SqlitePool,
     /// Read-only connections.
     read: SqlitePool,
+    /// max_connections 1: the checkpointer's (`db::spawn_checkpointer`), so that copying the
+    /// WAL into the database file is not done inside the writer's commits.
+    checkpoint: SqlitePool,
     /// Parsed specs by job id (a spec never changes once stored).
     specs: Mutex<HashMap<i64, Arc<JobSpec>>>,
     /// Signalled whenever points may have become leasable (a job created, resumed or retried,

@@ -2,6 +2,8 @@
 //! points' columns), written as that schema's store wrote it, opened by this store: it migrates
 //! (nothing rewritten), serves the old results bitwise, serves a cached copy of them, stores new
 //! results as records beside them, and deletes a job's records only once no copy names them.
+//! Its cache keys, of the first format, are rewritten in the second (0016) before the cache
+//! serves them, and a key that is not its point's is cleared rather than rewritten.
 
 mod support;
 
@@ -10,7 +12,9 @@ use std::time::Duration;
 
 use rotorsweep_kernel::compute_point;
 use rotorsweep_store::codec::{ResultColumns, StoredF64};
-use rotorsweep_store::{cache_key, results_bitwise_eq, PointSource, Store, StoredOutcome};
+use rotorsweep_store::{
+    cache_key, legacy_cache_key, results_bitwise_eq, PointSource, Store, StoredOutcome,
+};
 use sqlx::sqlite::{SqliteConnectOptions, SqlitePoolOptions};
 use support::{computed, spec};
 
@@ -91,7 +95,7 @@ async fn old_database(db: &Path, migrations: &Path, spec: &rotorsweep_spec::JobS
         .bind(c.poincare_rows)
         .bind(c.poincare)
         .bind(i as i64 + 1)
-        .bind(cache_key(&spec.point(i)).to_vec())
+        .bind(legacy_cache_key(&spec.point(i)).to_vec())
         .execute(&pool)
         .await
         .unwrap();
@@ -114,6 +118,23 @@ async fn record_count(db: &Path) -> i64 {
         .unwrap();
     pool.close().await;
     n
+}
+
+/// The cache keys of `job`'s rows in index order, read on a connection of its own.
+async fn keys(db: &Path, job: i64) -> Vec<Option<Vec<u8>>> {
+    let options = SqliteConnectOptions::new().filename(db).read_only(true);
+    let pool = SqlitePoolOptions::new()
+        .max_connections(1)
+        .connect_with(options)
+        .await
+        .unwrap();
+    let keys = sqlx::query_scalar("SELECT cache_key FROM points WHERE job_id = ? ORDER BY idx")
+        .bind(job)
+        .fetch_all(&pool)
+        .await
+        .unwrap();
+    pool.close().await;
+    keys
 }
 
 async fn assert_results_are_the_kernels(store: &Store, job: i64, spec: &rotorsweep_spec::JobSpec) {
@@ -147,6 +168,15 @@ async fn a_database_of_the_previous_schema_is_migrated_and_served() {
     let records = record_count(&db).await;
     assert_eq!(records, 0, "nothing is rewritten");
     assert_results_are_the_kernels(&store, old_job, &old_spec).await;
+    // Its keys were rewritten in the second format as it opened.
+    assert_eq!(store.pending_rekeys().await.unwrap(), 0);
+    assert_eq!(store.rekey_all().await.unwrap(), 0);
+    assert_eq!(
+        keys(&db, old_job).await,
+        (0..7)
+            .map(|i| Some(cache_key(&old_spec.point(i)).to_vec()))
+            .collect::<Vec<_>>()
+    );
     let (since, more) = store.results_since(old_job, 3, 100).await.unwrap();
     assert!(!more);
     assert_eq!(
@@ -191,4 +221,56 @@ async fn a_database_of_the_previous_schema_is_migrated_and_served() {
     assert_results_are_the_kernels(&store, copy, &old_spec).await;
     let records = record_count(&db).await;
     assert_eq!(records, 0, "no record outlives every point that named it");
+}
+
+#[tokio::test]
+async fn a_first_format_key_that_is_not_its_points_is_cleared_not_rewritten() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("old.db");
+    let migrations = dir.path().join("migrations-0011");
+    previous_migrations(&migrations);
+    let old_spec = spec(5);
+    let old_job = old_database(&db, &migrations, &old_spec).await;
+    // Point 2's row claims point 4's key: rewritten, it would answer for point 4's parameters.
+    let rw = SqlitePoolOptions::new()
+        .max_connections(1)
+        .connect_with(SqliteConnectOptions::new().filename(&db))
+        .await
+        .unwrap();
+    sqlx::query("UPDATE points SET cache_key = ? WHERE job_id = ? AND idx = 2")
+        .bind(legacy_cache_key(&old_spec.point(4)).to_vec())
+        .bind(old_job)
+        .execute(&rw)
+        .await
+        .unwrap();
+    rw.close().await;
+
+    let store = Store::open(&db).await.unwrap();
+    let want: Vec<Option<Vec<u8>>> = (0..5)
+        .map(|i| (i != 2).then(|| cache_key(&old_spec.point(i)).to_vec()))
+        .collect();
+    assert_eq!(keys(&db, old_job).await, want);
+    // A job of the same points takes the four results whose keys are theirs, and computes
+    // point 2 again.
+    let alice = store.user_by_name("alice").await.unwrap().unwrap();
+    let copy = store.create_job(&alice, &old_spec).await.unwrap();
+    assert_eq!(copy.cached, 4);
+}
+
+#[tokio::test]
+async fn the_keys_of_a_job_longer_than_a_slice_are_all_rewritten() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("old.db");
+    let migrations = dir.path().join("migrations-0011");
+    previous_migrations(&migrations);
+    // Two slices and a part, so that the rewriting goes on where each slice stopped.
+    let n = 2 * rotorsweep_store::REKEY_SLICE as usize + 77;
+    let old_spec = spec(n);
+    let old_job = old_database(&db, &migrations, &old_spec).await;
+    let store = Store::open(&db).await.unwrap();
+    assert_eq!(store.pending_rekeys().await.unwrap(), 0);
+    let want: Vec<Option<Vec<u8>>> = (0..n)
+        .map(|i| Some(cache_key(&old_spec.point(i)).to_vec()))
+        .collect();
+    assert_eq!(keys(&db, old_job).await, want);
 }
