@@ -37,7 +37,7 @@ pub fn cache_key(params: &PointParams) -> [u8; CACHE_KEY_LEN] {
 /// birthday bound, is what a forged key needs). The form keeps the keys of a job that sweeps
 /// one of the four (every diagram of the paper, and a map whose last axis is the latest of
 /// them) together and in order in `points_cache_key`, so that a report of hundreds of results
-/// inserts its keys into a leaf or two instead of a leaf each ([`crate::rekey`]).
+/// inserts its keys into a leaf or two instead of a leaf each (`src/rekey.rs` has the figures).
 pub fn cache_key_with_version(params: &PointParams, version: u32) -> [u8; CACHE_KEY_LEN] {
     let mut h = Sha256::new();
     h.update(b"rotorsweep point key 2\0");

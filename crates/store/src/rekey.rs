@@ -3,13 +3,14 @@
 //! A key of the first format was the SHA-256 of a point's whole parameters: random, so every
 //! stored result inserted its key on a leaf of `points_cache_key` of its own, and a report of
 //! 256 results dirtied 256 leaves of 16 KiB (4 MiB of WAL for 0.9 MiB of results, written
-//! again at the checkpoint). The second format ([`crate::cache`]) ends with s, the parameter
-//! nearly every job sweeps, in order, so that the keys of a job lie together in the index.
+//! again at the checkpoint). The second format ([`crate::cache`]) ends with alpha, s, beta and
+//! zeta in order, the parameters jobs sweep, so that the keys of a job lie together in the index.
 //!
 //! The migration lists the jobs whose rows hold first-format keys in `rekey`;
 //! [`Store::open`] rewrites their keys before it returns, [`REKEY_SLICE`] rows a transaction
 //! with the keys computed before the writer is taken, so an open cut short by a crash goes on
-//! where it stopped (a database of a million results takes well under a minute, once). Until
+//! where it stopped (once: 1,000,000 results took 170 s on a 2-core machine busy with builds,
+//! `bench/capacity.sh` with `BASE_BIN`, which migrates its template this way). Until
 //! a row is rewritten the cache does not find it, and a miss computes the point again, which is
 //! never wrong. A key is rewritten only when it is the first-format key of its point's
 //! parameters as its job's spec gives them (under result version 1, the only one there was);
