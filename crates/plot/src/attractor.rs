@@ -4,12 +4,14 @@
 //! kind apart; these figures can.
 
 use plotters::coord::Shift;
+use plotters::element::{Drawable, PointCollection};
 use plotters::prelude::*;
+use plotters_backend::{BackendCoord, DrawingErrorKind};
 use rotorsweep_kernel::{PointResult, Status};
 
 use crate::diagram::DOT_SAMPLES;
 use crate::map::{cells, extent};
-use crate::palette::{attractor_style, ATTRACTOR_COLOURS, BRANCH_COLOURS};
+use crate::palette::{attractor_stripe, attractor_style, ATTRACTOR_PATTERNS, BRANCH_COLOURS};
 use crate::style::{large_chart, series_legend, Extent};
 use crate::{DrawResult, Figure, Format};
 
@@ -21,18 +23,36 @@ const fn rgb([r, g, b]: [u8; 3]) -> RGBColor {
     RGBColor(r, g, b)
 }
 
-/// The attractors with a colour of their own in a [`BasinMap`] (the page patterns the later
-/// ones; a figure greys them).
-const COLOURED: usize = ATTRACTOR_COLOURS.len();
+/// The attractors a [`BasinMap`]'s legend lists one by one (past them, one entry says how many
+/// more there are): as many as fit beside the map at its usual size.
+const LEGEND_ENTRIES: usize = 16;
 
-/// The colour of attractor `id` in a [`BasinMap`]: the palette's for the first eight (the
-/// page's colours), grey past them.
+/// The colour of attractor `id` in a [`BasinMap`]: the palette's, the page's
+/// ([`attractor_style`]; past the eighth, the colour repeats under the id's stripes).
 pub fn attractor_color(id: usize) -> RGBColor {
-    if id < COLOURED {
-        rgb(attractor_style(id).0)
-    } else {
-        RGBColor(160, 160, 160)
+    rgb(attractor_style(id).0)
+}
+
+/// The white runs of pattern `pattern` over the pixel rectangle [x0, x1) x [y0, y1): one
+/// `(x, y, length)` per run of a row, by the page's rule ([`attractor_stripe`]), so that a
+/// striped cell looks as it does on the page, in a PNG and an SVG alike.
+fn stripe_runs(pattern: usize, (x0, y0): (i32, i32), (x1, y1): (i32, i32)) -> Vec<(i32, i32, i32)> {
+    let mut runs = Vec::new();
+    for y in y0..y1 {
+        let mut x = x0;
+        while x < x1 {
+            if !attractor_stripe(pattern, x.into(), y.into()) {
+                x += 1;
+                continue;
+            }
+            let start = x;
+            while x < x1 && attractor_stripe(pattern, x.into(), y.into()) {
+                x += 1;
+            }
+            runs.push((start, y, x - start));
+        }
     }
+    runs
 }
 
 /// Two branches of a continuation over the same values, X above Y, each branch's Poincare
@@ -193,32 +213,94 @@ impl Figure for BasinMap<'_> {
             (self.x.0.as_str(), self.y.0.as_str()),
         )?;
         let ny = ycells.len().max(1);
+        let cell = |i: usize| Some((*xcells.get(i / ny)?, *ycells.get(i % ny)?));
         chart.draw_series(self.ids.iter().enumerate().filter_map(|(i, id)| {
-            let id = (*id)?;
-            let (&(xa, xb), &(ya, yb)) = (xcells.get(i / ny)?, ycells.get(i % ny)?);
+            let ((xa, xb), (ya, yb)) = cell(i)?;
             Some(Rectangle::new(
                 [(xa, ya), (xb, yb)],
-                attractor_color(id).filled(),
+                attractor_color((*id)?).filled(),
             ))
         }))?;
-        // One legend entry per colour of the palette; the attractors past it share grey.
-        let more = self.labels.len().saturating_sub(COLOURED);
-        let extra = (more > 0).then(|| format!("{more} more attractors"));
-        let entries = self
-            .labels
-            .iter()
-            .take(COLOURED)
-            .enumerate()
-            .chain(extra.iter().map(|l| (COLOURED, l)));
-        for (id, label) in entries {
-            let color = attractor_color(id);
+        // The stripes of the attractors past the eighth, in pixels of the whole figure (the
+        // page's tiles start at its canvas's corner; here at the image's), drawn over their
+        // cells on the plot area.
+        let plot = chart.plotting_area();
+        let (bx, by) = plot.get_base_pixel();
+        let on_plot = plot.strip_coord_spec();
+        for (i, id) in self.ids.iter().enumerate() {
+            let (Some(id), Some(((xa, xb), (ya, yb)))) = (*id, cell(i)) else {
+                continue;
+            };
+            let pattern = attractor_style(id).1;
+            if ATTRACTOR_PATTERNS[pattern] == "solid" {
+                continue;
+            }
+            let (p, q) = (
+                chart.backend_coord(&(xa, yb)),
+                chart.backend_coord(&(xb, ya)),
+            );
+            let corner = (p.0.min(q.0), p.1.min(q.1));
+            let end = (p.0.max(q.0), p.1.max(q.1));
+            for (x, y, len) in stripe_runs(pattern, corner, end) {
+                // A filled rectangle covers [left, right) x [top, bottom): one row of `len`.
+                on_plot.draw(&Rectangle::new(
+                    [(x - bx, y - by), (x - bx + len, y - by + 1)],
+                    WHITE.filled(),
+                ))?;
+            }
+        }
+        // One legend entry per attractor up to LEGEND_ENTRIES, each swatch striped as its
+        // cells are; past them, one entry says how many more.
+        let more = self.labels.len().saturating_sub(LEGEND_ENTRIES);
+        for (id, label) in self.labels.iter().take(LEGEND_ENTRIES).enumerate() {
+            let (color, pattern) = (attractor_color(id), attractor_style(id).1);
             chart
                 .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
                 .label(label.as_str())
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled())
-                });
+                .legend(move |at| Swatch { at, color, pattern });
+        }
+        if more > 0 {
+            chart
+                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+                .label(format!("{more} more attractors"))
+                .legend(|(x, y)| EmptyElement::at((x, y)));
         }
         series_legend(&mut chart)
+    }
+}
+
+/// A legend swatch of an attractor, 11 x 11 pixels left of and centred on its legend point:
+/// the colour, and the pattern's stripes over it (as the page's legend shows them).
+struct Swatch {
+    at: BackendCoord,
+    color: RGBColor,
+    pattern: usize,
+}
+
+impl<'a> PointCollection<'a, BackendCoord> for &'a Swatch {
+    type Point = &'a BackendCoord;
+    type IntoIter = std::iter::Once<&'a BackendCoord>;
+
+    fn point_iter(self) -> Self::IntoIter {
+        std::iter::once(&self.at)
+    }
+}
+
+impl<DB: DrawingBackend> Drawable<DB> for Swatch {
+    fn draw<I: Iterator<Item = BackendCoord>>(
+        &self,
+        mut pos: I,
+        backend: &mut DB,
+        _: (u32, u32),
+    ) -> Result<(), DrawingErrorKind<DB::ErrorType>> {
+        let Some((x, y)) = pos.next() else {
+            return Ok(());
+        };
+        // Filled: [left, right) x [top, bottom), as the bitmap and the SVG backend draw it.
+        backend.draw_rect((x, y - 5), (x + 11, y + 6), &self.color, true)?;
+        for (rx, ry, len) in stripe_runs(self.pattern, (x, y - 5), (x + 11, y + 6)) {
+            backend.draw_rect((rx, ry), (rx + len, ry + 1), &WHITE, true)?;
+        }
+        Ok(())
     }
 }

@@ -96,6 +96,26 @@ pub const ATTRACTOR_PATTERNS: [&str; 5] = [
     "vertical",
 ];
 
+/// The side of a pattern's square tile, pixels: a stripe is [`STRIPE_WIDTH`] of every
+/// `STRIPE_TILE` pixels across it.
+pub const STRIPE_TILE: i64 = 8;
+
+/// A stripe's width, pixels.
+pub const STRIPE_WIDTH: i64 = 2;
+
+/// Whether pattern `pattern` (an index into [`ATTRACTOR_PATTERNS`]) paints pixel (x, y) white:
+/// the page's rule (assets/analysis.js's `STRIPE`), so that a figure's stripes are the page's.
+pub fn attractor_stripe(pattern: usize, x: i64, y: i64) -> bool {
+    let across = match ATTRACTOR_PATTERNS.get(pattern).copied() {
+        Some("diagonal") => x + y,
+        Some("antidiagonal") => x - y,
+        Some("horizontal") => y,
+        Some("vertical") => x,
+        _ => return false,
+    };
+    across.rem_euclid(STRIPE_TILE) < STRIPE_WIDTH
+}
+
 /// Attractor `id`'s colour and pattern (an index into [`ATTRACTOR_PATTERNS`]).
 pub fn attractor_style(id: usize) -> ([u8; 3], usize) {
     let n = ATTRACTOR_COLOURS.len();
@@ -475,6 +495,31 @@ mod tests {
         for [r, g, b] in ATTRACTOR_COLOURS.iter().chain(&BRANCH_COLOURS) {
             assert!(js.contains(&format!("'#{r:02x}{g:02x}{b:02x}'")));
         }
+    }
+
+    #[test]
+    fn every_stripe_pattern_paints_a_quarter_of_its_tile_and_each_a_different_quarter() {
+        let tile = |p: usize| -> Vec<bool> {
+            (0..STRIPE_TILE * STRIPE_TILE)
+                .map(|k| attractor_stripe(p, k % STRIPE_TILE, k / STRIPE_TILE))
+                .collect()
+        };
+        assert!(tile(0).iter().all(|&w| !w), "solid paints nothing white");
+        let tiles: Vec<Vec<bool>> = (1..ATTRACTOR_PATTERNS.len()).map(tile).collect();
+        for t in &tiles {
+            assert_eq!(t.iter().filter(|&&w| w).count(), 16);
+        }
+        let distinct: std::collections::HashSet<_> = tiles.iter().collect();
+        assert_eq!(distinct.len(), tiles.len());
+        // The page's tiles (analysis.js): the diagonal's pixel (0, 0) and (1, 0) are white,
+        // (2, 0) not; it repeats every tile, negative coordinates included.
+        assert!(
+            attractor_stripe(1, 0, 0) && attractor_stripe(1, 1, 0) && !attractor_stripe(1, 2, 0)
+        );
+        assert!(attractor_stripe(2, 1, 0) && !attractor_stripe(2, 0, 1));
+        assert!(attractor_stripe(3, 5, 9) && !attractor_stripe(3, 9, 5));
+        assert_eq!(attractor_stripe(4, -8, 3), attractor_stripe(4, 0, 3));
+        assert!(!attractor_stripe(ATTRACTOR_PATTERNS.len(), 0, 0));
     }
 
     #[test]
