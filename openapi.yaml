@@ -850,10 +850,11 @@ paths:
         of its value (plus f32 rounding); a periodic orbit's equal codes compress well.
 
         Sent gzip-encoded to a client that accepts it (`Accept-Encoding: gzip`; so are the
-        other downloads), with a weak `ETag` made of the job, the query and the answer's
-        cursor, and `Cache-Control: private, no-cache`: asked again with `If-None-Match`
-        holding that tag, the answer is a body-less 304 until a result past it arrives (a
-        reload of a finished job costs no transfer of its results).
+        other downloads), with a weak `ETag` made of the job, the query and the job's result
+        state (its latest completion number, done count and last change), and
+        `Cache-Control: private, no-cache`: asked again with `If-None-Match` holding that
+        tag, the answer is a body-less 304 until a result arrives or is withdrawn (a reload
+        of a finished job costs no transfer of its results, and the server reads none).
       x-access: read
       parameters:
         - name: If-None-Match

@@ -880,6 +880,15 @@ def main():
                 assert big[2] < big[3] * 0.9, f"results.bin not compressed: {big}"
         assert got and max(g[3] for g in got) > 10_000, got
         assert all(t < 1_000 for _, t, _, _ in got), f"a reload fetched results.bin again: {got}"
+        # The first results page and the job are asked for by early.js, before the modules
+        # run (so before app.js asks who is signed in), and the view takes those answers:
+        # each asked for once.
+        starts = page.evaluate("""() => performance.getEntriesByType('resource').map((e) => [
+          new URL(e.name).pathname + new URL(e.name).search, e.startTime])""")
+        first = [t for u, t in starts if u.endswith("results.bin?after=0&limit=20000&samples=2")]
+        me = [t for u, t in starts if u == "/api/v1/me"]
+        assert len(first) == 1 and len(me) == 1 and first[0] < me[0], f"early requests: {starts}"
+        print(f"early requests: the first results page at {first[0]:.0f} ms, /me at {me[0]:.0f} ms")
         assert count(page, xs) > 1000
 
         # Wheel zoom narrows s; a drag box narrows the panel's value range.

@@ -8,12 +8,29 @@ export function token() {
 }
 
 export function setToken(t) {
+  early.clear();
   localStorage.setItem(KEY, t);
 }
 
 export function clearToken() {
+  early.clear();
   localStorage.removeItem(KEY);
 }
+
+/**
+ * GETs started before the view that needs them exists: early.js's (a classic script in the
+ * page's head starts a job page's first two while the modules load), path -> the fetch. The
+ * view's `api` call of the same path, with the same token, within EARLY_MS, takes the answer
+ * (once); any other call asks the server.
+ */
+const early = new Map();
+const earlyFrom = globalThis.rotorsweepEarly;
+if (earlyFrom && earlyFrom.answers) {
+  for (const [path, answer] of earlyFrom.answers) early.set(path, { token: earlyFrom.token, at: earlyFrom.at, answer });
+  delete globalThis.rotorsweepEarly;
+}
+// How long a started GET waits for its view: past it the view asks again (fresh data).
+const EARLY_MS = 5000;
 
 /** An API error answer: its HTTP status and the body's {error: {code, message}}. */
 export class ApiError extends Error {
@@ -44,12 +61,16 @@ export async function api(path, { method = 'GET', body, as = 'json', signal, aut
   const t = auth === undefined ? token() : auth;
   if (t) headers.Authorization = `Bearer ${t}`;
   if (body !== undefined) headers['Content-Type'] = 'application/json';
-  const res = await fetch(path, {
-    method,
-    headers,
-    body: body === undefined ? undefined : JSON.stringify(body),
-    signal,
-  });
+  const e = early.get(path);
+  if (e) early.delete(path);
+  const res = await (e && method === 'GET' && auth === undefined && e.token === t && performance.now() - e.at < EARLY_MS
+    ? e.answer
+    : fetch(path, {
+      method,
+      headers,
+      body: body === undefined ? undefined : JSON.stringify(body),
+      signal,
+    }));
   if (!res.ok) {
     let code = 'http_' + res.status;
     let message = `${res.status} ${res.statusText}`;
@@ -87,14 +108,38 @@ export async function download(path, filename) {
   setTimeout(() => URL.revokeObjectURL(url), 10000);
 }
 
-/** One variable's samples of a drawing-form record: low + code x step (65535: not finite). */
-function drawn(dv, codes, rows, low, step) {
+/**
+ * One variable's samples of a drawing-form record, low + code x step (65535: not finite), and
+ * their least and greatest finite values, found in the same pass (the diagram's ranges need
+ * them; a second pass over every sample cost as much as the decoding). `codes`: a Uint16Array
+ * view of the record's codes (little-endian, as every browser that runs the page is).
+ */
+function drawn(codes, low, step) {
+  const rows = codes.length;
   const out = new Float32Array(rows);
+  let min = Infinity, max = -Infinity;
   for (let k = 0; k < rows; k++) {
-    const c = dv.getUint16(codes + 2 * k, true);
-    out[k] = c === 65535 ? NaN : low + c * step;
+    const c = codes[k];
+    if (c === 65535) {
+      out[k] = NaN;
+      continue;
+    }
+    out[k] = low + c * step;
+    const v = out[k];
+    if (v < min) min = v;
+    if (v > max) max = v;
   }
-  return out;
+  return { values: out, min, max };
+}
+
+/** The least and greatest of `vs` (NaN skipped): an f32 record's ranges. */
+function range(vs) {
+  let min = Infinity, max = -Infinity;
+  for (let k = 0; k < vs.length; k++) {
+    if (vs[k] < min) min = vs[k];
+    if (vs[k] > max) max = vs[k];
+  }
+  return { values: vs, min, max };
 }
 
 /**
@@ -113,9 +158,16 @@ export function parseResults(buffer) {
   const cursor = dv.getFloat64(16, true);
   const points = [];
   let off = 24;
+  const none = range(new Float32Array(0));
   for (let k = 0; k < n; k++) {
     const rows = dv.getUint32(off + 4, true);
     const codes = off + 56;
+    // Every record's length is a multiple of 4, so the codes are 2-aligned and the f32s
+    // 4-aligned: both are viewed in place.
+    const x = !coded ? range(new Float32Array(buffer, off + 40, rows))
+      : rows ? drawn(new Uint16Array(buffer, codes, rows), dv.getFloat32(off + 40, true), dv.getFloat32(off + 44, true)) : none;
+    const y = !coded ? range(new Float32Array(buffer, off + 40 + 4 * rows, rows))
+      : rows ? drawn(new Uint16Array(buffer, codes + 2 * rows, rows), dv.getFloat32(off + 48, true), dv.getFloat32(off + 52, true)) : none;
     points.push({
       index: dv.getUint32(off, true),
       rows,
@@ -127,10 +179,13 @@ export function parseResults(buffer) {
       p2: dv.getFloat64(off + 24, true),
       maxR: dv.getFloat32(off + 32, true),
       divergedPeriod: dv.getUint32(off + 36, true),
-      x: !coded ? new Float32Array(buffer, off + 40, rows)
-        : rows ? drawn(dv, codes, rows, dv.getFloat32(off + 40, true), dv.getFloat32(off + 44, true)) : new Float32Array(0),
-      y: !coded ? new Float32Array(buffer, off + 40 + 4 * rows, rows)
-        : rows ? drawn(dv, codes + 2 * rows, rows, dv.getFloat32(off + 48, true), dv.getFloat32(off + 52, true)) : new Float32Array(0),
+      x: x.values,
+      y: y.values,
+      // The finite samples' ranges (Infinity, -Infinity when there is none).
+      xmin: x.min,
+      xmax: x.max,
+      ymin: y.min,
+      ymax: y.max,
     });
     off += coded ? 40 + (rows ? 16 + 4 * rows : 0) : 40 + 8 * rows;
   }

@@ -139,16 +139,11 @@ class Store {
       this.rows[i] = p.rows;
       this.xs.set(p.x, this.m);
       this.ys.set(p.y, this.m);
-      for (const [arr, k] of [
-        [p.x, 'x'],
-        [p.y, 'y'],
-      ]) {
-        for (let j = 0; j < arr.length; j++) {
-          const v = arr[j];
-          if (v < this.min[k]) this.min[k] = v;
-          if (v > this.max[k]) this.max[k] = v;
-        }
-      }
+      // The ranges parseResults found while decoding (no second pass over the samples).
+      if (p.xmin < this.min.x) this.min.x = p.xmin;
+      if (p.xmax > this.max.x) this.max.x = p.xmax;
+      if (p.ymin < this.min.y) this.min.y = p.ymin;
+      if (p.ymax > this.max.y) this.max.y = p.ymax;
       if (p.p1 < this.pmin) this.pmin = p.p1;
       if (p.p1 > this.pmax) this.pmax = p.p1;
       this.m += p.rows;

@@ -22,9 +22,38 @@ export function axisValues(axis) {
   return Array.from({ length: n }, (_, i) => axis.start + i * axis.step);
 }
 
+/**
+ * `v` as a reader wants it, within `tol` of it: as the spec holds it when that is its
+ * shortest decimal (0.003), else the fewest significant digits within `tol`, marked "≈" (a
+ * step a script computed, 0.010225921521997621, reads ≈0.01022592).
+ */
+export function specNumber(v, tol) {
+  if (!isFinite(v)) return String(v);
+  for (let p = 1; p <= 17; p++) {
+    const r = Number(v.toPrecision(p));
+    if (r === v) return String(v);
+    if (Math.abs(r - v) <= tol) return '≈' + String(r);
+  }
+  return String(v);
+}
+
+/** A grid axis's start, stop and step, rounded so that its every value start + i × step is
+ * what the spec's exact numbers give to a thousandth of a step (ranges, steps and counts as
+ * the reader needs them; the exact numbers are in the element's title). */
+export function gridText(a) {
+  const n = axisValues(a).length;
+  const tol = Math.abs(a.step) * 1e-3;
+  return `${specNumber(a.start, tol)} … ${specNumber(a.stop, tol)} step ${specNumber(a.step, tol / Math.max(1, n - 1))} (${n})`;
+}
+
 function axisText(a) {
   if (a.values) return `${a.param}: ${a.values.length} values`;
-  return `${a.param} = ${a.start} … ${a.stop} step ${a.step} (${axisValues(a).length})`;
+  return `${a.param} = ${gridText(a)}`;
+}
+
+/** The spec's exact axis numbers, for the title of the rounded ones. */
+function axisExact(a) {
+  return a.values ? `${a.param}: ${a.values.join(', ')}` : `${a.param} = ${a.start} … ${a.stop} step ${a.step}`;
 }
 
 function objText(o) {
@@ -33,6 +62,14 @@ function objText(o) {
     .filter(([, v]) => v !== null && v !== undefined && typeof v !== 'object')
     .map(([k, v]) => `${k} ${v}`);
   return parts.length ? parts.join(', ') : 'defaults';
+}
+
+/** results.bin from `cursor`, one page of PAGE; `samples`: with the samples in the drawing
+ * form (samples=2: 16-bit codes over each point's range, half the bytes of f32 and far
+ * fewer once gzipped; the downloads keep the exact values), else without. early.js starts
+ * the first poll's (cursor 0, with samples) before the modules load: the same path. */
+function resultsPath(id, cursor, samples) {
+  return `/api/v1/jobs/${id}/results.bin?after=${cursor}&limit=${PAGE}&samples=${samples ? 2 : 0}`;
 }
 
 export function mayChange(me, job) {
@@ -87,6 +124,7 @@ export function showJob(main, ctx, id) {
       ['created', new Date(j.created_at).toLocaleString()],
     ];
     $('#j-spec').replaceChildren(...facts(rows));
+    $('#j-spec [data-fact="sweep"]').title = s.sweep.map(axisExact).join(' × ');
     const dl = $('#j-downloads');
     const links = [
       ['points.csv', `/api/v1/jobs/${id}/points.csv`, `job-${id}.csv`],
@@ -236,7 +274,6 @@ export function showJob(main, ctx, id) {
       (rate !== null ? ` · ${rate.toFixed(1)} points/s` : '') +
       (rate > 0 && left ? ` · ETA ${duration(left / rate)}` : '');
     actions(j);
-    if (p.done + p.failed > 0 && !numericsShown) showNumerics(j);
     // The figures need a finished point (the server answers 409 before): disabled until then.
     const none = p.done === 0;
     for (const b of main.querySelectorAll('#j-downloads button[data-download^="diagram"]')) {
@@ -252,12 +289,7 @@ export function showJob(main, ctx, id) {
     }
   }
 
-  const resultsPage = (samples) =>
-    // samples=2: the drawing form (16-bit codes over each point's range), half the bytes of
-    // f32 and far fewer once gzipped; the downloads keep the exact values.
-    api(`/api/v1/jobs/${id}/results.bin?after=${cursor}&limit=${PAGE}&samples=${samples ? 2 : 0}`, {
-      as: 'buffer',
-    });
+  const resultsPage = (samples) => api(resultsPath(id, cursor, samples), { as: 'buffer' });
 
   /** Fetches every result past the cursor, page by page (the first may be fetched already). */
   async function fetchNew(first) {
@@ -312,6 +344,9 @@ export function showJob(main, ctx, id) {
       }
       update(j);
       if (first || j.result_seq > cursor || !complete) await fetchNew(first);
+      // After the results (the first time, after the diagram is drawn): a request that
+      // started beside them competed with their drawing for the one main thread.
+      if (j.progress.done + j.progress.failed > 0 && !numericsShown) showNumerics(j);
     } catch (e) {
       if (stopped) return;
       $('#j-error').textContent = e.status === 404 ? `There is no job ${id}.` : e.message;

@@ -33,6 +33,8 @@ const PAGE: &str = include_str!("../../assets/index.html");
 
 /// The files under /assets/: name, Content-Type, bytes.
 const ASSETS: &[(&str, &str, &str)] = &[
+    // A classic script in the page's head: a job page's first requests (assets/early.js).
+    ("early.js", JS, include_str!("../../assets/early.js")),
     ("app.js", JS, include_str!("../../assets/app.js")),
     ("api.js", JS, include_str!("../../assets/api.js")),
     ("dom.js", JS, include_str!("../../assets/dom.js")),

@@ -42,11 +42,13 @@
 //! codes, which gzip then sends almost for free (f32s differ in their last bits and do not
 //! repeat): fig. 1's page is a fraction of its f32 form on the wire.
 //!
-//! Caching: an answer is fixed by its job, its query and the completion number of its last
-//! point (results are only ever appended, a job's id is never reused), so it carries a weak
-//! ETag made of those and `Cache-Control: private, no-cache`: a browser that reloads a job
-//! asks again with `If-None-Match` and gets a body-less 304 unless a result arrived. (Weak:
-//! the compression layer may send the same answer gzip-encoded or not.)
+//! Caching: an answer is fixed by its job, its query and the job's results (a job's id is
+//! never reused), so it carries a weak ETag made of the job, the query and what the job's row
+//! says of its results (its latest completion number, its done count, its last change) and
+//! `Cache-Control: private, no-cache`: a browser that reloads a job asks again with
+//! `If-None-Match` and gets a body-less 304, read from the job's row alone, unless a result
+//! arrived or was withdrawn. (Weak: the compression layer may send the same answer
+//! gzip-encoded or not.)
 
 use axum::extract::State;
 use axum::http::{header, HeaderMap, HeaderValue, Method, StatusCode};
@@ -55,6 +57,7 @@ use rotorsweep_kernel::{PointResult, RegimeKind, Status};
 use rotorsweep_spec::JobSpec;
 use rotorsweep_store::{StoredOutcome, StoredPoint};
 
+use super::dashboard::fnv1a;
 use super::Route;
 use crate::error::ApiError;
 use crate::extract::{JobId, Params};
@@ -239,13 +242,19 @@ async fn results(
         1 => Samples::Single,
         _ => Samples::Drawn,
     };
-    let spec = state.store().job_spec(id).await?;
-    let (page, more) = state.store().results_since(id, after, limit).await?;
-    let cursor = page.last().map_or(after, |(seq, _)| *seq);
+    // The tag comes from the job's row alone, read before the results: a revalidation is
+    // answered without reading a single result (for fig. 1, reading and decoding its 1,467
+    // records was most of a reload). The row's latest completion number grows with every
+    // stored result, and its done count falls when one is withdrawn (a distrusted worker's,
+    // given back to the queue), so any change to the results past `after` changes the tag;
+    // results stored between the two reads only make the tag older than the body, which a
+    // later request can never match (the number has grown past it).
+    let job = state.store().job(id).await?;
     let etag = format!(
-        "W/\"r{id}-{after}-{limit}-{form}-{cursor}-{}-{}\"",
-        page.len(),
-        u8::from(more)
+        "W/\"r{id}-{after}-{limit}-{form}-{}-{}-{}\"",
+        job.result_seq,
+        job.progress.done,
+        fnv1a(job.updated_at.as_bytes())
     );
     let tag = HeaderValue::from_str(&etag).map_err(|e| ApiError::Internal(e.into()))?;
     let cache = [
@@ -258,6 +267,8 @@ async fn results(
     if matches(&headers, &etag) {
         return Ok((StatusCode::NOT_MODIFIED, cache).into_response());
     }
+    let spec = state.store().job_spec(id).await?;
+    let (page, more) = state.store().results_since(id, after, limit).await?;
     let body = tokio::task::spawn_blocking(move || encode(&spec, &page, after, more, samples))
         .await
         .map_err(|e| ApiError::Internal(e.into()))?;
