@@ -104,7 +104,8 @@ pub const STRIPE_TILE: i64 = 8;
 pub const STRIPE_WIDTH: i64 = 2;
 
 /// Whether pattern `pattern` (an index into [`ATTRACTOR_PATTERNS`]) paints pixel (x, y) white:
-/// the page's rule (assets/analysis.js's `STRIPE`), so that a figure's stripes are the page's.
+/// the page's rule (`STRIPE` in crates/server/assets/analysis.js), so that a figure's stripes
+/// are the page's.
 pub fn attractor_stripe(pattern: usize, x: i64, y: i64) -> bool {
     let across = match ATTRACTOR_PATTERNS.get(pattern).copied() {
         Some("diagonal") => x + y,
