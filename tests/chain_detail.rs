@@ -18,11 +18,13 @@ const N: usize = 100;
 
 /// Both branches over a stretch of s where the regime changes, with a divergence radius that
 /// some points exceed (R reaches 3.8 at s = 3 on the up branch), so that a chain has a point
-/// after a diverged one, which starts again from its initial conditions.
+/// after a diverged one, which starts again from its initial conditions. The fixed discard,
+/// said (a new continuation job would converge by default): the divergences are calibrated on it.
 fn chain_spec() -> Value {
     json!({
         "model": {"alpha": 0.5},
-        "numerics": {"steps_per_period": N, "discard": 20, "keep": 12, "divergence_radius": 3.0},
+        "numerics": {"steps_per_period": N, "discard": 20, "keep": 12, "divergence_radius": 3.0,
+                     "converge": false},
         "sweep": [{"param": "s", "start": 0.5, "step": 0.25, "stop": 3.5, "continuation": "both"}]
     })
 }

@@ -19,11 +19,12 @@ use rotorsweep_store::Store;
 use serde_json::{json, Value};
 
 /// Four chains (two values of alpha, each swept up and down in s) of 76 points, over a stretch
-/// of s where the regime changes; a millisecond or two a point.
+/// of s where the regime changes; a millisecond or two a point (the fixed discard, said: a
+/// new continuation job would converge by default, and these tests are about the chains).
 fn chain_spec() -> Value {
     json!({
         "model": {"alpha": 0.5},
-        "numerics": {"steps_per_period": 200, "discard": 60, "keep": 20},
+        "numerics": {"steps_per_period": 200, "discard": 60, "keep": 20, "converge": false},
         "sweep": [
             {"param": "alpha", "values": [0.5, 0.7]},
             {"param": "s", "start": 0.5, "step": 0.04, "stop": 3.5, "continuation": "both"}

@@ -26,7 +26,9 @@ fn a_continuation_job_equals_the_chain_computed_one_by_one_and_the_cli() {
     let dir = tempfile::tempdir().unwrap();
     let spec_json = chain_spec();
     let spec = JobSpec::validate(
-        serde_json::from_value(spec_json.clone()).unwrap(),
+        serde_json::from_value::<JobSpec>(spec_json.clone())
+            .unwrap()
+            .with_new_job_defaults(),
         usize::MAX,
     )
     .unwrap();
@@ -61,8 +63,13 @@ fn a_continuation_job_equals_the_chain_computed_one_by_one_and_the_cli() {
 
 #[test]
 fn the_first_point_of_a_chain_at_rest_is_the_ordinary_point() {
-    let spec =
-        JobSpec::validate(serde_json::from_value(chain_spec()).unwrap(), usize::MAX).unwrap();
+    let spec = JobSpec::validate(
+        serde_json::from_value::<JobSpec>(chain_spec())
+            .unwrap()
+            .with_new_job_defaults(),
+        usize::MAX,
+    )
+    .unwrap();
     for c in 0..spec.chain_count() {
         let first = spec.chain(c)[0] as usize;
         let p = spec.point(first);

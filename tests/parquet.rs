@@ -158,7 +158,8 @@ fn sweep_out_parquet_is_its_out_json_bitwise() {
     let json: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("c.json")).unwrap()).unwrap();
     let points = json["points"].as_array().unwrap();
-    let parsed = JobSpec::parse(&spec.to_string()).unwrap();
+    // As `rotorsweep sweep` creates it (a continuation converges by default).
+    let parsed = JobSpec::parse_new(&spec.to_string()).unwrap();
     let file = readback::read(&dir.path().join("c.parquet"));
     readback::check_points(&file, &parsed, points, false);
     assert!(!file.metadata.contains_key("rotorsweep.job"));

@@ -70,7 +70,7 @@ fn load_spec(args: &SweepArgs) -> Result<JobSpec, CliError> {
             )));
         }
         let json = serde_json::json!({ "preset": name }).to_string();
-        return Ok(JobSpec::parse(&json)?);
+        return Ok(JobSpec::parse_new(&json)?);
     }
     let path = args
         .spec
@@ -78,7 +78,8 @@ fn load_spec(args: &SweepArgs) -> Result<JobSpec, CliError> {
         .expect("clap requires --spec or --preset");
     let text = std::fs::read_to_string(path)
         .map_err(|e| CliError::Input(format!("cannot read spec {}: {e}", path.display())))?;
-    JobSpec::parse(&text).map_err(|e| CliError::Input(format!("{}: {e}", path.display())))
+    // A new job, as the server creates it: an analysis spec converges unless it says not to.
+    JobSpec::parse_new(&text).map_err(|e| CliError::Input(format!("{}: {e}", path.display())))
 }
 
 fn out_format(path: &Path) -> Result<Format, CliError> {

@@ -145,7 +145,8 @@ fn chain_spec() -> (Value, JobSpec) {
         "numerics": {"steps_per_period": 64, "discard": 4, "keep": 8},
         "sweep": [{"param": "s", "start": 1.0, "stop": 1.5, "step": 0.1, "continuation": "up"}]
     });
-    let spec = JobSpec::parse(&v.to_string()).unwrap();
+    // As the server creates it (a continuation converges by default).
+    let spec = JobSpec::parse_new(&v.to_string()).unwrap();
     (v, spec)
 }
 

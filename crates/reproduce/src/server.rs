@@ -67,13 +67,17 @@ pub fn spec_for(param: AxisParam, params: &[PointParams]) -> Option<JobSpec> {
             discard: Some(u32::try_from(n.discard).ok()?),
             keep: Some(u32::try_from(n.keep).ok()?),
             divergence_radius: Some(n.divergence_radius),
+            // Stated either way: without it, a server would give a new analysis job the
+            // mode by default, and the job would not be these points.
             converge: match n.converge {
-                None => None,
-                Some(c) => Some(rotorsweep_spec::ConvergeSpec {
-                    block: Some(u32::try_from(c.block).ok()?),
-                    tolerance: Some(c.tolerance),
-                    cap: Some(u32::try_from(c.cap).ok()?),
-                }),
+                None => Some(rotorsweep_spec::Converge::Off),
+                Some(c) => Some(rotorsweep_spec::Converge::On(
+                    rotorsweep_spec::ConvergeSpec {
+                        block: Some(u32::try_from(c.block).ok()?),
+                        tolerance: Some(c.tolerance),
+                        cap: Some(u32::try_from(c.cap).ok()?),
+                    },
+                )),
             },
         },
         outputs: OutputsSpec {

@@ -199,7 +199,7 @@ fn check_numerics(spec: &JobSpec) -> Result<(), SpecError> {
         }
     }
     check_opt("numerics.divergence_radius", n.divergence_radius, &RADIUS)?;
-    if let Some(c) = &n.converge {
+    if let Some(c) = n.converge_options() {
         check_converge(c)?;
     }
     // The kernel runs (discard + cap + keep) * N steps in a usize.

@@ -31,7 +31,9 @@
 //!
 //! - [`JobSpec::parse`], [`JobSpec::parse_with_limit`], [`JobSpec::parse_with_limits`],
 //!   [`JobSpec::validate`], [`JobSpec::validate_with`]: JSON -> validated
-//!   spec, unknown fields rejected, presets resolved
+//!   spec, unknown fields rejected, presets resolved; [`JobSpec::parse_new`],
+//!   [`JobSpec::parse_new_with_limits`] for a job being created (its defaults written in: an
+//!   analysis job, [`JobSpec::is_analysis`], converges unless it says `"converge": false`)
 //! - [`JobSpec::point_count`], [`JobSpec::point`] (index -> kernel `PointParams`, no allocation
 //!   of the whole grid), [`JobSpec::points`] (iterator over all), [`JobSpec::to_json`]
 //! - sweep kinds: [`JobSpec::continuation`], [`JobSpec::chain_count`], [`JobSpec::chain_of`],
@@ -90,8 +92,8 @@ pub use limits::{
     MAX_STEPS_PER_POINT,
 };
 pub use sections::{
-    ConvergeSpec, InitialSpec, ModelSpec, NumericsSpec, OutputsSpec, PhysicalSpec, DEFAULT_ALPHA,
-    DEFAULT_S, MAX_ORDER,
+    Converge, ConvergeSpec, InitialSpec, ModelSpec, NumericsSpec, OutputsSpec, PhysicalSpec,
+    DEFAULT_ALPHA, DEFAULT_S, MAX_ORDER,
 };
 pub use spec::{JobSpec, PRIORITY_RANGE};
 pub use sweeps::{

@@ -305,7 +305,7 @@ pub fn csv_header_for(spec: &crate::JobSpec) -> String {
     if spec.basins().is_some() {
         h.push_str(",sample");
     }
-    if spec.numerics.converge.is_some() {
+    if spec.numerics.converge_options().is_some() {
         h.push_str(CONVERGENCE_COLUMNS);
     }
     h

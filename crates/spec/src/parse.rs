@@ -23,6 +23,40 @@ impl JobSpec {
         crate::diagnose::from_json(json)?.validate_with(limits)
     }
 
+    /// Parses and validates the spec of a job being created (POST /api/v1/jobs, `rotorsweep
+    /// sweep`) with the default point limit: [`JobSpec::parse_new_with_limits`].
+    pub fn parse_new(json: &str) -> Result<JobSpec, SpecError> {
+        JobSpec::parse_new_with_limits(json, &Limits::with_max_points(DEFAULT_MAX_POINTS))
+    }
+
+    /// Parses and validates the spec of a job being created, with the defaults of a new job
+    /// written into it before the checks ([`JobSpec::with_new_job_defaults`]): an analysis job
+    /// that does not say `numerics.converge` gets `{}`. Only creation does this; a stored spec
+    /// is read with [`JobSpec::parse_with_limits`], so a job stored before the default (or
+    /// running) resolves as it did, and the spec a new job stores is read back as it was
+    /// created. A limit that the default alone breaks says so and how to turn it off.
+    pub fn parse_new_with_limits(json: &str, limits: &Limits) -> Result<JobSpec, SpecError> {
+        let spec = crate::diagnose::from_json(json)?.resolve_preset()?;
+        let defaulted = spec.clone().with_new_job_defaults();
+        if defaulted == spec {
+            crate::check::check(&spec, limits)?;
+            return Ok(spec);
+        }
+        match crate::check::check(&defaulted, limits) {
+            Ok(()) => Ok(defaulted),
+            Err(mut e) => {
+                if crate::check::check(&spec, limits).is_ok() {
+                    e.message.push_str(
+                        " (numerics.converge is on by default for an analysis job, its cap of \
+                         periods counted: give numerics.converge a smaller cap, or false for \
+                         the paper's fixed discard)",
+                    );
+                }
+                Err(e)
+            }
+        }
+    }
+
     /// Validates an already-deserialised spec (resolving its preset).
     ///
     /// The preset's fields are the defaults and the spec's own fields override them, field by

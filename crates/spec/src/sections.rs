@@ -141,10 +141,70 @@ pub struct NumericsSpec {
     /// Divergence bound on R, > 1, default 1000.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub divergence_radius: Option<f64>,
-    /// Converge before the kept window (docs/api.md `numerics.converge`); absent: the paper's
-    /// fixed discard.
+    /// Converge before the kept window (docs/api.md `numerics.converge`): an object turns the
+    /// mode on, `false` keeps the paper's fixed discard. Absent: the fixed discard too, except
+    /// that a new analysis job is given `{}` at creation ([`crate::JobSpec::parse_new`]).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub converge: Option<ConvergeSpec>,
+    pub converge: Option<Converge>,
+}
+
+/// docs/api.md `numerics.converge` as a spec writes it: the mode's options, or `false`.
+///
+/// `false` exists because a new analysis job (basins, basin maps, continuation) converges by
+/// default and its stored spec says so (`{}`); a job that wants the paper's fixed discard
+/// states it, so that its stored spec, submitted again, is the same job. Absent and `false`
+/// resolve alike (no mode), so a job stored before either existed means what it meant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Converge {
+    /// `false`: the paper's fixed discard, stated.
+    Off,
+    /// An object: the mode, a field left out taking its default.
+    On(ConvergeSpec),
+}
+
+impl Converge {
+    /// The mode's options, if it is on.
+    pub fn options(&self) -> Option<&ConvergeSpec> {
+        match self {
+            Converge::Off => None,
+            Converge::On(c) => Some(c),
+        }
+    }
+}
+
+impl Serialize for Converge {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Converge::Off => s.serialize_bool(false),
+            Converge::On(c) => c.serialize(s),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Converge {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Setting;
+        impl<'de> serde::de::Visitor<'de> for Setting {
+            type Value = Converge;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an object of the mode's options ({} for its defaults) or false")
+            }
+            fn visit_bool<E: serde::de::Error>(self, v: bool) -> Result<Converge, E> {
+                if v {
+                    // `true` would be a second spelling of `{}`: one form a setting.
+                    return Err(E::invalid_value(serde::de::Unexpected::Bool(true), &self));
+                }
+                Ok(Converge::Off)
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<Converge, A::Error> {
+                // The derive reads the object, so its unknown fields and types are refused as
+                // before, at their own path.
+                ConvergeSpec::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(Converge::On)
+            }
+        }
+        d.deserialize_any(Setting)
+    }
 }
 
 /// docs/api.md `numerics.converge`: blocks of periods after the discard until the Poincare set
@@ -305,7 +365,7 @@ impl NumericsSpec {
             discard: self.discard.map_or(d.discard, |n| n as usize),
             keep: self.keep.map_or(d.keep, |n| n as usize),
             divergence_radius: self.divergence_radius.unwrap_or(d.divergence_radius),
-            converge: self.converge.as_ref().map(ConvergeSpec::resolve),
+            converge: self.converge_options().map(ConvergeSpec::resolve),
         }
     }
 
@@ -319,10 +379,17 @@ impl NumericsSpec {
             keep: self.keep.or(base.keep),
             divergence_radius: self.divergence_radius.or(base.divergence_radius),
             converge: match (self.converge, base.converge) {
-                (Some(u), Some(b)) => Some(u.merged_over(b)),
+                (Some(Converge::On(u)), Some(Converge::On(b))) => {
+                    Some(Converge::On(u.merged_over(b)))
+                }
                 (u, b) => u.or(b),
             },
         }
+    }
+
+    /// The options of `converge` when the mode is on (absent and `false` are off).
+    pub fn converge_options(&self) -> Option<&ConvergeSpec> {
+        self.converge.as_ref().and_then(Converge::options)
     }
 }
 

@@ -6,7 +6,7 @@ use rotorsweep_kernel::PointParams;
 use serde::{Deserialize, Serialize};
 
 use crate::axis::{Axis, AxisParam};
-use crate::sections::{ModelSpec, NumericsSpec, OutputsSpec};
+use crate::sections::{Converge, ConvergeSpec, ModelSpec, NumericsSpec, OutputsSpec};
 use crate::sweeps::{Basins, Refine};
 
 /// A job spec, docs/api.md: the body of POST /api/v1/jobs and the file of `rotorsweep sweep --spec`.
@@ -144,6 +144,30 @@ impl JobSpec {
     /// Every point in index order.
     pub fn points(&self) -> impl Iterator<Item = PointParams> + '_ {
         (0..self.point_count()).map(|i| self.point(i))
+    }
+
+    /// True for a job whose answer is about attractors: basins (`basins`), a basin map (an
+    /// axis over an initial condition) or a continuation. What these say needs the orbits
+    /// settled (issue 19: 50 discarded periods leave the model's slow transients visible), so
+    /// a new one converges by default ([`JobSpec::with_new_job_defaults`]); a plain sweep over
+    /// model parameters, refined or not, keeps the paper's fixed discard.
+    pub fn is_analysis(&self) -> bool {
+        self.basins.is_some()
+            || self
+                .sweep
+                .iter()
+                .any(|a| a.param.is_initial() || a.continuation.is_some())
+    }
+
+    /// The spec with the defaults a job gets when it is created: an analysis job
+    /// ([`JobSpec::is_analysis`]) without `numerics.converge` gets `{}` (the mode with its
+    /// defaults), written into the spec so that the stored spec says it. A spec that states
+    /// `converge` (an object or `false`), and every other job, is returned as it is.
+    pub fn with_new_job_defaults(mut self) -> JobSpec {
+        if self.is_analysis() && self.numerics.converge.is_none() {
+            self.numerics.converge = Some(Converge::On(ConvergeSpec::default()));
+        }
+        self
     }
 
     /// The canonical JSON of this spec (round-trips through [`JobSpec::parse`]).

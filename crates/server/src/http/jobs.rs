@@ -81,7 +81,8 @@ async fn create(
     State(state): State<AppState>,
     JsonText(body): JsonText,
 ) -> Result<Response, ApiError> {
-    let spec = JobSpec::parse_with_limits(&body, state.limits())?;
+    // A new job: its defaults (an analysis job converges) are written into the stored spec.
+    let spec = JobSpec::parse_new_with_limits(&body, state.limits())?;
     let job = state
         .store()
         .create_job_within(&caller.0, &spec, &state.quota())

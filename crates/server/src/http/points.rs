@@ -167,7 +167,7 @@ const CSV: Format = Format {
     extension: "csv",
     head: |spec| {
         // A job of the convergence mode adds its columns after the provenance.
-        let converge = if spec.numerics.converge.is_some() {
+        let converge = if spec.numerics.converge_options().is_some() {
             rotorsweep_spec::output::CONVERGENCE_COLUMNS
         } else {
             ""
