@@ -1276,8 +1276,11 @@ paths:
       description: |
         The finished points in axis order (a `refine` job's refined points included, failed
         points left out so that their neighbours bracket across them): each change of regime
-        between neighbours is a boundary in [lo, hi]. A continuation "both" job's boundaries
-        are per branch (`branch`). 409 `not_one_axis` for a two-axis or basins job.
+        between neighbours is a boundary in [lo, hi]. A point of the convergence mode that
+        reached its cap unconverged is no side of a boundary: its neighbours bracket across
+        it, and it is counted (`unconverged`, overall and in each bracket). A continuation
+        "both" job's boundaries are per branch (`branch`). 409 `not_one_axis` for a two-axis
+        or basins job.
         The job's finished points are read in index order from the database page by page and
         summarised as the job stands (a running job too). 409 `too_many_points` for a job that
         numbers more than 250,000 points (its index bound, refined points included).
@@ -2301,20 +2304,22 @@ components:
               into: {type: integer, nullable: true}
     Boundaries:
       type: object
-      required: [param, points, boundaries]
+      required: [param, points, unconverged, boundaries]
       properties:
         param: {type: string}
         points: {type: integer, description: The finished points with a result that were put in axis order.}
+        unconverged: {type: integer, description: "Points of the convergence mode (numerics.converge) that reached their cap without converging: no side of any boundary."}
         boundaries:
           type: array
           items:
             type: object
-            required: [from, to, lo, hi]
+            required: [from, to, lo, hi, unconverged]
             properties:
               from: {type: string}
               to: {type: string}
               lo: {type: number}
               hi: {type: number}
+              unconverged: {type: integer, description: "The unconverged points strictly between lo and hi (their regime unknown; the sides are converged)."}
               branch: {type: string, enum: [up, down], description: Only for a continuation both job.}
     Branches:
       type: object
@@ -3085,7 +3090,15 @@ components:
           minimum: 1
           exclusiveMinimum: true
         converge:
-          $ref: '#/components/schemas/ConvergeSpec'
+          description: >-
+            The convergence mode's options (an object, `{}` for the defaults), or `false` for
+            the paper's fixed discard. Absent (or null): the fixed discard, except that a new
+            analysis job (basins, an axis over an initial condition, a continuation) is
+            created with `{}`, which its stored spec then says; `false` is kept in the spec.
+          oneOf:
+            - $ref: '#/components/schemas/ConvergeSpec'
+            - type: boolean
+              enum: [false]
 
     ConvergeSpec:
       type: object
@@ -3095,10 +3108,11 @@ components:
         docs/api.md `numerics.converge`, docs/model.md section 4: after the discard, run blocks
         of `block` periods until the last two blocks' Poincare sets differ by at most
         `tolerance` of the orbit's scale beyond their own sampling, or until `cap` periods; then
-        the kept window. Absent (or null): the paper's fixed discard. `{}` takes every default.
-        The cap counts in the job's cost (a point may run discard + cap + keep periods). Part of
-        the result cache key when set. Off by default for every kind of job, basins, basin maps
-        and continuation included (old specs keep their results and keys).
+        the kept window. `{}` takes every default. The cap counts in the job's cost (a point
+        may run discard + cap + keep periods). Part of the result cache key when set. The
+        default of a new analysis job (basins, basin maps, continuation), written into its
+        spec at creation; a plain sweep, and every job stored before the default, keeps the
+        fixed discard (and its results and cache keys).
       properties:
         block:
           type: integer

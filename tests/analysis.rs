@@ -180,7 +180,9 @@ fn boundaries_follow_the_points_regimes_and_branches_list_every_value_once() {
     let expected: Vec<Value> = seq
         .windows(2)
         .filter(|w| w[0].1 != w[1].1)
-        .map(|w| json!({"from": w[0].1, "to": w[1].1, "lo": w[0].0, "hi": w[1].0}))
+        .map(
+            |w| json!({"from": w[0].1, "to": w[1].1, "lo": w[0].0, "hi": w[1].0, "unconverged": 0}),
+        )
         .collect();
     assert!(
         !expected.is_empty(),
@@ -188,6 +190,8 @@ fn boundaries_follow_the_points_regimes_and_branches_list_every_value_once() {
     );
     assert_eq!(b["boundaries"], Value::Array(expected), "{b}");
     assert_eq!(b["points"], points.len());
+    // A plain sweep has the fixed discard: no point is unconverged.
+    assert_eq!(b["unconverged"], 0, "{b}");
     assert_eq!(b["param"], "s");
 
     // A continuation "both" job: every value once, with both branches' regimes.

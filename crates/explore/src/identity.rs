@@ -67,6 +67,16 @@
 
 use rotorsweep_kernel::{PointResult, RegimeKind, Status};
 
+/// True for a computed point of the convergence mode that reached its cap unconverged (module
+/// docs, "Unconverged points"); a diverged point is diverged whatever its phase said. What
+/// [`Signature::is_unconverged`] says, for the callers that hold no signature (refinement,
+/// `/boundaries`).
+pub fn is_unconverged(r: &PointResult) -> bool {
+    !matches!(r.status, Status::Diverged { .. })
+        && r.regime.kind != RegimeKind::Diverged
+        && r.convergence.is_some_and(|c| !c.converged)
+}
+
 /// Rows of a point's Poincare set (its last ones).
 pub const SET_ROWS: usize = 64;
 
@@ -139,9 +149,7 @@ impl Signature {
             kind,
             rows,
             window: None,
-            // A diverged point is diverged whatever its phase said.
-            unconverged: kind != RegimeKind::Diverged
-                && r.convergence.is_some_and(|c| !c.converged),
+            unconverged: is_unconverged(r),
         }
     }
 

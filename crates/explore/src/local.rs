@@ -1,7 +1,7 @@
 //! A whole job computed on this machine, every sweep kind included: the grid (or the basin
 //! samples) in parallel, continuation chains in parallel and each in order, then refinement
-//! rounds until no bracket of a change (of regime, or with `refine.jump` of attractor) is wider
-//! than the tolerance. `rotorsweep sweep` and the reproduction report run jobs through it; the
+//! rounds until no bracket of a change (of regime, or with `refine.jump` of attractor) between
+//! converged points is wider than the tolerance. `rotorsweep sweep` and the reproduction report run jobs through it; the
 //! server's store applies the same [`refinement_round`] to its stored results, so a job gives
 //! the same points and results either way.
 //!
@@ -85,8 +85,9 @@ fn compute_indices(spec: &JobSpec, indices: &[u64]) -> Vec<IndexedResult> {
         .collect()
 }
 
-/// What a refinement round compares of one computed point: its index, its regime, and for a
-/// job that refines on jumps (`refine.jump`) its [`Orbit`].
+/// What a refinement round compares of one computed point: its index, its regime, whether it
+/// reached its convergence cap unconverged, and for a job that refines on jumps
+/// (`refine.jump`) its [`Orbit`].
 #[derive(Clone, Debug)]
 pub struct RefinePoint {
     /// The point's index (grid or refined).
@@ -95,6 +96,10 @@ pub struct RefinePoint {
     pub kind: RegimeKind,
     /// Its max R and Poincare set; None for a job without `refine.jump` (nothing reads it).
     pub orbit: Option<Orbit>,
+    /// A point of the convergence mode still on its transient at its cap
+    /// ([`crate::identity::is_unconverged`]): its regime and set say where the transient was,
+    /// not which attractor it goes to, so a round compares its neighbours across it.
+    pub unconverged: bool,
 }
 
 impl RefinePoint {
@@ -106,15 +111,18 @@ impl RefinePoint {
             index,
             kind: r.regime.kind,
             orbit: jumps.then(|| Orbit::of(r)),
+            unconverged: crate::identity::is_unconverged(r),
         }
     }
 
-    /// A point compared by its regime alone (all a job without `refine.jump` needs).
+    /// A point of the fixed discard compared by its regime alone (all a job without
+    /// `refine.jump` or `numerics.converge` needs).
     pub fn regime(index: u64, kind: RegimeKind) -> RefinePoint {
         RefinePoint {
             index,
             kind,
             orbit: None,
+            unconverged: false,
         }
     }
 }
@@ -139,6 +147,16 @@ fn brackets_a_change(a: &RefinePoint, b: &RefinePoint, jump: Option<f64>) -> boo
 /// ([`crate::boundary`] module docs), the lattice point between them, unless the bracket is
 /// already one lattice step (at most the tolerance) or that point is already computed.
 ///
+/// Unconverged points ([`RefinePoint::unconverged`]) are no side of a bracket: a transient's
+/// regime or set says nothing of the attractor it goes to. A bracket is between neighbouring
+/// converged points, across the unconverged ones between them; a bracket that changes and
+/// holds unconverged points is bisected at its two ends (between its lower side and the first
+/// point inside, and between the last point inside and its upper side), so that each side
+/// closes in on the unconverged points by bisection, a logarithmic number of points whatever
+/// the lattice, and the bracket ends one lattice step from its first and last unconverged
+/// points (`/boundaries` counts the unconverged points inside it). Bisecting every gap inside
+/// instead would fill the whole bracket to the lattice where the transients outlast the cap.
+///
 /// The final set of points does not depend on how rounds are cut (the store runs a round
 /// whenever a job has nothing queued, the local runner after each batch): the only point ever
 /// inserted between two neighbours is their midpoint, so the set grows towards one fixed point
@@ -150,12 +168,29 @@ pub fn refinement_round(spec: &JobSpec, mut points: Vec<RefinePoint>) -> Vec<u64
     points.sort_by_key(|p| spec.axis_position(p.index));
     let mut have: Vec<u64> = points.iter().map(|p| p.index).collect();
     have.sort_unstable();
-    let mut new: Vec<u64> = points
-        .windows(2)
-        .filter(|w| brackets_a_change(&w[0], &w[1], refine.jump))
-        .filter_map(|w| spec.refine_midpoint(w[0].index, w[1].index))
-        .filter(|m| have.binary_search(m).is_err())
-        .collect();
+    let mut new = Vec::new();
+    // The last converged point: a bracket's lower side.
+    let mut lower: Option<usize> = None;
+    for (j, b) in points.iter().enumerate() {
+        if b.unconverged {
+            continue;
+        }
+        if let Some(i) = lower {
+            if brackets_a_change(&points[i], b, refine.jump) {
+                // The bracket's two ends (one gap when nothing is inside).
+                let ends = [(i, i + 1), (j - 1, j)];
+                new.extend(
+                    ends[..if j == i + 1 { 1 } else { 2 }]
+                        .iter()
+                        .filter_map(|&(l, h)| {
+                            spec.refine_midpoint(points[l].index, points[h].index)
+                        })
+                        .filter(|m| have.binary_search(m).is_err()),
+                );
+            }
+        }
+        lower = Some(j);
+    }
     new.sort_unstable();
     new.dedup();
     new

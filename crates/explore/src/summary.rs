@@ -345,15 +345,21 @@ impl Summary for BasinSummary {
 
 // ---- boundaries ----------------------------------------------------------------------------
 
-/// `{"param", "points": n, "boundaries": [{"from", "to", "lo", "hi"}]}`: the regime
-/// [`boundaries`] of a one-axis job's finished points in axis order (a refinement job's refined
-/// points included; failed points left out, so that their neighbours bracket across them).
-/// For a continuation "both" job each boundary also names its `"branch"` (the up branch's
-/// first, then the down branch's).
+/// `{"param", "points": n, "unconverged": u, "boundaries": [{"from", "to", "lo", "hi",
+/// "unconverged"}]}`: the regime [`boundaries`] of a one-axis job's finished points in axis
+/// order (a refinement job's refined points included; failed points left out, so that their
+/// neighbours bracket across them). For a continuation "both" job each boundary also names its
+/// `"branch"` (the up branch's first, then the down branch's).
+///
+/// A point of the convergence mode that reached its cap unconverged
+/// ([`crate::identity::is_unconverged`]) is no side of a boundary: its regime is its
+/// transient's. It is counted in `unconverged` (of `points`), and the bracket of converged
+/// neighbours across it counts it in its own `unconverged` (the points inside `lo .. hi`
+/// whose regime is unknown; 0 for a bracket of converged neighbours).
 pub struct BoundarySummary {
     spec: JobSpec,
-    /// (branch, axis position, value, regime) of each finished point.
-    points: Vec<(Option<Branch>, u64, f64, RegimeKind)>,
+    /// (branch, axis position, value, regime, unconverged) of each finished point.
+    points: Vec<(Option<Branch>, u64, f64, RegimeKind, bool)>,
 }
 
 impl BoundarySummary {
@@ -388,7 +394,9 @@ impl Summary for BoundarySummary {
         let value = self.spec.axis_values(index as usize)[0].1;
         let branch = self.spec.branch(index);
         let position = self.spec.axis_position(index);
-        self.points.push((branch, position, value, kind_of(r)));
+        let unconverged = crate::identity::is_unconverged(r);
+        self.points
+            .push((branch, position, value, kind_of(r), unconverged));
         Ok(())
     }
 
@@ -397,7 +405,7 @@ impl Summary for BoundarySummary {
         let n = self.points.len();
         // Up before down (Branch's order is its declaration's), axis order within each.
         self.points
-            .sort_by_key(|(b, q, _, _)| (b.map(|b| b == Branch::Down), *q));
+            .sort_by_key(|(b, q, ..)| (b.map(|b| b == Branch::Down), *q));
         let mut out = Vec::new();
         let branches: &[Option<Branch>] = if both {
             &[Some(Branch::Up), Some(Branch::Down)]
@@ -405,18 +413,38 @@ impl Summary for BoundarySummary {
             &[None]
         };
         for &branch in branches {
-            let run: Vec<(f64, RegimeKind)> = self
-                .points
-                .iter()
-                .filter(|(b, ..)| !both || *b == branch)
-                .map(|&(_, _, v, k)| (v, k))
-                .collect();
-            for b in boundaries(&run) {
+            let on_branch = || {
+                self.points
+                    .iter()
+                    .filter(move |(b, ..)| !both || *b == branch)
+            };
+            // The converged points, each with the unconverged ones since the previous.
+            let mut run: Vec<(f64, RegimeKind)> = Vec::new();
+            let mut inside: Vec<u64> = Vec::new();
+            let mut skipped = 0u64;
+            for &(_, _, v, k, unconverged) in on_branch() {
+                if unconverged {
+                    skipped += 1;
+                    continue;
+                }
+                run.push((v, k));
+                inside.push(skipped);
+                skipped = 0;
+            }
+            // `boundaries` of the converged run, each beside the unconverged points inside it
+            // (inside[k] counts those between run[k - 1] and run[k]).
+            let within = run
+                .windows(2)
+                .zip(inside.get(1..).unwrap_or(&[]))
+                .filter(|(w, _)| w[0].1 != w[1].1)
+                .map(|(_, u)| *u);
+            for (b, u) in boundaries(&run).into_iter().zip(within) {
                 let mut v = json!({
                     "from": b.from.label(),
                     "to": b.to.label(),
                     "lo": b.lo,
                     "hi": b.hi,
+                    "unconverged": u,
                 });
                 if let Some(branch) = branch {
                     v["branch"] = json!(branch.name());
@@ -424,9 +452,11 @@ impl Summary for BoundarySummary {
                 out.push(v);
             }
         }
+        let unconverged = self.points.iter().filter(|p| p.4).count();
         Ok(json!({
             "param": axis_json(self.spec.sweep[0].param),
             "points": n,
+            "unconverged": unconverged,
             "boundaries": out,
         }))
     }

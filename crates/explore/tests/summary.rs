@@ -73,11 +73,15 @@ fn boundaries_and_attractors_answer_what_the_points_say() {
         .collect();
     let expected: Vec<_> = boundaries(&kinds)
         .iter()
-        .map(|x| json!({"from": x.from.label(), "to": x.to.label(), "lo": x.lo, "hi": x.hi}))
+        .map(|x| {
+            json!({"from": x.from.label(), "to": x.to.label(), "lo": x.lo, "hi": x.hi,
+                   "unconverged": 0})
+        })
         .collect();
     let got = b.finish().unwrap();
     assert_eq!(got["boundaries"], json!(expected));
     assert_eq!(got["points"], results.len());
+    assert_eq!(got["unconverged"], 0);
     let map = a.finish().unwrap();
     let ids = map["points"].as_array().unwrap();
     assert_eq!(ids.len(), results.len());

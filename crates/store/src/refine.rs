@@ -19,7 +19,8 @@
 //! The final set of points (and each point's result, a function of its parameters) therefore
 //! depends only on the results, as in `rotorsweep_explore::local::run`.
 //!
-//! Failed points are left out of a round (their neighbours bracket across them), as
+//! Failed points are left out of a round (their neighbours bracket across them), and
+//! unconverged ones (`numerics.converge`) are no side of a bracket, as
 //! [`refinement_round`] asks; a midpoint that is already a point of the job (a failed one) is
 //! not inserted again. A round's points count against the owner's queued-points limit in force
 //! when the job was submitted (`jobs.refine_quota`): a round that would pass it is not inserted
@@ -68,11 +69,13 @@ async fn done_regimes(
     Ok((existing, done))
 }
 
-/// [`done_regimes`] for a job that refines on jumps (`refine.jump`): each done point's whole
-/// result decoded (from its record, as the points routes read it), so that the round compares
-/// the max R and Poincare sets the local runner compares, bitwise the same results. Read a page
-/// of [`STREAM_PAGE`] points at a time, so that only their orbits (16 rows each) are held, not
-/// every result; the spec bounds the points of such a job (`MAX_JUMP_POINTS`).
+/// [`done_regimes`] for a job that refines on jumps (`refine.jump`) or converges
+/// (`numerics.converge`): each done point's whole result decoded (from its record, as the
+/// points routes read it), so that the round compares the max R, Poincare sets and convergence
+/// outcomes the local runner compares, bitwise the same results. Read a page of
+/// [`STREAM_PAGE`] points at a time, so that only their orbits (16 rows each, none without
+/// `jump`) are held, not every result; the spec bounds the points of a jump job
+/// (`MAX_JUMP_POINTS`).
 async fn done_orbits(
     conn: &mut SqliteConnection,
     spec: &JobSpec,
@@ -164,7 +167,10 @@ impl Store {
             return Ok(0);
         }
         let jumps = spec.refine().is_some_and(|r| r.jump.is_some());
-        let (existing, done) = if jumps {
+        // A job of the convergence mode needs each point's outcome too (an unconverged point
+        // is no side of a bracket), which only its decoded result holds.
+        let converges = spec.numerics.converge_options().is_some();
+        let (existing, done) = if jumps || converges {
             done_orbits(conn, &spec, job_id).await?
         } else {
             done_regimes(conn, job_id).await?

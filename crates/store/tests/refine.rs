@@ -271,3 +271,54 @@ async fn a_jump_between_two_cycles_is_bracketed_to_the_tolerance_through_the_sto
         assert!(lo < 3.31051 && 3.31051 < hi, "[{lo}, {hi}]");
     }
 }
+
+/// A refine job of the convergence mode (`numerics.converge`, a cap short enough that some
+/// points stay on their transient): its rounds read each point's convergence outcome from the
+/// stored results, so that an unconverged point is no side of a bracket, and the job ends with
+/// the local runner's points bitwise. Had the store compared regimes only (the fixed
+/// discard's rule), its first round would differ: the test checks it would.
+#[tokio::test]
+async fn a_converging_refine_job_leaves_unconverged_points_out_of_its_brackets() {
+    let spec = JobSpec::parse(
+        r#"{"numerics": {"discard": 20, "keep": 32, "steps_per_period": 200,
+                         "converge": {"block": 16, "tolerance": 1e-3, "cap": 32}},
+            "sweep": [{"param": "s", "start": 1.0, "stop": 3.0, "step": 0.1}],
+            "refine": {"tolerance": 0.0125}}"#,
+    )
+    .unwrap();
+    let local = rotorsweep_explore::local::run(&spec).unwrap();
+    let grid = spec.point_count();
+    assert!(local.len() > grid, "the spec refines nothing");
+    // The grid's first round by each rule: with the outcomes, and by regimes only.
+    let on_grid: Vec<_> = local.iter().filter(|(i, _)| (*i as usize) < grid).collect();
+    let with: Vec<_> = on_grid
+        .iter()
+        .map(|(i, r)| rotorsweep_explore::local::RefinePoint::of(&spec, *i, r))
+        .collect();
+    assert!(
+        with.iter().any(|p| p.unconverged),
+        "the cap leaves points unconverged"
+    );
+    let regimes_only: Vec<_> = with
+        .iter()
+        .map(|p| rotorsweep_explore::local::RefinePoint::regime(p.index, p.kind))
+        .collect();
+    assert_ne!(
+        rotorsweep_explore::local::refinement_round(&spec, with.clone()),
+        rotorsweep_explore::local::refinement_round(&spec, regimes_only),
+        "the outcomes change the round"
+    );
+    let (_dir, store, alice) = open().await;
+    let job = store.create_job(&alice, &spec).await.unwrap().id;
+    drain(&store, 7).await;
+    let points = stored(&store, job).await;
+    assert_eq!(points.len(), local.len());
+    for ((i, outcome), (j, want)) in points.iter().zip(&local) {
+        assert_eq!(i, j);
+        match outcome {
+            StoredOutcome::Result(r, _) => assert!(results_bitwise_eq(r, want), "point {i}"),
+            StoredOutcome::Failed(m) => panic!("point {i} failed: {m}"),
+        }
+    }
+    assert_eq!(store.job(job).await.unwrap().state, JobState::Done);
+}
