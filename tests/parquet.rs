@@ -146,10 +146,12 @@ fn sweep(dir: &Path, spec: &Value, name: &str) {
 #[test]
 fn sweep_out_parquet_is_its_out_json_bitwise() {
     let dir = tempfile::tempdir().unwrap();
-    // A continuation job: its points have a branch, and go through the chain runner.
+    // A continuation job: its points have a branch, and go through the chain runner. The
+    // fixed discard, said (a new continuation job converges by default, and the Parquet
+    // tables have no convergence columns yet: docs/export.md).
     let spec = json!({
         "model": {"alpha": 0.5},
-        "numerics": {"steps_per_period": 64, "discard": 10, "keep": 16},
+        "numerics": {"steps_per_period": 64, "discard": 10, "keep": 16, "converge": false},
         "sweep": [{"param": "s", "start": 0.5, "stop": 2.0, "step": 0.1, "continuation": "both"}]
     });
     for name in ["c.json", "c.parquet", "c.samples.parquet", "c.samples.csv"] {
@@ -158,7 +160,6 @@ fn sweep_out_parquet_is_its_out_json_bitwise() {
     let json: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("c.json")).unwrap()).unwrap();
     let points = json["points"].as_array().unwrap();
-    // As `rotorsweep sweep` creates it (a continuation converges by default).
     let parsed = JobSpec::parse_new(&spec.to_string()).unwrap();
     let file = readback::read(&dir.path().join("c.parquet"));
     readback::check_points(&file, &parsed, points, false);
