@@ -146,12 +146,11 @@ fn sweep(dir: &Path, spec: &Value, name: &str) {
 #[test]
 fn sweep_out_parquet_is_its_out_json_bitwise() {
     let dir = tempfile::tempdir().unwrap();
-    // A continuation job: its points have a branch, and go through the chain runner. The
-    // fixed discard, said (a new continuation job converges by default, and the Parquet
-    // tables have no convergence columns yet: docs/export.md).
+    // A continuation job: its points have a branch, and go through the chain runner. A new
+    // continuation job converges by default, so its table has the convergence columns too.
     let spec = json!({
         "model": {"alpha": 0.5},
-        "numerics": {"steps_per_period": 64, "discard": 10, "keep": 16, "converge": false},
+        "numerics": {"steps_per_period": 64, "discard": 10, "keep": 16},
         "sweep": [{"param": "s", "start": 0.5, "stop": 2.0, "step": 0.1, "continuation": "both"}]
     });
     for name in ["c.json", "c.parquet", "c.samples.parquet", "c.samples.csv"] {

@@ -182,11 +182,16 @@ def test_the_parquet_frames_equal_the_json_and_csv_bitwise(
     job = client.submit(specs[kind]).wait(timeout=120)
     points = job.points_frame(format="parquet")
     tags = {"plain": [], "basins": ["sample"], "continuation": ["branch"]}[kind]
+    # A new analysis job converges by default: its three convergence columns come last.
+    conv = [] if kind == "plain" else list(rotorsweep.CONVERGENCE_COLUMNS)
     assert list(points.columns) == [
         *rotorsweep.POINT_COLUMNS[:14],
         *tags,
         *rotorsweep.POINT_COLUMNS[14:],
+        *conv,
     ]
+    if conv:
+        assert points["converge_periods"].notna().all() and points["converged"].notna().all()
     assert_bitwise_equal(points, job.points_frame(format="json"))
     assert_bitwise_equal(points.drop(columns=tags), job.points_frame())
     assert_bitwise_equal(job.samples_frame(format="parquet"), job.samples_frame())

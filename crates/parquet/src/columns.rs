@@ -9,7 +9,9 @@
 use std::sync::Arc;
 
 use parquet::basic::{LogicalType, Repetition, Type as PhysicalType};
-use parquet::data_type::{ByteArray, ByteArrayType, DataType, DoubleType, Int32Type, Int64Type};
+use parquet::data_type::{
+    BoolType, ByteArray, ByteArrayType, DataType, DoubleType, Int32Type, Int64Type,
+};
 use parquet::errors::Result;
 use parquet::file::writer::SerializedColumnWriter;
 use parquet::schema::types::{ColumnPath, Type, TypePtr};
@@ -46,6 +48,13 @@ impl Leaf for i32 {
     type Physical = Int32Type;
     fn node(name: &str, repetition: Repetition) -> Result<Type> {
         primitive(name, PhysicalType::INT32, repetition)
+    }
+}
+
+impl Leaf for bool {
+    type Physical = BoolType;
+    fn node(name: &str, repetition: Repetition) -> Result<Type> {
+        primitive(name, PhysicalType::BOOLEAN, repetition)
     }
 }
 

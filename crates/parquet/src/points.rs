@@ -35,6 +35,9 @@ pub(crate) struct PointColumns {
     sample: Option<Optional<i64>>,
     /// The server's points: who computed each (the worker, and the user it acted for).
     computed_by: Option<(Optional<ByteArray>, Optional<ByteArray>)>,
+    /// A job of the convergence mode: the periods its phase ran, its last residual, whether it
+    /// converged (`rotorsweep_spec::output::CONVERGENCE_COLUMNS`, after the others as in the CSV).
+    convergence: Option<(Optional<i64>, Optional<f64>, Optional<bool>)>,
 }
 
 impl PointColumns {
@@ -60,6 +63,13 @@ impl PointColumns {
             branch: spec.continuation().map(|_| Optional::new(Dictionary)),
             sample: spec.basins().map(|_| Optional::new(Dictionary)),
             computed_by: provenance.then(|| (Optional::new(Dictionary), Optional::new(Dictionary))),
+            convergence: spec.numerics.converge_options().map(|_| {
+                (
+                    Optional::new(Dictionary),
+                    Optional::new(Plain),
+                    Optional::new(Plain),
+                )
+            }),
         }
     }
 }
@@ -91,6 +101,11 @@ impl Columns for PointColumns {
         if let Some((worker, user)) = &mut self.computed_by {
             c.push(("computed_by_worker", worker));
             c.push(("computed_by_user", user));
+        }
+        if let Some((periods, residual, converged)) = &mut self.convergence {
+            c.push(("converge_periods", periods));
+            c.push(("converge_residual", residual));
+            c.push(("converged", converged));
         }
         c
     }
@@ -143,6 +158,16 @@ impl Columns for PointColumns {
         if let Some((worker, user)) = &mut self.computed_by {
             worker.push(point.computed_by.map(|c| ByteArray::from(c.worker)));
             user.push(point.computed_by.and_then(|c| c.user).map(ByteArray::from));
+        }
+        if let Some((periods, residual, converged)) = &mut self.convergence {
+            // Null for a failed point, as the CSV's empty cells.
+            let c = point.result.and_then(|r| r.convergence);
+            periods.push(match c {
+                Some(c) => Some(int64("converge_periods", c.periods as u64)?),
+                None => None,
+            });
+            residual.push(c.and_then(|c| c.residual).and_then(finite));
+            converged.push(c.map(|c| c.converged));
         }
         self.rows += 1;
         Ok(())

@@ -15,6 +15,7 @@ from .errors import ApiError, JobTimeout, RotorsweepError
 from .figures import Figure
 from .results import Results
 from .frames import (
+    CONVERGENCE_COLUMNS,
     POINT_COLUMNS,
     SAMPLE_COLUMNS,
     points_from_csv,
@@ -28,6 +29,7 @@ from .frames import (
 
 __all__ = [
     "FINAL_STATES",
+    "CONVERGENCE_COLUMNS",
     "POINT_COLUMNS",
     "SAMPLE_COLUMNS",
     "ApiError",

@@ -25,7 +25,11 @@ computed_by_user          string (NA for the server's own workers)
 ========================  =====================================================================
 
 The JSON and Parquet forms also give a continuation job's ``branch`` (string, ``up`` or
-``down``) and a basin job's ``sample`` (int64) after ``y``; the CSV has neither.
+``down``) and a basin job's ``sample`` (int64) after ``y``; the CSV has neither. A job of the
+convergence mode (every new analysis job unless its spec says ``"converge": false``) has three
+more columns at the end in every form: ``converge_periods`` (Int64), ``converge_residual``
+(float64) and ``converged`` (boolean), NA for a failed point. From JSON they are there when some
+point has a ``convergence`` object.
 
 The samples table (``samples.csv``, one row per Poincare sample): ``index`` int64, ``s``,
 ``alpha``, ``beta``, ``zeta``, ``f`` float64, ``regime`` string, ``sample`` int64 (the kept
@@ -79,6 +83,9 @@ SAMPLE_COLUMNS: tuple[str, ...] = (
     "ydot",
 )
 
+#: The columns of a job of the convergence mode, after all others.
+CONVERGENCE_COLUMNS: tuple[str, ...] = ("converge_periods", "converge_residual", "converged")
+
 _PARAMS = ("s", "alpha", "beta", "zeta", "f")
 _POINT_FLOATS = (*_PARAMS, "lle", "max_r", "rub_fraction")
 _POINT_STRINGS = ("status", "regime", "computed_by_worker", "computed_by_user")
@@ -111,7 +118,8 @@ def _finish_points(frame: pd.DataFrame) -> pd.DataFrame:
     ``sample`` (int64) after ``y`` when the form has them (JSON and Parquet do, the CSV not).
     """
     tags = [c for c in ("branch", "sample") if c in frame.columns]
-    frame = frame.loc[:, [*POINT_COLUMNS[:14], *tags, *POINT_COLUMNS[14:]]]
+    conv = [c for c in CONVERGENCE_COLUMNS if c in frame.columns]
+    frame = frame.loc[:, [*POINT_COLUMNS[:14], *tags, *POINT_COLUMNS[14:], *conv]]
     frame["index"] = frame["index"].astype("int64")
     for c in _POINT_FLOATS:
         frame[c] = frame[c].astype("float64")
@@ -121,6 +129,13 @@ def _finish_points(frame: pd.DataFrame) -> pd.DataFrame:
     frame["period"] = frame["period"].astype("Int64")
     if "sample" in tags:
         frame["sample"] = frame["sample"].astype("int64")
+    if conv:
+        frame["converge_periods"] = frame["converge_periods"].astype("Int64")
+        frame["converge_residual"] = frame["converge_residual"].astype("float64")
+        converged = frame["converged"]
+        if converged.dtype == "string":  # the CSV's true / false / empty
+            converged = converged.map({"true": True, "false": False}, na_action="ignore")
+        frame["converged"] = converged.astype("boolean")
     return frame.reset_index(drop=True)
 
 
@@ -131,6 +146,7 @@ def points_from_json(points: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
         points: Point objects as the API gives them (docs/api.md "point object").
     """
     rows: dict[str, list[Any]] = {c: [] for c in POINT_COLUMNS}
+    conv: dict[str, list[Any]] = {c: [] for c in CONVERGENCE_COLUMNS}
     for p in points:
         params = p["params"]
         regime = p.get("regime")
@@ -153,6 +169,12 @@ def points_from_json(points: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
         for tag in ("branch", "sample"):
             if tag in p:
                 rows.setdefault(tag, []).append(p[tag])
+        c = p.get("convergence") or {}
+        conv["converge_periods"].append(c.get("periods"))
+        conv["converge_residual"].append(_float(c.get("residual")))
+        conv["converged"].append(c.get("converged"))
+    if any(v is not None for v in conv["converged"]):
+        rows.update(conv)
     frame = pd.DataFrame({c: pd.Series(v, dtype=object) for c, v in rows.items()})
     return _finish_points(frame)
 
@@ -162,9 +184,9 @@ def points_from_csv(text: str | bytes) -> pd.DataFrame:
     data = text.encode() if isinstance(text, str) else text
     frame = pd.read_csv(
         io.BytesIO(data),
-        dtype={c: "string" for c in (*_POINT_STRINGS, "x", "y")},
+        dtype={c: "string" for c in (*_POINT_STRINGS, "x", "y", "converged")},
         keep_default_na=False,
-        na_values={c: [""] for c in (*_POINT_FLOATS, "period")},
+        na_values={c: [""] for c in (*_POINT_FLOATS, "period", *CONVERGENCE_COLUMNS)},
         **_ROUND_TRIP,
     )
     frame["x"] = pd.Series([_floats(str(c)) for c in frame["x"]], dtype=object)

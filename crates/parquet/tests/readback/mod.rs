@@ -101,6 +101,14 @@ fn i32_cell(cell: &Field, json: &Value, what: &str) {
     }
 }
 
+fn bool_cell(cell: &Field, json: &Value, what: &str) {
+    match (cell, json) {
+        (Field::Null, Value::Null) => {}
+        (Field::Bool(v), Value::Bool(j)) => assert_eq!(v, j, "{what}"),
+        _ => panic!("{what}: {cell:?} in the file, {json} in the JSON"),
+    }
+}
+
 fn str_cell(cell: &Field, json: &Value, what: &str) {
     match (cell, json) {
         (Field::Null, Value::Null) => {}
@@ -137,10 +145,16 @@ fn check_columns(file: &ReadBack, expected: &[String], nullable: &[&str]) {
 /// in index order); `provenance`: the server's file, with the `computed_by_*` columns.
 pub fn check_points(file: &ReadBack, spec: &JobSpec, points: &[Value], provenance: bool) {
     let mut expected: Vec<String> = csv_header_for(spec).split(',').map(str::to_owned).collect();
+    // The convergence columns come last, after the server's provenance ones, as in its CSV.
+    let convergence = match expected.iter().position(|c| c == "converge_periods") {
+        Some(at) => expected.split_off(at),
+        None => Vec::new(),
+    };
     if provenance {
         expected.push("computed_by_worker".into());
         expected.push("computed_by_user".into());
     }
+    expected.extend(convergence);
     let nullable = [
         "regime",
         "period",
@@ -151,6 +165,9 @@ pub fn check_points(file: &ReadBack, spec: &JobSpec, points: &[Value], provenanc
         "sample",
         "computed_by_worker",
         "computed_by_user",
+        "converge_periods",
+        "converge_residual",
+        "converged",
     ];
     check_columns(file, &expected, &nullable);
     assert_eq!(file.metadata["rotorsweep.table"], "points");
@@ -180,6 +197,16 @@ pub fn check_points(file: &ReadBack, spec: &JobSpec, points: &[Value], provenanc
         }
         if let Some(c) = cells.get("sample") {
             i64_cell(c, &p["sample"], &what("sample"));
+        }
+        if let Some(c) = cells.get("converge_periods") {
+            let conv = &p["convergence"];
+            i64_cell(c, &conv["periods"], &what("converge_periods"));
+            f64_cell(
+                cells["converge_residual"],
+                &conv["residual"],
+                &what("converge_residual"),
+            );
+            bool_cell(cells["converged"], &conv["converged"], &what("converged"));
         }
         if provenance {
             let by = &p["computed_by"];
