@@ -1071,10 +1071,12 @@ def main():
         assert picked % grid not in (0, grid - 1), f"point {picked} is the end of a chain"
         bob.wait_for_selector("main[data-complete='1']", timeout=60_000)
         assert bob.inner_text("#i-error").strip() == "", bob.inner_text("#i-error")
+        # The job converges (a new continuation job does by default) onto period-1 orbits, so
+        # the chain point's Poincare section is one dot: a few pixels, not a cloud.
         for panel in ["orbit", "phase", "poincare", "spectrum"]:
             n = count(bob, f'canvas[data-panel="{panel}"]')
             print(f"chain point {picked} inspector {panel}: {n} pixels")
-            assert n > 50, panel
+            assert n > (8 if panel == "poincare" else 50), panel
         shot(bob, "continuation-point.png")
         bob.goto(f"{BASE}/jobs/{mid}")
         bob.wait_for_selector("main[data-complete='1']", timeout=60_000)
