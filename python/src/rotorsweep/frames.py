@@ -169,10 +169,10 @@ def points_from_json(points: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
         for tag in ("branch", "sample"):
             if tag in p:
                 rows.setdefault(tag, []).append(p[tag])
-        c = p.get("convergence") or {}
-        conv["converge_periods"].append(c.get("periods"))
-        conv["converge_residual"].append(_float(c.get("residual")))
-        conv["converged"].append(c.get("converged"))
+        convergence = p.get("convergence") or {}
+        conv["converge_periods"].append(convergence.get("periods"))
+        conv["converge_residual"].append(_float(convergence.get("residual")))
+        conv["converged"].append(convergence.get("converged"))
     if any(v is not None for v in conv["converged"]):
         rows.update(conv)
     frame = pd.DataFrame({c: pd.Series(v, dtype=object) for c, v in rows.items()})
