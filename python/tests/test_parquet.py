@@ -35,6 +35,7 @@ POLARS_POINTS: dict[str, Any] = {
     "rub_fraction": pl.Float64, "x": pl.List(pl.Float64), "y": pl.List(pl.Float64),
     "branch": pl.String, "sample": pl.Int64,
     "computed_by_worker": pl.String, "computed_by_user": pl.String,
+    "converge_periods": pl.Int64, "converge_residual": pl.Float64, "converged": pl.Boolean,
 }
 POLARS_SAMPLES: dict[str, Any] = {
     "index": pl.Int64, **{c: pl.Float64 for c in PARAMS}, "regime": pl.String,
@@ -46,6 +47,7 @@ PANDAS_POINTS = {
     "period": "Int32", "lle": "Float64", "max_r": "Float64", "rub_fraction": "Float64",
     "x": "object", "y": "object", "branch": "string", "sample": "Int64",
     "computed_by_worker": "string", "computed_by_user": "string",
+    "converge_periods": "Int64", "converge_residual": "Float64", "converged": "boolean",
 }
 PANDAS_SAMPLES = {
     "index": "Int64", **{c: "Float64" for c in PARAMS}, "regime": "string", "sample": "Int32",
@@ -90,6 +92,13 @@ def expected_points(points: list[dict[str, Any]], provenance: bool) -> dict[str,
     if provenance:
         cols["computed_by_worker"] = [p["computed_by"]["worker"] for p in points]
         cols["computed_by_user"] = [p["computed_by"]["user"] for p in points]
+    # A job of the convergence mode (a new basins job is one by default): last, null for a
+    # point without a result.
+    if any("convergence" in p for p in points):
+        conv = [p.get("convergence") or {} for p in points]
+        cols["converge_periods"] = [c.get("periods") for c in conv]
+        cols["converge_residual"] = [c.get("residual") for c in conv]
+        cols["converged"] = [c.get("converged") for c in conv]
     return cols
 
 
@@ -111,7 +120,7 @@ def expected_samples(points: list[dict[str, Any]]) -> dict[str, list[Any]]:
     return cols
 
 
-FLOATS = {*PARAMS, "lle", "max_r", "rub_fraction", "xdot", "ydot"}
+FLOATS = {*PARAMS, "lle", "max_r", "rub_fraction", "xdot", "ydot", "converge_residual"}
 
 
 def assert_equal(frame: pd.DataFrame | pl.DataFrame, want: dict[str, list[Any]],
