@@ -64,17 +64,17 @@ NEW_BIN="$BIN"
 echo "binary: $BIN${BASE_BIN:+ beside $BASE_BIN}; $WORKERS simulated workers, leases of $BATCH points, keep $KEEP, ${SECONDS_RUN} s a run, $PREFILL results stored before each run"
 machine_load
 
-# job_spec K: the capacity job, 500 x 500 points (more than a run uses up); K > 0 moves its s
-# axis by K x 0.0001 so that the prefill's jobs are other specs than the timed one (the result
-# cache would serve a spec stored before).
-# FASTEST=s swaps the timed job's axes (the prefill's jobs keep theirs).
+# job_spec K: the capacity job. K = 0, the timed job: 500 x 1,996 points (998,000: more than
+# a minute's run at 15,000 points/s uses up). K > 0, the prefill's jobs: 500 x 500, their s axis
+# moved by K x 0.0001 so that they are other specs than the timed one (the result cache would
+# serve a spec stored before). FASTEST=s swaps the timed job's axes.
 job_spec() {
   python3 - "$1" "$KEEP" "${FASTEST:-alpha}" <<'PY'
 import json, sys
 k, keep, fastest = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
 start = round(0.1 + k * 0.0001, 6)
 axes = [{"param": "s", "start": start, "stop": round(start + 4.995, 6), "step": 0.01},
-        {"param": "alpha", "start": 0.1, "stop": 1.8965, "step": 0.0036}]
+        {"param": "alpha", "start": 0.1, "stop": 1.8965, "step": 0.0036 if k else 0.0009}]
 if fastest == "s" and k == 0:
     axes.reverse()
 elif fastest not in ("s", "alpha"):

@@ -9,8 +9,9 @@
 //! The migration lists the jobs whose rows hold first-format keys in `rekey`;
 //! [`Store::open`] rewrites their keys before it returns, [`REKEY_SLICE`] rows a transaction
 //! with the keys computed before the writer is taken, so an open cut short by a crash goes on
-//! where it stopped (once: 1,000,000 results took 170 s on a 2-core machine busy with builds,
-//! `bench/capacity.sh` with `BASE_BIN`, which migrates its template this way). Until
+//! where it stopped (once: 1,000,000 results took 86 s with a copy of the 3.3 GB file on a quiet
+//! 2-core machine, 170 s on one busy with builds; `bench/capacity.sh` with `BASE_BIN` migrates
+//! its template this way). Until
 //! a row is rewritten the cache does not find it, and a miss computes the point again, which is
 //! never wrong. A key is rewritten only when it is the first-format key of its point's
 //! parameters as its job's spec gives them (under result version 1, the only one there was);
