@@ -31,8 +31,9 @@ echo "binary: $BIN; $THREADS compute threads; open loop at $RATE/s for ${SECONDS
 machine_load
 
 # A sweep long enough to outlast the three measurements (3 x SECONDS_RUN and a second):
-# fig. 1's axis at a 60x finer step, 88,001 points, about 60 fig. 1s (~56 s on 2 idle cores).
-SWEEP='{"name": "polled", "model": {"alpha": 0.5}, "sweep": [{"param": "s", "start": 0.1, "stop": 4.5, "step": 0.00005}]}'
+# fig. 1's axis at a 150x finer step, 220,001 points, about 150 fig. 1s (70-140 s on 2 idle
+# cores, by the host).
+SWEEP='{"name": "polled", "model": {"alpha": 0.5}, "sweep": [{"param": "s", "start": 0.1, "stop": 4.5, "step": 0.00002}]}'
 
 wrk_rps() { # URL: closed-loop requests per second
   wrk -t 2 -c 100 -d "${SECONDS_RUN}s" -H "Authorization: Bearer $TOKEN" "$1" \

@@ -7,7 +7,7 @@
 
 mod support;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use rotorsweep_kernel::compute_point;
@@ -104,14 +104,31 @@ async fn old_database(db: &Path, migrations: &Path, spec: &rotorsweep_spec::JobS
     job
 }
 
-/// The rows of `records`, read on a connection of its own.
-async fn record_count(db: &Path) -> i64 {
+/// A database of the 0011 schema in a new temporary directory, holding a finished job of
+/// `spec(n)` (`old_database`): the directory, the file, the spec and the job's id.
+async fn old_db(n: usize) -> (tempfile::TempDir, PathBuf, rotorsweep_spec::JobSpec, i64) {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("old.db");
+    let migrations = dir.path().join("migrations-0011");
+    previous_migrations(&migrations);
+    let old_spec = spec(n);
+    let old_job = old_database(&db, &migrations, &old_spec).await;
+    (dir, db, old_spec, old_job)
+}
+
+/// A read-only connection of its own to `db`.
+async fn read_only(db: &Path) -> sqlx::SqlitePool {
     let options = SqliteConnectOptions::new().filename(db).read_only(true);
-    let pool = SqlitePoolOptions::new()
+    SqlitePoolOptions::new()
         .max_connections(1)
         .connect_with(options)
         .await
-        .unwrap();
+        .unwrap()
+}
+
+/// The rows of `records`, read on a connection of its own.
+async fn record_count(db: &Path) -> i64 {
+    let pool = read_only(db).await;
     let n = sqlx::query_scalar("SELECT COUNT(*) FROM records")
         .fetch_one(&pool)
         .await
@@ -122,12 +139,7 @@ async fn record_count(db: &Path) -> i64 {
 
 /// The cache keys of `job`'s rows in index order, read on a connection of its own.
 async fn keys(db: &Path, job: i64) -> Vec<Option<Vec<u8>>> {
-    let options = SqliteConnectOptions::new().filename(db).read_only(true);
-    let pool = SqlitePoolOptions::new()
-        .max_connections(1)
-        .connect_with(options)
-        .await
-        .unwrap();
+    let pool = read_only(db).await;
     let keys = sqlx::query_scalar("SELECT cache_key FROM points WHERE job_id = ? ORDER BY idx")
         .bind(job)
         .fetch_all(&pool)
@@ -156,12 +168,7 @@ async fn assert_results_are_the_kernels(store: &Store, job: i64, spec: &rotorswe
 
 #[tokio::test]
 async fn a_database_of_the_previous_schema_is_migrated_and_served() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("old.db");
-    let migrations = dir.path().join("migrations-0011");
-    previous_migrations(&migrations);
-    let old_spec = spec(7);
-    let old_job = old_database(&db, &migrations, &old_spec).await;
+    let (_dir, db, old_spec, old_job) = old_db(7).await;
 
     // This store migrates it (0012) and reads the old rows as they are.
     let store = Store::open(&db).await.unwrap();
@@ -225,12 +232,7 @@ async fn a_database_of_the_previous_schema_is_migrated_and_served() {
 
 #[tokio::test]
 async fn a_first_format_key_that_is_not_its_points_is_cleared_not_rewritten() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("old.db");
-    let migrations = dir.path().join("migrations-0011");
-    previous_migrations(&migrations);
-    let old_spec = spec(5);
-    let old_job = old_database(&db, &migrations, &old_spec).await;
+    let (_dir, db, old_spec, old_job) = old_db(5).await;
     // Point 2's row claims point 4's key: rewritten, it would answer for point 4's parameters.
     let rw = SqlitePoolOptions::new()
         .max_connections(1)
@@ -259,14 +261,9 @@ async fn a_first_format_key_that_is_not_its_points_is_cleared_not_rewritten() {
 
 #[tokio::test]
 async fn the_keys_of_a_job_longer_than_a_slice_are_all_rewritten() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("old.db");
-    let migrations = dir.path().join("migrations-0011");
-    previous_migrations(&migrations);
     // Two slices and a part, so that the rewriting goes on where each slice stopped.
     let n = 2 * rotorsweep_store::REKEY_SLICE as usize + 77;
-    let old_spec = spec(n);
-    let old_job = old_database(&db, &migrations, &old_spec).await;
+    let (_dir, db, old_spec, old_job) = old_db(n).await;
     let store = Store::open(&db).await.unwrap();
     assert_eq!(store.pending_rekeys().await.unwrap(), 0);
     let want: Vec<Option<Vec<u8>>> = (0..n)
