@@ -37,36 +37,38 @@ impl Store {
             return Ok(0);
         };
         let spec = match self.job_spec(job).await {
-            Ok(spec) => Some(spec),
-            // Being deleted: its rows go with the purge, and its rekey row with its job row.
-            Err(StoreError::NotFound) => None,
+            Ok(spec) => spec,
+            // Being deleted: its rows go with the purge; it needs no rekeying.
+            Err(StoreError::NotFound) => {
+                let mut tx = self.begin_write().await?;
+                sqlx::query("DELETE FROM rekey WHERE job_id = ?")
+                    .bind(job)
+                    .execute(&mut *tx)
+                    .await?;
+                tx.commit().await?;
+                return Ok(1);
+            }
             Err(e) => return Err(e),
         };
-        let rows: Vec<(i64, Vec<u8>)> = match &spec {
-            Some(_) => {
-                sqlx::query_as(
-                    "SELECT idx, cache_key FROM points \
-                     WHERE job_id = ? AND idx >= ? AND cache_key IS NOT NULL \
-                     ORDER BY idx LIMIT ?",
-                )
-                .bind(job)
-                .bind(from)
-                .bind(REKEY_SLICE)
-                .fetch_all(&self.inner.read)
-                .await?
-            }
-            None => Vec::new(),
-        };
+        let rows: Vec<(i64, Vec<u8>)> = sqlx::query_as(
+            "SELECT idx, cache_key FROM points \
+             WHERE job_id = ? AND idx >= ? AND cache_key IS NOT NULL \
+             ORDER BY idx LIMIT ?",
+        )
+        .bind(job)
+        .bind(from)
+        .bind(REKEY_SLICE)
+        .fetch_all(&self.inner.read)
+        .await?;
         let rekeyed: Vec<(i64, Vec<u8>, Option<Vec<u8>>)> = rows
             .into_iter()
             .map(|(idx, old)| {
-                let new = spec.as_ref().and_then(|spec| {
-                    let i = usize::try_from(idx)
-                        .ok()
-                        .filter(|&i| i < spec.point_count())?;
-                    let params = spec.point(i);
-                    (legacy_cache_key(&params)[..] == old[..]).then(|| cache_key(&params).to_vec())
-                });
+                let new = usize::try_from(idx)
+                    .ok()
+                    .filter(|&i| i < spec.point_count())
+                    .map(|i| spec.point(i))
+                    .filter(|params| legacy_cache_key(params)[..] == old[..])
+                    .map(|params| cache_key(&params).to_vec());
                 (idx, old, new)
             })
             .collect();
